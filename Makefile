@@ -1,0 +1,136 @@
+# invanim - make, make test, make demo, make bench, make cross, make install
+#
+#   make                 build/libinvanim.a and build/invanim
+#   make test            unit and end-to-end tests (float oracle first, then fixed)
+#   make test SAN=1      the same under ASan + UBSan (objects in build/san)
+#   make demo            the README's first command
+#   make bench           LK against OpenCV on the Middlebury pairs
+#   make cross           Cortex-M0/M4 builds of the core, and the unit tests on
+#                        32-bit ARM under qemu-arm
+#   make install PREFIX=/usr/local
+#
+# Needs only a C compiler and make; optional parts say when they are skipped.
+
+CC      ?= cc
+AR      ?= ar
+PREFIX  ?= /usr/local
+PYTHON  ?= /usr/bin/python3
+SAN     ?= 0
+
+WARN    := -std=c99 -Wall -Wextra -Wpedantic -Werror
+OPT     ?= -O3
+ifeq ($(SAN),1)
+B       := build/san
+OPT     := -O1 -g -fno-omit-frame-pointer
+SANFL   := -fsanitize=address,undefined -fno-sanitize-recover=all
+else
+B       := build
+SANFL   :=
+endif
+
+CFLAGS_ALL = $(WARN) $(OPT) $(SANFL) -I. -Iport $(CFLAGS)
+LDLIBS_ALL = $(SANFL) -lm $(LDFLAGS)
+
+CORE_DEPS := invanim.h invanim.c $(wildcard wip/*.inc) $(wildcard *.inc)
+PORT_SRC  := $(wildcard port/*.c)
+PORT_HDR  := $(wildcard port/*.h)
+CLI_SRC   := $(wildcard examples/invanim/*.c)
+CLI_HDR   := $(wildcard examples/invanim/*.h)
+TEST_SRC  := $(wildcard tests/test_*.c)
+TEST_NAMES:= $(patsubst tests/%.c,%,$(TEST_SRC))
+
+PORT_OBJ   := $(patsubst port/%.c,$(B)/obj/port/%.o,$(PORT_SRC))
+PORT_OBJ_F := $(patsubst port/%.c,$(B)/objf/port/%.o,$(PORT_SRC))
+CLI_OBJ    := $(patsubst examples/invanim/%.c,$(B)/obj/cli/%.o,$(CLI_SRC))
+TEST_BIN   := $(addprefix $(B)/tests/,$(TEST_NAMES))
+TEST_BIN_F := $(addsuffix _float,$(TEST_BIN))
+
+.PHONY: all lib cli test demo bench cross install clean check-cxx test-float
+
+all: $(B)/libinvanim.a $(B)/invanim check-cxx
+
+lib: $(B)/libinvanim.a
+
+$(B)/obj/invanim.o: $(CORE_DEPS)
+	@mkdir -p $(dir $@)
+	$(CC) $(CFLAGS_ALL) -c invanim.c -o $@
+
+$(B)/objf/invanim.o: $(CORE_DEPS)
+	@mkdir -p $(dir $@)
+	$(CC) $(CFLAGS_ALL) -DINVANIM_FLOAT -c invanim.c -o $@
+
+$(B)/obj/port/%.o: port/%.c $(PORT_HDR) invanim.h
+	@mkdir -p $(dir $@)
+	$(CC) $(CFLAGS_ALL) -c $< -o $@
+
+$(B)/objf/port/%.o: port/%.c $(PORT_HDR) invanim.h
+	@mkdir -p $(dir $@)
+	$(CC) $(CFLAGS_ALL) -DINVANIM_FLOAT -c $< -o $@
+
+$(B)/libinvanim.a: $(B)/obj/invanim.o $(PORT_OBJ)
+	@rm -f $@
+	$(AR) rcs $@ $^
+
+$(B)/libinvanim_float.a: $(B)/objf/invanim.o $(PORT_OBJ_F)
+	@rm -f $@
+	$(AR) rcs $@ $^
+
+$(B)/obj/cli/%.o: examples/invanim/%.c $(CLI_HDR) $(PORT_HDR) invanim.h
+	@mkdir -p $(dir $@)
+	$(CC) $(CFLAGS_ALL) -D_POSIX_C_SOURCE=200809L -Iexamples/invanim -c $< -o $@
+
+$(B)/invanim: $(CLI_OBJ) $(B)/libinvanim.a
+	$(CC) $(CFLAGS_ALL) -o $@ $(CLI_OBJ) $(B)/libinvanim.a $(LDLIBS_ALL)
+
+# The public header must also compile as C++.
+$(B)/cxx.ok: invanim.h $(PORT_HDR)
+	@mkdir -p $(dir $@)
+	@if command -v c++ >/dev/null 2>&1; then \
+	  printf '#include "invanim.h"\n' > $(B)/cxx_check.cpp; \
+	  for h in $(PORT_HDR); do printf '#include "%s"\n' "$$h" >> $(B)/cxx_check.cpp; done; \
+	  printf 'int main(){return ia_strerror(IA_OK)[0]==0;}\n' >> $(B)/cxx_check.cpp; \
+	  c++ -std=c++11 -Wall -Wextra -Wpedantic -Werror -I. -fsyntax-only $(B)/cxx_check.cpp && touch $@; \
+	else echo "check-cxx: skipped (no c++ compiler)"; touch $@; fi
+
+check-cxx: $(B)/cxx.ok
+
+$(B)/tests/%: tests/%.c tests/test.h $(wildcard tests/*.h) $(B)/libinvanim.a
+	@mkdir -p $(dir $@)
+	$(CC) $(CFLAGS_ALL) -D_POSIX_C_SOURCE=200809L -o $@ $< $(B)/libinvanim.a $(LDLIBS_ALL)
+
+$(B)/tests/%_float: tests/%.c tests/test.h $(wildcard tests/*.h) $(B)/libinvanim_float.a
+	@mkdir -p $(dir $@)
+	$(CC) $(CFLAGS_ALL) -D_POSIX_C_SOURCE=200809L -DINVANIM_FLOAT -o $@ $< $(B)/libinvanim_float.a $(LDLIBS_ALL)
+
+# Float builds first: they write the oracle the fixed builds compare with.
+test: $(TEST_BIN_F) $(TEST_BIN) $(B)/invanim check-cxx
+	@IA_BUILD=$(B) sh tests/run.sh $(B) $(TEST_BIN_F) $(TEST_BIN)
+
+demo: $(B)/invanim
+	@sh examples/demo.sh $(B)
+
+bench: $(B)/invanim
+	@sh tests/bench.sh $(B) $(PYTHON)
+
+# ---- cross builds -------------------------------------------------------
+ARM_CC    ?= arm-none-eabi-gcc
+ARM_SIZE  ?= arm-none-eabi-size
+ARM_NM    ?= arm-none-eabi-nm
+QEMU_ARM  ?= qemu-arm
+
+cross:
+	@sh tests/cross.sh "$(ARM_CC)" "$(ARM_SIZE)" "$(ARM_NM)" "$(QEMU_ARM)" "$(TEST_NAMES)"
+
+# ---- install ------------------------------------------------------------
+install: $(B)/libinvanim.a
+	install -d $(DESTDIR)$(PREFIX)/include $(DESTDIR)$(PREFIX)/lib/pkgconfig $(DESTDIR)$(PREFIX)/bin
+	install -m 644 invanim.h $(DESTDIR)$(PREFIX)/include/
+	install -d $(DESTDIR)$(PREFIX)/include/invanim
+	for h in $(PORT_HDR); do install -m 644 $$h $(DESTDIR)$(PREFIX)/include/invanim/; done
+	install -m 644 $(B)/libinvanim.a $(DESTDIR)$(PREFIX)/lib/
+	if [ -f $(B)/invanim ]; then install -m 755 $(B)/invanim $(DESTDIR)$(PREFIX)/bin/; fi
+	sed -e 's|@PREFIX@|$(PREFIX)|g' -e 's|@VERSION@|'`sed -n 's/^#define INVANIM_VERSION_STRING "\(.*\)"/\1/p' invanim.h`'|g' \
+	  invanim.pc.in > $(DESTDIR)$(PREFIX)/lib/pkgconfig/invanim.pc
+
+clean:
+	rm -rf build

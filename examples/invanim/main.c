@@ -1,0 +1,106 @@
+/*
+ * invanim - the command-line front end.  `invanim --help` lists the
+ * subcommands; `invanim SUB --help` documents one.
+ */
+#include <errno.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "cli.h"
+
+static const struct {
+    const char *name;
+    int (*run)(int argc, char **argv);
+    const char *summary;
+} commands[] = {
+    {"flow", ia_cmd_flow, "sparse pyramidal Lucas-Kanade flow between two PGM images"},
+    {"demo", ia_cmd_demo, "track points through a generated sequence and draw the tracks"},
+};
+
+static void usage(FILE *f)
+{
+    size_t i;
+    fprintf(f,
+            "invanim %s - inverse animation for small machines\n\n"
+            "usage: invanim COMMAND [ARGS...]\n"
+            "       invanim COMMAND --help\n\ncommands:\n",
+            INVANIM_VERSION_STRING);
+    for (i = 0; i < sizeof commands / sizeof commands[0]; i++)
+        fprintf(f, "  %-8s %s\n", commands[i].name, commands[i].summary);
+    fprintf(f, "\nExit status: 0 on success, 1 on bad input or failure, 2 on bad usage.\n");
+}
+
+int main(int argc, char **argv)
+{
+    size_t i;
+    if (argc < 2) {
+        usage(stderr);
+        return 2;
+    }
+    if (!strcmp(argv[1], "--help") || !strcmp(argv[1], "-h") || !strcmp(argv[1], "help")) {
+        usage(stdout);
+        return 0;
+    }
+    if (!strcmp(argv[1], "--version")) {
+        printf("invanim %s\n", INVANIM_VERSION_STRING);
+        return 0;
+    }
+    for (i = 0; i < sizeof commands / sizeof commands[0]; i++)
+        if (!strcmp(argv[1], commands[i].name)) return commands[i].run(argc - 1, argv + 1);
+    fprintf(stderr, "invanim: unknown command '%s' (see invanim --help)\n", argv[1]);
+    return 2;
+}
+
+int cli_int(const char *sub, const char *flag, const char *s, long lo, long hi, int *out)
+{
+    char *end;
+    long v;
+    errno = 0;
+    v = strtol(s, &end, 10);
+    if (errno || end == s || *end || v < lo || v > hi) {
+        fprintf(stderr, "invanim %s: %s: '%s' is not an integer in %ld..%ld\n", sub, flag, s, lo, hi);
+        return 0;
+    }
+    *out = (int)v;
+    return 1;
+}
+
+int cli_double(const char *sub, const char *flag, const char *s, double lo, double hi, double *out)
+{
+    char *end;
+    double v;
+    errno = 0;
+    v = strtod(s, &end);
+    if (errno || end == s || *end || !(v >= lo && v <= hi)) {
+        fprintf(stderr, "invanim %s: %s: '%s' is not a number in %g..%g\n", sub, flag, s, lo, hi);
+        return 0;
+    }
+    *out = v;
+    return 1;
+}
+
+const char *cli_value(const char *sub, int argc, char **argv, int *i)
+{
+    if (*i + 1 >= argc) {
+        fprintf(stderr, "invanim %s: %s needs a value\n", sub, argv[*i]);
+        return NULL;
+    }
+    return argv[++*i];
+}
+
+double cli_now_us(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec * 1e6 + (double)ts.tv_nsec / 1e3;
+}
+
+int cli_wants_help(int argc, char **argv)
+{
+    int i;
+    for (i = 1; i < argc; i++)
+        if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) return 1;
+    return 0;
+}

@@ -1,0 +1,381 @@
+/*
+ * invanim.h - inverse animation for small machines: the whole public API.
+ *
+ * invanim turns video of people into articulated motion, recognises actions
+ * in that motion and reuses it (after M. Yamamoto, "inverse animation",
+ * IPSJ Journal 2006).  The core (invanim.c) is freestanding C99: no heap,
+ * no stdio, no libm, no OS call.  Numbers are Q16.16 fixed point by default;
+ * building with -DINVANIM_FLOAT makes the same source use float, the oracle
+ * the tests compare the fixed build against.
+ *
+ * Options: define INVANIM_CONFIG_FILE as a header name ("my_config.h") to
+ * have it included first; every option below then gets its default only if
+ * that file left it undefined.
+ *
+ * Memory: the caller owns every state struct (put them on the stack or in a
+ * global) and every variable-size work area; a macro or a query gives the
+ * bytes an area needs ("ask the size, then hand me the memory").
+ *
+ * Errors: every fallible call returns an ia_status (0 ok, negative codes);
+ * ia_strerror() names it.
+ */
+#ifndef INVANIM_H
+#define INVANIM_H
+
+#ifdef INVANIM_CONFIG_FILE
+#include INVANIM_CONFIG_FILE
+#endif
+
+#include <stddef.h>
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define INVANIM_VERSION_MAJOR 0
+#define INVANIM_VERSION_MINOR 1
+#define INVANIM_VERSION_PATCH 0
+#define INVANIM_VERSION_STRING "0.1.0"
+
+/* ------------------------------------------------------------------------
+ * Options (each overridable from INVANIM_CONFIG_FILE or -D)
+ * ---------------------------------------------------------------------- */
+
+/* Largest dense system (rows/cols) the small linear algebra handles; bounds
+ * the stack temporaries of ia_dls_solve and ia_sym_eigen. */
+#ifndef INVANIM_MAX_DOF
+#define INVANIM_MAX_DOF 96
+#endif
+
+/* Most pyramid levels (level 0 is the full-size image). */
+#ifndef INVANIM_MAX_LEVELS
+#define INVANIM_MAX_LEVELS 8
+#endif
+
+/* Largest Lucas-Kanade window side (odd).  The accumulator bound written in
+ * invanim.c holds for sides up to 31; a larger value is refused at compile
+ * time. */
+#ifndef INVANIM_LK_MAX_WIN
+#define INVANIM_LK_MAX_WIN 31
+#endif
+
+/* Largest image side any parser or pyramid accepts (hostile-input cap). */
+#ifndef INVANIM_MAX_IMAGE_DIM
+#define INVANIM_MAX_IMAGE_DIM 16384
+#endif
+
+/* ------------------------------------------------------------------------
+ * Status codes
+ * ---------------------------------------------------------------------- */
+typedef enum ia_status {
+    IA_OK = 0,
+    IA_ERR_ARG = -1,         /* invalid argument (NULL, size out of range) */
+    IA_ERR_NOMEM = -2,       /* caller's work area too small */
+    IA_ERR_SINGULAR = -3,    /* system singular (zero or negative pivot) */
+    IA_ERR_ILLCOND = -4,     /* system too ill-conditioned for the precision */
+    IA_ERR_OVERFLOW = -5,    /* a result saturated the number range */
+    IA_ERR_NOCONV = -6,      /* iteration did not converge */
+    IA_ERR_CAPACITY = -7,    /* a compile-time capacity is exceeded */
+    IA_ERR_FORMAT = -8,      /* malformed input (bad magic, bad field) */
+    IA_ERR_TRUNCATED = -9,   /* input ends early */
+    IA_ERR_TOO_BIG = -10,    /* dimensions past a cap, or size overflow */
+    IA_ERR_UNSUPPORTED = -11,/* valid input this build does not handle */
+    IA_ERR_IO = -12,         /* an OS call failed (ports only) */
+    IA_ERR_EOF = -13         /* no more frames (ports only; not an error) */
+} ia_status;
+
+/* A short constant string naming a status ("ok", "singular system", ...). */
+const char *ia_strerror(ia_status s);
+
+/* ------------------------------------------------------------------------
+ * Scalars
+ *
+ * ia_fix: Q16.16 in the fixed build, range [-32768, 32768), resolution
+ * 2^-16 (1.5e-5).  Arithmetic saturates to [-IA_FIX_MAX, IA_FIX_MAX]
+ * (symmetric, so negation never overflows) instead of wrapping.
+ * ia_unit: Q2.30 in the fixed build, range [-2, 2), resolution 2^-30; used
+ * for rotation-matrix entries so long kinematic chains keep 1e-8 precision.
+ * In the float build both are float.
+ * ---------------------------------------------------------------------- */
+#ifdef INVANIM_FLOAT
+typedef float ia_fix;
+typedef float ia_unit;
+#define IA_FIX(x) ((ia_fix)(x))
+#define IA_UNIT(x) ((ia_unit)(x))
+#define IA_FIX_ONE 1.0f
+#define IA_UNIT_ONE 1.0f
+#define IA_FIX_MAX 3.0e38f
+#define IA_FIX_EPS 1.1920929e-7f
+#else
+typedef int32_t ia_fix;
+typedef int32_t ia_unit;
+#define IA_FIX_SHIFT 16
+#define IA_UNIT_SHIFT 30
+#define IA_FIX_ONE ((ia_fix)0x10000)
+#define IA_UNIT_ONE ((ia_unit)0x40000000)
+#define IA_FIX_MAX ((ia_fix)0x7FFFFFFF)
+#define IA_FIX_EPS ((ia_fix)1)
+/* Constants only (folded at compile time, never a runtime float op). */
+#define IA_FIX(x) ((ia_fix)((x) >= 0 ? (x)*65536.0 + 0.5 : (x)*65536.0 - 0.5))
+#define IA_UNIT(x) ((ia_unit)((x) >= 0 ? (x)*1073741824.0 + 0.5 : (x)*1073741824.0 - 0.5))
+#endif
+
+ia_fix ia_fix_from_int(int32_t i);           /* saturating */
+int32_t ia_fix_to_int(ia_fix x);             /* rounds half away from zero */
+ia_fix ia_fix_from_ratio(int32_t num, int32_t den); /* rounded; den 0 saturates */
+ia_fix ia_fix_add(ia_fix a, ia_fix b);       /* saturating */
+ia_fix ia_fix_sub(ia_fix a, ia_fix b);       /* saturating */
+ia_fix ia_fix_mul(ia_fix a, ia_fix b);       /* rounded to nearest, saturating */
+ia_fix ia_fix_div(ia_fix a, ia_fix b);       /* rounded; b == 0 saturates to sign(a) */
+ia_fix ia_fix_abs(ia_fix a);
+ia_fix ia_fix_sqrt(ia_fix a);                /* a < 0 gives 0; error <= 0.5 ulp */
+/* Trigonometry in radians.  sin/cos: any input, absolute error <= 2 ulp.
+ * atan2: result in [-pi, pi], absolute error <= 2 ulp; atan2(0,0) = 0. */
+ia_fix ia_fix_sin(ia_fix rad);
+ia_fix ia_fix_cos(ia_fix rad);
+ia_fix ia_fix_atan2(ia_fix y, ia_fix x);
+/* exp: relative error <= 1e-4 (absolute 2 ulp for small results); saturates
+ * above x = 10.3972 and is 0 below -11.09.  log: x <= 0 gives -IA_FIX_MAX;
+ * absolute error <= 2 ulp. */
+ia_fix ia_fix_exp(ia_fix x);
+ia_fix ia_fix_log(ia_fix x);
+
+#define IA_FIX_PI IA_FIX(3.14159265358979323846)
+
+/* Host-side conversions (tests, ports, CLI).  The core never calls them, so
+ * a freestanding build without floating point never links them. */
+static inline double ia_fix_to_double(ia_fix x)
+{
+#ifdef INVANIM_FLOAT
+    return (double)x;
+#else
+    return (double)x / 65536.0;
+#endif
+}
+static inline ia_fix ia_fix_from_double(double d)
+{
+#ifdef INVANIM_FLOAT
+    return (ia_fix)d;
+#else
+    double s = d * 65536.0;
+    if (s >= 2147483647.0) return IA_FIX_MAX;
+    if (s <= -2147483647.0) return -IA_FIX_MAX;
+    return (ia_fix)(s >= 0 ? s + 0.5 : s - 0.5);
+#endif
+}
+static inline double ia_unit_to_double(ia_unit x)
+{
+#ifdef INVANIM_FLOAT
+    return (double)x;
+#else
+    return (double)x / 1073741824.0;
+#endif
+}
+
+/* ------------------------------------------------------------------------
+ * Small 3-D linear algebra
+ *
+ * Positions and general 3x3 matrices are ia_fix; rotations (ia_rot3) keep
+ * ia_unit entries.  A rigid transform maps p to R p + t (column vectors).
+ * ---------------------------------------------------------------------- */
+typedef struct ia_vec3 { ia_fix x, y, z; } ia_vec3;
+typedef struct ia_mat3 { ia_fix m[3][3]; } ia_mat3;   /* m[row][col] */
+typedef struct ia_rot3 { ia_unit m[3][3]; } ia_rot3;  /* orthonormal */
+typedef struct ia_xform { ia_rot3 r; ia_vec3 t; } ia_xform;
+
+ia_vec3 ia_vec3_make(ia_fix x, ia_fix y, ia_fix z);
+ia_vec3 ia_vec3_add(ia_vec3 a, ia_vec3 b);
+ia_vec3 ia_vec3_sub(ia_vec3 a, ia_vec3 b);
+ia_vec3 ia_vec3_scale(ia_vec3 a, ia_fix s);
+ia_fix ia_vec3_dot(ia_vec3 a, ia_vec3 b);    /* 64-bit accumulate, one rounding */
+ia_vec3 ia_vec3_cross(ia_vec3 a, ia_vec3 b);
+ia_fix ia_vec3_norm(ia_vec3 a);              /* 64-bit sum of squares */
+/* Unit vector; IA_ERR_SINGULAR for the zero vector (out set to 0). */
+ia_status ia_vec3_normalize(ia_vec3 a, ia_vec3 *out);
+
+void ia_mat3_identity(ia_mat3 *m);
+void ia_mat3_mul(const ia_mat3 *a, const ia_mat3 *b, ia_mat3 *out); /* out may alias */
+ia_vec3 ia_mat3_apply(const ia_mat3 *m, ia_vec3 v);
+void ia_mat3_transpose(const ia_mat3 *a, ia_mat3 *out);
+ia_fix ia_mat3_det(const ia_mat3 *a);
+/* IA_ERR_SINGULAR when |det| is below 2^-16 relative to the entries. */
+ia_status ia_mat3_inverse(const ia_mat3 *a, ia_mat3 *out);
+
+void ia_rot3_identity(ia_rot3 *r);
+void ia_rot3_mul(const ia_rot3 *a, const ia_rot3 *b, ia_rot3 *out); /* out may alias */
+void ia_rot3_transpose(const ia_rot3 *a, ia_rot3 *out);             /* = inverse */
+ia_vec3 ia_rot3_apply(const ia_rot3 *r, ia_vec3 v);
+/* Re-orthonormalise (Gram-Schmidt on rows), keeping repeated products exact. */
+void ia_rot3_orthonormalize(ia_rot3 *r);
+void ia_rot3_to_mat3(const ia_rot3 *r, ia_mat3 *out);
+
+/* Euler angles, BVH convention.  The order names the channel order as it
+ * appears in the file: IA_EULER_ZXY means "Zrotation Xrotation Yrotation",
+ * R = Rz(a0) * Rx(a1) * Ry(a2) acting on column vectors (intrinsic).
+ * Angles are DEGREES in ia_fix (exact range reduction; 1.5e-5 degree
+ * resolution, what BVH round trips need). */
+typedef enum ia_euler_order {
+    IA_EULER_XYZ = 0, IA_EULER_XZY, IA_EULER_YXZ,
+    IA_EULER_YZX, IA_EULER_ZXY, IA_EULER_ZYX
+} ia_euler_order;
+/* Axis index (0 = X, 1 = Y, 2 = Z) of the order's i-th rotation. */
+int ia_euler_axis(ia_euler_order order, int i);
+void ia_rot3_from_euler(ia_rot3 *r, ia_euler_order order, const ia_fix deg[3]);
+/* Extract angles in the given order.  With prev (may be NULL) the solution
+ * nearest to prev is chosen among the two equivalent triples and all their
+ * 360-degree shifts, so sequences stay continuous; at the middle axis'
+ * +-90 degrees (gimbal) the free sum/difference is split to stay near prev.
+ * Without prev the middle angle is kept in [-90, 90] and the others in
+ * (-180, 180]. */
+void ia_rot3_to_euler(const ia_rot3 *r, ia_euler_order order, const ia_fix *prev_deg,
+                      ia_fix out_deg[3]);
+/* Rotation vector (axis * angle, RADIANS in ia_fix) <-> rotation: the
+ * exponential and logarithm maps.  The log returns an angle in [0, pi]. */
+void ia_rot3_from_rotvec(ia_rot3 *r, ia_vec3 w);
+ia_vec3 ia_rot3_to_rotvec(const ia_rot3 *r);
+
+void ia_xform_identity(ia_xform *x);
+/* out = a * b (apply b first); out may alias a or b. */
+void ia_xform_compose(const ia_xform *a, const ia_xform *b, ia_xform *out);
+void ia_xform_inverse(const ia_xform *a, ia_xform *out);
+ia_vec3 ia_xform_apply(const ia_xform *x, ia_vec3 p);
+/* Homogeneous 4x4, row-major, ia_fix entries (last row 0 0 0 1). */
+void ia_xform_to_mat4(const ia_xform *x, ia_fix out[16]);
+void ia_xform_from_mat4(ia_xform *x, const ia_fix m[16]);
+
+/* ------------------------------------------------------------------------
+ * Dense linear algebra, n <= INVANIM_MAX_DOF, row-major arrays owned by the
+ * caller (element (i, j) at a[i * n + j]).  Dot products accumulate in 64
+ * bits and round once.  Singular or ill-conditioned systems are reported,
+ * never silently wrong.
+ * ---------------------------------------------------------------------- */
+/* In place: the lower triangle of a becomes L with a = L L^T (only the
+ * lower triangle is read; the upper one is left unspecified).
+ * IA_ERR_SINGULAR on a pivot <= 0, IA_ERR_ILLCOND when the pivot^2 of row j
+ * (1-based) is not clearly above its rounding noise: below 2^-13 of its
+ * diagonal entry a_jj (float), below 2^-10 sqrt(j a_jj) (fixed, whose
+ * rounding is absolute: 2^-10 of a_jj = 1 in row 1, relatively stricter for
+ * small entries and long rows).  The condition number is then past the
+ * inverse of that ratio, beyond what the precision resolves. */
+ia_status ia_chol_factor(ia_fix *a, int n);
+/* Solve L L^T x = b with the factor from ia_chol_factor; b and x may alias. */
+ia_status ia_chol_solve(const ia_fix *l, int n, const ia_fix *b, ia_fix *x);
+/* In place: a = L D L^T, L unit lower (strictly lower part stored), D on the
+ * diagonal (only the lower triangle is read).  Works for indefinite
+ * symmetric matrices, without pivoting: zero pivots are reported as
+ * IA_ERR_SINGULAR; a pivot d_j failing the Cholesky test against
+ * (|L||D||L^T|)_jj (= a_jj when definite), or growth of |L||D||L^T| past
+ * 2^13 (fixed: 2^10) times max |a_ij|, as IA_ERR_ILLCOND. */
+ia_status ia_ldlt_factor(ia_fix *a, int n);
+ia_status ia_ldlt_solve(const ia_fix *ld, int n, const ia_fix *b, ia_fix *x);
+/* Damped least squares: x = argmin |J x - r|^2 + lambda^2 |x|^2, J is m x n
+ * (row-major, m rows).  work must hold IA_DLS_WORK(n) ia_fix.  Solved by
+ * Cholesky of J^T J + lambda^2 I (which squares J's condition number), with
+ * its statuses. */
+#define IA_DLS_WORK(n) ((size_t)(n) * (size_t)(n) + (size_t)(n))
+ia_status ia_dls_solve(const ia_fix *j, int m, int n, const ia_fix *r, ia_fix lambda,
+                       ia_fix *x, ia_fix *work);
+/* Symmetric eigen decomposition by cyclic Jacobi rotations.  a (n x n; only
+ * its lower triangle is read) is destroyed; evals (n) come out sorted in
+ * decreasing order and evecs (n x n) holds the matching unit eigenvectors as
+ * COLUMNS.  IA_ERR_NOCONV if the off-diagonal mass is not below tolerance
+ * after max_sweeps sweeps (0 = default 50); IA_ERR_OVERFLOW if an
+ * eigenvalue is past the number range. */
+ia_status ia_sym_eigen(ia_fix *a, int n, ia_fix *evals, ia_fix *evecs, int max_sweeps);
+
+/* ------------------------------------------------------------------------
+ * Images
+ * ---------------------------------------------------------------------- */
+/* A view of an 8-bit gray image; stride in bytes (>= width). */
+typedef struct ia_image {
+    uint8_t *data;
+    int width, height, stride;
+} ia_image;
+
+/* A Gaussian pyramid built into caller memory.  Every level is stored with a
+ * border of `border` pixels on each side, filled by reflection (OpenCV's
+ * BORDER_REFLECT_101), so window sampling needs no bounds checks;
+ * img[l].data points at the level's first real pixel.  With IA_PYR_DERIVS
+ * the Scharr derivatives of every level are kept too, as two int16 planes
+ * (ix, iy) with the same geometry, zero in the border. */
+#define IA_PYR_DERIVS 1u
+typedef struct ia_pyramid {
+    int levels;
+    int border;
+    ia_image img[INVANIM_MAX_LEVELS];
+    int16_t *ix[INVANIM_MAX_LEVELS];      /* NULL without IA_PYR_DERIVS */
+    int16_t *iy[INVANIM_MAX_LEVELS];
+    int deriv_stride[INVANIM_MAX_LEVELS]; /* in int16 elements */
+} ia_pyramid;
+
+/* Border a window of side `win` needs (what ia_pyramid_build uses): the
+ * window may sit up to its side outside the image, and its rows are read
+ * rounded up to 16 pixels (whole vector registers), plus the bilinear
+ * neighbour. */
+#define IA_PYR_BORDER(win) ((((win) + 15) & ~15) + 1)
+#define IA__PYR_LVL(w, h, b, l, n, bpp) \
+    ((l) < (n) ? ((size_t)(((w) >> (l)) + 1 + 2 * (b)) * (size_t)(((h) >> (l)) + 1 + 2 * (b)) * (bpp) + 64) : 0)
+#define IA__PYR_SUM(w, h, b, n, bpp) \
+    (IA__PYR_LVL(w, h, b, 0, n, bpp) + IA__PYR_LVL(w, h, b, 1, n, bpp) + \
+     IA__PYR_LVL(w, h, b, 2, n, bpp) + IA__PYR_LVL(w, h, b, 3, n, bpp) + \
+     IA__PYR_LVL(w, h, b, 4, n, bpp) + IA__PYR_LVL(w, h, b, 5, n, bpp) + \
+     IA__PYR_LVL(w, h, b, 6, n, bpp) + IA__PYR_LVL(w, h, b, 7, n, bpp))
+/* Upper bound of the bytes ia_pyramid_build needs (levels <= 8), usable in
+ * static array sizes; ia_pyramid_bytes() gives the exact figure. */
+#define IA_PYRAMID_BYTES(w, h, levels, win) IA__PYR_SUM(w, h, IA_PYR_BORDER(win), levels, 1)
+#define IA_PYRAMID_DERIV_BYTES(w, h, levels, win) IA__PYR_SUM(w, h, IA_PYR_BORDER(win), levels, 5)
+size_t ia_pyramid_bytes(int width, int height, int levels, int win, unsigned flags);
+/* Build `levels` levels (1..INVANIM_MAX_LEVELS; fewer if the image gets
+ * smaller than the window) from src: level l+1 is the 5x5 binomial
+ * ([1 4 6 4 1]/16 each way) low-pass of level l, subsampled by 2, size
+ * ((w+1)/2, (h+1)/2), borders by reflection (as OpenCV's pyrDown). */
+ia_status ia_pyramid_build(ia_pyramid *pyr, const ia_image *src, int levels, int win,
+                           unsigned flags, void *mem, size_t mem_bytes);
+/* Scharr derivatives of src into two planes ix, iy (stride in int16
+ * elements), borders by reflection, unnormalised as OpenCV's: Ix = 32 times
+ * the gray-level gradient for a ramp; |Ix|, |Iy| <= 16 * 255. */
+void ia_scharr(const ia_image *src, int16_t *ix, int16_t *iy, int stride);
+/* Bilinear sample at (x, y) in pixels, 1/16384-pixel weights; result in
+ * gray levels as ia_fix.  Coordinates are clamped to the image. */
+ia_fix ia_image_sample(const ia_image *img, ia_fix x, ia_fix y);
+
+/* ------------------------------------------------------------------------
+ * Sparse pyramidal Lucas-Kanade (Bouguet's formulation, as OpenCV's
+ * calcOpticalFlowPyrLK)
+ * ---------------------------------------------------------------------- */
+typedef struct ia_point { ia_fix x, y; } ia_point;
+
+#define IA_LK_USE_INITIAL 1u   /* next_pts holds initial guesses */
+typedef struct ia_lk_params {
+    int win;          /* window side, odd, 3..INVANIM_LK_MAX_WIN (OpenCV: 21) */
+    int max_level;    /* coarsest level used, 0..INVANIM_MAX_LEVELS-1: OpenCV's
+                         maxLevel (3, i.e. four levels) */
+    int max_iters;    /* per level (30) */
+    ia_fix eps;       /* stop when the step is below eps pixels (0.01); above
+                         level 0, whose estimates the finer levels refine,
+                         below 4 eps */
+    /* Minimum eigenvalue of the window's mean gradient matrix, in (gray
+     * levels per pixel)^2; equals OpenCV's minEigThreshold * 1024 (default
+     * 1e-4 * 1024 = 0.1024). */
+    ia_fix min_eig;
+    unsigned flags;
+} ia_lk_params;
+/* OpenCV's defaults: 21x21 window, maxLevel 3, 30 iterations, eps 0.01. */
+void ia_lk_default_params(ia_lk_params *p);
+
+/* Track n points from prev to next.  prev must be built with IA_PYR_DERIVS,
+ * both with the same window (border) and max_level + 1 levels (the levels
+ * both pyramids have are used when the image was too small for more).  status[i] is 1 when tracked; 0 when the point left the
+ * image, its window left the pyramid border, or its system was degenerate
+ * (then next_pts[i] holds the last estimate and err[i] is 0).  err[i] (may be
+ * NULL) is the mean absolute gray-level difference over the window, as
+ * OpenCV's default error. */
+ia_status ia_lk_track(const ia_pyramid *prev, const ia_pyramid *next, const ia_point *prev_pts,
+                      ia_point *next_pts, uint8_t *status, ia_fix *err, int n,
+                      const ia_lk_params *p);
+
+#ifdef __cplusplus
+}
+#endif
+#endif /* INVANIM_H */
