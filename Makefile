@@ -118,19 +118,29 @@ ARM_SIZE  ?= arm-none-eabi-size
 ARM_NM    ?= arm-none-eabi-nm
 QEMU_ARM  ?= qemu-arm
 
+# Fixed core for Cortex-M0/M4 (-Werror, no heap/stdio/libm/float helpers),
+# the LK code size against its 8 KB budget, and the unit tests on 32-bit ARM
+# (newlib rdimon under qemu-arm; the host float build writes the oracle).
+# Skipped, exit 0, when the ARM toolchain or qemu-arm is missing.
 cross:
-	@sh tests/cross.sh "$(ARM_CC)" "$(ARM_SIZE)" "$(ARM_NM)" "$(QEMU_ARM)" "$(TEST_NAMES)"
+	@sh tests/cross.sh "$(ARM_CC)" "$(ARM_SIZE)" "$(ARM_NM)" "$(QEMU_ARM)" "$(TEST_NAMES)" "$(B)" "$(MAKE)"
 
 # ---- install ------------------------------------------------------------
-install: $(B)/libinvanim.a
-	install -d $(DESTDIR)$(PREFIX)/include $(DESTDIR)$(PREFIX)/lib/pkgconfig $(DESTDIR)$(PREFIX)/bin
-	install -m 644 invanim.h $(DESTDIR)$(PREFIX)/include/
-	install -d $(DESTDIR)$(PREFIX)/include/invanim
-	for h in $(PORT_HDR); do install -m 644 $$h $(DESTDIR)$(PREFIX)/include/invanim/; done
-	install -m 644 $(B)/libinvanim.a $(DESTDIR)$(PREFIX)/lib/
-	if [ -f $(B)/invanim ]; then install -m 755 $(B)/invanim $(DESTDIR)$(PREFIX)/bin/; fi
-	sed -e 's|@PREFIX@|$(PREFIX)|g' -e 's|@VERSION@|'`sed -n 's/^#define INVANIM_VERSION_STRING "\(.*\)"/\1/p' invanim.h`'|g' \
-	  invanim.pc.in > $(DESTDIR)$(PREFIX)/lib/pkgconfig/invanim.pc
+# PREFIX/include/invanim.h, the port headers in PREFIX/include/invanim/
+# (invanim.pc's Cflags put both on the path), PREFIX/lib/libinvanim.a (core
+# and ports), PREFIX/lib/pkgconfig/invanim.pc and the CLI PREFIX/bin/invanim.
+# DESTDIR is honoured; the .pc file names PREFIX.
+VERSION := $(shell sed -n 's/^\#define INVANIM_VERSION_STRING "\(.*\)"/\1/p' invanim.h)
+
+install: $(B)/libinvanim.a $(B)/invanim
+	@test -n "$(VERSION)" || { echo "install: no INVANIM_VERSION_STRING in invanim.h"; exit 1; }
+	install -d '$(DESTDIR)$(PREFIX)/include/invanim' '$(DESTDIR)$(PREFIX)/lib/pkgconfig' '$(DESTDIR)$(PREFIX)/bin'
+	install -m 644 invanim.h '$(DESTDIR)$(PREFIX)/include/'
+	for h in $(PORT_HDR); do install -m 644 $$h '$(DESTDIR)$(PREFIX)/include/invanim/' || exit 1; done
+	install -m 644 $(B)/libinvanim.a '$(DESTDIR)$(PREFIX)/lib/'
+	install -m 755 $(B)/invanim '$(DESTDIR)$(PREFIX)/bin/'
+	sed -e 's|@PREFIX@|$(PREFIX)|g' -e 's|@VERSION@|$(VERSION)|g' invanim.pc.in > $(B)/invanim.pc
+	install -m 644 $(B)/invanim.pc '$(DESTDIR)$(PREFIX)/lib/pkgconfig/'
 
 clean:
 	rm -rf build

@@ -347,6 +347,10 @@ ia_fix ia_image_sample(const ia_image *img, ia_fix x, ia_fix y);
 typedef struct ia_point { ia_fix x, y; } ia_point;
 
 #define IA_LK_USE_INITIAL 1u   /* next_pts holds initial guesses */
+/* A uniform window, exactly OpenCV's model.  By default the window is
+ * centre-weighted (separable parabolic weights), which is as cheap and
+ * measurably more accurate where the flow varies across the window. */
+#define IA_LK_UNIFORM 2u
 typedef struct ia_lk_params {
     int win;          /* window side, odd, 3..INVANIM_LK_MAX_WIN (OpenCV: 21) */
     int max_level;    /* coarsest level used, 0..INVANIM_MAX_LEVELS-1: OpenCV's

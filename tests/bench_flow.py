@@ -24,7 +24,7 @@ minEigThreshold 1e-4.
            tracking all points, I/O excluded).  Time = median over R runs of
            the reported figure.  PTS is a text file, one "x y" per line.
 
-Tracked: status 1 AND the result inside the image [0, w-1] x [0, h-1], for
+Tracked: status 1 AND the result inside the image [-0.5, w-0.5) x [-0.5, h-0.5) (pixel centres at integers), for
 both tools.  invanim's contract reports a point that left the image as lost;
 OpenCV keeps tracking up to half a window off the image (status 1 there),
 and on Grove3, Urban2/3 and Venus dozens of grid points really do leave the
@@ -159,7 +159,7 @@ def run_invanim(cli, f0, f1, pts, repeat, runs):
 
 
 def in_image(q, w, h):
-    return (q[:, 0] >= 0) & (q[:, 0] <= w - 1) & (q[:, 1] >= 0) & (q[:, 1] <= h - 1)
+    return (q[:, 0] >= -0.5) & (q[:, 0] < w - 0.5) & (q[:, 1] >= -0.5) & (q[:, 1] < h - 0.5)
 
 
 def cpu_model():
@@ -212,7 +212,7 @@ def main(argv):
     print("- points: 10-px grid x, y = 5, 15, 25, ... with known ground truth; "
           "win %d, maxLevel %d, %d iters, eps %g; time = median of %d runs x %d repeats, "
           "both pyramids built each frame" % (WIN, MAX_LEVEL, ITERS, EPS, runs, repeat))
-    print("- tracked = status 1 and the result inside the image [0, w-1] x [0, h-1] "
+    print("- tracked = status 1 and the result inside the image [-0.5, w-0.5) x [-0.5, h-0.5) (pixel centres at integers) "
           "(invanim's contract; OpenCV keeps points up to half a window off the image, "
           "'lost cv raw' is its own status 0 fraction)")
     print("- EPE = endpoint error (px), median over the tool's tracked points; "

@@ -338,9 +338,11 @@ static int make_points(const motion *m, int flat, double frac)
     return n;
 }
 
+/* The image covers [-0.5, W - 0.5) x [-0.5, H - 0.5) (pixel centres at
+ * integers): the contract's "inside the image", shrunk by margin. */
 static int inside(double x, double y, double margin)
 {
-    return x >= margin && x <= W - 1 - margin && y >= margin && y <= H - 1 - margin;
+    return x >= margin - 0.5 && x < W - 0.5 - margin && y >= margin - 0.5 && y < H - 0.5 - margin;
 }
 
 static void run_case(int ci, const lk_case *c, const texture *tex)
@@ -863,7 +865,7 @@ static void test_middlebury(void)
      * points and its lost fraction.  Bound: median * 1.1 + 0.02 px; lost
      * fraction at most OpenCV's + 0.01.
      * A point counts as tracked when its status is 1 and it is inside the
-     * image [0, w-1] x [0, h-1]; OpenCV keeps points up to half a window
+     * image [-0.5, w-0.5) x [-0.5, h-0.5); OpenCV keeps points up to half a window
      * off the image with status 1 (its raw status-0 fractions are 0, .005,
      * .029, 0, 0, .035, .050, 0), invanim's contract calls them lost. */
     static const struct { const char *name; double cv_med, cv_lost; } pairs[] = {
@@ -939,7 +941,7 @@ static void test_middlebury(void)
             double ty = yi + flo[((size_t)yi * w0 + xi) * 2 + 1];
             double gx = ia_fix_to_double(b[i].x), gy = ia_fix_to_double(b[i].y);
             if (s[i] != 1) continue;
-            if (!(gx >= 0 && gx <= w0 - 1 && gy >= 0 && gy <= h0 - 1)) {
+            if (!(gx >= -0.5 && gx < w0 - 0.5 && gy >= -0.5 && gy < h0 - 0.5)) {
                 off++; /* tracked off the image: the contract says lost */
                 continue;
             }

@@ -334,17 +334,19 @@ static void ia__lk_hlerp_u8(const uint8_t *r, int16_t ax, int pitch, int16_t *h)
  * gy gy] (row sums int32: 31 * 4080^2 < 2^31).  Padding columns get zero
  * gradients through the mask. */
 IA__NOINLINE static void ia__lk_prepare(const ia_image *im, const int16_t *ix, const int16_t *iy,
-                                        int dstride, const ia__bilin *bl, int win, ia__lk_win *wd,
-                                        int64_t g[3])
+                                        int dstride, const ia__bilin *bl, int win, const int16_t *wr,
+                                        ia__lk_win *wd, int64_t g[6])
 {
     const int pitch = IA__LK_PITCH(win);
     const int16_t ax = bl->ax, ay = bl->ay;
     int16_t mask[IA__LK_PITCH_MAX]; /* all ones over the window, 0 in the padding */
+    /* wr: the window's weights, win rows of pitch, or NULL for uniform. */
+    int16_t wrow[IA__LK_PITCH_MAX];
     int16_t hi[2][IA__LK_PITCH_MAX], hx[2][IA__LK_PITCH_MAX], hy[2][IA__LK_PITCH_MAX];
     const uint8_t *s = im->data + (ptrdiff_t)bl->iy * im->stride + bl->ix;
     const int16_t *gxr = ix + (ptrdiff_t)bl->iy * dstride + bl->ix;
     const int16_t *gyr = iy + (ptrdiff_t)bl->iy * dstride + bl->ix;
-    int64_t a11 = 0, a12 = 0, a22 = 0;
+    int64_t a11 = 0, a12 = 0, a22 = 0, u11 = 0, u12 = 0, u22 = 0;
     int x, y;
     for (x = 0; x < pitch; x++) mask[x] = (int16_t)(x < win ? -1 : 0);
     ia__lk_hlerp_u8(s, ax, pitch, hi[0]);
@@ -358,7 +360,7 @@ IA__NOINLINE static void ia__lk_prepare(const ia_image *im, const int16_t *ix, c
                          *restrict wy = wd->gy + y * pitch;
         const uint8_t *restrict sn = s + im->stride;
         const int16_t *restrict xn = gxr + dstride, *restrict yn = gyr + dstride;
-        int32_t r11 = 0, r12 = 0, r22 = 0;
+        int32_t r11 = 0, r12 = 0, r22 = 0, q11, q12, q22;
         for (x = 0; x < pitch; x++) {
             int16_t ni = (int16_t)(sn[x] * 64 + ia__mulhi((int16_t)((sn[x + 1] - sn[x]) * 128), ax));
             int16_t nx = (int16_t)(xn[x] + ia__mulhi((int16_t)((xn[x + 1] - xn[x]) * 2), ax));
@@ -375,9 +377,31 @@ IA__NOINLINE static void ia__lk_prepare(const ia_image *im, const int16_t *ix, c
             r12 += vx * vy;
             r22 += vy * vy;
         }
+        q11 = r11;
+        q12 = r12;
+        q22 = r22;
+        if (wr) {
+            /* Weighted gradients (|w g| <= |g|) replace the plain ones: b and
+             * G both use them, so the iterations cost nothing more.  A second
+             * short pass keeps the first one within the registers. */
+            memcpy(wrow, wr + y * pitch, sizeof(int16_t) * (size_t)pitch);
+            r11 = r12 = r22 = 0;
+            for (x = 0; x < pitch; x++) {
+                int16_t vx = wx[x], vy = wy[x];
+                int16_t ux = ia__mulhi((int16_t)(vx * 2), wrow[x]), uy = ia__mulhi((int16_t)(vy * 2), wrow[x]);
+                wx[x] = ux;
+                wy[x] = uy;
+                r11 += vx * ux;
+                r12 += vx * uy;
+                r22 += vy * uy;
+            }
+        }
         a11 += r11;
         a12 += r12;
         a22 += r22;
+        u11 += q11;
+        u12 += q12;
+        u22 += q22;
         s = sn;
         gxr = xn;
         gyr = yn;
@@ -385,6 +409,9 @@ IA__NOINLINE static void ia__lk_prepare(const ia_image *im, const int16_t *ix, c
     g[0] = a11;
     g[1] = a12;
     g[2] = a22;
+    g[3] = u11;
+    g[4] = u12;
+    g[5] = u22;
 }
 
 /* Horizontal half of the bilinear step for one row of 8-bit pixels. */
@@ -462,19 +489,30 @@ typedef struct ia__lk_sys {
     int gs;
 } ia__lk_sys;
 
-/* Returns 0 when G is degenerate or its smallest eigenvalue is below the
- * threshold (per pixel, in gray levels per pixel squared). */
-static int ia__lk_system(const int64_t g[3], int win, ia_fix min_eig, ia__lk_sys *s)
+/* Normalise a symmetric 2x2 [a11 a12; a12 a22] to 31 bits; returns the
+ * shift and writes the determinant (< 2^62). */
+static int ia__lk_norm2(const int64_t *g, int64_t *a11, int64_t *a12, int64_t *a22, int64_t *det)
 {
     int64_t m = IA__MAX(IA__MAX(g[0], g[2]), IA__ABS(g[1]));
     int gs = IA__MAX(0, ia__bits64((uint64_t)m) - 31);
-    int64_t a11 = g[0] >> gs, a12 = g[1] >> gs, a22 = g[2] >> gs, det, tr, disc, lam;
-    det = a11 * a22 - a12 * a12;
-    s->a11 = a11;
-    s->a12 = a12;
-    s->a22 = a22;
-    s->det = det;
-    s->gs = gs;
+    *a11 = g[0] >> gs;
+    *a12 = g[1] >> gs;
+    *a22 = g[2] >> gs;
+    *det = *a11 * *a22 - *a12 * *a12;
+    return gs;
+}
+
+/* Returns 0 when the (weighted) system is degenerate, or when the window
+ * has too little texture: the smallest eigenvalue of its unweighted mean
+ * gradient matrix below the threshold (OpenCV's test, so weighting never
+ * changes which points are kept). */
+static int ia__lk_system(const int64_t g[6], int win, ia_fix min_eig, ia__lk_sys *s)
+{
+    int64_t a11, a12, a22, det, tr, disc, lam;
+    int gs;
+    s->gs = ia__lk_norm2(g, &s->a11, &s->a12, &s->a22, &s->det);
+    if (s->det <= 0) return 0;
+    gs = ia__lk_norm2(g + 3, &a11, &a12, &a22, &det);
     if (det <= 0) return 0;
     /* lambda_min = 2 det / (tr + sqrt((a11 - a22)^2 + 4 a12^2)), the stable
      * form of (tr - sqrt(tr^2 - 4 det)) / 2; all terms < 2^63. */
@@ -483,7 +521,7 @@ static int ia__lk_system(const int64_t g[3], int win, ia_fix min_eig, ia__lk_sys
     lam = (int64_t)(((uint64_t)det * 2) / (uint64_t)(tr + disc + 1));
     /* G = 1024 sum g g^T (Scharr's factor 32 squared); the threshold is on
      * lambda(G) / (1024 win^2) in Q16.16: lam 2^gs 2^16 < min_eig 1024 win^2,
-     * i.e. lam 2^gs 64 < min_eig win^2. */
+     * i.e. lam 2^gs 64 < min_eig win^2 (both sides < 2^42). */
 #ifdef INVANIM_FLOAT
     if ((double)lam * (double)((int64_t)1 << gs) * 64.0 < (double)min_eig * 65536.0 * win * win)
         return 0;
@@ -530,13 +568,124 @@ static ia_fix ia__fix_scale_pow2(ia_fix v, int e) /* v * 2^e, e in -8..8 */
 
 static ia_fix ia__fix_abs(ia_fix v) { return v < 0 ? -v : v; }
 
+/* What every point of one ia_lk_track call shares. */
+typedef struct ia__lk_ctx {
+    const ia_pyramid *prev, *next;
+    const ia_lk_params *p;
+    int levels, win;
+    ia_fix half;
+#ifdef INVANIM_FLOAT
+    double eps2;
+#else
+    int64_t eps2;
+#endif
+} ia__lk_ctx;
+
+/* Track one point through the levels, coarse to fine, with the window
+ * weights wr at the two finest levels (NULL: uniform).  Returns 1 when
+ * tracked; wd then holds the level-0 window and *top the final window
+ * top-left (for the error). */
+static int ia__lk_point(const ia__lk_ctx *c, ia_point p0, ia_point guess, const int16_t *wr,
+                        ia__lk_win *wd, ia_point *out, ia_point *top)
+{
+    static const ia_fix half_osc = IA_FIX(0.01); /* OpenCV's oscillation test */
+    ia_fix nx = 0, ny = 0; /* estimate at the current level, window top-left */
+    int ok = 1, l;
+        for (l = c->levels - 1; l >= 0; l--) {
+        const ia_image *im = &c->prev->img[l], *jm = &c->next->img[l];
+        ia_fix px = ia_fix_sub(ia__fix_scale_pow2(p0.x, -l), c->half);
+        ia_fix py = ia_fix_sub(ia__fix_scale_pow2(p0.y, -l), c->half);
+        ia__bilin bl;
+        ia__lk_sys sys;
+        int64_t g[6];
+        ia_fix pdx = 0, pdy = 0;
+        int j;
+        if (l == c->levels - 1) {
+            if (c->p->flags & IA_LK_USE_INITIAL) {
+                nx = ia_fix_sub(ia__fix_scale_pow2(guess.x, -l), c->half);
+                ny = ia_fix_sub(ia__fix_scale_pow2(guess.y, -l), c->half);
+            } else {
+                nx = px;
+                ny = py;
+            }
+        } else {
+            /* (n + half) * 2 - half: the c->window top-left at the finer level. */
+            nx = ia_fix_sub(ia__fix_scale_pow2(ia_fix_add(nx, c->half), 1), c->half);
+            ny = ia_fix_sub(ia__fix_scale_pow2(ia_fix_add(ny, c->half), 1), c->half);
+        }
+        ia__bilin_make(&bl, px, py);
+        if (!ia__lk_inside(im, bl.ix, bl.iy, c->win)) {
+            if (l == 0) ok = 0;
+            continue;
+        }
+        ia__lk_prepare(im, c->prev->ix[l], c->prev->iy[l], c->prev->deriv_stride[l], &bl, c->win,
+                       l > 1 ? NULL : wr, wd, g);
+        if (!ia__lk_system(g, c->win, c->p->min_eig, &sys)) {
+            if (l == 0) ok = 0;
+            continue;
+        }
+        for (j = 0; j < c->p->max_iters; j++) {
+            int64_t b[2];
+            ia_fix dx, dy;
+            ia__bilin_make(&bl, nx, ny);
+            if (!ia__lk_inside(jm, bl.ix, bl.iy, c->win)) {
+                if (l == 0) ok = 0;
+                break;
+            }
+            ia__lk_mismatch(jm, &bl, c->win, wd, b);
+            ia__lk_step(&sys, b, &dx, &dy);
+            nx = ia_fix_add(nx, dx);
+            ny = ia_fix_add(ny, dy);
+            /* Above level 0 the estimate is only a start for the finer
+             * level, so 4 eps is precise enough there (16 eps^2). */
+#ifdef INVANIM_FLOAT
+            if ((double)dx * dx + (double)dy * dy <= (l ? 16 * c->eps2 : c->eps2)) break;
+#else
+            if ((int64_t)dx * dx + (int64_t)dy * dy <= (l ? 16 * c->eps2 : c->eps2)) break;
+#endif
+            if (j > 0 && ia__fix_abs(ia_fix_add(dx, pdx)) < half_osc &&
+                ia__fix_abs(ia_fix_add(dy, pdy)) < half_osc) {
+                /* Oscillating around the optimum: settle halfway. */
+                nx = ia_fix_sub(nx, ia__fix_scale_pow2(dx, -1));
+                ny = ia_fix_sub(ny, ia__fix_scale_pow2(dy, -1));
+                break;
+            }
+            pdx = dx;
+            pdy = dy;
+        }
+        if (!ok) break;
+    }
+    out->x = ia_fix_add(nx, c->half);
+    out->y = ia_fix_add(ny, c->half);
+    if (ok) {
+        /* The result must lie in the image, whose pixels (centres at
+         * integers) cover [-0.5, w - 0.5) x [-0.5, h - 0.5); OpenCV would
+         * return points up to a window outside it as tracked. */
+        const ia_image *im0 = &c->next->img[0];
+#ifdef INVANIM_FLOAT
+        if (out->x < -0.5f || out->y < -0.5f ||
+            out->x >= (ia_fix)im0->width - 0.5f || out->y >= (ia_fix)im0->height - 0.5f)
+            ok = 0;
+#else
+        if (out->x < -IA_FIX_ONE / 2 || out->y < -IA_FIX_ONE / 2 ||
+            out->x >= ia_fix_from_int(im0->width) - IA_FIX_ONE / 2 ||
+            out->y >= ia_fix_from_int(im0->height) - IA_FIX_ONE / 2)
+            ok = 0;
+#endif
+    }
+    top->x = nx;
+    top->y = ny;
+    return ok;
+}
+
 ia_status ia_lk_track(const ia_pyramid *prev, const ia_pyramid *next, const ia_point *prev_pts,
                       ia_point *next_pts, uint8_t *status, ia_fix *err, int n,
                       const ia_lk_params *p)
 {
-    static const ia_fix half_osc = IA_FIX(0.01); /* OpenCV's oscillation test */
+    ia__lk_ctx c;
     ia__lk_win wd;
-    int levels, i, l, win;
+    int16_t wr[IA__LK_WIN_MAX * IA__LK_PITCH_MAX];
+    int levels, i, l, win, uniform;
     ia_fix half;
 #ifdef INVANIM_FLOAT
     double eps2;
@@ -557,6 +706,21 @@ ia_status ia_lk_track(const ia_pyramid *prev, const ia_pyramid *next, const ia_p
         if (prev->img[l].width != next->img[l].width || prev->img[l].height != next->img[l].height)
             return IA_ERR_ARG;
     }
+    /* Window weights: separable parabolic (Epanechnikov) 1 - u^2, u the
+     * distance from the centre over (win + 1) / 2, exact in Q0.15.  They
+     * favour the pixels nearest the point, so windows straddling a motion
+     * boundary or a change of flow are less biased than with OpenCV's uniform
+     * window (IA_LK_UNIFORM keeps that). */
+    uniform = (p->flags & IA_LK_UNIFORM) != 0;
+    if (!uniform) {
+        const int c = (win - 1) / 2, r2 = (c + 1) * (c + 1), pitch = IA__LK_PITCH(win);
+        int16_t w1[IA__LK_PITCH_MAX];
+        int x, y;
+        for (x = 0; x < pitch; x++)
+            w1[x] = (int16_t)(x < win ? ((int32_t)(r2 - (x - c) * (x - c)) * 32767 + r2 / 2) / r2 : 0);
+        for (y = 0; y < win; y++)
+            for (x = 0; x < pitch; x++) wr[y * pitch + x] = (int16_t)((w1[x] * w1[y]) >> 15);
+    }
 #ifdef INVANIM_FLOAT
     half = (ia_fix)(win - 1) * 0.5f;
     eps2 = (double)p->eps * (double)p->eps;
@@ -565,93 +729,28 @@ ia_status ia_lk_track(const ia_pyramid *prev, const ia_pyramid *next, const ia_p
     eps2 = (int64_t)p->eps * p->eps; /* Q32.32 */
 #endif
 
+    c.prev = prev;
+    c.next = next;
+    c.p = p;
+    c.levels = levels;
+    c.win = win;
+    c.half = half;
+    c.eps2 = eps2;
     for (i = 0; i < n; i++) {
-        ia_fix nx = 0, ny = 0; /* estimate at the current level, window top-left */
-        int ok = 1;
-        for (l = levels - 1; l >= 0; l--) {
-            const ia_image *im = &prev->img[l], *jm = &next->img[l];
-            ia_fix px = ia_fix_sub(ia__fix_scale_pow2(prev_pts[i].x, -l), half);
-            ia_fix py = ia_fix_sub(ia__fix_scale_pow2(prev_pts[i].y, -l), half);
-            ia__bilin bl;
-            ia__lk_sys sys;
-            int64_t g[3];
-            ia_fix pdx = 0, pdy = 0;
-            int j;
-            if (l == levels - 1) {
-                if (p->flags & IA_LK_USE_INITIAL) {
-                    nx = ia_fix_sub(ia__fix_scale_pow2(next_pts[i].x, -l), half);
-                    ny = ia_fix_sub(ia__fix_scale_pow2(next_pts[i].y, -l), half);
-                } else {
-                    nx = px;
-                    ny = py;
-                }
-            } else {
-                /* (n + half) * 2 - half: the window top-left at the finer level. */
-                nx = ia_fix_sub(ia__fix_scale_pow2(ia_fix_add(nx, half), 1), half);
-                ny = ia_fix_sub(ia__fix_scale_pow2(ia_fix_add(ny, half), 1), half);
-            }
-            ia__bilin_make(&bl, px, py);
-            if (!ia__lk_inside(im, bl.ix, bl.iy, win)) {
-                if (l == 0) ok = 0;
-                continue;
-            }
-            ia__lk_prepare(im, prev->ix[l], prev->iy[l], prev->deriv_stride[l], &bl, win, &wd, g);
-            if (!ia__lk_system(g, win, p->min_eig, &sys)) {
-                if (l == 0) ok = 0;
-                continue;
-            }
-            for (j = 0; j < p->max_iters; j++) {
-                int64_t b[2];
-                ia_fix dx, dy;
-                ia__bilin_make(&bl, nx, ny);
-                if (!ia__lk_inside(jm, bl.ix, bl.iy, win)) {
-                    if (l == 0) ok = 0;
-                    break;
-                }
-                ia__lk_mismatch(jm, &bl, win, &wd, b);
-                ia__lk_step(&sys, b, &dx, &dy);
-                nx = ia_fix_add(nx, dx);
-                ny = ia_fix_add(ny, dy);
-                /* Above level 0 the estimate is only a start for the finer
-                 * level, so 4 eps is precise enough there (16 eps^2). */
-#ifdef INVANIM_FLOAT
-                if ((double)dx * dx + (double)dy * dy <= (l ? 16 * eps2 : eps2)) break;
-#else
-                if ((int64_t)dx * dx + (int64_t)dy * dy <= (l ? 16 * eps2 : eps2)) break;
-#endif
-                if (j > 0 && ia__fix_abs(ia_fix_add(dx, pdx)) < half_osc &&
-                    ia__fix_abs(ia_fix_add(dy, pdy)) < half_osc) {
-                    /* Oscillating around the optimum: settle halfway. */
-                    nx = ia_fix_sub(nx, ia__fix_scale_pow2(dx, -1));
-                    ny = ia_fix_sub(ny, ia__fix_scale_pow2(dy, -1));
-                    break;
-                }
-                pdx = dx;
-                pdy = dy;
-            }
-            if (!ok) break;
-        }
-        next_pts[i].x = ia_fix_add(nx, half);
-        next_pts[i].y = ia_fix_add(ny, half);
-        if (ok) {
-            /* The result must lie in the image (OpenCV would return points up
-             * to a window outside it as tracked). */
-            const ia_image *im0 = &next->img[0];
-#ifdef INVANIM_FLOAT
-            if (next_pts[i].x < 0 || next_pts[i].y < 0 || next_pts[i].x > (ia_fix)(im0->width - 1) ||
-                next_pts[i].y > (ia_fix)(im0->height - 1))
-                ok = 0;
-#else
-            if (next_pts[i].x < 0 || next_pts[i].y < 0 ||
-                next_pts[i].x > ia_fix_from_int(im0->width - 1) ||
-                next_pts[i].y > ia_fix_from_int(im0->height - 1))
-                ok = 0;
-#endif
+        ia_point top, guess = next_pts[i]; /* read before it is overwritten */
+        int ok = ia__lk_point(&c, prev_pts[i], guess, uniform ? NULL : wr, &wd, &next_pts[i], &top);
+        /* A point the weighted window loses gets a second chance with the
+         * uniform one (OpenCV's model), so weighting never loses a point
+         * the plain tracker keeps; this costs time only on lost points. */
+        if (!ok && !uniform) {
+            ia_point out;
+            ok = ia__lk_point(&c, prev_pts[i], guess, NULL, &wd, &out, &top);
+            if (ok) next_pts[i] = out;
         }
         if (ok && err) {
             ia__bilin bl;
             int64_t sad;
-            ia__bilin_make(&bl, nx, ny);
+            ia__bilin_make(&bl, top.x, top.y);
             sad = ia__lk_sad(&next->img[0], &bl, win, &wd);
             /* Mean |d| in gray levels: sad / (2^IBITS win^2). */
 #ifdef INVANIM_FLOAT

@@ -3,9 +3,10 @@
  *
  * Fixed build: an angle becomes a phase, a uint64 fraction of a full turn
  * (2^64 = 360 degrees), so range reduction is one wrapping unsigned
- * multiply, exact for degrees (after an integer mod 360) and good to 2^-60
- * of a turn for radians.  The top three phase bits pick the octant; sin and
- * cos of the remaining [0, pi/4] come from nested Taylor forms in unsigned
+ * multiply: exact for degrees (after an integer mod 360), within 2^-48 of
+ * a turn for radians (at 32768 rad; proportionally better below).  The
+ * top three phase bits pick the octant; sin and cos of the remaining
+ * [0, pi/4] come from nested Taylor forms in unsigned
  * Q32 (every partial value stays in [0, 1], so no signed shifts), good to
  * about 1e-9 before the final rounding to Q30.  atan2 reduces to |u| <= 1/16
  * with a dyadic table (one division) and returns 2^-40 turns, which
@@ -16,7 +17,7 @@
 #define IA__Q32 ((uint64_t)1 << 32)
 #define IA__TURN_QUARTER ((int64_t)1 << 38) /* atan2 unit: 2^-40 turn */
 
-/* round(a * b / 2^s) for unsigned operands whose product stays below 2^63. */
+/* round(a * b / 2^s), unsigned; callers keep a * b below 2^64 - 2^(s-1). */
 static uint64_t ia__mulq(uint64_t a, uint64_t b, int s)
 {
     return (a * b + ((uint64_t)1 << (s - 1))) >> s;
@@ -139,8 +140,9 @@ ia_fix ia_fix_atan2(ia_fix y, ia_fix x)
 }
 
 /* exp(x) = 2^n e^u with x log2(e) = n + f, u = f ln 2 in [0, ln 2); e^u by
- * nested Taylor in unsigned Q31 (error 3e-11 relative), then one rounding
- * shift.  Results below 2^-16 (x < -11.09) flush to 0 as documented. */
+ * nested Taylor in unsigned Q31 (error 3e-11 relative, 5e-10 with the
+ * roundings), then one rounding shift.  Below x = -11.09 (results under
+ * one ulp) the header's 0. */
 ia_fix ia_fix_exp(ia_fix x)
 {
     /* 1/k, k = 11..2, Q31 */
@@ -150,12 +152,13 @@ ia_fix ia_fix_exp(ia_fix x)
     uint64_t u, p = (uint64_t)1 << 31;
     int i;
     if (x < -726794) return 0;
-    t = (int64_t)x * 3098164009; /* x log2(e), Q47 */
-    n = t >= 0 ? t >> 47 : -((-t + (((int64_t)1 << 47) - 1)) >> 47);
-    u = ia__mulq((uint64_t)(t - n * ((int64_t)1 << 47)) >> 15, 2977044472u, 33); /* Q31 */
+    if (x > 681391) return IA_FIX_MAX; /* e^x >= 32768 - 2^-17 */
+    /* |x| < 2^19.5 here, so a 43-bit log2(e) fits: t = x log2(e) in Q58 */
+    t = (int64_t)x * 6345039891169;
+    n = t >= 0 ? t >> 58 : -((-t + (((int64_t)1 << 58) - 1)) >> 58);
+    u = ia__mulq((uint64_t)(t - n * ((int64_t)1 << 58)) >> 26, 2977044472u, 33); /* Q31 */
     for (i = 0; i < 10; i++) p = ((uint64_t)1 << 31) + ia__mulq(ia__mulq(u, rk[i], 31), p, 31);
     p = ((uint64_t)1 << 31) + ia__mulq(u, p, 31); /* e^u in [1, 2), Q31 */
-    if (n >= 15) return IA_FIX_MAX;
     return ia__sat32(ia__rshift_round((int64_t)p, (int)(15 - n)));
 }
 
@@ -423,8 +426,11 @@ ia_fix ia_mat3_det(const ia_mat3 *a)
 {
     int64_t c[3][3], d, mx;
     int s = -3 * ia__mat3_cof(a, c, &d, &mx) - 2; /* det(a) Q16 = d * 2^s */
-    if (s >= 0) return (d > (INT32_MAX >> s)) ? IA_FIX_MAX : (d < -(INT32_MAX >> s)) ? -IA_FIX_MAX
-                                                                                      : (ia_fix)(d * ((int64_t)1 << s));
+    if (s >= 0) { /* entries of 16384 and more (e < 0) */
+        if (d > (INT32_MAX >> s)) return IA_FIX_MAX;
+        if (d < -(INT32_MAX >> s)) return -IA_FIX_MAX;
+        return (ia_fix)(d * ((int64_t)1 << s));
+    }
     return -s > 62 ? 0 : ia__sat32(ia__rshift_round(d, -s));
 }
 
@@ -524,50 +530,56 @@ void ia_rot3_to_mat3(const ia_rot3 *r, ia_mat3 *out)
 void ia_rot3_orthonormalize(ia_rot3 *r)
 {
     ia_unit (*m)[3] = r->m;
-    ia_unit d;
     int i, pass;
 #ifndef INVANIM_FLOAT
-    int64_t v[3], lim = 0;
+    int64_t v[3], d, lim;
     int32_t u[3];
-    for (i = 0; i < 3; i++) {
-        v[i] = m[0][i];
-        lim = IA__MAX(lim, IA__ABS((int64_t)m[1][i]));
-    }
+    for (i = 0; i < 3; i++) v[i] = m[0][i];
     if (!ia__unit3(v, u, 30)) { ia_rot3_identity(r); return; }
     for (i = 0; i < 3; i++) m[0][i] = u[i];
     /* Project r0 out twice: after a large cancellation (r1 nearly parallel
      * to r0) the first residual's rounding is not orthogonal to r0.  A
-     * first residual below 2^-20 of r1 is rounding noise: r1 is parallel. */
-    lim >>= 20;
-    for (pass = 0; pass < 2; pass++, lim = 0) {
+     * residual below 2^-20 of what was projected is rounding noise: r1 is
+     * parallel.  d is kept in 64 bits (|r1| may reach 2 sqrt 3). */
+    for (pass = 0; pass < 2; pass++) {
         int small = 1;
-        d = IA__DOT3(m[1][0], m[0][0], m[1][1], m[0][1], m[1][2], m[0][2], 30);
+        d = 0;
+        lim = 0;
         for (i = 0; i < 3; i++) {
-            v[i] = (int64_t)m[1][i] - ia__rshift_round((int64_t)d * m[0][i], 30);
+            d += (int64_t)m[1][i] * m[0][i];
+            lim = IA__MAX(lim, IA__ABS((int64_t)m[1][i]) >> 20);
+        }
+        d = ia__rshift_round(d, 30);
+        for (i = 0; i < 3; i++) {
+            v[i] = (int64_t)m[1][i] - ia__rshift_round(d * m[0][i], 30);
             if (IA__ABS(v[i]) > lim) small = 0;
         }
         if (small || !ia__unit3(v, u, 30)) {
             /* r1 parallel to r0: any perpendicular will do */
             int k = IA__ABS((int64_t)m[0][0]) < IA__ABS((int64_t)m[0][1]) ? 0 : 1;
             if (IA__ABS((int64_t)m[0][2]) < IA__ABS((int64_t)m[0][k])) k = 2;
-            v[k] = 0; v[(k + 1) % 3] = m[0][(k + 2) % 3]; v[(k + 2) % 3] = -(int64_t)m[0][(k + 1) % 3];
+            v[k] = 0;
+            v[(k + 1) % 3] = m[0][(k + 2) % 3];
+            v[(k + 2) % 3] = -(int64_t)m[0][(k + 1) % 3];
             ia__unit3(v, u, 30);
         }
         for (i = 0; i < 3; i++) m[1][i] = u[i];
     }
 #else
-    float n = sqrtf(m[0][0] * m[0][0] + m[0][1] * m[0][1] + m[0][2] * m[0][2]);
-    float lim = 1e-5f * sqrtf(m[1][0] * m[1][0] + m[1][1] * m[1][1] + m[1][2] * m[1][2]);
+    float n = sqrtf(m[0][0] * m[0][0] + m[0][1] * m[0][1] + m[0][2] * m[0][2]), d, lim;
     if (n == 0) { ia_rot3_identity(r); return; }
     for (i = 0; i < 3; i++) m[0][i] /= n;
-    for (pass = 0; pass < 2; pass++, lim = 0) {
+    for (pass = 0; pass < 2; pass++) {
+        lim = 1e-5f * sqrtf(m[1][0] * m[1][0] + m[1][1] * m[1][1] + m[1][2] * m[1][2]);
         d = m[1][0] * m[0][0] + m[1][1] * m[0][1] + m[1][2] * m[0][2];
         for (i = 0; i < 3; i++) m[1][i] -= d * m[0][i];
         n = sqrtf(m[1][0] * m[1][0] + m[1][1] * m[1][1] + m[1][2] * m[1][2]);
         if (n <= lim) {
             int k = fabsf(m[0][0]) < fabsf(m[0][1]) ? 0 : 1;
             if (fabsf(m[0][2]) < fabsf(m[0][k])) k = 2;
-            m[1][k] = 0; m[1][(k + 1) % 3] = m[0][(k + 2) % 3]; m[1][(k + 2) % 3] = -m[0][(k + 1) % 3];
+            m[1][k] = 0;
+            m[1][(k + 1) % 3] = m[0][(k + 2) % 3];
+            m[1][(k + 2) % 3] = -m[0][(k + 1) % 3];
             n = sqrtf(m[1][0] * m[1][0] + m[1][1] * m[1][1] + m[1][2] * m[1][2]);
         }
         for (i = 0; i < 3; i++) m[1][i] /= n;
