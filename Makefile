@@ -130,7 +130,7 @@ cross:
 # (invanim.pc's Cflags put both on the path), PREFIX/lib/libinvanim.a (core
 # and ports), PREFIX/lib/pkgconfig/invanim.pc and the CLI PREFIX/bin/invanim.
 # DESTDIR is honoured; the .pc file names PREFIX.
-VERSION := $(shell sed -n 's/^\#define INVANIM_VERSION_STRING "\(.*\)"/\1/p' invanim.h)
+VERSION := $(shell sed -n 's/^.define INVANIM_VERSION_STRING "\(.*\)"/\1/p' invanim.h)
 
 install: $(B)/libinvanim.a $(B)/invanim
 	@test -n "$(VERSION)" || { echo "install: no INVANIM_VERSION_STRING in invanim.h"; exit 1; }

@@ -63,13 +63,19 @@ IA__MAYBE_UNUSED static int64_t ia__rshift_round(int64_t v, int s)
     return v >= 0 ? (v + half) >> s : -((-v + half) >> s);
 }
 
-/* Number of significant bits of a non-negative 64-bit value (0 for 0). */
+/* Number of significant bits of a non-negative 64-bit value (0 for 0).  On
+ * the hot path of the tracker's solve: a count-leading-zeros instruction
+ * where the compiler has one, else a 6-step binary search. */
 IA__MAYBE_UNUSED static int ia__bits64(uint64_t v)
 {
-    int n = 0;
-    while (v >= ((uint64_t)1 << 32)) { v >>= 32; n += 32; }
-    while (v) { v >>= 1; n++; }
-    return n;
+#if defined(__GNUC__) || defined(__clang__)
+    return v ? 64 - __builtin_clzll(v) : 0;
+#else
+    int n = 0, s;
+    for (s = 32; s; s >>= 1)
+        if (v >> s) { v >>= s; n += s; }
+    return n + (int)v;
+#endif
 }
 
 /* floor(sqrt(v)) for any 64-bit unsigned value, bit by bit (no division). */
@@ -164,7 +170,7 @@ ia_fix ia_fix_sqrt(ia_fix a) { return a <= 0 ? 0 : sqrtf(a); }
 ia_fix ia_fix_from_int(int32_t i) { return ia__sat32((int64_t)i * 65536); }
 int32_t ia_fix_to_int(ia_fix x)
 {
-    return x >= 0 ? (int32_t)(((int64_t)x + 0x8000) >> 16) : -(int32_t)(((int64_t)-x + 0x8000) >> 16);
+    return x >= 0 ? (int32_t)(((int64_t)x + 0x8000) >> 16) : -(int32_t)((-(int64_t)x + 0x8000) >> 16);
 }
 ia_fix ia_fix_from_ratio(int32_t num, int32_t den)
 {

@@ -296,35 +296,40 @@ typedef struct ia_image {
 /* A Gaussian pyramid built into caller memory.  Every level is stored with a
  * border of `border` pixels on each side, filled by reflection (OpenCV's
  * BORDER_REFLECT_101), so window sampling needs no bounds checks;
- * img[l].data points at the level's first real pixel.  With IA_PYR_DERIVS
- * the Scharr derivatives of every level are kept too, as two int16 planes
- * (ix, iy) with the same geometry, zero in the border. */
+ * img[l].data points at the level's first real pixel.  Each level is also
+ * kept as int16 samples times 64 (wide[l], border included): the tracker's
+ * inner loops read those, which lets them run on 16-bit vector lanes.  With
+ * IA_PYR_DERIVS the Scharr derivatives of every level are kept too, as two
+ * int16 planes (ix, iy), zero in the border.  wide, ix and iy share one
+ * geometry, stride16 int16 elements per row. */
 #define IA_PYR_DERIVS 1u
 typedef struct ia_pyramid {
     int levels;
     int border;
     ia_image img[INVANIM_MAX_LEVELS];
+    int16_t *wide[INVANIM_MAX_LEVELS];
     int16_t *ix[INVANIM_MAX_LEVELS];      /* NULL without IA_PYR_DERIVS */
     int16_t *iy[INVANIM_MAX_LEVELS];
-    int deriv_stride[INVANIM_MAX_LEVELS]; /* in int16 elements */
+    int stride16[INVANIM_MAX_LEVELS];     /* in int16 elements */
 } ia_pyramid;
 
 /* Border a window of side `win` needs (what ia_pyramid_build uses): the
  * window may sit up to its side outside the image, and its rows are read
- * rounded up to 16 pixels (whole vector registers), plus the bilinear
- * neighbour. */
-#define IA_PYR_BORDER(win) ((((win) + 15) & ~15) + 1)
+ * rounded up to 8 samples (whole 16-bit vector registers), plus the
+ * bilinear neighbour. */
+#define IA_PYR_BORDER(win) ((((win) + 7) & ~7) + 1)
 #define IA__PYR_LVL(w, h, b, l, n, bpp) \
-    ((l) < (n) ? ((size_t)(((w) >> (l)) + 1 + 2 * (b)) * (size_t)(((h) >> (l)) + 1 + 2 * (b)) * (bpp) + 64) : 0)
+    ((l) < (n) ? ((size_t)(((w) >> (l)) + 1 + 2 * (b)) * (size_t)(((h) >> (l)) + 1 + 2 * (b)) * (bpp) + 128) : 0)
 #define IA__PYR_SUM(w, h, b, n, bpp) \
     (IA__PYR_LVL(w, h, b, 0, n, bpp) + IA__PYR_LVL(w, h, b, 1, n, bpp) + \
      IA__PYR_LVL(w, h, b, 2, n, bpp) + IA__PYR_LVL(w, h, b, 3, n, bpp) + \
      IA__PYR_LVL(w, h, b, 4, n, bpp) + IA__PYR_LVL(w, h, b, 5, n, bpp) + \
      IA__PYR_LVL(w, h, b, 6, n, bpp) + IA__PYR_LVL(w, h, b, 7, n, bpp))
 /* Upper bound of the bytes ia_pyramid_build needs (levels <= 8), usable in
- * static array sizes; ia_pyramid_bytes() gives the exact figure. */
-#define IA_PYRAMID_BYTES(w, h, levels, win) IA__PYR_SUM(w, h, IA_PYR_BORDER(win), levels, 1)
-#define IA_PYRAMID_DERIV_BYTES(w, h, levels, win) IA__PYR_SUM(w, h, IA_PYR_BORDER(win), levels, 5)
+ * static array sizes; ia_pyramid_bytes() gives the exact figure.  Per pixel:
+ * 1 byte, 2 for the wide samples, 4 more for derivatives. */
+#define IA_PYRAMID_BYTES(w, h, levels, win) IA__PYR_SUM(w, h, IA_PYR_BORDER(win), levels, 3)
+#define IA_PYRAMID_DERIV_BYTES(w, h, levels, win) IA__PYR_SUM(w, h, IA_PYR_BORDER(win), levels, 7)
 size_t ia_pyramid_bytes(int width, int height, int levels, int win, unsigned flags);
 /* Build `levels` levels (1..INVANIM_MAX_LEVELS; fewer if the image gets
  * smaller than the window) from src: level l+1 is the 5x5 binomial

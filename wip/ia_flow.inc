@@ -69,7 +69,7 @@ size_t ia_pyramid_bytes(int width, int height, int levels, int win, unsigned fla
     n = ia__pyr_plan(width, height, levels, win, lw, lh);
     for (l = 0; l < n; l++) {
         size_t px = (size_t)(lw[l] + 2 * b) * (size_t)(lh[l] + 2 * b);
-        total += IA__ALIGN(px);
+        total += IA__ALIGN(px) + IA__ALIGN(px * 2);
         if (flags & IA_PYR_DERIVS) total += 2 * IA__ALIGN(px * 2);
     }
     return total + 16; /* start alignment */
@@ -153,11 +153,20 @@ ia_status ia_pyramid_build(ia_pyramid *pyr, const ia_image *src, int levels, int
                                  im->data + (ptrdiff_t)y * st, lw[l]);
         }
         ia__fill_border(im->data, lw[l], lh[l], st, b);
+        {
+            /* The whole padded level, times 64, as int16. */
+            const uint8_t *q = im->data - (size_t)b * st - b;
+            int16_t *wv = (int16_t *)(void *)m;
+            size_t k;
+            for (k = 0; k < px; k++) wv[k] = (int16_t)(q[k] * 64);
+            pyr->wide[l] = wv + (size_t)b * st + b;
+            pyr->stride16[l] = st;
+            m += IA__ALIGN(px * 2);
+        }
         if (flags & IA_PYR_DERIVS) {
             int16_t *dx = (int16_t *)(void *)m, *dy = (int16_t *)(void *)(m + IA__ALIGN(px * 2));
             memset(m, 0, 2 * IA__ALIGN(px * 2));
             m += 2 * IA__ALIGN(px * 2);
-            pyr->deriv_stride[l] = st;
             pyr->ix[l] = dx + (size_t)b * st + b;
             pyr->iy[l] = dy + (size_t)b * st + b;
             ia__scharr_padded(im->data, st, lw[l], lh[l], pyr->ix[l], pyr->iy[l], st);
@@ -283,7 +292,7 @@ void ia_lk_default_params(ia_lk_params *p)
 /* The per-point window: intensities and gradients of the previous image,
  * rows padded to a multiple of IA__LK_LANES with zero gradients, so the
  * inner loops have no scalar tail and the padding adds nothing to G or b. */
-#define IA__LK_LANES 16
+#define IA__LK_LANES 8
 /* The kernels stay out of line: inlined into the tracker's loop nest they
  * compile to code with twice the instructions (register pressure). */
 #if defined(__GNUC__) || defined(__clang__)
@@ -301,68 +310,101 @@ typedef struct ia__lk_win {
 
 /* Bilinear interpolation as two linear interpolations, each a 16x16-bit
  * high-half product (one SIMD multiply on every target the compiler
- * vectorises for), weights in Q0.15:
- *   h = j0 * 2^6 + floor((j1 - j0) * 2^7 * a / 2^16)   |(j1 - j0) 2^7| <= 32640
- *   v = h0 + floor((h1 - h0) * 2 * c / 2^16)            |(h1 - h0) 2|   <= 32640
- * so every intermediate fits int16 and v carries IBITS = 6 fractional bits. */
+ * vectorises for), weights in Q0.15, on the pyramid's int16 samples
+ * (intensities times 64, or Scharr gradients):
+ *   h = r0 + floor((r1 - r0) * 2 * a / 2^16)      |(r1 - r0) 2| <= 32640
+ *   v = h0 + floor((h1 - h0) * 2 * c / 2^16)      |(h1 - h0) 2| <= 32640
+ * so every intermediate fits int16; intensities keep IBITS = 6 fractional
+ * bits, gradients whole units (as OpenCV's). */
 static int16_t ia__mulhi(int16_t a, int16_t b) { return (int16_t)(((int32_t)a * b) >> 16); }
 
-static void ia__lk_interp_u8(const uint8_t *r0, const uint8_t *r1, int16_t ax, int16_t ay, int pitch,
-                             int16_t *out)
-{
-    int x;
-    for (x = 0; x < pitch; x++) {
-        int16_t h0 = (int16_t)(r0[x] * 64 + ia__mulhi((int16_t)((r0[x + 1] - r0[x]) * 128), ax));
-        int16_t h1 = (int16_t)(r1[x] * 64 + ia__mulhi((int16_t)((r1[x + 1] - r1[x]) * 128), ax));
-        out[x] = (int16_t)(h0 + ia__mulhi((int16_t)((h1 - h0) * 2), ay));
-    }
-}
-
-/* Horizontal half of the bilinear step for one row of int16 gradients
- * (|g| <= 4080, so differences doubled stay within 16320); whole units. */
-static void ia__lk_hlerp_s16(const int16_t *r, int16_t ax, int pitch, int16_t *h)
+/* Horizontal half for one row. */
+IA__NOINLINE static void ia__lk_hlerp(const int16_t *r, int16_t ax, int pitch, int16_t *h)
 {
     int x;
     for (x = 0; x < pitch; x++) h[x] = (int16_t)(r[x] + ia__mulhi((int16_t)((r[x + 1] - r[x]) * 2), ax));
 }
 
-static void ia__lk_hlerp_u8(const uint8_t *r, int16_t ax, int pitch, int16_t *h);
-
-/* The window of the previous image at the point: intensities (IBITS
- * fractional bits) and Scharr gradients, bilinearly interpolated with each
- * source row interpolated horizontally once, and G = sum [gx gx, gx gy,
- * gy gy] (row sums int32: 31 * 4080^2 < 2^31).  Padding columns get zero
+/* The window of the previous image at the point: intensities and Scharr
+ * gradients, bilinearly interpolated with each source row interpolated
+ * horizontally once, and G = sum [gx gx, gx gy, gy gy] (row sums int32:
+ * 31 * 4080^2 < 2^31), both weighted (g[0..2], what the solve uses) and
+ * plain (g[3..5], what the texture test uses).  Padding columns get zero
  * gradients through the mask. */
-IA__NOINLINE static void ia__lk_prepare(const ia_image *im, const int16_t *ix, const int16_t *iy,
-                                        int dstride, const ia__bilin *bl, int win, const int16_t *wr,
+IA__NOINLINE static void ia__lk_prepare(const int16_t *iw, const int16_t *ix, const int16_t *iy,
+                                        int stride, const ia__bilin *bl, int win, const int16_t *wr,
                                         ia__lk_win *wd, int64_t g[6])
 {
     const int pitch = IA__LK_PITCH(win);
     const int16_t ax = bl->ax, ay = bl->ay;
+    const ptrdiff_t off = (ptrdiff_t)bl->iy * stride + bl->ix;
     int16_t mask[IA__LK_PITCH_MAX]; /* all ones over the window, 0 in the padding */
     /* wr: the window's weights, win rows of pitch, or NULL for uniform. */
     int16_t wrow[IA__LK_PITCH_MAX];
     int16_t hi[2][IA__LK_PITCH_MAX], hx[2][IA__LK_PITCH_MAX], hy[2][IA__LK_PITCH_MAX];
-    const uint8_t *s = im->data + (ptrdiff_t)bl->iy * im->stride + bl->ix;
-    const int16_t *gxr = ix + (ptrdiff_t)bl->iy * dstride + bl->ix;
-    const int16_t *gyr = iy + (ptrdiff_t)bl->iy * dstride + bl->ix;
+    const int16_t *s = iw + off, *gxr = ix + off, *gyr = iy + off;
     int64_t a11 = 0, a12 = 0, a22 = 0, u11 = 0, u12 = 0, u22 = 0;
     int x, y;
     for (x = 0; x < pitch; x++) mask[x] = (int16_t)(x < win ? -1 : 0);
-    ia__lk_hlerp_u8(s, ax, pitch, hi[0]);
-    ia__lk_hlerp_s16(gxr, ax, pitch, hx[0]);
-    ia__lk_hlerp_s16(gyr, ax, pitch, hy[0]);
+    if (ax == 0 && ay == 0) {
+        /* A whole-pixel position (a detector's corners; level 0 of integer
+         * points): the interpolation is the identity, copy the samples. */
+        for (y = 0; y < win; y++) {
+            int16_t *restrict wi = wd->i + y * pitch, *restrict wx = wd->gx + y * pitch,
+                             *restrict wy = wd->gy + y * pitch;
+            const int16_t *restrict si = s + (ptrdiff_t)y * stride, *restrict sx = gxr + (ptrdiff_t)y * stride,
+                                    *restrict sy = gyr + (ptrdiff_t)y * stride;
+            int32_t r11 = 0, r12 = 0, r22 = 0;
+            for (x = 0; x < pitch; x++) {
+                int16_t vx = (int16_t)(sx[x] & mask[x]), vy = (int16_t)(sy[x] & mask[x]);
+                wi[x] = si[x];
+                wx[x] = vx;
+                wy[x] = vy;
+                r11 += vx * vx;
+                r12 += vx * vy;
+                r22 += vy * vy;
+            }
+            u11 += r11;
+            u12 += r12;
+            u22 += r22;
+            if (wr) {
+                memcpy(wrow, wr + y * pitch, sizeof(int16_t) * (size_t)pitch);
+                r11 = r12 = r22 = 0;
+                for (x = 0; x < pitch; x++) {
+                    int16_t vx = wx[x], vy = wy[x];
+                    int16_t ux = ia__mulhi((int16_t)(vx * 2), wrow[x]), uy = ia__mulhi((int16_t)(vy * 2), wrow[x]);
+                    wx[x] = ux;
+                    wy[x] = uy;
+                    r11 += vx * ux;
+                    r12 += vx * uy;
+                    r22 += vy * uy;
+                }
+            }
+            a11 += r11;
+            a12 += r12;
+            a22 += r22;
+        }
+        g[0] = a11;
+        g[1] = a12;
+        g[2] = a22;
+        g[3] = u11;
+        g[4] = u12;
+        g[5] = u22;
+        return;
+    }
+    ia__lk_hlerp(s, ax, pitch, hi[0]);
+    ia__lk_hlerp(gxr, ax, pitch, hx[0]);
+    ia__lk_hlerp(gyr, ax, pitch, hy[0]);
     for (y = 0; y < win; y++) {
         const int16_t *restrict i0 = hi[y & 1], *restrict x0 = hx[y & 1], *restrict y0 = hy[y & 1];
         int16_t *restrict i1 = hi[(y + 1) & 1], *restrict x1 = hx[(y + 1) & 1],
                          *restrict y1 = hy[(y + 1) & 1];
         int16_t *restrict wi = wd->i + y * pitch, *restrict wx = wd->gx + y * pitch,
                          *restrict wy = wd->gy + y * pitch;
-        const uint8_t *restrict sn = s + im->stride;
-        const int16_t *restrict xn = gxr + dstride, *restrict yn = gyr + dstride;
+        const int16_t *restrict sn = s + stride, *restrict xn = gxr + stride, *restrict yn = gyr + stride;
         int32_t r11 = 0, r12 = 0, r22 = 0, q11, q12, q22;
         for (x = 0; x < pitch; x++) {
-            int16_t ni = (int16_t)(sn[x] * 64 + ia__mulhi((int16_t)((sn[x + 1] - sn[x]) * 128), ax));
+            int16_t ni = (int16_t)(sn[x] + ia__mulhi((int16_t)((sn[x + 1] - sn[x]) * 2), ax));
             int16_t nx = (int16_t)(xn[x] + ia__mulhi((int16_t)((xn[x + 1] - xn[x]) * 2), ax));
             int16_t ny = (int16_t)(yn[x] + ia__mulhi((int16_t)((yn[x + 1] - yn[x]) * 2), ax));
             int16_t vx = (int16_t)((x0[x] + ia__mulhi((int16_t)((nx - x0[x]) * 2), ay)) & mask[x]);
@@ -383,7 +425,8 @@ IA__NOINLINE static void ia__lk_prepare(const ia_image *im, const int16_t *ix, c
         if (wr) {
             /* Weighted gradients (|w g| <= |g|) replace the plain ones: b and
              * G both use them, so the iterations cost nothing more.  A second
-             * short pass keeps the first one within the registers. */
+             * short pass keeps the first within the registers; the local copy
+             * of the weights keeps the vectoriser's alias checks few. */
             memcpy(wrow, wr + y * pitch, sizeof(int16_t) * (size_t)pitch);
             r11 = r12 = r22 = 0;
             for (x = 0; x < pitch; x++) {
@@ -414,38 +457,30 @@ IA__NOINLINE static void ia__lk_prepare(const ia_image *im, const int16_t *ix, c
     g[5] = u22;
 }
 
-/* Horizontal half of the bilinear step for one row of 8-bit pixels. */
-IA__NOINLINE static void ia__lk_hlerp_u8(const uint8_t *r, int16_t ax, int pitch, int16_t *h)
-{
-    int x;
-    for (x = 0; x < pitch; x++)
-        h[x] = (int16_t)(r[x] * 64 + ia__mulhi((int16_t)((r[x + 1] - r[x]) * 128), ax));
-}
-
 /* Mismatch vector b at next: b = sum d [Ix; Iy], d = J(next) - I(prev),
  * with the vertical half of the bilinear step between the horizontally
  * interpolated rows h0 and h1.  The next row's horizontal step is computed
  * in the same pass, so every J row is interpolated horizontally once, not
  * twice.  Row sums are int32 (see the bound above), the window's int64. */
-IA__NOINLINE static void ia__lk_mismatch(const ia_image *jm, const ia__bilin *bl, int win,
+IA__NOINLINE static void ia__lk_mismatch(const int16_t *jw, int stride, const ia__bilin *bl, int win,
                                          const ia__lk_win *wd, int64_t b[2])
 {
     const int pitch = IA__LK_PITCH(win);
     const int16_t ax = bl->ax, ay = bl->ay;
     int16_t hbuf[2][IA__LK_PITCH_MAX];
-    const uint8_t *r = jm->data + (ptrdiff_t)bl->iy * jm->stride + bl->ix;
+    const int16_t *r = jw + (ptrdiff_t)bl->iy * stride + bl->ix;
     int64_t b1 = 0, b2 = 0;
     int x, y;
-    ia__lk_hlerp_u8(r, ax, pitch, hbuf[0]);
+    ia__lk_hlerp(r, ax, pitch, hbuf[0]);
     for (y = 0; y < win; y++) {
         const int16_t *restrict h0 = hbuf[y & 1];
         int16_t *restrict hn = hbuf[(y + 1) & 1];
         const int16_t *restrict wi = wd->i + y * pitch, *restrict wx = wd->gx + y * pitch,
                                 *restrict wy = wd->gy + y * pitch;
-        const uint8_t *restrict rn = r + jm->stride;
+        const int16_t *restrict rn = r + stride;
         int32_t s1 = 0, s2 = 0;
         for (x = 0; x < pitch; x++) {
-            int16_t h1 = (int16_t)(rn[x] * 64 + ia__mulhi((int16_t)((rn[x + 1] - rn[x]) * 128), ax));
+            int16_t h1 = (int16_t)(rn[x] + ia__mulhi((int16_t)((rn[x + 1] - rn[x]) * 2), ax));
             int16_t d = (int16_t)(h0[x] + ia__mulhi((int16_t)((h1 - h0[x]) * 2), ay) - wi[x]);
             hn[x] = h1;
             s1 += d * wx[x];
@@ -460,18 +495,28 @@ IA__NOINLINE static void ia__lk_mismatch(const ia_image *jm, const ia__bilin *bl
 }
 
 /* Sum of |d| over the real window (the error OpenCV reports, times
- * 2^IBITS win^2). */
-static int64_t ia__lk_sad(const ia_image *jm, const ia__bilin *bl, int win, const ia__lk_win *wd)
+ * 2^IBITS win^2); padding columns are masked out. */
+static int64_t ia__lk_sad(const int16_t *jw, int stride, const ia__bilin *bl, int win,
+                          const ia__lk_win *wd)
 {
     const int pitch = IA__LK_PITCH(win);
-    int16_t row[IA__LK_PITCH_MAX];
+    const int16_t ay = bl->ay;
+    int16_t h[2][IA__LK_PITCH_MAX], mask[IA__LK_PITCH_MAX];
+    const int16_t *r = jw + (ptrdiff_t)bl->iy * stride + bl->ix;
     int64_t e = 0;
     int x, y;
+    for (x = 0; x < pitch; x++) mask[x] = (int16_t)(x < win ? -1 : 0);
+    ia__lk_hlerp(r, bl->ax, pitch, h[0]);
     for (y = 0; y < win; y++) {
-        const uint8_t *j0 = jm->data + (ptrdiff_t)(bl->iy + y) * jm->stride + bl->ix;
-        const int16_t *wi = wd->i + y * pitch;
-        ia__lk_interp_u8(j0, j0 + jm->stride, bl->ax, bl->ay, pitch, row);
-        for (x = 0; x < win; x++) e += row[x] > wi[x] ? row[x] - wi[x] : wi[x] - row[x];
+        const int16_t *restrict wi = wd->i + y * pitch, *restrict h0 = h[y & 1], *restrict h1 = h[(y + 1) & 1];
+        int32_t re = 0; /* <= 32 * 16320 */
+        r += stride;
+        ia__lk_hlerp(r, bl->ax, pitch, h[(y + 1) & 1]);
+        for (x = 0; x < pitch; x++) {
+            int16_t v = (int16_t)((h0[x] + ia__mulhi((int16_t)((h1[x] - h0[x]) * 2), ay) - wi[x]) & mask[x]);
+            re += v < 0 ? -v : v;
+        }
+        e += re;
     }
     return e;
 }
@@ -618,7 +663,7 @@ static int ia__lk_point(const ia__lk_ctx *c, ia_point p0, ia_point guess, const 
             if (l == 0) ok = 0;
             continue;
         }
-        ia__lk_prepare(im, c->prev->ix[l], c->prev->iy[l], c->prev->deriv_stride[l], &bl, c->win,
+        ia__lk_prepare(c->prev->wide[l], c->prev->ix[l], c->prev->iy[l], c->prev->stride16[l], &bl, c->win,
                        l > 1 ? NULL : wr, wd, g);
         if (!ia__lk_system(g, c->win, c->p->min_eig, &sys)) {
             if (l == 0) ok = 0;
@@ -632,7 +677,7 @@ static int ia__lk_point(const ia__lk_ctx *c, ia_point p0, ia_point guess, const 
                 if (l == 0) ok = 0;
                 break;
             }
-            ia__lk_mismatch(jm, &bl, c->win, wd, b);
+            ia__lk_mismatch(c->next->wide[l], c->next->stride16[l], &bl, c->win, wd, b);
             ia__lk_step(&sys, b, &dx, &dy);
             nx = ia_fix_add(nx, dx);
             ny = ia_fix_add(ny, dy);
@@ -751,7 +796,7 @@ ia_status ia_lk_track(const ia_pyramid *prev, const ia_pyramid *next, const ia_p
             ia__bilin bl;
             int64_t sad;
             ia__bilin_make(&bl, top.x, top.y);
-            sad = ia__lk_sad(&next->img[0], &bl, win, &wd);
+            sad = ia__lk_sad(next->wide[0], next->stride16[0], &bl, win, &wd);
             /* Mean |d| in gray levels: sad / (2^IBITS win^2). */
 #ifdef INVANIM_FLOAT
             err[i] = (ia_fix)((double)sad / (double)((1 << IA__LK_IBITS) * win * win));
