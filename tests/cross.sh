@@ -122,12 +122,22 @@ printf '   %-26s %8d %8d %8d\n' "total (m0 + m4)" "$tot_t" "$tot_d" "$tot_b"
 echo "== cross: Lucas-Kanade code size on Cortex-M4 (budget $LK_BUDGET bytes)"
 o4="$X/invanim_m4.o"
 if [ -f "$o4" ]; then
-  # Functions of sections 6-7: whatever wip/ia_flow.inc defines, and the
-  # names that belong there should they move.
-  flowsrc=$(ls wip/ia_flow.inc 2>/dev/null)
-  { [ -n "$flowsrc" ] && awk '/^[A-Za-z_]/ && !/^#/ && match($0, /ia_[A-Za-z0-9_]*[ ]*\(/) {
-        s = substr($0, RSTART, RLENGTH); sub(/[ ]*\($/, "", s); print s }' $flowsrc
-    } | sort -u > "$X/lk_flow_names"
+  # Functions of sections 6-7: those defined between the "6." banner and the
+  # next section after 7 (or the end), in invanim.c with its #included
+  # fragments laid in place; plus the names that belong there should the
+  # banners change.
+  awk 'function lay(f,   l) {
+         while ((getline l < f) > 0) {
+           if (l ~ /^#include "[^"]*\.inc"/) { split(l, q, "\""); lay(q[2]) } else print l
+         }
+         close(f)
+       }
+       BEGIN { lay("invanim.c") }' |
+  awk '/^ \* [0-9]+\. / { sec = $2 + 0 }
+       sec >= 6 && sec <= 7 && /^[A-Za-z_]/ && match($0, /ia_[A-Za-z0-9_]*[ ]*\(/) {
+         s = substr($0, RSTART, RLENGTH); sub(/[ ]*\($/, "", s); print s }' |
+  sort -u > "$X/lk_flow_names"
+  [ -s "$X/lk_flow_names" ] || echo "   (no section 6-7 banners found in invanim.c: names by pattern only)"
   $ARM_NM --size-sort -S "$o4" | awk '$3 ~ /^[Tt]$/ {print $4, $2}' | sort > "$X/m4_funcs"
   is_flow() { # NAME
     grep -qx "$1" "$X/lk_flow_names" && return 0
