@@ -352,9 +352,15 @@ ia_fix ia_image_sample(const ia_image *img, ia_fix x, ia_fix y);
 typedef struct ia_point { ia_fix x, y; } ia_point;
 
 #define IA_LK_USE_INITIAL 1u   /* next_pts holds initial guesses */
-/* A uniform window, exactly OpenCV's model.  By default the window is
- * centre-weighted (separable parabolic weights), which is as cheap and
- * measurably more accurate where the flow varies across the window. */
+/* A uniform window throughout, exactly OpenCV's model.  By default the two
+ * finest levels use a centre-weighted window (separable parabolic weights
+ * 1 - u^2), as cheap and measurably more accurate where the flow varies
+ * across the window (Middlebury: median endpoint error 5-19% lower on four
+ * of the eight pairs, 0.5-3% lower on three, equal on RubberWhale); the
+ * coarser levels, which only seed the finer ones, stay uniform, and a point
+ * the weighted window loses is retried with the uniform one, so weighting
+ * never loses a point the uniform tracker keeps.  The texture test
+ * (min_eig) is always on the unweighted gradients, as OpenCV's. */
 #define IA_LK_UNIFORM 2u
 typedef struct ia_lk_params {
     int win;          /* window side, odd, 3..INVANIM_LK_MAX_WIN (OpenCV: 21) */

@@ -9,7 +9,8 @@
 #   2. The Lucas-Kanade part's Cortex-M4 code: the section 6-7 functions and
 #      the helpers they reach, from the -ffunction-sections object and from a
 #      --gc-sections link of a program calling only ia_pyramid_build and
-#      ia_lk_track; each must be at most LK_BUDGET (8192) bytes.
+#      ia_lk_track; at most LK_BUDGET (8192) and LK_LINK_BUDGET (the same)
+#      bytes.
 #   3. Every tests/test_*.c that builds against newlib (rdimon semihosting)
 #      runs under qemu-arm on a Cortex-A9.  Semihosting passes no
 #      environment, so each test runs in a directory laid out so that the
@@ -28,7 +29,8 @@ QEMU_ARM=${4:-qemu-arm}
 TEST_NAMES=${5:-}
 BUILD=${6:-build}
 MAKE=${7:-make}
-LK_BUDGET=${LK_BUDGET:-8192}
+LK_BUDGET=${LK_BUDGET:-8192}           # LK code, object level
+LK_LINK_BUDGET=${LK_LINK_BUDGET:-$LK_BUDGET} # LK-only program's text
 TEST_TIMEOUT=${TEST_TIMEOUT:-900}
 
 if [ -z "$TEST_NAMES" ]; then
@@ -61,7 +63,7 @@ M4F="-mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16"
 echo "== cross: core for Cortex-M0 and Cortex-M4 ($ARM_CC $($ARM_CC -dumpversion))"
 echo "   flags: $WARN $MCU"
 for cpu in m0 m4; do
-  eval "fl=\$M$(echo $cpu | tr -d m)"
+  case $cpu in m0) fl=$M0 ;; *) fl=$M4 ;; esac
   if ! $ARM_CC $WARN $MCU $fl -I. -c invanim.c -o "$X/invanim_$cpu.o" 2>"$X/invanim_$cpu.log"; then
     cat "$X/invanim_$cpu.log"; fail "invanim.c does not build for cortex-$cpu"; continue
   fi
@@ -209,8 +211,8 @@ EOF
     done < "$X/lk_elf_funcs"
     echo "   LK-only program (ia_pyramid_build + ia_lk_track, --gc-sections, no startup files):"
     echo "     text $elf_t, data $elf_d, bss $elf_b bytes: invanim functions $core, libc/libgcc $lib ($llist ), caller $own, rest (rodata, padding) $((elf_t - core - lib - own))"
-    echo "   LK code, linked: $elf_t bytes text (budget $LK_BUDGET)"
-    [ "$elf_t" -le "$LK_BUDGET" ] || fail "LK linked text $elf_t > $LK_BUDGET bytes"
+    echo "   LK code, linked: $elf_t bytes text (budget $LK_LINK_BUDGET)"
+    [ "$elf_t" -le "$LK_LINK_BUDGET" ] || fail "LK linked text $elf_t > $LK_LINK_BUDGET bytes"
   fi
 else
   echo "   not measured: no cortex-m4 object (its build failed above)"

@@ -875,7 +875,7 @@ static void test_middlebury(void)
         {"Urban3", 0.1046, 0.0641},     {"Venus", 0.2269, 0.0081}};
     const char *dd = ia_t_data_dir();
     char path[1024];
-    int pi;
+    int pi, better5 = 0;
     if (!dd) {
         SKIP("no ../shared/data (set IA_DATA): Middlebury part");
         return;
@@ -891,6 +891,7 @@ static void test_middlebury(void)
     }
     for (pi = 0; pi < 8; pi++) {
         int w0, h0, w1, h1, wf, hf, x, y, n = 0, i, tracked = 0, off = 0;
+        if (pi == 0) better5 = 0;
         uint8_t *f0, *f1;
         ia_pnm pa, pb;
         char emsg[IA_ERRMSG];
@@ -961,10 +962,43 @@ static void test_middlebury(void)
                   pairs[pi].name, lost, pairs[pi].cv_lost);
         snprintf(key, sizeof key, "mb_%s_median", pairs[pi].name);
         ORACLE(key, med, 0.002);
+        {
+            /* The uniform window (OpenCV's model): every point it keeps, the
+             * default centre-weighted tracker keeps too, and the weighted
+             * median error is no larger (the reason it is the default). */
+            ia_point *bu = (ia_point *)malloc(sizeof *bu * (size_t)n);
+            uint8_t *su = (uint8_t *)malloc((size_t)n);
+            double medu;
+            int tu = 0, kept_only_uniform = 0;
+            p.flags |= IA_LK_UNIFORM;
+            CHECK_EQ_INT(ia_lk_track(&pp.a, &pp.b, a, bu, su, NULL, n, &p), IA_OK);
+            for (i = 0; i < n; i++) {
+                int xi = ia_fix_to_int(a[i].x), yi = ia_fix_to_int(a[i].y);
+                double tx = xi + flo[((size_t)yi * w0 + xi) * 2];
+                double ty = yi + flo[((size_t)yi * w0 + xi) * 2 + 1];
+                if (su[i] != 1) continue;
+                if (s[i] != 1) kept_only_uniform++;
+                ev[tu++] = hypot(ia_fix_to_double(bu[i].x) - tx, ia_fix_to_double(bu[i].y) - ty);
+            }
+            medu = median(ev, tu);
+            fprintf(stderr, "  middlebury %-12s uniform window: median EPE %.4f, lost %.3f\n",
+                    pairs[pi].name, medu, 1.0 - (double)tu / n);
+            CHECK_MSG(kept_only_uniform == 0, "%s: %d points kept by the uniform window only",
+                      pairs[pi].name, kept_only_uniform);
+            CHECK_MSG(tu > 0 && medu <= bound, "%s: uniform median EPE %.4f > %.4f", pairs[pi].name,
+                      medu, bound);
+            CHECK_MSG(med <= medu * 1.005, "%s: weighted median EPE %.5f > uniform %.5f + 0.5%%",
+                      pairs[pi].name, med, medu);
+            if (med <= medu * 0.95) better5++;
+            free(bu);
+            free(su);
+        }
         pyr_pair_free(&pp);
         free(a); free(b); free(s); free(ev);
         ia_pnm_free(&pa); ia_pnm_free(&pb); free(flo);
     }
+    /* Measured: Grove3 -19%, Urban2 -12%, Urban3 -8%, Dimetrodon -7%. */
+    CHECK_MSG(better5 >= 4, "weighting gains >= 5%% on only %d pairs", better5);
 }
 
 int main(void)

@@ -17,10 +17,12 @@
 
 static const char flow_help[] =
     "usage: invanim flow PREV.pgm NEXT.pgm [--points FILE] [--win N] [--levels N]\n"
-    "                    [--iters N] [--eps F] [--min-eig F] [--repeat N]\n"
+    "                    [--iters N] [--eps F] [--min-eig F] [--uniform] [--repeat N]\n"
     "\n"
     "Track points from PREV to NEXT with sparse pyramidal Lucas-Kanade (Bouguet's\n"
-    "formulation, as OpenCV's calcOpticalFlowPyrLK), in fixed point.\n"
+    "formulation, as OpenCV's calcOpticalFlowPyrLK), in fixed point.  The window\n"
+    "is centre-weighted at the two finest levels (more accurate where the flow\n"
+    "varies across it); a point that weighting loses is retried uniformly.\n"
     "\n"
     "  PREV.pgm NEXT.pgm  images of the same size: PGM/PPM, binary or ASCII\n"
     "                     (colour is converted to luma, 16-bit to 8-bit)\n"
@@ -34,6 +36,7 @@ static const char flow_help[] =
     "  --eps F            stop when a step is below F pixels (default 0.01)\n"
     "  --min-eig F        lose points whose window's minimum eigenvalue is below F,\n"
     "                     in OpenCV's units (default 1e-4)\n"
+    "  --uniform          a uniform window throughout: OpenCV's exact model\n"
     "  --repeat N         run N times and print us_per_frame=<mean microseconds>\n"
     "                     on stderr: both pyramids and the tracking, no file I/O\n"
     "\n"
@@ -132,7 +135,9 @@ int ia_cmd_flow(int argc, char **argv)
     ia_lk_default_params(&lk);
     for (i = 1; i < argc; i++) {
         const char *v;
-        if (argv[i][0] == '-' && argv[i][1] == '-') {
+        if (!strcmp(argv[i], "--uniform")) {
+            lk.flags |= IA_LK_UNIFORM;
+        } else if (argv[i][0] == '-' && argv[i][1] == '-') {
             if (!(v = cli_value("flow", argc, argv, &i))) return 2;
             if (!strcmp(argv[i - 1], "--points")) {
                 points_path = v;
