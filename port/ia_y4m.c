@@ -80,16 +80,17 @@ static const char *ia__y4m_show(const char *s, size_t n, char *buf, size_t len)
 }
 
 /* Decimal digits only, non-empty; saturates at INT_MAX + 1 (callers refuse
- * anything that large).  Returns 0 on a bad number. */
-static int ia__y4m_uint(const char *s, size_t n, long *out)
+ * anything that large; 64-bit so it holds where long is 32 bits).  Returns 0
+ * on a bad number. */
+static int ia__y4m_uint(const char *s, size_t n, long long *out)
 {
-    long v = 0;
+    long long v = 0;
     size_t i;
     if (n == 0) return 0;
     for (i = 0; i < n; i++) {
         if (s[i] < '0' || s[i] > '9') return 0;
         v = v * 10 + (s[i] - '0');
-        if (v > (long)INT_MAX) v = (long)INT_MAX + 1;
+        if (v > (long long)INT_MAX) v = (long long)INT_MAX + 1;
     }
     *out = v;
     return 1;
@@ -99,7 +100,7 @@ static int ia__y4m_uint(const char *s, size_t n, long *out)
 static int ia__y4m_ratio(const char *s, size_t n, int *num, int *den)
 {
     const char *colon = (const char *)memchr(s, ':', n);
-    long a, b;
+    long long a, b;
     if (!colon) return 0;
     if (!ia__y4m_uint(s, (size_t)(colon - s), &a)) return 0;
     if (!ia__y4m_uint(colon + 1, n - (size_t)(colon - s) - 1, &b)) return 0;
@@ -157,7 +158,7 @@ static ia_status ia__y4m_header(ia_y4m_reader *r, char *err, size_t errlen)
     for (i = 9; i < n;) {
         size_t start, len;
         const char *v;
-        long num;
+        long long num;
         while (i < n && line[i] == ' ') i++;
         if (i >= n) break;
         start = i;
