@@ -45,7 +45,7 @@ CLI_OBJ    := $(patsubst examples/invanim/%.c,$(B)/obj/cli/%.o,$(CLI_SRC))
 TEST_BIN   := $(addprefix $(B)/tests/,$(TEST_NAMES))
 TEST_BIN_F := $(addsuffix _float,$(TEST_BIN))
 
-.PHONY: all lib cli test demo bench cross install clean check-cxx test-float
+.PHONY: all lib cli test test-config demo bench cross install clean check-cxx test-float
 
 all: $(B)/libinvanim.a $(B)/invanim check-cxx
 
@@ -105,6 +105,17 @@ $(B)/tests/%_float: tests/%.c tests/test.h $(wildcard tests/*.h) $(B)/libinvanim
 # Float builds first: they write the oracle the fixed builds compare with.
 test: $(TEST_BIN_F) $(TEST_BIN) $(B)/invanim check-cxx
 	@IA_BUILD=$(B) sh tests/run.sh $(B) $(TEST_BIN_F) $(TEST_BIN)
+
+# A small-board option set through INVANIM_CONFIG_FILE (tests/config_small.h):
+# the core, ports, CLI and tests all build with it, and the tests that do not
+# assume the default window and level counts pass.
+CONFIG_TESTS := test_numerics test_dense test_images test_ports
+test-config:
+	@$(MAKE) --no-print-directory B=build/config \
+	  CFLAGS='-DINVANIM_CONFIG_FILE=\"tests/config_small.h\"' \
+	  build/config/invanim $(addprefix build/config/tests/,$(addsuffix _float,$(CONFIG_TESTS)) $(CONFIG_TESTS))
+	@IA_BUILD=build/config sh tests/run.sh build/config \
+	  $(addprefix build/config/tests/,$(addsuffix _float,$(CONFIG_TESTS)) $(CONFIG_TESTS))
 
 demo: $(B)/invanim
 	@sh examples/demo.sh $(B)

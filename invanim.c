@@ -1855,7 +1855,7 @@ ia_fix ia_image_sample(const ia_image *img, ia_fix x, ia_fix y)
 
 void ia_lk_default_params(ia_lk_params *p)
 {
-    p->win = 21;
+    p->win = IA__MIN(21, INVANIM_LK_MAX_WIN);
     p->max_level = 3;
     p->max_iters = 30;
     p->eps = IA_FIX(0.01);

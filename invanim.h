@@ -376,7 +376,8 @@ typedef struct ia_lk_params {
     ia_fix min_eig;
     unsigned flags;
 } ia_lk_params;
-/* OpenCV's defaults: 21x21 window, maxLevel 3, 30 iterations, eps 0.01. */
+/* OpenCV's defaults: 21x21 window (or INVANIM_LK_MAX_WIN if smaller),
+ * maxLevel 3, 30 iterations, eps 0.01, minEigThreshold 1e-4. */
 void ia_lk_default_params(ia_lk_params *p);
 
 /* Track n points from prev to next.  prev must be built with IA_PYR_DERIVS,

@@ -436,8 +436,18 @@ static void random_rhs(int n, double scale)
     for (i = 0; i < n; i++) b[i] = quant(scale * rng_sym());
 }
 
-static const int sizes[] = {1, 2, 3, 4, 5, 7, 8, 12, 16, 24, 33, 48, 64, 95, NMAX};
-#define NSIZES ((int)(sizeof sizes / sizeof sizes[0]))
+/* Sizes tried, those up to INVANIM_MAX_DOF (a small-board option set has
+ * fewer); filled by init_sizes(). */
+static const int all_sizes[] = {1, 2, 3, 4, 5, 7, 8, 12, 16, 24, 33, 48, 64, 95, NMAX};
+static int sizes[sizeof all_sizes / sizeof all_sizes[0]];
+static int nsizes;
+#define NSIZES nsizes
+static void init_sizes(void)
+{
+    size_t i;
+    for (i = 0; i < sizeof all_sizes / sizeof all_sizes[0]; i++)
+        if (all_sizes[i] <= NMAX) sizes[nsizes++] = all_sizes[i];
+}
 
 /* ---------------------------------------------------------------------
  * Tests
@@ -1086,6 +1096,7 @@ int main(void)
 {
     (void)ia_t_data_dir; /* test.h helper this file has no use for */
     TEST_BEGIN("test_dense");
+    init_sizes();
     test_args();
     test_diagonal();
     test_tridiag_solve();

@@ -13,6 +13,8 @@
 #include "test.h"
 #include "ia_pnm.h"
 
+#define IA__T_MIN(a, b) ((a) < (b) ? (a) : (b))
+
 static int refl(int i, int n)
 {
     if (n == 1) return 0;
@@ -87,14 +89,17 @@ static void test_pyramid_definition(void)
         make_image(img, w, h, stride);
         for (wi = 0; wi < 4; wi++) {
             int win = wins[wi], l, x, y, bad = 0, badd = 0, badw = 0, badb = 0;
-            size_t bytes = ia_pyramid_bytes(w, h, 5, win, IA_PYR_DERIVS);
+            const int nl = IA__T_MIN(5, INVANIM_MAX_LEVELS);
+            size_t bytes;
+            if (win > INVANIM_LK_MAX_WIN) continue; /* a small-board option set */
+            bytes = ia_pyramid_bytes(w, h, nl, win, IA_PYR_DERIVS);
             void *mem = malloc(bytes);
             ia_pyramid pyr;
             ia_image src = {img, w, h, stride};
             uint8_t *ref = NULL, *prev_level = NULL;
             int pw = w, ph = h, pstride = stride;
-            CHECK(bytes > 0 && bytes <= IA_PYRAMID_DERIV_BYTES(w, h, 5, win));
-            CHECK_EQ_INT(ia_pyramid_build(&pyr, &src, 5, win, IA_PYR_DERIVS, mem, bytes), IA_OK);
+            CHECK(bytes > 0 && bytes <= IA_PYRAMID_DERIV_BYTES(w, h, nl, win));
+            CHECK_EQ_INT(ia_pyramid_build(&pyr, &src, nl, win, IA_PYR_DERIVS, mem, bytes), IA_OK);
             CHECK(pyr.levels >= 1 && pyr.border == IA_PYR_BORDER(win));
             prev_level = img;
             for (l = 0; l < pyr.levels; l++) {
@@ -140,7 +145,7 @@ static void test_pyramid_definition(void)
             CHECK_MSG(badw == 0, "%dx%d win %d: %d wide samples are not 64 x pixel", w, h, win, badw);
             CHECK_MSG(badd == 0, "%dx%d win %d: %d derivative samples wrong", w, h, win, badd);
             /* Levels stop while the next would not exceed the window. */
-            if (pyr.levels < 5) {
+            if (pyr.levels < nl) {
                 int nw = (pyr.img[pyr.levels - 1].width + 1) / 2, nh = (pyr.img[pyr.levels - 1].height + 1) / 2;
                 CHECK(nw <= win || nh <= win);
             }
@@ -253,13 +258,19 @@ static void test_pyr_vs_opencv(void)
     int w = 157, h = 93, l, x, y, bad = 0;
     uint8_t *img = (uint8_t *)malloc((size_t)w * h);
     ia_pyramid pyr;
-    size_t bytes = ia_pyramid_bytes(w, h, 4, 5, 0);
+    size_t bytes = ia_pyramid_bytes(w, h, IA__T_MIN(4, INVANIM_MAX_LEVELS), 5, 0);
     void *mem = malloc(bytes);
     ia_image src = {img, w, h, w};
     make_image(img, w, h, w);
     snprintf(in, sizeof in, "%s/test_images_in.%d.pgm", b, (int)getpid());
-    CHECK(ia_pnm_write(in, img, w, h, 1, w, 0, emsg, sizeof emsg) == IA_OK);
-    CHECK_EQ_INT(ia_pyramid_build(&pyr, &src, 4, 5, 0, mem, bytes), IA_OK);
+    if (ia_pnm_write(in, img, w, h, 1, w, 0, emsg, sizeof emsg) != IA_OK) {
+        /* Not what is under test here (test_ports is): e.g. semihosting. */
+        SKIP("pyrDown comparison with OpenCV: %s", emsg);
+        free(mem);
+        free(img);
+        return;
+    }
+    CHECK_EQ_INT(ia_pyramid_build(&pyr, &src, IA__T_MIN(4, INVANIM_MAX_LEVELS), 5, 0, mem, bytes), IA_OK);
     for (l = 1; l < pyr.levels; l++) {
         ia_pnm ref;
         snprintf(out, sizeof out, "%s/test_images_cv%d.%d.pgm", b, l, (int)getpid());

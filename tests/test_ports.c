@@ -434,8 +434,14 @@ static void test_pnm_malformed(void)
             "after 3 of 4 samples");
     BAD_PNM("ascii_neg", "P2 1 1 255\n-1 ", IA_ERR_FORMAT, "number expected");
 
-    /* A huge header over a tiny file is refused before allocating 1.6 GB. */
-    BAD_PNM("huge_claim", "P6 16384 16384 65535\n\x01\x02", IA_ERR_TRUNCATED, "needed");
+    /* A huge header over a tiny file is refused before allocating the
+     * raster (1.6 GB at the default cap of 16384). */
+    {
+        char huge[64];
+        int len = snprintf(huge, sizeof huge, "P6 %d %d 65535\n\x01\x02", INVANIM_MAX_IMAGE_DIM,
+                           INVANIM_MAX_IMAGE_DIM);
+        bad_pnm("huge_claim", huge, (size_t)len, IA_ERR_TRUNCATED, "needed");
+    }
 
     st = ia_pnm_read(tpath("does_not_exist.pgm"), &p, err, sizeof err);
     check_err("missing_file", st, IA_ERR_IO, err, tpath("does_not_exist.pgm"), "cannot open");
