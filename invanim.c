@@ -554,37 +554,46 @@ ia_status ia_vec3_normalize(ia_vec3 a, ia_vec3 *out)
 }
 #endif
 
-/* ---- general 3x3 ---- */
-void ia_mat3_identity(ia_mat3 *m)
+/* ---- general 3x3 ----
+ * ia_mat3 (Q16.16) and ia_rot3 (Q2.30) share one layout and one scalar type,
+ * so these helpers serve both, told how many fractional bits the entries
+ * carry. */
+static void ia__id33(ia_fix m[3][3], ia_fix one)
 {
     int i, j;
     for (i = 0; i < 3; i++)
-        for (j = 0; j < 3; j++) m->m[i][j] = i == j ? IA_FIX_ONE : 0;
+        for (j = 0; j < 3; j++) m[i][j] = i == j ? one : 0;
 }
-void ia_mat3_mul(const ia_mat3 *a, const ia_mat3 *b, ia_mat3 *out)
+static void ia__mul33(const ia_fix a[3][3], const ia_fix b[3][3], ia_fix out[3][3], int sh)
 {
-    ia_mat3 t;
+    ia_fix t[3][3];
     int i, j;
+    (void)sh; /* the float build ignores it */
     for (i = 0; i < 3; i++)
         for (j = 0; j < 3; j++)
-            t.m[i][j] = IA__DOT3(a->m[i][0], b->m[0][j], a->m[i][1], b->m[1][j], a->m[i][2],
-                                 b->m[2][j], 16);
-    *out = t;
+            t[i][j] = IA__DOT3(a[i][0], b[0][j], a[i][1], b[1][j], a[i][2], b[2][j], sh);
+    memcpy(out, t, sizeof t);
 }
-ia_vec3 ia_mat3_apply(const ia_mat3 *m, ia_vec3 v)
+static ia_vec3 ia__apply33(const ia_fix m[3][3], ia_vec3 v, int sh)
 {
-    return ia_vec3_make(IA__DOT3(m->m[0][0], v.x, m->m[0][1], v.y, m->m[0][2], v.z, 16),
-                        IA__DOT3(m->m[1][0], v.x, m->m[1][1], v.y, m->m[1][2], v.z, 16),
-                        IA__DOT3(m->m[2][0], v.x, m->m[2][1], v.y, m->m[2][2], v.z, 16));
+    (void)sh;
+    return ia_vec3_make(IA__DOT3(m[0][0], v.x, m[0][1], v.y, m[0][2], v.z, sh),
+                        IA__DOT3(m[1][0], v.x, m[1][1], v.y, m[1][2], v.z, sh),
+                        IA__DOT3(m[2][0], v.x, m[2][1], v.y, m[2][2], v.z, sh));
 }
-void ia_mat3_transpose(const ia_mat3 *a, ia_mat3 *out)
+static void ia__transpose33(const ia_fix a[3][3], ia_fix out[3][3])
 {
-    ia_mat3 t;
+    ia_fix t[3][3];
     int i, j;
     for (i = 0; i < 3; i++)
-        for (j = 0; j < 3; j++) t.m[i][j] = a->m[j][i];
-    *out = t;
+        for (j = 0; j < 3; j++) t[i][j] = a[j][i];
+    memcpy(out, t, sizeof t);
 }
+
+void ia_mat3_identity(ia_mat3 *m) { ia__id33(m->m, IA_FIX_ONE); }
+void ia_mat3_mul(const ia_mat3 *a, const ia_mat3 *b, ia_mat3 *out) { ia__mul33(a->m, b->m, out->m, 16); }
+ia_vec3 ia_mat3_apply(const ia_mat3 *m, ia_vec3 v) { return ia__apply33(m->m, v, 16); }
+void ia_mat3_transpose(const ia_mat3 *a, ia_mat3 *out) { ia__transpose33(a->m, out->m); }
 
 #ifndef INVANIM_FLOAT
 /* Scale a so its largest entry has 30 bits (b = a * 2^e, exact when e >= 0),
@@ -684,36 +693,10 @@ ia_status ia_mat3_inverse(const ia_mat3 *a, ia_mat3 *out)
 #endif
 
 /* ---- rotations ---- */
-void ia_rot3_identity(ia_rot3 *r)
-{
-    int i, j;
-    for (i = 0; i < 3; i++)
-        for (j = 0; j < 3; j++) r->m[i][j] = i == j ? IA_UNIT_ONE : 0;
-}
-void ia_rot3_mul(const ia_rot3 *a, const ia_rot3 *b, ia_rot3 *out)
-{
-    ia_rot3 t;
-    int i, j;
-    for (i = 0; i < 3; i++)
-        for (j = 0; j < 3; j++)
-            t.m[i][j] = IA__DOT3(a->m[i][0], b->m[0][j], a->m[i][1], b->m[1][j], a->m[i][2],
-                                 b->m[2][j], 30);
-    *out = t;
-}
-void ia_rot3_transpose(const ia_rot3 *a, ia_rot3 *out)
-{
-    ia_rot3 t;
-    int i, j;
-    for (i = 0; i < 3; i++)
-        for (j = 0; j < 3; j++) t.m[i][j] = a->m[j][i];
-    *out = t;
-}
-ia_vec3 ia_rot3_apply(const ia_rot3 *r, ia_vec3 v)
-{
-    return ia_vec3_make(IA__DOT3(r->m[0][0], v.x, r->m[0][1], v.y, r->m[0][2], v.z, 30),
-                        IA__DOT3(r->m[1][0], v.x, r->m[1][1], v.y, r->m[1][2], v.z, 30),
-                        IA__DOT3(r->m[2][0], v.x, r->m[2][1], v.y, r->m[2][2], v.z, 30));
-}
+void ia_rot3_identity(ia_rot3 *r) { ia__id33(r->m, IA_UNIT_ONE); }
+void ia_rot3_mul(const ia_rot3 *a, const ia_rot3 *b, ia_rot3 *out) { ia__mul33(a->m, b->m, out->m, 30); }
+void ia_rot3_transpose(const ia_rot3 *a, ia_rot3 *out) { ia__transpose33(a->m, out->m); }
+ia_vec3 ia_rot3_apply(const ia_rot3 *r, ia_vec3 v) { return ia__apply33(r->m, v, 30); }
 void ia_rot3_to_mat3(const ia_rot3 *r, ia_mat3 *out)
 {
     int i, j;
@@ -1580,8 +1563,10 @@ ia_status ia_sym_eigen(ia_fix *a, int n, ia_fix *evals, ia_fix *evecs, int max_s
  * exactly as OpenCV's pyrDown (integer, rounded once, borders by
  * reflect-101).  Levels are stored with a reflected border wide enough for a
  * whole LK window plus the bilinear neighbour, so the tracker's inner loops
- * never test bounds.  Derivatives are OpenCV's Scharr pair (3 10 3 smoothing
- * across, central difference along), kept unnormalised in int16.
+ * never test bounds, and also as int16 samples times 64, so those loops run
+ * on 16-bit vector lanes without widening bytes.  Derivatives are OpenCV's
+ * Scharr pair (3 10 3 smoothing across, central difference along), kept
+ * unnormalised in int16.
  * ====================================================================== */
 
 /* Reflect-101 index into [0, n): -1 -> 1, n -> n - 2. */
@@ -1767,60 +1752,52 @@ void ia_scharr(const ia_image *src, int16_t *ix, int16_t *iy, int stride)
 }
 
 /* ------------------------------------------------------------------------
- * Sub-pixel positions.  The tracker works on 14-bit bilinear weights (as
- * OpenCV's W_BITS) derived from the point's fractional part; in the fixed
- * build that part is exact (Q16.16), in the float build it is rounded.
+ * Sub-pixel positions: the integer part and the fraction in Q0.15 (exact in
+ * the fixed build, where the position is Q16.16; rounded in the float one).
  * ---------------------------------------------------------------------- */
-#define IA__WBITS 14
-
 typedef struct ia__bilin {
-    int ix, iy;              /* floor of the position */
-    int w00, w01, w10, w11;  /* weights summing to 2^14 (ia_image_sample) */
-    int16_t ax, ay;          /* fractional parts in Q0.15 (the tracker) */
+    int ix, iy;     /* floor of the position */
+    int16_t ax, ay; /* fractional parts, Q0.15 */
 } ia__bilin;
 
 static void ia__bilin_make(ia__bilin *b, ia_fix x, ia_fix y)
 {
 #ifdef INVANIM_FLOAT
-    float fx = floorf(x), fy = floorf(y), a = x - fx, c = y - fy;
+    float fx = floorf(x), fy = floorf(y);
     b->ix = (int)fx;
     b->iy = (int)fy;
-    b->ax = (int16_t)IA__MIN(32767, (int)lrintf(a * 32768.f));
-    b->ay = (int16_t)IA__MIN(32767, (int)lrintf(c * 32768.f));
-    b->w00 = (int)lrintf((1.f - a) * (1.f - c) * (1 << IA__WBITS));
-    b->w01 = (int)lrintf(a * (1.f - c) * (1 << IA__WBITS));
-    b->w10 = (int)lrintf((1.f - a) * c * (1 << IA__WBITS));
+    b->ax = (int16_t)IA__MIN(32767, (int)lrintf((x - fx) * 32768.f));
+    b->ay = (int16_t)IA__MIN(32767, (int)lrintf((y - fy) * 32768.f));
 #else
-    int32_t a = x & 0xFFFF, c = y & 0xFFFF; /* fractional parts, Q0.16 */
-    b->ix = (int)(x >> 16);                 /* arithmetic shift: floor */
+    b->ix = (int)(x >> 16); /* arithmetic shift: floor */
     b->iy = (int)(y >> 16);
-    b->ax = (int16_t)(a >> 1);
-    b->ay = (int16_t)(c >> 1);
-    /* (1-a)(1-c) in Q0.32 rounded to Q0.14: shift by 18. */
-    b->w00 = (int)(((int64_t)(65536 - a) * (65536 - c) + (1 << 17)) >> 18);
-    b->w01 = (int)(((int64_t)a * (65536 - c) + (1 << 17)) >> 18);
-    b->w10 = (int)(((int64_t)(65536 - a) * c + (1 << 17)) >> 18);
+    b->ax = (int16_t)((x & 0xFFFF) >> 1);
+    b->ay = (int16_t)((y & 0xFFFF) >> 1);
 #endif
-    b->w11 = (1 << IA__WBITS) - b->w00 - b->w01 - b->w10;
 }
 
 ia_fix ia_image_sample(const ia_image *img, ia_fix x, ia_fix y)
 {
     ia__bilin b;
-    int x0, x1, y0, y1, v;
+    int x0, x1, y0, y1, v, w00, w01, w10, w11;
     const uint8_t *r0, *r1;
     ia__bilin_make(&b, x, y);
+    /* Weights (1-a)(1-c) ... in Q0.14, summing to 2^14 exactly. */
+    w00 = (int)(((int32_t)(32768 - b.ax) * (32768 - b.ay) + (1 << 15)) >> 16);
+    w01 = (int)(((int32_t)b.ax * (32768 - b.ay) + (1 << 15)) >> 16);
+    w10 = (int)(((int32_t)(32768 - b.ax) * b.ay + (1 << 15)) >> 16);
+    w11 = (1 << 14) - w00 - w01 - w10;
     x0 = IA__MIN(IA__MAX(b.ix, 0), img->width - 1);
     x1 = IA__MIN(IA__MAX(b.ix + 1, 0), img->width - 1);
     y0 = IA__MIN(IA__MAX(b.iy, 0), img->height - 1);
     y1 = IA__MIN(IA__MAX(b.iy + 1, 0), img->height - 1);
     r0 = img->data + (ptrdiff_t)y0 * img->stride;
     r1 = img->data + (ptrdiff_t)y1 * img->stride;
-    v = r0[x0] * b.w00 + r0[x1] * b.w01 + r1[x0] * b.w10 + r1[x1] * b.w11; /* <= 255 * 2^14 */
+    v = r0[x0] * w00 + r0[x1] * w01 + r1[x0] * w10 + r1[x1] * w11; /* <= 255 * 2^14 */
 #ifdef INVANIM_FLOAT
-    return (ia_fix)v / (1 << IA__WBITS);
+    return (ia_fix)v / (1 << 14);
 #else
-    return (ia_fix)(v << (16 - IA__WBITS)); /* exact: 14 fractional bits into 16 */
+    return (ia_fix)(v << 2); /* exact: 14 fractional bits into 16 */
 #endif
 }
 
@@ -1835,13 +1812,18 @@ ia_fix ia_image_sample(const ia_image *img, ia_fix x, ia_fix y)
  * next image at the current estimate, forms the mismatch vector
  * b = sum dI [Ix; Iy] and steps by G^-1 b, until the step is below eps, the
  * estimate oscillates, or the iteration count runs out.  The estimate at one
- * level, doubled, starts the next.
+ * level, doubled, starts the next.  Beyond OpenCV: the two finest levels
+ * weight the window towards its centre (see IA_LK_UNIFORM in invanim.h).
+ *
+ * Every row of a 0 <= x < pitch loop below is padded to a multiple of 8
+ * samples (zero gradients in the padding), so the compiler vectorises it on
+ * 16-bit lanes with no scalar tail; the padding never reaches G or b.
  *
  * Integer inner loops and their worst-case bound (windows up to 31x31):
  *   I window    i = bilinear(I) * 2^6      |i|  <= 255 * 64   = 16320
  *   gradients   bilinear(Scharr)           |Ix| <= 16 * 255   = 4080
  *   mismatch    d = bilinear(J) * 2^6 - i  |d|  <= 16320
- *   the bilinear steps stay within int16 (see ia__lk_interp_u8)
+ *   the bilinear steps stay within int16 (see ia__mulhi below)
  *   one window row (31 pixels), int32:
  *     sum Ix^2  <= 31 * 4080^2             = 5.2e8  < 2^31
  *     sum d Ix  <= 31 * 16320 * 4080       = 2.06e9 < 2^31 - 1 = 2.147e9

@@ -20,41 +20,7 @@
 #include <sys/types.h>
 #include <unistd.h>
 
-#if defined(__GNUC__) || defined(__clang__)
-#define IA__PRINTF(f, a) __attribute__((format(printf, f, a)))
-#else
-#define IA__PRINTF(f, a)
-#endif
 
-/* ---- messages ----------------------------------------------------------- */
-
-static IA__PRINTF(5, 6) ia_status ia__pnm_fail(char *err, size_t errlen, ia_status st,
-                                               const char *name, const char *fmt, ...)
-{
-    if (err && errlen) {
-        /* A very long name is shortened in the middle so the problem shows. */
-        size_t nl;
-        int n;
-        if (!name) name = "(null)";
-        nl = strlen(name);
-        if (nl > 150)
-            n = snprintf(err, errlen, "%.70s...%s: ", name, name + nl - 70);
-        else
-            n = snprintf(err, errlen, "%s: ", name);
-        if (n >= 0 && (size_t)n < errlen) {
-            va_list ap;
-            va_start(ap, fmt);
-            vsnprintf(err + n, errlen - (size_t)n, fmt, ap);
-            va_end(ap);
-        }
-    }
-    return st;
-}
-
-static void ia__pnm_ok(char *err, size_t errlen)
-{
-    if (err && errlen) err[0] = 0;
-}
 
 /* A byte for a message: 'x', a hex code, or "end of file". */
 static const char *ia__pnm_desc(int c, char *buf, size_t len)
@@ -187,10 +153,10 @@ static ia_status ia__pnm_uint(ia__src *s, const char *what, unsigned long *val, 
     long line = s->line;
     s->tokline = line;
     if (c == EOF)
-        return ia__pnm_fail(err, errlen, IA_ERR_TRUNCATED, s->name,
+        return ia_port_fail(err, errlen, IA_ERR_TRUNCATED, s->name,
                             "line %ld: header ends before the %s", line, what);
     if (c < '0' || c > '9')
-        return ia__pnm_fail(err, errlen, IA_ERR_FORMAT, s->name,
+        return ia_port_fail(err, errlen, IA_ERR_FORMAT, s->name,
                             "line %ld: %s expected, found %s", line, what,
                             ia__pnm_desc(c, d, sizeof d));
     while (c >= '0' && c <= '9') {
@@ -204,7 +170,7 @@ static ia_status ia__pnm_uint(ia__src *s, const char *what, unsigned long *val, 
     if (c == '#') {
         ia__pnm_skip_comment(s);
     } else if (c != EOF && !ia__pnm_is_space(c)) {
-        return ia__pnm_fail(err, errlen, IA_ERR_FORMAT, s->name,
+        return ia_port_fail(err, errlen, IA_ERR_FORMAT, s->name,
                             "line %ld: bad %s '%s' (followed by %s)", line, what, tok,
                             ia__pnm_desc(c, d, sizeof d));
     }
@@ -239,17 +205,17 @@ static ia_status ia__pnm_parse(ia__src *s, ia_pnm *out, char *err, size_t errlen
     memset(out, 0, sizeof *out);
     c0 = ia__src_get(s);
     if (c0 == EOF)
-        return ia__pnm_fail(err, errlen, IA_ERR_TRUNCATED, s->name, "empty file (no PNM magic)");
+        return ia_port_fail(err, errlen, IA_ERR_TRUNCATED, s->name, "empty file (no PNM magic)");
     c1 = ia__src_get(s);
     if (c0 != 'P' || c1 < '0' || c1 > '9') {
         char d2[24];
-        return ia__pnm_fail(err, errlen, IA_ERR_FORMAT, s->name,
+        return ia_port_fail(err, errlen, IA_ERR_FORMAT, s->name,
                             "not a PNM file: bad magic (%s %s; want P2, P3, P5 or P6)",
                             ia__pnm_desc(c0, d, sizeof d), ia__pnm_desc(c1, d2, sizeof d2));
     }
     c = ia__src_get(s);
     if (c != EOF && c != '#' && !ia__pnm_is_space(c))
-        return ia__pnm_fail(err, errlen, IA_ERR_FORMAT, s->name,
+        return ia_port_fail(err, errlen, IA_ERR_FORMAT, s->name,
                             "not a PNM file: bad magic 'P%c' followed by %s", c1,
                             ia__pnm_desc(c, d, sizeof d));
     ia__src_unget(s, c);
@@ -260,37 +226,37 @@ static ia_status ia__pnm_parse(ia__src *s, ia_pnm *out, char *err, size_t errlen
     case '6': channels = 3; ascii = 0; break;
     case '1':
     case '4':
-        return ia__pnm_fail(err, errlen, IA_ERR_UNSUPPORTED, s->name,
+        return ia_port_fail(err, errlen, IA_ERR_UNSUPPORTED, s->name,
                             "magic P%c (PBM bitmap) is not supported (only P2, P3, P5, P6)", c1);
     case '7':
-        return ia__pnm_fail(err, errlen, IA_ERR_UNSUPPORTED, s->name,
+        return ia_port_fail(err, errlen, IA_ERR_UNSUPPORTED, s->name,
                             "magic P7 (PAM) is not supported (only P2, P3, P5, P6)");
     default:
-        return ia__pnm_fail(err, errlen, IA_ERR_FORMAT, s->name,
+        return ia_port_fail(err, errlen, IA_ERR_FORMAT, s->name,
                             "bad magic 'P%c' (want P2, P3, P5 or P6)", c1);
     }
 
     if ((st = ia__pnm_uint(s, "width", &w, tok, sizeof tok, err, errlen)) != IA_OK) return st;
     if (w == 0)
-        return ia__pnm_fail(err, errlen, IA_ERR_FORMAT, s->name, "line %ld: width is 0", s->tokline);
+        return ia_port_fail(err, errlen, IA_ERR_FORMAT, s->name, "line %ld: width is 0", s->tokline);
     if (w > INVANIM_MAX_IMAGE_DIM)
-        return ia__pnm_fail(err, errlen, IA_ERR_TOO_BIG, s->name,
+        return ia_port_fail(err, errlen, IA_ERR_TOO_BIG, s->name,
                             "line %ld: width %s exceeds INVANIM_MAX_IMAGE_DIM (%d)", s->tokline, tok,
                             INVANIM_MAX_IMAGE_DIM);
     if ((st = ia__pnm_uint(s, "height", &h, tok, sizeof tok, err, errlen)) != IA_OK) return st;
     if (h == 0)
-        return ia__pnm_fail(err, errlen, IA_ERR_FORMAT, s->name, "line %ld: height is 0", s->tokline);
+        return ia_port_fail(err, errlen, IA_ERR_FORMAT, s->name, "line %ld: height is 0", s->tokline);
     if (h > INVANIM_MAX_IMAGE_DIM)
-        return ia__pnm_fail(err, errlen, IA_ERR_TOO_BIG, s->name,
+        return ia_port_fail(err, errlen, IA_ERR_TOO_BIG, s->name,
                             "line %ld: height %s exceeds INVANIM_MAX_IMAGE_DIM (%d)", s->tokline, tok,
                             INVANIM_MAX_IMAGE_DIM);
     if ((st = ia__pnm_uint(s, "maxval", &maxval, tok, sizeof tok, err, errlen)) != IA_OK)
         return st;
     if (maxval == 0 || maxval > 65535)
-        return ia__pnm_fail(err, errlen, IA_ERR_FORMAT, s->name,
+        return ia_port_fail(err, errlen, IA_ERR_FORMAT, s->name,
                             "line %ld: maxval %s is out of range (1..65535)", s->tokline, tok);
     if (maxval < 255)
-        return ia__pnm_fail(err, errlen, IA_ERR_UNSUPPORTED, s->name,
+        return ia_port_fail(err, errlen, IA_ERR_UNSUPPORTED, s->name,
                             "line %ld: maxval %lu is not supported (only 255 and 256..65535)",
                             s->tokline, maxval);
 
@@ -299,25 +265,25 @@ static ia_status ia__pnm_parse(ia__src *s, ia_pnm *out, char *err, size_t errlen
     bps = maxval > 255 ? 2 : 1;
     if (w > (unsigned long)INT_MAX / (unsigned long)channels ||
         (size_t)w > SIZE_MAX / (size_t)h / (size_t)channels / bps)
-        return ia__pnm_fail(err, errlen, IA_ERR_TOO_BIG, s->name,
+        return ia_port_fail(err, errlen, IA_ERR_TOO_BIG, s->name,
                             "%lu x %lu x %d samples overflow the size range", w, h, channels);
     n = (size_t)w * (size_t)h * (size_t)channels;
     raster = n * bps;
     if (ia__src_remaining(s, &rem)) {
         if (!ascii && rem < raster)
-            return ia__pnm_fail(err, errlen, IA_ERR_TRUNCATED, s->name,
+            return ia_port_fail(err, errlen, IA_ERR_TRUNCATED, s->name,
                                 "raster truncated: %lu bytes present, %lu needed for %lu x %lu "
                                 "x %d samples of %lu byte(s)",
                                 (unsigned long)rem, (unsigned long)raster, w, h, channels,
                                 (unsigned long)bps);
         if (ascii && rem < 2 * n - 1)
-            return ia__pnm_fail(err, errlen, IA_ERR_TRUNCATED, s->name,
+            return ia_port_fail(err, errlen, IA_ERR_TRUNCATED, s->name,
                                 "raster truncated: %lu bytes cannot hold %lu ASCII samples",
                                 (unsigned long)rem, (unsigned long)n);
     }
     pix = (uint8_t *)malloc(n);
     if (!pix)
-        return ia__pnm_fail(err, errlen, IA_ERR_NOMEM, s->name, "out of memory for %lu bytes",
+        return ia_port_fail(err, errlen, IA_ERR_NOMEM, s->name, "out of memory for %lu bytes",
                             (unsigned long)n);
 
     if (ascii) {
@@ -330,16 +296,16 @@ static ia_status ia__pnm_parse(ia__src *s, ia_pnm *out, char *err, size_t errlen
                 st = (s->f && ferror(s->f)) ? IA_ERR_IO : IA_ERR_TRUNCATED;
                 free(pix);
                 if (st == IA_ERR_IO)
-                    return ia__pnm_fail(err, errlen, st, s->name, "read error: %s",
+                    return ia_port_fail(err, errlen, st, s->name, "read error: %s",
                                         strerror(errno));
-                return ia__pnm_fail(err, errlen, st, s->name,
+                return ia_port_fail(err, errlen, st, s->name,
                                     "raster truncated after %lu of %lu samples",
                                     (unsigned long)i, (unsigned long)n);
             }
             ia__pnm_where(i, (int)w, channels, where, sizeof where);
             if (c < '0' || c > '9') {
                 free(pix);
-                return ia__pnm_fail(err, errlen, IA_ERR_FORMAT, s->name,
+                return ia_port_fail(err, errlen, IA_ERR_FORMAT, s->name,
                                     "line %ld: sample %lu (%s): number expected, found %s", line,
                                     (unsigned long)i, where, ia__pnm_desc(c, d, sizeof d));
             }
@@ -351,13 +317,13 @@ static ia_status ia__pnm_parse(ia__src *s, ia_pnm *out, char *err, size_t errlen
                 ia__pnm_skip_comment(s);
             } else if (c != EOF && !ia__pnm_is_space(c)) {
                 free(pix);
-                return ia__pnm_fail(err, errlen, IA_ERR_FORMAT, s->name,
+                return ia_port_fail(err, errlen, IA_ERR_FORMAT, s->name,
                                     "line %ld: sample %lu (%s): bad number (followed by %s)",
                                     line, (unsigned long)i, where, ia__pnm_desc(c, d, sizeof d));
             }
             if (v > maxval) {
                 free(pix);
-                return ia__pnm_fail(err, errlen, IA_ERR_FORMAT, s->name,
+                return ia_port_fail(err, errlen, IA_ERR_FORMAT, s->name,
                                     "line %ld: sample %lu (%s): value %lu exceeds maxval %lu",
                                     line, (unsigned long)i, where, v, maxval);
             }
@@ -369,9 +335,9 @@ static ia_status ia__pnm_parse(ia__src *s, ia_pnm *out, char *err, size_t errlen
             int io = s->f && ferror(s->f);
             free(pix);
             if (io)
-                return ia__pnm_fail(err, errlen, IA_ERR_IO, s->name, "read error: %s",
+                return ia_port_fail(err, errlen, IA_ERR_IO, s->name, "read error: %s",
                                     strerror(errno));
-            return ia__pnm_fail(err, errlen, IA_ERR_TRUNCATED, s->name,
+            return ia_port_fail(err, errlen, IA_ERR_TRUNCATED, s->name,
                                 "raster truncated after %lu of %lu bytes (in row %lu)",
                                 (unsigned long)got, (unsigned long)n,
                                 (unsigned long)(got / ((size_t)w * (size_t)channels)));
@@ -388,7 +354,7 @@ static ia_status ia__pnm_parse(ia__src *s, ia_pnm *out, char *err, size_t errlen
                 if (v > maxval) {
                     free(pix);
                     ia__pnm_where(done, (int)w, channels, where, sizeof where);
-                    return ia__pnm_fail(err, errlen, IA_ERR_FORMAT, s->name,
+                    return ia_port_fail(err, errlen, IA_ERR_FORMAT, s->name,
                                         "sample %lu (%s): value %lu exceeds maxval %lu",
                                         (unsigned long)done, where, v, maxval);
                 }
@@ -398,9 +364,9 @@ static ia_status ia__pnm_parse(ia__src *s, ia_pnm *out, char *err, size_t errlen
                 int io = s->f && ferror(s->f);
                 free(pix);
                 if (io)
-                    return ia__pnm_fail(err, errlen, IA_ERR_IO, s->name, "read error: %s",
+                    return ia_port_fail(err, errlen, IA_ERR_IO, s->name, "read error: %s",
                                         strerror(errno));
-                return ia__pnm_fail(err, errlen, IA_ERR_TRUNCATED, s->name,
+                return ia_port_fail(err, errlen, IA_ERR_TRUNCATED, s->name,
                                     "raster truncated after %lu of %lu bytes (in row %lu)",
                                     (unsigned long)(done * 2 + (got & 1)),
                                     (unsigned long)raster,
@@ -413,7 +379,7 @@ static ia_status ia__pnm_parse(ia__src *s, ia_pnm *out, char *err, size_t errlen
     out->channels = channels;
     out->pixels = pix;
     out->maxval = (int)maxval;
-    ia__pnm_ok(err, errlen);
+    ia_port_ok(err, errlen);
     return IA_OK;
 }
 
@@ -424,9 +390,9 @@ ia_status ia_pnm_read_mem(const uint8_t *buf, size_t len, const char *name, ia_p
 {
     ia__src s;
     if (!name) name = "<memory>";
-    if (!out) return ia__pnm_fail(err, errlen, IA_ERR_ARG, name, "no output struct");
+    if (!out) return ia_port_fail(err, errlen, IA_ERR_ARG, name, "no output struct");
     memset(out, 0, sizeof *out);
-    if (!buf && len) return ia__pnm_fail(err, errlen, IA_ERR_ARG, name, "NULL buffer");
+    if (!buf && len) return ia_port_fail(err, errlen, IA_ERR_ARG, name, "NULL buffer");
     memset(&s, 0, sizeof s);
     s.buf = buf;
     s.len = buf ? len : 0;
@@ -441,15 +407,15 @@ ia_status ia_pnm_read(const char *path, ia_pnm *out, char *err, size_t errlen)
     ia__src s;
     ia_status st;
     int is_stdin;
-    if (!path) return ia__pnm_fail(err, errlen, IA_ERR_ARG, "(null)", "no path");
-    if (!out) return ia__pnm_fail(err, errlen, IA_ERR_ARG, path, "no output struct");
+    if (!path) return ia_port_fail(err, errlen, IA_ERR_ARG, "(null)", "no path");
+    if (!out) return ia_port_fail(err, errlen, IA_ERR_ARG, path, "no output struct");
     memset(out, 0, sizeof *out);
     memset(&s, 0, sizeof s);
     is_stdin = strcmp(path, "-") == 0;
     s.name = is_stdin ? "<stdin>" : path;
     s.f = is_stdin ? stdin : fopen(path, "rb");
     if (!s.f)
-        return ia__pnm_fail(err, errlen, IA_ERR_IO, path, "cannot open: %s", strerror(errno));
+        return ia_port_fail(err, errlen, IA_ERR_IO, path, "cannot open: %s", strerror(errno));
     s.back = -2;
     s.line = 1;
     st = ia__pnm_parse(&s, out, err, errlen);
@@ -552,21 +518,21 @@ static ia_status ia__pnm_tmp_finish(FILE *f, char *tmp, const char *path, char *
     int e = 0;
     if (ferror(f) || fflush(f) != 0) {
         e = errno;
-        st = ia__pnm_fail(err, errlen, IA_ERR_IO, path, "write error on %s: %s", tmp,
+        st = ia_port_fail(err, errlen, IA_ERR_IO, path, "write error on %s: %s", tmp,
                           strerror(e ? e : EIO));
     } else if (fsync(fileno(f)) != 0 && errno != EINVAL && errno != EROFS) {
         e = errno;
-        st = ia__pnm_fail(err, errlen, IA_ERR_IO, path, "cannot sync %s: %s", tmp, strerror(e));
+        st = ia_port_fail(err, errlen, IA_ERR_IO, path, "cannot sync %s: %s", tmp, strerror(e));
     }
     if (fclose(f) != 0 && st == IA_OK)
-        st = ia__pnm_fail(err, errlen, IA_ERR_IO, path, "cannot close %s: %s", tmp,
+        st = ia_port_fail(err, errlen, IA_ERR_IO, path, "cannot close %s: %s", tmp,
                           strerror(errno));
     if (st == IA_OK && rename(tmp, path) != 0)
-        st = ia__pnm_fail(err, errlen, IA_ERR_IO, path, "cannot rename %s into place: %s", tmp,
+        st = ia_port_fail(err, errlen, IA_ERR_IO, path, "cannot rename %s into place: %s", tmp,
                           strerror(errno));
     if (st != IA_OK) remove(tmp);
     free(tmp);
-    if (st == IA_OK) ia__pnm_ok(err, errlen);
+    if (st == IA_OK) ia_port_ok(err, errlen);
     return st;
 }
 
@@ -576,23 +542,23 @@ ia_status ia_pnm_write(const char *path, const uint8_t *pix, int width, int heig
     FILE *f;
     char *tmp;
     int y;
-    if (!path) return ia__pnm_fail(err, errlen, IA_ERR_ARG, "(null)", "no path");
-    if (!pix) return ia__pnm_fail(err, errlen, IA_ERR_ARG, path, "no pixels");
+    if (!path) return ia_port_fail(err, errlen, IA_ERR_ARG, "(null)", "no path");
+    if (!pix) return ia_port_fail(err, errlen, IA_ERR_ARG, path, "no pixels");
     if (channels != 1 && channels != 3)
-        return ia__pnm_fail(err, errlen, IA_ERR_ARG, path, "channels %d (want 1 or 3)",
+        return ia_port_fail(err, errlen, IA_ERR_ARG, path, "channels %d (want 1 or 3)",
                             channels);
     if (width < 1 || height < 1 || width > INVANIM_MAX_IMAGE_DIM ||
         height > INVANIM_MAX_IMAGE_DIM)
-        return ia__pnm_fail(err, errlen, IA_ERR_ARG, path,
+        return ia_port_fail(err, errlen, IA_ERR_ARG, path,
                             "size %d x %d out of range (1..INVANIM_MAX_IMAGE_DIM = %d)", width,
                             height, INVANIM_MAX_IMAGE_DIM);
     if (width > INT_MAX / channels || stride < width * channels)
-        return ia__pnm_fail(err, errlen, IA_ERR_ARG, path,
+        return ia_port_fail(err, errlen, IA_ERR_ARG, path,
                             "stride %d is less than width x channels (%d x %d)", stride, width,
                             channels);
     f = ia__pnm_tmp_create(path, &tmp);
     if (!f)
-        return ia__pnm_fail(err, errlen, IA_ERR_IO, path, "cannot create a temporary file: %s",
+        return ia_port_fail(err, errlen, IA_ERR_IO, path, "cannot create a temporary file: %s",
                             strerror(errno));
     fprintf(f, "P%c\n%d %d\n255\n", ascii ? (channels == 1 ? '2' : '3') : (channels == 1 ? '5' : '6'),
             width, height);
@@ -628,7 +594,7 @@ ia_status ia_pnm_write_image(const char *path, const ia_image *img, int ascii, c
                              size_t errlen)
 {
     if (!img)
-        return ia__pnm_fail(err, errlen, IA_ERR_ARG, path ? path : "(null)", "no image");
+        return ia_port_fail(err, errlen, IA_ERR_ARG, path ? path : "(null)", "no image");
     return ia_pnm_write(path, img->data, img->width, img->height, 1, img->stride, ascii, err,
                         errlen);
 }

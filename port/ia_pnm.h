@@ -33,15 +33,13 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "ia_port.h"
 #include "invanim.h"
 
 #ifdef __cplusplus
 extern "C" {
 #endif
 
-#ifndef IA_ERRMSG
-#define IA_ERRMSG 256 /* size of error message buffers */
-#endif
 
 typedef struct ia_pnm {
     int width, height;

@@ -18,43 +18,11 @@
 #include <string.h>
 #include <unistd.h>
 
-#if defined(__GNUC__) || defined(__clang__)
-#define IA__PRINTF(f, a) __attribute__((format(printf, f, a)))
-#else
-#define IA__PRINTF(f, a)
-#endif
 
 #if INVANIM_MAX_IMAGE_DIM > 2147483647
 #error "INVANIM_MAX_IMAGE_DIM must fit an int"
 #endif
 
-static IA__PRINTF(5, 6) ia_status ia__y4m_fail(char *err, size_t errlen, ia_status st,
-                                               const char *name, const char *fmt, ...)
-{
-    if (err && errlen) {
-        /* A very long name is shortened in the middle so the problem shows. */
-        size_t nl;
-        int n;
-        if (!name) name = "(null)";
-        nl = strlen(name);
-        if (nl > 150)
-            n = snprintf(err, errlen, "%.70s...%s: ", name, name + nl - 70);
-        else
-            n = snprintf(err, errlen, "%s: ", name);
-        if (n >= 0 && (size_t)n < errlen) {
-            va_list ap;
-            va_start(ap, fmt);
-            vsnprintf(err + n, errlen - (size_t)n, fmt, ap);
-            va_end(ap);
-        }
-    }
-    return st;
-}
-
-static void ia__y4m_ok(char *err, size_t errlen)
-{
-    if (err && errlen) err[0] = 0;
-}
 
 /* Bytes for a message: printable ones as they are, others as \xNN, at most
  * about 32 of them. */
@@ -124,32 +92,32 @@ static ia_status ia__y4m_header(ia_y4m_reader *r, char *err, size_t errlen)
         if (c == EOF || c == '\n') break;
         if (n < 9 && c != magic[n]) {
             line[n++] = (char)c;
-            return ia__y4m_fail(err, errlen, IA_ERR_FORMAT, r->name,
+            return ia_port_fail(err, errlen, IA_ERR_FORMAT, r->name,
                                 "not a YUV4MPEG2 stream: bad magic '%s'",
                                 ia__y4m_show(line, n, show, sizeof show));
         }
         if (n == sizeof line)
-            return ia__y4m_fail(err, errlen, IA_ERR_FORMAT, r->name,
+            return ia_port_fail(err, errlen, IA_ERR_FORMAT, r->name,
                                 "header line longer than %d bytes", IA_Y4M_LINE_MAX);
         line[n++] = (char)c;
     }
     if (c == EOF) {
         if (ferror(r->f))
-            return ia__y4m_fail(err, errlen, IA_ERR_IO, r->name, "read error: %s",
+            return ia_port_fail(err, errlen, IA_ERR_IO, r->name, "read error: %s",
                                 strerror(errno));
         if (n == 0)
-            return ia__y4m_fail(err, errlen, IA_ERR_TRUNCATED, r->name,
+            return ia_port_fail(err, errlen, IA_ERR_TRUNCATED, r->name,
                                 "empty file (no YUV4MPEG2 header)");
-        return ia__y4m_fail(err, errlen, IA_ERR_TRUNCATED, r->name,
+        return ia_port_fail(err, errlen, IA_ERR_TRUNCATED, r->name,
                             "header truncated (ends after %lu bytes, before its newline)",
                             (unsigned long)n);
     }
     if (n < 9 || (n > 9 && line[9] != ' '))
-        return ia__y4m_fail(err, errlen, IA_ERR_FORMAT, r->name,
+        return ia_port_fail(err, errlen, IA_ERR_FORMAT, r->name,
                             "not a YUV4MPEG2 stream: bad magic '%s'",
                             ia__y4m_show(line, n < 16 ? n : 16, show, sizeof show));
     if (memchr(line, 0, n))
-        return ia__y4m_fail(err, errlen, IA_ERR_FORMAT, r->name, "header contains a NUL byte");
+        return ia_port_fail(err, errlen, IA_ERR_FORMAT, r->name, "header contains a NUL byte");
 
     r->fps_num = 0;
     r->fps_den = 0;
@@ -171,10 +139,10 @@ static ia_status ia__y4m_header(ia_y4m_reader *r, char *err, size_t errlen)
         case 'H': {
             const char *what = line[start] == 'W' ? "width" : "height";
             if (!ia__y4m_uint(v, len, &num) || num == 0)
-                return ia__y4m_fail(err, errlen, IA_ERR_FORMAT, r->name,
+                return ia_port_fail(err, errlen, IA_ERR_FORMAT, r->name,
                                     "bad %s '%s' in header (want a positive number)", what, show);
             if (num > INVANIM_MAX_IMAGE_DIM)
-                return ia__y4m_fail(err, errlen, IA_ERR_TOO_BIG, r->name,
+                return ia_port_fail(err, errlen, IA_ERR_TOO_BIG, r->name,
                                     "%s '%s' exceeds INVANIM_MAX_IMAGE_DIM (%d)", what, show,
                                     INVANIM_MAX_IMAGE_DIM);
             if (line[start] == 'W') {
@@ -189,17 +157,17 @@ static ia_status ia__y4m_header(ia_y4m_reader *r, char *err, size_t errlen)
         case 'F':
             if (!ia__y4m_ratio(v, len, &r->fps_num, &r->fps_den) ||
                 ((r->fps_num == 0) != (r->fps_den == 0)))
-                return ia__y4m_fail(err, errlen, IA_ERR_FORMAT, r->name,
+                return ia_port_fail(err, errlen, IA_ERR_FORMAT, r->name,
                                     "bad frame rate '%s' in header (want F<num>:<den>)", show);
             break;
         case 'A':
             if (!ia__y4m_ratio(v, len, &r->aspect_num, &r->aspect_den))
-                return ia__y4m_fail(err, errlen, IA_ERR_FORMAT, r->name,
+                return ia_port_fail(err, errlen, IA_ERR_FORMAT, r->name,
                                     "bad aspect ratio '%s' in header (want A<num>:<den>)", show);
             break;
         case 'I':
             if (len != 1 || !strchr("ptbm?", v[0]))
-                return ia__y4m_fail(err, errlen, IA_ERR_FORMAT, r->name,
+                return ia_port_fail(err, errlen, IA_ERR_FORMAT, r->name,
                                     "bad interlacing '%s' in header (want Ip, It, Ib, Im or I?)",
                                     show);
             r->interlace = v[0];
@@ -212,7 +180,7 @@ static ia_status ia__y4m_header(ia_y4m_reader *r, char *err, size_t errlen)
             else if (len == 4 && memcmp(v, "mono", 4) == 0)
                 r->chroma = IA_Y4M_MONO;
             else
-                return ia__y4m_fail(err, errlen, IA_ERR_UNSUPPORTED, r->name,
+                return ia_port_fail(err, errlen, IA_ERR_UNSUPPORTED, r->name,
                                     "chroma '%s' is not supported (only 8-bit 4:2:0: C420jpeg, "
                                     "C420paldv, C420mpeg2, C420; and Cmono)",
                                     show);
@@ -226,9 +194,9 @@ static ia_status ia__y4m_header(ia_y4m_reader *r, char *err, size_t errlen)
         }
     }
     if (!have_w)
-        return ia__y4m_fail(err, errlen, IA_ERR_FORMAT, r->name, "header has no W (width) tag");
+        return ia_port_fail(err, errlen, IA_ERR_FORMAT, r->name, "header has no W (width) tag");
     if (!have_h)
-        return ia__y4m_fail(err, errlen, IA_ERR_FORMAT, r->name, "header has no H (height) tag");
+        return ia_port_fail(err, errlen, IA_ERR_FORMAT, r->name, "header has no H (height) tag");
     if (r->fps_num == 0) {
         r->fps_num = 25;
         r->fps_den = 1;
@@ -239,7 +207,7 @@ static ia_status ia__y4m_header(ia_y4m_reader *r, char *err, size_t errlen)
         size_t w = (size_t)r->width, h = (size_t)r->height;
         size_t cw = (w + 1) / 2, ch = (h + 1) / 2;
         if (w > SIZE_MAX / h || cw > SIZE_MAX / 2 / ch || w * h > SIZE_MAX - 2 * cw * ch)
-            return ia__y4m_fail(err, errlen, IA_ERR_TOO_BIG, r->name,
+            return ia_port_fail(err, errlen, IA_ERR_TOO_BIG, r->name,
                                 "frame size %d x %d overflows the size range", r->width,
                                 r->height);
         r->luma_bytes = w * h;
@@ -252,15 +220,15 @@ ia_status ia_y4m_open(ia_y4m_reader *r, const char *path, char *err, size_t errl
 {
     ia_status st;
     int is_stdin;
-    if (!r) return ia__y4m_fail(err, errlen, IA_ERR_ARG, path, "no reader struct");
+    if (!r) return ia_port_fail(err, errlen, IA_ERR_ARG, path, "no reader struct");
     memset(r, 0, sizeof *r);
-    if (!path) return ia__y4m_fail(err, errlen, IA_ERR_ARG, "(null)", "no path");
+    if (!path) return ia_port_fail(err, errlen, IA_ERR_ARG, "(null)", "no path");
     is_stdin = strcmp(path, "-") == 0;
     snprintf(r->name, sizeof r->name, "%s", is_stdin ? "<stdin>" : path);
     if (strlen(path) >= sizeof r->name) memcpy(r->name + sizeof r->name - 4, "...", 4);
     r->f = is_stdin ? stdin : fopen(path, "rb");
     if (!r->f) {
-        st = ia__y4m_fail(err, errlen, IA_ERR_IO, r->name, "cannot open: %s", strerror(errno));
+        st = ia_port_fail(err, errlen, IA_ERR_IO, r->name, "cannot open: %s", strerror(errno));
         memset(r, 0, sizeof *r);
         return st;
     }
@@ -270,7 +238,7 @@ ia_status ia_y4m_open(ia_y4m_reader *r, const char *path, char *err, size_t errl
         ia_y4m_close(r);
         return st;
     }
-    ia__y4m_ok(err, errlen);
+    ia_port_ok(err, errlen);
     return IA_OK;
 }
 
@@ -293,10 +261,10 @@ static ia_status ia__y4m_frame_fail(ia_y4m_reader *r, ia_status st, char *err, s
                                     size_t got)
 {
     if (ferror(r->f))
-        st = ia__y4m_fail(err, errlen, IA_ERR_IO, r->name, "frame %ld: read error: %s",
+        st = ia_port_fail(err, errlen, IA_ERR_IO, r->name, "frame %ld: read error: %s",
                           r->frame, strerror(errno));
     else
-        st = ia__y4m_fail(err, errlen, st, r->name,
+        st = ia_port_fail(err, errlen, st, r->name,
                           "frame %ld truncated: %lu of %lu bytes (%d x %d %s)", r->frame,
                           (unsigned long)got, (unsigned long)(r->luma_bytes + r->chroma_bytes),
                           r->width, r->height, r->chroma == IA_Y4M_420 ? "4:2:0" : "mono");
@@ -313,13 +281,13 @@ ia_status ia_y4m_read_frame(ia_y4m_reader *r, uint8_t *luma, int luma_stride, ui
     int c;
 
     if (!r || !r->f)
-        return ia__y4m_fail(err, errlen, IA_ERR_ARG, r ? r->name : "(null)", "reader is not open");
+        return ia_port_fail(err, errlen, IA_ERR_ARG, r ? r->name : "(null)", "reader is not open");
     if (r->failed)
-        return ia__y4m_fail(err, errlen, r->failed, r->name,
+        return ia_port_fail(err, errlen, r->failed, r->name,
                             "frame %ld: reader stopped by an earlier error (%s)", r->frame,
                             ia_strerror(r->failed));
     if (luma && luma_stride < r->width)
-        return ia__y4m_fail(err, errlen, IA_ERR_ARG, r->name,
+        return ia_port_fail(err, errlen, IA_ERR_ARG, r->name,
                             "luma stride %d is less than the width %d", luma_stride, r->width);
 
     for (k = 0; k < 5; k++) {
@@ -327,18 +295,18 @@ ia_status ia_y4m_read_frame(ia_y4m_reader *r, uint8_t *luma, int luma_stride, ui
         if (c == EOF) {
             if (ferror(r->f)) return ia__y4m_frame_fail(r, IA_ERR_IO, err, errlen, 0);
             if (k == 0) {
-                ia__y4m_ok(err, errlen);
+                ia_port_ok(err, errlen);
                 return IA_ERR_EOF;
             }
             r->failed = IA_ERR_TRUNCATED;
-            return ia__y4m_fail(err, errlen, IA_ERR_TRUNCATED, r->name,
+            return ia_port_fail(err, errlen, IA_ERR_TRUNCATED, r->name,
                                 "frame %ld truncated in its FRAME header ('%s')", r->frame,
                                 ia__y4m_show(got_tag, k, show, sizeof show));
         }
         got_tag[k] = (char)c;
         if (c != tag[k]) {
             r->failed = IA_ERR_FORMAT;
-            return ia__y4m_fail(err, errlen, IA_ERR_FORMAT, r->name,
+            return ia_port_fail(err, errlen, IA_ERR_FORMAT, r->name,
                                 "frame %ld: expected FRAME, found '%s'", r->frame,
                                 ia__y4m_show(got_tag, k + 1, show, sizeof show));
         }
@@ -351,7 +319,7 @@ ia_status ia_y4m_read_frame(ia_y4m_reader *r, uint8_t *luma, int luma_stride, ui
         } while (c != EOF && c != '\n' && ++n <= IA_Y4M_LINE_MAX);
         if (n > IA_Y4M_LINE_MAX) {
             r->failed = IA_ERR_FORMAT;
-            return ia__y4m_fail(err, errlen, IA_ERR_FORMAT, r->name,
+            return ia_port_fail(err, errlen, IA_ERR_FORMAT, r->name,
                                 "frame %ld: FRAME line longer than %d bytes", r->frame,
                                 IA_Y4M_LINE_MAX);
         }
@@ -359,13 +327,13 @@ ia_status ia_y4m_read_frame(ia_y4m_reader *r, uint8_t *luma, int luma_stride, ui
     if (c == EOF) {
         if (ferror(r->f)) return ia__y4m_frame_fail(r, IA_ERR_IO, err, errlen, 0);
         r->failed = IA_ERR_TRUNCATED;
-        return ia__y4m_fail(err, errlen, IA_ERR_TRUNCATED, r->name,
+        return ia_port_fail(err, errlen, IA_ERR_TRUNCATED, r->name,
                             "frame %ld truncated in its FRAME header (no newline)", r->frame);
     }
     if (c != '\n') {
         got_tag[5] = (char)c;
         r->failed = IA_ERR_FORMAT;
-        return ia__y4m_fail(err, errlen, IA_ERR_FORMAT, r->name,
+        return ia_port_fail(err, errlen, IA_ERR_FORMAT, r->name,
                             "frame %ld: expected FRAME, found '%s'", r->frame,
                             ia__y4m_show(got_tag, 6, show, sizeof show));
     }
@@ -392,7 +360,7 @@ ia_status ia_y4m_read_frame(ia_y4m_reader *r, uint8_t *luma, int luma_stride, ui
         memset(chroma, 128, 2 * cw * ch);
     }
     r->frame++;
-    ia__y4m_ok(err, errlen);
+    ia_port_ok(err, errlen);
     return IA_OK;
 }
 
@@ -442,24 +410,24 @@ ia_status ia_y4m_create(ia_y4m_writer *w, const char *path, int width, int heigh
                         ia_y4m_chroma chroma, int fps_num, int fps_den, char *err,
                         size_t errlen)
 {
-    if (!w) return ia__y4m_fail(err, errlen, IA_ERR_ARG, path, "no writer struct");
+    if (!w) return ia_port_fail(err, errlen, IA_ERR_ARG, path, "no writer struct");
     memset(w, 0, sizeof *w);
-    if (!path) return ia__y4m_fail(err, errlen, IA_ERR_ARG, "(null)", "no path");
+    if (!path) return ia_port_fail(err, errlen, IA_ERR_ARG, "(null)", "no path");
     if (strlen(path) >= sizeof w->path)
-        return ia__y4m_fail(err, errlen, IA_ERR_ARG, path, "path longer than %d bytes",
+        return ia_port_fail(err, errlen, IA_ERR_ARG, path, "path longer than %d bytes",
                             IA_Y4M_PATH_MAX - 1);
     w->to_stdout = strcmp(path, "-") == 0;
     strcpy(w->path, path);
     if (width < 1 || height < 1 || width > INVANIM_MAX_IMAGE_DIM ||
         height > INVANIM_MAX_IMAGE_DIM)
-        return ia__y4m_fail(err, errlen, IA_ERR_ARG, ia__y4m_wname(w),
+        return ia_port_fail(err, errlen, IA_ERR_ARG, ia__y4m_wname(w),
                             "size %d x %d out of range (1..INVANIM_MAX_IMAGE_DIM = %d)", width,
                             height, INVANIM_MAX_IMAGE_DIM);
     if (chroma != IA_Y4M_MONO && chroma != IA_Y4M_420)
-        return ia__y4m_fail(err, errlen, IA_ERR_ARG, ia__y4m_wname(w), "unknown chroma %d",
+        return ia_port_fail(err, errlen, IA_ERR_ARG, ia__y4m_wname(w), "unknown chroma %d",
                             (int)chroma);
     if (fps_num < 1 || fps_den < 1)
-        return ia__y4m_fail(err, errlen, IA_ERR_ARG, ia__y4m_wname(w),
+        return ia_port_fail(err, errlen, IA_ERR_ARG, ia__y4m_wname(w),
                             "frame rate %d:%d (want both positive)", fps_num, fps_den);
     w->width = width;
     w->height = height;
@@ -469,17 +437,17 @@ ia_status ia_y4m_create(ia_y4m_writer *w, const char *path, int width, int heigh
     } else {
         w->f = ia__y4m_tmp_create(w);
         if (!w->f)
-            return ia__y4m_fail(err, errlen, IA_ERR_IO, path,
+            return ia_port_fail(err, errlen, IA_ERR_IO, path,
                                 "cannot create a temporary file: %s", strerror(errno));
     }
     if (fprintf(w->f, "YUV4MPEG2 W%d H%d F%d:%d Ip %s\n", width, height, fps_num, fps_den,
                 chroma == IA_Y4M_420 ? "C420jpeg" : "Cmono") < 0) {
-        ia_status st = ia__y4m_fail(err, errlen, IA_ERR_IO, ia__y4m_wname(w),
+        ia_status st = ia_port_fail(err, errlen, IA_ERR_IO, ia__y4m_wname(w),
                                     "cannot write the header: %s", strerror(errno));
         ia_y4m_abort(w);
         return st;
     }
-    ia__y4m_ok(err, errlen);
+    ia_port_ok(err, errlen);
     return IA_OK;
 }
 
@@ -488,13 +456,13 @@ ia_status ia_y4m_write_frame(ia_y4m_writer *w, const uint8_t *luma, int luma_str
 {
     int ok = 1, y;
     if (!w || !w->f)
-        return ia__y4m_fail(err, errlen, IA_ERR_ARG, w ? ia__y4m_wname(w) : "(null)",
+        return ia_port_fail(err, errlen, IA_ERR_ARG, w ? ia__y4m_wname(w) : "(null)",
                             "writer is not open");
     if (w->failed)
-        return ia__y4m_fail(err, errlen, w->failed, ia__y4m_wname(w),
+        return ia_port_fail(err, errlen, w->failed, ia__y4m_wname(w),
                             "frame %ld: writer stopped by an earlier error", w->frames);
     if (!luma || luma_stride < w->width)
-        return ia__y4m_fail(err, errlen, IA_ERR_ARG, ia__y4m_wname(w),
+        return ia_port_fail(err, errlen, IA_ERR_ARG, ia__y4m_wname(w),
                             "frame %ld: %s", w->frames,
                             luma ? "luma stride less than the width" : "no luma");
     ok = fwrite("FRAME\n", 1, 6, w->f) == 6;
@@ -517,11 +485,11 @@ ia_status ia_y4m_write_frame(ia_y4m_writer *w, const uint8_t *luma, int luma_str
     }
     if (!ok) {
         w->failed = IA_ERR_IO;
-        return ia__y4m_fail(err, errlen, IA_ERR_IO, ia__y4m_wname(w), "frame %ld: write error: %s",
+        return ia_port_fail(err, errlen, IA_ERR_IO, ia__y4m_wname(w), "frame %ld: write error: %s",
                             w->frames, strerror(errno));
     }
     w->frames++;
-    ia__y4m_ok(err, errlen);
+    ia_port_ok(err, errlen);
     return IA_OK;
 }
 
@@ -530,33 +498,33 @@ ia_status ia_y4m_commit(ia_y4m_writer *w, char *err, size_t errlen)
     ia_status st = IA_OK;
     FILE *f;
     if (!w || !w->f)
-        return ia__y4m_fail(err, errlen, IA_ERR_ARG, w ? ia__y4m_wname(w) : "(null)",
+        return ia_port_fail(err, errlen, IA_ERR_ARG, w ? ia__y4m_wname(w) : "(null)",
                             "writer is not open");
     f = w->f;
     w->f = NULL;
     if (w->failed) {
-        st = ia__y4m_fail(err, errlen, w->failed, ia__y4m_wname(w),
+        st = ia_port_fail(err, errlen, w->failed, ia__y4m_wname(w),
                           "not committed: an earlier write failed");
     } else if (ferror(f) || fflush(f) != 0) {
-        st = ia__y4m_fail(err, errlen, IA_ERR_IO, ia__y4m_wname(w), "write error: %s",
+        st = ia_port_fail(err, errlen, IA_ERR_IO, ia__y4m_wname(w), "write error: %s",
                           strerror(errno ? errno : EIO));
     }
     if (w->to_stdout) {
-        if (st == IA_OK) ia__y4m_ok(err, errlen);
+        if (st == IA_OK) ia_port_ok(err, errlen);
         return st;
     }
     if (st == IA_OK && fsync(fileno(f)) != 0 && errno != EINVAL && errno != EROFS)
-        st = ia__y4m_fail(err, errlen, IA_ERR_IO, w->path, "cannot sync %s: %s", w->tmp,
+        st = ia_port_fail(err, errlen, IA_ERR_IO, w->path, "cannot sync %s: %s", w->tmp,
                           strerror(errno));
     if (fclose(f) != 0 && st == IA_OK)
-        st = ia__y4m_fail(err, errlen, IA_ERR_IO, w->path, "cannot close %s: %s", w->tmp,
+        st = ia_port_fail(err, errlen, IA_ERR_IO, w->path, "cannot close %s: %s", w->tmp,
                           strerror(errno));
     if (st == IA_OK && rename(w->tmp, w->path) != 0)
-        st = ia__y4m_fail(err, errlen, IA_ERR_IO, w->path, "cannot rename %s into place: %s",
+        st = ia_port_fail(err, errlen, IA_ERR_IO, w->path, "cannot rename %s into place: %s",
                           w->tmp, strerror(errno));
     if (st != IA_OK) remove(w->tmp);
     w->tmp[0] = 0;
-    if (st == IA_OK) ia__y4m_ok(err, errlen);
+    if (st == IA_OK) ia_port_ok(err, errlen);
     return st;
 }
 

@@ -33,15 +33,13 @@
 #include <stdint.h>
 #include <stdio.h>
 
+#include "ia_port.h"
 #include "invanim.h"
 
 #ifdef __cplusplus
 extern "C" {
 #endif
 
-#ifndef IA_ERRMSG
-#define IA_ERRMSG 256 /* size of error message buffers */
-#endif
 
 /* Longest path a writer takes (it keeps the path to rename into place). */
 #ifndef IA_Y4M_PATH_MAX

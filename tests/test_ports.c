@@ -1013,7 +1013,7 @@ static void test_overflow_raised_cap(void)
     CHECK(write_file(src, overflow_driver, sizeof overflow_driver - 1));
     snprintf(cmd, sizeof cmd,
              "%s -std=c99 -Wall -Wextra -Werror -I. -Iport -DINVANIM_MAX_IMAGE_DIM=2147483647 "
-             "'%s' port/ia_pnm.c port/ia_y4m.c -o '%s' >'%s' 2>&1 && '%s' '%s' >>'%s' 2>&1",
+             "'%s' port/ia_pnm.c port/ia_y4m.c port/ia_port.c -o '%s' >'%s' 2>&1 && '%s' '%s' >>'%s' 2>&1",
              cc, src, bin, log, bin, y4m, log);
     if (system(cmd) != 0) {
         size_t len = 0;
