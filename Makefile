@@ -31,7 +31,7 @@ endif
 CFLAGS_ALL = $(WARN) $(OPT) $(SANFL) -I. -Iport $(CFLAGS)
 LDLIBS_ALL = $(SANFL) -lm $(LDFLAGS)
 
-CORE_DEPS := invanim.h invanim.c $(wildcard *.inc)
+CORE_DEPS := invanim.h invanim.c $(wildcard *.inc) $(wildcard wip/*.inc)
 PORT_SRC  := $(wildcard port/*.c)
 PORT_HDR  := $(wildcard port/*.h)
 CLI_SRC   := $(wildcard examples/invanim/*.c)
@@ -45,7 +45,7 @@ CLI_OBJ    := $(patsubst examples/invanim/%.c,$(B)/obj/cli/%.o,$(CLI_SRC))
 TEST_BIN   := $(addprefix $(B)/tests/,$(TEST_NAMES))
 TEST_BIN_F := $(addsuffix _float,$(TEST_BIN))
 
-.PHONY: all lib cli test test-config demo bench cross install clean check-cxx test-float
+.PHONY: all lib cli test test-config demo bench bench-fk cross install clean check-cxx test-float
 
 all: $(B)/libinvanim.a $(B)/invanim check-cxx
 
@@ -122,6 +122,11 @@ demo: $(B)/invanim
 
 bench: $(B)/invanim
 	@sh tests/bench.sh $(B) $(PYTHON)
+
+# invanim fk against Blender's own BVH importer on every file in
+# ../shared/data/mocap (skipped when blender is not installed).
+bench-fk: $(B)/invanim
+	@sh tests/bench_blender.sh $(B)
 
 # ---- cross builds -------------------------------------------------------
 ARM_CC    ?= arm-none-eabi-gcc

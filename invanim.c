@@ -2366,3 +2366,14 @@ ia_status ia_lk_track(const ia_pyramid *prev, const ia_pyramid *next, const ia_p
     }
     return IA_OK;
 }
+
+/* IA_BODY_FRAGMENT (issue 3, in progress): skeleton, BVH, forward kinematics. */
+#include "wip/ia_body.inc"
+/* IA_CAMERA_FRAGMENT (issue 3, in progress): cameras and the pose Jacobian. */
+#include "wip/ia_camera.inc"
+/* IA_RENDER_FRAGMENT (issue 3, in progress): body shape and rendering. */
+#include "wip/ia_render.h"
+#include "wip/ia_render.inc"
+/* IA_FIT_FRAGMENT (issue 3, in progress): keyframe fitting from 2-D joints. */
+#include "wip/ia_fit.h"
+#include "wip/ia_fit.inc"

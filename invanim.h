@@ -60,6 +60,15 @@ extern "C" {
 #define INVANIM_LK_MAX_WIN 31
 #endif
 
+/* Body model: most nodes (joints and End Sites) of a skeleton, and the
+ * longest joint name kept (longer names are an error, never truncated). */
+#ifndef INVANIM_MAX_JOINTS
+#define INVANIM_MAX_JOINTS 96
+#endif
+#ifndef INVANIM_MAX_NAME
+#define INVANIM_MAX_NAME 48
+#endif
+
 /* Largest image side any parser or pyramid accepts (hostile-input cap). */
 #ifndef INVANIM_MAX_IMAGE_DIM
 #define INVANIM_MAX_IMAGE_DIM 16384
@@ -390,6 +399,123 @@ void ia_lk_default_params(ia_lk_params *p);
 ia_status ia_lk_track(const ia_pyramid *prev, const ia_pyramid *next, const ia_point *prev_pts,
                       ia_point *next_pts, uint8_t *status, ia_fix *err, int n,
                       const ia_lk_params *p);
+
+
+/* ------------------------------------------------------------------------
+ * Body model (the paper's eq. (1)-(2)): a tree of parts, each a frame
+ * relative to its parent.  Read and written as BVH, as Blender reads it.
+ *
+ * Units: positions in the file's units (Q16.16: up to 32767), angles in
+ * degrees (Q16.16), rotations as ia_rot3 (Q2.30).
+ * ---------------------------------------------------------------------- */
+typedef enum ia_channel {
+    IA_CH_XPOS = 0, IA_CH_YPOS, IA_CH_ZPOS, IA_CH_XROT, IA_CH_YROT, IA_CH_ZROT
+} ia_channel;
+
+typedef struct ia_joint {
+    char name[INVANIM_MAX_NAME]; /* an End Site is named after its parent plus "_end" */
+    int16_t parent;              /* -1 for the root; parents come before children */
+    uint8_t end_site;            /* 1 for an End Site (no channels) */
+    uint8_t nchannels;           /* 0..6 distinct channels (files have 0, 3 or 6) */
+    uint8_t channel[6];          /* ia_channel values in file order */
+    uint8_t has_pos, has_rot;    /* position / rotation channels present */
+    ia_euler_order order;        /* order of its rotation channels (file order;
+                                    missing axes appended in X, Y, Z order at 0) */
+    int16_t first_channel;       /* index of its first value in a MOTION row */
+    ia_vec3 offset;              /* OFFSET from the parent */
+} ia_joint;
+
+typedef struct ia_skeleton {
+    int njoints;        /* nodes, in file (depth-first) order */
+    int nchannels;      /* values per MOTION row */
+    int nframes;        /* frames declared by MOTION (0 when absent) */
+    int64_t frame_ns;   /* Frame Time in nanoseconds */
+    ia_joint j[INVANIM_MAX_JOINTS];
+} ia_skeleton;
+
+/* A pose: every node's translation from its parent (its OFFSET, or its
+ * position channels where it has them: they replace the OFFSET, as Blender
+ * and MotionBuilder read them) and rotation relative to its parent. */
+typedef struct ia_pose {
+    ia_vec3 pos[INVANIM_MAX_JOINTS];
+    ia_rot3 rot[INVANIM_MAX_JOINTS];
+} ia_pose;
+
+/* Where a BVH problem is: the line (1-based) and a short message. */
+typedef struct ia_bvh_error {
+    int line;
+    char msg[96];
+} ia_bvh_error;
+
+/* Parse the HIERARCHY and the MOTION header (Frames, Frame Time) from a
+ * memory buffer; *motion_at receives the offset of the first frame row and
+ * *motion_line its line.  Keywords are case-insensitive, CRLF or LF, tabs,
+ * names with spaces, any channel order, 0/3/6 channels.  Errors name the
+ * line: unknown keyword, too many joints (IA_ERR_CAPACITY), unbalanced
+ * braces, a number that is not one, a bad channel count. */
+ia_status ia_bvh_parse(const char *text, size_t len, ia_skeleton *s, size_t *motion_at,
+                       int *motion_line, ia_bvh_error *err);
+/* Frame by frame over the MOTION rows (no frame is stored). */
+typedef struct ia_bvh_reader {
+    const char *text;
+    size_t len, pos;
+    int line, frame;
+} ia_bvh_reader;
+void ia_bvh_reader_init(ia_bvh_reader *r, const char *text, size_t len, size_t motion_at,
+                        int motion_line);
+/* Next row into values (s->nchannels, Q16.16).  IA_ERR_EOF after the last
+ * declared frame; errors name the line: a row with the wrong number of
+ * values, fewer rows than Frames declares, rows past it. */
+ia_status ia_bvh_next_frame(ia_bvh_reader *r, const ia_skeleton *s, ia_fix *values,
+                            ia_bvh_error *err);
+/* Text out, into caller buffers; each returns the bytes the text needs (as
+ * snprintf: nothing past cap is written, the text is NUL-terminated when it
+ * fits).  Numbers are written with 6 decimals, so reading them back gives
+ * every channel exactly. */
+size_t ia_bvh_write_hierarchy(const ia_skeleton *s, int nframes, char *buf, size_t cap);
+size_t ia_bvh_write_frame(const ia_skeleton *s, const ia_fix *values, char *buf, size_t cap);
+
+/* Channels <-> pose.  to_channels extracts Euler angles in each joint's
+ * order, continuous with prev (may be NULL) through +-180 and +-90. */
+void ia_pose_from_channels(const ia_skeleton *s, const ia_fix *values, ia_pose *p);
+void ia_pose_to_channels(const ia_skeleton *s, const ia_pose *p, const ia_fix *prev, ia_fix *values);
+/* Forward kinematics: world[j] = world[parent] * (pos[j], rot[j]). */
+void ia_fk(const ia_skeleton *s, const ia_pose *p, ia_xform *world);
+/* Motion as increments in a part's own moving frame (eq. (2)): rot <- rot *
+ * exp(w) with w in radians, so incremental updates never meet gimbal lock;
+ * dt moves the part's translation in its parent's frame. */
+void ia_pose_apply_increment(ia_pose *p, int joint, ia_vec3 w, ia_vec3 dt);
+/* The pose parameters the tracker and the fitter solve for: the root's
+ * translation (columns 0..2), then 3 rotation increments per node with
+ * rotation channels, in node order (the root's own rotation, if any, at
+ * 3..5).  Returns the count; index[j] receives the first parameter of node
+ * j (-1 when it has none; index[root] = 0, its translation). */
+int ia_pose_dofs(const ia_skeleton *s, int16_t *index);
+
+/* ------------------------------------------------------------------------
+ * Cameras: a pinhole looking from eye at target, world up +Y, image x to
+ * the right and y down, focal length and principal point in pixels.
+ * ---------------------------------------------------------------------- */
+typedef struct ia_camera {
+    ia_fix f, cx, cy;
+    int width, height;
+    ia_xform world_to_cam; /* camera frame: x right, y down, z forward */
+} ia_camera;
+/* IA_ERR_ARG when eye == target, the view is along +-Y (up undefined), or
+ * f <= 0. */
+ia_status ia_camera_look_at(ia_camera *c, ia_fix f, ia_fix cx, ia_fix cy, int width, int height,
+                            ia_vec3 eye, ia_vec3 target);
+/* Project a world point: 1 and (u, v, depth) when in front of the camera
+ * (depth > 0), 0 otherwise. */
+int ia_camera_project(const ia_camera *c, ia_vec3 p, ia_fix *u, ia_fix *v, ia_fix *depth);
+/* The 2 x ndof Jacobian of the projection of a point fixed to node `joint`
+ * (given in world coordinates at the current pose, world[] from ia_fk) with
+ * respect to the ia_pose_dofs parameters; rows u then v, row-major, ndof
+ * columns.  IA_ERR_ARG when the point is behind the camera (jac zeroed),
+ * IA_ERR_OVERFLOW when an entry saturates the Q16.16 range. */
+ia_status ia_camera_point_jacobian(const ia_camera *c, const ia_skeleton *s, const ia_xform *world,
+                                   int joint, ia_vec3 p, const int16_t *dof_index, int ndof,
+                                   ia_fix *jac);
 
 #ifdef __cplusplus
 }

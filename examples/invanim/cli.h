@@ -12,6 +12,20 @@
 /* Subcommands: return the process exit status. */
 int ia_cmd_flow(int argc, char **argv);
 int ia_cmd_demo(int argc, char **argv);
+int ia_cmd_fk(int argc, char **argv);
+int ia_cmd_render(int argc, char **argv);
+
+/* Read a whole file into a malloc'd, NUL-terminated buffer (*len excludes
+ * the NUL).  On failure prints "invanim SUB: PATH: reason" and returns NULL. */
+char *cli_read_file(const char *sub, const char *path, size_t *len);
+/* Read a BVH file: its skeleton, the text, and where the MOTION rows start.
+ * On failure prints "invanim SUB: PATH:LINE: message" and returns 0. */
+int cli_read_bvh(const char *sub, const char *path, ia_skeleton *s, char **text, size_t *len,
+                 size_t *motion_at, int *motion_line);
+/* --camera f,cx,cy,W,H:ex,ey,ez:tx,ty,tz (focal length and principal point
+ * in pixels, image size; eye and target in world coordinates, up +Y).  On
+ * failure prints "invanim SUB: --camera: what is wrong" and returns 0. */
+int cli_camera(const char *sub, const char *arg, ia_camera *c);
 
 /* Strict number parsing: the whole string must be a number in range;
  * otherwise print "invanim SUB: FLAG: ..." and return 0. */

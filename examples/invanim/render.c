@@ -1,0 +1,284 @@
+/*
+ * invanim render MOTION.bvh --camera C -o OUT.y4m [--textured] [--stick]
+ *                [--frames A:B] [--step K] [--background VIDEO.y4m]
+ *                [--shape SHAPE.txt]
+ *
+ * Render a BVH motion through a pinhole camera into a Y4M video: shaded
+ * capsules (optionally textured, the tracker's test fixture) or a stick
+ * figure, over a plain or a video background.  The core does the drawing
+ * (ia_render_body) into a frame buffer and a depth buffer owned here.
+ */
+#include <stdlib.h>
+#include <string.h>
+
+#include "cli.h"
+#include "ia_y4m.h"
+#include "wip/ia_render.h"
+
+static const char render_help[] =
+    "usage: invanim render MOTION.bvh --camera C -o OUT.y4m [--textured] [--stick]\n"
+    "                      [--frames A:B] [--step K] [--background VIDEO.y4m]\n"
+    "                      [--shape SHAPE.txt]\n"
+    "\n"
+    "Render a BVH motion seen by a pinhole camera into a YUV4MPEG2 video (ffmpeg\n"
+    "-i OUT.y4m OUT.mp4 makes an MP4 of it).  The body is a capsule per bone,\n"
+    "Lambert-shaded under a fixed light, z-buffered; fixed-point core.\n"
+    "\n"
+    "  MOTION.bvh          the motion (every frame is rendered unless --frames)\n"
+    "  --camera C          f,cx,cy,W,H:ex,ey,ez:tx,ty,tz  focal length and principal\n"
+    "                      point in pixels, image size; eye and target in the BVH's\n"
+    "                      world coordinates, up +Y; image x right, y down\n"
+    "  -o OUT.y4m          output; written to a temporary file renamed into place\n"
+    "                      when complete (nothing is left on error); - for stdout\n"
+    "  --textured          a deterministic texture fixed to every part (moves\n"
+    "                      rigidly with it, so optical flow can follow it)\n"
+    "  --stick             a stick figure (white lines and joint dots with a black\n"
+    "                      outline) instead of capsules\n"
+    "  --frames A:B        frames A up to B-1 (0-based, B exclusive, as a Python\n"
+    "                      slice; A: or :B leave an end open; default all)\n"
+    "  --step K            every K-th frame of that range (default 1); the output's\n"
+    "                      frame rate is the BVH's divided by K\n"
+    "  --background V.y4m  draw over the frames of a Y4M video of the camera's size\n"
+    "                      (mono or 4:2:0); output frame i takes video frame i, the\n"
+    "                      video looping from its start when it is shorter.  The\n"
+    "                      output is then 4:2:0 with the video's colour, neutral\n"
+    "                      where the body is drawn.  Default: a plain gray (64)\n"
+    "                      background and monochrome output\n"
+    "  --shape SHAPE.txt   per-joint capsule radii overriding the default (0.22 of\n"
+    "                      the bone length within [0.03, 0.06] of the body's size,\n"
+    "                      0.075 for the trunk): lines `JOINT_NAME RADIUS` in the\n"
+    "                      BVH's units, `#` comments, RADIUS 0 removes a capsule\n";
+
+/* fps = 1e9 / frame_ns / step as a small ratio: an integer rate when the
+ * frame time is one to 0.1%, else the exact ratio. */
+static void frame_rate(int64_t frame_ns, int step, int *num, int *den)
+{
+    double fps = frame_ns > 0 ? 1e9 / (double)frame_ns / step : 25.0;
+    double r = (double)(long)(fps + 0.5);
+    if (r >= 1 && (fps - r < 0.001 * r && r - fps < 0.001 * r)) {
+        *num = (int)r;
+        *den = 1;
+    } else {
+        *num = (int)(fps * 1000 + 0.5);
+        *den = 1000;
+        if (*num < 1) *num = 1;
+    }
+}
+
+/* "A:B", either end may be empty.  0 after printing an error. */
+static int parse_frames(const char *v, int nframes, int *a, int *b)
+{
+    const char *colon = strchr(v, ':');
+    char buf[32];
+    size_t n;
+    *a = 0;
+    *b = nframes;
+    if (!colon || strlen(v) >= sizeof buf) goto bad;
+    n = (size_t)(colon - v);
+    memcpy(buf, v, n);
+    buf[n] = 0;
+    if (n && !cli_int("render", "--frames", buf, 0, 2000000000L, a)) return 0;
+    if (colon[1] && !cli_int("render", "--frames", colon + 1, 0, 2000000000L, b)) return 0;
+    if (*b > nframes) *b = nframes;
+    if (*a >= *b) {
+        fprintf(stderr, "invanim render: --frames %s: no frame in range (the file has %d)\n", v,
+                nframes);
+        return 0;
+    }
+    return 1;
+bad:
+    fprintf(stderr, "invanim render: --frames: '%s' is not A:B\n", v);
+    return 0;
+}
+
+int ia_cmd_render(int argc, char **argv)
+{
+    static ia_skeleton s;
+    static ia_pose pose;
+    static ia_xform world[INVANIM_MAX_JOINTS];
+    static ia_body_shape shape;
+    const char *path = NULL, *cam_arg = NULL, *out = NULL, *bg_path = NULL, *shape_path = NULL;
+    const char *frames_arg = NULL, *v;
+    unsigned flags = 0;
+    int i, step = 1, a, b, motion_line, fnum, fden, frame, rc = 1, bg_open = 0;
+    char *text = NULL, err[IA_ERRMSG];
+    size_t len, motion_at, npix;
+    ia_camera cam;
+    ia_fix *values = NULL;
+    uint8_t *luma = NULL, *bgl = NULL, *chroma = NULL;
+    int32_t *zbuf = NULL;
+    ia_bvh_reader rd;
+    ia_bvh_error berr;
+    ia_y4m_reader bg;
+    ia_y4m_writer wr;
+    ia_status st;
+    ia_image im;
+
+    memset(&wr, 0, sizeof wr);
+    memset(&bg, 0, sizeof bg);
+    if (cli_wants_help(argc, argv)) {
+        fputs(render_help, stdout);
+        return 0;
+    }
+    for (i = 1; i < argc; i++) {
+        if (!strcmp(argv[i], "--camera")) {
+            if (!(cam_arg = cli_value("render", argc, argv, &i))) return 2;
+        } else if (!strcmp(argv[i], "-o")) {
+            if (!(out = cli_value("render", argc, argv, &i))) return 2;
+        } else if (!strcmp(argv[i], "--textured")) {
+            flags |= IA_RENDER_TEXTURED;
+        } else if (!strcmp(argv[i], "--stick")) {
+            flags |= IA_RENDER_STICK;
+        } else if (!strcmp(argv[i], "--frames")) {
+            if (!(frames_arg = cli_value("render", argc, argv, &i))) return 2;
+        } else if (!strcmp(argv[i], "--step")) {
+            if (!(v = cli_value("render", argc, argv, &i))) return 2;
+            if (!cli_int("render", "--step", v, 1, 1000000, &step)) return 2;
+        } else if (!strcmp(argv[i], "--background")) {
+            if (!(bg_path = cli_value("render", argc, argv, &i))) return 2;
+        } else if (!strcmp(argv[i], "--shape")) {
+            if (!(shape_path = cli_value("render", argc, argv, &i))) return 2;
+        } else if (argv[i][0] == '-' && argv[i][1]) {
+            fprintf(stderr, "invanim render: unknown option '%s' (see invanim render --help)\n",
+                    argv[i]);
+            return 2;
+        } else if (!path) {
+            path = argv[i];
+        } else {
+            fprintf(stderr, "invanim render: one BVH file only (see invanim render --help)\n");
+            return 2;
+        }
+    }
+    if (!path || !cam_arg || !out) {
+        fprintf(stderr, "invanim render: %s needed (see invanim render --help)\n",
+                !path ? "a BVH file is" : !cam_arg ? "--camera is" : "-o OUT.y4m is");
+        return 2;
+    }
+    if (!cli_camera("render", cam_arg, &cam)) return 2;
+    if (!cli_read_bvh("render", path, &s, &text, &len, &motion_at, &motion_line)) return 1;
+    if (s.nframes <= 0) {
+        fprintf(stderr, "invanim render: %s: no frames\n", path);
+        goto done;
+    }
+    a = 0;
+    b = s.nframes;
+    if (frames_arg && !parse_frames(frames_arg, s.nframes, &a, &b)) { rc = 2; goto done; }
+    ia_body_shape_default(&s, &shape);
+    if (shape_path) {
+        size_t sl;
+        int line;
+        char *st_text = cli_read_file("render", shape_path, &sl);
+        if (!st_text) goto done;
+        st = ia_body_shape_parse(&s, st_text, sl, &shape, &line);
+        free(st_text);
+        if (st != IA_OK) {
+            fprintf(stderr, "invanim render: %s:%d: unknown joint or bad radius\n", shape_path, line);
+            goto done;
+        }
+    }
+    npix = (size_t)cam.width * (size_t)cam.height;
+    values = (ia_fix *)calloc((size_t)s.nchannels + 1, sizeof *values);
+    luma = (uint8_t *)malloc(npix);
+    bgl = (uint8_t *)malloc(npix);
+    chroma = (uint8_t *)malloc(2 * (size_t)IA_Y4M_CHROMA_SIDE(cam.width) *
+                               (size_t)IA_Y4M_CHROMA_SIDE(cam.height));
+    zbuf = (int32_t *)malloc(IA_ZBUF_BYTES(cam.width, cam.height));
+    if (!values || !luma || !bgl || !chroma || !zbuf) {
+        fprintf(stderr, "invanim render: out of memory\n");
+        goto done;
+    }
+    if (bg_path) {
+        if (ia_y4m_open(&bg, bg_path, err, sizeof err) != IA_OK) {
+            fprintf(stderr, "invanim render: %s\n", err);
+            goto done;
+        }
+        bg_open = 1;
+        if (bg.width != cam.width || bg.height != cam.height) {
+            fprintf(stderr, "invanim render: %s: the video is %dx%d, the camera %dx%d\n", bg_path,
+                    bg.width, bg.height, cam.width, cam.height);
+            goto done;
+        }
+    }
+    frame_rate(s.frame_ns, step, &fnum, &fden);
+    if (ia_y4m_create(&wr, out, cam.width, cam.height, bg_path ? IA_Y4M_420 : IA_Y4M_MONO, fnum,
+                      fden, err, sizeof err) != IA_OK) {
+        fprintf(stderr, "invanim render: %s\n", err);
+        goto done;
+    }
+    im.data = luma;
+    im.width = cam.width;
+    im.height = cam.height;
+    im.stride = cam.width;
+    ia_bvh_reader_init(&rd, text, len, motion_at, motion_line);
+    for (frame = 0; frame < b; frame++) {
+        st = ia_bvh_next_frame(&rd, &s, values, &berr);
+        if (st != IA_OK) {
+            fprintf(stderr, "invanim render: %s:%d: %s\n", path, berr.line,
+                    st == IA_ERR_EOF ? "fewer frames than declared" : berr.msg);
+            goto done;
+        }
+        if (frame < a || (frame - a) % step) continue;
+        if (bg_path) {
+            st = ia_y4m_read_frame(&bg, bgl, cam.width, chroma, err, sizeof err);
+            if (st == IA_ERR_EOF && bg.frame > 0) { /* loop */
+                ia_y4m_close(&bg);
+                bg_open = 0;
+                if (ia_y4m_open(&bg, bg_path, err, sizeof err) != IA_OK) {
+                    fprintf(stderr, "invanim render: %s\n", err);
+                    goto done;
+                }
+                bg_open = 1;
+                st = ia_y4m_read_frame(&bg, bgl, cam.width, chroma, err, sizeof err);
+            }
+            if (st != IA_OK) {
+                fprintf(stderr, "invanim render: %s\n", st == IA_ERR_EOF ? "background: no frames" : err);
+                goto done;
+            }
+            memcpy(luma, bgl, npix);
+            memset(zbuf, 0, IA_ZBUF_BYTES(cam.width, cam.height));
+        } else {
+            ia_render_clear(&im, 64, zbuf);
+        }
+        ia_pose_from_channels(&s, values, &pose);
+        ia_fk(&s, &pose, world);
+        st = ia_render_body(&s, &shape, world, &cam, flags, &im, zbuf);
+        if (st != IA_OK) {
+            fprintf(stderr, "invanim render: frame %d: %s\n", frame, ia_strerror(st));
+            goto done;
+        }
+        if (bg_path) {
+            /* Neutral colour under the body: a chroma sample whose 2x2
+             * luma block was drawn on. */
+            int cw = IA_Y4M_CHROMA_SIDE(cam.width), ch = IA_Y4M_CHROMA_SIDE(cam.height), x, y;
+            for (y = 0; y < cam.height; y++)
+                for (x = 0; x < cam.width; x++) {
+                    size_t p = (size_t)y * (size_t)cam.width + (size_t)x;
+                    if (luma[p] != bgl[p] || zbuf[p]) {
+                        size_t c = (size_t)(y / 2) * (size_t)cw + (size_t)(x / 2);
+                        chroma[c] = 128;
+                        chroma[c + (size_t)cw * (size_t)ch] = 128;
+                    }
+                }
+        }
+        if (ia_y4m_write_frame(&wr, luma, cam.width, bg_path ? chroma : NULL, err, sizeof err) !=
+            IA_OK) {
+            fprintf(stderr, "invanim render: %s\n", err);
+            goto done;
+        }
+    }
+    if (ia_y4m_commit(&wr, err, sizeof err) != IA_OK) {
+        fprintf(stderr, "invanim render: %s\n", err);
+        goto done;
+    }
+    rc = 0;
+done:
+    if (rc) ia_y4m_abort(&wr);
+    if (bg_open) ia_y4m_close(&bg);
+    free(values);
+    free(luma);
+    free(bgl);
+    free(chroma);
+    free(zbuf);
+    free(text);
+    return rc;
+}
