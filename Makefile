@@ -123,10 +123,13 @@ demo: $(B)/invanim
 bench: $(B)/invanim
 	@sh tests/bench.sh $(B) $(PYTHON)
 
-# invanim fk against Blender's own BVH importer on every file in
-# ../shared/data/mocap (skipped when blender is not installed).
-bench-fk: $(B)/invanim
-	@sh tests/bench_blender.sh $(B)
+# FK speed, and invanim fk against Blender's own BVH importer on every file
+# in ../shared/data/mocap (skipped when blender is not installed).
+bench-fk: $(B)/invanim $(B)/bench_fk
+	@sh tests/bench_fk.sh $(B)
+
+$(B)/bench_fk: tests/bench_fk.c $(B)/libinvanim.a
+	$(CC) $(CFLAGS_ALL) -D_POSIX_C_SOURCE=200809L -o $@ $< $(B)/libinvanim.a $(LDLIBS_ALL)
 
 # ---- cross builds -------------------------------------------------------
 ARM_CC    ?= arm-none-eabi-gcc

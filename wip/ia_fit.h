@@ -58,7 +58,7 @@ typedef struct ia_fit_report {
 #define IA_FIT_WORK_BYTES(nobs, ndof)                                                        \
     (sizeof(ia_xform) * INVANIM_MAX_JOINTS + 2 * sizeof(ia_pose) +                          \
      sizeof(ia_fix) * ((size_t)2 * (size_t)(nobs) * (size_t)(ndof) + (size_t)2 * (nobs) +   \
-                       (size_t)2 * (size_t)(ndof) * (size_t)(ndof) + (size_t)3 * (ndof)) + 64)
+                       (size_t)2 * (size_t)(ndof) * (size_t)(ndof) + (size_t)9 * (ndof)) + 64)
 size_t ia_fit_work_bytes(const ia_skeleton *s, int nobs);
 
 /* Fit the pose to nobs observations (each node at most once is not

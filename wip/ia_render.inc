@@ -372,10 +372,21 @@ static int ia__r_capsule(const ia__r_cam *k, const int64_t a[3], const int64_t b
     return 1;
 }
 
+#ifdef IA_R_DEBUG
+long ia__r_cnt[3];
+#endif
+/* floor(a / b), b != 0. */
+static int64_t ia__r_fdiv(int64_t a, int64_t b)
+{
+    int64_t q = a / b;
+    if ((a % b != 0) && ((a < 0) != (b < 0))) q--;
+    return q;
+}
+
 static void ia__r_draw_capsule(const ia__r_cam *k, const ia__capsule *cp, unsigned flags,
                                ia_image *img, int32_t *zbuf)
 {
-    int64_t l2 = cp->dx * cp->dx + cp->dy * cp->dy, tsx = 0, x0f, x1f, y0f, y1f;
+    int64_t l2 = cp->dx * cp->dx + cp->dy * cp->dy, tsx = 0, rl = 0, x0f, x1f, y0f, y1f;
     int64_t ouc = cp->ua - k->cx8, ovc = cp->va - k->cy8; /* a from the principal point */
     int x0, x1, y0, y1, x, y;
     x0f = IA__MIN(cp->ua - cp->ra, cp->ua + cp->dx - cp->rb);
@@ -389,22 +400,57 @@ static void ia__r_draw_capsule(const ia__r_cam *k, const ia__capsule *cp, unsign
     x1 = (int)IA__MIN(k->w - 1, x1f / 256);
     y1 = (int)IA__MIN(k->h - 1, y1f / 256);
     if (l2 < 65536) l2 = 0; /* a sphere at end a */
-    if (l2) tsx = cp->dx * 256 * 65536 / l2;
+    if (l2) {
+        tsx = cp->dx * 256 * 65536 / l2;
+        rl = (IA__MAX(cp->ra, cp->rb) + 256) * (int64_t)ia__isqrt64((uint64_t)l2);
+    }
     for (y = y0; y <= y1; y++) {
-        int64_t py = (int64_t)y * 256 - cp->va, px = (int64_t)x0 * 256 - cp->ua;
-        int64_t t = l2 ? (px * cp->dx + py * cp->dy) * 65536 / l2 : 0;
+        int64_t py = (int64_t)y * 256 - cp->va, px, t;
+        int xs = x0, xe = x1;
         uint8_t *row = img->data + (size_t)y * (size_t)img->stride;
         int32_t *zrow = zbuf + (size_t)y * (size_t)k->w;
-        for (x = x0; x <= x1; x++, px += 256, t += tsx) {
+        if (l2) {
+            /* The row within the rectangle around the capsule: distance to
+             * the axis line at most max(ra, rb) + 1, and along it within
+             * that of the ends (X = x - ua, Q8; both bounds affine in X). */
+            int64_t lo = -((int64_t)1 << 40), hi = (int64_t)1 << 40, c = py * cp->dx, e = py * cp->dy;
+            if (cp->dy) {
+                int64_t b0 = ia__r_fdiv(c - rl, cp->dy), b1 = ia__r_fdiv(c + rl, cp->dy);
+                lo = IA__MAX(lo, IA__MIN(b0, b1));
+                hi = IA__MIN(hi, IA__MAX(b0, b1) + 1);
+            } else if (c > rl || c < -rl) {
+                continue;
+            }
+            if (cp->dx) {
+                int64_t b0 = ia__r_fdiv(-rl - e, cp->dx), b1 = ia__r_fdiv(l2 + rl - e, cp->dx);
+                lo = IA__MAX(lo, IA__MIN(b0, b1));
+                hi = IA__MIN(hi, IA__MAX(b0, b1) + 1);
+            } else if (e < -rl || e > l2 + rl) {
+                continue;
+            }
+            lo = ia__r_fdiv(lo + cp->ua + 255, 256);
+            hi = ia__r_fdiv(hi + cp->ua, 256);
+            if (lo > xs) xs = (int)IA__MIN(lo, (int64_t)x1 + 1);
+            if (hi < xe) xe = (int)IA__MAX(hi, (int64_t)x0 - 1);
+        }
+        px = (int64_t)xs * 256 - cp->ua;
+        t = l2 ? (px * cp->dx + py * cp->dy) * 65536 / l2 : 0;
+        for (x = xs; x <= xe; x++, px += 256, t += tsx) {
             int64_t tc = t < 0 ? 0 : t > 65536 ? 65536 : t;
-            int64_t ex = px - (tc * cp->dx) / 65536, ey = py - (tc * cp->dy) / 65536;
-            int64_t rho = cp->ra + tc * cp->dr / 65536, d2 = ex * ex + ey * ey;
+            int64_t ex = px - ((tc * cp->dx) >> 16), ey = py - ((tc * cp->dy) >> 16);
+            int64_t rho = cp->ra + ((tc * cp->dr) >> 16), d2 = ex * ex + ey * ey;
             int64_t irho, nx, ny, q, h, w, rf, yb, y2, beta, ndl, shade;
             int idx, gray;
+#ifdef IA_R_DEBUG
+            ia__r_cnt[0]++;
+#endif
             if (d2 >= rho * rho) continue;
+#ifdef IA_R_DEBUG
+            ia__r_cnt[1]++;
+#endif
             irho = ((int64_t)1 << 30) / rho;
-            nx = ex * irho / 65536;
-            ny = ey * irho / 65536;
+            nx = (ex * irho) >> 16;
+            ny = (ey * irho) >> 16;
             q = ((int64_t)1 << 28) - nx * nx - ny * ny;
             if (q < 0) q = 0;
             idx = (int)(q >> 20);
@@ -417,18 +463,21 @@ static void ia__r_draw_capsule(const ia__r_cam *k, const ia__capsule *cp, unsign
              * y = (c.e + e.e) / |c|^2 + beta h rho / f to first order (e = d -
              * c); in inverse depth w / (1 - y) = w (1 + y + y^2 + y^3), the
              * error below 1e-4 of the depth for capsules under 6 degrees. */
-            w = cp->wa + tc * cp->dw / 65536;
+            w = cp->wa + ((tc * cp->dw) >> 16);
             rf = (rho * k->invf) >> 16;
             if (rf > 16384) rf = 16384;
             q = (px - ex + ouc) * ex + (py - ey + ovc) * ey + d2;
-            q = (((((q / 256) * k->invf) >> 14) * k->invf) >> 24) * cp->ig / 16384;
-            beta = t < 0 ? cp->sa : t > 65536 ? cp->sb : cp->ba + tc * cp->db / 65536;
+            q = (((((((q >> 8) * k->invf) >> 14) * k->invf) >> 24) * cp->ig) >> 14);
+            beta = t < 0 ? cp->sa : t > 65536 ? cp->sb : cp->ba + ((tc * cp->db) >> 16);
             yb = ((((h * rf) >> 14) * beta) >> 14) + q;
             if (yb > 12288) yb = 12288;
             y2 = (yb * yb) >> 14;
             w += (w * (yb + y2 + ((y2 * yb) >> 14))) >> 14;
             if (w > INT32_MAX) w = INT32_MAX;
             if (w <= zrow[x]) continue;
+#ifdef IA_R_DEBUG
+            ia__r_cnt[2]++;
+#endif
             zrow[x] = (int32_t)w;
             ndl = (IA__R_LX * nx + IA__R_LY * ny - IA__R_LZ * h) >> 14;
             if (ndl < 0) ndl = 0;
@@ -440,7 +489,7 @@ static void ia__r_draw_capsule(const ia__r_cam *k, const ia__capsule *cp, unsign
                 int i;
                 if (sp > 65536) sp = 65536;
                 for (i = 0; i < 3; i++) {
-                    ph = cp->c0[i] + (sp * cp->c1[i]) / 65536 +
+                    ph = cp->c0[i] + ((sp * cp->c1[i]) >> 16) +
                          ((cp->g[i][0] * nx + cp->g[i][1] * ny - cp->g[i][2] * h) >> 14);
                     tex += ia__r_sin_tab[(((uint64_t)ph >> 14) + (uint64_t)cp->ph[i]) & 255u];
                 }
@@ -521,23 +570,50 @@ ia_status ia_render_body(const ia_skeleton *s, const ia_body_shape *b, const ia_
         }
         return IA_OK;
     }
-    for (j = 0; j < n; j++) {
-        int p = s->j[j].parent, a, m;
-        int64_t pa[3], pb[3];
-        int32_t rcl[3][3];
-        ia_rot3 wt, r;
-        ia__capsule cp;
-        if (p < 0 || p >= n || b->radius[j] <= 0) continue;
-        ia__r_to_cam(c, world[p].t, pa);
-        ia__r_to_cam(c, world[j].t, pb);
-        /* camera -> parent frame: R_p^T W^T. */
+    {
+        /* Front to back (by the nearer end), so hidden pixels fail the
+         * depth test before they are shaded. */
+        int32_t key[INVANIM_MAX_JOINTS], zc[INVANIM_MAX_JOINTS];
+        int16_t order[INVANIM_MAX_JOINTS];
+        int cnt = 0, i2;
+        ia_rot3 wt;
         ia_rot3_transpose(&c->world_to_cam.r, &wt);
-        ia_rot3_transpose(&world[p].r, &r);
-        ia_rot3_mul(&r, &wt, &r);
-        for (a = 0; a < 3; a++)
-            for (m = 0; m < 3; m++) rcl[a][m] = ia__r_q14(r.m[a][m]);
-        if (!ia__r_capsule(&k, pa, pb, ia__r_q16(b->radius[j]), rcl, j, &cp)) continue;
-        ia__r_draw_capsule(&k, &cp, flags, target, zbuf);
+        for (j = 0; j < n; j++) {
+            int64_t pc[3];
+            ia__r_to_cam(c, world[j].t, pc);
+            zc[j] = (int32_t)pc[2];
+        }
+        for (j = 0; j < n; j++) {
+            int p = s->j[j].parent;
+            int32_t kz;
+            if (p < 0 || p >= n || b->radius[j] <= 0) continue;
+            kz = IA__MIN(zc[j], zc[p]);
+            for (i2 = cnt; i2 > 0 && key[i2 - 1] > kz; i2--) {
+                key[i2] = key[i2 - 1];
+                order[i2] = order[i2 - 1];
+            }
+            key[i2] = kz;
+            order[i2] = (int16_t)j;
+            cnt++;
+        }
+        for (i2 = 0; i2 < cnt; i2++) {
+            int p, a, m;
+            int64_t pa[3], pb[3];
+            int32_t rcl[3][3];
+            ia_rot3 r;
+            ia__capsule cp;
+            j = order[i2];
+            p = s->j[j].parent;
+            ia__r_to_cam(c, world[p].t, pa);
+            ia__r_to_cam(c, world[j].t, pb);
+            /* camera -> parent frame: R_p^T W^T. */
+            ia_rot3_transpose(&world[p].r, &r);
+            ia_rot3_mul(&r, &wt, &r);
+            for (a = 0; a < 3; a++)
+                for (m = 0; m < 3; m++) rcl[a][m] = ia__r_q14(r.m[a][m]);
+            if (!ia__r_capsule(&k, pa, pb, ia__r_q16(b->radius[j]), rcl, j, &cp)) continue;
+            ia__r_draw_capsule(&k, &cp, flags, target, zbuf);
+        }
     }
     return IA_OK;
 }
