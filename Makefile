@@ -45,7 +45,7 @@ CLI_OBJ    := $(patsubst examples/invanim/%.c,$(B)/obj/cli/%.o,$(CLI_SRC))
 TEST_BIN   := $(addprefix $(B)/tests/,$(TEST_NAMES))
 TEST_BIN_F := $(addsuffix _float,$(TEST_BIN))
 
-.PHONY: all lib cli test test-config demo bench bench-fk cross install clean check-cxx test-float
+.PHONY: all lib cli test test-config demo bench bench-fk bench-fit cross install clean check-cxx test-float
 
 all: $(B)/libinvanim.a $(B)/invanim check-cxx
 
@@ -122,6 +122,11 @@ demo: $(B)/invanim
 
 bench: $(B)/invanim
 	@sh tests/bench.sh $(B) $(PYTHON)
+
+# Keyframe fitting against the issue's target (mean 3-D joint error <= 2%
+# of body height, 1-pixel noise): the real-clip fits of test_fit.
+bench-fit: $(B)/tests/test_fit
+	@$(B)/tests/test_fit 2>/dev/null | grep -E "fits;|target"
 
 # FK speed, and invanim fk against Blender's own BVH importer on every file
 # in ../shared/data/mocap (skipped when blender is not installed).

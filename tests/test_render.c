@@ -78,9 +78,8 @@ static double ray_capsule(const double d[3], const double a[3], const double b[3
 
 static double zdepth(int32_t z) { return IA_RENDER_ZSCALE / (double)z; }
 
-static void test_single_capsule(void)
+static void test_single_capsule(const double pos[2][3], const char *tag)
 {
-    static const double pos[2][3] = {{-20, 5, 100}, {25, -10, 108}};
     const double r = 8, f = 200;
     ia_skeleton s;
     ia_xform world[2];
@@ -90,6 +89,7 @@ static void test_single_capsule(void)
     int x, y, cov_ref = 0, cov = 0, both = 0, only_ref = 0, only_ren = 0;
     double maxerr = 0, sumerr = 0, sumz = 0, sumg = 0;
     int big = 0;
+    char key[64];
     chain(&s, world, 2, &pos[0][0]);
     camera(&c, f);
     memset(&b, 0, sizeof b);
@@ -120,7 +120,7 @@ static void test_single_capsule(void)
         }
     /* Coverage: the silhouettes agree but for pixels on the boundary
      * (perimeter about 2 * 50 + 2 pi 8 pixels). */
-    CHECK_MSG(cov_ref > 3000, "cov_ref %d", cov_ref);
+    CHECK_MSG(cov_ref > 500, "cov_ref %d", cov_ref);
     CHECK_MSG(only_ref + only_ren <= 60, "mismatch %d + %d of %d", only_ref, only_ren, cov_ref);
     /* Depth: mean within 2% of the radius, 95% of the pixels within 5%;
      * the worst (grazing pixels at the silhouette, where depth changes by
@@ -128,13 +128,16 @@ static void test_single_capsule(void)
     CHECK_MSG(sumerr / both < 0.02 * r, "mean depth error %g", sumerr / both);
     CHECK_MSG(big < both / 20, "%d of %d pixels off by more than 5%% of r", big, both);
     CHECK_MSG(maxerr < 0.5 * r, "max depth error %g", maxerr);
-    printf("single capsule: %d px (ref %d), %d/%d boundary mismatches, depth error mean %.4f "
-           "max %.4f, %d px > 5%% r\n", cov, cov_ref, only_ref, only_ren, sumerr / both, maxerr, big);
-    ORACLE("capsule_cov", cov, 0.01 * cov_ref);
-    ORACLE("capsule_meanz", sumz / both, 0.01);
-    ORACLE("capsule_meangray", sumg / both, 1.0);
+    printf("%s capsule: %d px (ref %d), %d/%d boundary mismatches, depth error mean %.4f "
+           "max %.4f, %d px > 5%% r\n", tag, cov, cov_ref, only_ref, only_ren, sumerr / both, maxerr, big);
+    snprintf(key, sizeof key, "%s_cov", tag);
+    ORACLE(key, cov, 0.01 * cov_ref);
+    snprintf(key, sizeof key, "%s_meanz", tag);
+    ORACLE(key, sumz / both, 0.01);
+    snprintf(key, sizeof key, "%s_meangray", tag);
+    ORACLE(key, sumg / both, 1.0);
     /* Lambert: the light is above-left, so the upper-left half is brighter. */
-    {
+    if (!strcmp(tag, "oblique")) {
         int u0 = 160 + (int)(f * (2.0 / 104)), v0 = 120 + (int)(f * (-2.5 / 104));
         CHECK(img[(v0 - 5) * W + u0 - 3] > img[(v0 + 5) * W + u0 + 3]);
     }
@@ -298,7 +301,7 @@ static void test_shape(void)
     ia_body_shape_default(&s, &b);
     CHECK(b.radius[0] == 0);            /* the root has no bone */
     CHECK(b.radius[1] == 0);            /* zero length */
-    CHECK_NEAR(ia_fix_to_double(b.radius[2]), 0.06 * 20, 1e-3); /* 2.2 capped at 0.06 H */
+    CHECK_NEAR(ia_fix_to_double(b.radius[2]), 0.055 * 20, 1e-3); /* 2 capped at 0.055 H */
     CHECK(b.radius[3] > 0);
     CHECK_EQ_INT(ia_body_shape_parse(&s, ok, strlen(ok), &b, &line), IA_ERR_FORMAT);
     CHECK_EQ_INT(line, 3); /* n2 is now "Left Arm" */
@@ -334,7 +337,12 @@ static void test_shape(void)
 int main(void)
 {
     TEST_BEGIN("test_render");
-    test_single_capsule();
+    {
+        static const double oblique[2][3] = {{-20, 5, 100}, {25, -10, 108}};
+        static const double endon[2][3] = {{10, -5, 100}, {12, -6, 125}}; /* seen end-on: a sphere */
+        test_single_capsule(oblique, "oblique");
+        test_single_capsule(endon, "endon");
+    }
     test_occlusion();
     test_rigid_texture();
     test_stick();

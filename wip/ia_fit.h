@@ -30,15 +30,15 @@ typedef struct ia_fit_obs {
 } ia_fit_obs;
 
 typedef struct ia_fit_params {
-    int max_iters;        /* LM trials, accepted or not (default 100) */
+    int max_iters;        /* LM trials, accepted or not (default 200) */
     ia_fix lambda;        /* initial Marquardt damping, relative to the
                              Jacobi-scaled normal equations (1/8); kept in
-                             [1/32, 4096] */
-    ia_fix prior_weight;  /* px per radian away from the initial pose (2) */
+                             [1/512, 64] */
+    ia_fix prior_weight;  /* px per radian away from the initial pose (8) */
     ia_fix limit_angle;   /* radians of free rotation around the initial
                              pose before the limit penalty (pi/4) */
     ia_fix limit_weight;  /* px per radian beyond limit_angle (64) */
-    ia_fix depth_weight;  /* px per relative root depth change (16) */
+    ia_fix depth_weight;  /* px per relative root depth change (32) */
     ia_fix max_step;      /* largest rotation increment of a step, radians (0.5) */
     ia_fix step_tol;      /* converged when a step moves no parameter by more
                              than this, in px of its scaled effect (1/256) */
@@ -54,24 +54,35 @@ typedef struct ia_fit_report {
 
 /* Work area of ia_fit_pose (bytes) for nobs observations and ndof
  * parameters (ia_pose_dofs); usable in static sizes.  ia_fit_work_bytes
- * gives the same figure from the skeleton. */
+ * gives the same figure from the skeleton (0 for a NULL or empty skeleton
+ * or nobs < 1).  About 115 KB for a 31-joint CMU skeleton (96 parameters)
+ * and 31 observations: the two 96 x 96 normal matrices dominate. */
 #define IA_FIT_WORK_BYTES(nobs, ndof)                                                        \
     (sizeof(ia_xform) * INVANIM_MAX_JOINTS + 2 * sizeof(ia_pose) +                          \
      sizeof(ia_fix) * ((size_t)2 * (size_t)(nobs) * (size_t)(ndof) + (size_t)2 * (nobs) +   \
                        (size_t)2 * (size_t)(ndof) * (size_t)(ndof) + (size_t)9 * (ndof)) + 64)
 size_t ia_fit_work_bytes(const ia_skeleton *s, int nobs);
 
-/* Fit the pose to nobs observations (each node at most once is not
- * required; repeats weigh more) from init, through camera c.  out (may be
- * init) receives the best pose found; rep (may be NULL) the figures above.
+/* Fit the pose to nobs observations (a node may appear more than once: it
+ * then weighs more) from init, through camera c.  out (may be init)
+ * receives the best pose found; rep (may be NULL) the figures above.
+ * Non-root position channels keep init's values; a root without position
+ * channels keeps its translation.  Accuracy (tests/test_fit.c, 1-px noise,
+ * 20% of the nodes unseen, init 10-15 degrees off per joint): 2.4-4.1% of
+ * the body height mean 3-D error, almost all of it along the viewing axis
+ * (one view resolves depth only to second order).
  * p may be NULL (defaults).  Returns IA_OK when converged; IA_ERR_NOCONV
  * when max_iters ran out first (out still holds the best pose);
  * IA_ERR_ARG for NULL pointers, nobs < 1, a node index out of range, or an
  * observed node behind the camera at the initial pose; IA_ERR_CAPACITY when
  * the skeleton has more than INVANIM_MAX_DOF parameters; IA_ERR_NOMEM when
- * work_bytes is below ia_fit_work_bytes; IA_ERR_ILLCOND (or the
- * factorisation's status) when the damped normal equations cannot be
- * solved even at the largest damping. */
+ * work_bytes is below ia_fit_work_bytes; IA_ERR_OVERFLOW when a Jacobian
+ * entry or a normal-equation sum passes the number range (fixed build:
+ * entries past 32767 px per radian or unit, as for a node very near the
+ * camera); IA_ERR_ILLCOND (or the factorisation's status) when the damped
+ * normal equations cannot be solved even at the largest damping.  After
+ * NOCONV, OVERFLOW or ILLCOND out holds the best pose reached; after ARG,
+ * NOMEM or CAPACITY its content is unspecified. */
 ia_status ia_fit_pose(const ia_skeleton *s, const ia_camera *c, const ia_fit_obs *obs, int nobs,
                       const ia_pose *init, const ia_fit_params *p, void *work, size_t work_bytes,
                       ia_pose *out, ia_fit_report *rep);

@@ -29,9 +29,11 @@
  * entry of A and g is one 64-bit accumulation of exact Q32.32 products
  * (J entries below 2^13 px/rad keep 2 * nobs rows of products below 2^62;
  * past that the build reports IA_ERR_OVERFLOW), divided once.  The
- * Marquardt damping lambda is added to A''s unit diagonal and kept >= 1/32
- * so every Cholesky pivot stays above the fixed build's rounding-noise
- * test (2^-10 sqrt((n+1) (1 + lambda)) < 0.01 for n <= 96).  The solved
+ * Marquardt damping lambda is added to A''s unit diagonal and kept in
+ * [1/512, 64], the system solved times 256 (see IA__FIT_SL) so every
+ * Cholesky pivot stays above the fixed build's rounding-noise test.  A
+ * column that is numerically zero (an unobserved twist) gets D floored at
+ * 1/64 of its kind's largest, so its noise cannot make a step.  The solved
  * y = D delta is the step's effect in pixels: the step tolerance is in
  * pixels too.  The cost is summed in int64 Q16 px^2 (fixed) or double.
  * ====================================================================== */
@@ -70,12 +72,12 @@ typedef struct ia__fit {
 void ia_fit_default_params(ia_fit_params *p)
 {
     if (!p) return;
-    p->max_iters = 100;
+    p->max_iters = 200;
     p->lambda = IA_FIX(0.125);
-    p->prior_weight = IA_FIX(2.0);
+    p->prior_weight = IA_FIX(8.0);
     p->limit_angle = IA_FIX(0.78539816339744831);
     p->limit_weight = IA_FIX(64.0);
-    p->depth_weight = IA_FIX(16.0);
+    p->depth_weight = IA_FIX(32.0);
     p->max_step = IA_FIX(0.5);
     p->step_tol = IA_FIX(1.0 / 256.0);
 }
@@ -158,16 +160,27 @@ static int ia__fit_eval(ia__fit *f, const ia_pose *q, ia__fit_blk *blk, ia__fcos
     return 1;
 }
 
+/* The scaled normal matrix is stored times 2^IA__FIT_SL (its diagonal is
+ * 256, not 1): the fixed build's Cholesky refuses pivots below 2^-10
+ * sqrt((j+1) a_jj) absolute, which relative to a unit diagonal would be 1%
+ * and forbid light damping; at 256 it is 0.06%, so lambda may go down to
+ * 1/512 (pivots >= 256 lambda = 0.5 > 0.16) and the weakly observed
+ * directions converge in tens of steps rather than hundreds. */
+#define IA__FIT_SL 8
 #ifdef INVANIM_FLOAT
 static ia_fix ia__fit_ratio(ia__acc num, ia_fix dk, ia_fix dl)
 {
-    return (ia_fix)(num / ((double)dk * (double)dl));
+    return (ia_fix)(num * (double)(1 << IA__FIT_SL) / ((double)dk * (double)dl));
 }
 #else
-/* num (Q32.32) / (dk dl) (Q16 each, so their product is Q32.32), in Q16. */
+/* 2^SL num (Q32.32) / (dk dl) (Q16 each, so their product is Q32.32), in
+ * Q16; |num| <= dk dl (Cauchy-Schwarz) keeps the shifted numerator small
+ * when the denominator is. */
 static ia_fix ia__fit_ratio(ia__acc num, ia_fix dk, ia_fix dl)
 {
-    return ia__div64_q16(num, (int64_t)dk * dl);
+    int64_t den = (int64_t)dk * dl;
+    if (den >= ((int64_t)1 << 40)) return ia__div64_q16(num, den >> IA__FIT_SL);
+    return ia__div64_q16(num * (1 << IA__FIT_SL), den);
 }
 #endif
 
@@ -182,8 +195,7 @@ static ia_status ia__fit_linearise(ia__fit *f)
         ia_fix *row = f->jac + (size_t)2 * i * n;
         ia_status st = ia_camera_point_jacobian(f->c, f->s, f->world, jt, f->world[jt].t, f->dof,
                                                 n, row);
-        if (st == IA_ERR_OVERFLOW) return st;
-        if (st) return st;
+        if (st) return st; /* OVERFLOW (ARG cannot happen: every node is in front) */
         if (!f->fit_trans) row[0] = row[1] = row[2] = row[n] = row[n + 1] = row[n + 2] = 0;
     }
     /* A_kl accumulated exactly, plus the block priors wd^2 I + q q^T. */
@@ -193,7 +205,24 @@ static ia_status ia__fit_linearise(ia__fit *f)
         v = ia__acc_add(v, ia__prod(bk->wd, bk->wd), &ovf);
         v = ia__acc_add(v, ia__prod(bk->q[k % 3], bk->q[k % 3]), &ovf);
         f->d[k] = ia__acc_sqrt(v);
-        if (f->d[k] <= 0) f->d[k] = IA_FIX_ONE; /* an all-zero column: its step is 0 */
+    }
+    /* Floor each D at 1/64 of the largest of its kind (translation columns
+     * in px per unit, rotation columns in px per radian): a column that is
+     * only rounding noise (the twist of a bone observed at its end alone)
+     * has g and A entries of noise, whose ratio would be a wild step; the
+     * floor damps it by lambda (D_max / 64)^2, which the columns it applies
+     * to barely feel (they move no projection by D_max / 64 px per unit). */
+    {
+        ia_fix dmax[2] = {0, 0};
+        for (k = 0; k < n; k++) dmax[k >= 3] = IA__MAX(dmax[k >= 3], f->d[k]);
+        for (k = 0; k < n; k++) {
+            ia_fix lo = dmax[k >= 3] / 64;
+            if (lo <= 0) lo = IA_FIX_ONE; /* all-zero kind: its steps are 0 */
+            if (f->d[k] < lo) f->d[k] = lo;
+        }
+    }
+    for (k = 0; k < n; k++) {
+        const ia__fit_blk *bk = &f->blk[k / 3];
         for (l = 0; l <= k; l++) {
             ia__acc w = -ia__dot_sub(IA__ACC_ZERO, f->jac + k, n, f->jac + l, n, rows, &ovf);
             if (k / 3 == l / 3) {
@@ -226,8 +255,8 @@ static ia_fix ia__fit_rms(ia__fcost dc, int nobs)
 #endif
 }
 
-#define IA__FIT_LAMBDA_MIN IA_FIX(1.0 / 32.0)
-#define IA__FIT_LAMBDA_MAX IA_FIX(4096.0)
+#define IA__FIT_LAMBDA_MIN IA_FIX(1.0 / 512.0)
+#define IA__FIT_LAMBDA_MAX IA_FIX(64.0) /* times 2^SL stays in Q16 */
 
 ia_status ia_fit_pose(const ia_skeleton *s, const ia_camera *c, const ia_fit_obs *obs, int nobs,
                       const ia_pose *init, const ia_fit_params *p, void *work, size_t work_bytes,
@@ -237,7 +266,8 @@ ia_status ia_fit_pose(const ia_skeleton *s, const ia_camera *c, const ia_fit_obs
     ia__fcost dc, tc, tdc, ttc;
     ia_fix lambda;
     ia_status st = IA_OK;
-    int i, j, k, iter = 0, converged = 0, relin = 1;
+    int i, j, k, sh, iter = 0, converged = 0, relin = 1;
+    ia_fix gmax;
     unsigned char *w;
     size_t need, nn;
 
@@ -308,12 +338,20 @@ ia_status ia_fit_pose(const ia_skeleton *s, const ia_camera *c, const ia_fit_obs
             if (st) break;
             relin = 0;
         }
+        /* (2^SL (A' + lambda I)) y'' = 2^sh g', with sh <= SL as large as
+         * keeps the right side below 2^14 px: y = 2^(SL - sh) y''. */
+        gmax = 0;
         for (k = 0; k < f.n; k++) {
             for (i = 0; i <= k; i++) f.m[(size_t)k * f.n + i] = f.a[(size_t)k * f.n + i];
-            f.m[(size_t)k * f.n + k] = ia_fix_add(f.m[(size_t)k * f.n + k], lambda);
+            f.m[(size_t)k * f.n + k] = ia_fix_add(f.m[(size_t)k * f.n + k], lambda * (1 << IA__FIT_SL));
+            gmax = IA__MAX(gmax, ia_fix_abs(f.g[k]));
         }
+        for (sh = IA__FIT_SL; sh > 0 && gmax >= IA_FIX(16384.0) / (1 << sh); sh--) {}
+        for (k = 0; k < f.n; k++) f.y[k] = f.g[k] * (1 << sh);
         st = ia_chol_factor(f.m, f.n);
-        if (st == IA_OK) st = ia_chol_solve(f.m, f.n, f.g, f.y);
+        if (st == IA_OK) st = ia_chol_solve(f.m, f.n, f.y, f.y);
+        if (st == IA_OK && sh < IA__FIT_SL)
+            for (k = 0; k < f.n; k++) f.y[k] = ia_fix_mul(f.y[k], ia_fix_from_int(1 << (IA__FIT_SL - sh)));
         if (st) {
             if (lambda >= IA__FIT_LAMBDA_MAX) break;
             lambda = IA__MIN(ia_fix_mul(lambda, IA_FIX(4.0)), IA__FIT_LAMBDA_MAX);

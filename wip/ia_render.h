@@ -11,10 +11,12 @@ typedef struct ia_body_shape {
     ia_fix radius[INVANIM_MAX_JOINTS];
 } ia_body_shape;
 
-/* The default shape: radius 0.22 times the bone's length in the rest pose
- * (the OFFSETs), clamped to [0.025, 0.06] times the rest pose's largest
- * extent (its "height"), so short spine links still make a torso and long
- * limbs stay slim; zero-length bones get none. */
+/* The default shape, from the rest pose (the OFFSETs) and its largest
+ * extent H (the body's height for a standing skeleton): 0.2 times the
+ * bone's length clamped to [0.03 H, 0.055 H]; 0.085 H for the trunk (bones
+ * with three or more End Sites below them: spine, chest); 0.055 H for a
+ * bone to an End Site pointing up (+Y, the head); none for zero-length
+ * bones. */
 void ia_body_shape_default(const ia_skeleton *s, ia_body_shape *b);
 
 /* Override radii from text, one joint a line:
@@ -67,9 +69,15 @@ void ia_render_clear(ia_image *target, int gray, int32_t *zbuf);
  * node, white (255) with a black outline, over target; zbuf is neither
  * read nor written (may be NULL).  Nodes behind the camera are skipped.
  *
- * Capsules whose ends project farther than 8192 pixels from the image are
- * skipped.  Cost: about 30 instructions per pixel of every capsule's
- * bounding box, 100 per covered pixel. */
+ * IA_RENDER_STICK takes precedence over the capsule flags.  Limits:
+ * image sides up to 4096 (else IA_ERR_ARG), f >= 8 pixels; capsules whose
+ * ends project farther than 2048 pixels outside the image are skipped.
+ *
+ * Cost (callgrind, x86-64 -O3): about 200 instructions per pixel of every
+ * capsule covering it (overlaps at joints count twice), 40 fewer without
+ * the texture; a 320x240 textured frame of a 31-joint CMU skeleton covering
+ * 16% of the image takes 4.1 million, 27% 6.5 million.  No heap; under 2
+ * KB of stack. */
 ia_status ia_render_body(const ia_skeleton *s, const ia_body_shape *b, const ia_xform *world,
                          const ia_camera *c, unsigned flags, ia_image *target, int32_t *zbuf);
 #endif /* IA_RENDER_H */

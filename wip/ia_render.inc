@@ -62,11 +62,13 @@ static const int8_t ia__r_sin_tab[256] = {
 
 /* Texture wave directions (13: axes, face and body diagonals, not
  * normalised: the frequencies below absorb it) and wave numbers in table
- * steps (256 a period) per radius: wavelengths of 1.2, 1.7 and 2.5 radii. */
+ * steps (256 a period) per radius: wavelengths of 1.35 and 2.1 radii (two waves: texture enough for
+ * optical flow at two multiplies a wave and pixel). */
 static const int8_t ia__r_dirs[13][3] = {
     {1, 0, 0}, {0, 1, 0}, {0, 0, 1}, {1, 1, 0}, {1, -1, 0}, {1, 0, 1}, {1, 0, -1},
     {0, 1, 1}, {0, 1, -1}, {1, 1, 1}, {1, 1, -1}, {1, -1, 1}, {-1, 1, 1}};
-static const int16_t ia__r_wavenum[3] = {213, 150, 102};
+static const int16_t ia__r_wavenum[2] = {190, 120};
+#define IA__R_WAVES 2
 /* 1 / |dir| in Q14 for 1, 2 and 3 non-zero components. */
 static const int16_t ia__r_invlen[4] = {0, 16384, 11585, 9459};
 
@@ -108,7 +110,7 @@ void ia_body_shape_default(const ia_skeleton *s, ia_body_shape *b)
 {
     ia_vec3 rest[INVANIM_MAX_JOINTS], lo, hi;
     int ends[INVANIM_MAX_JOINTS];
-    ia_fix ext, rmin, rmax, rtrunk, len, r;
+    ia_fix ext, rmin, rmax, rtrunk, rhead, len, r;
     int j, p, n = s->njoints;
     memset(b, 0, sizeof *b);
     if (n <= 0 || n > INVANIM_MAX_JOINTS) return;
@@ -129,16 +131,19 @@ void ia_body_shape_default(const ia_skeleton *s, ia_body_shape *b)
     }
     ext = IA__MAX(ia_fix_sub(hi.x, lo.x), IA__MAX(ia_fix_sub(hi.y, lo.y), ia_fix_sub(hi.z, lo.z)));
     rmin = ia_fix_mul(ext, IA_FIX(0.03));
-    rmax = ia_fix_mul(ext, IA_FIX(0.06));
-    rtrunk = ia_fix_mul(ext, IA_FIX(0.075));
+    rmax = ia_fix_mul(ext, IA_FIX(0.055));
+    rtrunk = ia_fix_mul(ext, IA_FIX(0.085));
+    rhead = ia_fix_mul(ext, IA_FIX(0.055));
     for (j = 1; j < n; j++) {
         if (s->j[j].parent < 0) continue;
         len = ia_vec3_norm(s->j[j].offset);
         if (len <= 0) continue;
         if (ends[j] >= 3) {
             r = rtrunk;
+        } else if (s->j[j].end_site && s->j[j].offset.y > ia_fix_mul(len, IA_FIX(0.7))) {
+            r = rhead; /* an End Site straight up: the head's top */
         } else {
-            r = ia_fix_mul(len, IA_FIX(0.22));
+            r = ia_fix_mul(len, IA_FIX(0.2));
             r = IA__MAX(r, rmin);
             r = IA__MIN(r, rmax);
         }
@@ -176,6 +181,16 @@ static int ia__r_number(const char *p, const char *e, ia_fix *out)
     return 1;
 }
 
+/* name (NUL-terminated) equals the n bytes at p; the core uses no
+ * string functions but memcpy and memset. */
+static int ia__r_name_is(const char *name, const char *p, size_t n)
+{
+    size_t i;
+    for (i = 0; i < n; i++)
+        if (name[i] != p[i] || !name[i]) return 0;
+    return name[n] == 0;
+}
+
 static int ia__r_space(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\v' || c == '\f'; }
 
 ia_status ia_body_shape_parse(const ia_skeleton *s, const char *text, size_t len,
@@ -208,7 +223,7 @@ ia_status ia_body_shape_parse(const ia_skeleton *s, const char *text, size_t len
         for (ne = vs; ne > ns && ia__r_space(ne[-1]); ne--) {}
         nl = (size_t)(ne - ns);
         for (j = 0; j < s->njoints; j++)
-            if (strlen(s->j[j].name) == nl && memcmp(s->j[j].name, ns, nl) == 0) break;
+            if (ia__r_name_is(s->j[j].name, ns, nl)) break;
         if (j == s->njoints) goto bad;
         if (!ia__r_number(vs, le, &r)) goto bad;
         tmp[j] = r;
@@ -268,9 +283,9 @@ typedef struct ia__capsule {
     int64_t ba, db;           /* bulge factor (Q14) at a and its change */
     int64_t sa, sb;           /* the end spheres' bulge factors, Q14 */
     int64_t ig;               /* 1 / |(u - cx, v - cy, f) / f|^2 at the middle, Q14 */
-    int32_t c0[3], c1[3];     /* texture phase: constant and along the axis, Q14 */
-    int32_t g[3][3];          /* texture phase per normal component, Q14 */
-    int32_t ph[3];            /* phase offsets, table steps */
+    int32_t c0[IA__R_WAVES], c1[IA__R_WAVES]; /* texture phase: constant and along the axis, Q14 */
+    int32_t g[IA__R_WAVES][3]; /* texture phase per normal component, Q14 */
+    int32_t ph[IA__R_WAVES];   /* phase offsets, table steps */
 } ia__capsule;
 
 /* Set up a capsule from a to b (camera frame, Q16) of radius r16; rcl is
@@ -357,7 +372,7 @@ static int ia__r_capsule(const ia__r_cam *k, const int64_t a[3], const int64_t b
         int64_t f8 = k->f16 >> 8, um = (ua + ub) / 2 - (k->cx16 >> 8), vm = (va + vb) / 2 - (k->cy16 >> 8);
         cp->ig = f8 * f8 * 16384 / (f8 * f8 + um * um + vm * vm);
     }
-    for (i = 0; i < 3; i++) {
+    for (i = 0; i < IA__R_WAVES; i++) {
         const int8_t *dir = ia__r_dirs[(node * 5 + i * 4 + 1) % 13];
         int nz = (dir[0] != 0) + (dir[1] != 0) + (dir[2] != 0);
         int64_t kv[3], s0 = 0, s1 = 0;
@@ -372,9 +387,6 @@ static int ia__r_capsule(const ia__r_cam *k, const int64_t a[3], const int64_t b
     return 1;
 }
 
-#ifdef IA_R_DEBUG
-long ia__r_cnt[3];
-#endif
 /* floor(a / b), b != 0. */
 static int64_t ia__r_fdiv(int64_t a, int64_t b)
 {
@@ -388,6 +400,7 @@ static void ia__r_draw_capsule(const ia__r_cam *k, const ia__capsule *cp, unsign
 {
     int64_t l2 = cp->dx * cp->dx + cp->dy * cp->dy, tsx = 0, rl = 0, x0f, x1f, y0f, y1f;
     int64_t ouc = cp->ua - k->cx8, ovc = cp->va - k->cy8; /* a from the principal point */
+    int64_t qs = (((k->invf * k->invf) >> 16) * cp->ig) >> 14; /* Q14 of 1/(f8^2 |c|^2) scaled 2^44 */
     int x0, x1, y0, y1, x, y;
     x0f = IA__MIN(cp->ua - cp->ra, cp->ua + cp->dx - cp->rb);
     x1f = IA__MAX(cp->ua + cp->ra, cp->ua + cp->dx + cp->rb);
@@ -434,21 +447,15 @@ static void ia__r_draw_capsule(const ia__r_cam *k, const ia__capsule *cp, unsign
             if (hi < xe) xe = (int)IA__MAX(hi, (int64_t)x0 - 1);
         }
         px = (int64_t)xs * 256 - cp->ua;
-        t = l2 ? (px * cp->dx + py * cp->dy) * 65536 / l2 : 0;
+        t = l2 ? (px * cp->dx + py * cp->dy) * 65536 / l2 : -1; /* a sphere: the cap at a */
         for (x = xs; x <= xe; x++, px += 256, t += tsx) {
             int64_t tc = t < 0 ? 0 : t > 65536 ? 65536 : t;
             int64_t ex = px - ((tc * cp->dx) >> 16), ey = py - ((tc * cp->dy) >> 16);
             int64_t rho = cp->ra + ((tc * cp->dr) >> 16), d2 = ex * ex + ey * ey;
             int64_t irho, nx, ny, q, h, w, rf, yb, y2, beta, ndl, shade;
             int idx, gray;
-#ifdef IA_R_DEBUG
-            ia__r_cnt[0]++;
-#endif
             if (d2 >= rho * rho) continue;
-#ifdef IA_R_DEBUG
-            ia__r_cnt[1]++;
-#endif
-            irho = ((int64_t)1 << 30) / rho;
+            irho = (int64_t)(((uint32_t)1 << 30) / (uint32_t)rho); /* rho < 2^21 */
             nx = (ex * irho) >> 16;
             ny = (ey * irho) >> 16;
             q = ((int64_t)1 << 28) - nx * nx - ny * ny;
@@ -466,18 +473,18 @@ static void ia__r_draw_capsule(const ia__r_cam *k, const ia__capsule *cp, unsign
             w = cp->wa + ((tc * cp->dw) >> 16);
             rf = (rho * k->invf) >> 16;
             if (rf > 16384) rf = 16384;
-            q = (px - ex + ouc) * ex + (py - ey + ovc) * ey + d2;
-            q = (((((((q >> 8) * k->invf) >> 14) * k->invf) >> 24) * cp->ig) >> 14);
+            q = (((((px + ouc) * ex + (py + ovc) * ey) >> 8) * qs) >> 22);
             beta = t < 0 ? cp->sa : t > 65536 ? cp->sb : cp->ba + ((tc * cp->db) >> 16);
             yb = ((((h * rf) >> 14) * beta) >> 14) + q;
             if (yb > 12288) yb = 12288;
             y2 = (yb * yb) >> 14;
             w += (w * (yb + y2 + ((y2 * yb) >> 14))) >> 14;
+            /* Where two bones meet, their end spheres coincide: the caps
+             * are put 0.1% back so the neighbour's side wins instead of
+             * rounding noise. */
+            if (t < 0 || t > 65536) w -= w >> 10;
             if (w > INT32_MAX) w = INT32_MAX;
             if (w <= zrow[x]) continue;
-#ifdef IA_R_DEBUG
-            ia__r_cnt[2]++;
-#endif
             zrow[x] = (int32_t)w;
             ndl = (IA__R_LX * nx + IA__R_LY * ny - IA__R_LZ * h) >> 14;
             if (ndl < 0) ndl = 0;
@@ -488,13 +495,13 @@ static void ia__r_draw_capsule(const ia__r_cam *k, const ia__capsule *cp, unsign
                 int64_t sp = ((tc * cp->rb) >> 8) * irho >> 22, tex = 0, ph;
                 int i;
                 if (sp > 65536) sp = 65536;
-                for (i = 0; i < 3; i++) {
+                for (i = 0; i < IA__R_WAVES; i++) {
                     ph = cp->c0[i] + ((sp * cp->c1[i]) >> 16) +
                          ((cp->g[i][0] * nx + cp->g[i][1] * ny - cp->g[i][2] * h) >> 14);
                     tex += ia__r_sin_tab[(((uint64_t)ph >> 14) + (uint64_t)cp->ph[i]) & 255u];
                 }
                 /* albedo 55..245 */
-                gray = (int)((shade * (150 + tex / 4)) >> 8);
+                gray = (int)((shade * (150 + ((tex * 3) >> 3))) >> 8);
             } else {
                 gray = (int)shade;
             }

@@ -13,6 +13,7 @@
 int ia_cmd_flow(int argc, char **argv);
 int ia_cmd_demo(int argc, char **argv);
 int ia_cmd_fk(int argc, char **argv);
+int ia_cmd_fit(int argc, char **argv);
 int ia_cmd_render(int argc, char **argv);
 
 /* Read a whole file into a malloc'd, NUL-terminated buffer (*len excludes

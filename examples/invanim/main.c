@@ -18,6 +18,7 @@ static const struct {
     {"flow", ia_cmd_flow, "sparse pyramidal Lucas-Kanade flow between two PGM images"},
     {"demo", ia_cmd_demo, "track points through a generated sequence and draw the tracks"},
     {"fk", ia_cmd_fk, "forward kinematics of a BVH file: frame joint x y z"},
+    {"fit", ia_cmd_fit, "fit a keyframe pose to clicked 2-D joints through a camera"},
     {"render", ia_cmd_render, "render a BVH motion through a camera into a Y4M video"},
 };
 

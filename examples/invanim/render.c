@@ -44,10 +44,12 @@ static const char render_help[] =
     "                      output is then 4:2:0 with the video's colour, neutral\n"
     "                      where the body is drawn.  Default: a plain gray (64)\n"
     "                      background and monochrome output\n"
-    "  --shape SHAPE.txt   per-joint capsule radii overriding the default (0.22 of\n"
-    "                      the bone length within [0.03, 0.06] of the body's size,\n"
-    "                      0.075 for the trunk): lines `JOINT_NAME RADIUS` in the\n"
-    "                      BVH's units, `#` comments, RADIUS 0 removes a capsule\n";
+    "  --shape SHAPE.txt   per-joint capsule radii overriding the default (0.2 of\n"
+    "                      the bone length within [0.03, 0.055] of the body's\n"
+    "                      height H, 0.085 H for the trunk, 0.055 H for the head):\n"
+    "                      lines `JOINT_NAME RADIUS` (the bone from the joint's\n"
+    "                      parent to it; an End Site is PARENT_end) in the BVH's\n"
+    "                      units, `#` comments, RADIUS 0 removes a capsule\n";
 
 /* fps = 1e9 / frame_ns / step as a small ratio: an integer rate when the
  * frame time is one to 0.1%, else the exact ratio. */

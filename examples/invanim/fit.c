@@ -1,0 +1,375 @@
+/*
+ * invanim fit --skeleton S.bvh --camera C --points P.txt [--init KF.txt] -o KF.txt
+ *
+ * The paper's keyframe fit, scriptable: the pose whose projection matches
+ * the clicked joints (damped least squares on the reprojection error, bone
+ * lengths from the skeleton, the initial pose and a joint-limit cone as
+ * priors; see ia_fit_pose), written as one keyframe line.
+ */
+#include <errno.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "cli.h"
+#include "wip/ia_fit.h"
+
+static const char fit_help[] =
+    "usage: invanim fit --skeleton S.bvh --camera C --points P.txt [--init KF.txt] -o KF.txt\n"
+    "\n"
+    "Fit the body model to 2-D joint positions (the paper's keyframe fit): the\n"
+    "pose whose projection through the camera matches the given joints, by\n"
+    "damped least squares on the reprojection error, with the skeleton's bone\n"
+    "lengths, the initial pose as a prior and a joint-limit cone around it.\n"
+    "\n"
+    "  --skeleton S.bvh  the skeleton (its HIERARCHY; its first MOTION frame, if\n"
+    "                    any, is the default initial pose)\n"
+    "  --camera C        f,cx,cy,W,H:ex,ey,ez:tx,ty,tz (focal length, principal\n"
+    "                    point and image size in pixels; eye and target in the\n"
+    "                    BVH's world coordinates; up is +Y)\n"
+    "  --points P.txt    one clicked joint a line: `joint x y` (pixels, x right,\n"
+    "                    y down); the name as in the BVH (spaces allowed: the last\n"
+    "                    two fields are the numbers), an End Site as its parent's\n"
+    "                    name plus `_end`; `#` starts a comment; joints not\n"
+    "                    clicked are simply omitted\n"
+    "  --init KF.txt     the initial pose: the first keyframe line of KF.txt\n"
+    "                    (default: the BVH's first frame, else its rest pose\n"
+    "                    placed in front of the camera over the clicked joints)\n"
+    "  -o KF.txt         the result\n"
+    "\n"
+    "Keyframe files: one keyframe a line, the frame index followed by every\n"
+    "channel value in the BVH's channel order (the numbers of a MOTION row);\n"
+    "`#` comments.  The result keeps --init's frame index (else 0), 6 decimals.\n"
+    "A summary (iterations, RMS reprojection error) goes to stderr.\n"
+    "\n"
+    "Exit status: 0 ok (also when the iteration limit was reached first: a\n"
+    "warning says so), 1 bad input or a failed fit (messages name FILE:LINE;\n"
+    "no output file is left), 2 bad usage.\n";
+
+/* The next whitespace-separated field of [*p, end), or 0 at the end. */
+static int next_field(const char **p, const char *end, const char **f, size_t *n)
+{
+    const char *s = *p;
+    while (s < end && (*s == ' ' || *s == '\t' || *s == '\r')) s++;
+    if (s >= end) return 0;
+    *f = s;
+    while (s < end && *s != ' ' && *s != '\t' && *s != '\r') s++;
+    *n = (size_t)(s - *f);
+    *p = s;
+    return 1;
+}
+
+static int parse_num(const char *f, size_t n, double *out)
+{
+    char buf[64], *e;
+    if (n == 0 || n >= sizeof buf) return 0;
+    memcpy(buf, f, n);
+    buf[n] = 0;
+    errno = 0;
+    *out = strtod(buf, &e);
+    return !errno && *e == 0 && *out > -32768.0 && *out < 32768.0;
+}
+
+/* End of the line at t (exclusive of '\n'), its content up to a '#'. */
+static const char *line_end(const char *t, const char **next)
+{
+    const char *e = strchr(t, '\n'), *h;
+    if (!e) e = t + strlen(t);
+    *next = *e ? e + 1 : e;
+    h = memchr(t, '#', (size_t)(e - t));
+    return h ? h : e;
+}
+
+static int read_points(const char *path, const ia_skeleton *s, ia_fit_obs **obs, int *nobs)
+{
+    size_t len;
+    char *text = cli_read_file("fit", path, &len);
+    const char *t, *next;
+    int line = 0, n = 0, cap = 0;
+    ia_fit_obs *o = NULL;
+    if (!text) return 0;
+    for (t = text; *t; t = next) {
+        const char *e = line_end(t, &next), *f, *p = t, *fl[3] = {0, 0, 0};
+        size_t fn[3] = {0, 0, 0}, nl;
+        double x, y;
+        int nf = 0, j;
+        line++;
+        /* Keep the last three fields' starts: name ... x y. */
+        while (next_field(&p, e, &f, &nl)) {
+            fl[0] = fl[1]; fn[0] = fn[1];
+            fl[1] = fl[2]; fn[1] = fn[2];
+            fl[2] = f; fn[2] = nl;
+            nf++;
+        }
+        if (nf == 0) continue;
+        if (nf < 3) {
+            fprintf(stderr, "invanim fit: %s:%d: expected `joint x y`\n", path, line);
+            goto fail;
+        }
+        if (!parse_num(fl[1], fn[1], &x) || !parse_num(fl[2], fn[2], &y)) {
+            fprintf(stderr, "invanim fit: %s:%d: not a pixel position: '%.*s %.*s'\n", path, line,
+                    (int)fn[1], fl[1], (int)fn[2], fl[2]);
+            goto fail;
+        }
+        {
+            /* The name: from the first field to the end of the third-last. */
+            const char *ns = t;
+            size_t nlen;
+            while (*ns == ' ' || *ns == '\t') ns++;
+            nlen = (size_t)(fl[0] + fn[0] - ns);
+            for (j = 0; j < s->njoints; j++)
+                if (strlen(s->j[j].name) == nlen && !memcmp(s->j[j].name, ns, nlen)) break;
+            if (j == s->njoints) {
+                fprintf(stderr, "invanim fit: %s:%d: unknown joint '%.*s'\n", path, line,
+                        (int)nlen, ns);
+                goto fail;
+            }
+        }
+        if (n == cap) {
+            ia_fit_obs *no;
+            cap = cap ? 2 * cap : 64;
+            no = (ia_fit_obs *)realloc(o, (size_t)cap * sizeof *o);
+            if (!no) { fprintf(stderr, "invanim fit: out of memory\n"); goto fail; }
+            o = no;
+        }
+        o[n].joint = (int16_t)j;
+        o[n].u = ia_fix_from_double(x);
+        o[n].v = ia_fix_from_double(y);
+        n++;
+    }
+    if (n == 0) {
+        fprintf(stderr, "invanim fit: %s: no joints given\n", path);
+        goto fail;
+    }
+    free(text);
+    *obs = o;
+    *nobs = n;
+    return 1;
+fail:
+    free(text);
+    free(o);
+    return 0;
+}
+
+/* The first keyframe line of path into index and values (s->nchannels). */
+static int read_keyframe(const char *path, const ia_skeleton *s, long *index, ia_fix *values)
+{
+    size_t len;
+    char *text = cli_read_file("fit", path, &len);
+    const char *t, *next;
+    int line = 0;
+    if (!text) return 0;
+    for (t = text; *t; t = next) {
+        const char *e = line_end(t, &next), *p = t, *f;
+        size_t fn;
+        int k = 0;
+        double v;
+        line++;
+        if (!next_field(&p, e, &f, &fn)) continue;
+        {
+            char buf[32], *end;
+            if (fn >= sizeof buf) goto badidx;
+            memcpy(buf, f, fn);
+            buf[fn] = 0;
+            errno = 0;
+            *index = strtol(buf, &end, 10);
+            if (errno || *end || *index < 0) goto badidx;
+        }
+        while (next_field(&p, e, &f, &fn)) {
+            if (!parse_num(f, fn, &v)) {
+                fprintf(stderr, "invanim fit: %s:%d: not a number: '%.*s'\n", path, line, (int)fn, f);
+                free(text);
+                return 0;
+            }
+            if (k < s->nchannels) values[k] = ia_fix_from_double(v);
+            k++;
+        }
+        if (k != s->nchannels) {
+            fprintf(stderr, "invanim fit: %s:%d: %d channel values, the skeleton has %d\n", path,
+                    line, k, s->nchannels);
+            free(text);
+            return 0;
+        }
+        free(text);
+        return 1;
+    badidx:
+        fprintf(stderr, "invanim fit: %s:%d: not a frame index: '%.*s'\n", path, line, (int)fn, f);
+        free(text);
+        return 0;
+    }
+    fprintf(stderr, "invanim fit: %s: no keyframe line\n", path);
+    free(text);
+    return 0;
+}
+
+/* The rest pose (OFFSETs, no rotation), its root moved so the clicked
+ * nodes' centroid lies on the ray through their image centroid, at the
+ * depth where their 3-D spread matches their spread in the image. */
+static void rest_init(const ia_skeleton *s, const ia_camera *c, const ia_fit_obs *obs, int nobs,
+                      ia_fix *values)
+{
+    static ia_pose p;
+    static ia_xform w[INVANIM_MAX_JOINTS];
+    double c3[3] = {0, 0, 0}, c2[2] = {0, 0}, s3 = 0, s2 = 0, z, pc[3], pw[3];
+    int i, j, k;
+    for (j = 0; j < s->njoints; j++) {
+        const ia_joint *jt = &s->j[j];
+        ia_fix off[3] = {jt->offset.x, jt->offset.y, jt->offset.z};
+        for (k = 0; k < jt->nchannels; k++)
+            values[jt->first_channel + k] = jt->channel[k] < 3 ? off[jt->channel[k]] : 0;
+    }
+    ia_pose_from_channels(s, values, &p);
+    ia_fk(s, &p, w);
+    for (i = 0; i < nobs; i++) {
+        const ia_vec3 *t = &w[obs[i].joint].t;
+        c3[0] += ia_fix_to_double(t->x) / nobs;
+        c3[1] += ia_fix_to_double(t->y) / nobs;
+        c3[2] += ia_fix_to_double(t->z) / nobs;
+        c2[0] += ia_fix_to_double(obs[i].u) / nobs;
+        c2[1] += ia_fix_to_double(obs[i].v) / nobs;
+    }
+    for (i = 0; i < nobs; i++) {
+        const ia_vec3 *t = &w[obs[i].joint].t;
+        double dx = ia_fix_to_double(t->x) - c3[0], dy = ia_fix_to_double(t->y) - c3[1],
+               dz = ia_fix_to_double(t->z) - c3[2], du = ia_fix_to_double(obs[i].u) - c2[0],
+               dv = ia_fix_to_double(obs[i].v) - c2[1];
+        s3 += dx * dx + dy * dy + dz * dz;
+        s2 += du * du + dv * dv;
+    }
+    /* A point's image spread is f/z times its spread across the view (about
+     * 2/3 of its 3-D spread for a random orientation). */
+    z = s2 > 0 && s3 > 0 ? ia_fix_to_double(c->f) * sqrt(s3 * 2.0 / 3.0 / s2) : 1.0;
+    pc[0] = (c2[0] - ia_fix_to_double(c->cx)) * z / ia_fix_to_double(c->f);
+    pc[1] = (c2[1] - ia_fix_to_double(c->cy)) * z / ia_fix_to_double(c->f);
+    pc[2] = z;
+    /* world = R^T (pc - t) */
+    for (i = 0; i < 3; i++) {
+        pw[i] = 0;
+        for (k = 0; k < 3; k++)
+            pw[i] += ia_unit_to_double(c->world_to_cam.r.m[k][i]) *
+                     (pc[k] - ia_fix_to_double(k == 0 ? c->world_to_cam.t.x
+                                               : k == 1 ? c->world_to_cam.t.y
+                                                        : c->world_to_cam.t.z));
+    }
+    {
+        const ia_joint *r = &s->j[0];
+        double root[3] = {ia_fix_to_double(w[0].t.x), ia_fix_to_double(w[0].t.y),
+                          ia_fix_to_double(w[0].t.z)};
+        for (k = 0; k < r->nchannels; k++)
+            if (r->channel[k] < 3)
+                values[r->first_channel + k] =
+                    ia_fix_from_double(pw[r->channel[k]] - c3[r->channel[k]] + root[r->channel[k]]);
+    }
+}
+
+int ia_cmd_fit(int argc, char **argv)
+{
+    static ia_skeleton s;
+    static ia_pose init, out;
+    const char *skel = NULL, *camarg = NULL, *pts = NULL, *initp = NULL, *outp = NULL;
+    char *text = NULL, *tmp = NULL, *line = NULL;
+    size_t len, motion_at, need, ll;
+    int motion_line, i, nobs = 0, rc = 1;
+    long index = 0;
+    ia_fix *values = NULL, *prev = NULL;
+    ia_fit_obs *obs = NULL;
+    ia_camera cam;
+    ia_fit_report rep;
+    ia_status st;
+    void *work = NULL;
+    FILE *f;
+
+    if (cli_wants_help(argc, argv)) {
+        fputs(fit_help, stdout);
+        return 0;
+    }
+    for (i = 1; i < argc; i++) {
+        const char **dst = !strcmp(argv[i], "--skeleton") ? &skel
+                           : !strcmp(argv[i], "--camera") ? &camarg
+                           : !strcmp(argv[i], "--points") ? &pts
+                           : !strcmp(argv[i], "--init")   ? &initp
+                           : !strcmp(argv[i], "-o")       ? &outp
+                                                          : NULL;
+        if (!dst) {
+            fprintf(stderr, "invanim fit: unknown argument '%s' (see invanim fit --help)\n", argv[i]);
+            return 2;
+        }
+        if (!(*dst = cli_value("fit", argc, argv, &i))) return 2;
+    }
+    if (!skel || !camarg || !pts || !outp) {
+        fprintf(stderr, "invanim fit: --skeleton, --camera, --points and -o are required "
+                        "(see invanim fit --help)\n");
+        return 2;
+    }
+    if (!cli_camera("fit", camarg, &cam)) return 2;
+    if (!cli_read_bvh("fit", skel, &s, &text, &len, &motion_at, &motion_line)) return 1;
+    values = (ia_fix *)calloc((size_t)s.nchannels + 1, sizeof *values);
+    prev = (ia_fix *)calloc((size_t)s.nchannels + 1, sizeof *prev);
+    if (!values || !prev) { fprintf(stderr, "invanim fit: out of memory\n"); goto done; }
+    if (!read_points(pts, &s, &obs, &nobs)) goto done;
+    if (initp) {
+        if (!read_keyframe(initp, &s, &index, values)) goto done;
+    } else if (s.nframes > 0) {
+        ia_bvh_reader rd;
+        ia_bvh_error err;
+        ia_bvh_reader_init(&rd, text, len, motion_at, motion_line);
+        if (ia_bvh_next_frame(&rd, &s, values, &err) != IA_OK) {
+            fprintf(stderr, "invanim fit: %s:%d: %s\n", skel, err.line, err.msg);
+            goto done;
+        }
+    } else {
+        rest_init(&s, &cam, obs, nobs, values);
+    }
+    memcpy(prev, values, (size_t)s.nchannels * sizeof *values);
+    ia_pose_from_channels(&s, values, &init);
+
+    need = ia_fit_work_bytes(&s, nobs);
+    work = malloc(need ? need : 1);
+    if (!work) { fprintf(stderr, "invanim fit: out of memory\n"); goto done; }
+    st = ia_fit_pose(&s, &cam, obs, nobs, &init, NULL, work, need, &out, &rep);
+    if (st != IA_OK && st != IA_ERR_NOCONV) {
+        fprintf(stderr, "invanim fit: %s%s\n", ia_strerror(st),
+                st == IA_ERR_ARG ? " (is every clicked joint in front of the camera?)" : "");
+        goto done;
+    }
+    fprintf(stderr, "invanim fit: %d points, %d iterations, rms reprojection error %.3f px "
+                    "(initial %.3f px)%s\n",
+            nobs, rep.iters, ia_fix_to_double(rep.rms_px), ia_fix_to_double(rep.rms_init_px),
+            st == IA_ERR_NOCONV ? "; warning: iteration limit reached before convergence" : "");
+    ia_pose_to_channels(&s, &out, prev, values);
+
+    /* The line, then a temporary file renamed into place. */
+    ll = ia_bvh_write_frame(&s, values, NULL, 0) + 1;
+    line = (char *)malloc(ll);
+    tmp = (char *)malloc(strlen(outp) + 32);
+    if (!line || !tmp) { fprintf(stderr, "invanim fit: out of memory\n"); goto done; }
+    ia_bvh_write_frame(&s, values, line, ll);
+    sprintf(tmp, "%s.tmp%ld", outp, (long)getpid());
+    f = fopen(tmp, "wb");
+    if (!f) {
+        fprintf(stderr, "invanim fit: %s: %s\n", tmp, strerror(errno));
+        goto done;
+    }
+    i = fprintf(f, "%ld %s", index, line) < 0;
+    if ((fclose(f) != 0) | i) {
+        fprintf(stderr, "invanim fit: %s: write error\n", tmp);
+        remove(tmp);
+        goto done;
+    }
+    if (rename(tmp, outp) != 0) {
+        fprintf(stderr, "invanim fit: %s: %s\n", outp, strerror(errno));
+        remove(tmp);
+        goto done;
+    }
+    rc = 0;
+done:
+    free(line);
+    free(tmp);
+    free(work);
+    free(obs);
+    free(prev);
+    free(values);
+    free(text);
+    return rc;
+}
