@@ -31,7 +31,7 @@ endif
 CFLAGS_ALL = $(WARN) $(OPT) $(SANFL) -I. -Iport $(CFLAGS)
 LDLIBS_ALL = $(SANFL) -lm $(LDFLAGS)
 
-CORE_DEPS := invanim.h invanim.c $(wildcard *.inc) $(wildcard wip/*.inc)
+CORE_DEPS := invanim.h invanim.c $(wildcard *.inc)
 PORT_SRC  := $(wildcard port/*.c)
 PORT_HDR  := $(wildcard port/*.h)
 CLI_SRC   := $(wildcard examples/invanim/*.c)

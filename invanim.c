@@ -15,6 +15,10 @@
  *   5. dense linear algebra: Cholesky, LDL^T, damped least squares, Jacobi
  *   6. images: Gaussian pyramid, Scharr derivatives, bilinear sampling
  *   7. sparse pyramidal Lucas-Kanade
+ *   8. body model: skeleton, BVH, forward kinematics
+ *   9. cameras: pinhole projection and the pose Jacobian
+ *  10. rendering: capsules, z-buffer, texture, stick figure
+ *  11. keyframe fitting from 2-D joints
  */
 #include "invanim.h"
 
@@ -2367,13 +2371,2111 @@ ia_status ia_lk_track(const ia_pyramid *prev, const ia_pyramid *next, const ia_p
     return IA_OK;
 }
 
-/* IA_BODY_FRAGMENT (issue 3, in progress): skeleton, BVH, forward kinematics. */
-#include "wip/ia_body.inc"
-/* IA_CAMERA_FRAGMENT (issue 3, in progress): cameras and the pose Jacobian. */
-#include "wip/ia_camera.inc"
-/* IA_RENDER_FRAGMENT (issue 3, in progress): body shape and rendering. */
-#include "wip/ia_render.h"
-#include "wip/ia_render.inc"
-/* IA_FIT_FRAGMENT (issue 3, in progress): keyframe fitting from 2-D joints. */
-#include "wip/ia_fit.h"
-#include "wip/ia_fit.inc"
+/* ========================================================================
+ * 8. Body model: skeleton, BVH, forward kinematics
+ *
+ * The paper's eq. (1): a part's pose is a rigid transform relative to its
+ * parent, T_j = (t_j, R_j), and the world transform of part j is the
+ * product along its chain, W_j = W_parent(j) T_j.  Eq. (2): motion is an
+ * increment in the part's own moving frame, R_j <- R_j exp([w]x), so the
+ * fitter and the tracker never parameterise by Euler angles and never meet
+ * gimbal lock; Euler angles exist only at the BVH boundary, extracted in the
+ * file's channel order and kept continuous with the previous frame.
+ *
+ * BVH: the reader works on a memory buffer.  Keywords are case-insensitive,
+ * lines end in LF or CRLF, words are separated by spaces or tabs, a JOINT's
+ * name is the rest of its line (spaces allowed).  A joint has 0..6 distinct
+ * channels in any order.  Position channels replace the OFFSET component
+ * they name (Blender's and MotionBuilder's reading; the Bandai Namco files
+ * carry 6 channels on every joint).  A joint with fewer than three rotation
+ * channels gets the missing axes appended to its order in X, Y, Z order
+ * ("Zrotation Yrotation" is ZYX, "Yrotation" is YXZ) with angle 0; writing
+ * its channels back drops them.  Numbers are decimal with optional sign,
+ * fraction and exponent, converted with integer arithmetic only: exact
+ * round-to-nearest into Q16.16 from up to 18 significant digits (later
+ * digits are dropped).  Output uses 6 decimals, which reads back to the
+ * same Q16.16 value (6 decimals are within 0.04 ulp of it).
+ * ====================================================================== */
+
+/* ---- text helpers: a bounded string builder (snprintf-like) ---- */
+typedef struct ia__sb {
+    char *buf;
+    size_t cap, n; /* n counts every byte wanted, even past cap */
+} ia__sb;
+
+static void ia__sb_putc(ia__sb *b, char c)
+{
+    if (b->n + 1 < b->cap) b->buf[b->n] = c;
+    b->n++;
+}
+static void ia__sb_puts(ia__sb *b, const char *s)
+{
+    while (*s) ia__sb_putc(b, *s++);
+}
+static void ia__sb_putn(ia__sb *b, const char *s, size_t n)
+{
+    size_t i;
+    for (i = 0; i < n && s[i]; i++) ia__sb_putc(b, s[i]);
+}
+static void ia__sb_u64(ia__sb *b, uint64_t v, int mindigits)
+{
+    char d[24];
+    int n = 0;
+    do {
+        d[n++] = (char)('0' + (int)(v % 10));
+        v /= 10;
+    } while (v || n < mindigits);
+    while (n) ia__sb_putc(b, d[--n]);
+}
+static void ia__sb_int(ia__sb *b, int64_t v)
+{
+    if (v < 0) {
+        ia__sb_putc(b, '-');
+        ia__sb_u64(b, (uint64_t)0 - (uint64_t)v, 1);
+    } else {
+        ia__sb_u64(b, (uint64_t)v, 1);
+    }
+}
+/* NUL-terminate (within cap) and return the length wanted. */
+static size_t ia__sb_end(ia__sb *b)
+{
+    if (b->cap) b->buf[b->n < b->cap ? b->n : b->cap - 1] = 0;
+    return b->n;
+}
+
+/* A number with 6 decimals, rounded to nearest. */
+static void ia__sb_fix(ia__sb *b, ia_fix v)
+{
+    uint64_t ip, micro;
+#ifdef INVANIM_FLOAT
+    double d = (double)v, a = d < 0 ? -d : d;
+    uint64_t u;
+    if (!(a < 9.0e12)) a = 9.0e12; /* past any BVH value; NaN too */
+    u = (uint64_t)(a * 1e6 + 0.5);
+    ip = u / 1000000u;
+    micro = u % 1000000u;
+    if (d < 0 && u) ia__sb_putc(b, '-');
+#else
+    uint64_t a = v < 0 ? (uint64_t)0 - (uint64_t)(int64_t)v : (uint64_t)v;
+    ip = a >> 16;
+    micro = ((a & 0xFFFFu) * 1000000u + 0x8000u) >> 16;
+    if (micro >= 1000000u) { ip++; micro -= 1000000u; }
+    if (v < 0) ia__sb_putc(b, '-');
+#endif
+    ia__sb_u64(b, ip, 1);
+    ia__sb_putc(b, '.');
+    ia__sb_u64(b, micro, 6);
+}
+
+/* Error report: the line and a message (err may be NULL). */
+static ia_status ia__bvh_fail(ia_bvh_error *err, int line, ia_status st, const char *m1,
+                              const char *word, size_t wl, const char *m2)
+{
+    ia__sb b;
+    if (!err) return st;
+    err->line = line;
+    b.buf = err->msg; b.cap = sizeof err->msg; b.n = 0;
+    ia__sb_puts(&b, m1);
+    if (word) {
+        ia__sb_putc(&b, '\'');
+        ia__sb_putn(&b, word, wl > 32 ? 32 : wl);
+        if (wl > 32) ia__sb_puts(&b, "...");
+        ia__sb_putc(&b, '\'');
+    }
+    if (m2) ia__sb_puts(&b, m2);
+    ia__sb_end(&b);
+    return st;
+}
+
+static size_t ia__strlen(const char *s)
+{
+    size_t n = 0;
+    while (s[n]) n++;
+    return n;
+}
+
+static int ia__is_blank(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\f' || c == '\v'; }
+static int ia__is_space(char c) { return ia__is_blank(c) || c == '\n'; }
+static char ia__lower(char c) { return c >= 'A' && c <= 'Z' ? (char)(c - 'A' + 'a') : c; }
+
+/* Case-insensitive: does the word w (length wl) equal kw? */
+static int ia__eqi(const char *w, size_t wl, const char *kw)
+{
+    size_t i;
+    for (i = 0; i < wl; i++)
+        if (!kw[i] || ia__lower(w[i]) != ia__lower(kw[i])) return 0;
+    return kw[wl] == 0;
+}
+
+/* ---- decimal numbers ---- */
+/* A decimal: value = (neg ? -1 : 1) * m * 10^e, m < 10^18. */
+typedef struct ia__dec {
+    int neg;
+    uint64_t m;
+    int32_t e;
+} ia__dec;
+
+/* Scan the whole word as a decimal; 0 when it is not one. */
+static int ia__dec_scan(const char *w, size_t wl, ia__dec *d)
+{
+    size_t i = 0;
+    int digits = 0, dot = 0;
+    int32_t ex = 0;
+    d->neg = 0; d->m = 0; d->e = 0;
+    if (i < wl && (w[i] == '+' || w[i] == '-')) d->neg = w[i++] == '-';
+    for (; i < wl; i++) {
+        char c = w[i];
+        if (c == '.' && !dot) { dot = 1; continue; }
+        if (c < '0' || c > '9') break;
+        digits++;
+        if (d->m < (uint64_t)100000000000000000u) { /* keep 18 significant digits */
+            d->m = d->m * 10 + (uint64_t)(c - '0');
+            if (dot) d->e--;
+        } else if (!dot) {
+            d->e++;
+        }
+    }
+    if (!digits) return 0;
+    if (i < wl && (w[i] == 'e' || w[i] == 'E')) {
+        int eneg = 0, ed = 0;
+        i++;
+        if (i < wl && (w[i] == '+' || w[i] == '-')) eneg = w[i++] == '-';
+        for (; i < wl && w[i] >= '0' && w[i] <= '9'; i++, ed++)
+            if (ex < 100000) ex = ex * 10 + (w[i] - '0');
+        if (!ed) return 0;
+        d->e += eneg ? -ex : ex;
+    }
+    if (i != wl) return 0;
+    if (d->m == 0) d->e = 0;
+    return 1;
+}
+
+/* round(m * 10^e * 2^fb) as a non-negative 64-bit value; 0 when it does
+ * not fit below lim.  Exact: integer part by division, fraction bits by
+ * long division of the remainder. */
+static int ia__dec_scaled(const ia__dec *d, int fb, uint64_t lim, uint64_t *out)
+{
+    uint64_t m = d->m, p = 1, q, r, f = 0;
+    int32_t e = d->e;
+    int k;
+    if (m == 0) { *out = 0; return 1; }
+    if (e >= 0) {
+        for (; e > 0; e--) {
+            if (m > lim) return 0;
+            m *= 10;
+        }
+        if (m > (lim >> fb)) return 0;
+        *out = m << fb;
+        return *out <= lim;
+    }
+    while (e < -18) { /* 10^-19 and beyond: shorten the mantissa */
+        m /= 10;
+        e++;
+        if (!m) { *out = 0; return 1; }
+    }
+    for (k = 0; k < -e; k++) p *= 10;
+    q = m / p;
+    r = m % p;
+    if (q > (lim >> fb)) return 0;
+    for (k = 0; k <= fb; k++) { /* fb + 1 bits, the last for rounding */
+        r <<= 1;
+        f <<= 1;
+        if (r >= p) { r -= p; f |= 1; }
+    }
+    f = (f + 1) >> 1;
+    *out = (q << fb) + f;
+    return *out <= lim;
+}
+
+/* A word as an ia_fix: IA_ERR_FORMAT when it is not a number,
+ * IA_ERR_OVERFLOW when it is past the range. */
+static ia_status ia__parse_fix(const char *w, size_t wl, ia_fix *out)
+{
+    ia__dec d;
+    if (!ia__dec_scan(w, wl, &d)) return IA_ERR_FORMAT;
+#ifdef INVANIM_FLOAT
+    {
+        double v;
+        uint64_t m = d.m, p = 1;
+        int32_t e = d.e;
+        int k;
+        if (e >= 0) {
+            v = (double)m;
+            for (; e > 0; e--) {
+                v *= 10.0;
+                if (v > 3.0e38) return IA_ERR_OVERFLOW;
+            }
+        } else {
+            while (e < -18) { m /= 10; e++; }
+            for (k = 0; k < -e; k++) p *= 10;
+            v = (double)(m / p) + (double)(m % p) / (double)p;
+        }
+        if (v > 3.0e38) return IA_ERR_OVERFLOW;
+        *out = (ia_fix)(d.neg ? -v : v);
+    }
+#else
+    {
+        uint64_t v;
+        if (!ia__dec_scaled(&d, 16, (uint64_t)INT32_MAX, &v)) return IA_ERR_OVERFLOW;
+        *out = d.neg ? -(ia_fix)v : (ia_fix)v;
+    }
+#endif
+    return IA_OK;
+}
+
+/* ---- the tokenizer ---- */
+typedef struct ia__cur {
+    const char *t;
+    size_t len, pos;
+    int line;
+} ia__cur;
+
+/* Next word (maximal run of non-space), 0 at the end.  *line gets its line. */
+static int ia__next_word(ia__cur *c, const char **w, size_t *wl, int *line)
+{
+    size_t s;
+    while (c->pos < c->len && ia__is_space(c->t[c->pos])) {
+        if (c->t[c->pos] == '\n') c->line++;
+        c->pos++;
+    }
+    *line = c->line;
+    if (c->pos >= c->len || c->t[c->pos] == 0) { c->pos = c->len; return 0; }
+    s = c->pos;
+    while (c->pos < c->len && c->t[c->pos] && !ia__is_space(c->t[c->pos])) c->pos++;
+    *w = c->t + s;
+    *wl = c->pos - s;
+    return 1;
+}
+
+/* The rest of the current line, blanks trimmed at both ends. */
+static void ia__rest_of_line(ia__cur *c, const char **w, size_t *wl)
+{
+    size_t s, e;
+    while (c->pos < c->len && ia__is_blank(c->t[c->pos])) c->pos++;
+    s = c->pos;
+    while (c->pos < c->len && c->t[c->pos] && c->t[c->pos] != '\n') c->pos++;
+    e = c->pos;
+    while (e > s && ia__is_blank(c->t[e - 1])) e--;
+    *w = c->t + s;
+    *wl = e - s;
+}
+
+/* A word that must be a number. */
+static ia_status ia__want_fix(ia__cur *c, ia_fix *out, ia_bvh_error *err, const char *what)
+{
+    const char *w;
+    size_t wl;
+    int line;
+    ia_status st;
+    if (!ia__next_word(c, &w, &wl, &line))
+        return ia__bvh_fail(err, line, IA_ERR_TRUNCATED, "file ends in ", NULL, 0, what);
+    st = ia__parse_fix(w, wl, out);
+    if (st == IA_ERR_FORMAT) return ia__bvh_fail(err, line, st, "not a number: ", w, wl, NULL);
+    if (st) return ia__bvh_fail(err, line, st, "number out of range: ", w, wl, NULL);
+    return IA_OK;
+}
+
+/* ---- the hierarchy ---- */
+static const char *const ia__chname[6] = {"Xposition", "Yposition", "Zposition",
+                                          "Xrotation", "Yrotation", "Zrotation"};
+
+/* The Euler order of a joint's rotation channels, missing axes appended in
+ * X, Y, Z order. */
+static ia_euler_order ia__joint_order(const ia_joint *j)
+{
+    int ax[3], n = 0, a, k, o;
+    for (k = 0; k < j->nchannels; k++)
+        if (j->channel[k] >= IA_CH_XROT) ax[n++] = j->channel[k] - IA_CH_XROT;
+    for (a = 0; a < 3 && n < 3; a++) {
+        for (k = 0; k < n; k++)
+            if (ax[k] == a) break;
+        if (k == n) ax[n++] = a;
+    }
+    for (o = 0; o < 6; o++)
+        if (ia__eax[o][0] == ax[0] && ia__eax[o][1] == ax[1]) return (ia_euler_order)o;
+    return IA_EULER_XYZ;
+}
+
+/* New node as child of parent; IA_ERR_CAPACITY past INVANIM_MAX_JOINTS. */
+static ia_status ia__new_node(ia_skeleton *s, int parent, int line, ia_bvh_error *err)
+{
+    ia_joint *j;
+    if (s->njoints >= INVANIM_MAX_JOINTS) {
+        ia__sb b;
+        char m[48];
+        b.buf = m; b.cap = sizeof m; b.n = 0;
+        ia__sb_puts(&b, "too many joints (INVANIM_MAX_JOINTS is ");
+        ia__sb_int(&b, INVANIM_MAX_JOINTS);
+        ia__sb_putc(&b, ')');
+        ia__sb_end(&b);
+        return ia__bvh_fail(err, line, IA_ERR_CAPACITY, m, NULL, 0, NULL);
+    }
+    j = &s->j[s->njoints++];
+    memset(j, 0, sizeof *j);
+    j->parent = (int16_t)parent;
+    j->order = IA_EULER_XYZ;
+    j->first_channel = (int16_t)s->nchannels;
+    return IA_OK;
+}
+
+static ia_status ia__set_name(ia_joint *j, const char *w, size_t wl, const char *suffix, int line,
+                              ia_bvh_error *err)
+{
+    size_t sl = suffix ? ia__strlen(suffix) : 0;
+    if (wl == 0) return ia__bvh_fail(err, line, IA_ERR_FORMAT, "a joint needs a name", NULL, 0, NULL);
+    if (wl + sl >= INVANIM_MAX_NAME)
+        return ia__bvh_fail(err, line, IA_ERR_CAPACITY, "name too long (INVANIM_MAX_NAME): ", w, wl,
+                            NULL);
+    memcpy(j->name, w, wl);
+    if (sl) memcpy(j->name + wl, suffix, sl);
+    j->name[wl + sl] = 0;
+    return IA_OK;
+}
+
+static ia_status ia__parse_channels(ia__cur *c, ia_skeleton *s, ia_joint *j, int line,
+                                    ia_bvh_error *err)
+{
+    const char *w;
+    size_t wl;
+    int wline, n, k, q, seen = 0;
+    ia_fix nf;
+    ia_status st;
+    if (j->end_site) return ia__bvh_fail(err, line, IA_ERR_FORMAT, "End Site with CHANNELS", NULL, 0, NULL);
+    if (j->nchannels || j->has_pos || j->has_rot)
+        return ia__bvh_fail(err, line, IA_ERR_FORMAT, "CHANNELS given twice", NULL, 0, NULL);
+    if (!ia__next_word(c, &w, &wl, &wline))
+        return ia__bvh_fail(err, wline, IA_ERR_TRUNCATED, "file ends in CHANNELS", NULL, 0, NULL);
+    st = ia__parse_fix(w, wl, &nf);
+    n = -1;
+#ifdef INVANIM_FLOAT
+    if (!st && nf == (float)(int)nf) n = (int)nf;
+#else
+    if (!st && (nf & 0xFFFF) == 0) n = nf >> 16;
+#endif
+    if (n < 0 || n > 6)
+        return ia__bvh_fail(err, wline, IA_ERR_FORMAT, "bad channel count ", w, wl,
+                            " (0..6 channels)");
+    for (k = 0; k < n; k++) {
+        if (!ia__next_word(c, &w, &wl, &wline) || wline != line)
+            return ia__bvh_fail(err, line, IA_ERR_FORMAT,
+                                "channel count does not match the channels listed", NULL, 0, NULL);
+        for (q = 0; q < 6; q++)
+            if (ia__eqi(w, wl, ia__chname[q])) break;
+        if (q == 6) return ia__bvh_fail(err, wline, IA_ERR_FORMAT, "unknown channel ", w, wl, NULL);
+        if (seen & (1 << q)) return ia__bvh_fail(err, wline, IA_ERR_FORMAT, "repeated channel ", w, wl, NULL);
+        seen |= 1 << q;
+        j->channel[k] = (uint8_t)q;
+        if (q < 3) j->has_pos = 1; else j->has_rot = 1;
+    }
+    /* Nothing else may follow on the line. */
+    while (c->pos < c->len && ia__is_blank(c->t[c->pos])) c->pos++;
+    if (c->pos < c->len && c->t[c->pos] != '\n' && c->t[c->pos])
+        return ia__bvh_fail(err, line, IA_ERR_FORMAT,
+                            "channel count does not match the channels listed", NULL, 0, NULL);
+    j->nchannels = (uint8_t)n;
+    j->first_channel = (int16_t)s->nchannels;
+    j->order = ia__joint_order(j);
+    s->nchannels += n;
+    return IA_OK;
+}
+
+/* Frames: and Frame Time: accept the colon attached or as its own word. */
+static int ia__colon(ia__cur *c, const char *w, size_t wl)
+{
+    const char *x;
+    size_t xl;
+    int line;
+    ia__cur save = *c;
+    if (wl && w[wl - 1] == ':') return 1;
+    if (ia__next_word(c, &x, &xl, &line) && xl == 1 && x[0] == ':') return 1;
+    *c = save;
+    return 0;
+}
+
+/* Frame Time in nanoseconds, rounded. */
+static ia_status ia__frame_time(ia__cur *c, ia_skeleton *s, ia_bvh_error *err)
+{
+    const char *w;
+    size_t wl;
+    int line;
+    ia__dec d;
+    uint64_t v;
+    if (!ia__next_word(c, &w, &wl, &line))
+        return ia__bvh_fail(err, line, IA_ERR_TRUNCATED, "file ends before the Frame Time", NULL, 0, NULL);
+    if (!ia__dec_scan(w, wl, &d) || d.neg)
+        return ia__bvh_fail(err, line, IA_ERR_FORMAT, "Frame Time is not a number: ", w, wl, NULL);
+    d.e += 9;
+    if (!ia__dec_scaled(&d, 0, (uint64_t)INT64_MAX >> 1, &v))
+        return ia__bvh_fail(err, line, IA_ERR_OVERFLOW, "Frame Time out of range: ", w, wl, NULL);
+    s->frame_ns = (int64_t)v;
+    return IA_OK;
+}
+
+ia_status ia_bvh_parse(const char *text, size_t len, ia_skeleton *s, size_t *motion_at,
+                       int *motion_line, ia_bvh_error *err)
+{
+    ia__cur c;
+    const char *w;
+    size_t wl;
+    int line, cur = -1, depth = 0, want_brace = 0, roots = 0, seen_h = 0;
+    ia_status st;
+    ia_fix nf;
+    if (err) { err->line = 0; err->msg[0] = 0; }
+    if (!text || !s) return ia__bvh_fail(err, 0, IA_ERR_ARG, "no text or skeleton", NULL, 0, NULL);
+    s->njoints = 0; s->nchannels = 0; s->nframes = 0; s->frame_ns = 0;
+    c.t = text; c.len = len; c.pos = 0; c.line = 1;
+    if (motion_at) *motion_at = len;
+    if (motion_line) *motion_line = 1;
+    for (;;) {
+        if (!ia__next_word(&c, &w, &wl, &line)) {
+            if (depth || want_brace)
+                return ia__bvh_fail(err, line, IA_ERR_FORMAT, "unbalanced braces: missing '}'", NULL, 0, NULL);
+            if (!roots) return ia__bvh_fail(err, line, IA_ERR_FORMAT, "no ROOT in the file", NULL, 0, NULL);
+            if (motion_line) *motion_line = c.line;
+            return IA_OK;
+        }
+        if (want_brace) {
+            if (!(wl == 1 && w[0] == '{'))
+                return ia__bvh_fail(err, line, IA_ERR_FORMAT, "expected '{', found ", w, wl, NULL);
+            want_brace = 0;
+            depth++;
+            continue;
+        }
+        if (!seen_h) {
+            if (!ia__eqi(w, wl, "HIERARCHY"))
+                return ia__bvh_fail(err, line, IA_ERR_FORMAT, "expected HIERARCHY, found ", w, wl, NULL);
+            seen_h = 1;
+            continue;
+        }
+        if (ia__eqi(w, wl, "ROOT") || ia__eqi(w, wl, "JOINT")) {
+            int root = ia__eqi(w, wl, "ROOT");
+            const char *nm;
+            size_t nl;
+            if (root ? depth != 0 : depth == 0)
+                return ia__bvh_fail(err, line, IA_ERR_FORMAT, root ? "ROOT inside a joint" : "JOINT outside a ROOT", NULL, 0, NULL);
+            if (!root && s->j[cur].end_site)
+                return ia__bvh_fail(err, line, IA_ERR_FORMAT, "JOINT inside an End Site", NULL, 0, NULL);
+            if ((st = ia__new_node(s, root ? -1 : cur, line, err))) return st;
+            ia__rest_of_line(&c, &nm, &nl);
+            if (nl && nm[nl - 1] == '{') { /* "JOINT name {" */
+                nl--;
+                while (nl && ia__is_blank(nm[nl - 1])) nl--;
+                depth++;
+            } else {
+                want_brace = 1;
+            }
+            if ((st = ia__set_name(&s->j[s->njoints - 1], nm, nl, NULL, line, err))) return st;
+            cur = s->njoints - 1;
+            roots += root;
+            continue;
+        }
+        if (ia__eqi(w, wl, "End")) {
+            const char *x;
+            size_t xl;
+            int xline;
+            if (depth == 0 || !ia__next_word(&c, &x, &xl, &xline) || !ia__eqi(x, xl, "Site"))
+                return ia__bvh_fail(err, line, IA_ERR_FORMAT, "'End' must be 'End Site' inside a joint", NULL, 0, NULL);
+            if (s->j[cur].end_site)
+                return ia__bvh_fail(err, line, IA_ERR_FORMAT, "End Site inside an End Site", NULL, 0, NULL);
+            if ((st = ia__new_node(s, cur, line, err))) return st;
+            if ((st = ia__set_name(&s->j[s->njoints - 1], s->j[cur].name, ia__strlen(s->j[cur].name), "_end",
+                                   line, err)))
+                return st;
+            s->j[s->njoints - 1].end_site = 1;
+            cur = s->njoints - 1;
+            want_brace = 1;
+            continue;
+        }
+        if (wl == 1 && w[0] == '{')
+            return ia__bvh_fail(err, line, IA_ERR_FORMAT, "unbalanced braces: '{' without a joint", NULL, 0, NULL);
+        if (wl == 1 && w[0] == '}') {
+            if (depth == 0)
+                return ia__bvh_fail(err, line, IA_ERR_FORMAT, "unbalanced braces: '}' without '{'", NULL, 0, NULL);
+            depth--;
+            cur = s->j[cur].parent;
+            continue;
+        }
+        if (ia__eqi(w, wl, "OFFSET")) {
+            ia_fix o[3];
+            int k;
+            if (depth == 0) return ia__bvh_fail(err, line, IA_ERR_FORMAT, "OFFSET outside a joint", NULL, 0, NULL);
+            for (k = 0; k < 3; k++)
+                if ((st = ia__want_fix(&c, &o[k], err, "OFFSET"))) return st;
+            s->j[cur].offset = ia_vec3_make(o[0], o[1], o[2]);
+            continue;
+        }
+        if (ia__eqi(w, wl, "CHANNELS")) {
+            if (depth == 0) return ia__bvh_fail(err, line, IA_ERR_FORMAT, "CHANNELS outside a joint", NULL, 0, NULL);
+            if ((st = ia__parse_channels(&c, s, &s->j[cur], line, err))) return st;
+            continue;
+        }
+        if (ia__eqi(w, wl, "MOTION") && depth == 0 && roots) {
+            int64_t nfr;
+            if (!ia__next_word(&c, &w, &wl, &line) || !ia__eqi(w, wl - (wl && w[wl - 1] == ':'), "Frames") ||
+                !ia__colon(&c, w, wl))
+                return ia__bvh_fail(err, line, IA_ERR_FORMAT, "expected 'Frames:' after MOTION", NULL, 0, NULL);
+            if ((st = ia__want_fix(&c, &nf, err, "Frames:"))) return st;
+#ifdef INVANIM_FLOAT
+            nfr = nf >= 0 && nf < 2147483647.0f && nf == (float)(int64_t)nf ? (int64_t)nf : -1;
+#else
+            nfr = nf >= 0 && (nf & 0xFFFF) == 0 ? nf >> 16 : -1;
+#endif
+            if (nfr < 0)
+                return ia__bvh_fail(err, line, IA_ERR_FORMAT, "Frames: is not a count", NULL, 0, NULL);
+            s->nframes = (int)nfr;
+            if (!ia__next_word(&c, &w, &wl, &line) || !ia__eqi(w, wl, "Frame") ||
+                !ia__next_word(&c, &w, &wl, &line) || !ia__eqi(w, wl - (wl && w[wl - 1] == ':'), "Time") ||
+                !ia__colon(&c, w, wl))
+                return ia__bvh_fail(err, line, IA_ERR_FORMAT, "expected 'Frame Time:'", NULL, 0, NULL);
+            if ((st = ia__frame_time(&c, s, err))) return st;
+            /* The rows start on the next line. */
+            while (c.pos < c.len && ia__is_blank(c.t[c.pos])) c.pos++;
+            if (c.pos < c.len && c.t[c.pos] != '\n' && c.t[c.pos])
+                return ia__bvh_fail(err, line, IA_ERR_FORMAT, "text after the Frame Time", NULL, 0, NULL);
+            if (c.pos < c.len && c.t[c.pos] == '\n') { c.pos++; c.line++; }
+            if (motion_at) *motion_at = c.pos;
+            if (motion_line) *motion_line = c.line;
+            return IA_OK;
+        }
+        return ia__bvh_fail(err, line, IA_ERR_FORMAT, "unknown keyword ", w, wl, NULL);
+    }
+}
+
+/* ---- MOTION rows ---- */
+void ia_bvh_reader_init(ia_bvh_reader *r, const char *text, size_t len, size_t motion_at,
+                        int motion_line)
+{
+    r->text = text;
+    r->len = len;
+    r->pos = motion_at > len ? len : motion_at;
+    r->line = motion_line;
+    r->frame = 0;
+}
+
+ia_status ia_bvh_next_frame(ia_bvh_reader *r, const ia_skeleton *s, ia_fix *values,
+                            ia_bvh_error *err)
+{
+    ia__cur c;
+    int k = 0, line;
+    ia_status st;
+    if (err) { err->line = 0; err->msg[0] = 0; }
+    if (!r || !s || (!values && s->nchannels)) return IA_ERR_ARG;
+    if (s->nchannels == 0) { /* rows carry nothing */
+        if (r->frame >= s->nframes) return IA_ERR_EOF;
+        r->frame++;
+        return IA_OK;
+    }
+    c.t = r->text; c.len = r->len; c.pos = r->pos; c.line = r->line;
+    while (c.pos < c.len && ia__is_space(c.t[c.pos])) {
+        if (c.t[c.pos] == '\n') c.line++;
+        c.pos++;
+    }
+    line = c.line;
+    r->pos = c.pos; r->line = c.line;
+    if (c.pos >= c.len || !c.t[c.pos]) {
+        ia__sb b;
+        char m[80];
+        if (r->frame >= s->nframes) return IA_ERR_EOF;
+        b.buf = m; b.cap = sizeof m; b.n = 0;
+        ia__sb_puts(&b, "frame count does not match: ");
+        ia__sb_int(&b, r->frame);
+        ia__sb_puts(&b, " rows, Frames: says ");
+        ia__sb_int(&b, s->nframes);
+        ia__sb_end(&b);
+        return ia__bvh_fail(err, line, IA_ERR_TRUNCATED, m, NULL, 0, NULL);
+    }
+    if (r->frame >= s->nframes) {
+        ia__sb b;
+        char m[80];
+        b.buf = m; b.cap = sizeof m; b.n = 0;
+        ia__sb_puts(&b, "frame count does not match: more rows than Frames: ");
+        ia__sb_int(&b, s->nframes);
+        ia__sb_end(&b);
+        return ia__bvh_fail(err, line, IA_ERR_FORMAT, m, NULL, 0, NULL);
+    }
+    for (;;) {
+        size_t b0;
+        while (c.pos < c.len && ia__is_blank(c.t[c.pos])) c.pos++;
+        if (c.pos >= c.len || c.t[c.pos] == '\n' || !c.t[c.pos]) break;
+        b0 = c.pos;
+        while (c.pos < c.len && c.t[c.pos] && !ia__is_space(c.t[c.pos])) c.pos++;
+        if (k >= s->nchannels) { k++; continue; }
+        st = ia__parse_fix(c.t + b0, c.pos - b0, &values[k]);
+        if (st == IA_ERR_FORMAT)
+            return ia__bvh_fail(err, line, st, "not a number: ", c.t + b0, c.pos - b0, NULL);
+        if (st) return ia__bvh_fail(err, line, st, "number out of range: ", c.t + b0, c.pos - b0, NULL);
+        k++;
+    }
+    if (k != s->nchannels) {
+        ia__sb b;
+        char m[80];
+        b.buf = m; b.cap = sizeof m; b.n = 0;
+        ia__sb_puts(&b, "channel count does not match: ");
+        ia__sb_int(&b, k);
+        ia__sb_puts(&b, " values, the HIERARCHY has ");
+        ia__sb_int(&b, s->nchannels);
+        ia__sb_end(&b);
+        return ia__bvh_fail(err, line, IA_ERR_FORMAT, m, NULL, 0, NULL);
+    }
+    if (c.pos < c.len && c.t[c.pos] == '\n') { c.pos++; c.line++; }
+    r->pos = c.pos;
+    r->line = c.line;
+    r->frame++;
+    return IA_OK;
+}
+
+/* ---- writer ---- */
+static void ia__sb_tabs(ia__sb *b, int n)
+{
+    while (n-- > 0) ia__sb_putc(b, '\t');
+}
+
+static int ia__depth(const ia_skeleton *s, int j)
+{
+    int d = 0;
+    while (j >= 0 && d <= INVANIM_MAX_JOINTS) { j = s->j[j].parent; d++; }
+    return d;
+}
+
+size_t ia_bvh_write_hierarchy(const ia_skeleton *s, int nframes, char *buf, size_t cap)
+{
+    ia__sb b;
+    int j, k, d, dn;
+    uint64_t ns;
+    b.buf = buf; b.cap = buf ? cap : 0; b.n = 0;
+    ia__sb_puts(&b, "HIERARCHY\n");
+    for (j = 0; j < s->njoints; j++) {
+        const ia_joint *p = &s->j[j];
+        d = ia__depth(s, j) - 1;
+        ia__sb_tabs(&b, d);
+        if (p->end_site) {
+            ia__sb_puts(&b, "End Site");
+        } else {
+            ia__sb_puts(&b, p->parent < 0 ? "ROOT " : "JOINT ");
+            ia__sb_puts(&b, p->name);
+        }
+        ia__sb_putc(&b, '\n');
+        ia__sb_tabs(&b, d);
+        ia__sb_puts(&b, "{\n");
+        ia__sb_tabs(&b, d + 1);
+        ia__sb_puts(&b, "OFFSET ");
+        ia__sb_fix(&b, p->offset.x);
+        ia__sb_putc(&b, ' ');
+        ia__sb_fix(&b, p->offset.y);
+        ia__sb_putc(&b, ' ');
+        ia__sb_fix(&b, p->offset.z);
+        ia__sb_putc(&b, '\n');
+        if (!p->end_site) {
+            ia__sb_tabs(&b, d + 1);
+            ia__sb_puts(&b, "CHANNELS ");
+            ia__sb_int(&b, p->nchannels);
+            for (k = 0; k < p->nchannels && k < 6; k++) {
+                ia__sb_putc(&b, ' ');
+                ia__sb_puts(&b, ia__chname[p->channel[k] % 6]);
+            }
+            ia__sb_putc(&b, '\n');
+        }
+        /* Close every block the next node is not inside. */
+        dn = j + 1 < s->njoints ? ia__depth(s, j + 1) - 1 : 0;
+        for (k = d; k >= dn; k--) {
+            ia__sb_tabs(&b, k);
+            ia__sb_puts(&b, "}\n");
+        }
+    }
+    ia__sb_puts(&b, "MOTION\nFrames: ");
+    ia__sb_int(&b, nframes);
+    ia__sb_puts(&b, "\nFrame Time: ");
+    ns = s->frame_ns > 0 ? (uint64_t)s->frame_ns : 0;
+    ia__sb_u64(&b, ns / 1000000000u, 1);
+    ia__sb_putc(&b, '.');
+    {
+        uint64_t f = ns % 1000000000u;
+        int nd = 9;
+        while (nd > 1 && f % 10 == 0) { f /= 10; nd--; }
+        ia__sb_u64(&b, f, nd);
+    }
+    ia__sb_putc(&b, '\n');
+    return ia__sb_end(&b);
+}
+
+size_t ia_bvh_write_frame(const ia_skeleton *s, const ia_fix *values, char *buf, size_t cap)
+{
+    ia__sb b;
+    int k;
+    b.buf = buf; b.cap = buf ? cap : 0; b.n = 0;
+    for (k = 0; k < s->nchannels; k++) {
+        if (k) ia__sb_putc(&b, ' ');
+        ia__sb_fix(&b, values[k]);
+    }
+    ia__sb_putc(&b, '\n');
+    return ia__sb_end(&b);
+}
+
+/* ---- channels <-> pose ---- */
+void ia_pose_from_channels(const ia_skeleton *s, const ia_fix *values, ia_pose *p)
+{
+    int j, k;
+    for (j = 0; j < s->njoints; j++) {
+        const ia_joint *jt = &s->j[j];
+        ia_fix pos[3], ang[3] = {0, 0, 0}, deg[3];
+        pos[0] = jt->offset.x; pos[1] = jt->offset.y; pos[2] = jt->offset.z;
+        for (k = 0; k < jt->nchannels; k++) {
+            ia_fix v = values[jt->first_channel + k];
+            if (jt->channel[k] < 3) pos[jt->channel[k]] = v;
+            else ang[jt->channel[k] - 3] = v;
+        }
+        p->pos[j] = ia_vec3_make(pos[0], pos[1], pos[2]);
+        if (jt->has_rot) {
+            for (k = 0; k < 3; k++) deg[k] = ang[ia__eax[jt->order][k]];
+            ia_rot3_from_euler(&p->rot[j], jt->order, deg);
+        } else {
+            ia_rot3_identity(&p->rot[j]);
+        }
+    }
+}
+
+void ia_pose_to_channels(const ia_skeleton *s, const ia_pose *p, const ia_fix *prev, ia_fix *values)
+{
+    int j, k;
+    for (j = 0; j < s->njoints; j++) {
+        const ia_joint *jt = &s->j[j];
+        ia_fix ang[3] = {0, 0, 0}, pd[3], out[3], pos[3];
+        if (jt->has_rot) {
+            if (prev) {
+                ang[0] = ang[1] = ang[2] = 0;
+                for (k = 0; k < jt->nchannels; k++)
+                    if (jt->channel[k] >= 3) ang[jt->channel[k] - 3] = prev[jt->first_channel + k];
+                for (k = 0; k < 3; k++) pd[k] = ang[ia__eax[jt->order][k]];
+            }
+            ia_rot3_to_euler(&p->rot[j], jt->order, prev ? pd : NULL, out);
+            for (k = 0; k < 3; k++) ang[ia__eax[jt->order][k]] = out[k];
+        }
+        pos[0] = p->pos[j].x; pos[1] = p->pos[j].y; pos[2] = p->pos[j].z;
+        for (k = 0; k < jt->nchannels; k++)
+            values[jt->first_channel + k] = jt->channel[k] < 3 ? pos[jt->channel[k]] : ang[jt->channel[k] - 3];
+    }
+}
+
+/* ---- forward kinematics (eq. (1)) and increments (eq. (2)) ---- */
+void ia_fk(const ia_skeleton *s, const ia_pose *p, ia_xform *world)
+{
+    int j;
+    for (j = 0; j < s->njoints; j++) {
+        ia_xform local;
+        local.r = p->rot[j];
+        local.t = p->pos[j];
+        if (s->j[j].parent < 0) world[j] = local;
+        else ia_xform_compose(&world[s->j[j].parent], &local, &world[j]);
+    }
+}
+
+void ia_pose_apply_increment(ia_pose *p, int joint, ia_vec3 w, ia_vec3 dt)
+{
+    ia_rot3 e;
+    if (joint < 0 || joint >= INVANIM_MAX_JOINTS) return;
+    ia_rot3_from_rotvec(&e, w);
+    ia_rot3_mul(&p->rot[joint], &e, &p->rot[joint]);
+    ia_rot3_orthonormalize(&p->rot[joint]);
+    p->pos[joint] = ia_vec3_add(p->pos[joint], dt);
+}
+
+/* Root translation first (3), then 3 per node with rotation channels.  The
+ * root's index is 0 (its translation); its rotation, if any, follows at 3. */
+int ia_pose_dofs(const ia_skeleton *s, int16_t *index)
+{
+    int j, n = 0;
+    for (j = 0; j < s->njoints; j++) {
+        int first = -1;
+        if (j == 0) { first = 0; n = 3; }
+        if (s->j[j].has_rot) {
+            if (first < 0) first = n;
+            n += 3;
+        }
+        if (index) index[j] = (int16_t)first;
+    }
+    return n;
+}
+/* ========================================================================
+ * 9. Cameras: pinhole projection and the pose Jacobian
+ *
+ * The camera frame is OpenCV's: x to the right, y down, z forward (the
+ * viewing direction), right-handed.  From eye looking at target with world
+ * up +Y: forward = (target - eye) / |target - eye|, right = forward x up
+ * (normalised), down = forward x right; world_to_cam has those as the rows
+ * of its rotation and t = -R eye.  A camera on +Z looking at the origin sees
+ * world +X to its right (image u grows) and world +Y up (image v shrinks).
+ *
+ * Projection: pc = R p + t, u = cx + f x / z, v = cy + f y / z, depth z;
+ * points with z <= 1/256 unit (IA__CAM_ZMIN) are behind the camera.
+ *
+ * Fixed build ranges: positions (p, eye, target, world origins) in the
+ * Q16.16 range, |eye| < 32768 so t = -R eye fits; f, cx, cy in Q16.16.
+ * pc is summed exactly in 64 bits from the Q30 rotation and rounded once to
+ * a 64-bit Q16 value (it may exceed the ia_fix range); f x / z is one 64-bit
+ * multiply (operands pre-shifted when their product could pass 2^62) and
+ * one normalised division: u and v carry about 1 ulp of rounding on top of
+ * the input's own quantisation, and saturate (never wrap) far off-image.
+ * The Jacobian's intermediates: x/z in Q24 (|x/z| < 128, i.e. within 89.5
+ * degrees of the optical axis), the image gradient of the point d(u,v)/dp
+ * in Q24 px/unit (Q16 when an entry reaches 128; f/z below 32767), its
+ * cross product with the lever arm p - o_a in Q16 px/rad (|p - o_a| *
+ * |du/dp| below 32767, e.g. 3000 units at f/z = 10).  A saturated entry makes the call return
+ * IA_ERR_OVERFLOW (the matrix is still filled).
+ * ====================================================================== */
+#ifndef INVANIM_FLOAT
+#define IA__CAM_ZMIN ((int64_t)256) /* 1/256 in Q16 */
+#else
+#define IA__CAM_ZMIN (1.0f / 256.0f)
+#endif
+
+ia_status ia_camera_look_at(ia_camera *c, ia_fix f, ia_fix cx, ia_fix cy, int width, int height,
+                            ia_vec3 eye, ia_vec3 target)
+{
+    ia_rot3 r;
+    ia_vec3 te;
+    int i;
+    if (!c || !(f > 0) || width <= 0 || height <= 0) return IA_ERR_ARG;
+#ifndef INVANIM_FLOAT
+    {
+        int64_t d[3], h[3];
+        int32_t fw[3], rt[3];
+        d[0] = (int64_t)target.x - eye.x;
+        d[1] = (int64_t)target.y - eye.y;
+        d[2] = (int64_t)target.z - eye.z;
+        /* The horizontal part defines "right"; zero means along +-Y. */
+        if (d[0] == 0 && d[2] == 0) return IA_ERR_ARG;
+        h[0] = -d[2]; h[1] = 0; h[2] = d[0];
+        if (!ia__unit3(d, fw, 30) || !ia__unit3(h, rt, 30)) return IA_ERR_ARG;
+        for (i = 0; i < 3; i++) {
+            r.m[0][i] = rt[i];
+            r.m[2][i] = fw[i];
+        }
+        /* down = forward x right (both unit and orthogonal: a unit vector) */
+        r.m[1][0] = ia__dot3(fw[1], rt[2], -(int64_t)fw[2], rt[1], 0, 0, 30);
+        r.m[1][1] = ia__dot3(fw[2], rt[0], -(int64_t)fw[0], rt[2], 0, 0, 30);
+        r.m[1][2] = ia__dot3(fw[0], rt[1], -(int64_t)fw[1], rt[0], 0, 0, 30);
+    }
+#else
+    {
+        float d[3], n, hn, fw[3], rt[3];
+        d[0] = target.x - eye.x;
+        d[1] = target.y - eye.y;
+        d[2] = target.z - eye.z;
+        if (d[0] == 0.0f && d[2] == 0.0f) return IA_ERR_ARG;
+        n = sqrtf(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+        hn = sqrtf(d[0] * d[0] + d[2] * d[2]);
+        if (!(n > 0.0f) || !(hn > 0.0f)) return IA_ERR_ARG;
+        for (i = 0; i < 3; i++) fw[i] = d[i] / n;
+        rt[0] = -d[2] / hn; rt[1] = 0.0f; rt[2] = d[0] / hn;
+        for (i = 0; i < 3; i++) {
+            r.m[0][i] = rt[i];
+            r.m[2][i] = fw[i];
+        }
+        r.m[1][0] = fw[1] * rt[2] - fw[2] * rt[1];
+        r.m[1][1] = fw[2] * rt[0] - fw[0] * rt[2];
+        r.m[1][2] = fw[0] * rt[1] - fw[1] * rt[0];
+    }
+#endif
+    c->f = f;
+    c->cx = cx;
+    c->cy = cy;
+    c->width = width;
+    c->height = height;
+    c->world_to_cam.r = r;
+    te = ia_rot3_apply(&r, eye);
+    c->world_to_cam.t = ia_vec3_make(-te.x, -te.y, -te.z); /* symmetric saturation */
+    return IA_OK;
+}
+
+#ifndef INVANIM_FLOAT
+/* Camera coordinates of p, Q16 in 64 bits: the Q30 x Q16 products summed
+ * exactly (each below 2^61.1, three below 2^63), rounded once, plus t. */
+static void ia__cam_point(const ia_camera *c, ia_vec3 p, int64_t pc[3])
+{
+    const ia_xform *x = &c->world_to_cam;
+    const int64_t t[3] = {x->t.x, x->t.y, x->t.z};
+    int i;
+    for (i = 0; i < 3; i++) {
+        int64_t s = (int64_t)x->r.m[i][0] * p.x + (int64_t)x->r.m[i][1] * p.y +
+                    (int64_t)x->r.m[i][2] * p.z;
+        pc[i] = ia__rshift_round(s, 30) + t[i];
+    }
+}
+
+/* round(f * a / z) in Q16 (f, a, z Q16; z > 0), saturated. */
+static int32_t ia__cam_fdiv(ia_fix f, int64_t a, int64_t z)
+{
+    uint64_t ua = a < 0 ? (uint64_t)0 - (uint64_t)a : (uint64_t)a;
+    int sh = ia__bits64((uint64_t)(f < 0 ? -(int64_t)f : f)) + ia__bits64(ua) - 62;
+    if (a == 0) return 0;
+    if (sh > 0) { /* keep the product below 2^62: scale a and z alike */
+        a = ia__rshift_round(a, sh);
+        z = ia__rshift_round(z, sh);
+        if (z == 0) return a < 0 ? -INT32_MAX : INT32_MAX;
+    }
+    return ia__divsh((int64_t)f * a, z, 0);
+}
+#endif
+
+int ia_camera_project(const ia_camera *c, ia_vec3 p, ia_fix *u, ia_fix *v, ia_fix *depth)
+{
+#ifndef INVANIM_FLOAT
+    int64_t pc[3];
+    if (!c) return 0;
+    ia__cam_point(c, p, pc);
+    if (pc[2] <= IA__CAM_ZMIN) return 0;
+    if (u) *u = ia__sat32((int64_t)c->cx + ia__cam_fdiv(c->f, pc[0], pc[2]));
+    if (v) *v = ia__sat32((int64_t)c->cy + ia__cam_fdiv(c->f, pc[1], pc[2]));
+    if (depth) *depth = ia__sat32(pc[2]);
+    return 1;
+#else
+    ia_vec3 q;
+    if (!c) return 0;
+    q = ia_xform_apply(&c->world_to_cam, p);
+    if (!(q.z > IA__CAM_ZMIN)) return 0;
+    if (u) *u = c->cx + c->f * q.x / q.z;
+    if (v) *v = c->cy + c->f * q.y / q.z;
+    if (depth) *depth = q.z;
+    return 1;
+#endif
+}
+
+#ifndef INVANIM_FLOAT
+static int ia__cam_sat(ia_fix v) { return v == INT32_MAX || v == -INT32_MAX; }
+/* A Q(gs) value (gs 16 or 24) in Q16. */
+static ia_fix ia__cam_q16(ia_fix v, int gs) { return gs > 16 ? (ia_fix)ia__rshift_round(v, gs - 16) : v; }
+/* l x g in Q16, l Q16 and g Q(gs): exact 64-bit sums, one rounding. */
+static ia_vec3 ia__cam_cross(ia_vec3 l, ia_vec3 g, int gs)
+{
+    return ia_vec3_make(ia__dot3(l.y, g.z, -(int64_t)l.z, g.y, 0, 0, gs),
+                        ia__dot3(l.z, g.x, -(int64_t)l.x, g.z, 0, 0, gs),
+                        ia__dot3(l.x, g.y, -(int64_t)l.y, g.x, 0, 0, gs));
+}
+#else
+static int ia__cam_sat(ia_fix v) { return !(v > -1e30f && v < 1e30f); }
+static ia_fix ia__cam_q16(ia_fix v, int gs) { (void)gs; return v; }
+static ia_vec3 ia__cam_cross(ia_vec3 l, ia_vec3 g, int gs) { (void)gs; return ia_vec3_cross(l, g); }
+#endif
+
+ia_status ia_camera_point_jacobian(const ia_camera *c, const ia_skeleton *s, const ia_xform *world,
+                                   int joint, ia_vec3 p, const int16_t *dof_index, int ndof,
+                                   ia_fix *jac)
+{
+    ia_vec3 g[2]; /* d(u, v)/dp, world frame, px per unit (fixed: Q(gs)) */
+    int gs[2] = {16, 16}, sat = 0, i, a, guard;
+    if (!c || !s || !world || !dof_index || !jac || ndof < 3 || s->njoints < 1 ||
+        s->njoints > INVANIM_MAX_JOINTS || joint < 0 || joint >= s->njoints)
+        return IA_ERR_ARG;
+    for (i = 0; i < 2 * ndof; i++) jac[i] = 0;
+    {
+        const ia_rot3 *r = &c->world_to_cam.r;
+#ifndef INVANIM_FLOAT
+        int64_t pc[3];
+        int k;
+        ia__cam_point(c, p, pc);
+        if (pc[2] <= IA__CAM_ZMIN) return IA_ERR_ARG;
+        for (i = 0; i < 2; i++) {
+            /* du/dp = f/z (R_0 - (x/z) R_2), dv/dp = f/z (R_1 - (y/z) R_2),
+             * kept in Q24 (Q16 when an entry reaches 128 px/unit). */
+            int32_t b = ia__divsh(pc[i], pc[2], 24), e[3];
+            int64_t q[3];
+            int big = 0;
+            if (b == INT32_MAX || b == -INT32_MAX) sat = 1;
+            for (k = 0; k < 3; k++) {
+                q[k] = (int64_t)r->m[i][k] * ((int64_t)1 << 24) - (int64_t)b * r->m[2][k]; /* Q54 */
+                q[k] = ia__rshift_round(q[k], 30);                                         /* Q24 */
+                e[k] = ia__divsh((int64_t)c->f * q[k], pc[2], 0);                          /* Q24 */
+                big |= ia__cam_sat(e[k]);
+            }
+            gs[i] = 24;
+            if (big) {
+                gs[i] = 16;
+                for (k = 0; k < 3; k++) {
+                    e[k] = ia__divsh((int64_t)c->f * q[k], pc[2], -8); /* Q16 */
+                    sat |= ia__cam_sat(e[k]);
+                }
+            }
+            g[i] = ia_vec3_make(e[0], e[1], e[2]);
+        }
+#else
+        ia_vec3 q = ia_xform_apply(&c->world_to_cam, p);
+        if (!(q.z > IA__CAM_ZMIN)) return IA_ERR_ARG;
+        for (i = 0; i < 2; i++) {
+            float b = (i ? q.y : q.x) / q.z, fz = c->f / q.z;
+            g[i] = ia_vec3_make(fz * (r->m[i][0] - b * r->m[2][0]),
+                                fz * (r->m[i][1] - b * r->m[2][1]),
+                                fz * (r->m[i][2] - b * r->m[2][2]));
+        }
+#endif
+    }
+    /* Walk from the point's node up to the root; only ancestors move it. */
+    for (a = joint, guard = 0; a >= 0; a = s->j[a].parent) {
+        int col;
+        if (a >= s->njoints || ++guard > s->njoints) return IA_ERR_ARG; /* bad parents */
+        col = dof_index[a];
+        if (a == 0 && s->j[0].parent < 0) {
+            /* The root's translation, in the world frame: dp = dt. */
+            for (i = 0; i < 2; i++) {
+                jac[i * ndof + 0] = ia__cam_q16(g[i].x, gs[i]);
+                jac[i * ndof + 1] = ia__cam_q16(g[i].y, gs[i]);
+                jac[i * ndof + 2] = ia__cam_q16(g[i].z, gs[i]);
+            }
+            /* Its rotation follows (index[0] may name either). */
+            if (col == 0) col = s->j[0].has_rot ? 3 : -1;
+        }
+        if (col < 0) continue;
+        if (col > ndof - 3) return IA_ERR_ARG;
+        {
+            /* dp = (R_a w) x (p - o_a), so du/dw = R_a^T ((p - o_a) x g_u). */
+            ia_vec3 lever = ia_vec3_sub(p, world[a].t), cr, col3;
+            ia_rot3 rt;
+            ia_rot3_transpose(&world[a].r, &rt);
+            for (i = 0; i < 2; i++) {
+                cr = ia__cam_cross(lever, g[i], gs[i]);
+                col3 = ia_rot3_apply(&rt, cr);
+                jac[i * ndof + col] = col3.x;
+                jac[i * ndof + col + 1] = col3.y;
+                jac[i * ndof + col + 2] = col3.z;
+                sat |= ia__cam_sat(cr.x) | ia__cam_sat(cr.y) | ia__cam_sat(cr.z) |
+                       ia__cam_sat(col3.x) | ia__cam_sat(col3.y) | ia__cam_sat(col3.z);
+            }
+        }
+    }
+    return sat ? IA_ERR_OVERFLOW : IA_OK;
+}
+/* ========================================================================
+ * 10. Rendering: capsules, z-buffer, texture, stick figure
+ *
+ * The body is one capsule per bone (issue 3, items 5-6), drawn as its
+ * perspective impostor: along the projected segment a'b' the inverse depth
+ * w = 1/z and the projected radius rho = f r w are affine in the screen
+ * parameter t (perspective-correct interpolation), so a pixel at distance
+ * d from the segment point t is covered when d < rho(t), with no division;
+ * its surface normal is (e / rho, -sqrt(1 - d^2/rho^2)) in the camera frame
+ * (e the pixel's offset from the axis point), which gives Lambert shading,
+ * the depth (axis depth minus r times the bulge) for the z-buffer, and the
+ * surface point in the parent node's frame for a solid texture that moves
+ * rigidly with the part.  The pixel loop is integer-only in both builds:
+ * per capsule the geometry is taken to integers (Q8 pixels, Q14 unit
+ * vectors, 2^28/z inverse depth), so the float build differs only by the
+ * rounding of that setup.  Bounds: image sides <= 4096, capsule ends
+ * within 2048 pixels of the image, so Q8 coordinates stay below 2^21 and
+ * every product below 2^62.
+ * ====================================================================== */
+
+#define IA__R_MAXDIM 4096
+#define IA__R_MARGIN 2048
+#define IA__R_NEAR16 16384 /* IA_RENDER_NEAR in Q16 */
+
+/* sqrt(i / 256) in Q14, i = 0..256. */
+static const uint16_t ia__r_sqrt_tab[257] = {
+    0, 1024, 1448, 1774, 2048, 2290, 2508, 2709, 2896, 3072, 3238, 3396, 3547, 3692, 3831, 3966,
+    4096, 4222, 4344, 4464, 4579, 4693, 4803, 4911, 5017, 5120, 5221, 5321, 5418, 5514, 5609, 5701,
+    5793, 5882, 5971, 6058, 6144, 6229, 6312, 6395, 6476, 6557, 6636, 6715, 6792, 6869, 6945, 7020,
+    7094, 7168, 7241, 7313, 7384, 7455, 7525, 7594, 7663, 7731, 7799, 7865, 7932, 7998, 8063, 8128,
+    8192, 8256, 8319, 8382, 8444, 8506, 8567, 8628, 8689, 8749, 8809, 8868, 8927, 8986, 9044, 9102,
+    9159, 9216, 9273, 9329, 9385, 9441, 9496, 9551, 9606, 9660, 9715, 9768, 9822, 9875, 9928, 9981,
+    10033, 10085, 10137, 10189, 10240, 10291, 10342, 10392, 10443, 10493, 10543, 10592, 10642, 10691,
+    10740, 10789, 10837, 10885, 10933, 10981, 11029, 11076, 11123, 11171, 11217, 11264, 11310, 11357,
+    11403, 11449, 11494, 11540, 11585, 11630, 11675, 11720, 11765, 11809, 11854, 11898, 11942, 11986,
+    12029, 12073, 12116, 12159, 12202, 12245, 12288, 12331, 12373, 12415, 12457, 12500, 12541, 12583,
+    12625, 12666, 12708, 12749, 12790, 12831, 12871, 12912, 12953, 12993, 13033, 13074, 13114, 13154,
+    13193, 13233, 13273, 13312, 13351, 13391, 13430, 13469, 13507, 13546, 13585, 13623, 13662, 13700,
+    13738, 13777, 13815, 13852, 13890, 13928, 13965, 14003, 14040, 14078, 14115, 14152, 14189, 14226,
+    14263, 14299, 14336, 14373, 14409, 14445, 14482, 14518, 14554, 14590, 14626, 14661, 14697, 14733,
+    14768, 14804, 14839, 14874, 14910, 14945, 14980, 15015, 15050, 15084, 15119, 15154, 15188, 15223,
+    15257, 15292, 15326, 15360, 15394, 15428, 15462, 15496, 15530, 15563, 15597, 15631, 15664, 15698,
+    15731, 15764, 15798, 15831, 15864, 15897, 15930, 15963, 15995, 16028, 16061, 16093, 16126, 16158,
+    16191, 16223, 16255, 16288, 16320, 16352, 16384};
+
+/* 127 sin(2 pi i / 256). */
+static const int8_t ia__r_sin_tab[256] = {
+    0, 3, 6, 9, 12, 16, 19, 22, 25, 28, 31, 34, 37, 40, 43, 46, 49, 51, 54, 57, 60, 63, 65, 68,
+    71, 73, 76, 78, 81, 83, 85, 88, 90, 92, 94, 96, 98, 100, 102, 104, 106, 107, 109, 111, 112,
+    113, 115, 116, 117, 118, 120, 121, 122, 122, 123, 124, 125, 125, 126, 126, 126, 127, 127, 127,
+    127, 127, 127, 127, 126, 126, 126, 125, 125, 124, 123, 122, 122, 121, 120, 118, 117, 116, 115,
+    113, 112, 111, 109, 107, 106, 104, 102, 100, 98, 96, 94, 92, 90, 88, 85, 83, 81, 78, 76, 73,
+    71, 68, 65, 63, 60, 57, 54, 51, 49, 46, 43, 40, 37, 34, 31, 28, 25, 22, 19, 16, 12, 9, 6, 3,
+    0, -3, -6, -9, -12, -16, -19, -22, -25, -28, -31, -34, -37, -40, -43, -46, -49, -51, -54, -57,
+    -60, -63, -65, -68, -71, -73, -76, -78, -81, -83, -85, -88, -90, -92, -94, -96, -98, -100,
+    -102, -104, -106, -107, -109, -111, -112, -113, -115, -116, -117, -118, -120, -121, -122,
+    -122, -123, -124, -125, -125, -126, -126, -126, -127, -127, -127, -127, -127, -127, -127,
+    -126, -126, -126, -125, -125, -124, -123, -122, -122, -121, -120, -118, -117, -116, -115,
+    -113, -112, -111, -109, -107, -106, -104, -102, -100, -98, -96, -94, -92, -90, -88, -85, -83,
+    -81, -78, -76, -73, -71, -68, -65, -63, -60, -57, -54, -51, -49, -46, -43, -40, -37, -34, -31,
+    -28, -25, -22, -19, -16, -12, -9, -6, -3};
+
+/* Texture wave directions (13: axes, face and body diagonals, not
+ * normalised: the frequencies below absorb it) and wave numbers in table
+ * steps (256 a period) per radius: wavelengths of 1.35 and 2.1 radii (two waves: texture enough for
+ * optical flow at two multiplies a wave and pixel). */
+static const int8_t ia__r_dirs[13][3] = {
+    {1, 0, 0}, {0, 1, 0}, {0, 0, 1}, {1, 1, 0}, {1, -1, 0}, {1, 0, 1}, {1, 0, -1},
+    {0, 1, 1}, {0, 1, -1}, {1, 1, 1}, {1, 1, -1}, {1, -1, 1}, {-1, 1, 1}};
+static const int16_t ia__r_wavenum[2] = {190, 120};
+#define IA__R_WAVES 2
+/* 1 / |dir| in Q14 for 1, 2 and 3 non-zero components. */
+static const int16_t ia__r_invlen[4] = {0, 16384, 11585, 9459};
+
+/* The light, toward it, in the camera frame (x right, y down, z forward):
+ * above-left of the camera, (-0.36, -0.48, -0.8), Q14. */
+#define IA__R_LX (-5898)
+#define IA__R_LY (-7864)
+#define IA__R_LZ (-13107)
+
+/* ia_fix -> Q16 integer (the identity in the fixed build). */
+static int64_t ia__r_q16(ia_fix v)
+{
+#ifdef INVANIM_FLOAT
+    float s = v * 65536.0f;
+    if (s > 2147483647.0f) return INT32_MAX;
+    if (s < -2147483647.0f) return -INT32_MAX;
+    return (int64_t)(s >= 0 ? s + 0.5f : s - 0.5f);
+#else
+    return v;
+#endif
+}
+/* ia_unit -> Q14 integer. */
+static int32_t ia__r_q14(ia_unit v)
+{
+#ifdef INVANIM_FLOAT
+    float s = v * 16384.0f;
+    return (int32_t)(s >= 0 ? s + 0.5f : s - 0.5f);
+#else
+    return (int32_t)ia__rshift_round(v, 16);
+#endif
+}
+static int64_t ia__r_clamp64(int64_t v, int64_t lo, int64_t hi)
+{
+    return v < lo ? lo : v > hi ? hi : v;
+}
+
+/* ---- body shape ---- */
+void ia_body_shape_default(const ia_skeleton *s, ia_body_shape *b)
+{
+    ia_vec3 rest[INVANIM_MAX_JOINTS], lo, hi;
+    int ends[INVANIM_MAX_JOINTS], kids[INVANIM_MAX_JOINTS];
+    ia_fix ext, rmin, rmax, rtrunk, rhead, len, r;
+    int j, p, n = s->njoints;
+    memset(b, 0, sizeof *b);
+    if (n <= 0 || n > INVANIM_MAX_JOINTS) return;
+    lo = hi = rest[0] = s->j[0].offset;
+    for (j = 0; j < n; j++) {
+        p = s->j[j].parent;
+        ends[j] = 0;
+        kids[j] = 0;
+        if (j > 0 && p >= 0) {
+            rest[j] = ia_vec3_add(rest[p], s->j[j].offset);
+            kids[p]++;
+        }
+        lo.x = IA__MIN(lo.x, rest[j].x); hi.x = IA__MAX(hi.x, rest[j].x);
+        lo.y = IA__MIN(lo.y, rest[j].y); hi.y = IA__MAX(hi.y, rest[j].y);
+        lo.z = IA__MIN(lo.z, rest[j].z); hi.z = IA__MAX(hi.z, rest[j].z);
+    }
+    /* End Sites below each node (children come after their parents). */
+    for (j = n - 1; j > 0; j--) {
+        if (s->j[j].end_site) ends[j]++;
+        p = s->j[j].parent;
+        if (p >= 0) ends[p] += ends[j];
+    }
+    ext = IA__MAX(ia_fix_sub(hi.x, lo.x), IA__MAX(ia_fix_sub(hi.y, lo.y), ia_fix_sub(hi.z, lo.z)));
+    rmin = ia_fix_mul(ext, IA_FIX(0.03));
+    rmax = ia_fix_mul(ext, IA_FIX(0.055));
+    rtrunk = ia_fix_mul(ext, IA_FIX(0.085));
+    rhead = ia_fix_mul(ext, IA_FIX(0.055));
+    for (j = 1; j < n; j++) {
+        p = s->j[j].parent;
+        if (p < 0) continue;
+        /* A root with a single child is a placement node, not a body part
+         * (Bandai Namco's joint_Root sits on the floor under the hips). */
+        if (s->j[p].parent < 0 && kids[p] == 1) continue;
+        len = ia_vec3_norm(s->j[j].offset);
+        if (len <= 0) continue;
+        if (ends[j] >= 3) {
+            r = rtrunk;
+        } else if (s->j[j].end_site && s->j[j].offset.y > ia_fix_mul(len, IA_FIX(0.7))) {
+            r = rhead; /* an End Site straight up: the head's top */
+        } else {
+            r = ia_fix_mul(len, IA_FIX(0.2));
+            r = IA__MAX(r, rmin);
+            r = IA__MIN(r, rmax);
+        }
+        b->radius[j] = r;
+    }
+}
+
+/* A non-negative decimal number [digits][.digits] in [0, 32767] as ia_fix;
+ * 0 when malformed. */
+static int ia__r_number(const char *p, const char *e, ia_fix *out)
+{
+    int64_t ip = 0, fr = 0, scale = 1000000;
+    int digits = 0;
+    if (p < e && *p == '+') p++;
+    while (p < e && *p >= '0' && *p <= '9') {
+        ip = ip * 10 + (*p++ - '0');
+        digits++;
+        if (ip > 32767) return 0;
+    }
+    if (p < e && *p == '.') {
+        p++;
+        while (p < e && *p >= '0' && *p <= '9') {
+            if (scale > 1) { scale /= 10; fr += (*p - '0') * scale; }
+            p++;
+            digits++;
+        }
+    }
+    if (!digits || p != e) return 0;
+    fr += ip * 1000000;
+#ifdef INVANIM_FLOAT
+    *out = (ia_fix)((double)fr / 1e6);
+#else
+    *out = (ia_fix)((fr * 65536 + 500000) / 1000000);
+#endif
+    return 1;
+}
+
+/* name (NUL-terminated) equals the n bytes at p; the core uses no
+ * string functions but memcpy and memset. */
+static int ia__r_name_is(const char *name, const char *p, size_t n)
+{
+    size_t i;
+    for (i = 0; i < n; i++)
+        if (name[i] != p[i] || !name[i]) return 0;
+    return name[n] == 0;
+}
+
+static int ia__r_space(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\v' || c == '\f'; }
+
+ia_status ia_body_shape_parse(const ia_skeleton *s, const char *text, size_t len,
+                              ia_body_shape *b, int *err_line)
+{
+    ia_fix tmp[INVANIM_MAX_JOINTS];
+    size_t pos = 0;
+    int line = 0, j;
+    if (err_line) *err_line = 0;
+    if (!s || !b || (!text && len) || s->njoints < 0 || s->njoints > INVANIM_MAX_JOINTS)
+        return IA_ERR_ARG;
+    memcpy(tmp, b->radius, sizeof tmp);
+    while (pos < len) {
+        const char *ls = text + pos, *le, *q, *ns, *ne, *vs;
+        ia_fix r;
+        size_t nl;
+        line++;
+        while (pos < len && text[pos] != '\n') pos++;
+        le = text + pos;
+        if (pos < len) pos++;
+        for (q = ls; q < le && *q != '#'; q++) {}
+        le = q;
+        while (ls < le && ia__r_space(*ls)) ls++;
+        while (le > ls && ia__r_space(le[-1])) le--;
+        if (ls == le) continue;
+        if (le - ls > INVANIM_MAX_NAME + 64) goto bad;
+        for (vs = le; vs > ls && !ia__r_space(vs[-1]); vs--) {}
+        if (vs == ls) goto bad; /* one field only */
+        ns = ls;
+        for (ne = vs; ne > ns && ia__r_space(ne[-1]); ne--) {}
+        nl = (size_t)(ne - ns);
+        for (j = 0; j < s->njoints; j++)
+            if (ia__r_name_is(s->j[j].name, ns, nl)) break;
+        if (j == s->njoints) goto bad;
+        if (!ia__r_number(vs, le, &r)) goto bad;
+        tmp[j] = r;
+    }
+    memcpy(b->radius, tmp, sizeof tmp);
+    return IA_OK;
+bad:
+    if (err_line) *err_line = line;
+    return IA_ERR_FORMAT;
+}
+
+/* ---- capsules ---- */
+void ia_render_clear(ia_image *target, int gray, int32_t *zbuf)
+{
+    int y;
+    if (target && target->data) {
+        uint8_t g = (uint8_t)(gray < 0 ? 0 : gray > 255 ? 255 : gray);
+        for (y = 0; y < target->height; y++)
+            memset(target->data + (size_t)y * (size_t)target->stride, g, (size_t)target->width);
+    }
+    if (target && zbuf) memset(zbuf, 0, IA_ZBUF_BYTES(target->width, target->height));
+}
+
+/* A world point in the camera frame, Q16 integers. */
+static void ia__r_to_cam(const ia_camera *c, ia_vec3 p, int64_t out[3])
+{
+    ia_vec3 q = ia_xform_apply(&c->world_to_cam, p);
+    out[0] = ia__r_q16(q.x);
+    out[1] = ia__r_q16(q.y);
+    out[2] = ia__r_q16(q.z);
+}
+
+typedef struct ia__r_cam {
+    int64_t f16, cx16, cy16, invf; /* invf = 2^38 / f16: 1 / (f in Q8) in Q30 */
+    int64_t cx8, cy8;
+    int w, h;
+} ia__r_cam;
+
+/* Project a camera-frame point (z >= near): Q8 pixel coordinates; 0 when
+ * it lands farther than the margin from the image. */
+static int ia__r_project(const ia__r_cam *k, const int64_t p[3], int64_t *u8, int64_t *v8)
+{
+    int64_t u = k->cx16 + k->f16 * p[0] / p[2], v = k->cy16 + k->f16 * p[1] / p[2];
+    if (u < -(int64_t)IA__R_MARGIN * 65536 || u > (int64_t)(k->w + IA__R_MARGIN) * 65536 ||
+        v < -(int64_t)IA__R_MARGIN * 65536 || v > (int64_t)(k->h + IA__R_MARGIN) * 65536)
+        return 0;
+    *u8 = ia__rshift_round(u, 8);
+    *v8 = ia__rshift_round(v, 8);
+    return 1;
+}
+
+typedef struct ia__capsule {
+    int64_t ua, va, dx, dy;   /* Q8 pixels: end a and b - a */
+    int64_t ra, dr;           /* projected radius at a and its change to b, Q8 */
+    int64_t wa, dw;           /* inverse depth (2^28 / z) at a and its change */
+    int64_t rb;               /* projected radius at b */
+    int64_t ba, db;           /* bulge factor (Q14) at a and its change */
+    int64_t sa, sb;           /* the end spheres' bulge factors, Q14 */
+    int64_t ig;               /* 1 / |(u - cx, v - cy, f) / f|^2 at the middle, Q14 */
+    int32_t c0[IA__R_WAVES], c1[IA__R_WAVES]; /* texture phase: constant and along the axis, Q14 */
+    int32_t g[IA__R_WAVES][3]; /* texture phase per normal component, Q14 */
+    int32_t ph[IA__R_WAVES];   /* phase offsets, table steps */
+} ia__capsule;
+
+/* Set up a capsule from a to b (camera frame, Q16) of radius r16; rcl is
+ * the camera -> texture frame rotation (Q14).  0 when not drawable. */
+/* The bulge factor at an end p of a segment along d: the depth a ray
+ * through p travels from the axis to the cylinder per unit radius, p_z /
+ * (|p| sin alpha), alpha the angle between the ray and the axis (1 for a
+ * bone across the view on the optical axis); at most 3 (a bone seen end-on
+ * shows its caps).  Q14.  *sphere receives a sphere's factor, p_z / |p|. */
+static int64_t ia__r_bulge(const int64_t p[3], const int64_t d[3], int64_t *sphere)
+{
+    ia_vec3 pv, dv, pu, du;
+    ia_fix ca, sa, beta;
+#ifdef INVANIM_FLOAT
+    pv = ia_vec3_make((float)p[0] / 65536.0f, (float)p[1] / 65536.0f, (float)p[2] / 65536.0f);
+    dv = ia_vec3_make((float)d[0] / 65536.0f, (float)d[1] / 65536.0f, (float)d[2] / 65536.0f);
+#else
+    pv = ia_vec3_make((ia_fix)p[0], (ia_fix)p[1], (ia_fix)p[2]);
+    dv = ia_vec3_make((ia_fix)ia__r_clamp64(d[0], -INT32_MAX, INT32_MAX),
+                      (ia_fix)ia__r_clamp64(d[1], -INT32_MAX, INT32_MAX),
+                      (ia_fix)ia__r_clamp64(d[2], -INT32_MAX, INT32_MAX));
+#endif
+    *sphere = 16384;
+    if (ia_vec3_normalize(pv, &pu) != IA_OK) return 16384;
+    *sphere = (ia__r_q16(pu.z) + 2) >> 2;
+    if (ia_vec3_normalize(dv, &du) != IA_OK) return *sphere;
+    ca = ia_vec3_dot(pu, du);
+    sa = ia_fix_sqrt(ia_fix_sub(IA_FIX_ONE, ia_fix_mul(ca, ca)));
+    if (sa * 3 <= pu.z) return 3 * 16384;
+    beta = ia_fix_div(pu.z, sa);
+    return ia__r_clamp64((ia__r_q16(beta) + 2) >> 2, 0, 3 * 16384);
+}
+
+/* Projected radius of a sphere of radius r16 at camera point p (Q8
+ * pixels): f r / sqrt(z^2 - r^2), the tangent cone's, not f r / z. */
+static int64_t ia__r_rho(const ia__r_cam *k, const int64_t p[3], int64_t r16)
+{
+    int64_t zz = p[2] * p[2] - r16 * r16, q;
+    if (zz <= 0) return -1;
+    q = (int64_t)ia__isqrt64((uint64_t)zz);
+    if (q < 1) q = 1;
+    return ia__r_clamp64(k->f16 * r16 / q / 256, 0, (int64_t)1 << 21);
+}
+
+/* Set up a capsule from a to b (camera frame, Q16) of radius r16; rcl is
+ * the camera -> texture frame rotation (Q14).  0 when not drawable. */
+static int ia__r_capsule(const ia__r_cam *k, const int64_t a[3], const int64_t b[3], int64_t r16,
+                         int32_t rcl[3][3], int node, ia__capsule *cp)
+{
+    int64_t ua, va, ub, vb, ra, rb, wa, wb, ba, bb, sa, sb, d[3], dl[3], o[3] = {0, 0, 0}, t;
+    int i, m, swap;
+    if (a[2] < IA__R_NEAR16 || b[2] < IA__R_NEAR16 || r16 <= 0) return 0;
+    if (!ia__r_project(k, a, &ua, &va) || !ia__r_project(k, b, &ub, &vb)) return 0;
+    ra = ia__r_rho(k, a, r16);
+    rb = ia__r_rho(k, b, r16);
+    if (ra < 0 || rb < 0) return 0; /* the camera is inside */
+    wa = ((int64_t)1 << 44) / a[2];
+    wb = ((int64_t)1 << 44) / b[2];
+    for (i = 0; i < 3; i++) d[i] = b[i] - a[i];
+    ba = ia__r_bulge(a, d, &sa);
+    bb = ia__r_bulge(b, d, &sb);
+    /* The texture: the segment in the texture frame, in radii (Q14). */
+    for (i = 0; i < 3; i++)
+        dl[i] = ia__r_clamp64((rcl[i][0] * d[0] + rcl[i][1] * d[1] + rcl[i][2] * d[2]) / r16,
+                              -((int64_t)1 << 30), (int64_t)1 << 30);
+    /* Degenerate on screen (shorter than a pixel): a sphere at the nearer
+     * end, drawn as end a. */
+    swap = (ub - ua) * (ub - ua) + (vb - va) * (vb - va) < 65536 ? rb > ra : 0;
+    if (swap) {
+        t = ua; ua = ub; ub = t;
+        t = va; va = vb; vb = t;
+        t = ra; ra = rb; rb = t;
+        t = wa; wa = wb; wb = t;
+        t = ba; ba = bb; bb = t;
+        t = sa; sa = sb; sb = t;
+        for (i = 0; i < 3; i++) { o[i] = dl[i]; dl[i] = -dl[i]; }
+    }
+    cp->ua = ua; cp->va = va; cp->dx = ub - ua; cp->dy = vb - va;
+    cp->ra = ra; cp->rb = rb; cp->dr = rb - ra;
+    cp->wa = wa; cp->dw = wb - wa;
+    cp->ba = ba; cp->db = bb - ba;
+    cp->sa = sa; cp->sb = sb;
+    {
+        int64_t f8 = k->f16 >> 8, um = (ua + ub) / 2 - (k->cx16 >> 8), vm = (va + vb) / 2 - (k->cy16 >> 8);
+        cp->ig = f8 * f8 * 16384 / (f8 * f8 + um * um + vm * vm);
+    }
+    for (i = 0; i < IA__R_WAVES; i++) {
+        const int8_t *dir = ia__r_dirs[(node * 5 + i * 4 + 1) % 13];
+        int nz = (dir[0] != 0) + (dir[1] != 0) + (dir[2] != 0);
+        int64_t kv[3], s0 = 0, s1 = 0;
+        for (m = 0; m < 3; m++) kv[m] = (int64_t)dir[m] * ia__r_wavenum[i] * ia__r_invlen[nz] / 16384;
+        for (m = 0; m < 3; m++) { s0 += kv[m] * o[m]; s1 += kv[m] * dl[m]; }
+        cp->c0[i] = (int32_t)ia__r_clamp64(s0, -INT32_MAX, INT32_MAX);
+        cp->c1[i] = (int32_t)ia__r_clamp64(s1, -INT32_MAX, INT32_MAX);
+        for (m = 0; m < 3; m++)
+            cp->g[i][m] = (int32_t)(kv[0] * rcl[0][m] + kv[1] * rcl[1][m] + kv[2] * rcl[2][m]);
+        cp->ph[i] = (node * 97 + i * 61) & 255;
+    }
+    return 1;
+}
+
+/* floor(a / b), b != 0. */
+static int64_t ia__r_fdiv(int64_t a, int64_t b)
+{
+    int64_t q = a / b;
+    if ((a % b != 0) && ((a < 0) != (b < 0))) q--;
+    return q;
+}
+
+static void ia__r_draw_capsule(const ia__r_cam *k, const ia__capsule *cp, unsigned flags,
+                               ia_image *img, int32_t *zbuf)
+{
+    int64_t l2 = cp->dx * cp->dx + cp->dy * cp->dy, tsx = 0, rl = 0, x0f, x1f, y0f, y1f;
+    int64_t ouc = cp->ua - k->cx8, ovc = cp->va - k->cy8; /* a from the principal point */
+    int64_t qs = (((k->invf * k->invf) >> 16) * cp->ig) >> 14; /* Q14 of 1/(f8^2 |c|^2) scaled 2^44 */
+    int x0, x1, y0, y1, x, y;
+    x0f = IA__MIN(cp->ua - cp->ra, cp->ua + cp->dx - cp->rb);
+    x1f = IA__MAX(cp->ua + cp->ra, cp->ua + cp->dx + cp->rb);
+    y0f = IA__MIN(cp->va - cp->ra, cp->va + cp->dy - cp->rb);
+    y1f = IA__MAX(cp->va + cp->ra, cp->va + cp->dy + cp->rb);
+    if (x1f < 0 || y1f < 0 || x0f > (int64_t)(k->w - 1) * 256 || y0f > (int64_t)(k->h - 1) * 256)
+        return;
+    x0 = (int)IA__MAX(0, (x0f + 255) / 256);
+    y0 = (int)IA__MAX(0, (y0f + 255) / 256);
+    x1 = (int)IA__MIN(k->w - 1, x1f / 256);
+    y1 = (int)IA__MIN(k->h - 1, y1f / 256);
+    if (l2 < 65536) l2 = 0; /* a sphere at end a */
+    if (l2) {
+        tsx = cp->dx * 256 * 65536 / l2;
+        rl = (IA__MAX(cp->ra, cp->rb) + 256) * (int64_t)ia__isqrt64((uint64_t)l2);
+    }
+    for (y = y0; y <= y1; y++) {
+        int64_t py = (int64_t)y * 256 - cp->va, px, t;
+        int xs = x0, xe = x1;
+        uint8_t *row = img->data + (size_t)y * (size_t)img->stride;
+        int32_t *zrow = zbuf + (size_t)y * (size_t)k->w;
+        if (l2) {
+            /* The row within the rectangle around the capsule: distance to
+             * the axis line at most max(ra, rb) + 1, and along it within
+             * that of the ends (X = x - ua, Q8; both bounds affine in X). */
+            int64_t lo = -((int64_t)1 << 40), hi = (int64_t)1 << 40, c = py * cp->dx, e = py * cp->dy;
+            if (cp->dy) {
+                int64_t b0 = ia__r_fdiv(c - rl, cp->dy), b1 = ia__r_fdiv(c + rl, cp->dy);
+                lo = IA__MAX(lo, IA__MIN(b0, b1));
+                hi = IA__MIN(hi, IA__MAX(b0, b1) + 1);
+            } else if (c > rl || c < -rl) {
+                continue;
+            }
+            if (cp->dx) {
+                int64_t b0 = ia__r_fdiv(-rl - e, cp->dx), b1 = ia__r_fdiv(l2 + rl - e, cp->dx);
+                lo = IA__MAX(lo, IA__MIN(b0, b1));
+                hi = IA__MIN(hi, IA__MAX(b0, b1) + 1);
+            } else if (e < -rl || e > l2 + rl) {
+                continue;
+            }
+            lo = ia__r_fdiv(lo + cp->ua + 255, 256);
+            hi = ia__r_fdiv(hi + cp->ua, 256);
+            if (lo > xs) xs = (int)IA__MIN(lo, (int64_t)x1 + 1);
+            if (hi < xe) xe = (int)IA__MAX(hi, (int64_t)x0 - 1);
+        }
+        px = (int64_t)xs * 256 - cp->ua;
+        t = l2 ? (px * cp->dx + py * cp->dy) * 65536 / l2 : -1; /* a sphere: the cap at a */
+        for (x = xs; x <= xe; x++, px += 256, t += tsx) {
+            int64_t tc = t < 0 ? 0 : t > 65536 ? 65536 : t;
+            int64_t ex = px - ((tc * cp->dx) >> 16), ey = py - ((tc * cp->dy) >> 16);
+            int64_t rho = cp->ra + ((tc * cp->dr) >> 16), d2 = ex * ex + ey * ey;
+            int64_t irho, nx, ny, q, h, w, rf, yb, y2, beta, ndl, shade;
+            int idx, gray;
+            if (d2 >= rho * rho) continue;
+            irho = (int64_t)(((uint32_t)1 << 30) / (uint32_t)rho); /* rho < 2^21 */
+            nx = (ex * irho) >> 16;
+            ny = (ey * irho) >> 16;
+            q = ((int64_t)1 << 28) - nx * nx - ny * ny;
+            if (q < 0) q = 0;
+            idx = (int)(q >> 20);
+            h = idx >= 256 ? 16384
+                           : ia__r_sqrt_tab[idx] +
+                                 (((ia__r_sqrt_tab[idx + 1] - ia__r_sqrt_tab[idx]) * (q & 0xFFFFF)) >> 20);
+            /* Depth along the pixel's ray d = (u - cx, v - cy, f) / f, from
+             * the axis point's ray c: the distance along the ray |c| z
+             * cos(c, d) - r beta h, times d_z, is z (1 - y) with
+             * y = (c.e + e.e) / |c|^2 + beta h rho / f to first order (e = d -
+             * c); in inverse depth w / (1 - y) = w (1 + y + y^2 + y^3), the
+             * error below 1e-4 of the depth for capsules under 6 degrees. */
+            w = cp->wa + ((tc * cp->dw) >> 16);
+            rf = (rho * k->invf) >> 16;
+            if (rf > 16384) rf = 16384;
+            q = (((((px + ouc) * ex + (py + ovc) * ey) >> 8) * qs) >> 22);
+            beta = t < 0 ? cp->sa : t > 65536 ? cp->sb : cp->ba + ((tc * cp->db) >> 16);
+            yb = ((((h * rf) >> 14) * beta) >> 14) + q;
+            if (yb > 12288) yb = 12288;
+            y2 = (yb * yb) >> 14;
+            w += (w * (yb + y2 + ((y2 * yb) >> 14))) >> 14;
+            /* Where two bones meet, their end spheres coincide: the caps
+             * are put 0.1% back so the neighbour's side wins instead of
+             * rounding noise. */
+            if (t < 0 || t > 65536) w -= w >> 10;
+            if (w > INT32_MAX) w = INT32_MAX;
+            if (w <= zrow[x]) continue;
+            zrow[x] = (int32_t)w;
+            ndl = (IA__R_LX * nx + IA__R_LY * ny - IA__R_LZ * h) >> 14;
+            if (ndl < 0) ndl = 0;
+            shade = 40 + ((195 * ndl) >> 14); /* 40..235 */
+            if (flags & IA_RENDER_TEXTURED) {
+                /* s: the 3-D axis parameter of screen parameter t,
+                 * t rho_b / rho(t) (w is affine in t, z is not). */
+                int64_t sp = ((tc * cp->rb) >> 8) * irho >> 22, tex = 0, ph;
+                int i;
+                if (sp > 65536) sp = 65536;
+                for (i = 0; i < IA__R_WAVES; i++) {
+                    ph = cp->c0[i] + ((sp * cp->c1[i]) >> 16) +
+                         ((cp->g[i][0] * nx + cp->g[i][1] * ny - cp->g[i][2] * h) >> 14);
+                    tex += ia__r_sin_tab[(((uint64_t)ph >> 14) + (uint64_t)cp->ph[i]) & 255u];
+                }
+                /* albedo 55..245 */
+                gray = (int)((shade * (150 + ((tex * 3) >> 3))) >> 8);
+            } else {
+                gray = (int)shade;
+            }
+            row[x] = (uint8_t)(gray < 0 ? 0 : gray > 255 ? 255 : gray);
+        }
+    }
+}
+
+/* ---- stick figure ---- */
+static void ia__r_plot(ia_image *img, int x, int y, int rad, uint8_t g)
+{
+    int i, j;
+    for (j = -rad; j <= rad; j++)
+        for (i = -rad; i <= rad; i++) {
+            int px = x + i, py = y + j;
+            if (rad > 1 && i * i + j * j > rad * rad + rad / 2) continue;
+            if (px >= 0 && py >= 0 && px < img->width && py < img->height)
+                img->data[(size_t)py * (size_t)img->stride + (size_t)px] = g;
+        }
+}
+
+static void ia__r_line(ia_image *img, int64_t u0, int64_t v0, int64_t u1, int64_t v1, int rad,
+                       uint8_t g)
+{
+    int64_t du = u1 - u0, dv = v1 - v0, n = IA__MAX(IA__ABS(du), IA__ABS(dv)) / 256 + 1, i;
+    for (i = 0; i <= n; i++) {
+        int64_t u = u0 + du * i / n, v = v0 + dv * i / n;
+        ia__r_plot(img, (int)((u + 128) >> 8), (int)((v + 128) >> 8), rad, g);
+    }
+}
+
+ia_status ia_render_body(const ia_skeleton *s, const ia_body_shape *b, const ia_xform *world,
+                         const ia_camera *c, unsigned flags, ia_image *target, int32_t *zbuf)
+{
+    ia__r_cam k;
+    int j, n;
+    if (!s || !world || !c || !target || !target->data || s->njoints < 0 ||
+        s->njoints > INVANIM_MAX_JOINTS || c->width <= 0 || c->height <= 0 ||
+        target->width != c->width || target->height != c->height ||
+        target->stride < target->width || c->width > IA__R_MAXDIM || c->height > IA__R_MAXDIM)
+        return IA_ERR_ARG;
+    if (!(flags & IA_RENDER_STICK) && (!b || !zbuf)) return IA_ERR_ARG;
+    n = s->njoints;
+    k.f16 = ia__r_q16(c->f);
+    k.cx16 = ia__r_q16(c->cx);
+    k.cy16 = ia__r_q16(c->cy);
+    if (k.f16 < 8 * 65536) return IA_ERR_ARG; /* f >= 8 pixels */
+    k.invf = ((int64_t)1 << 38) / k.f16;
+    k.cx8 = ia__rshift_round(k.cx16, 8);
+    k.cy8 = ia__rshift_round(k.cy16, 8);
+    k.w = c->width;
+    k.h = c->height;
+    if (flags & IA_RENDER_STICK) {
+        int64_t u[INVANIM_MAX_JOINTS], v[INVANIM_MAX_JOINTS];
+        uint8_t ok[INVANIM_MAX_JOINTS];
+        int pass;
+        for (j = 0; j < n; j++) {
+            int64_t p[3];
+            ia__r_to_cam(c, world[j].t, p);
+            ok[j] = (uint8_t)(p[2] >= IA__R_NEAR16 && ia__r_project(&k, p, &u[j], &v[j]));
+        }
+        /* A black outline first, then the white lines and dots over it. */
+        for (pass = 0; pass < 2; pass++) {
+            for (j = 0; j < n; j++) {
+                int p = s->j[j].parent;
+                if (p >= 0 && ok[j] && ok[p])
+                    ia__r_line(target, u[p], v[p], u[j], v[j], pass ? 0 : 1, pass ? 255 : 0);
+            }
+            for (j = 0; j < n; j++)
+                if (ok[j] && !s->j[j].end_site)
+                    ia__r_plot(target, (int)((u[j] + 128) >> 8), (int)((v[j] + 128) >> 8),
+                               pass ? 2 : 3, pass ? 255 : 0);
+        }
+        return IA_OK;
+    }
+    {
+        /* Front to back (by the nearer end), so hidden pixels fail the
+         * depth test before they are shaded. */
+        int32_t key[INVANIM_MAX_JOINTS], zc[INVANIM_MAX_JOINTS];
+        int16_t order[INVANIM_MAX_JOINTS];
+        int cnt = 0, i2;
+        ia_rot3 wt;
+        ia_rot3_transpose(&c->world_to_cam.r, &wt);
+        for (j = 0; j < n; j++) {
+            int64_t pc[3];
+            ia__r_to_cam(c, world[j].t, pc);
+            zc[j] = (int32_t)pc[2];
+        }
+        for (j = 0; j < n; j++) {
+            int p = s->j[j].parent;
+            int32_t kz;
+            if (p < 0 || p >= n || b->radius[j] <= 0) continue;
+            kz = IA__MIN(zc[j], zc[p]);
+            for (i2 = cnt; i2 > 0 && key[i2 - 1] > kz; i2--) {
+                key[i2] = key[i2 - 1];
+                order[i2] = order[i2 - 1];
+            }
+            key[i2] = kz;
+            order[i2] = (int16_t)j;
+            cnt++;
+        }
+        for (i2 = 0; i2 < cnt; i2++) {
+            int p, a, m;
+            int64_t pa[3], pb[3];
+            int32_t rcl[3][3];
+            ia_rot3 r;
+            ia__capsule cp;
+            j = order[i2];
+            p = s->j[j].parent;
+            ia__r_to_cam(c, world[p].t, pa);
+            ia__r_to_cam(c, world[j].t, pb);
+            /* camera -> parent frame: R_p^T W^T. */
+            ia_rot3_transpose(&world[p].r, &r);
+            ia_rot3_mul(&r, &wt, &r);
+            for (a = 0; a < 3; a++)
+                for (m = 0; m < 3; m++) rcl[a][m] = ia__r_q14(r.m[a][m]);
+            if (!ia__r_capsule(&k, pa, pb, ia__r_q16(b->radius[j]), rcl, j, &cp)) continue;
+            ia__r_draw_capsule(&k, &cp, flags, target, zbuf);
+        }
+    }
+    return IA_OK;
+}
+/* ========================================================================
+ * 11. Keyframe fitting from 2-D joints
+ *
+ * The paper fits its model by hand at keyframes; here the same fit is a
+ * damped least-squares solve (Levenberg-Marquardt) of the reprojection
+ * error of the observed nodes, over the ia_pose_dofs parameters: the
+ * root's translation and, per part with rotation channels, an increment w
+ * in its own moving frame (eq. (2): R <- R exp(w)), so no step meets
+ * gimbal lock.  Residuals, all in pixels (r = target - prediction):
+ *  - data: (u, v) observed minus projected, 2 per observation, with the
+ *    camera's point Jacobian (section 9);
+ *  - per rotation block, the prior toward the initial pose, prior_weight
+ *    times d = log(R_init^T R), and the joint-limit cone, limit_weight
+ *    times (|d| - limit_angle) where positive; both are linearised with
+ *    d(w) ~ d + w (the Gauss-Newton approximation of log's Jacobian, exact
+ *    at d = 0; the cost itself is always evaluated exactly, so the LM
+ *    acceptance test stays honest);
+ *  - the root's depth: depth_weight times (z . (t - t_init)) / z_init with
+ *    z the camera's viewing axis and z_init the root's initial depth.
+ * Every block of 3 columns (root translation, then each rotation) thus
+ * adds wd^2 I + q q^T to the normal matrix: wd the prior weight, q the
+ * rank-one limit or depth direction.
+ *
+ * Scaling for Q16.16: pixels per radian and pixels per unit differ by
+ * orders of magnitude, so the normal equations A = J^T J + priors are
+ * Jacobi-scaled, A' = D^-1 A D^-1 with D = sqrt(diag A): A' has a unit
+ * diagonal and |A'_kl| <= 1 (Cauchy-Schwarz, A is positive semidefinite),
+ * and g' = D^-1 J^T r is bounded by the residual norm in pixels.  Every
+ * entry of A and g is one 64-bit accumulation of exact Q32.32 products
+ * (J entries below 2^13 px/rad keep 2 * nobs rows of products below 2^62;
+ * past that the build reports IA_ERR_OVERFLOW), divided once.  The
+ * Marquardt damping lambda is added to A''s unit diagonal and kept in
+ * [1/512, 64], the system solved times 256 (see IA__FIT_SL) so every
+ * Cholesky pivot stays above the fixed build's rounding-noise test.  A
+ * column that is numerically zero (an unobserved twist) gets D floored at
+ * 1/64 of its kind's largest, so its noise cannot make a step.  The solved
+ * y = D delta is the step's effect in pixels: the step tolerance is in
+ * pixels too.  The cost is summed in int64 Q16 px^2 (fixed) or double.
+ * ====================================================================== */
+
+typedef struct ia__fit_blk {
+    ia_fix wd;      /* prior weight on the block's diagonal */
+    ia_fix rd[3];   /* its residual, -wd d */
+    ia_fix q[3];    /* rank-one Jacobian row (limit or depth), 0 when off */
+    ia_fix rq;      /* its residual */
+} ia__fit_blk;
+
+#ifdef INVANIM_FLOAT
+typedef double ia__fcost;
+static ia__fcost ia__fit_sq(ia_fix r) { return (double)r * (double)r; }
+#else
+typedef int64_t ia__fcost; /* px^2, Q16; a term is below 2^46, sums far below 2^63 */
+static ia__fcost ia__fit_sq(ia_fix r) { return ia__rshift_round((int64_t)r * r, 16); }
+#endif
+
+typedef struct ia__fit {
+    const ia_skeleton *s;
+    const ia_camera *c;
+    const ia_fit_obs *obs;
+    int nobs, n, nb, fit_trans;
+    ia_fit_params p;
+    int16_t dof[INVANIM_MAX_JOINTS];
+    int16_t rcol[INVANIM_MAX_JOINTS]; /* first rotation column of node j, -1 if none */
+    ia_vec3 zaxis;                    /* the camera's viewing axis in world coordinates */
+    ia_fix wz;                        /* depth_weight / z_init, px per unit */
+    ia_xform *world;
+    ia_pose *prior, *trial;
+    ia__fit_blk *blk, *tblk;
+    ia_fix *jac, *res, *a, *m, *g, *y, *d;
+} ia__fit;
+
+void ia_fit_default_params(ia_fit_params *p)
+{
+    if (!p) return;
+    p->max_iters = 200;
+    p->lambda = IA_FIX(0.125);
+    p->prior_weight = IA_FIX(8.0);
+    p->limit_angle = IA_FIX(0.78539816339744831);
+    p->limit_weight = IA_FIX(64.0);
+    p->depth_weight = IA_FIX(32.0);
+    p->max_step = IA_FIX(0.5);
+    p->step_tol = IA_FIX(1.0 / 256.0);
+}
+
+size_t ia_fit_work_bytes(const ia_skeleton *s, int nobs)
+{
+    int n;
+    if (!s || nobs < 1 || s->njoints < 1 || s->njoints > INVANIM_MAX_JOINTS) return 0;
+    n = ia_pose_dofs(s, NULL);
+    return IA_FIT_WORK_BYTES(nobs, n);
+}
+
+/* d = log(R0^T R): the rotation from the initial pose, in the part's frame. */
+static ia_vec3 ia__fit_dev(const ia_rot3 *r0, const ia_rot3 *r)
+{
+    ia_rot3 t, e;
+    ia_rot3_transpose(r0, &t);
+    ia_rot3_mul(&t, r, &e);
+    return ia_rot3_to_rotvec(&e);
+}
+
+/* Forward kinematics, residuals and prior blocks of pose q; the data cost
+ * and the total.  0 when an observed node is not in front of the camera. */
+static int ia__fit_eval(ia__fit *f, const ia_pose *q, ia__fit_blk *blk, ia__fcost *data,
+                        ia__fcost *total)
+{
+    const ia_fit_params *p = &f->p;
+    ia__fcost dc = 0, tc;
+    int i, j, b;
+    ia_fk(f->s, q, f->world);
+    for (i = 0; i < f->nobs; i++) {
+        ia_fix u, v;
+        if (!ia_camera_project(f->c, f->world[f->obs[i].joint].t, &u, &v, NULL)) return 0;
+        f->res[2 * i] = ia_fix_sub(f->obs[i].u, u);
+        f->res[2 * i + 1] = ia_fix_sub(f->obs[i].v, v);
+        dc += ia__fit_sq(f->res[2 * i]) + ia__fit_sq(f->res[2 * i + 1]);
+    }
+    for (b = 0; b < f->nb; b++) {
+        ia__fit_blk *k = &blk[b];
+        k->wd = 0;
+        k->rd[0] = k->rd[1] = k->rd[2] = 0;
+        k->q[0] = k->q[1] = k->q[2] = 0;
+        k->rq = 0;
+    }
+    if (f->fit_trans) {
+        ia_fix dz = ia_vec3_dot(f->zaxis, ia_vec3_sub(q->pos[0], f->prior->pos[0]));
+        blk[0].q[0] = ia_fix_mul(f->wz, f->zaxis.x);
+        blk[0].q[1] = ia_fix_mul(f->wz, f->zaxis.y);
+        blk[0].q[2] = ia_fix_mul(f->wz, f->zaxis.z);
+        blk[0].rq = -ia_fix_mul(f->wz, dz);
+    }
+    for (j = 0; j < f->s->njoints; j++) {
+        ia__fit_blk *k;
+        ia_vec3 dv;
+        ia_fix nd;
+        if (f->rcol[j] < 0) continue;
+        k = &blk[f->rcol[j] / 3];
+        dv = ia__fit_dev(&f->prior->rot[j], &q->rot[j]);
+        k->wd = p->prior_weight;
+        k->rd[0] = -ia_fix_mul(p->prior_weight, dv.x);
+        k->rd[1] = -ia_fix_mul(p->prior_weight, dv.y);
+        k->rd[2] = -ia_fix_mul(p->prior_weight, dv.z);
+        nd = ia_vec3_norm(dv);
+        if (nd > p->limit_angle && p->limit_weight > 0) {
+            ia_vec3 un;
+            if (ia_vec3_normalize(dv, &un) == IA_OK) {
+                k->q[0] = ia_fix_mul(p->limit_weight, un.x);
+                k->q[1] = ia_fix_mul(p->limit_weight, un.y);
+                k->q[2] = ia_fix_mul(p->limit_weight, un.z);
+                k->rq = -ia_fix_mul(p->limit_weight, ia_fix_sub(nd, p->limit_angle));
+            }
+        }
+    }
+    tc = dc;
+    for (b = 0; b < f->nb; b++)
+        tc += ia__fit_sq(blk[b].rd[0]) + ia__fit_sq(blk[b].rd[1]) + ia__fit_sq(blk[b].rd[2]) +
+              ia__fit_sq(blk[b].rq);
+    *data = dc;
+    *total = tc;
+    return 1;
+}
+
+/* The scaled normal matrix is stored times 2^IA__FIT_SL (its diagonal is
+ * 256, not 1): the fixed build's Cholesky refuses pivots below 2^-10
+ * sqrt((j+1) a_jj) absolute, which relative to a unit diagonal would be 1%
+ * and forbid light damping; at 256 it is 0.06%, so lambda may go down to
+ * 1/512 (pivots >= 256 lambda = 0.5 > 0.16) and the weakly observed
+ * directions converge in tens of steps rather than hundreds. */
+#define IA__FIT_SL 8
+#ifdef INVANIM_FLOAT
+static ia_fix ia__fit_ratio(ia__acc num, ia_fix dk, ia_fix dl)
+{
+    return (ia_fix)(num * (double)(1 << IA__FIT_SL) / ((double)dk * (double)dl));
+}
+#else
+/* 2^SL num (Q32.32) / (dk dl) (Q16 each, so their product is Q32.32), in
+ * Q16; |num| <= dk dl (Cauchy-Schwarz) keeps the shifted numerator small
+ * when the denominator is. */
+static ia_fix ia__fit_ratio(ia__acc num, ia_fix dk, ia_fix dl)
+{
+    int64_t den = (int64_t)dk * dl;
+    if (den >= ((int64_t)1 << 40)) return ia__div64_q16(num, den >> IA__FIT_SL);
+    return ia__div64_q16(num * (1 << IA__FIT_SL), den);
+}
+#endif
+
+/* The Jacobi-scaled normal equations at the current pose (f->world and
+ * f->res hold its FK and residuals): a = A', g = g', d = D. */
+static ia_status ia__fit_linearise(ia__fit *f)
+{
+    const int n = f->n, rows = 2 * f->nobs;
+    int i, k, l, ovf = 0;
+    for (i = 0; i < f->nobs; i++) {
+        int jt = f->obs[i].joint;
+        ia_fix *row = f->jac + (size_t)2 * i * n;
+        ia_status st = ia_camera_point_jacobian(f->c, f->s, f->world, jt, f->world[jt].t, f->dof,
+                                                n, row);
+        if (st) return st; /* OVERFLOW (ARG cannot happen: every node is in front) */
+        if (!f->fit_trans) row[0] = row[1] = row[2] = row[n] = row[n + 1] = row[n + 2] = 0;
+    }
+    /* A_kl accumulated exactly, plus the block priors wd^2 I + q q^T. */
+    for (k = 0; k < n; k++) {
+        const ia__fit_blk *bk = &f->blk[k / 3];
+        ia__acc v = -ia__dot_sub(IA__ACC_ZERO, f->jac + k, n, f->jac + k, n, rows, &ovf);
+        v = ia__acc_add(v, ia__prod(bk->wd, bk->wd), &ovf);
+        v = ia__acc_add(v, ia__prod(bk->q[k % 3], bk->q[k % 3]), &ovf);
+        f->d[k] = ia__acc_sqrt(v);
+    }
+    /* Floor each D at 1/64 of the largest of its kind (translation columns
+     * in px per unit, rotation columns in px per radian): a column that is
+     * only rounding noise (the twist of a bone observed at its end alone)
+     * has g and A entries of noise, whose ratio would be a wild step; the
+     * floor damps it by lambda (D_max / 64)^2, which the columns it applies
+     * to barely feel (they move no projection by D_max / 64 px per unit). */
+    {
+        ia_fix dmax[2] = {0, 0};
+        for (k = 0; k < n; k++) dmax[k >= 3] = IA__MAX(dmax[k >= 3], f->d[k]);
+        for (k = 0; k < n; k++) {
+            ia_fix lo = dmax[k >= 3] / 64;
+            if (lo <= 0) lo = IA_FIX_ONE; /* all-zero kind: its steps are 0 */
+            if (f->d[k] < lo) f->d[k] = lo;
+        }
+    }
+    for (k = 0; k < n; k++) {
+        const ia__fit_blk *bk = &f->blk[k / 3];
+        for (l = 0; l <= k; l++) {
+            ia__acc w = -ia__dot_sub(IA__ACC_ZERO, f->jac + k, n, f->jac + l, n, rows, &ovf);
+            if (k / 3 == l / 3) {
+                if (k == l) w = ia__acc_add(w, ia__prod(bk->wd, bk->wd), &ovf);
+                w = ia__acc_add(w, ia__prod(bk->q[k % 3], bk->q[l % 3]), &ovf);
+            }
+            f->a[(size_t)k * n + l] = ia__fit_ratio(w, f->d[k], f->d[l]);
+        }
+    }
+    for (k = 0; k < n; k++) {
+        const ia__fit_blk *bk = &f->blk[k / 3];
+        ia__acc v = -ia__dot_sub(IA__ACC_ZERO, f->jac + k, n, f->res, 1, rows, &ovf);
+        v = ia__acc_add(v, ia__prod(bk->wd, bk->rd[k % 3]), &ovf);
+        v = ia__acc_add(v, ia__prod(bk->q[k % 3], bk->rq), &ovf);
+        f->g[k] = ia__acc_div(v, f->d[k], &ovf);
+    }
+    return ovf ? IA_ERR_OVERFLOW : IA_OK;
+}
+
+static ia_fix ia__fit_rms(ia__fcost dc, int nobs)
+{
+#ifdef INVANIM_FLOAT
+    return (ia_fix)sqrt(dc / (double)nobs);
+#else
+    int64_t mean = dc / nobs; /* Q16 px^2 */
+    uint64_t r;
+    if (mean >= ((int64_t)1 << 46)) return IA_FIX_MAX;
+    r = ia__isqrt64((uint64_t)mean << 16);
+    return (ia_fix)r;
+#endif
+}
+
+#define IA__FIT_LAMBDA_MIN IA_FIX(1.0 / 512.0)
+#define IA__FIT_LAMBDA_MAX IA_FIX(64.0) /* times 2^SL stays in Q16 */
+
+ia_status ia_fit_pose(const ia_skeleton *s, const ia_camera *c, const ia_fit_obs *obs, int nobs,
+                      const ia_pose *init, const ia_fit_params *p, void *work, size_t work_bytes,
+                      ia_pose *out, ia_fit_report *rep)
+{
+    ia__fit f;
+    ia__fcost dc, tc, tdc, ttc;
+    ia_fix lambda;
+    ia_status st = IA_OK;
+    int i, j, k, sh, iter = 0, converged = 0, relin = 1;
+    ia_fix gmax;
+    unsigned char *w;
+    size_t need, nn;
+
+    if (rep) { rep->iters = 0; rep->converged = 0; rep->rms_init_px = 0; rep->rms_px = 0; }
+    if (!s || !c || !obs || !init || !work || !out || nobs < 1 || s->njoints < 1 ||
+        s->njoints > INVANIM_MAX_JOINTS)
+        return IA_ERR_ARG;
+    for (i = 0; i < nobs; i++)
+        if (obs[i].joint < 0 || obs[i].joint >= s->njoints) return IA_ERR_ARG;
+    f.n = ia_pose_dofs(s, f.dof);
+    if (f.n > INVANIM_MAX_DOF) return IA_ERR_CAPACITY;
+    need = IA_FIT_WORK_BYTES(nobs, f.n);
+    if (work_bytes < need) return IA_ERR_NOMEM;
+    f.s = s; f.c = c; f.obs = obs; f.nobs = nobs; f.nb = f.n / 3;
+    if (p) f.p = *p; else ia_fit_default_params(&f.p);
+    if (f.p.max_iters < 1) f.p.max_iters = 1;
+    /* Work layout: 8-aligned start, then 4-byte-aligned areas. */
+    w = (unsigned char *)work;
+    w += (8 - ((uintptr_t)w & 7)) & 7;
+    nn = (size_t)f.n * f.n;
+    f.world = (ia_xform *)(void *)w; w += sizeof(ia_xform) * INVANIM_MAX_JOINTS;
+    f.prior = (ia_pose *)(void *)w; w += sizeof(ia_pose);
+    f.trial = (ia_pose *)(void *)w; w += sizeof(ia_pose);
+    f.blk = (ia__fit_blk *)(void *)w; w += sizeof(ia__fit_blk) * (size_t)f.nb;
+    f.tblk = (ia__fit_blk *)(void *)w; w += sizeof(ia__fit_blk) * (size_t)f.nb;
+    f.jac = (ia_fix *)(void *)w; w += sizeof(ia_fix) * (size_t)2 * nobs * f.n;
+    f.res = (ia_fix *)(void *)w; w += sizeof(ia_fix) * (size_t)2 * nobs;
+    f.a = (ia_fix *)(void *)w; w += sizeof(ia_fix) * nn;
+    f.m = (ia_fix *)(void *)w; w += sizeof(ia_fix) * nn;
+    f.g = (ia_fix *)(void *)w; w += sizeof(ia_fix) * (size_t)f.n;
+    f.y = (ia_fix *)(void *)w; w += sizeof(ia_fix) * (size_t)f.n;
+    f.d = (ia_fix *)(void *)w;
+
+    *f.prior = *init; /* out may alias init */
+    if (out != init) *out = *init;
+    for (j = 0; j < s->njoints; j++)
+        f.rcol[j] = (int16_t)(j == 0 ? (s->j[0].has_rot ? 3 : -1) : f.dof[j]);
+    /* A root without position channels cannot move: its translation
+     * columns are frozen (zeroed). */
+    f.fit_trans = s->j[0].has_pos;
+    f.zaxis = ia_vec3_make(0, 0, 0);
+    f.wz = 0;
+    {
+        ia_fix z0;
+        const ia_rot3 *r = &c->world_to_cam.r;
+#ifdef INVANIM_FLOAT
+        f.zaxis = ia_vec3_make(r->m[2][0], r->m[2][1], r->m[2][2]);
+#else
+        f.zaxis = ia_vec3_make((ia_fix)ia__rshift_round(r->m[2][0], 14),
+                               (ia_fix)ia__rshift_round(r->m[2][1], 14),
+                               (ia_fix)ia__rshift_round(r->m[2][2], 14));
+#endif
+        if (ia_camera_project(c, f.prior->pos[0], NULL, NULL, &z0) && z0 > 0)
+            f.wz = ia_fix_div(f.p.depth_weight, z0);
+    }
+
+    if (!ia__fit_eval(&f, out, f.blk, &dc, &tc)) return IA_ERR_ARG;
+    if (rep) rep->rms_init_px = ia__fit_rms(dc, nobs);
+    lambda = IA__MAX(f.p.lambda, IA__FIT_LAMBDA_MIN);
+    lambda = IA__MIN(lambda, IA__FIT_LAMBDA_MAX);
+
+    while (iter < f.p.max_iters) {
+        ia_fix ymax = 0, smax = 0;
+        if (relin) {
+            /* f.world and f.res are the current pose's here (the first
+             * evaluation, or the trial just accepted). */
+            st = ia__fit_linearise(&f);
+            if (st) break;
+            relin = 0;
+        }
+        /* (2^SL (A' + lambda I)) y'' = 2^sh g', with sh <= SL as large as
+         * keeps the right side below 2^14 px: y = 2^(SL - sh) y''. */
+        gmax = 0;
+        for (k = 0; k < f.n; k++) {
+            for (i = 0; i <= k; i++) f.m[(size_t)k * f.n + i] = f.a[(size_t)k * f.n + i];
+            f.m[(size_t)k * f.n + k] = ia_fix_add(f.m[(size_t)k * f.n + k], lambda * (1 << IA__FIT_SL));
+            gmax = IA__MAX(gmax, ia_fix_abs(f.g[k]));
+        }
+        for (sh = IA__FIT_SL; sh > 0 && gmax >= IA_FIX(16384.0) / (1 << sh); sh--) {}
+        for (k = 0; k < f.n; k++) f.y[k] = f.g[k] * (1 << sh);
+        st = ia_chol_factor(f.m, f.n);
+        if (st == IA_OK) st = ia_chol_solve(f.m, f.n, f.y, f.y);
+        if (st == IA_OK && sh < IA__FIT_SL)
+            for (k = 0; k < f.n; k++) f.y[k] = ia_fix_mul(f.y[k], ia_fix_from_int(1 << (IA__FIT_SL - sh)));
+        if (st) {
+            if (lambda >= IA__FIT_LAMBDA_MAX) break;
+            lambda = IA__MIN(ia_fix_mul(lambda, IA_FIX(4.0)), IA__FIT_LAMBDA_MAX);
+            st = IA_OK;
+            iter++;
+            continue;
+        }
+        for (k = 0; k < f.n; k++) ymax = IA__MAX(ymax, ia_fix_abs(f.y[k]));
+        if (ymax <= f.p.step_tol) { converged = 1; break; }
+        iter++;
+        /* delta = D^-1 y, capped so no part turns by more than max_step. */
+        for (k = 0; k < f.n; k++) f.y[k] = ia_fix_div(f.y[k], f.d[k]);
+        for (j = 0; j < s->njoints; j++) {
+            int cc = f.rcol[j];
+            if (cc >= 0) smax = IA__MAX(smax, ia_vec3_norm(ia_vec3_make(f.y[cc], f.y[cc + 1], f.y[cc + 2])));
+        }
+        if (smax > f.p.max_step && f.p.max_step > 0) {
+            ia_fix sc = ia_fix_div(f.p.max_step, smax);
+            for (k = 0; k < f.n; k++) f.y[k] = ia_fix_mul(f.y[k], sc);
+        }
+        *f.trial = *out;
+        for (j = 0; j < s->njoints; j++) {
+            int cc = f.rcol[j];
+            ia_vec3 wv = ia_vec3_make(0, 0, 0), dt = ia_vec3_make(0, 0, 0);
+            if (j == 0 && f.fit_trans) dt = ia_vec3_make(f.y[0], f.y[1], f.y[2]);
+            if (cc >= 0) wv = ia_vec3_make(f.y[cc], f.y[cc + 1], f.y[cc + 2]);
+            if (cc >= 0 || (j == 0 && f.fit_trans)) ia_pose_apply_increment(f.trial, j, wv, dt);
+        }
+        if (ia__fit_eval(&f, f.trial, f.tblk, &tdc, &ttc) && ttc < tc) {
+            *out = *f.trial;
+            for (k = 0; k < f.nb; k++) f.blk[k] = f.tblk[k];
+            dc = tdc;
+            tc = ttc;
+            relin = 1;
+            lambda = IA__MAX(ia_fix_div(lambda, IA_FIX(4.0)), IA__FIT_LAMBDA_MIN);
+        } else {
+            if (lambda >= IA__FIT_LAMBDA_MAX) { converged = 1; break; } /* no descent left */
+            lambda = IA__MIN(ia_fix_mul(lambda, IA_FIX(4.0)), IA__FIT_LAMBDA_MAX);
+        }
+    }
+    if (rep) {
+        rep->iters = iter;
+        rep->converged = converged;
+        rep->rms_px = ia__fit_rms(dc, nobs);
+    }
+    if (st) return st;
+    return converged ? IA_OK : IA_ERR_NOCONV;
+}

@@ -517,6 +517,181 @@ ia_status ia_camera_point_jacobian(const ia_camera *c, const ia_skeleton *s, con
                                    int joint, ia_vec3 p, const int16_t *dof_index, int ndof,
                                    ia_fix *jac);
 
+
+/* ------------------------------------------------------------------------
+ * Body shape and rendering (issue 3, items 5-6).
+ *
+ * The body is drawn as one capsule per bone: the segment from node j's
+ * parent to node j (both from ia_fk's world transforms), swept by a sphere
+ * of radius radius[j] (file units; 0 = no capsule, the root never has one).
+ * ---------------------------------------------------------------------- */
+typedef struct ia_body_shape {
+    ia_fix radius[INVANIM_MAX_JOINTS];
+} ia_body_shape;
+
+/* The default shape, from the rest pose (the OFFSETs) and its largest
+ * extent H (the body's height for a standing skeleton): 0.2 times the
+ * bone's length clamped to [0.03 H, 0.055 H]; 0.085 H for the trunk (bones
+ * with three or more End Sites below them: spine, chest); 0.055 H for a
+ * bone to an End Site pointing up (+Y, the head); none for zero-length
+ * bones. */
+void ia_body_shape_default(const ia_skeleton *s, ia_body_shape *b);
+
+/* Override radii from text, one joint a line:
+ *     # comment (also after a value)
+ *     JOINT_NAME RADIUS
+ * JOINT_NAME is the node's name as in the skeleton (spaces allowed: the
+ * radius is the last field; an End Site is its parent's name plus "_end");
+ * RADIUS a non-negative decimal number (digits, optional '.' and fraction)
+ * in file units, 0 removing the capsule.  Joints not named keep the radius
+ * b already holds (call ia_body_shape_default first).  Errors:
+ * IA_ERR_FORMAT with *err_line (1-based, may be NULL) for an unknown joint,
+ * a missing or malformed radius, a radius past 32767 or a line longer than
+ * INVANIM_MAX_NAME + 64; b is left unchanged on error. */
+ia_status ia_body_shape_parse(const ia_skeleton *s, const char *text, size_t len,
+                              ia_body_shape *b, int *err_line);
+
+/* Render flags. */
+#define IA_RENDER_TEXTURED 1u /* a solid texture fixed to every part */
+#define IA_RENDER_STICK 2u    /* only a stick figure, over target's content */
+
+/* The depth buffer: one int32 per pixel (width * height, row-major, no
+ * padding) holding the INVERSE depth of the nearest surface drawn,
+ * IA_RENDER_ZSCALE / depth (depth in file units along the camera's axis);
+ * 0 (nothing drawn, infinitely far) after ia_render_clear.  Nearer is
+ * larger.  Bones with an end nearer than IA_RENDER_NEAR are not drawn. */
+#define IA_ZBUF_BYTES(w, h) ((size_t)(w) * (size_t)(h) * 4)
+#define IA_RENDER_ZSCALE 268435456.0 /* 2^28 */
+#define IA_RENDER_NEAR 0.25
+
+/* Fill target with gray (0..255) and zero the depth buffer (either may be
+ * NULL; zbuf holds target's width * height entries). */
+void ia_render_clear(ia_image *target, int gray, int32_t *zbuf);
+
+/* Draw the body (world[] from ia_fk) seen by c into target (8-bit gray, the
+ * camera's width and height, else IA_ERR_ARG) over what target and zbuf
+ * already hold.  Pixel (x, y) samples the image point u = x, v = y.
+ *
+ * Shaded capsules (default), drawn front to back: each capsule is drawn
+ * as its perspective impostor.  A pixel is covered when its distance d to
+ * the projected segment is below the projected radius rho at the nearest
+ * segment point (rho = f r / sqrt(z^2 - r^2) at the ends, affine between
+ * them, as the inverse depth is).  Its depth is that point's, moved along
+ * the pixel's own ray, minus the bulge r beta sqrt(1 - (d / rho)^2), where
+ * beta accounts for how obliquely the ray meets the bone.  Against an exact
+ * ray-capsule intersection (tests/test_render.c) the mean depth error is
+ * under 1.5% of r and the silhouettes differ only on boundary pixels.  The
+ * end caps sit 0.1% of the depth back, so where two bones meet the side of
+ * the neighbouring bone wins instead of rounding noise.  Lambert shading
+ * with a fixed light above-left of the camera (gray 40..235).  With
+ * IA_RENDER_TEXTURED the albedo (55..245) is a sum of two sinusoids of the
+ * surface point in the parent node's frame, in units of the radius, with
+ * per-node directions and phases, so the texture moves rigidly with the
+ * part.
+ *
+ * IA_RENDER_STICK: lines from every node to its parent and a dot at every
+ * node, white (255) with a black outline, over target; zbuf is neither
+ * read nor written (may be NULL).  Nodes behind the camera are skipped.
+ *
+ * IA_RENDER_STICK takes precedence over the capsule flags.  Limits:
+ * image sides up to 4096 (else IA_ERR_ARG), f >= 8 pixels; capsules whose
+ * ends project farther than 2048 pixels outside the image are skipped.
+ *
+ * Cost (callgrind, x86-64 -O3): about 200 instructions per pixel of every
+ * capsule covering it (overlaps at joints count twice), 40 fewer without
+ * the texture; a 320x240 textured frame of a 31-joint CMU skeleton covering
+ * 16% of the image takes 4.1 million, 27% 6.5 million.  No heap; under 2
+ * KB of stack. */
+ia_status ia_render_body(const ia_skeleton *s, const ia_body_shape *b, const ia_xform *world,
+                         const ia_camera *c, unsigned flags, ia_image *target, int32_t *zbuf);
+
+/* ------------------------------------------------------------------------
+ * Keyframe fitting from 2-D joints (issue 3, item 7): the paper's GUI
+ * keyframe fit made scriptable.  Given the image positions of some nodes
+ * (joints or End Sites) seen through a camera, find the pose whose
+ * projection matches them: damped least squares (Levenberg-Marquardt) on
+ * the reprojection error, over the ia_pose_dofs parameters (the root's
+ * translation, then rotation increments in each part's moving frame,
+ * eq. (2)).  Bone lengths are the skeleton's: non-root position channels
+ * keep the initial pose's values.  Priors, each a weighted residual added
+ * to the pixel residuals (weights in pixels, so they compare directly with
+ * the reprojection error):
+ *  - the initial pose: prior_weight px per radian of each joint's rotation
+ *    away from its initial rotation (|log(R_init^T R)|);
+ *  - joint limits: a BVH file carries no anatomical limits, so the limit is
+ *    a cone around the initial pose: a rotation more than limit_angle
+ *    radians away from its initial one costs a further limit_weight px per
+ *    radian beyond the cone (a soft bound, one-sided, quadratic cost);
+ *  - the root's depth, weakly observed by one camera: depth_weight px per
+ *    relative change of the root's camera depth (moving the root along the
+ *    viewing axis by 1% of its initial distance costs 0.01 depth_weight px).
+ * ---------------------------------------------------------------------- */
+
+/* One observed node: its index in the skeleton and its image position
+ * (pixels, the camera's convention: x right, y down). */
+typedef struct ia_fit_obs {
+    int16_t joint;
+    ia_fix u, v;
+} ia_fit_obs;
+
+typedef struct ia_fit_params {
+    int max_iters;        /* LM trials, accepted or not (default 200) */
+    ia_fix lambda;        /* initial Marquardt damping, relative to the
+                             Jacobi-scaled normal equations (1/8); kept in
+                             [1/512, 64] */
+    ia_fix prior_weight;  /* px per radian away from the initial pose (8) */
+    ia_fix limit_angle;   /* radians of free rotation around the initial
+                             pose before the limit penalty (pi/4) */
+    ia_fix limit_weight;  /* px per radian beyond limit_angle (64) */
+    ia_fix depth_weight;  /* px per relative root depth change (32) */
+    ia_fix max_step;      /* largest rotation increment of a step, radians (0.5) */
+    ia_fix step_tol;      /* converged when a step moves no parameter by more
+                             than this, in px of its scaled effect (1/256) */
+} ia_fit_params;
+void ia_fit_default_params(ia_fit_params *p);
+
+typedef struct ia_fit_report {
+    int iters;          /* LM trials used */
+    int converged;      /* 1 when the step or the cost stopped changing */
+    ia_fix rms_init_px; /* RMS reprojection error (px per point) at the init */
+    ia_fix rms_px;      /* ... at the result */
+} ia_fit_report;
+
+/* Work area of ia_fit_pose (bytes) for nobs observations and ndof
+ * parameters (ia_pose_dofs); usable in static sizes.  ia_fit_work_bytes
+ * gives the same figure from the skeleton (0 for a NULL or empty skeleton
+ * or nobs < 1).  About 115 KB for a 31-joint CMU skeleton (96 parameters)
+ * and 31 observations: the two 96 x 96 normal matrices dominate. */
+#define IA_FIT_WORK_BYTES(nobs, ndof)                                                        \
+    (sizeof(ia_xform) * INVANIM_MAX_JOINTS + 2 * sizeof(ia_pose) +                          \
+     sizeof(ia_fix) * ((size_t)2 * (size_t)(nobs) * (size_t)(ndof) + (size_t)2 * (nobs) +   \
+                       (size_t)2 * (size_t)(ndof) * (size_t)(ndof) + (size_t)9 * (ndof)) + 64)
+size_t ia_fit_work_bytes(const ia_skeleton *s, int nobs);
+
+/* Fit the pose to nobs observations (a node may appear more than once: it
+ * then weighs more) from init, through camera c.  out (may be init)
+ * receives the best pose found; rep (may be NULL) the figures above.
+ * Non-root position channels keep init's values; a root without position
+ * channels keeps its translation.  Accuracy (tests/test_fit.c, 1-px noise,
+ * 20% of the nodes unseen, init 10-15 degrees off per joint): 2.4-4.1% of
+ * the body height mean 3-D error, almost all of it along the viewing axis
+ * (one view resolves depth only to second order).
+ * p may be NULL (defaults).  Returns IA_OK when converged; IA_ERR_NOCONV
+ * when max_iters ran out first (out still holds the best pose);
+ * IA_ERR_ARG for NULL pointers, nobs < 1, a node index out of range, or an
+ * observed node behind the camera at the initial pose; IA_ERR_CAPACITY when
+ * the skeleton has more than INVANIM_MAX_DOF parameters; IA_ERR_NOMEM when
+ * work_bytes is below ia_fit_work_bytes; IA_ERR_OVERFLOW when a Jacobian
+ * entry or a normal-equation sum passes the number range (fixed build:
+ * entries past 32767 px per radian or unit, as for a node very near the
+ * camera); IA_ERR_ILLCOND (or the factorisation's status) when the damped
+ * normal equations cannot be solved even at the largest damping.  After
+ * NOCONV, OVERFLOW or ILLCOND out holds the best pose reached; after ARG,
+ * NOMEM or CAPACITY its content is unspecified. */
+ia_status ia_fit_pose(const ia_skeleton *s, const ia_camera *c, const ia_fit_obs *obs, int nobs,
+                      const ia_pose *init, const ia_fit_params *p, void *work, size_t work_bytes,
+                      ia_pose *out, ia_fit_report *rep);
+
 #ifdef __cplusplus
 }
 #endif

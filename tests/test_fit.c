@@ -31,7 +31,6 @@
  * (tolerant: the two take different rounding paths through the LM).
  */
 #include "tests/test.h"
-#include "wip/ia_fit.h"
 
 #ifdef INVANIM_FLOAT
 #define FIXB 0

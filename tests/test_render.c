@@ -7,7 +7,6 @@
  * joints (stick figure), and the float build (ORACLE).
  */
 #include "test.h"
-#include "wip/ia_render.h"
 
 #define W 320
 #define H 240

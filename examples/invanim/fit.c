@@ -13,7 +13,6 @@
 #include <unistd.h>
 
 #include "cli.h"
-#include "wip/ia_fit.h"
 
 static const char fit_help[] =
     "usage: invanim fit --skeleton S.bvh --camera C --points P.txt [--init KF.txt] -o KF.txt\n"

@@ -13,7 +13,6 @@
 
 #include "cli.h"
 #include "ia_y4m.h"
-#include "wip/ia_render.h"
 
 static const char render_help[] =
     "usage: invanim render MOTION.bvh --camera C -o OUT.y4m [--textured] [--stick]\n"
