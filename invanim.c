@@ -1885,6 +1885,32 @@ IA__NOINLINE static void ia__lk_hlerp(const int16_t *r, int16_t ax, int pitch, i
     for (x = 0; x < pitch; x++) h[x] = (int16_t)(r[x] + ia__mulhi((int16_t)((r[x + 1] - r[x]) * 2), ax));
 }
 
+/* Weighted gradients (|w g| <= |g|) replace the plain ones of one window
+ * row: b and G both use them, so the iterations cost nothing more.  A pass
+ * of its own keeps the interpolation pass within the registers; the local
+ * copy of the weights keeps the vectoriser's alias checks few.  The row's
+ * weighted sums go to r11, r12, r22. */
+static void ia__lk_weight_row(int16_t *restrict wx, int16_t *restrict wy, const int16_t *w, int pitch,
+                              int32_t *r11, int32_t *r12, int32_t *r22)
+{
+    int16_t wrow[IA__LK_PITCH_MAX];
+    int32_t s11 = 0, s12 = 0, s22 = 0;
+    int x;
+    memcpy(wrow, w, sizeof(int16_t) * (size_t)pitch);
+    for (x = 0; x < pitch; x++) {
+        int16_t vx = wx[x], vy = wy[x];
+        int16_t ux = ia__mulhi((int16_t)(vx * 2), wrow[x]), uy = ia__mulhi((int16_t)(vy * 2), wrow[x]);
+        wx[x] = ux;
+        wy[x] = uy;
+        s11 += vx * ux;
+        s12 += vx * uy;
+        s22 += vy * uy;
+    }
+    *r11 = s11;
+    *r12 = s12;
+    *r22 = s22;
+}
+
 /* The window of the previous image at the point: intensities and Scharr
  * gradients, bilinearly interpolated with each source row interpolated
  * horizontally once, and G = sum [gx gx, gx gy, gy gy] (row sums int32:
@@ -1900,7 +1926,6 @@ IA__NOINLINE static void ia__lk_prepare(const int16_t *iw, const int16_t *ix, co
     const ptrdiff_t off = (ptrdiff_t)bl->iy * stride + bl->ix;
     int16_t mask[IA__LK_PITCH_MAX]; /* all ones over the window, 0 in the padding */
     /* wr: the window's weights, win rows of pitch, or NULL for uniform. */
-    int16_t wrow[IA__LK_PITCH_MAX];
     int16_t hi[2][IA__LK_PITCH_MAX], hx[2][IA__LK_PITCH_MAX], hy[2][IA__LK_PITCH_MAX];
     const int16_t *s = iw + off, *gxr = ix + off, *gyr = iy + off;
     int64_t a11 = 0, a12 = 0, a22 = 0, u11 = 0, u12 = 0, u22 = 0;
@@ -1927,19 +1952,7 @@ IA__NOINLINE static void ia__lk_prepare(const int16_t *iw, const int16_t *ix, co
             u11 += r11;
             u12 += r12;
             u22 += r22;
-            if (wr) {
-                memcpy(wrow, wr + y * pitch, sizeof(int16_t) * (size_t)pitch);
-                r11 = r12 = r22 = 0;
-                for (x = 0; x < pitch; x++) {
-                    int16_t vx = wx[x], vy = wy[x];
-                    int16_t ux = ia__mulhi((int16_t)(vx * 2), wrow[x]), uy = ia__mulhi((int16_t)(vy * 2), wrow[x]);
-                    wx[x] = ux;
-                    wy[x] = uy;
-                    r11 += vx * ux;
-                    r12 += vx * uy;
-                    r22 += vy * uy;
-                }
-            }
+            if (wr) ia__lk_weight_row(wx, wy, wr + y * pitch, pitch, &r11, &r12, &r22);
             a11 += r11;
             a12 += r12;
             a22 += r22;
@@ -1982,23 +1995,7 @@ IA__NOINLINE static void ia__lk_prepare(const int16_t *iw, const int16_t *ix, co
         q11 = r11;
         q12 = r12;
         q22 = r22;
-        if (wr) {
-            /* Weighted gradients (|w g| <= |g|) replace the plain ones: b and
-             * G both use them, so the iterations cost nothing more.  A second
-             * short pass keeps the first within the registers; the local copy
-             * of the weights keeps the vectoriser's alias checks few. */
-            memcpy(wrow, wr + y * pitch, sizeof(int16_t) * (size_t)pitch);
-            r11 = r12 = r22 = 0;
-            for (x = 0; x < pitch; x++) {
-                int16_t vx = wx[x], vy = wy[x];
-                int16_t ux = ia__mulhi((int16_t)(vx * 2), wrow[x]), uy = ia__mulhi((int16_t)(vy * 2), wrow[x]);
-                wx[x] = ux;
-                wy[x] = uy;
-                r11 += vx * ux;
-                r12 += vx * uy;
-                r22 += vy * uy;
-            }
-        }
+        if (wr) ia__lk_weight_row(wx, wy, wr + y * pitch, pitch, &r11, &r12, &r22);
         a11 += r11;
         a12 += r12;
         a22 += r22;
