@@ -697,22 +697,6 @@ static void find_bvh(const char *dir)
 }
 static int cmpstr(const void *a, const void *b) { return strcmp(*(char *const *)a, *(char *const *)b); }
 
-static char *slurp(const char *path, size_t *len)
-{
-    FILE *f = fopen(path, "rb");
-    char *buf;
-    long n;
-    if (!f) return NULL;
-    fseek(f, 0, SEEK_END);
-    n = ftell(f);
-    fseek(f, 0, SEEK_SET);
-    buf = (char *)malloc((size_t)n + 1);
-    if (fread(buf, 1, (size_t)n, f) != (size_t)n) { fclose(f); free(buf); return NULL; }
-    fclose(f);
-    buf[n] = 0;
-    *len = (size_t)n;
-    return buf;
-}
 
 static const char *dataset_of(const char *path)
 {
@@ -739,7 +723,7 @@ static void test_mocap(void)
     qsort(files, (size_t)nfiles, sizeof files[0], cmpstr);
     for (fi = 0; fi < nfiles; fi++) {
         size_t len, at, wl, cap;
-        char *text = slurp(files[fi], &len), *copy, *out;
+        char *text = ia_t_slurp(files[fi], &len), *copy, *out;
         rbvh *rb = (rbvh *)calloc(1, sizeof *rb);
         int line, f, j, k, n, ok = 1;
         ia_bvh_error e;

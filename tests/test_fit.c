@@ -256,21 +256,6 @@ static void test_errors(void)
 }
 
 /* ---- real clips ---- */
-static char *slurp(const char *path)
-{
-    FILE *f = fopen(path, "rb");
-    char *buf;
-    long n;
-    if (!f) return NULL;
-    fseek(f, 0, SEEK_END);
-    n = ftell(f);
-    fseek(f, 0, SEEK_SET);
-    buf = (char *)malloc((size_t)n + 1);
-    if (fread(buf, 1, (size_t)n, f) != (size_t)n) { fclose(f); free(buf); return NULL; }
-    fclose(f);
-    buf[n] = 0;
-    return buf;
-}
 
 #define NFRAMES 4
 #define NVIEWS 2
@@ -283,7 +268,7 @@ static void fit_clip(const char *name, const char *path)
     static ia_fit_obs obs[INVANIM_MAX_JOINTS];
     static ia_fix vals[INVANIM_MAX_JOINTS * 6];
     static int frames_wanted[NFRAMES];
-    char *text = slurp(path);
+    char *text = ia_t_slurp(path, NULL);
     size_t at;
     int line, fi, frame, k, j, i, nfit = 0, drop[INVANIM_MAX_JOINTS];
     ia_bvh_error err;
