@@ -45,7 +45,7 @@ CLI_OBJ    := $(patsubst examples/invanim/%.c,$(B)/obj/cli/%.o,$(CLI_SRC))
 TEST_BIN   := $(addprefix $(B)/tests/,$(TEST_NAMES))
 TEST_BIN_F := $(addsuffix _float,$(TEST_BIN))
 
-.PHONY: all lib cli test test-config demo bench bench-fk bench-fit cross install clean check-cxx test-float
+.PHONY: all lib cli test test-config demo bench bench-fk bench-fit fuzz cross install clean check-cxx test-float
 
 all: $(B)/libinvanim.a $(B)/invanim check-cxx
 
@@ -127,6 +127,16 @@ bench: $(B)/invanim
 # of body height, 1-pixel noise): the real-clip fits of test_fit.
 bench-fit: $(B)/tests/test_fit
 	@$(B)/tests/test_fit 2>/dev/null | grep -E "fits;|target"
+
+# Fuzz every parser of untrusted input (BVH, body shape, PGM/PPM) with
+# libFuzzer under ASan + UBSan (clang; FUZZ_SECONDS, default 60).
+FUZZ_SECONDS ?= 60
+fuzz:
+	@if ! command -v clang >/dev/null 2>&1; then echo "fuzz: skipped (no clang)"; exit 0; fi; \
+	mkdir -p build/fuzz_corpus && \
+	clang -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined -I. -Iport \
+	  tests/fuzz_parsers.c invanim.c port/ia_pnm.c port/ia_port.c -o build/fuzz_parsers && \
+	build/fuzz_parsers -max_total_time=$(FUZZ_SECONDS) -print_final_stats=1 build/fuzz_corpus
 
 # FK speed, and invanim fk against Blender's own BVH importer on every file
 # in ../shared/data/mocap (skipped when blender is not installed).
