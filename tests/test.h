@@ -21,6 +21,14 @@
 
 #include "invanim.h"
 
+/* Which build this is, and a tolerance chosen per build. */
+#ifdef INVANIM_FLOAT
+#define FIXB 0
+#else
+#define FIXB 1
+#endif
+#define TOLS(fx, fl) (FIXB ? (fx) : (fl))
+
 static int ia_t_pass, ia_t_fail, ia_t_skip;
 static const char *ia_t_name = "test";
 

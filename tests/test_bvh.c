@@ -22,12 +22,6 @@
 #include <sys/stat.h>
 #endif
 
-#ifdef INVANIM_FLOAT
-#define FIXB 0
-#else
-#define FIXB 1
-#endif
-#define TOLS(fx, fl) (FIXB ? (fx) : (fl))
 #define PI 3.14159265358979323846
 #define D2R (PI / 180.0)
 #define ULP (1.0 / 65536.0)

@@ -18,12 +18,6 @@
  */
 #include "tests/test.h"
 
-#ifdef INVANIM_FLOAT
-#define FIXB 0
-#else
-#define FIXB 1
-#endif
-#define TOLS(fx, fl) (FIXB ? (fx) : (fl))
 #define ULP (1.0 / 65536.0)
 
 /* ---- deterministic inputs (same sequence in both builds) ---- */

@@ -32,11 +32,6 @@
  */
 #include "tests/test.h"
 
-#ifdef INVANIM_FLOAT
-#define FIXB 0
-#else
-#define FIXB 1
-#endif
 
 /* ---- deterministic generator (same sequence in both builds) ---- */
 static uint64_t lcg_s = 0x9E3779B97F4A7C15ull;

@@ -11,14 +11,6 @@
  */
 #include "tests/test.h"
 
-#ifdef INVANIM_FLOAT
-#define FIXB 0
-#else
-#define FIXB 1
-#endif
-/* tolerance: fixed-build value, float-build value */
-#define TOLS(fx, fl) (FIXB ? (fx) : (fl))
-
 #define ULP (1.0 / 65536.0)
 #define UULP (1.0 / 1073741824.0)
 #define PI 3.14159265358979323846
