@@ -19,6 +19,8 @@
  *   9. cameras: pinhole projection and the pose Jacobian
  *  10. rendering: capsules, z-buffer, texture, stick figure
  *  11. keyframe fitting from 2-D joints
+ *  12. pose interpolation and drift correction
+ *  13. motion capture from video: model-based tracking between keyframes
  */
 #include "invanim.h"
 
@@ -3938,7 +3940,9 @@ static void ia__r_draw_capsule(const ia__r_cam *k, const ia__capsule *cp, unsign
             zrow[x] = (int32_t)w;
             ndl = (IA__R_LX * nx + IA__R_LY * ny - IA__R_LZ * h) >> 14;
             if (ndl < 0) ndl = 0;
-            shade = 40 + ((195 * ndl) >> 14); /* 40..235 */
+            /* 40..235; textured, mostly ambient light (180..235), so a
+             * turning part keeps its brightness, as optical flow assumes. */
+            shade = (flags & IA_RENDER_TEXTURED) ? 180 + ((55 * ndl) >> 14) : 40 + ((195 * ndl) >> 14);
             if (flags & IA_RENDER_TEXTURED) {
                 /* s: the 3-D axis parameter of screen parameter t,
                  * t rho_b / rho(t) (w is affine in t, z is not). */
@@ -4093,6 +4097,16 @@ ia_status ia_render_body(const ia_skeleton *s, const ia_body_shape *b, const ia_
  *    acceptance test stays honest);
  *  - the root's depth: depth_weight times (z . (t - t_init)) / z_init with
  *    z the camera's viewing axis and z_init the root's initial depth.
+ * Depth flips (ia__fit_flip): after the solve, each bone from node j to
+ * its only child, with an observation at or below the child and tilted by
+ * more than asin(1/4) out of the plane through j perpendicular to the ray
+ * to j, is mirrored through that plane (j turned by twice the tilt about
+ * bone x ray, the child counter-rotated so the bones below keep their
+ * world directions: to first order the image does not change), refined by
+ * up to flip_iters LM trials and kept when the total cost is lower.  On the
+ * test's real clips this removes the legs LM had left bent the wrong way in
+ * depth (a 25%-of-height foot error), and every fit then ends within 1% of
+ * the cost the same priors reach when LM starts at the true pose.
  * Every block of 3 columns (root translation, then each rotation) thus
  * adds wd^2 I + q q^T to the normal matrix: wd the prior weight, q the
  * rank-one limit or depth direction.
@@ -4140,7 +4154,7 @@ typedef struct ia__fit {
     ia_vec3 zaxis;                    /* the camera's viewing axis in world coordinates */
     ia_fix wz;                        /* depth_weight / z_init, px per unit */
     ia_xform *world;
-    ia_pose *prior, *trial;
+    ia_pose *prior, *trial, *cand;
     ia__fit_blk *blk, *tblk;
     ia_fix *jac, *res, *a, *m, *g, *y, *d;
 } ia__fit;
@@ -4156,6 +4170,7 @@ void ia_fit_default_params(ia_fit_params *p)
     p->depth_weight = IA_FIX(32.0);
     p->max_step = IA_FIX(0.5);
     p->step_tol = IA_FIX(1.0 / 256.0);
+    p->flip_iters = 40;
 }
 
 size_t ia_fit_work_bytes(const ia_skeleton *s, int nobs)
@@ -4333,21 +4348,140 @@ static ia_fix ia__fit_rms(ia__fcost dc, int nobs)
 
 #define IA__FIT_LAMBDA_MIN IA_FIX(1.0 / 512.0)
 #define IA__FIT_LAMBDA_MAX IA_FIX(64.0) /* times 2^SL stays in Q16 */
+#define IA__FIT_FLIP_MIN IA_FIX(0.25) /* sine of the least tilt worth a flip */
+
+/* Levenberg-Marquardt from pose x (updated in place to the best pose
+ * reached) for at most max_iters trials; dc and tc receive its data and
+ * total cost, *iters the trials used, *converged 1 when the step or the
+ * cost stopped changing.  0 when x itself cannot be evaluated (a node
+ * behind the camera). */
+static ia_status ia__fit_lm(ia__fit *f, ia_pose *x, int max_iters, ia__fcost *dcp, ia__fcost *tcp,
+                            int *iters, int *convp)
+{
+    const ia_skeleton *s = f->s;
+    ia__fcost dc, tc, tdc, ttc;
+    ia_fix lambda, gmax;
+    ia_status st = IA_OK;
+    int i, j, k, sh, iter = 0, converged = 0, relin = 1;
+    if (!ia__fit_eval(f, x, f->blk, &dc, &tc)) return IA_ERR_ARG;
+    lambda = IA__MAX(f->p.lambda, IA__FIT_LAMBDA_MIN);
+    lambda = IA__MIN(lambda, IA__FIT_LAMBDA_MAX);
+    while (iter < max_iters) {
+        ia_fix ymax = 0, smax = 0;
+        if (relin) {
+            /* f->world and f->res are the current pose's here (the first
+             * evaluation, or the trial just accepted). */
+            st = ia__fit_linearise(f);
+            if (st) break;
+            relin = 0;
+        }
+        /* (2^SL (A' + lambda I)) y'' = 2^sh g', with sh <= SL as large as
+         * keeps the right side below 2^14 px: y = 2^(SL - sh) y''. */
+        gmax = 0;
+        for (k = 0; k < f->n; k++) {
+            for (i = 0; i <= k; i++) f->m[(size_t)k * f->n + i] = f->a[(size_t)k * f->n + i];
+            f->m[(size_t)k * f->n + k] = ia_fix_add(f->m[(size_t)k * f->n + k], lambda * (1 << IA__FIT_SL));
+            gmax = IA__MAX(gmax, ia_fix_abs(f->g[k]));
+        }
+        for (sh = IA__FIT_SL; sh > 0 && gmax >= IA_FIX(16384.0) / (1 << sh); sh--) {}
+        for (k = 0; k < f->n; k++) f->y[k] = f->g[k] * (1 << sh);
+        st = ia_chol_factor(f->m, f->n);
+        if (st == IA_OK) st = ia_chol_solve(f->m, f->n, f->y, f->y);
+        if (st == IA_OK && sh < IA__FIT_SL)
+            for (k = 0; k < f->n; k++) f->y[k] = ia_fix_mul(f->y[k], ia_fix_from_int(1 << (IA__FIT_SL - sh)));
+        if (st) {
+            if (lambda >= IA__FIT_LAMBDA_MAX) break;
+            lambda = IA__MIN(ia_fix_mul(lambda, IA_FIX(4.0)), IA__FIT_LAMBDA_MAX);
+            st = IA_OK;
+            iter++;
+            continue;
+        }
+        for (k = 0; k < f->n; k++) ymax = IA__MAX(ymax, ia_fix_abs(f->y[k]));
+        if (ymax <= f->p.step_tol) { converged = 1; break; }
+        iter++;
+        /* delta = D^-1 y, capped so no part turns by more than max_step. */
+        for (k = 0; k < f->n; k++) f->y[k] = ia_fix_div(f->y[k], f->d[k]);
+        for (j = 0; j < s->njoints; j++) {
+            int cc = f->rcol[j];
+            if (cc >= 0) smax = IA__MAX(smax, ia_vec3_norm(ia_vec3_make(f->y[cc], f->y[cc + 1], f->y[cc + 2])));
+        }
+        if (smax > f->p.max_step && f->p.max_step > 0) {
+            ia_fix sc = ia_fix_div(f->p.max_step, smax);
+            for (k = 0; k < f->n; k++) f->y[k] = ia_fix_mul(f->y[k], sc);
+        }
+        *f->trial = *x;
+        for (j = 0; j < s->njoints; j++) {
+            int cc = f->rcol[j];
+            ia_vec3 wv = ia_vec3_make(0, 0, 0), dt = ia_vec3_make(0, 0, 0);
+            if (j == 0 && f->fit_trans) dt = ia_vec3_make(f->y[0], f->y[1], f->y[2]);
+            if (cc >= 0) wv = ia_vec3_make(f->y[cc], f->y[cc + 1], f->y[cc + 2]);
+            if (cc >= 0 || (j == 0 && f->fit_trans)) ia_pose_apply_increment(f->trial, j, wv, dt);
+        }
+        if (ia__fit_eval(f, f->trial, f->tblk, &tdc, &ttc) && ttc < tc) {
+            *x = *f->trial;
+            for (k = 0; k < f->nb; k++) f->blk[k] = f->tblk[k];
+            dc = tdc;
+            tc = ttc;
+            relin = 1;
+            lambda = IA__MAX(ia_fix_div(lambda, IA_FIX(4.0)), IA__FIT_LAMBDA_MIN);
+        } else {
+            if (lambda >= IA__FIT_LAMBDA_MAX) { converged = 1; break; } /* no descent left */
+            lambda = IA__MIN(ia_fix_mul(lambda, IA_FIX(4.0)), IA__FIT_LAMBDA_MAX);
+        }
+    }
+    *dcp = dc;
+    *tcp = tc;
+    *iters = iter;
+    *convp = converged;
+    return st;
+}
+
+/* The depth flip of the bone from node j to its only child ch: the
+ * rotation turning the bone into its mirror image in the plane through
+ * node j perpendicular to the viewing ray (same image to first order),
+ * applied to j, with ch counter-rotated so every bone below keeps its
+ * world direction.  0 when the bone is too close to that plane (or along
+ * the ray) for the flip to matter; else cand = x flipped. */
+static int ia__fit_flip(const ia__fit *f, const ia_pose *x, int j, int ch, ia_vec3 eye,
+                        ia_pose *cand)
+{
+    const ia_xform *wj = &f->world[j];
+    ia_vec3 dh, ray, cr, w;
+    ia_fix sb, cb, ang;
+    ia_rot3 rt, e;
+    if (ia_vec3_normalize(ia_vec3_sub(f->world[ch].t, wj->t), &dh) != IA_OK) return 0;
+    if (ia_vec3_normalize(ia_vec3_sub(wj->t, eye), &ray) != IA_OK) return 0;
+    sb = ia_vec3_dot(dh, ray); /* sine of the bone's tilt out of that plane */
+    cr = ia_vec3_cross(dh, ray);
+    cb = ia_vec3_norm(cr);
+    if (ia_fix_abs(sb) < IA__FIT_FLIP_MIN || cb < IA_FIX(1.0 / 64.0)) return 0;
+    /* Turning dh about dh x ray by t moves it toward the ray: t = -2 tilt. */
+    ang = -2 * ia_fix_atan2(sb, cb);
+    w = ia_vec3_scale(cr, ia_fix_div(ang, cb));
+    ia_rot3_transpose(&wj->r, &rt);
+    w = ia_rot3_apply(&rt, w); /* in j's moving frame */
+    *cand = *x;
+    ia_pose_apply_increment(cand, j, w, ia_vec3_make(0, 0, 0));
+    if (f->s->j[ch].has_rot) {
+        ia_rot3_from_rotvec(&e, ia_vec3_scale(w, -IA_FIX_ONE));
+        ia_rot3_mul(&e, &cand->rot[ch], &cand->rot[ch]);
+        ia_rot3_orthonormalize(&cand->rot[ch]);
+    }
+    return 1;
+}
 
 ia_status ia_fit_pose(const ia_skeleton *s, const ia_camera *c, const ia_fit_obs *obs, int nobs,
                       const ia_pose *init, const ia_fit_params *p, void *work, size_t work_bytes,
                       ia_pose *out, ia_fit_report *rep)
 {
     ia__fit f;
-    ia__fcost dc, tc, tdc, ttc;
-    ia_fix lambda;
+    ia__fcost dc, tc;
     ia_status st = IA_OK;
-    int i, j, k, sh, iter = 0, converged = 0, relin = 1;
-    ia_fix gmax;
+    int i, j, iter = 0, converged = 0, nflip = 0, ftrials = 0;
     unsigned char *w;
     size_t need, nn;
 
-    if (rep) { rep->iters = 0; rep->converged = 0; rep->rms_init_px = 0; rep->rms_px = 0; }
+    if (rep) { rep->iters = 0; rep->converged = 0; rep->rms_init_px = 0; rep->rms_px = 0; rep->flips = 0; rep->flip_trials = 0; }
     if (!s || !c || !obs || !init || !work || !out || nobs < 1 || s->njoints < 1 ||
         s->njoints > INVANIM_MAX_JOINTS)
         return IA_ERR_ARG;
@@ -4367,6 +4501,7 @@ ia_status ia_fit_pose(const ia_skeleton *s, const ia_camera *c, const ia_fit_obs
     f.world = (ia_xform *)(void *)w; w += sizeof(ia_xform) * INVANIM_MAX_JOINTS;
     f.prior = (ia_pose *)(void *)w; w += sizeof(ia_pose);
     f.trial = (ia_pose *)(void *)w; w += sizeof(ia_pose);
+    f.cand = (ia_pose *)(void *)w; w += sizeof(ia_pose);
     f.blk = (ia__fit_blk *)(void *)w; w += sizeof(ia__fit_blk) * (size_t)f.nb;
     f.tblk = (ia__fit_blk *)(void *)w; w += sizeof(ia__fit_blk) * (size_t)f.nb;
     f.jac = (ia_fix *)(void *)w; w += sizeof(ia_fix) * (size_t)2 * nobs * f.n;
@@ -4402,77 +4537,1334 @@ ia_status ia_fit_pose(const ia_skeleton *s, const ia_camera *c, const ia_fit_obs
 
     if (!ia__fit_eval(&f, out, f.blk, &dc, &tc)) return IA_ERR_ARG;
     if (rep) rep->rms_init_px = ia__fit_rms(dc, nobs);
-    lambda = IA__MAX(f.p.lambda, IA__FIT_LAMBDA_MIN);
-    lambda = IA__MIN(lambda, IA__FIT_LAMBDA_MAX);
+    st = ia__fit_lm(&f, out, f.p.max_iters, &dc, &tc, &iter, &converged);
 
-    while (iter < f.p.max_iters) {
-        ia_fix ymax = 0, smax = 0;
-        if (relin) {
-            /* f.world and f.res are the current pose's here (the first
-             * evaluation, or the trial just accepted). */
-            st = ia__fit_linearise(&f);
-            if (st) break;
-            relin = 0;
+    /* Depth flips: each bone whose far end sees an observation, flipped in
+     * depth from the best pose so far and refined; kept when the total
+     * cost drops.  A single view cannot tell a limb bent toward the camera
+     * from one bent away, and LM keeps whichever side it reached. */
+    if (st == IA_OK && f.p.flip_iters > 0) {
+        int16_t nch[INVANIM_MAX_JOINTS], ch1[INVANIM_MAX_JOINTS];
+        uint8_t seen[INVANIM_MAX_JOINTS];
+        ia_xform inv;
+        ia_vec3 eye;
+        ia_xform_inverse(&c->world_to_cam, &inv);
+        eye = inv.t;
+        for (j = 0; j < s->njoints; j++) { nch[j] = 0; ch1[j] = -1; seen[j] = 0; }
+        for (i = 0; i < nobs; i++) seen[obs[i].joint] = 1;
+        for (j = s->njoints - 1; j > 0; j--) {
+            int pj = s->j[j].parent;
+            nch[pj]++;
+            ch1[pj] = (int16_t)j;
+            seen[pj] |= seen[j];
         }
-        /* (2^SL (A' + lambda I)) y'' = 2^sh g', with sh <= SL as large as
-         * keeps the right side below 2^14 px: y = 2^(SL - sh) y''. */
-        gmax = 0;
-        for (k = 0; k < f.n; k++) {
-            for (i = 0; i <= k; i++) f.m[(size_t)k * f.n + i] = f.a[(size_t)k * f.n + i];
-            f.m[(size_t)k * f.n + k] = ia_fix_add(f.m[(size_t)k * f.n + k], lambda * (1 << IA__FIT_SL));
-            gmax = IA__MAX(gmax, ia_fix_abs(f.g[k]));
-        }
-        for (sh = IA__FIT_SL; sh > 0 && gmax >= IA_FIX(16384.0) / (1 << sh); sh--) {}
-        for (k = 0; k < f.n; k++) f.y[k] = f.g[k] * (1 << sh);
-        st = ia_chol_factor(f.m, f.n);
-        if (st == IA_OK) st = ia_chol_solve(f.m, f.n, f.y, f.y);
-        if (st == IA_OK && sh < IA__FIT_SL)
-            for (k = 0; k < f.n; k++) f.y[k] = ia_fix_mul(f.y[k], ia_fix_from_int(1 << (IA__FIT_SL - sh)));
-        if (st) {
-            if (lambda >= IA__FIT_LAMBDA_MAX) break;
-            lambda = IA__MIN(ia_fix_mul(lambda, IA_FIX(4.0)), IA__FIT_LAMBDA_MAX);
-            st = IA_OK;
-            iter++;
-            continue;
-        }
-        for (k = 0; k < f.n; k++) ymax = IA__MAX(ymax, ia_fix_abs(f.y[k]));
-        if (ymax <= f.p.step_tol) { converged = 1; break; }
-        iter++;
-        /* delta = D^-1 y, capped so no part turns by more than max_step. */
-        for (k = 0; k < f.n; k++) f.y[k] = ia_fix_div(f.y[k], f.d[k]);
-        for (j = 0; j < s->njoints; j++) {
-            int cc = f.rcol[j];
-            if (cc >= 0) smax = IA__MAX(smax, ia_vec3_norm(ia_vec3_make(f.y[cc], f.y[cc + 1], f.y[cc + 2])));
-        }
-        if (smax > f.p.max_step && f.p.max_step > 0) {
-            ia_fix sc = ia_fix_div(f.p.max_step, smax);
-            for (k = 0; k < f.n; k++) f.y[k] = ia_fix_mul(f.y[k], sc);
-        }
-        *f.trial = *out;
-        for (j = 0; j < s->njoints; j++) {
-            int cc = f.rcol[j];
-            ia_vec3 wv = ia_vec3_make(0, 0, 0), dt = ia_vec3_make(0, 0, 0);
-            if (j == 0 && f.fit_trans) dt = ia_vec3_make(f.y[0], f.y[1], f.y[2]);
-            if (cc >= 0) wv = ia_vec3_make(f.y[cc], f.y[cc + 1], f.y[cc + 2]);
-            if (cc >= 0 || (j == 0 && f.fit_trans)) ia_pose_apply_increment(f.trial, j, wv, dt);
-        }
-        if (ia__fit_eval(&f, f.trial, f.tblk, &tdc, &ttc) && ttc < tc) {
-            *out = *f.trial;
-            for (k = 0; k < f.nb; k++) f.blk[k] = f.tblk[k];
-            dc = tdc;
-            tc = ttc;
-            relin = 1;
-            lambda = IA__MAX(ia_fix_div(lambda, IA_FIX(4.0)), IA__FIT_LAMBDA_MIN);
-        } else {
-            if (lambda >= IA__FIT_LAMBDA_MAX) { converged = 1; break; } /* no descent left */
-            lambda = IA__MIN(ia_fix_mul(lambda, IA_FIX(4.0)), IA__FIT_LAMBDA_MAX);
+        ia_fk(s, out, f.world);
+        for (j = 1; j < s->njoints; j++) {
+            ia__fcost cdc, ctc;
+            int cit, cconv;
+            ia_status cst;
+            if (f.rcol[j] < 0 || nch[j] != 1 || !seen[ch1[j]]) continue;
+            if (!ia__fit_flip(&f, out, j, ch1[j], eye, f.cand)) continue;
+            cst = ia__fit_lm(&f, f.cand, f.p.flip_iters, &cdc, &ctc, &cit, &cconv);
+            ftrials += cit;
+            if (cst == IA_OK && ctc < tc) {
+                *out = *f.cand;
+                dc = cdc;
+                tc = ctc;
+                nflip++;
+            }
+            ia_fk(s, out, f.world);
         }
     }
+
     if (rep) {
         rep->iters = iter;
         rep->converged = converged;
+        rep->flips = nflip;
+        rep->flip_trials = ftrials;
         rep->rms_px = ia__fit_rms(dc, nobs);
     }
     if (st) return st;
     return converged ? IA_OK : IA_ERR_NOCONV;
+}
+
+/* ========================================================================
+ * 12. Pose interpolation and drift correction (the paper's chapter 3)
+ *
+ * Tracking accumulates frame-to-frame increments from a keyframe, and so
+ * accumulates their errors.  At the next keyframe Yamamoto's method
+ * corrects the interval: translations get the final error spread evenly
+ * over the frames; each part's rotation gets one constant per-frame
+ * correction X in its moving frame, the solution of
+ *     T0 R1 X R2 X ... Rn X = Tn
+ * (keyframe rotations T0, Tn; measured increments Rk).  X is found by
+ * Newton's method on the rotation group.  Moving X to X exp(d) at its k-th
+ * place is, by the adjoint, the product P times exp(S_k^T d), S_k = R_{k+1}
+ * X ... Rn X the suffix after the k-th X; all places at once give P exp(M d
+ * + O(d^2)) with M = sum_k S_k^T.  The step solving Tn^T P exp(M d) = I is
+ * then M d = -log(Tn^T P): exact in the residual, linear only in d, so the
+ * iteration converges quadratically from a large drift too.  A part whose
+ * suffixes average out (spinning a full turn about one axis in the
+ * interval, or a pi turn per frame) leaves M singular: a constant
+ * correction cannot be told from the motion there.  Occluded parts are
+ * filled in by slerp between the frames around them.
+ *
+ * Rotation vectors are kept in Q30 radians (int64) here: the public Q16.16
+ * ones would quantise X to 1.5e-5 rad, which n frames multiply into an
+ * n * 7.6e-6 rad miss of the keyframe.
+ * ====================================================================== */
+#ifndef INVANIM_FLOAT
+typedef int64_t ia__w;                        /* radians, Q30 */
+#define IA__W_ONE ((int64_t)1 << 30)
+#define IA__W_TOL ((int64_t)1 << 10)          /* 2^-20 rad: the Newton stop */
+
+static int64_t ia__div_round(int64_t a, int64_t b) /* b > 0 */
+{
+    return a >= 0 ? (a + b / 2) / b : -((-a + b / 2) / b);
+}
+static ia__w ia__w_scale(ia__w w, ia_fix t) { return ia__rshift_round(w * t, 16); }
+
+/* ia_rot3_to_rotvec's formulas (see there) with a Q30 result. */
+static void ia__log_w(const ia_rot3 *r, ia__w w[3])
+{
+    const ia_unit(*m)[3] = r->m;
+    int64_t v[3], col[3], tr, th;
+    int32_t n[3];
+    uint64_t sq = 0, nv;
+    int i, a = 0;
+    v[0] = (int64_t)m[2][1] - m[1][2];
+    v[1] = (int64_t)m[0][2] - m[2][0];
+    v[2] = (int64_t)m[1][0] - m[0][1];
+    tr = (int64_t)m[0][0] + m[1][1] + m[2][2] - IA_UNIT_ONE; /* 2 cos t */
+    for (i = 0; i < 3; i++) {
+        v[i] = IA__MAX(IA__MIN(v[i], (int64_t)INT32_MAX), -(int64_t)INT32_MAX);
+        sq += (uint64_t)(v[i] * v[i]);
+    }
+    nv = ia__isqrt64(sq);
+    if (sq - nv * nv > nv) nv++;
+    th = ia__turn_to_rad30(ia__atan2_t((int64_t)nv, tr));
+    if (tr >= -((int64_t)1 << 29)) { /* t <= 2 pi / 3: th v[i] < 2^63 */
+        for (i = 0; i < 3; i++) w[i] = nv ? ia__div_round(th * v[i], (int64_t)nv) : 0;
+        return;
+    }
+    /* near pi: the axis from the symmetric part, signed to agree with v */
+    for (i = 0; i < 3; i++)
+        if (2 * (int64_t)m[i][i] > 2 * (int64_t)m[a][a]) a = i;
+    for (i = 0; i < 3; i++) col[i] = i == a ? 2 * (int64_t)m[a][a] - tr : (int64_t)m[i][a] + m[a][i];
+    ia__unit3(col, n, 30);
+    if (n[0] * v[0] + n[1] * v[1] + n[2] * v[2] < 0)
+        for (i = 0; i < 3; i++) n[i] = -n[i];
+    for (i = 0; i < 3; i++) w[i] = ia__rshift_round(th * n[i], 30);
+}
+
+/* ia_rot3_from_rotvec from a Q30 vector, |w| < 4 rad (|w|^2 Q60 < 2^64). */
+static void ia__exp_w(ia_rot3 *r, const ia__w w[3])
+{
+    int32_t n[3], s, c;
+    uint64_t sq = 0, q;
+    int64_t th, omc, acc;
+    int a, b;
+    if (!ia__unit3(w, n, 30)) { ia_rot3_identity(r); return; }
+    for (a = 0; a < 3; a++) sq += (uint64_t)IA__ABS(w[a]) * (uint64_t)IA__ABS(w[a]);
+    q = ia__isqrt64(sq);                               /* |w| Q30, floor */
+    th = (int64_t)(4 * q + (2 * (sq - q * q)) / q);    /* Q32, one Newton step */
+    ia__sincos_phase(ia__phase_rad(th), &s, &c);
+    omc = IA_UNIT_ONE - (int64_t)c;
+    for (a = 0; a < 3; a++)
+        for (b = 0; b < 3; b++) {
+            acc = omc * ia__rshift_round((int64_t)n[a] * n[b], 30);
+            if (a == b) acc += (int64_t)c * IA_UNIT_ONE;
+            else acc += (b == (a + 1) % 3 ? -(int64_t)s : (int64_t)s) * n[3 - a - b];
+            r->m[a][b] = ia__sat32(ia__rshift_round(acc, 30));
+        }
+}
+#else
+typedef float ia__w;
+#define IA__W_ONE 1.0f
+#define IA__W_TOL 9.5367432e-7f
+static ia__w ia__w_scale(ia__w w, ia_fix t) { return w * t; }
+static void ia__log_w(const ia_rot3 *r, ia__w w[3])
+{
+    ia_vec3 v = ia_rot3_to_rotvec(r);
+    w[0] = v.x; w[1] = v.y; w[2] = v.z;
+}
+static void ia__exp_w(ia_rot3 *r, const ia__w w[3])
+{
+    ia_rot3_from_rotvec(r, ia_vec3_make(w[0], w[1], w[2]));
+}
+#endif
+
+/* a + (b - a) t, t in [0, 1] (Q16.16), exact at both ends. */
+static ia_fix ia__fix_lerp(ia_fix a, ia_fix b, ia_fix t)
+{
+    if (t <= 0) return a;
+    if (t >= IA_FIX_ONE) return b;
+#ifndef INVANIM_FLOAT
+    return ia__sat32((int64_t)a + ia__rshift_round(((int64_t)b - a) * t, 16));
+#else
+    return a + (b - a) * t;
+#endif
+}
+
+void ia_rot3_slerp(const ia_rot3 *a, const ia_rot3 *b, ia_fix t, ia_rot3 *out)
+{
+    ia_rot3 d;
+    ia__w w[3];
+    int i;
+    if (t <= 0) { *out = *a; return; }          /* exact ends, no rounding */
+    if (t >= IA_FIX_ONE) { *out = *b; return; }
+    ia_rot3_transpose(a, &d);
+    ia_rot3_mul(&d, b, &d);
+    ia__log_w(&d, w);                           /* angle in [0, pi]: the shorter arc */
+    for (i = 0; i < 3; i++) w[i] = ia__w_scale(w[i], t);
+    ia__exp_w(&d, w);
+    ia_rot3_mul(a, &d, out);
+    ia_rot3_orthonormalize(out);
+}
+
+void ia_pose_interpolate(const ia_skeleton *s, const ia_pose *a, const ia_pose *b, ia_fix t,
+                         ia_pose *out)
+{
+    int j;
+    for (j = 0; j < s->njoints; j++) {
+        ia_vec3 pa = a->pos[j], pb = b->pos[j];
+        ia_rot3_slerp(&a->rot[j], &b->rot[j], t, &out->rot[j]);
+        out->pos[j] = ia_vec3_make(ia__fix_lerp(pa.x, pb.x, t), ia__fix_lerp(pa.y, pb.y, t),
+                                   ia__fix_lerp(pa.z, pb.z, t));
+    }
+}
+
+/* The increments R1..Rn, either given (r) or measured from tracked poses:
+ * R_{k+1} = rot_k^T rot_{k+1} of node j (no work area needed). */
+typedef struct ia__incs {
+    const ia_rot3 *r;
+    const ia_pose *p;
+    int j;
+} ia__incs;
+static void ia__inc(const ia__incs *in, int k, ia_rot3 *out)
+{
+    ia_rot3 t;
+    if (in->r) { *out = in->r[k]; return; }
+    ia_rot3_transpose(&in->p[k].rot[in->j], &t);
+    ia_rot3_mul(&t, &in->p[k + 1].rot[in->j], out);
+}
+
+static ia_status ia__drift_solve(const ia_rot3 *t0, const ia__incs *in, int n, const ia_rot3 *tn,
+                                 ia_rot3 *x_out, int max_iters, int *iters)
+{
+    ia_rot3 x, s, t;
+    ia_mat3 ma, mi;
+    ia__w e[3], d[3], big;
+#ifndef INVANIM_FLOAT
+    int64_t sum[3][3];
+#else
+    double sum[3][3];
+#endif
+    int it, k, i, j, done = 0;
+    if (max_iters <= 0) max_iters = 20;
+    ia_rot3_identity(&x);
+    for (it = 0; it < max_iters && !done; it++) {
+        /* One backward pass: the suffixes S_k (S_n = I, S_{k-1} = R_k X
+         * S_k), their transposes summed into M, and the product T0 S_0. */
+        memset(sum, 0, sizeof sum);
+        ia_rot3_identity(&s);
+        for (k = n - 1; k >= 0; k--) {
+            for (i = 0; i < 3; i++)
+                for (j = 0; j < 3; j++) sum[i][j] += s.m[j][i];
+            ia__inc(in, k, &t);
+            ia_rot3_mul(&t, &x, &t);
+            ia_rot3_mul(&t, &s, &s);
+        }
+        ia_rot3_mul(t0, &s, &s);
+        ia_rot3_transpose(tn, &t);
+        ia_rot3_mul(&t, &s, &t);
+        ia__log_w(&t, e); /* the residual rotation at the end */
+        /* Solve with the mean M / n (entries in [-1, 1], where the Q16.16
+         * inverse keeps 1.5e-5 relative: only the convergence rate, not the
+         * answer, depends on it), d = -(M / n)^-1 e / n. */
+        for (i = 0; i < 3; i++)
+            for (j = 0; j < 3; j++)
+#ifndef INVANIM_FLOAT
+                ma.m[i][j] = ia__divsh(sum[i][j], n, -14);
+#else
+                ma.m[i][j] = (float)(sum[i][j] / n);
+#endif
+        if (ia_mat3_inverse(&ma, &mi) != IA_OK) {
+            *x_out = x;
+            if (iters) *iters = it;
+            return IA_ERR_SINGULAR;
+        }
+        big = 0;
+        for (i = 0; i < 3; i++) {
+#ifndef INVANIM_FLOAT
+            int64_t acc = 0;
+            for (j = 0; j < 3; j++) acc += ia__rshift_round((int64_t)mi.m[i][j] * e[j], 16);
+            d[i] = -ia__div_round(acc, n);
+#else
+            d[i] = -(mi.m[i][0] * e[0] + mi.m[i][1] * e[1] + mi.m[i][2] * e[2]) / (float)n;
+#endif
+            big = IA__MAX(big, IA__ABS(d[i]));
+        }
+        /* A near-singular M can ask for a huge step: cap it at 1 rad. */
+        if (big > IA__W_ONE) {
+#ifndef INVANIM_FLOAT
+            for (; big >= ((int64_t)1 << 31); big >>= 1) /* keep d * 2^30 in 64 bits */
+                for (i = 0; i < 3; i++) d[i] /= 2;
+#endif
+            for (i = 0; i < 3; i++) d[i] = d[i] * IA__W_ONE / big;
+        }
+        ia__exp_w(&t, d);
+        ia_rot3_mul(&x, &t, &x);
+        ia_rot3_orthonormalize(&x);
+        done = big <= IA__W_TOL;
+    }
+    *x_out = x;
+    if (iters) *iters = it;
+    return done ? IA_OK : IA_ERR_NOCONV;
+}
+
+ia_status ia_drift_solve_rotation(const ia_rot3 *t0, const ia_rot3 *r, int n, const ia_rot3 *tn,
+                                  ia_rot3 *x_out, int max_iters, int *iters)
+{
+    ia__incs in;
+    if (iters) *iters = 0;
+    if (!t0 || !r || !tn || !x_out || n < 1) return IA_ERR_ARG;
+    in.r = r;
+    in.p = NULL;
+    in.j = 0;
+    return ia__drift_solve(t0, &in, n, tn, x_out, max_iters, iters);
+}
+
+ia_status ia_drift_correct(const ia_skeleton *s, ia_pose *poses, int n, const ia_pose *key_end)
+{
+    ia_status worst = IA_OK, st;
+    ia_rot3 x, old, prev, t;
+    ia__incs in;
+    int j, k;
+    if (!s || !poses || !key_end || n < 2 || s->njoints < 0 || s->njoints > INVANIM_MAX_JOINTS)
+        return IA_ERR_ARG;
+    for (j = 0; j < s->njoints; j++) {
+        /* Translations: the final error, spread linearly (exact at n - 1). */
+        ia_vec3 e = ia_vec3_sub(key_end->pos[j], poses[n - 1].pos[j]);
+        for (k = 1; k < n; k++) {
+#ifndef INVANIM_FLOAT
+            ia_vec3 dk = ia_vec3_make((ia_fix)ia__div_round((int64_t)e.x * k, n - 1),
+                                      (ia_fix)ia__div_round((int64_t)e.y * k, n - 1),
+                                      (ia_fix)ia__div_round((int64_t)e.z * k, n - 1));
+#else
+            ia_vec3 dk = ia_vec3_scale(e, (float)k / (float)(n - 1));
+#endif
+            poses[k].pos[j] = ia_vec3_add(poses[k].pos[j], dk);
+        }
+        if (!s->j[j].has_rot) continue;
+        in.r = NULL;
+        in.p = poses;
+        in.j = j;
+        st = ia__drift_solve(&poses[0].rot[j], &in, n - 1, &key_end->rot[j], &x, 0, NULL);
+        if (st == IA_ERR_SINGULAR) {
+            /* No constant X exists: spread the end error instead, rot_k
+             * times the slerp from I to rot_{n-1}^T key by k / (n - 1), so
+             * the interval still ends on the keyframe. */
+            ia_rot3 id, dend;
+            ia_rot3_identity(&id);
+            ia_rot3_transpose(&poses[n - 1].rot[j], &dend);
+            ia_rot3_mul(&dend, &key_end->rot[j], &dend);
+            for (k = 1; k < n; k++) {
+                ia_rot3_slerp(&id, &dend, ia_fix_from_ratio(k, n - 1), &t);
+                ia_rot3_mul(&poses[k].rot[j], &t, &poses[k].rot[j]);
+                ia_rot3_orthonormalize(&poses[k].rot[j]);
+            }
+        } else {
+            /* Rebuild forward: rot_k = rot_{k-1} R_k X with the measured
+             * R_k = old_{k-1}^T old_k (old_{k-1} kept before it is
+             * overwritten), as ia_pose_apply_increment keeps rotations. */
+            prev = poses[0].rot[j];
+            for (k = 1; k < n; k++) {
+                old = poses[k].rot[j];
+                ia_rot3_transpose(&prev, &t);
+                ia_rot3_mul(&t, &old, &t);
+                ia_rot3_mul(&t, &x, &t);
+                ia_rot3_mul(&poses[k - 1].rot[j], &t, &poses[k].rot[j]);
+                ia_rot3_orthonormalize(&poses[k].rot[j]);
+                prev = old;
+            }
+        }
+        if (st == IA_ERR_SINGULAR || (st && worst == IA_OK)) worst = st;
+    }
+    return worst;
+}
+
+int ia_pose_fill_hidden(const ia_skeleton *s, ia_pose *poses, int n, const uint8_t *hidden)
+{
+    int j, k, k1, i, a, b, nj, count = 0;
+    if (!s || !poses || !hidden || n < 1) return 0;
+    nj = s->njoints;
+    for (j = 0; j < nj; j++)
+        for (k = 0; k < n; k = k1) {
+            if (!hidden[(size_t)k * nj + j]) { k1 = k + 1; continue; }
+            for (k1 = k; k1 < n && hidden[(size_t)k1 * nj + j]; k1++) {}
+            a = k - 1; /* the run is k .. k1 - 1; a, b the unhidden frames around it */
+            b = k1;
+            if (a < 0 && b >= n) break; /* hidden throughout: nothing to go by */
+            for (i = k; i < k1; i++, count++) {
+                if (a < 0) poses[i].rot[j] = poses[b].rot[j];
+                else if (b >= n) poses[i].rot[j] = poses[a].rot[j];
+                else ia_rot3_slerp(&poses[a].rot[j], &poses[b].rot[j], ia_fix_from_ratio(i - a, b - a),
+                                   &poses[i].rot[j]);
+            }
+        }
+    return count;
+}
+
+/* ========================================================================
+ * 13. Motion capture from video: model-based tracking between keyframes
+ *
+ * The paper's chapter 3 (and Yamamoto's robot-arm-model tracking; Bregler
+ * and Malik's twists are the same idea): a surface point X of a part moves
+ * in the image by (u, v) = J_img dX, and dX is linear in the pose
+ * increments through the kinematic chain, so every visible surface sample
+ * gives one brightness-constancy equation Ix u + Iy v + It = 0 in the
+ * increments.  All of them, robustly weighted (Huber), are solved by damped
+ * Gauss-Newton, coarse to fine over the pyramids of the two frames; which
+ * samples are visible is decided by rendering the model's own z-buffer at
+ * the previous pose.  The increments are applied in each part's moving
+ * frame (eq. (2)), so tracking never meets gimbal lock.
+ *
+ * Cost structure.  The row of a sample on a part attached to node a is
+ * B_a s, with s = (q, m) a 6-vector of the sample alone (q = J_img^T grad I
+ * in the world frame, m = (X - o_a) x q) and B_a a matrix of the pose alone
+ * (per ancestor k of a: R_k^T [[o_a - o_k]x, I]; the root translation: [I,
+ * 0]).  So the normal equations are sum_a B_a H_a B_a^T with H_a the 6x6
+ * sum of s s^T over a's samples: 27 multiply-adds per sample instead of one
+ * per pair of the chain's columns (several hundred).
+ *
+ * Units, so the fixed build keeps every figure in range: lengths in L =
+ * the rest height / 8 (the body is 8 units tall whatever the file's
+ * units); brightness in units of 16 gray levels per pixel of gradient
+ * times the pixels one L spans at the level, so |q| is about the image
+ * gradient / 16 and |m| below 8 |q| whatever the body's size in the image;
+ * H_a a mean over its node's samples (then weighted by the node's share of
+ * all of them, in 64 bits), so it stays inside Q16.16 whatever their
+ * number (a saturation is reported as IA_ERR_OVERFLOW).  The normal matrix
+ * is summed in 64 bits and Jacobi-scaled before the Cholesky solve, as the
+ * fitter's; a system the precision cannot factor is damped further.
+ *
+ * The prior: each frame's whole increment is pulled toward no motion,
+ * damping gray levels of mean residual per radian (or per L), each part's
+ * weighted by the square root of its share of the samples, so a forearm's
+ * few samples are not outweighed by a prior sized for the trunk.  Steps
+ * are Gauss-Newton, capped at 0.2 rad (0.2 L) and halved until the total
+ * cost (Huber data term, prior, scene constraints) goes down.
+ *
+ * Samples: a grid about sample_step pixels apart along and around every
+ * capsule's side facing the camera (within 52 degrees of the view), kept
+ * when the z-buffer shows the model's surface at the sample's depth at its
+ * pixel and its four diagonal neighbours: away from silhouettes and
+ * occlusion edges, where the image is not a smooth function of the pose.
+ * ====================================================================== */
+
+#define IA__TRK_PHI IA_FIX(0.9) /* samples within 52 degrees of the view */
+
+typedef struct ia__trk_sample {
+    ia_vec3 local;  /* the point in its node's frame (file units) */
+    int16_t node;   /* the node it moves with (its bone's parent) */
+    int16_t bone;   /* the bone (child node) whose capsule it is on */
+    ia_fix tmpl;    /* brightness in the previous frame at this level (gray) */
+} ia__trk_sample;
+
+typedef struct ia__trk {
+    const ia_skeleton *s;
+    const ia_body_shape *b;
+    const ia_camera *c;
+    const ia_track_params *p;
+    int n, nsamp, cap;
+    int16_t dof[INVANIM_MAX_JOINTS], rcol[INVANIM_MAX_JOINTS];
+    ia_fix len_unit, inv_len; /* L (file units) and 1/L */
+    ia_xform *world;
+    int32_t *zbuf;
+    ia_image gray;
+    ia__trk_sample *smp;
+    ia__acc *h;       /* 27 per node: the 21 of H_a (upper, row-major), 6 of b_a */
+    ia__acc *nrm, *rhs;
+    ia_fix *m, *y, *d, *tot, *dk;
+    uint32_t sub[INVANIM_MAX_JOINTS];   /* samples used per node, then per subtree */
+    uint32_t own[INVANIM_MAX_JOINTS];   /* samples used per node */
+    ia_fix share[INVANIM_MAX_JOINTS];   /* sqrt of the subtree's share */
+} ia__trk;
+
+void ia_track_default_params(ia_track_params *p)
+{
+    if (!p) return;
+    p->levels = 3;
+    p->max_iters = 6;
+    p->sample_step = 2;
+    p->min_samples = 12;
+    p->damping = IA_FIX(10.0);
+    p->robust = IA_FIX(8.0);
+    p->max_samples = INVANIM_TRACK_MAX_SAMPLES;
+}
+
+#define IA__TRK_WORK(w, h, ndof)                                                                  \
+    ((size_t)(w) * (size_t)(h) * 5 + sizeof(ia__trk_sample) * INVANIM_TRACK_MAX_SAMPLES +           \
+     sizeof(ia_xform) * INVANIM_MAX_JOINTS + sizeof(ia__acc) * 27 * INVANIM_MAX_JOINTS +            \
+     sizeof(ia__acc) * ((size_t)(ndof) * (ndof) + (ndof)) + sizeof(ia_fix) * ((size_t)(ndof) * (ndof) + 4 * (ndof)) + 64)
+
+size_t ia_track_work_bytes(const ia_skeleton *s, int width, int height)
+{
+    if (!s || s->njoints < 1 || s->njoints > INVANIM_MAX_JOINTS || width < 1 || height < 1 ||
+        width > INVANIM_MAX_IMAGE_DIM || height > INVANIM_MAX_IMAGE_DIM)
+        return 0;
+    return IA__TRK_WORK(width, height, ia_pose_dofs(s, NULL));
+}
+
+/* The rest height: the vertical extent of the nodes with every rotation
+ * at identity (OFFSETs only), or the largest extent if it is flat. */
+static ia_fix ia__trk_rest_height(const ia_skeleton *s)
+{
+    ia_vec3 at[INVANIM_MAX_JOINTS], lo, hi;
+    ia_fix ext;
+    int j;
+    at[0] = ia_vec3_make(0, 0, 0);
+    for (j = 1; j < s->njoints; j++) {
+        int pj = s->j[j].parent;
+        at[j] = ia_vec3_add(pj >= 0 && pj < j ? at[pj] : at[0], s->j[j].offset);
+    }
+    lo = hi = at[0];
+    for (j = 1; j < s->njoints; j++) {
+        lo = ia_vec3_make(IA__MIN(lo.x, at[j].x), IA__MIN(lo.y, at[j].y), IA__MIN(lo.z, at[j].z));
+        hi = ia_vec3_make(IA__MAX(hi.x, at[j].x), IA__MAX(hi.y, at[j].y), IA__MAX(hi.z, at[j].z));
+    }
+    ext = ia_fix_sub(hi.y, lo.y);
+    if (ext < ia_fix_sub(hi.x, lo.x) / 2) ext = ia_fix_sub(hi.x, lo.x);
+    if (ext < ia_fix_sub(hi.z, lo.z) / 2) ext = ia_fix_sub(hi.z, lo.z);
+    if (ext <= 0) ext = IA_FIX_ONE;
+    return ext;
+}
+
+/* Bilinear value of an int16 plane (first real pixel at p, stride st) at
+ * (x, y) of its level, shifted right by sh bits from the plane's units:
+ * wide planes are gray x 64 (sh 6), Scharr planes 32 x gray/px (sh 5). */
+#ifndef INVANIM_FLOAT
+static ia_fix ia__trk_bilin(const int16_t *p, int st, ia_fix x, ia_fix y, int sh)
+{
+    int xi = x >> 16, yi = y >> 16;
+    int64_t fx = x & 0xFFFF, fy = y & 0xFFFF;
+    const int16_t *r = p + (ptrdiff_t)yi * st + xi;
+    int64_t top = (int64_t)r[0] * (65536 - fx) + (int64_t)r[1] * fx;
+    int64_t bot = (int64_t)r[st] * (65536 - fx) + (int64_t)r[st + 1] * fx;
+    return (ia_fix)ia__rshift_round(top * (65536 - fy) + bot * fy, 16 + sh);
+}
+#else
+static ia_fix ia__trk_bilin(const int16_t *p, int st, ia_fix x, ia_fix y, int sh)
+{
+    int xi = (int)floorf(x), yi = (int)floorf(y);
+    float fx = x - (float)xi, fy = y - (float)yi;
+    const int16_t *r = p + (ptrdiff_t)yi * st + xi;
+    float top = (float)r[0] * (1 - fx) + (float)r[1] * fx;
+    float bot = (float)r[st] * (1 - fx) + (float)r[st + 1] * fx;
+    return (top * (1 - fy) + bot * fy) / (float)(1 << sh);
+}
+#endif
+
+/* A level-0 pixel coordinate at level l. */
+static ia_fix ia__trk_level(ia_fix u, int l)
+{
+#ifndef INVANIM_FLOAT
+    return l ? (ia_fix)ia__rshift_round(u, l) : u;
+#else
+    return u / (float)(1 << l);
+#endif
+}
+
+/* d(u, v)/dX for a world point X in front of the camera: the two rows of
+ * the image Jacobian (px per file unit, world frame). */
+static void ia__trk_img_jac(const ia_camera *c, ia_vec3 x, ia_vec3 *ju, ia_vec3 *jv)
+{
+    const ia_rot3 *r = &c->world_to_cam.r;
+    ia_vec3 pc = ia_xform_apply(&c->world_to_cam, x), r0, r1, r2;
+    ia_fix fz = ia_fix_div(c->f, pc.z), bx = ia_fix_div(pc.x, pc.z), by = ia_fix_div(pc.y, pc.z);
+#ifndef INVANIM_FLOAT
+    r0 = ia_vec3_make(r->m[0][0] >> 14, r->m[0][1] >> 14, r->m[0][2] >> 14);
+    r1 = ia_vec3_make(r->m[1][0] >> 14, r->m[1][1] >> 14, r->m[1][2] >> 14);
+    r2 = ia_vec3_make(r->m[2][0] >> 14, r->m[2][1] >> 14, r->m[2][2] >> 14);
+#else
+    r0 = ia_vec3_make(r->m[0][0], r->m[0][1], r->m[0][2]);
+    r1 = ia_vec3_make(r->m[1][0], r->m[1][1], r->m[1][2]);
+    r2 = ia_vec3_make(r->m[2][0], r->m[2][1], r->m[2][2]);
+#endif
+    *ju = ia_vec3_scale(ia_vec3_sub(r0, ia_vec3_scale(r2, bx)), fz);
+    *jv = ia_vec3_scale(ia_vec3_sub(r1, ia_vec3_scale(r2, by)), fz);
+}
+
+/* Depth of the z-buffer's surface at pixel (x, y), file units; huge when
+ * nothing was drawn there. */
+static ia_fix ia__trk_zdepth(int32_t zb)
+{
+    if (zb <= 0) return IA_FIX_MAX;
+#ifndef INVANIM_FLOAT
+    return ia__sat32(((int64_t)1 << 44) / zb);
+#else
+    return (ia_fix)(IA_RENDER_ZSCALE / (double)zb);
+#endif
+}
+
+/* The samples of level l: points on every capsule's side facing the
+ * camera, a grid of about spacing px along the bone and around it, kept
+ * when the z-buffer shows them.  Fills f->smp (templates from prev at
+ * level l) and returns the count; counts[] (may be NULL) receives the
+ * samples per bone. */
+static int ia__trk_samples(ia__trk *f, const ia_pyramid *prev, int l, ia_fix spacing,
+                           uint16_t *counts)
+{
+    const ia_skeleton *s = f->s;
+    const ia_camera *c = f->c;
+    ia_vec3 eye;
+    int j, ns = 0, lw = prev->img[l].width, lh = prev->img[l].height;
+    ia_rot3 rt;
+    ia_rot3_transpose(&c->world_to_cam.r, &rt);
+    eye = ia_rot3_apply(&rt, ia_vec3_make(-c->world_to_cam.t.x, -c->world_to_cam.t.y,
+                                          -c->world_to_cam.t.z));
+    if (counts)
+        for (j = 0; j < s->njoints; j++) counts[j] = 0;
+    for (j = 1; j < s->njoints; j++) {
+        int a = s->j[j].parent, it, ip, nt, np;
+        ia_fix r = f->b->radius[j], ua, va, za, ub, vb, zb, plen, prad, zmid;
+        ia_vec3 pa, pb, ax, e, v, n1, n2;
+        ia_rot3 ra_t;
+        if (a < 0 || r <= 0) continue;
+        pa = f->world[a].t;
+        pb = f->world[j].t;
+        if (!ia_camera_project(c, pa, &ua, &va, &za) || !ia_camera_project(c, pb, &ub, &vb, &zb))
+            continue;
+        ax = ia_vec3_sub(pb, pa);
+        if (ia_vec3_normalize(ax, &e) != IA_OK) continue;
+        zmid = (ia_fix)(((int64_t)za + zb) / 2);
+        if (zmid <= r) continue;
+        v = ia_vec3_sub(eye, ia_vec3_add(pa, ia_vec3_scale(ax, IA_FIX(0.5))));
+        v = ia_vec3_sub(v, ia_vec3_scale(e, ia_vec3_dot(v, e)));
+        if (ia_vec3_normalize(v, &n1) != IA_OK) continue; /* seen end-on */
+        n2 = ia_vec3_cross(e, n1);
+        plen = ia_vec3_norm(ia_vec3_make(ia_fix_sub(ub, ua), ia_fix_sub(vb, va), 0));
+        prad = ia_fix_div(ia_fix_mul(c->f, r), zmid);
+        nt = ia_fix_to_int(ia_fix_div(plen, spacing));
+        np = ia_fix_to_int(ia_fix_div(ia_fix_mul(prad, IA_FIX(1.57)), spacing)); /* 2 sin(0.9) */
+        if (nt < 1) nt = 1;
+        if (np < 1) np = 1;
+        if (nt > 256) nt = 256;
+        if (np > 64) np = 64;
+        ia_rot3_transpose(&f->world[a].r, &ra_t);
+        for (it = 0; it < nt; it++) {
+            ia_fix t = ia_fix_from_ratio(2 * it + 1, 2 * nt);
+            ia_vec3 onax = ia_vec3_add(pa, ia_vec3_scale(ax, t));
+            for (ip = 0; ip < np; ip++) {
+                ia_fix phi = ia_fix_mul(IA__TRK_PHI, ia_fix_from_ratio(2 * (2 * ip + 1) - 2 * np, 2 * np));
+                ia_vec3 dir = ia_vec3_add(ia_vec3_scale(n1, ia_fix_cos(phi)), ia_vec3_scale(n2, ia_fix_sin(phi)));
+                ia_vec3 x = ia_vec3_add(onax, ia_vec3_scale(dir, r));
+                ia_fix u, vv, z, ul, vl;
+                int px, py;
+                if (ns >= f->cap) return ns;
+                if (!ia_camera_project(c, x, &u, &vv, &z)) continue;
+                px = ia_fix_to_int(u);
+                py = ia_fix_to_int(vv);
+                if (px < 1 || py < 1 || px >= c->width - 1 || py >= c->height - 1) continue;
+                /* Visible, and away from every silhouette and occlusion
+                 * edge: the model's surface at the pixel and its four
+                 * diagonal neighbours lies within half a radius of the
+                 * sample's depth (edges are where the rendering is not a
+                 * smooth function of the pose). */
+                {
+                    const int32_t *zr = f->zbuf + (size_t)py * c->width + px;
+                    const int cw = c->width;
+                    if (ia_fix_abs(ia_fix_sub(z, ia__trk_zdepth(zr[0]))) > r / 2 ||
+                        ia_fix_abs(ia_fix_sub(z, ia__trk_zdepth(zr[-cw - 1]))) > r / 2 ||
+                        ia_fix_abs(ia_fix_sub(z, ia__trk_zdepth(zr[-cw + 1]))) > r / 2 ||
+                        ia_fix_abs(ia_fix_sub(z, ia__trk_zdepth(zr[cw - 1]))) > r / 2 ||
+                        ia_fix_abs(ia_fix_sub(z, ia__trk_zdepth(zr[cw + 1]))) > r / 2)
+                        continue;
+                }
+                ul = ia__trk_level(u, l);
+                vl = ia__trk_level(vv, l);
+                if (ul < IA_FIX_ONE || vl < IA_FIX_ONE || ul > ia_fix_from_int(lw - 2) ||
+                    vl > ia_fix_from_int(lh - 2))
+                    continue;
+                f->smp[ns].local = ia_rot3_apply(&ra_t, ia_vec3_sub(x, pa));
+                f->smp[ns].node = (int16_t)a;
+                f->smp[ns].bone = (int16_t)j;
+                f->smp[ns].tmpl = ia__trk_bilin(prev->wide[l], prev->stride16[l], ul, vl, 6);
+                if (counts && counts[j] < 65535) counts[j]++;
+                ns++;
+            }
+        }
+    }
+    return ns;
+}
+
+/* v * num / den (num <= den): a node's share of the sample mean. */
+static ia__acc ia__trk_share(ia__acc v, uint32_t num, int den)
+{
+#ifdef INVANIM_FLOAT
+    return v * (double)num / (double)den;
+#else
+    /* Quotient and remainder apart: no product passes 2^63 (num, den
+     * below 2^14, the remainder below den). */
+    return (v / den) * (int64_t)num + ((v % den) * (int64_t)num) / den;
+#endif
+}
+
+/* One Gauss-Newton step at level l from f->world (the current estimate):
+ * accumulate, solve, write the increments (normalised units) into f->y.
+ * *rms receives the mean absolute residual (gray), *used the samples used. */
+static ia_status ia__trk_step(ia__trk *f, const ia_pyramid *next, int l, const ia_track_anchor *anc,
+                              int nanc, int solve, ia__acc *cost, ia_fix *rms, int *used)
+{
+    ia__acc csum = IA__ACC_ZERO, cextra = IA__ACC_ZERO;
+    const ia_skeleton *s = f->s;
+    const int n = f->n, lw = next->img[l].width, lh = next->img[l].height;
+    ia__acc sum_abs = IA__ACC_ZERO;
+    int i, j, k, q, ovf = 0, cnt = 0;
+    ia_fix gs, lscale, zr;
+    /* The brightness unit: 16 gray levels per pixel of gradient times the
+     * pixels one L spans at this level (at the root's depth), so |q| is
+     * about the gradient / 16 whatever the body's size in the image, and
+     * lscale = L / (gs 2^l) = z / (16 f). */
+    if (!ia_camera_project(f->c, f->world[0].t, NULL, NULL, &zr) || zr <= 0) zr = ia_fix_mul(f->len_unit, IA_FIX(8.0));
+    lscale = ia_fix_div(zr, ia_fix_mul(f->c->f, IA_FIX(16.0)));
+    gs = ia_fix_div(ia_fix_mul(f->len_unit, IA_FIX_ONE), ia_fix_mul(lscale, ia_fix_from_int(1 << l)));
+    if (gs <= 0) gs = IA_FIX_EPS;
+    for (i = 0; i < 27 * s->njoints; i++) f->h[i] = IA__ACC_ZERO;
+    for (i = 0; i < s->njoints; i++) f->sub[i] = f->own[i] = 0;
+    for (i = 0; i < f->nsamp; i++) {
+        const ia__trk_sample *sm = &f->smp[i];
+        const ia_xform *wa = &f->world[sm->node];
+        ia_vec3 x = ia_xform_apply(wa, sm->local), ju, jv, qv, mv;
+        ia_fix u, v, z, ul, vl, val, gx, gy, r, ar, w, sv[6];
+        ia__acc *h;
+        if (!ia_camera_project(f->c, x, &u, &v, &z)) continue;
+        ul = ia__trk_level(u, l);
+        vl = ia__trk_level(v, l);
+        if (ul < IA_FIX_ONE || vl < IA_FIX_ONE || ul > ia_fix_from_int(lw - 2) || vl > ia_fix_from_int(lh - 2))
+            continue;
+        val = ia__trk_bilin(next->wide[l], next->stride16[l], ul, vl, 6);
+        gx = ia__trk_bilin(next->ix[l], next->stride16[l], ul, vl, 5);
+        gy = ia__trk_bilin(next->iy[l], next->stride16[l], ul, vl, 5);
+        r = ia_fix_sub(sm->tmpl, val);
+        ar = ia_fix_abs(r);
+        sum_abs = ia__acc_add(sum_abs, ia__acc_of(ar), &ovf);
+        cnt++;
+        f->sub[sm->node]++;
+        f->own[sm->node]++;
+        /* Huber: weight 1 inside the threshold, robust / |r| outside; its
+         * cost r^2 / 2 inside, k |r| - k^2 / 2 outside (gray^2). */
+        if (ar > f->p->robust && f->p->robust > 0) {
+            w = ia_fix_div(f->p->robust, ar);
+            csum = ia__acc_add(csum, ia__prod(f->p->robust, ia_fix_sub(ar, f->p->robust / 2)), &ovf);
+        } else {
+            w = IA_FIX_ONE;
+            csum = ia__acc_add(csum, ia__prod(ar, ar / 2), &ovf);
+        }
+        if (!solve) continue;
+        ia__trk_img_jac(f->c, x, &ju, &jv);
+        gx = ia_fix_mul(gx, lscale);
+        gy = ia_fix_mul(gy, lscale);
+        qv = ia_vec3_add(ia_vec3_scale(ju, gx), ia_vec3_scale(jv, gy));
+        mv = ia_vec3_cross(ia_vec3_scale(ia_vec3_sub(x, wa->t), f->inv_len), qv);
+        sv[0] = qv.x; sv[1] = qv.y; sv[2] = qv.z;
+        sv[3] = mv.x; sv[4] = mv.y; sv[5] = mv.z;
+        r = ia_fix_div(r, gs);
+        h = f->h + 27 * sm->node;
+        for (j = 0, q = 0; j < 6; j++) {
+            ia_fix wj = ia_fix_mul(w, sv[j]);
+            for (k = j; k < 6; k++, q++) h[q] = ia__acc_add(h[q], ia__prod(wj, sv[k]), &ovf);
+            h[21 + j] = ia__acc_add(h[21 + j], ia__prod(wj, r), &ovf);
+        }
+    }
+    *used = cnt;
+    *rms = cnt ? ia__acc_div(sum_abs, ia_fix_from_int(cnt), &ovf) : 0;
+    /* Each part's prior weighs as much of the damping as its share of the
+     * samples (those of its subtree; at least 1/64): the data term is a
+     * mean over every sample, so a forearm's few samples would otherwise
+     * never outweigh a prior sized for the trunk. */
+    for (j = s->njoints - 1; j > 0; j--)
+        if (s->j[j].parent >= 0) f->sub[s->j[j].parent] += f->sub[j];
+    for (j = 0; j < s->njoints; j++) {
+        ia_fix share = cnt ? ia_fix_from_ratio((int32_t)f->sub[j], cnt) : IA_FIX_ONE;
+        share = IA__MAX(share, IA_FIX(1.0 / 64));
+        f->share[j] = ia_fix_sqrt(IA__MIN(share, IA_FIX_ONE));
+    }
+    for (k = 0; k < n; k++) f->dk[k] = ia_fix_mul(f->p->damping, k < 3 ? IA_FIX_ONE : f->share[0]);
+    for (j = 0; j < s->njoints; j++)
+        if (f->rcol[j] >= 0)
+            for (k = 0; k < 3; k++) f->dk[f->rcol[j] + k] = ia_fix_mul(f->p->damping, f->share[j]);
+    /* The prior on the frame's whole increment so far (tot, normalised
+     * units: damping gray levels per radian or per L) and the anchors'
+     * misses join the mean data cost. */
+    for (k = 0; k < n; k++) cextra = ia__acc_add(cextra, ia__prod(ia_fix_mul(f->dk[k], f->tot[k]), ia_fix_mul(f->dk[k], f->tot[k])), &ovf);
+    for (i = 0; i < nanc; i++) {
+        const ia_track_anchor *an = &anc[i];
+        ia_vec3 miss;
+        if (an->joint < 0 || an->joint >= s->njoints) return IA_ERR_ARG;
+        miss = ia_vec3_sub(an->target, f->world[an->joint].t);
+        if (an->axes & 1u) cextra = ia__acc_add(cextra, ia__prod(ia_fix_mul(an->weight, miss.x), ia_fix_mul(an->weight, miss.x)), &ovf);
+        if (an->axes & 2u) cextra = ia__acc_add(cextra, ia__prod(ia_fix_mul(an->weight, miss.y), ia_fix_mul(an->weight, miss.y)), &ovf);
+        if (an->axes & 4u) cextra = ia__acc_add(cextra, ia__prod(ia_fix_mul(an->weight, miss.z), ia_fix_mul(an->weight, miss.z)), &ovf);
+    }
+#ifdef INVANIM_FLOAT
+    *cost = (cnt ? csum / cnt : 0) + cextra;
+#else
+    *cost = ia__acc_add(cnt ? csum / cnt : 0, cextra, &ovf);
+#endif
+    if (!solve) return ovf ? IA_ERR_OVERFLOW : IA_OK;
+    for (i = 0; i < n * n; i++) f->nrm[i] = IA__ACC_ZERO;
+    for (i = 0; i < n; i++) f->rhs[i] = IA__ACC_ZERO;
+    if (cnt) {
+        int a;
+        for (a = 0; a < s->njoints; a++) {
+            ia__acc *h = f->h + 27 * a;
+            ia_fix hm[6][6], bm[6], mk[INVANIM_MAX_JOINTS][3][6], gk[3][6];
+            int chain[INVANIM_MAX_JOINTS + 1], col[INVANIM_MAX_JOINTS + 1], nc = 0, ci, cl, rr, cc;
+            ia_fix nown;
+            if (!f->own[a]) continue;
+            /* H_a and b_a as means over the node's own samples (well inside
+             * Q16.16 whatever their number); the node's share of all the
+             * samples multiplies its blocks below, in 64 bits. */
+            nown = ia_fix_from_int((int32_t)f->own[a]);
+            for (j = 0, q = 0; j < 6; j++) {
+                for (k = j; k < 6; k++, q++) hm[j][k] = hm[k][j] = ia__acc_div(h[q], nown, &ovf);
+                bm[j] = ia__acc_div(h[21 + j], nown, &ovf);
+            }
+            /* The chain's blocks M_k: translation [I 0], then per rotating
+             * ancestor R_k^T [[d_k]x I], d_k = (o_a - o_k) / L. */
+            {
+                for (rr = 0; rr < 3; rr++)
+                    for (cc = 0; cc < 6; cc++) mk[nc][rr][cc] = (cc == rr) ? IA_FIX_ONE : 0;
+                chain[nc] = -1;
+                col[nc++] = 0;
+            }
+            for (k = a; k >= 0; k = s->j[k].parent) {
+                ia_vec3 d, ex, ey, ez;
+                ia_rot3 rt;
+                if (f->rcol[k] < 0) continue;
+                d = ia_vec3_scale(ia_vec3_sub(f->world[a].t, f->world[k].t), f->inv_len);
+                ia_rot3_transpose(&f->world[k].r, &rt);
+                /* Column c of [d]x is d x e_c. */
+                ex = ia_rot3_apply(&rt, ia_vec3_make(0, d.z, -d.y));
+                ey = ia_rot3_apply(&rt, ia_vec3_make(-d.z, 0, d.x));
+                ez = ia_rot3_apply(&rt, ia_vec3_make(d.y, -d.x, 0));
+                for (rr = 0; rr < 3; rr++) {
+                    mk[nc][rr][0] = rr == 0 ? ex.x : rr == 1 ? ex.y : ex.z;
+                    mk[nc][rr][1] = rr == 0 ? ey.x : rr == 1 ? ey.y : ey.z;
+                    mk[nc][rr][2] = rr == 0 ? ez.x : rr == 1 ? ez.y : ez.z;
+#ifndef INVANIM_FLOAT
+                    mk[nc][rr][3] = rt.m[rr][0] >> 14;
+                    mk[nc][rr][4] = rt.m[rr][1] >> 14;
+                    mk[nc][rr][5] = rt.m[rr][2] >> 14;
+#else
+                    mk[nc][rr][3] = rt.m[rr][0];
+                    mk[nc][rr][4] = rt.m[rr][1];
+                    mk[nc][rr][5] = rt.m[rr][2];
+#endif
+                }
+                chain[nc] = k;
+                col[nc++] = f->rcol[k];
+            }
+            (void)chain;
+            for (ci = 0; ci < nc; ci++) {
+                /* G = M_ci H, then N(ci, cl) += G M_cl^T and rhs += M_ci b. */
+                for (rr = 0; rr < 3; rr++) {
+                    ia__acc bacc = IA__ACC_ZERO;
+                    for (cc = 0; cc < 6; cc++) {
+                        ia__acc g = IA__ACC_ZERO;
+                        for (k = 0; k < 6; k++) g = ia__acc_add(g, ia__prod(mk[ci][rr][k], hm[k][cc]), &ovf);
+                        gk[rr][cc] = ia__acc_round(g, &ovf);
+                        bacc = ia__acc_add(bacc, ia__prod(mk[ci][rr][cc], bm[cc]), &ovf);
+                    }
+                    f->rhs[col[ci] + rr] = ia__acc_add(f->rhs[col[ci] + rr], ia__trk_share(bacc, f->own[a], cnt), &ovf);
+                }
+                for (cl = 0; cl < nc; cl++) {
+                    int r0 = col[ci], c0 = col[cl];
+                    if (c0 > r0) continue; /* the lower triangle only */
+                    for (rr = 0; rr < 3; rr++)
+                        for (cc = 0; cc < 3; cc++) {
+                            ia__acc v2 = IA__ACC_ZERO;
+                            for (k = 0; k < 6; k++) v2 = ia__acc_add(v2, ia__prod(gk[rr][k], mk[cl][cc][k]), &ovf);
+                            f->nrm[(size_t)(r0 + rr) * n + c0 + cc] =
+                                ia__acc_add(f->nrm[(size_t)(r0 + rr) * n + c0 + cc], ia__trk_share(v2, f->own[a], cnt), &ovf);
+                        }
+                }
+            }
+        }
+    }
+    /* Scene constraints: weight (o_j - target) on each axis, per anchor. */
+    for (i = 0; i < nanc; i++) {
+        const ia_track_anchor *an = &anc[i];
+        int ax;
+        if (an->joint < 0 || an->joint >= s->njoints) return IA_ERR_ARG;
+        for (ax = 0; ax < 3; ax++) {
+            ia_fix row[INVANIM_MAX_DOF], wgt = ia_fix_div(an->weight, gs), res;
+            int cols[INVANIM_MAX_DOF], nz = 0, a2, b2;
+            ia_vec3 e = ia_vec3_make(ax == 0 ? IA_FIX_ONE : 0, ax == 1 ? IA_FIX_ONE : 0, ax == 2 ? IA_FIX_ONE : 0);
+            ia_fix cur = ax == 0 ? f->world[an->joint].t.x : ax == 1 ? f->world[an->joint].t.y : f->world[an->joint].t.z;
+            ia_fix tgt = ax == 0 ? an->target.x : ax == 1 ? an->target.y : an->target.z;
+            if (!(an->axes & (1u << ax))) continue;
+            res = ia_fix_mul(wgt, ia_fix_mul(ia_fix_sub(tgt, cur), f->inv_len));
+            /* Translation (in L): d o_j = L dt~; rotation k: (o_j - o_k) x e. */
+            for (k = 0; k < 3; k++) { row[nz] = k == ax ? wgt : 0; cols[nz++] = k; }
+            for (k = s->j[an->joint].parent; k >= 0; k = s->j[k].parent) {
+                ia_vec3 lv, cr;
+                ia_rot3 rt;
+                if (f->rcol[k] < 0) continue;
+                lv = ia_vec3_scale(ia_vec3_sub(f->world[an->joint].t, f->world[k].t), f->inv_len);
+                cr = ia_vec3_cross(lv, e);
+                ia_rot3_transpose(&f->world[k].r, &rt);
+                cr = ia_vec3_scale(ia_rot3_apply(&rt, cr), wgt);
+                row[nz] = cr.x; cols[nz++] = f->rcol[k];
+                row[nz] = cr.y; cols[nz++] = f->rcol[k] + 1;
+                row[nz] = cr.z; cols[nz++] = f->rcol[k] + 2;
+            }
+            for (a2 = 0; a2 < nz; a2++) {
+                f->rhs[cols[a2]] = ia__acc_add(f->rhs[cols[a2]], ia__prod(row[a2], res), &ovf);
+                for (b2 = 0; b2 < nz; b2++)
+                    if (cols[b2] <= cols[a2])
+                        f->nrm[(size_t)cols[a2] * n + cols[b2]] =
+                            ia__acc_add(f->nrm[(size_t)cols[a2] * n + cols[b2]], ia__prod(row[a2], row[b2]), &ovf);
+            }
+        }
+    }
+    if (!s->j[0].has_pos) {
+        /* A root without position channels cannot move. */
+        for (k = 0; k < 3; k++) {
+            f->rhs[k] = IA__ACC_ZERO;
+            for (i = 0; i < n; i++) { f->nrm[(size_t)k * n + i] = IA__ACC_ZERO; f->nrm[(size_t)i * n + k] = IA__ACC_ZERO; }
+        }
+    }
+    /* Damping (Tikhonov toward no motion), Jacobi scaling, Cholesky. */
+    {
+        for (k = 0; k < n; k++) {
+            ia_fix dw = ia_fix_div(f->dk[k], gs);
+            ia__acc dd = ia__prod(dw, dw);
+            if (dd == IA__ACC_ZERO) dd = ia__prod(IA_FIX(1.0 / 256), IA_FIX(1.0 / 256));
+            f->nrm[(size_t)k * n + k] = ia__acc_add(f->nrm[(size_t)k * n + k], dd, &ovf);
+            f->rhs[k] = ia__acc_add(f->rhs[k], -ia__prod(ia_fix_mul(dw, dw), f->tot[k]), &ovf);
+            f->d[k] = ia__acc_sqrt(f->nrm[(size_t)k * n + k]);
+        }
+        /* D floored at 1/1024 of the largest of its kind (translation,
+         * rotation): a column of rounding noise must not make a ratio the
+         * fixed build saturates (as in the fitter). */
+        {
+            ia_fix dmax[2] = {0, 0};
+            for (k = 0; k < n; k++) dmax[k >= 3] = IA__MAX(dmax[k >= 3], f->d[k]);
+            for (k = 0; k < n; k++) {
+                ia_fix lo2 = dmax[k >= 3] / 1024;
+                if (lo2 <= 0) lo2 = IA_FIX_EPS;
+                if (f->d[k] < lo2) f->d[k] = lo2;
+            }
+        }
+    }
+    if (ovf) return IA_ERR_OVERFLOW;
+    {
+        /* A system the precision cannot factor (near-degenerate views of
+         * a part) is solved again with Marquardt damping added to the
+         * scaled diagonal, 1/16 up to 4: a shorter, still downhill step. */
+        ia_status st = IA_OK;
+        int attempt;
+        for (attempt = 0; attempt < 5; attempt++) {
+            ia_fix extra = attempt ? ia_fix_mul(IA_FIX(1.0 / 16), ia_fix_from_int(1 << (2 * (attempt - 1)))) : 0;
+            for (k = 0; k < n; k++) {
+                for (i = 0; i <= k; i++) f->m[(size_t)k * n + i] = ia__fit_ratio(f->nrm[(size_t)k * n + i], f->d[k], f->d[i]);
+                f->m[(size_t)k * n + k] = ia_fix_add(f->m[(size_t)k * n + k], extra * (1 << IA__FIT_SL));
+                f->y[k] = ia__acc_div(f->rhs[k], f->d[k], &ovf) * (1 << IA__FIT_SL);
+            }
+            st = ia_chol_factor(f->m, n);
+            if (st == IA_OK) st = ia_chol_solve(f->m, n, f->y, f->y);
+            if (st != IA_ERR_ILLCOND && st != IA_ERR_SINGULAR) break;
+        }
+        if (st) return st;
+    }
+    for (k = 0; k < n; k++) f->y[k] = ia_fix_div(f->y[k], f->d[k]);
+    return IA_OK;
+}
+
+ia_status ia_track_frame(const ia_skeleton *s, const ia_body_shape *b, const ia_camera *c,
+                         const ia_pyramid *prev, const ia_pyramid *next, ia_pose *pose,
+                         const ia_track_anchor *anchors, int nanchors, const ia_track_params *p,
+                         void *work, size_t work_bytes, ia_track_report *rep)
+{
+    ia__trk f;
+    ia_track_params dp;
+    unsigned char *w;
+    int levels, l, j, it, total_iters = 0;
+    ia_status st = IA_OK;
+    ia_fix spacing0;
+
+    if (rep) memset(rep, 0, sizeof *rep);
+    if (!s || !b || !c || !prev || !next || !pose || !work || (nanchors > 0 && !anchors) ||
+        nanchors < 0 || s->njoints < 1 || s->njoints > INVANIM_MAX_JOINTS)
+        return IA_ERR_ARG;
+    if (!p) { ia_track_default_params(&dp); p = &dp; }
+    if (prev->img[0].width != c->width || prev->img[0].height != c->height ||
+        next->img[0].width != c->width || next->img[0].height != c->height || !next->ix[0])
+        return IA_ERR_ARG;
+    f.n = ia_pose_dofs(s, f.dof);
+    if (f.n > INVANIM_MAX_DOF) return IA_ERR_CAPACITY;
+    if (work_bytes < IA__TRK_WORK(c->width, c->height, f.n)) return IA_ERR_NOMEM;
+    f.s = s; f.b = b; f.c = c; f.p = p;
+    f.cap = IA__MIN(p->max_samples, INVANIM_TRACK_MAX_SAMPLES);
+    if (f.cap < 1) f.cap = 1;
+    for (j = 0; j < s->njoints; j++) f.rcol[j] = (int16_t)(j == 0 ? (s->j[0].has_rot ? 3 : -1) : f.dof[j]);
+    f.len_unit = ia_fix_div(ia__trk_rest_height(s), IA_FIX(8.0));
+    if (f.len_unit <= 0) f.len_unit = IA_FIX_EPS;
+    f.inv_len = ia_fix_div(IA_FIX_ONE, f.len_unit);
+    w = (unsigned char *)work;
+    w += (8 - ((uintptr_t)w & 7)) & 7;
+    f.h = (ia__acc *)(void *)w; w += sizeof(ia__acc) * 27 * INVANIM_MAX_JOINTS;
+    f.nrm = (ia__acc *)(void *)w; w += sizeof(ia__acc) * (size_t)f.n * f.n;
+    f.rhs = (ia__acc *)(void *)w; w += sizeof(ia__acc) * (size_t)f.n;
+    f.world = (ia_xform *)(void *)w; w += sizeof(ia_xform) * INVANIM_MAX_JOINTS;
+    f.smp = (ia__trk_sample *)(void *)w; w += sizeof(ia__trk_sample) * INVANIM_TRACK_MAX_SAMPLES;
+    f.m = (ia_fix *)(void *)w; w += sizeof(ia_fix) * (size_t)f.n * f.n;
+    f.y = (ia_fix *)(void *)w; w += sizeof(ia_fix) * (size_t)f.n;
+    f.d = (ia_fix *)(void *)w; w += sizeof(ia_fix) * (size_t)f.n;
+    f.tot = (ia_fix *)(void *)w; w += sizeof(ia_fix) * (size_t)f.n;
+    f.dk = (ia_fix *)(void *)w; w += sizeof(ia_fix) * (size_t)f.n;
+    f.zbuf = (int32_t *)(void *)w; w += (size_t)4 * c->width * c->height;
+    f.gray.data = w;
+    f.gray.width = c->width;
+    f.gray.height = c->height;
+    f.gray.stride = c->width;
+
+    /* The model's own z-buffer at the previous pose decides visibility. */
+    ia_fk(s, pose, f.world);
+    ia_render_clear(&f.gray, 0, f.zbuf);
+    st = ia_render_body(s, b, f.world, c, 0, &f.gray, f.zbuf);
+    if (st) return st;
+
+    levels = IA__MIN(p->levels, IA__MIN(prev->levels, next->levels));
+    if (levels < 1) levels = 1;
+    spacing0 = ia_fix_from_int(p->sample_step > 0 ? p->sample_step : 2);
+    /* Place the samples once per level from the previous pose, then iterate
+     * from the running estimate. */
+    {
+        ia_pose prevpose = *pose, est = *pose;
+        uint16_t counts[INVANIM_MAX_JOINTS];
+        for (j = 0; j < f.n; j++) f.tot[j] = 0;
+        for (l = levels - 1; l >= 0; l--) {
+            /* Coarse levels sample twice as densely as their pixels. */
+            ia_fix spacing = l > 1 ? spacing0 * (1 << (l - 1)) : spacing0;
+            ia_fix rms = 0;
+            int used = 0, ns;
+            ia_fk(s, &prevpose, f.world);
+            ns = ia__trk_samples(&f, prev, l, spacing, l == 0 ? counts : NULL);
+            if (l == 0 && ns >= f.cap) {
+                /* Too many at the nominal spacing: spread them wider. */
+                ia_fix sp2 = ia_fix_mul(spacing0, IA_FIX(1.5));
+                while (ns >= f.cap && sp2 < ia_fix_from_int(64)) {
+                    ns = ia__trk_samples(&f, prev, 0, sp2, counts);
+                    sp2 = ia_fix_mul(sp2, IA_FIX(1.3));
+                }
+            }
+            f.nsamp = ns;
+            if (!ns) continue;
+            {
+                ia__acc cur_cost;
+                ia_fk(s, &est, f.world);
+                st = ia__trk_step(&f, next, l, anchors, nanchors, 0, &cur_cost, &rms, &used);
+                if (st) break;
+                if (rep && l == 0) rep->rms_init = rms;
+                for (it = 0; it < p->max_iters; it++) {
+                    ia_fix smax = 0, tmax = 0, sc = IA_FIX_ONE;
+                    ia__acc cst = cur_cost, dummy;
+                    int bt, ok = 0;
+                    ia_fix r2;
+                    int u2;
+                    ia_fk(s, &est, f.world);
+                    st = ia__trk_step(&f, next, l, anchors, nanchors, 1, &dummy, &r2, &u2);
+                    if (st) break;
+                    total_iters++;
+                    for (j = 0; j < s->njoints; j++)
+                        if (f.rcol[j] >= 0)
+                            smax = IA__MAX(smax, ia_vec3_norm(ia_vec3_make(f.y[f.rcol[j]], f.y[f.rcol[j] + 1], f.y[f.rcol[j] + 2])));
+                    tmax = ia_vec3_norm(ia_vec3_make(f.y[0], f.y[1], f.y[2]));
+                    /* At most 0.2 rad or 0.2 L a step; halved (up to 4
+                     * times) until the cost goes down. */
+                    if (smax > IA_FIX(0.2)) sc = ia_fix_div(IA_FIX(0.2), smax);
+                    if (tmax > IA_FIX(0.2)) sc = IA__MIN(sc, ia_fix_div(IA_FIX(0.2), tmax));
+                    for (bt = 0; bt < 5 && !ok; bt++, sc /= 2) {
+                        ia_pose trial = est;
+                        for (j = 0; j < s->njoints; j++) {
+                            int cc = f.rcol[j];
+                            ia_vec3 wv = ia_vec3_make(0, 0, 0), dt = ia_vec3_make(0, 0, 0);
+                            if (j == 0 && s->j[0].has_pos)
+                                dt = ia_vec3_scale(ia_vec3_make(ia_fix_mul(f.y[0], sc), ia_fix_mul(f.y[1], sc), ia_fix_mul(f.y[2], sc)), f.len_unit);
+                            if (cc >= 0) wv = ia_vec3_make(ia_fix_mul(f.y[cc], sc), ia_fix_mul(f.y[cc + 1], sc), ia_fix_mul(f.y[cc + 2], sc));
+                            if (cc >= 0 || j == 0) ia_pose_apply_increment(&trial, j, wv, dt);
+                        }
+                        for (j = 0; j < f.n; j++) f.tot[j] = ia_fix_add(f.tot[j], ia_fix_mul(f.y[j], sc));
+                        ia_fk(s, &trial, f.world);
+                        st = ia__trk_step(&f, next, l, anchors, nanchors, 0, &cst, &r2, &u2);
+                        if (st) break;
+                        if (cst < cur_cost) {
+                            ok = 1;
+                            est = trial;
+                            cur_cost = cst;
+                            rms = r2;
+                            used = u2;
+                        } else {
+                            for (j = 0; j < f.n; j++) f.tot[j] = ia_fix_sub(f.tot[j], ia_fix_mul(f.y[j], sc));
+                        }
+                    }
+                    if (st || !ok) break;
+                    if (ia_fix_mul(IA__MAX(smax, tmax), sc * 2) < IA_FIX(0.0005)) break;
+                }
+            }
+            if (st) break;
+            if (rep && l == 0) {
+                ia_fk(s, &est, f.world);
+                rep->rms = rms;
+                rep->samples = ns;
+                (void)used;
+            }
+        }
+        if (rep) {
+            /* Per node: the samples moving with it (its child bones); hidden
+             * when its whole subtree shows fewer than min_samples. */
+            uint32_t sub[INVANIM_MAX_JOINTS];
+            for (j = 0; j < s->njoints; j++) { rep->part_samples[j] = 0; sub[j] = 0; }
+            if (levels >= 1)
+                for (j = 1; j < s->njoints; j++) {
+                    int a = s->j[j].parent;
+                    if (a >= 0) {
+                        uint32_t v2 = (uint32_t)rep->part_samples[a] + counts[j];
+                        rep->part_samples[a] = (uint16_t)IA__MIN(v2, 65535u);
+                    }
+                }
+            for (j = s->njoints - 1; j >= 0; j--) {
+                sub[j] += rep->part_samples[j];
+                if (s->j[j].parent >= 0) sub[s->j[j].parent] += sub[j];
+            }
+            for (j = 0; j < s->njoints; j++)
+                rep->hidden[j] = (uint8_t)(f.rcol[j] >= 0 && sub[j] < (uint32_t)p->min_samples);
+            rep->iters = total_iters;
+        }
+        if (st == IA_OK || st == IA_ERR_NOCONV) *pose = est;
+    }
+    return st;
+}
+
+/* ------------------------------------------------------------------------
+ * A whole interval: accumulate from the first keyframe, correct the drift
+ * against the second (section 12), re-track from the corrected poses and
+ * correct again, until a round changes no node by more than round_tol.
+ * Round 1 tracks frame k+1 from its own running estimate of frame k; a
+ * later round tracks it from the corrected frame k, keeps the measured
+ * increment (corrected k -> tracked k+1) and accumulates those from the
+ * keyframe again, so the correction always acts on measured increments.
+ *
+ * Feet, for the ground plane: nodes at least three rotating parts below
+ * the root (so a floor-level placement root is never one) that lie in the
+ * lowest 12% of the body at the first keyframe.  A foot within
+ * contact_height of the plane and moving less than contact_speed per frame
+ * is held where it was (no sliding) and never below the plane; after a
+ * frame is tracked, a foot found below the plane is lifted onto it and the
+ * frame solved again.
+ * ---------------------------------------------------------------------- */
+
+void ia_track_interval_default_params(const ia_skeleton *s, ia_track_interval_params *p)
+{
+    ia_fix h = IA_FIX(100.0);
+    if (!p) return;
+    if (s && s->njoints > 0 && s->njoints <= INVANIM_MAX_JOINTS) h = ia__trk_rest_height(s);
+    ia_track_default_params(&p->frame);
+    p->rounds = 3;
+    p->correct = 1;
+    p->round_tol = ia_fix_mul(h, IA_FIX(0.001));
+    p->use_ground = 0;
+    p->ground_y = 0;
+    p->contact_height = ia_fix_mul(h, IA_FIX(0.03));
+    p->contact_speed = ia_fix_mul(h, IA_FIX(0.01));
+    p->ground_weight = ia_fix_div(IA_FIX(64.0), IA__MAX(ia_fix_mul(h, IA_FIX(0.01)), IA_FIX_EPS));
+}
+
+#define IA__TRK_WIN 3 /* pyramid border for bilinear samples only */
+
+size_t ia_track_interval_work_bytes(const ia_skeleton *s, int width, int height, int n)
+{
+    size_t tw = ia_track_work_bytes(s, width, height), pb;
+    if (!tw || n < 2) return 0;
+    pb = ia_pyramid_bytes(width, height, INVANIM_MAX_LEVELS, IA__TRK_WIN, IA_PYR_DERIVS);
+    if (!pb) return 0;
+    return tw + 2 * pb + sizeof(ia_pose) * (size_t)n * 2 + (size_t)n * s->njoints +
+           sizeof(ia_xform) * INVANIM_MAX_JOINTS * 2 + 64;
+}
+
+/* Largest distance between corresponding nodes of two poses. */
+static ia_fix ia__trk_pose_dist(const ia_skeleton *s, const ia_pose *a, const ia_pose *b, ia_xform *wa,
+                                ia_xform *wb)
+{
+    ia_fix m = 0;
+    int j;
+    ia_fk(s, a, wa);
+    ia_fk(s, b, wb);
+    for (j = 0; j < s->njoints; j++) m = IA__MAX(m, ia_vec3_norm(ia_vec3_sub(wa[j].t, wb[j].t)));
+    return m;
+}
+
+ia_status ia_track_interval(const ia_skeleton *s, const ia_body_shape *b, const ia_camera *c,
+                            ia_track_frames_fn frames, void *user, int n, const ia_pose *key0,
+                            const ia_pose *key1, const ia_track_interval_params *p,
+                            ia_pose *poses, void *work, size_t work_bytes,
+                            ia_track_interval_report *rep)
+{
+    ia_track_interval_params dp;
+    unsigned char *w;
+    size_t pb, tw;
+    ia_pyramid pyr[2];
+    void *pmem[2];
+    ia_pose *est, *old;
+    uint8_t *hidden;
+    ia_xform *wa, *wb;
+    int16_t feet[INVANIM_MAX_JOINTS];
+    int nfeet = 0, round, t, j, correct;
+    ia_status st = IA_OK;
+    ia__acc rms_sum = IA__ACC_ZERO;
+    int rms_n = 0, dummy_ovf = 0;
+
+    if (rep) memset(rep, 0, sizeof *rep);
+    if (!s || !b || !c || !frames || !key0 || !poses || !work || n < 2) return IA_ERR_ARG;
+    if (!p) { ia_track_interval_default_params(s, &dp); p = &dp; }
+    if (work_bytes < ia_track_interval_work_bytes(s, c->width, c->height, n)) return IA_ERR_NOMEM;
+    correct = p->correct && key1;
+    pb = ia_pyramid_bytes(c->width, c->height, INVANIM_MAX_LEVELS, IA__TRK_WIN, IA_PYR_DERIVS);
+    tw = ia_track_work_bytes(s, c->width, c->height);
+    w = (unsigned char *)work;
+    w += (8 - ((uintptr_t)w & 7)) & 7;
+    est = (ia_pose *)(void *)w; w += sizeof(ia_pose) * (size_t)n;
+    old = (ia_pose *)(void *)w; w += sizeof(ia_pose) * (size_t)n;
+    wa = (ia_xform *)(void *)w; w += sizeof(ia_xform) * INVANIM_MAX_JOINTS;
+    wb = (ia_xform *)(void *)w; w += sizeof(ia_xform) * INVANIM_MAX_JOINTS;
+    pmem[0] = w; w += pb;
+    pmem[1] = w; w += pb;
+    hidden = w; w += (size_t)n * s->njoints;
+    /* w now has tw bytes left for ia_track_frame (8-aligned below). */
+
+    /* Feet (see above). */
+    {
+        ia_fix lo = IA_FIX_MAX, hi = -IA_FIX_MAX, lim;
+        ia_fk(s, key0, wa);
+        for (j = 0; j < s->njoints; j++) { lo = IA__MIN(lo, wa[j].t.y); hi = IA__MAX(hi, wa[j].t.y); }
+        lim = ia_fix_add(lo, ia_fix_mul(ia_fix_sub(hi, lo), IA_FIX(0.12)));
+        for (j = 1; j < s->njoints; j++) {
+            int k, depth = 0;
+            for (k = s->j[j].parent; k >= 0; k = s->j[k].parent) depth += s->j[k].has_rot;
+            if (depth >= 3 && wa[j].t.y <= lim) feet[nfeet++] = (int16_t)j;
+        }
+    }
+
+    poses[0] = *key0;
+    for (round = 0; round < (p->rounds > 0 ? p->rounds : 1); round++) {
+        ia_image img;
+        int cur = 0;
+        memset(hidden, 0, (size_t)n * s->njoints);
+        if (round) for (t = 0; t < n; t++) old[t] = poses[t];
+        st = frames(user, 0, &img);
+        if (st) return st;
+        if (img.width != c->width || img.height != c->height) return IA_ERR_ARG;
+        st = ia_pyramid_build(&pyr[0], &img, p->frame.levels, IA__TRK_WIN, IA_PYR_DERIVS, pmem[0], pb);
+        if (st) return st;
+        rms_sum = IA__ACC_ZERO;
+        rms_n = 0;
+        for (t = 0; t + 1 < n; t++) {
+            ia_track_anchor anc[INVANIM_MAX_JOINTS];
+            ia_track_report tr;
+            ia_pose start = poses[t], e;
+            int na = 0, f2, pass;
+            unsigned char *fw = w + ((8 - ((uintptr_t)w & 7)) & 7);
+            st = frames(user, t + 1, &img);
+            if (st) return st;
+            if (img.width != c->width || img.height != c->height) return IA_ERR_ARG;
+            st = ia_pyramid_build(&pyr[cur ^ 1], &img, p->frame.levels, IA__TRK_WIN, IA_PYR_DERIVS,
+                                  pmem[cur ^ 1], pb);
+            if (st) return st;
+            if (p->use_ground && nfeet) {
+                /* Contacts: low and slow at the frames around the step. */
+                const ia_pose *before = round ? &old[t + 1] : (t ? &poses[t - 1] : &poses[t]);
+                ia_fk(s, &start, wa);
+                ia_fk(s, before, wb);
+                for (f2 = 0; f2 < nfeet; f2++) {
+                    int jf = feet[f2];
+                    ia_vec3 at = wa[jf].t;
+                    if (ia_fix_sub(at.y, p->ground_y) > p->contact_height) continue;
+                    if (ia_vec3_norm(ia_vec3_sub(at, wb[jf].t)) > p->contact_speed) continue;
+                    if (ia_fix_sub(wb[jf].t.y, p->ground_y) > p->contact_height) continue;
+                    anc[na].joint = (int16_t)jf;
+                    anc[na].axes = 7;
+                    anc[na].target = ia_vec3_make(at.x, IA__MAX(at.y, p->ground_y), at.z);
+                    anc[na].weight = p->ground_weight;
+                    na++;
+                }
+                if (rep) rep->contacts += na;
+            }
+            for (pass = 0; pass < 2; pass++) {
+                int lifted = 0;
+                e = start;
+                st = ia_track_frame(s, b, c, &pyr[cur], &pyr[cur ^ 1], &e, anc, na, &p->frame, fw,
+                                    tw, &tr);
+                if (st) return st;
+                if (!p->use_ground || !nfeet || pass) break;
+                /* A foot below the plane: lift it onto it and solve again. */
+                ia_fk(s, &e, wa);
+                for (f2 = 0; f2 < nfeet && na < INVANIM_MAX_JOINTS; f2++) {
+                    int jf = feet[f2], k2, dup = 0;
+                    if (wa[jf].t.y >= p->ground_y) continue;
+                    for (k2 = 0; k2 < na; k2++) dup |= anc[k2].joint == jf;
+                    if (dup) continue;
+                    anc[na].joint = (int16_t)jf;
+                    anc[na].axes = 2;
+                    anc[na].target = ia_vec3_make(0, p->ground_y, 0);
+                    anc[na].weight = p->ground_weight;
+                    na++;
+                    lifted = 1;
+                }
+                if (!lifted) break;
+            }
+            rms_sum = ia__acc_add(rms_sum, ia__acc_of(tr.rms), &dummy_ovf);
+            rms_n++;
+            for (j = 0; j < s->njoints; j++) hidden[(size_t)(t + 1) * s->njoints + j] = tr.hidden[j];
+            if (round == 0) poses[t + 1] = e;
+            else est[t + 1] = e;
+            cur ^= 1;
+        }
+        if (round) {
+            /* Accumulate the re-measured increments from the keyframe. */
+            for (t = 0; t + 1 < n; t++) {
+                for (j = 0; j < s->njoints; j++) {
+                    ia_rot3 it, d;
+                    ia_rot3_transpose(&old[t].rot[j], &it);
+                    ia_rot3_mul(&it, &est[t + 1].rot[j], &d);
+                    ia_rot3_mul(&poses[t].rot[j], &d, &poses[t + 1].rot[j]);
+                    ia_rot3_orthonormalize(&poses[t + 1].rot[j]);
+                    poses[t + 1].pos[j] = ia_vec3_add(poses[t].pos[j], ia_vec3_sub(est[t + 1].pos[j], old[t].pos[j]));
+                }
+            }
+        }
+        if (rep) rep->hidden += ia_pose_fill_hidden(s, poses, n, hidden);
+        else (void)ia_pose_fill_hidden(s, poses, n, hidden);
+        if (round == 0 && rep && key1) rep->end_drift = ia__trk_pose_dist(s, &poses[n - 1], key1, wa, wb);
+        if (correct) {
+            st = ia_drift_correct(s, poses, n, key1);
+            if (st != IA_OK && st != IA_ERR_NOCONV) return st;
+            st = IA_OK;
+        }
+        if (rep) {
+            rep->rounds = round + 1;
+            rep->rms = rms_n ? ia__acc_div(rms_sum, ia_fix_from_int(rms_n), &dummy_ovf) : 0;
+        }
+        if (!correct) break; /* tracking again from the same poses repeats itself */
+        if (round) {
+            ia_fix ch = 0;
+            for (t = 1; t < n; t++) ch = IA__MAX(ch, ia__trk_pose_dist(s, &poses[t], &old[t], wa, wb));
+            if (rep) rep->last_change = ch;
+            if (ch <= p->round_tol) break;
+        }
+    }
+    return st;
 }

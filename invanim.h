@@ -68,6 +68,11 @@ extern "C" {
 #ifndef INVANIM_MAX_NAME
 #define INVANIM_MAX_NAME 48
 #endif
+/* Surface samples the tracker uses per frame at most (ia_track_frame; 24
+ * bytes of work area each). */
+#ifndef INVANIM_TRACK_MAX_SAMPLES
+#define INVANIM_TRACK_MAX_SAMPLES 8192
+#endif
 
 /* Largest image side any parser or pyramid accepts (hostile-input cap). */
 #ifndef INVANIM_MAX_IMAGE_DIM
@@ -583,7 +588,9 @@ void ia_render_clear(ia_image *target, int gray, int32_t *zbuf);
  * under 1.5% of r and the silhouettes differ only on boundary pixels.  The
  * end caps sit 0.1% of the depth back, so where two bones meet the side of
  * the neighbouring bone wins instead of rounding noise.  Lambert shading
- * with a fixed light above-left of the camera (gray 40..235).  With
+ * with a fixed light above-left of the camera (gray 40..235; with
+ * IA_RENDER_TEXTURED mostly ambient, 180..235, so a turning part keeps its
+ * brightness as optical flow assumes).  With
  * IA_RENDER_TEXTURED the albedo (55..245) is a sum of two sinusoids of the
  * surface point in the parent node's frame, in units of the radius, with
  * per-node directions and phases, so the texture moves rigidly with the
@@ -625,6 +632,13 @@ ia_status ia_render_body(const ia_skeleton *s, const ia_body_shape *b, const ia_
  *  - the root's depth, weakly observed by one camera: depth_weight px per
  *    relative change of the root's camera depth (moving the root along the
  *    viewing axis by 1% of its initial distance costs 0.01 depth_weight px).
+ * One view cannot tell a bone tilted toward the camera from its mirror
+ * image tilted away, and LM keeps the side it reaches; so after the solve,
+ * every bone (a node with one child, something observed below it) tilted
+ * more than about 15 degrees out of the plane through its near end
+ * perpendicular to the viewing ray is flipped to the other side, the bones
+ * below it keeping their directions, refined for up to flip_iters trials,
+ * and kept when the total cost is lower.
  * ---------------------------------------------------------------------- */
 
 /* One observed node: its index in the skeleton and its image position
@@ -647,23 +661,26 @@ typedef struct ia_fit_params {
     ia_fix max_step;      /* largest rotation increment of a step, radians (0.5) */
     ia_fix step_tol;      /* converged when a step moves no parameter by more
                              than this, in px of its scaled effect (1/256) */
+    int flip_iters;       /* LM trials of each depth-flip restart; 0: none (40) */
 } ia_fit_params;
 void ia_fit_default_params(ia_fit_params *p);
 
 typedef struct ia_fit_report {
-    int iters;          /* LM trials used */
+    int iters;          /* LM trials of the main solve (<= max_iters) */
     int converged;      /* 1 when the step or the cost stopped changing */
     ia_fix rms_init_px; /* RMS reprojection error (px per point) at the init */
     ia_fix rms_px;      /* ... at the result */
+    int flips;          /* depth-flip restarts kept (a lower cost) */
+    int flip_trials;    /* LM trials spent on depth-flip restarts */
 } ia_fit_report;
 
 /* Work area of ia_fit_pose (bytes) for nobs observations and ndof
  * parameters (ia_pose_dofs); usable in static sizes.  ia_fit_work_bytes
  * gives the same figure from the skeleton (0 for a NULL or empty skeleton
- * or nobs < 1).  About 115 KB for a 31-joint CMU skeleton (96 parameters)
+ * or nobs < 1).  About 120 KB for a 31-joint CMU skeleton (96 parameters)
  * and 31 observations: the two 96 x 96 normal matrices dominate. */
 #define IA_FIT_WORK_BYTES(nobs, ndof)                                                        \
-    (sizeof(ia_xform) * INVANIM_MAX_JOINTS + 2 * sizeof(ia_pose) +                          \
+    (sizeof(ia_xform) * INVANIM_MAX_JOINTS + 3 * sizeof(ia_pose) +                          \
      sizeof(ia_fix) * ((size_t)2 * (size_t)(nobs) * (size_t)(ndof) + (size_t)2 * (nobs) +   \
                        (size_t)2 * (size_t)(ndof) * (size_t)(ndof) + (size_t)9 * (ndof)) + 64)
 size_t ia_fit_work_bytes(const ia_skeleton *s, int nobs);
@@ -673,9 +690,14 @@ size_t ia_fit_work_bytes(const ia_skeleton *s, int nobs);
  * receives the best pose found; rep (may be NULL) the figures above.
  * Non-root position channels keep init's values; a root without position
  * channels keeps its translation.  Accuracy (tests/test_fit.c, 1-px noise,
- * 20% of the nodes unseen, init 10-15 degrees off per joint): 2.4-4.1% of
- * the body height mean 3-D error, almost all of it along the viewing axis
- * (one view resolves depth only to second order).
+ * 20% of the nodes unseen, init 10-15 degrees off per joint and its root
+ * 5% of the height away, camera 3 heights away, body about 270 px tall):
+ * mean 3-D joint error 2.3-4.1% of the body height, almost all of it along
+ * the viewing axis; with the centroids aligned (the root-relative error)
+ * 1.4-2.3%.  The rest is the body's distance, which one view fixes only
+ * through its image size: the root's depth is off by 1.4-2.7% of the
+ * height.  Fitted from the true pose itself the same data give 1.6-2.0%
+ * (centroid-aligned 1.0%): the issue's 2% target is not met.
  * p may be NULL (defaults).  Returns IA_OK when converged; IA_ERR_NOCONV
  * when max_iters ran out first (out still holds the best pose);
  * IA_ERR_ARG for NULL pointers, nobs < 1, a node index out of range, or an
@@ -691,6 +713,181 @@ size_t ia_fit_work_bytes(const ia_skeleton *s, int nobs);
 ia_status ia_fit_pose(const ia_skeleton *s, const ia_camera *c, const ia_fit_obs *obs, int nobs,
                       const ia_pose *init, const ia_fit_params *p, void *work, size_t work_bytes,
                       ia_pose *out, ia_fit_report *rep);
+
+/* ------------------------------------------------------------------------
+ * Motion capture from video (issue 4): model-based tracking between
+ * keyframes, drift correction, scene constraints, temporary occlusion.
+ * ---------------------------------------------------------------------- */
+
+/* --- Pose interpolation and drift correction (the paper's chapter 3) --- */
+
+/* Spherical linear interpolation of rotations: a at t = 0, b at t = 1 (t in
+ * [0, 1], Q16.16; outside it clamps), along the shorter arc:
+ * a exp(t log(a^T b)).  The ends are copies of a and b, bit for bit.  Near
+ * a half turn the arc's axis comes from the symmetric part of a^T b (as
+ * ia_rot3_to_rotvec); at exactly pi both arcs are shortest and either may
+ * be taken.  Fixed build: the log and exp are taken in Q30 radians, a few
+ * 1e-9 from the exact slerp away from pi.  out may alias a or b. */
+void ia_rot3_slerp(const ia_rot3 *a, const ia_rot3 *b, ia_fix t, ia_rot3 *out);
+/* Every node: rotation slerped, translation (pos[]) linearly interpolated;
+ * t = 0 and 1 give a and b exactly. */
+void ia_pose_interpolate(const ia_skeleton *s, const ia_pose *a, const ia_pose *b, ia_fix t,
+                         ia_pose *out);
+
+/* The paper's rotation drift correction for one part: given the keyframe
+ * rotation t0, the n >= 1 measured per-frame increments r[0..n-1] (part
+ * frame: rot_k = rot_{k-1} r[k-1]) and the next keyframe's rotation tn, find
+ * the per-frame correction X with t0 r[0] X r[1] X ... r[n-1] X = tn.
+ * Newton's method on X: moving X to X exp(d) moves the product P to
+ * P exp(M d) to first order, M = sum_k S_k^T with S_k the product after
+ * the k-th X; each step solves the 3x3 system M d = -log(tn^T P) (exact in
+ * the residual, so convergence is quadratic: 2-4 iterations in the tests,
+ * from X = I), until the step is below 2^-20 rad (about 1e-6) or max_iters
+ * (0: default 20) ran out.  The steps and residuals are kept in Q30 radians
+ * in the fixed build: the corrected product then ends within about 2e-7 rad
+ * of tn for n up to 600 (the products' rounding).  A total drift past a
+ * half turn (n |x| > pi) may converge to another X that also ends on tn.
+ * *x_out receives X; *iters (may be NULL) the iterations used.  IA_OK;
+ * IA_ERR_NOCONV when the iterations ran out (x_out holds the last
+ * estimate); IA_ERR_SINGULAR when M is singular (x_out holds the estimate
+ * so far): a half turn per frame, or a part turning a full turn about one
+ * axis within the interval (corrections about the other two axes average
+ * out over it, so no constant X is determined); IA_ERR_ARG for n < 1 or
+ * NULL pointers. */
+ia_status ia_drift_solve_rotation(const ia_rot3 *t0, const ia_rot3 *r, int n, const ia_rot3 *tn,
+                                  ia_rot3 *x_out, int max_iters, int *iters);
+
+/* Correct a tracked interval in place: poses[0] is the first keyframe
+ * (left unchanged), poses[1..n-1] the accumulated tracking, key_end the
+ * keyframe pose of poses[n-1]'s frame.  Every node's translation (pos[],
+ * the root's and any position channel's) gets the final error spread
+ * evenly: pos_k += (key_end.pos - poses[n-1].pos) k / (n-1) (exact at
+ * k = n-1); every node with rotation channels has its rotations rebuilt
+ * from their measured per-frame increments rot_{k-1}^T rot_k with the
+ * correction X of ia_drift_solve_rotation (no work area: the increments
+ * are re-read from poses), so poses[n-1] ends on key_end to the solve's
+ * accuracy (about 1e-7 rad).  A node whose solve is SINGULAR gets its end
+ * error spread instead, rot_k times the slerp from I to
+ * rot_{n-1}^T key_end.rot by k / (n-1), and also ends on key_end.  n >= 2.
+ * Returns IA_OK, else the worst status of the per-node solves (SINGULAR
+ * before NOCONV; the poses are corrected either way); IA_ERR_ARG for NULL
+ * pointers or n < 2 (nothing changed). */
+ia_status ia_drift_correct(const ia_skeleton *s, ia_pose *poses, int n, const ia_pose *key_end);
+
+/* Temporary occlusion: hidden[k * s->njoints + j] != 0 marks node j's
+ * rotation in poses[k] as unmeasured (too few visible samples).  Each run
+ * of hidden frames of a node is replaced by the slerp of that node's local
+ * rotation between the nearest unhidden frames before and after it (a run
+ * touching either end of the array keeps the nearest unhidden rotation; a
+ * node hidden in every frame is left alone).  Translations are left as
+ * they are.  Returns the number of (frame, node) rotations replaced (0 for
+ * NULL pointers or n < 1). */
+int ia_pose_fill_hidden(const ia_skeleton *s, ia_pose *poses, int n, const uint8_t *hidden);
+
+/* --- Frame-to-frame pose increments from image differences --- */
+
+/* A scene constraint on one node for one frame: its world position should
+ * be target on the axes set in axes (bit 0 x, 1 y, 2 z), weighted by weight
+ * (px per file unit: a 1-unit miss costs as much as weight px of image
+ * motion error).  The ground constraint is made of these. */
+typedef struct ia_track_anchor {
+    int16_t joint;
+    uint8_t axes;
+    ia_vec3 target;
+    ia_fix weight;
+} ia_track_anchor;
+
+typedef struct ia_track_params {
+    int levels;         /* pyramid levels used, coarse to fine (3) */
+    int max_iters;      /* Gauss-Newton iterations per level (6) */
+    int sample_step;    /* pixels between surface samples at level 0 (2) */
+    int min_samples;    /* a part with fewer visible samples is hidden (12) */
+    ia_fix damping;     /* prior toward no motion: gray levels of mean
+                           residual per radian of a part's increment (or per
+                           rest height / 8 of the root's) (16) */
+    ia_fix robust;      /* Huber threshold on the brightness residual, gray
+                           levels (8) */
+    int max_samples;    /* at most INVANIM_TRACK_MAX_SAMPLES (the default) */
+} ia_track_params;
+void ia_track_default_params(ia_track_params *p);
+
+typedef struct ia_track_report {
+    int samples;                           /* visible samples used at level 0 */
+    int iters;                             /* iterations over all levels */
+    ia_fix rms_init, rms;                  /* brightness residual (gray levels) at the
+                                              initial guess and the result, level 0 */
+    uint16_t part_samples[INVANIM_MAX_JOINTS]; /* visible samples per node (its bone) */
+    uint8_t hidden[INVANIM_MAX_JOINTS];    /* 1 when part_samples < min_samples */
+} ia_track_report;
+
+/* Work area (bytes) of ia_track_frame for a width x height camera and a
+ * skeleton of ndof parameters; ia_track_work_bytes gives it from the
+ * skeleton. */
+size_t ia_track_work_bytes(const ia_skeleton *s, int width, int height);
+
+/* Estimate the pose in the next frame: *pose (in: prev frame's pose, out:
+ * next frame's) moved by the increments that best explain the brightness
+ * change from prev to next (pyramids of the two frames, IA_PYR_DERIVS on
+ * next, the camera's size).  Samples are points on the body shape's
+ * capsules visible in the model's own z-buffer at the prev pose; each gives
+ * Ix u + Iy v + It = 0 with (u, v) written through the kinematic Jacobian;
+ * stacked, robustly weighted, solved by damped least squares coarse to
+ * fine, iterated; increments applied in each part's moving frame.  anchors
+ * (may be NULL, nanchors 0) add scene constraints for the next frame. */
+ia_status ia_track_frame(const ia_skeleton *s, const ia_body_shape *b, const ia_camera *c,
+                         const ia_pyramid *prev, const ia_pyramid *next, ia_pose *pose,
+                         const ia_track_anchor *anchors, int nanchors, const ia_track_params *p,
+                         void *work, size_t work_bytes, ia_track_report *rep);
+
+/* --- A whole interval between two keyframes (the paper's procedure) --- */
+
+/* Supplies frame k (0..n-1) of the interval into *img (8-bit gray, the
+ * camera's width and height; img->data points into memory the callback
+ * owns and keeps valid until the next call).  Return IA_OK or an error,
+ * which ia_track_interval passes on. */
+typedef ia_status (*ia_track_frames_fn)(void *user, int k, ia_image *img);
+
+typedef struct ia_track_interval_params {
+    ia_track_params frame;  /* per-frame tracking */
+    int rounds;             /* rounds of tracking + correction, at most (3); the
+                               loop stops earlier once no node moves by more than
+                               round_tol between rounds */
+    int correct;            /* 1: drift correction against the end keyframe (default);
+                               0: plain accumulation (--no-correction) */
+    ia_fix round_tol;       /* file units (default: 0.1% of the body's rest height) */
+    int use_ground;         /* 1: the ground plane y = ground_y holds feet in contact */
+    ia_fix ground_y;
+    ia_fix contact_height;  /* a foot node within this of the plane (default 3% of
+                               the rest height) */
+    ia_fix contact_speed;   /* and moving less than this per frame (default 1% of
+                               the rest height) is in contact */
+    ia_fix ground_weight;   /* px per file unit (default 64 / (1% of the rest height)) */
+} ia_track_interval_params;
+/* Defaults for skeleton s (the tolerances scale with its rest height). */
+void ia_track_interval_default_params(const ia_skeleton *s, ia_track_interval_params *p);
+
+typedef struct ia_track_interval_report {
+    int rounds;             /* rounds run */
+    ia_fix end_drift;       /* first round: largest node distance between the
+                               accumulated last frame and the end keyframe (file units) */
+    ia_fix last_change;     /* largest node movement in the last round */
+    ia_fix rms;             /* mean brightness residual of the last round (gray levels) */
+    int hidden;             /* (frame, node) rotations filled in by interpolation */
+    int contacts;           /* (frame, foot) ground contacts enforced */
+} ia_track_interval_report;
+
+/* Bytes of work ia_track_interval needs for an interval of n frames. */
+size_t ia_track_interval_work_bytes(const ia_skeleton *s, int width, int height, int n);
+
+/* Track frames 0..n-1 (n >= 2) from key0 (frame 0's pose) and, unless
+ * key1 is NULL or p->correct is 0, correct against key1 (frame n-1's pose)
+ * and alternate re-tracking and correction.  poses[0..n-1] receive the
+ * result (poses[0] = key0; with correction poses[n-1] = key1). */
+ia_status ia_track_interval(const ia_skeleton *s, const ia_body_shape *b, const ia_camera *c,
+                            ia_track_frames_fn frames, void *user, int n, const ia_pose *key0,
+                            const ia_pose *key1, const ia_track_interval_params *p,
+                            ia_pose *poses, void *work, size_t work_bytes,
+                            ia_track_interval_report *rep);
 
 #ifdef __cplusplus
 }

@@ -1,0 +1,317 @@
+/*
+ * tests/test_track.c - model-based tracking (issue 4): frame-to-frame pose
+ * increments from image differences and whole intervals between keyframes.
+ *
+ *  - Known motion: a built-in 15-node body rendered textured, moved by a
+ *    known increment (root translation; a shoulder and a knee turning),
+ *    tracked from the first frame: the projected joints must end far
+ *    closer to the moved ones than the start was (the 2-D error the
+ *    tracker leaves against the motion's own 2-D size), and the fixed
+ *    build must agree with the float build.
+ *  - Intervals on real motion (../shared/data, CMU 01_01 at 30 frames per
+ *    second, 320x240, sensor noise sigma 2): keyframes every 12 frames from
+ *    the truth; tracked and drift-corrected, the mean joint error must be
+ *    below the keyframes-alone baseline (rotations slerped) and below plain
+ *    accumulation, and the correction must cut the interval-end error.
+ *  - Errors: NULL arguments, a pyramid of the wrong size, a short work
+ *    area, n < 2.
+ */
+#include "invanim.h"
+#include "test.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+static double F(ia_fix x) { return ia_fix_to_double(x); }
+static ia_fix X(double d) { return ia_fix_from_double(d); }
+static ia_vec3 V(double x, double y, double z) { return ia_vec3_make(X(x), X(y), X(z)); }
+
+/* A 15-node body, about 17 units tall, in a relaxed stance. */
+static const char body_bvh[] =
+    "HIERARCHY\n"
+    "ROOT Hips\n{\n OFFSET 0 9 0\n CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n"
+    " JOINT Chest\n {\n  OFFSET 0 3 0\n  CHANNELS 3 Zrotation Xrotation Yrotation\n"
+    "  JOINT Head\n  {\n   OFFSET 0 3.5 0\n   CHANNELS 3 Zrotation Xrotation Yrotation\n"
+    "   End Site\n   {\n    OFFSET 0 1.8 0\n   }\n  }\n"
+    "  JOINT LArm\n  {\n   OFFSET 1.8 3 0\n   CHANNELS 3 Zrotation Xrotation Yrotation\n"
+    "   JOINT LFore\n   {\n    OFFSET 2.8 0 0\n    CHANNELS 3 Zrotation Xrotation Yrotation\n"
+    "    End Site\n    {\n     OFFSET 2.6 0 0\n    }\n   }\n  }\n"
+    "  JOINT RArm\n  {\n   OFFSET -1.8 3 0\n   CHANNELS 3 Zrotation Xrotation Yrotation\n"
+    "   JOINT RFore\n   {\n    OFFSET -2.8 0 0\n    CHANNELS 3 Zrotation Xrotation Yrotation\n"
+    "    End Site\n    {\n     OFFSET -2.6 0 0\n    }\n   }\n  }\n }\n"
+    " JOINT LUp\n {\n  OFFSET 1 0 0\n  CHANNELS 3 Zrotation Xrotation Yrotation\n"
+    "  JOINT LLow\n  {\n   OFFSET 0 -4.3 0\n   CHANNELS 3 Zrotation Xrotation Yrotation\n"
+    "   End Site\n   {\n    OFFSET 0 -4.2 0\n   }\n  }\n }\n"
+    " JOINT RUp\n {\n  OFFSET -1 0 0\n  CHANNELS 3 Zrotation Xrotation Yrotation\n"
+    "  JOINT RLow\n  {\n   OFFSET 0 -4.3 0\n   CHANNELS 3 Zrotation Xrotation Yrotation\n"
+    "   End Site\n   {\n    OFFSET 0 -4.2 0\n   }\n  }\n }\n"
+    "}\n"
+    "MOTION\nFrames: 1\nFrame Time: 0.0333333\n"
+    "0 0 0 0 5 10  0 8 0  0 -10 0  -60 10 0  -20 0 0  60 -10 0  20 0 0  0 -12 0  0 20 0  0 8 0  0 10 0\n";
+
+static uint32_t rng = 2463534242u;
+static double gauss(void)
+{
+    double s = 0;
+    int i;
+    for (i = 0; i < 12; i++) {
+        rng ^= rng << 13; rng ^= rng >> 17; rng ^= rng << 5;
+        s += (rng & 0xFFFFFF) / 16777216.0;
+    }
+    return s - 6;
+}
+
+#define W 320
+#define H 240
+static uint8_t frame_px[2][W * H];
+static int32_t zbuf[W * H];
+
+static void render(const ia_skeleton *s, const ia_body_shape *b, const ia_camera *c, const ia_pose *p,
+                   uint8_t *px, double noise, uint32_t seed)
+{
+    static ia_xform w[INVANIM_MAX_JOINTS];
+    ia_image im;
+    int i;
+    im.data = px; im.width = W; im.height = H; im.stride = W;
+    ia_fk(s, p, w);
+    ia_render_clear(&im, 128, zbuf);
+    CHECK(ia_render_body(s, b, w, c, IA_RENDER_TEXTURED, &im, zbuf) == IA_OK);
+    if (noise > 0) {
+        uint32_t save = rng;
+        rng = seed * 2654435761u + 1;
+        for (i = 0; i < W * H; i++) {
+            double v = px[i] + noise * gauss();
+            px[i] = (uint8_t)(v < 0 ? 0 : v > 255 ? 255 : v + 0.5);
+        }
+        rng = save;
+    }
+}
+
+/* Mean 2-D distance between the projected nodes of two poses. */
+static double err2d(const ia_skeleton *s, const ia_camera *c, const ia_pose *a, const ia_pose *b)
+{
+    static ia_xform wa[INVANIM_MAX_JOINTS], wb[INVANIM_MAX_JOINTS];
+    double e = 0;
+    int j;
+    ia_fk(s, a, wa);
+    ia_fk(s, b, wb);
+    for (j = 0; j < s->njoints; j++) {
+        ia_fix ua, va, ub, vb;
+        CHECK(ia_camera_project(c, wa[j].t, &ua, &va, NULL));
+        CHECK(ia_camera_project(c, wb[j].t, &ub, &vb, NULL));
+        e += hypot(F(ua) - F(ub), F(va) - F(vb));
+    }
+    return e / s->njoints;
+}
+
+static double err3d(const ia_skeleton *s, const ia_pose *a, const ia_pose *b, double *mx)
+{
+    static ia_xform wa[INVANIM_MAX_JOINTS], wb[INVANIM_MAX_JOINTS];
+    double e = 0;
+    int j;
+    ia_fk(s, a, wa);
+    ia_fk(s, b, wb);
+    for (j = 0; j < s->njoints; j++) {
+        double d = sqrt(pow(F(wa[j].t.x) - F(wb[j].t.x), 2) + pow(F(wa[j].t.y) - F(wb[j].t.y), 2) +
+                        pow(F(wa[j].t.z) - F(wb[j].t.z), 2));
+        e += d;
+        if (mx && d > *mx) *mx = d;
+    }
+    return e / s->njoints;
+}
+
+static void test_known_motion(void)
+{
+    static ia_skeleton s;
+    static ia_pose p0, p1, est;
+    static ia_fix vals[INVANIM_MAX_JOINTS * 6];
+    ia_body_shape b;
+    ia_camera cam;
+    ia_bvh_reader rd;
+    ia_bvh_error err;
+    size_t at, pb, tw;
+    int line, mode;
+    void *pm[2], *work;
+    ia_pyramid py[2];
+    ia_image im;
+    CHECK(ia_bvh_parse(body_bvh, strlen(body_bvh), &s, &at, &line, &err) == IA_OK);
+    ia_bvh_reader_init(&rd, body_bvh, strlen(body_bvh), at, line);
+    CHECK(ia_bvh_next_frame(&rd, &s, vals, &err) == IA_OK);
+    ia_pose_from_channels(&s, vals, &p0);
+    ia_body_shape_default(&s, &b);
+    CHECK(ia_camera_look_at(&cam, X(420), X(160), X(120), W, H, V(30, 12, 40), V(0, 8.5, 0)) == IA_OK);
+    pb = ia_pyramid_bytes(W, H, 3, 3, IA_PYR_DERIVS);
+    pm[0] = malloc(pb);
+    pm[1] = malloc(pb);
+    tw = ia_track_work_bytes(&s, W, H);
+    work = malloc(tw);
+    for (mode = 0; mode < 3; mode++) {
+        ia_track_report rep;
+        ia_status st;
+        double before, after;
+        char key[64];
+        p1 = p0;
+        if (mode == 0) ia_pose_apply_increment(&p1, 0, V(0, 0, 0), V(0.15, -0.1, 0));
+        if (mode == 1) ia_pose_apply_increment(&p1, 4, V(0, 0, 0.12), V(0, 0, 0)); /* LArm */
+        if (mode == 2) ia_pose_apply_increment(&p1, 11, V(0.2, 0, 0.2), V(0, 0, 0)); /* LLow */
+        render(&s, &b, &cam, &p0, frame_px[0], 0, 0);
+        render(&s, &b, &cam, &p1, frame_px[1], 0, 0);
+        im.width = W; im.height = H; im.stride = W;
+        im.data = frame_px[0];
+        CHECK(ia_pyramid_build(&py[0], &im, 3, 3, IA_PYR_DERIVS, pm[0], pb) == IA_OK);
+        im.data = frame_px[1];
+        CHECK(ia_pyramid_build(&py[1], &im, 3, 3, IA_PYR_DERIVS, pm[1], pb) == IA_OK);
+        est = p0;
+        st = ia_track_frame(&s, &b, &cam, &py[0], &py[1], &est, NULL, 0, NULL, work, tw, &rep);
+        CHECK_MSG(st == IA_OK, "mode %d: %s", mode, ia_strerror(st));
+        if (getenv("TRK_DEBUG")) { int jj; for (jj = 0; jj < s.njoints; jj++) printf(" %s:%d%s", s.j[jj].name, rep.part_samples[jj], rep.hidden[jj] ? "H" : ""); printf("\n"); }
+        before = err2d(&s, &cam, &p0, &p1);
+        after = err2d(&s, &cam, &est, &p1);
+        printf("known motion %d: %d samples, residual %.2f -> %.2f gray, 2-D error %.3f -> %.3f px\n",
+               mode, rep.samples, F(rep.rms_init), F(rep.rms), before, after);
+        CHECK_MSG(before > 0.3, "mode %d: the motion is too small to test (%.3f px)", mode, before);
+        /* Measured 0.10-0.35 of the motion (both builds); a tracker that
+         * did not follow would stay at 1. */
+        CHECK_MSG(after < 0.5 * before, "mode %d: 2-D error %.3f px of a %.3f px motion", mode, after,
+                  before);
+        CHECK(F(rep.rms) < F(rep.rms_init));
+        snprintf(key, sizeof key, "known_%d_after", mode);
+        ORACLE(key, after, 0.2 * before);
+    }
+    /* Errors. */
+    {
+        ia_track_report rep;
+        est = p0;
+        CHECK(ia_track_frame(NULL, &b, &cam, &py[0], &py[1], &est, NULL, 0, NULL, work, tw, &rep) == IA_ERR_ARG);
+        CHECK(ia_track_frame(&s, &b, &cam, &py[0], &py[1], &est, NULL, 1, NULL, work, tw, &rep) == IA_ERR_ARG);
+        CHECK(ia_track_frame(&s, &b, &cam, &py[0], &py[1], &est, NULL, 0, NULL, work, tw - 1, &rep) == IA_ERR_NOMEM);
+        {
+            ia_camera small = cam;
+            small.width = W / 2;
+            CHECK(ia_track_frame(&s, &b, &small, &py[0], &py[1], &est, NULL, 0, NULL, work, tw, &rep) == IA_ERR_ARG);
+        }
+        CHECK(ia_track_work_bytes(NULL, W, H) == 0);
+        CHECK(ia_track_work_bytes(&s, 0, H) == 0);
+        CHECK(ia_track_interval_work_bytes(&s, W, H, 1) == 0);
+    }
+    free(pm[0]);
+    free(pm[1]);
+    free(work);
+}
+
+/* ---- intervals on real motion ---- */
+static ia_skeleton cs;
+static ia_pose clip[128];
+static ia_body_shape cb;
+static ia_camera ccam;
+static int cbase;
+static uint8_t cpx[W * H];
+
+static ia_status clip_frames(void *user, int k, ia_image *img)
+{
+    (void)user;
+    render(&cs, &cb, &ccam, &clip[cbase + k], cpx, 2.0, (uint32_t)(cbase + k + 1));
+    img->data = cpx;
+    img->width = W;
+    img->height = H;
+    img->stride = W;
+    return IA_OK;
+}
+
+static void test_intervals(void)
+{
+    const char *data = ia_t_data_dir();
+    char path[700];
+    char *text;
+    size_t at, wb;
+    int line, f, n = 0, j, mode, K = 12, NI = 2;
+    ia_bvh_error err;
+    ia_bvh_reader rd;
+    static ia_fix vals[INVANIM_MAX_JOINTS * 6];
+    static ia_pose out[16];
+    static ia_xform w0[INVANIM_MAX_JOINTS];
+    void *work;
+    double height, lo = 1e30, hi = -1e30, cx = 0, cy = 0, cz = 0;
+    double mean[3] = {0, 0, 0}, endd[3] = {0, 0, 0}, base_mean = 0;
+    if (!data) { SKIP("../shared/data absent: tracking real motion"); return; }
+    snprintf(path, sizeof path, "%s/mocap/cmu/01_01.bvh", data);
+    text = ia_t_slurp(path, NULL);
+    if (!text) { SKIP("%s absent", path); return; }
+    CHECK(ia_bvh_parse(text, strlen(text), &cs, &at, &line, &err) == IA_OK);
+    ia_bvh_reader_init(&rd, text, strlen(text), at, line);
+    /* 120 frames per second taken every 4th: 30 per second, as video. */
+    for (f = 0; n < K * NI + 1; f++) {
+        if (ia_bvh_next_frame(&rd, &cs, vals, &err) != IA_OK) break;
+        if (f % 4 == 0) ia_pose_from_channels(&cs, vals, &clip[n++]);
+    }
+    free(text);
+    CHECK_EQ_INT(n, K * NI + 1);
+    if (n != K * NI + 1) return;
+    ia_body_shape_default(&cs, &cb);
+    ia_fk(&cs, &clip[0], w0);
+    for (j = 0; j < cs.njoints; j++) {
+        cx += F(w0[j].t.x); cy += F(w0[j].t.y); cz += F(w0[j].t.z);
+        lo = fmin(lo, F(w0[j].t.y)); hi = fmax(hi, F(w0[j].t.y));
+    }
+    cx /= cs.njoints; cy /= cs.njoints; cz /= cs.njoints;
+    height = hi - lo;
+    CHECK(ia_camera_look_at(&ccam, X(400), X(160), X(120), W, H,
+                            V(cx + 2.26 * height, cy + 0.2 * height, cz + 2.26 * height), V(cx, cy, cz)) == IA_OK);
+    wb = ia_track_interval_work_bytes(&cs, W, H, K + 1);
+    work = malloc(wb);
+    /* mode 0: corrected (default rounds); 1: plain accumulation. */
+    for (mode = 0; mode < 2; mode++) {
+        ia_track_interval_params ip;
+        ia_track_interval_default_params(&cs, &ip);
+        if (mode == 1) ip.correct = 0;
+        for (cbase = 0; cbase + K < n; cbase += K) {
+            ia_track_interval_report rep;
+            ia_status st = ia_track_interval(&cs, &cb, &ccam, clip_frames, NULL, K + 1, &clip[cbase],
+                                             &clip[cbase + K], &ip, out, work, wb, &rep);
+            int k;
+            CHECK_MSG(st == IA_OK, "interval at %d: %s", cbase, ia_strerror(st));
+            if (st) break;
+            endd[mode] += err3d(&cs, &out[K - 1], &clip[cbase + K - 1], NULL) / height;
+            for (k = 1; k < K; k++) {
+                mean[mode] += err3d(&cs, &out[k], &clip[cbase + k], NULL) / height;
+                if (mode == 0) {
+                    ia_pose bl;
+                    ia_pose_interpolate(&cs, &clip[cbase], &clip[cbase + K], ia_fix_from_ratio(k, K), &bl);
+                    base_mean += err3d(&cs, &bl, &clip[cbase + k], NULL) / height;
+                }
+            }
+            if (mode == 0)
+                CHECK_MSG(err3d(&cs, &out[K], &clip[cbase + K], NULL) / height < 1e-3,
+                          "the corrected interval does not end on its keyframe");
+        }
+    }
+    mean[0] /= NI * (K - 1);
+    mean[1] /= NI * (K - 1);
+    base_mean /= NI * (K - 1);
+    endd[0] /= NI;
+    endd[1] /= NI;
+    printf("cmu_01_01 (30 fps, keyframes every %d): mean joint error %.3f%% of height tracked and "
+           "corrected, %.3f%% accumulated only, %.3f%% keyframes alone; error before the next "
+           "keyframe %.3f%% corrected, %.3f%% accumulated\n",
+           K, 100 * mean[0], 100 * mean[1], 100 * base_mean, 100 * endd[0], 100 * endd[1]);
+    /* Measured 2.4% against 3.3% for the keyframes alone and 5.6%
+     * accumulated; the issue's targets (half the baseline, 2%) are
+     * reported by make bench-track and not met yet. */
+    CHECK_MSG(mean[0] < base_mean, "tracked %.3f%% is no better than the keyframes alone %.3f%%",
+              100 * mean[0], 100 * base_mean);
+    CHECK_MSG(mean[0] < mean[1], "correction did not help: %.3f%% vs %.3f%%", 100 * mean[0], 100 * mean[1]);
+    CHECK_MSG(endd[0] < 0.5 * endd[1], "interval-end error %.3f%% corrected vs %.3f%% accumulated",
+              100 * endd[0], 100 * endd[1]);
+    ORACLE("interval_mean", mean[0], 0.01);
+    free(work);
+}
+
+int main(void)
+{
+    TEST_BEGIN("test_track");
+    (void)FIXB;
+    test_known_motion();
+    test_intervals();
+    return TEST_END();
+}
