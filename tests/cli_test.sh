@@ -103,8 +103,150 @@ printf 'Nobody 1 2\n' > "$tmp/badclicks.txt"
 "$inv" fit --skeleton "$tmp/arm.bvh" --camera "$cam" --points "$tmp/badclicks.txt" -o "$tmp/kf2.txt" 2> "$tmp/err"
 check "fit unknown joint: exit 1 naming file:line, no output" '[ $? -eq 1 ] && grep -q "badclicks.txt:1" "$tmp/err" && [ ! -e "$tmp/kf2.txt" ]'
 
+# ---- track: one BVH frame per video frame, tracked from keyframes ----
+# An 8-frame swing of the arm, rendered textured; the keyframes are its own
+# MOTION rows (frame index, then the row), as invanim fit writes them.
+cat > "$tmp/swing.bvh" <<'EOF'
+HIERARCHY
+ROOT Base
+{
+	OFFSET 0 0 0
+	CHANNELS 6 Xposition Yposition Zposition Zrotation Yrotation Xrotation
+	JOINT Upper Arm
+	{
+		OFFSET 10 0 0
+		CHANNELS 3 Zrotation Yrotation Xrotation
+		End Site
+		{
+			OFFSET 5 0 0
+		}
+	}
+}
+MOTION
+Frames: 8
+Frame Time: 0.04
+-5 2 0 0 0 0 0 0 0
+-5 2 0 3 0 0 4 0 0
+-5 2 0 6 0 0 8 0 0
+-5 2 0 9 0 0 12 0 0
+-5 2 0 12 0 0 16 0 0
+-5 2 0 15 0 0 20 0 0
+-5 2 0 18 0 0 24 0 0
+-5 2 0 21 0 0 28 0 0
+EOF
+# `frame v1 v2 ...`: a BVH's MOTION rows numbered from 0.
+motion_rows() { sed -n '/^Frame Time/,$p' "$1" | sed 1d | awk '{ print NR - 1, $0 }'; }
+# Every row of $2 whose frame is in $1 equals that keyframe (to 1e-6); $3 rows compared.
+rows_match() {
+  awk -v want="$3" 'NR == FNR { k[$1] = $0; next }
+    ($1 in k) { n++; split(k[$1], a); for (i = 2; i <= NF; i++) if (a[i] - $i > 1e-6 || $i - a[i] > 1e-6) bad++ }
+    END { exit !(n == want && !bad) }' "$1" "$2"
+}
+# Capsules thick enough (about 6 px) to give the tracker texture to follow.
+printf 'Upper Arm 2\nUpper Arm_end 1.5\n' > "$tmp/swing_shape.txt"
+"$inv" render "$tmp/swing.bvh" --camera "$cam" --textured --shape "$tmp/swing_shape.txt" -o "$tmp/swing.y4m" 2> /dev/null
+motion_rows "$tmp/swing.bvh" > "$tmp/truth.txt"
+awk '$1 == 2 || $1 == 5' "$tmp/truth.txt" > "$tmp/kf.txt"
+trk() { "$inv" track "$tmp/swing.y4m" --skeleton "$tmp/swing.bvh" --camera "$cam" --shape "$tmp/swing_shape.txt" "$@"; }
+# Checks marked [core] need the lead's tracker (wip/track.inc): they test
+# what it computes, not the plumbing.
+trk --keyframes "$tmp/kf.txt" -o "$tmp/track.bvh" --overlay "$tmp/track_ov.y4m" > "$tmp/out" 2> "$tmp/err"
+check "track exit 0" '[ $? -eq 0 ]'
+check "track prints nothing on stdout" '[ ! -s "$tmp/out" ]'
+check "track: one summary line per interval (backward, corrected, forward) and a total" \
+  '[ "$(grep -c "^invanim track: frames " "$tmp/err")" -eq 3 ] && grep -q "^invanim track: 8 frames, 2 keyframes, 3 intervals" "$tmp/err"'
+check "track summary names the interval kinds" \
+  'grep -q "frames 2\.\.0 (3, backward)" "$tmp/err" && grep -q "frames 2\.\.5 (4, corrected)" "$tmp/err" && grep -q "frames 5\.\.7 (3, forward)" "$tmp/err"'
+"$inv" fk "$tmp/track.bvh" > "$tmp/trackfk.txt" 2> /dev/null
+check "track output parses (fk): 8 frames x 3 nodes" '[ $? -eq 0 ] && [ "$(wc -l < "$tmp/trackfk.txt")" -eq 24 ]'
+check "track output: Frames 8, the video's Frame Time" \
+  'grep -q "^Frames: 8$" "$tmp/track.bvh" && grep -q "^Frame Time: 0.04$" "$tmp/track.bvh"'
+check "track output keeps the hierarchy" '[ "$(sed -n "1,/^MOTION/p" "$tmp/track.bvh" | grep -c "CHANNELS")" -eq 2 ]'
+motion_rows "$tmp/track.bvh" > "$tmp/trackrows.txt"
+check "track: keyframe frames equal the keyframes" 'rows_match "$tmp/kf.txt" "$tmp/trackrows.txt" 2'
+check "track --overlay: the input's header, 8 frames" \
+  '[ "$(head -n 1 "$tmp/track_ov.y4m")" = "$(head -n 1 "$tmp/swing.y4m")" ] && [ "$(frames_of "$tmp/track_ov.y4m")" -eq 8 ]'
+check "track --overlay draws (frames differ from the input)" '! cmp -s "$tmp/track_ov.y4m" "$tmp/swing.y4m"'
+# [core] The tracked figure follows the video: every node of every frame
+# within 0.5 units (1.7 px) of the truth across the view (x, y; the camera
+# looks along -z) and within 1.5 units (10% of the arm) in 3-D.
+"$inv" fk "$tmp/swing.bvh" > "$tmp/truthfk.txt"
+check "track [core]: tracked nodes near the true ones" \
+  'paste -d" " "$tmp/trackfk.txt" "$tmp/truthfk.txt" | awk "{ n = NF / 2; dx = \$(n-2) - \$(NF-2); dy = \$(n-1) - \$(NF-1); dz = \$n - \$NF;
+     if (dx * dx + dy * dy > 0.25 || dx * dx + dy * dy + dz * dz > 2.25) bad++ } END { exit !(NR == 24 && !bad) }"'
+trk --keyframes "$tmp/kf.txt" -o "$tmp/nc.bvh" --no-correction --rounds 1 --ground 0 --quiet > "$tmp/out" 2> "$tmp/err"
+check "track --no-correction --rounds 1 --ground 0 --quiet: exit 0, silent" '[ $? -eq 0 ] && [ ! -s "$tmp/out" ] && [ ! -s "$tmp/err" ]'
+motion_rows "$tmp/nc.bvh" > "$tmp/ncrows.txt"
+check "track --no-correction: 8 rows, keyframe rows as given" \
+  '[ "$(wc -l < "$tmp/ncrows.txt")" -eq 8 ] && rows_match "$tmp/kf.txt" "$tmp/ncrows.txt" 2'
+awk '$1 == 0 || $1 == 7' "$tmp/truth.txt" > "$tmp/kf07.txt"
+trk --keyframes "$tmp/kf07.txt" -o "$tmp/ends.bvh" 2> "$tmp/err"
+check "track keyframes at both ends: one interval" '[ $? -eq 0 ] && [ "$(grep -c "^invanim track: frames " "$tmp/err")" -eq 1 ]'
+motion_rows "$tmp/ends.bvh" > "$tmp/endsrows.txt"
+check "track keyframes at both ends: 8 rows, both keyframes" \
+  '[ "$(wc -l < "$tmp/endsrows.txt")" -eq 8 ] && rows_match "$tmp/kf07.txt" "$tmp/endsrows.txt" 2'
+sed -n 4p "$tmp/truth.txt" > "$tmp/kf3.txt"
+trk --keyframes "$tmp/kf3.txt" -o "$tmp/one.bvh" 2> "$tmp/err"
+check "track one keyframe: backward and forward from it" \
+  '[ $? -eq 0 ] && grep -q "frames 3\.\.0 (4, backward)" "$tmp/err" && grep -q "frames 3\.\.7 (5, forward)" "$tmp/err"'
+# A 4:2:0 input: the overlay keeps its chroma format.
+"$inv" render "$tmp/swing.bvh" --camera "$cam" --textured --shape "$tmp/swing_shape.txt" --background "$tmp/swing.y4m" -o "$tmp/swing420.y4m" 2> /dev/null
+"$inv" track "$tmp/swing420.y4m" --skeleton "$tmp/swing.bvh" --camera "$cam" --shape "$tmp/swing_shape.txt" --keyframes "$tmp/kf.txt" \
+  -o "$tmp/t420.bvh" --overlay "$tmp/t420_ov.y4m" --quiet 2> /dev/null
+check "track 4:2:0 input: overlay 4:2:0, 8 frames" \
+  '[ $? -eq 0 ] && head -n 1 "$tmp/t420_ov.y4m" | grep -q "C420" && [ "$(wc -c < "$tmp/t420_ov.y4m")" -eq "$(wc -c < "$tmp/swing420.y4m")" ]'
+# A video without an F tag takes the skeleton's Frame Time.
+sed '1s/ F25:1//' "$tmp/swing.y4m" > "$tmp/nof.y4m"
+sed 's/^Frame Time: 0.04$/Frame Time: 0.0333333/' "$tmp/swing.bvh" > "$tmp/swing30.bvh"
+"$inv" track "$tmp/nof.y4m" --skeleton "$tmp/swing30.bvh" --camera "$cam" --shape "$tmp/swing_shape.txt" --keyframes "$tmp/kf07.txt" -o "$tmp/nof.bvh" --quiet 2> /dev/null
+check "track: no F tag, the skeleton's Frame Time" '[ $? -eq 0 ] && grep -q "^Frame Time: 0.0333333$" "$tmp/nof.bvh"'
+
+# Bad input: exit 1, the file and line named, neither output left behind.
+# $1 name, $2 keyframe file, $3 message (grep -F), then more track arguments.
+track_bad() {
+  name=$1 kf=$2 msg=$3
+  shift 3
+  "$inv" track "${vid:-$tmp/swing.y4m}" --skeleton "$tmp/swing.bvh" --camera "${tcam:-$cam}" --keyframes "$kf" \
+    -o "$tmp/trk_bad.bvh" --overlay "$tmp/trk_bad_ov.y4m" "$@" > "$tmp/out" 2> "$tmp/err"
+  rc=$?
+  if [ "$rc" -eq 1 ] && grep -qF -- "$msg" "$tmp/err" && [ ! -s "$tmp/out" ] &&
+     [ -z "$(ls "$tmp" | grep "^trk_bad")" ]; then ok; else bad "track $name (exit $rc: $(cat "$tmp/err"))"; fi
+}
+{ sed -n 1p "$tmp/kf.txt"; sed -n 2p "$tmp/kf.txt" | sed 's/ [^ ]*$//'; } > "$tmp/kf_short.txt"
+track_bad "keyframe with too few channels" "$tmp/kf_short.txt" "kf_short.txt:2: 8 channel values, the skeleton has 9"
+{ cat "$tmp/kf.txt"; printf '# two extra values\n'; sed -n 1p "$tmp/truth.txt" | sed 's/$/ 0 0/'; } > "$tmp/kf_long.txt"
+track_bad "keyframe with too many channels" "$tmp/kf_long.txt" "kf_long.txt:4: 11 channel values, the skeleton has 9"
+{ sed -n 2p "$tmp/kf.txt"; sed -n 1p "$tmp/kf.txt"; } > "$tmp/kf_order.txt"
+track_bad "keyframes out of order" "$tmp/kf_order.txt" "kf_order.txt:2: keyframe 2 is out of order (after keyframe 5 on line 1"
+{ cat "$tmp/kf.txt"; echo; sed -n 2p "$tmp/kf.txt"; } > "$tmp/kf_dup.txt"
+track_bad "duplicate keyframe" "$tmp/kf_dup.txt" "kf_dup.txt:4: frame 5 has a keyframe already (line 2)"
+{ cat "$tmp/kf.txt"; sed -n 8p "$tmp/truth.txt" | sed 's/^7 /8 /'; } > "$tmp/kf_range.txt"
+track_bad "keyframe past the video" "$tmp/kf_range.txt" "kf_range.txt:3: keyframe 8 is past the video's end ($tmp/swing.y4m has 8 frames, 0..7)"
+{ sed -n 1p "$tmp/kf.txt"; sed -n 2p "$tmp/kf.txt" | sed 's/^5 /5x /'; } > "$tmp/kf_idx.txt"
+track_bad "malformed frame index" "$tmp/kf_idx.txt" "kf_idx.txt:2: not a frame index: '5x'"
+sed -n 1p "$tmp/kf.txt" | sed 's/^2 /-2 /' > "$tmp/kf_neg.txt"
+track_bad "negative frame index" "$tmp/kf_neg.txt" "kf_neg.txt:1: not a frame index: '-2'"
+sed -n 1p "$tmp/kf.txt" | sed 's/ 8 / 8.0.1 /' > "$tmp/kf_num.txt"
+track_bad "malformed channel value" "$tmp/kf_num.txt" "kf_num.txt:1: not a number: '8.0.1'"
+printf '# nothing here\n\n' > "$tmp/kf_empty.txt"
+track_bad "no keyframe line" "$tmp/kf_empty.txt" "kf_empty.txt: no keyframe line"
+tcam="200,80,60,80,60:0,5,60:0,5,0" track_bad "video size differs from the camera" "$tmp/kf.txt" \
+  "swing.y4m: the video is 160x120, the camera 80x60"
+head -n 1 "$tmp/swing.y4m" > "$tmp/empty.y4m"
+vid="$tmp/empty.y4m" track_bad "empty video" "$tmp/kf.txt" "empty.y4m: no frames"
+head -c 100000 "$tmp/swing.y4m" > "$tmp/cut.y4m"
+vid="$tmp/cut.y4m" track_bad "truncated video" "$tmp/kf.txt" "cut.y4m: frame 5 truncated"
+track_bad "missing keyframe file" "$tmp/nothere.txt" "nothere.txt:"
+# Bad usage: exit 2, nothing written.
+trk --keyframes "$tmp/kf.txt" > /dev/null 2> "$tmp/err"
+check "track without -o: usage error" '[ $? -eq 2 ] && grep -q -- "-o" "$tmp/err"'
+trk --keyframes "$tmp/kf.txt" -o "$tmp/trk_bad.bvh" --rounds 0 2> /dev/null
+check "track --rounds 0: usage error, no output" '[ $? -eq 2 ] && [ ! -e "$tmp/trk_bad.bvh" ]'
+trk --keyframes "$tmp/kf.txt" -o "$tmp/trk_bad.bvh" --camera "1,2,3" 2> "$tmp/err"
+check "track bad --camera: usage error naming --camera" '[ $? -eq 2 ] && grep -q -- "--camera" "$tmp/err" && [ ! -e "$tmp/trk_bad.bvh" ]'
+
 # ---- help ----
-for c in flow demo fk render fit; do
+for c in flow demo fk render fit track; do
   "$inv" "$c" --help > "$tmp/h" 2>&1
   check "$c --help" '[ $? -eq 0 ] && grep -q "usage: invanim $c" "$tmp/h"'
 done

@@ -15,6 +15,7 @@ int ia_cmd_demo(int argc, char **argv);
 int ia_cmd_fk(int argc, char **argv);
 int ia_cmd_fit(int argc, char **argv);
 int ia_cmd_render(int argc, char **argv);
+int ia_cmd_track(int argc, char **argv);
 
 /* Read a whole file into a malloc'd, NUL-terminated buffer (*len excludes
  * the NUL).  On failure prints "invanim SUB: PATH: reason" and returns NULL. */
@@ -27,6 +28,24 @@ int cli_read_bvh(const char *sub, const char *path, ia_skeleton *s, char **text,
  * in pixels, image size; eye and target in world coordinates, up +Y).  On
  * failure prints "invanim SUB: --camera: what is wrong" and returns 0. */
 int cli_camera(const char *sub, const char *arg, ia_camera *c);
+
+/* The keyframes of a keyframe file, in file order.  The format (what
+ * invanim fit writes): one keyframe a line, the frame index (0..INT_MAX)
+ * followed by every channel value in the BVH's channel order (the numbers
+ * of a MOTION row); `#` starts a comment; blank lines are skipped. */
+typedef struct cli_keyframes {
+    int n;
+    long *frame;    /* frame indices */
+    int *line;      /* each one's line in the file (1-based) */
+    ia_fix *values; /* n rows of s->nchannels values */
+} cli_keyframes;
+/* Read every keyframe line of path (at least one).  On failure prints
+ * "invanim SUB: PATH:LINE: problem" (a bad frame index, a value that is not
+ * a number, the wrong number of values) or "invanim SUB: PATH: no keyframe
+ * line" and returns 0 with *kf empty.  cli_keyframes_free releases it. */
+int cli_read_keyframes(const char *sub, const char *path, const ia_skeleton *s,
+                       cli_keyframes *kf);
+void cli_keyframes_free(cli_keyframes *kf);
 
 /* Strict number parsing: the whole string must be a number in range;
  * otherwise print "invanim SUB: FLAG: ..." and return 0. */

@@ -20,6 +20,7 @@ static const struct {
     {"fk", ia_cmd_fk, "forward kinematics of a BVH file: frame joint x y z"},
     {"fit", ia_cmd_fit, "fit a keyframe pose to clicked 2-D joints through a camera"},
     {"render", ia_cmd_render, "render a BVH motion through a camera into a Y4M video"},
+    {"track", ia_cmd_track, "track a body through a Y4M video from keyframes into a BVH"},
 };
 
 static void usage(FILE *f)
