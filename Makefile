@@ -45,7 +45,7 @@ CLI_OBJ    := $(patsubst examples/invanim/%.c,$(B)/obj/cli/%.o,$(CLI_SRC))
 TEST_BIN   := $(addprefix $(B)/tests/,$(TEST_NAMES))
 TEST_BIN_F := $(addsuffix _float,$(TEST_BIN))
 
-.PHONY: all lib cli test test-config demo bench bench-fk bench-fit fuzz cross install clean check-cxx test-float
+.PHONY: all lib cli test test-config demo bench bench-fk bench-fit bench-track fuzz cross install clean check-cxx test-float
 
 all: $(B)/libinvanim.a $(B)/invanim check-cxx
 
@@ -103,8 +103,8 @@ $(B)/tests/%_float: tests/%.c tests/test.h $(wildcard tests/*.h) $(B)/libinvanim
 	$(CC) $(CFLAGS_ALL) -D_POSIX_C_SOURCE=200809L -DINVANIM_FLOAT -o $@ $< $(B)/libinvanim_float.a $(LDLIBS_ALL)
 
 # Float builds first: they write the oracle the fixed builds compare with.
-test: $(TEST_BIN_F) $(TEST_BIN) $(B)/invanim check-cxx
-	@IA_BUILD=$(B) sh tests/run.sh $(B) $(TEST_BIN_F) $(TEST_BIN) tests/cli_test.sh
+test: $(TEST_BIN_F) $(TEST_BIN) $(B)/invanim $(B)/eval_track check-cxx
+	@IA_BUILD=$(B) sh tests/run.sh $(B) $(TEST_BIN_F) $(TEST_BIN) tests/cli_test.sh tests/track_small.sh
 
 # A small-board option set through INVANIM_CONFIG_FILE (tests/config_small.h):
 # the core, ports, CLI and tests all build with it, and the tests that do not
@@ -126,7 +126,7 @@ bench: $(B)/invanim
 # Keyframe fitting against the issue's target (mean 3-D joint error <= 2%
 # of body height, 1-pixel noise): the real-clip fits of test_fit.
 bench-fit: $(B)/tests/test_fit
-	@$(B)/tests/test_fit 2>/dev/null | grep -E "fits;|target"
+	@$(B)/tests/test_fit 2>/dev/null | grep -E "fits;|centroid-aligned|target"
 
 # Fuzz every parser of untrusted input (BVH, body shape, PGM/PPM) with
 # libFuzzer under ASan + UBSan (clang; FUZZ_SECONDS, default 60).
@@ -144,6 +144,17 @@ bench-fk: $(B)/invanim $(B)/bench_fk
 	@sh tests/bench_fk.sh $(B)
 
 $(B)/bench_fk: tests/bench_fk.c $(B)/libinvanim.a
+	$(CC) $(CFLAGS_ALL) -D_POSIX_C_SOURCE=200809L -o $@ $< $(B)/libinvanim.a $(LDLIBS_ALL)
+
+# Tracking on real motion (issue 4, item 7): CMU and Bandai clips from
+# ../shared/data/mocap rendered textured with sensor noise, keyframes every
+# 12 frames, `invanim track` with and without drift correction and with the
+# ground constraint, scored by eval_track against the truth and against the
+# keyframe-only baseline (skipped without the data; --small: the make-test case).
+bench-track: $(B)/invanim $(B)/eval_track
+	@sh tests/bench_track.sh $(B)
+
+$(B)/eval_track: tests/eval_track.c $(B)/libinvanim.a
 	$(CC) $(CFLAGS_ALL) -D_POSIX_C_SOURCE=200809L -o $@ $< $(B)/libinvanim.a $(LDLIBS_ALL)
 
 # ---- cross builds -------------------------------------------------------

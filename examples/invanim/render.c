@@ -1,12 +1,14 @@
 /*
  * invanim render MOTION.bvh --camera C -o OUT.y4m [--textured] [--stick]
  *                [--frames A:B] [--step K] [--background VIDEO.y4m]
- *                [--shape SHAPE.txt]
+ *                [--shape SHAPE.txt] [--noise SIGMA] [--seed N]
  *
  * Render a BVH motion through a pinhole camera into a Y4M video: shaded
  * capsules (optionally textured, the tracker's test fixture) or a stick
  * figure, over a plain or a video background.  The core does the drawing
  * (ia_render_body) into a frame buffer and a depth buffer owned here.
+ * --noise adds deterministic Gaussian sensor noise (the tracker's test
+ * condition) to the gray levels of every output frame.
  */
 #include <stdlib.h>
 #include <string.h>
@@ -17,7 +19,7 @@
 static const char render_help[] =
     "usage: invanim render MOTION.bvh --camera C -o OUT.y4m [--textured] [--stick]\n"
     "                      [--frames A:B] [--step K] [--background VIDEO.y4m]\n"
-    "                      [--shape SHAPE.txt]\n"
+    "                      [--shape SHAPE.txt] [--noise SIGMA] [--seed N]\n"
     "\n"
     "Render a BVH motion seen by a pinhole camera into a YUV4MPEG2 video (ffmpeg\n"
     "-i OUT.y4m OUT.mp4 makes an MP4 of it).  The body is a capsule per bone,\n"
@@ -48,7 +50,17 @@ static const char render_help[] =
     "                      height H, 0.085 H for the trunk, 0.055 H for the head):\n"
     "                      lines `JOINT_NAME RADIUS` (the bone from the joint's\n"
     "                      parent to it; an End Site is PARENT_end) in the BVH's\n"
-    "                      units, `#` comments, RADIUS 0 removes a capsule\n";
+    "                      units, `#` comments, RADIUS 0 removes a capsule\n"
+    "  --noise SIGMA       add zero-mean Gaussian sensor noise of standard deviation\n"
+    "                      SIGMA gray levels (0..64, default 0: none) to every pixel\n"
+    "                      of the gray (luma) plane of every output frame, body and\n"
+    "                      background alike, rounded and clamped to 0..255.  The\n"
+    "                      noise is deterministic: a sum of 12 uniform variates\n"
+    "                      (exactly zero mean, unit variance, bounded at 6 sigma)\n"
+    "                      from an xorshift64* generator seeded by --seed, one\n"
+    "                      stream over the output frames in order, so the same\n"
+    "                      command always writes the same video on every platform\n"
+    "  --seed N            the noise generator's seed, 0..2147483647 (default 1)\n";
 
 /* fps = 1e9 / frame_ns / step as a small ratio: an integer rate when the
  * frame time is one to 0.1%, else the exact ratio. */
@@ -63,6 +75,55 @@ static void frame_rate(int64_t frame_ns, int step, int *num, int *den)
         *num = (int)(fps * 1000 + 0.5);
         *den = 1000;
         if (*num < 1) *num = 1;
+    }
+}
+
+/* Sensor noise: xorshift64* (seeded through splitmix64, so every seed,
+ * 0 included, gives a full-period stream) and a sum of 12 uniform 16-bit
+ * variates: 12 * (2^32 - 1) / 12 = 2^32 - 1 variance, so (sum - mean) /
+ * 65536 has mean 0 and variance 1 - 2^-32; bounded at +-6.  Integer
+ * draws and one double multiply-add per pixel: bit-identical everywhere. */
+typedef struct noise_rng {
+    uint64_t s;
+} noise_rng;
+
+static void noise_seed(noise_rng *r, uint64_t seed)
+{
+    uint64_t z = seed + 0x9E3779B97F4A7C15u;
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9u;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBu;
+    z ^= z >> 31;
+    r->s = z ? z : 0x2545F4914F6CDD1Du;
+}
+
+static uint64_t noise_next(noise_rng *r)
+{
+    r->s ^= r->s >> 12;
+    r->s ^= r->s << 25;
+    r->s ^= r->s >> 27;
+    return r->s * 0x2545F4914F6CDD1Du;
+}
+
+/* One standard normal variate (approximately: Irwin-Hall of 12). */
+static double noise_gauss(noise_rng *r)
+{
+    int64_t sum = 0;
+    int k;
+    for (k = 0; k < 3; k++) {
+        uint64_t u = noise_next(r);
+        sum += (int64_t)(u & 0xFFFF) + (int64_t)((u >> 16) & 0xFFFF) +
+               (int64_t)((u >> 32) & 0xFFFF) + (int64_t)(u >> 48);
+    }
+    return (double)(sum - 393210) / 65536.0; /* 12 * 65535 / 2 */
+}
+
+static void add_noise(noise_rng *r, double sigma, uint8_t *luma, size_t npix)
+{
+    size_t p;
+    for (p = 0; p < npix; p++) {
+        double v = (double)luma[p] + sigma * noise_gauss(r);
+        long q = (long)(v >= 0 ? v + 0.5 : v - 0.5);
+        luma[p] = (uint8_t)(q < 0 ? 0 : q > 255 ? 255 : q);
     }
 }
 
@@ -101,7 +162,9 @@ int ia_cmd_render(int argc, char **argv)
     const char *path = NULL, *cam_arg = NULL, *out = NULL, *bg_path = NULL, *shape_path = NULL;
     const char *frames_arg = NULL, *v;
     unsigned flags = 0;
-    int i, step = 1, a, b, motion_line, fnum, fden, frame, rc = 1, bg_open = 0;
+    int i, step = 1, a, b, motion_line, fnum, fden, frame, rc = 1, bg_open = 0, seed = 1;
+    double noise = 0;
+    noise_rng rng;
     char *text = NULL, err[IA_ERRMSG];
     size_t len, motion_at, npix;
     ia_camera cam;
@@ -139,6 +202,12 @@ int ia_cmd_render(int argc, char **argv)
             if (!(bg_path = cli_value("render", argc, argv, &i))) return 2;
         } else if (!strcmp(argv[i], "--shape")) {
             if (!(shape_path = cli_value("render", argc, argv, &i))) return 2;
+        } else if (!strcmp(argv[i], "--noise")) {
+            if (!(v = cli_value("render", argc, argv, &i))) return 2;
+            if (!cli_double("render", "--noise", v, 0, 64, &noise)) return 2;
+        } else if (!strcmp(argv[i], "--seed")) {
+            if (!(v = cli_value("render", argc, argv, &i))) return 2;
+            if (!cli_int("render", "--seed", v, 0, 2147483647L, &seed)) return 2;
         } else if (argv[i][0] == '-' && argv[i][1]) {
             fprintf(stderr, "invanim render: unknown option '%s' (see invanim render --help)\n",
                     argv[i]);
@@ -210,6 +279,7 @@ int ia_cmd_render(int argc, char **argv)
     im.width = cam.width;
     im.height = cam.height;
     im.stride = cam.width;
+    noise_seed(&rng, (uint64_t)seed);
     ia_bvh_reader_init(&rd, text, len, motion_at, motion_line);
     for (frame = 0; frame < b; frame++) {
         st = ia_bvh_next_frame(&rd, &s, values, &berr);
@@ -261,6 +331,7 @@ int ia_cmd_render(int argc, char **argv)
                     }
                 }
         }
+        if (noise > 0) add_noise(&rng, noise, luma, npix);
         if (ia_y4m_write_frame(&wr, luma, cam.width, bg_path ? chroma : NULL, err, sizeof err) !=
             IA_OK) {
             fprintf(stderr, "invanim render: %s\n", err);
