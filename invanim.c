@@ -3735,8 +3735,8 @@ typedef struct ia__capsule {
     int64_t ba, db;           /* bulge factor (Q14) at a and its change */
     int64_t sa, sb;           /* the end spheres' bulge factors, Q14 */
     int64_t ig;               /* 1 / |(u - cx, v - cy, f) / f|^2 at the middle, Q14 */
-    int32_t c0[IA__R_WAVES], c1[IA__R_WAVES]; /* texture phase: constant and along the axis, Q14 */
-    int32_t g[IA__R_WAVES][3]; /* texture phase per normal component, Q14 */
+    int64_t org[3];            /* end a as given (the parent node), camera frame, Q16 */
+    int64_t gp[IA__R_WAVES][3]; /* texture phase (Q14 table steps) per camera unit, 2^20 */
     int32_t ph[IA__R_WAVES];   /* phase offsets, table steps */
 } ia__capsule;
 
@@ -3824,18 +3824,20 @@ static int ia__r_capsule(const ia__r_cam *k, const int64_t a[3], const int64_t b
         int64_t f8 = k->f16 >> 8, um = (ua + ub) / 2 - (k->cx16 >> 8), vm = (va + vb) / 2 - (k->cy16 >> 8);
         cp->ig = f8 * f8 * 16384 / (f8 * f8 + um * um + vm * vm);
     }
+    for (i = 0; i < 3; i++) cp->org[i] = a[i];
     for (i = 0; i < IA__R_WAVES; i++) {
         const int8_t *dir = ia__r_dirs[(node * 5 + i * 4 + 1) % 13];
         int nz = (dir[0] != 0) + (dir[1] != 0) + (dir[2] != 0);
-        int64_t kv[3], s0 = 0, s1 = 0;
+        int64_t kv[3];
         for (m = 0; m < 3; m++) kv[m] = (int64_t)dir[m] * ia__r_wavenum[i] * ia__r_invlen[nz] / 16384;
-        for (m = 0; m < 3; m++) { s0 += kv[m] * o[m]; s1 += kv[m] * dl[m]; }
-        cp->c0[i] = (int32_t)ia__r_clamp64(s0, -INT32_MAX, INT32_MAX);
-        cp->c1[i] = (int32_t)ia__r_clamp64(s1, -INT32_MAX, INT32_MAX);
+        /* The phase of a camera point P is k . R_cl (P - a) / r: per camera
+         * unit (Q16) g / r16, kept times 2^20 (below 2^36 for r16 >= 2^4). */
         for (m = 0; m < 3; m++)
-            cp->g[i][m] = (int32_t)(kv[0] * rcl[0][m] + kv[1] * rcl[1][m] + kv[2] * rcl[2][m]);
+            cp->gp[i][m] = (kv[0] * rcl[0][m] + kv[1] * rcl[1][m] + kv[2] * rcl[2][m]) * ((int64_t)1 << 20) / r16;
         cp->ph[i] = (node * 97 + i * 61) & 255;
     }
+    (void)o;
+    (void)dl;
     return 1;
 }
 
@@ -3944,14 +3946,18 @@ static void ia__r_draw_capsule(const ia__r_cam *k, const ia__capsule *cp, unsign
              * turning part keeps its brightness, as optical flow assumes. */
             shade = (flags & IA_RENDER_TEXTURED) ? 180 + ((55 * ndl) >> 14) : 40 + ((195 * ndl) >> 14);
             if (flags & IA_RENDER_TEXTURED) {
-                /* s: the 3-D axis parameter of screen parameter t,
-                 * t rho_b / rho(t) (w is affine in t, z is not). */
-                int64_t sp = ((tc * cp->rb) >> 8) * irho >> 22, tex = 0, ph;
+                /* The solid texture at the drawn surface point itself: P =
+                 * z ((u - cx) / f, (v - cy) / f, 1) from the pixel's depth,
+                 * so the pattern moves exactly as the part does, whatever
+                 * its angle to the view (z Q16 below 2^31; x/z in Q20 below
+                 * 2^30 within the 2048-pixel margin at f >= 8). */
+                int64_t z = ((int64_t)1 << 44) / (w > 0 ? w : 1), dv[3], tex = 0, ph;
                 int i;
-                if (sp > 65536) sp = 65536;
+                dv[0] = ((z * (((px + ouc) * k->invf) >> 10)) >> 20) - cp->org[0];
+                dv[1] = ((z * (((py + ovc) * k->invf) >> 10)) >> 20) - cp->org[1];
+                dv[2] = z - cp->org[2];
                 for (i = 0; i < IA__R_WAVES; i++) {
-                    ph = cp->c0[i] + ((sp * cp->c1[i]) >> 16) +
-                         ((cp->g[i][0] * nx + cp->g[i][1] * ny - cp->g[i][2] * h) >> 14);
+                    ph = (cp->gp[i][0] * dv[0] + cp->gp[i][1] * dv[1] + cp->gp[i][2] * dv[2]) >> 20;
                     tex += ia__r_sin_tab[(((uint64_t)ph >> 14) + (uint64_t)cp->ph[i]) & 255u];
                 }
                 /* albedo 55..245 */
@@ -4963,10 +4969,12 @@ int ia_pose_fill_hidden(const ia_skeleton *s, ia_pose *poses, int n, const uint8
  * occlusion edges, where the image is not a smooth function of the pose.
  * ====================================================================== */
 
-#define IA__TRK_PHI IA_FIX(0.9) /* samples within 52 degrees of the view */
+#define IA__TRK_PHI IA_FIX(0.9) /* finest level: samples within 52 degrees of the view */
+#define IA__TRK_PHI_COARSE IA_FIX(1.3) /* coarser: 75 degrees, up to the silhouette */
 
 typedef struct ia__trk_sample {
     ia_vec3 local;  /* the point in its node's frame (file units) */
+    ia_vec3 normal; /* its surface normal in the same frame */
     int16_t node;   /* the node it moves with (its bone's parent) */
     int16_t bone;   /* the bone (child node) whose capsule it is on */
     ia_fix tmpl;    /* brightness in the previous frame at this level (gray) */
@@ -4981,7 +4989,7 @@ typedef struct ia__trk {
     int16_t dof[INVANIM_MAX_JOINTS], rcol[INVANIM_MAX_JOINTS];
     ia_fix len_unit, inv_len; /* L (file units) and 1/L */
     ia_xform *world;
-    int32_t *zbuf;
+    int32_t *zbuf, *zcur; /* the model's depth at the previous pose, at the estimate */
     ia_image gray;
     ia__trk_sample *smp;
     ia__acc *h;       /* 27 per node: the 21 of H_a (upper, row-major), 6 of b_a */
@@ -4989,6 +4997,8 @@ typedef struct ia__trk {
     ia_fix *m, *y, *d, *tot, *dk;
     uint32_t sub[INVANIM_MAX_JOINTS];   /* samples used per node, then per subtree */
     uint32_t own[INVANIM_MAX_JOINTS];   /* samples used per node */
+    ia_vec3 eye;                        /* the camera's centre, world frame */
+    ia_vec3 vdir[INVANIM_MAX_JOINTS];   /* unit vector from each node to it */
     ia_fix share[INVANIM_MAX_JOINTS];   /* sqrt of the subtree's share */
 } ia__trk;
 
@@ -5005,7 +5015,7 @@ void ia_track_default_params(ia_track_params *p)
 }
 
 #define IA__TRK_WORK(w, h, ndof)                                                                  \
-    ((size_t)(w) * (size_t)(h) * 5 + sizeof(ia__trk_sample) * INVANIM_TRACK_MAX_SAMPLES +           \
+    ((size_t)(w) * (size_t)(h) * 9 + sizeof(ia__trk_sample) * INVANIM_TRACK_MAX_SAMPLES +           \
      sizeof(ia_xform) * INVANIM_MAX_JOINTS + sizeof(ia__acc) * 27 * INVANIM_MAX_JOINTS +            \
      sizeof(ia__acc) * ((size_t)(ndof) * (ndof) + (ndof)) + sizeof(ia_fix) * ((size_t)(ndof) * (ndof) + 4 * (ndof)) + 64)
 
@@ -5017,28 +5027,28 @@ size_t ia_track_work_bytes(const ia_skeleton *s, int width, int height)
     return IA__TRK_WORK(width, height, ia_pose_dofs(s, NULL));
 }
 
-/* The rest height: the vertical extent of the nodes with every rotation
- * at identity (OFFSETs only), or the largest extent if it is flat. */
+/* The body's size whatever its files' rest orientation (a Bandai Namco
+ * skeleton lies along x at rest): the longest path between two ends of
+ * the tree (End Sites, or a root with one child) in bone lengths, hand to
+ * hand or head to foot, about the body's height for a person. */
 static ia_fix ia__trk_rest_height(const ia_skeleton *s)
 {
-    ia_vec3 at[INVANIM_MAX_JOINTS], lo, hi;
-    ia_fix ext;
-    int j;
-    at[0] = ia_vec3_make(0, 0, 0);
-    for (j = 1; j < s->njoints; j++) {
+    ia_fix down[INVANIM_MAX_JOINTS], best1[INVANIM_MAX_JOINTS], best2[INVANIM_MAX_JOINTS], diam = 0;
+    int j, nchild0 = 0;
+    for (j = 0; j < s->njoints; j++) down[j] = best1[j] = best2[j] = 0;
+    for (j = s->njoints - 1; j >= 0; j--) {
         int pj = s->j[j].parent;
-        at[j] = ia_vec3_add(pj >= 0 && pj < j ? at[pj] : at[0], s->j[j].offset);
+        down[j] = best1[j];
+        diam = IA__MAX(diam, ia_fix_add(best1[j], best2[j]));
+        if (pj >= 0 && pj < j) {
+            ia_fix len = ia_fix_add(ia_vec3_norm(s->j[j].offset), down[j]);
+            if (len > best1[pj]) { best2[pj] = best1[pj]; best1[pj] = len; }
+            else if (len > best2[pj]) best2[pj] = len;
+            if (pj == 0) nchild0++;
+        }
     }
-    lo = hi = at[0];
-    for (j = 1; j < s->njoints; j++) {
-        lo = ia_vec3_make(IA__MIN(lo.x, at[j].x), IA__MIN(lo.y, at[j].y), IA__MIN(lo.z, at[j].z));
-        hi = ia_vec3_make(IA__MAX(hi.x, at[j].x), IA__MAX(hi.y, at[j].y), IA__MAX(hi.z, at[j].z));
-    }
-    ext = ia_fix_sub(hi.y, lo.y);
-    if (ext < ia_fix_sub(hi.x, lo.x) / 2) ext = ia_fix_sub(hi.x, lo.x);
-    if (ext < ia_fix_sub(hi.z, lo.z) / 2) ext = ia_fix_sub(hi.z, lo.z);
-    if (ext <= 0) ext = IA_FIX_ONE;
-    return ext;
+    if (nchild0 == 1) diam = IA__MAX(diam, down[0]);
+    return diam > 0 ? diam : IA_FIX_ONE;
 }
 
 /* Bilinear value of an int16 plane (first real pixel at p, stride st) at
@@ -5124,6 +5134,7 @@ static int ia__trk_samples(ia__trk *f, const ia_pyramid *prev, int l, ia_fix spa
     ia_rot3_transpose(&c->world_to_cam.r, &rt);
     eye = ia_rot3_apply(&rt, ia_vec3_make(-c->world_to_cam.t.x, -c->world_to_cam.t.y,
                                           -c->world_to_cam.t.z));
+    f->eye = eye;
     if (counts)
         for (j = 0; j < s->njoints; j++) counts[j] = 0;
     for (j = 1; j < s->njoints; j++) {
@@ -5147,7 +5158,7 @@ static int ia__trk_samples(ia__trk *f, const ia_pyramid *prev, int l, ia_fix spa
         plen = ia_vec3_norm(ia_vec3_make(ia_fix_sub(ub, ua), ia_fix_sub(vb, va), 0));
         prad = ia_fix_div(ia_fix_mul(c->f, r), zmid);
         nt = ia_fix_to_int(ia_fix_div(plen, spacing));
-        np = ia_fix_to_int(ia_fix_div(ia_fix_mul(prad, IA_FIX(1.57)), spacing)); /* 2 sin(0.9) */
+        np = ia_fix_to_int(ia_fix_div(ia_fix_mul(prad, l ? IA_FIX(1.93) : IA_FIX(1.57)), spacing)); /* 2 sin(phi) */
         if (nt < 1) nt = 1;
         if (np < 1) np = 1;
         if (nt > 256) nt = 256;
@@ -5157,7 +5168,7 @@ static int ia__trk_samples(ia__trk *f, const ia_pyramid *prev, int l, ia_fix spa
             ia_fix t = ia_fix_from_ratio(2 * it + 1, 2 * nt);
             ia_vec3 onax = ia_vec3_add(pa, ia_vec3_scale(ax, t));
             for (ip = 0; ip < np; ip++) {
-                ia_fix phi = ia_fix_mul(IA__TRK_PHI, ia_fix_from_ratio(2 * (2 * ip + 1) - 2 * np, 2 * np));
+                ia_fix phi = ia_fix_mul(l ? IA__TRK_PHI_COARSE : IA__TRK_PHI, ia_fix_from_ratio(2 * (2 * ip + 1) - 2 * np, 2 * np));
                 ia_vec3 dir = ia_vec3_add(ia_vec3_scale(n1, ia_fix_cos(phi)), ia_vec3_scale(n2, ia_fix_sin(phi)));
                 ia_vec3 x = ia_vec3_add(onax, ia_vec3_scale(dir, r));
                 ia_fix u, vv, z, ul, vl;
@@ -5172,7 +5183,13 @@ static int ia__trk_samples(ia__trk *f, const ia_pyramid *prev, int l, ia_fix spa
                  * diagonal neighbours lies within half a radius of the
                  * sample's depth (edges are where the rendering is not a
                  * smooth function of the pose). */
-                {
+                if (l) {
+                    /* Coarser levels keep the samples by the silhouettes:
+                     * blurred, its edge is smooth, and it is what holds a
+                     * fast part whose texture the blur has averaged out. */
+                    if (ia_fix_abs(ia_fix_sub(z, ia__trk_zdepth(f->zbuf[(size_t)py * c->width + px]))) > r / 2)
+                        continue;
+                } else {
                     const int32_t *zr = f->zbuf + (size_t)py * c->width + px;
                     const int cw = c->width;
                     if (ia_fix_abs(ia_fix_sub(z, ia__trk_zdepth(zr[0]))) > r / 2 ||
@@ -5188,6 +5205,7 @@ static int ia__trk_samples(ia__trk *f, const ia_pyramid *prev, int l, ia_fix spa
                     vl > ia_fix_from_int(lh - 2))
                     continue;
                 f->smp[ns].local = ia_rot3_apply(&ra_t, ia_vec3_sub(x, pa));
+                f->smp[ns].normal = ia_rot3_apply(&ra_t, dir);
                 f->smp[ns].node = (int16_t)a;
                 f->smp[ns].bone = (int16_t)j;
                 f->smp[ns].tmpl = ia__trk_bilin(prev->wide[l], prev->stride16[l], ul, vl, 6);
@@ -5219,7 +5237,7 @@ static ia_status ia__trk_step(ia__trk *f, const ia_pyramid *next, int l, const i
 {
     ia__acc csum = IA__ACC_ZERO, cextra = IA__ACC_ZERO;
     const ia_skeleton *s = f->s;
-    const int n = f->n, lw = next->img[l].width, lh = next->img[l].height;
+    const int n = f->n, lw = next ? next->img[l].width : 0, lh = next ? next->img[l].height : 0;
     ia__acc sum_abs = IA__ACC_ZERO;
     int i, j, k, q, ovf = 0, cnt = 0;
     ia_fix gs, lscale, zr;
@@ -5232,14 +5250,27 @@ static ia_status ia__trk_step(ia__trk *f, const ia_pyramid *next, int l, const i
     gs = ia_fix_div(ia_fix_mul(f->len_unit, IA_FIX_ONE), ia_fix_mul(lscale, ia_fix_from_int(1 << l)));
     if (gs <= 0) gs = IA_FIX_EPS;
     for (i = 0; i < 27 * s->njoints; i++) f->h[i] = IA__ACC_ZERO;
-    for (i = 0; i < s->njoints; i++) f->sub[i] = f->own[i] = 0;
+    for (i = 0; i < s->njoints; i++) {
+        f->sub[i] = f->own[i] = 0;
+        if (ia_vec3_normalize(ia_vec3_sub(f->eye, f->world[i].t), &f->vdir[i]) != IA_OK)
+            f->vdir[i] = ia_vec3_make(0, 0, 0);
+    }
     for (i = 0; i < f->nsamp; i++) {
         const ia__trk_sample *sm = &f->smp[i];
         const ia_xform *wa = &f->world[sm->node];
         ia_vec3 x = ia_xform_apply(wa, sm->local), ju, jv, qv, mv;
         ia_fix u, v, z, ul, vl, val, gx, gy, r, ar, w, sv[6];
         ia__acc *h;
+        /* A sample the part has turned away from the camera (its normal
+         * more than 75 degrees off the view of its node) shows no more. */
+        if (ia_vec3_dot(ia_rot3_apply(&wa->r, sm->normal), f->vdir[sm->node]) < IA_FIX(0.26)) continue;
         if (!ia_camera_project(f->c, x, &u, &v, &z)) continue;
+        if (f->zcur) {
+            int px = ia_fix_to_int(u), py = ia_fix_to_int(v);
+            if (px < 0 || py < 0 || px >= f->c->width || py >= f->c->height) continue;
+            if (ia_fix_sub(z, ia__trk_zdepth(f->zcur[(size_t)py * f->c->width + px])) > f->b->radius[sm->bone] / 2)
+                continue;
+        }
         ul = ia__trk_level(u, l);
         vl = ia__trk_level(v, l);
         if (ul < IA_FIX_ONE || vl < IA_FIX_ONE || ul > ia_fix_from_int(lw - 2) || vl > ia_fix_from_int(lh - 2))
@@ -5253,9 +5284,24 @@ static ia_status ia__trk_step(ia__trk *f, const ia_pyramid *next, int l, const i
         cnt++;
         f->sub[sm->node]++;
         f->own[sm->node]++;
-        /* Huber: weight 1 inside the threshold, robust / |r| outside; its
-         * cost r^2 / 2 inside, k |r| - k^2 / 2 outside (gray^2). */
-        if (ar > f->p->robust && f->p->robust > 0) {
+        /* Huber on the coarse levels: weight 1 inside the threshold, robust
+         * / |r| outside; cost r^2 / 2 inside, k |r| - k^2 / 2 outside
+         * (gray^2).  On the finest, Tukey's biweight with c = 4 robust:
+         * weight (1 - (r/c)^2)^2, none past c (a sample the new frame
+         * hides, or shows something else at), cost c^2/6 (1 - (1 -
+         * (r/c)^2)^3). */
+        if (l == 0 && f->p->robust > 0) {
+            ia_fix cc = f->p->robust * 4, uu, t1, c6 = ia_fix_div(ia_fix_mul(cc, cc), IA_FIX(6.0));
+            if (ar >= cc) {
+                w = 0;
+                csum = ia__acc_add(csum, ia__acc_of(c6), &ovf);
+            } else {
+                uu = ia_fix_div(ar, cc);
+                t1 = ia_fix_sub(IA_FIX_ONE, ia_fix_mul(uu, uu));
+                w = ia_fix_mul(t1, t1);
+                csum = ia__acc_add(csum, ia__prod(c6, ia_fix_sub(IA_FIX_ONE, ia_fix_mul(w, t1))), &ovf);
+            }
+        } else if (ar > f->p->robust && f->p->robust > 0) {
             w = ia_fix_div(f->p->robust, ar);
             csum = ia__acc_add(csum, ia__prod(f->p->robust, ia_fix_sub(ar, f->p->robust / 2)), &ovf);
         } else {
@@ -5484,29 +5530,14 @@ static ia_status ia__trk_step(ia__trk *f, const ia_pyramid *next, int l, const i
     return IA_OK;
 }
 
-ia_status ia_track_frame(const ia_skeleton *s, const ia_body_shape *b, const ia_camera *c,
-                         const ia_pyramid *prev, const ia_pyramid *next, ia_pose *pose,
-                         const ia_track_anchor *anchors, int nanchors, const ia_track_params *p,
-                         void *work, size_t work_bytes, ia_track_report *rep)
+/* The tracker's state over the caller's work area (ia_track_work_bytes;
+ * f->n already set). */
+static void ia__trk_setup(ia__trk *fp, const ia_skeleton *s, const ia_body_shape *b, const ia_camera *c,
+                          const ia_track_params *p, void *work)
 {
-    ia__trk f;
-    ia_track_params dp;
     unsigned char *w;
-    int levels, l, j, it, total_iters = 0;
-    ia_status st = IA_OK;
-    ia_fix spacing0;
-
-    if (rep) memset(rep, 0, sizeof *rep);
-    if (!s || !b || !c || !prev || !next || !pose || !work || (nanchors > 0 && !anchors) ||
-        nanchors < 0 || s->njoints < 1 || s->njoints > INVANIM_MAX_JOINTS)
-        return IA_ERR_ARG;
-    if (!p) { ia_track_default_params(&dp); p = &dp; }
-    if (prev->img[0].width != c->width || prev->img[0].height != c->height ||
-        next->img[0].width != c->width || next->img[0].height != c->height || !next->ix[0])
-        return IA_ERR_ARG;
-    f.n = ia_pose_dofs(s, f.dof);
-    if (f.n > INVANIM_MAX_DOF) return IA_ERR_CAPACITY;
-    if (work_bytes < IA__TRK_WORK(c->width, c->height, f.n)) return IA_ERR_NOMEM;
+    int j;
+#define f (*fp)
     f.s = s; f.b = b; f.c = c; f.p = p;
     f.cap = IA__MIN(p->max_samples, INVANIM_TRACK_MAX_SAMPLES);
     if (f.cap < 1) f.cap = 1;
@@ -5527,13 +5558,97 @@ ia_status ia_track_frame(const ia_skeleton *s, const ia_body_shape *b, const ia_
     f.tot = (ia_fix *)(void *)w; w += sizeof(ia_fix) * (size_t)f.n;
     f.dk = (ia_fix *)(void *)w; w += sizeof(ia_fix) * (size_t)f.n;
     f.zbuf = (int32_t *)(void *)w; w += (size_t)4 * c->width * c->height;
+    f.zcur = (int32_t *)(void *)w; w += (size_t)4 * c->width * c->height;
     f.gray.data = w;
     f.gray.width = c->width;
     f.gray.height = c->height;
     f.gray.stride = c->width;
+#undef f
+}
+
+/* est moved by sc times the solved increments f->y (normalised units). */
+static void ia__trk_apply(const ia__trk *f, ia_pose *est, ia_fix sc)
+{
+    const ia_skeleton *s = f->s;
+    int j;
+    for (j = 0; j < s->njoints; j++) {
+        int cc = f->rcol[j];
+        ia_vec3 wv = ia_vec3_make(0, 0, 0), dt = ia_vec3_make(0, 0, 0);
+        if (j == 0 && s->j[0].has_pos)
+            dt = ia_vec3_scale(ia_vec3_make(ia_fix_mul(f->y[0], sc), ia_fix_mul(f->y[1], sc), ia_fix_mul(f->y[2], sc)), f->len_unit);
+        if (cc >= 0) wv = ia_vec3_make(ia_fix_mul(f->y[cc], sc), ia_fix_mul(f->y[cc + 1], sc), ia_fix_mul(f->y[cc + 2], sc));
+        if (cc >= 0 || j == 0) ia_pose_apply_increment(est, j, wv, dt);
+    }
+}
+
+/* Scene constraints alone (no image): the smallest change of *pose, in
+ * the tracker's damped metric, that puts the anchored nodes on their
+ * targets: damped Gauss-Newton on the anchors' misses, up to 12 steps. */
+static ia_status ia__trk_constrain(const ia_skeleton *s, const ia_body_shape *b, const ia_camera *c,
+                                   ia_pose *pose, const ia_track_anchor *anc, int na,
+                                   const ia_track_params *p, void *work)
+{
+    ia__trk f;
+    ia__acc cost, cst;
+    ia_fix rms;
+    int it, used, j;
+    ia_status st;
+    f.n = ia_pose_dofs(s, f.dof);
+    ia__trk_setup(&f, s, b, c, p, work);
+    f.nsamp = 0;
+    f.zcur = NULL;
+    for (j = 0; j < f.n; j++) f.tot[j] = 0;
+    ia_fk(s, pose, f.world);
+    st = ia__trk_step(&f, NULL, 0, anc, na, 0, &cost, &rms, &used);
+    if (st) return st;
+    for (it = 0; it < 12; it++) {
+        ia_fix sc = IA_FIX_ONE;
+        int ok = 0, bt;
+        ia_fk(s, pose, f.world);
+        st = ia__trk_step(&f, NULL, 0, anc, na, 1, &cst, &rms, &used);
+        if (st) return st;
+        for (bt = 0; bt < 5 && !ok; bt++, sc /= 2) {
+            ia_pose trial = *pose;
+            ia__trk_apply(&f, &trial, sc);
+            for (j = 0; j < f.n; j++) f.tot[j] = ia_fix_add(f.tot[j], ia_fix_mul(f.y[j], sc));
+            ia_fk(s, &trial, f.world);
+            st = ia__trk_step(&f, NULL, 0, anc, na, 0, &cst, &rms, &used);
+            if (st) return st;
+            if (cst < cost) { ok = 1; *pose = trial; cost = cst; }
+            else for (j = 0; j < f.n; j++) f.tot[j] = ia_fix_sub(f.tot[j], ia_fix_mul(f.y[j], sc));
+        }
+        if (!ok) break;
+    }
+    return IA_OK;
+}
+
+ia_status ia_track_frame(const ia_skeleton *s, const ia_body_shape *b, const ia_camera *c,
+                         const ia_pyramid *prev, const ia_pyramid *next, const ia_pose *from,
+                         ia_pose *pose, const ia_track_anchor *anchors, int nanchors,
+                         const ia_track_params *p, void *work, size_t work_bytes,
+                         ia_track_report *rep)
+{
+    ia__trk f;
+    ia_track_params dp;
+    int levels, l, j, it, total_iters = 0;
+    ia_status st = IA_OK;
+    ia_fix spacing0;
+
+    if (rep) memset(rep, 0, sizeof *rep);
+    if (!s || !b || !c || !prev || !next || !from || !pose || !work || (nanchors > 0 && !anchors) ||
+        nanchors < 0 || s->njoints < 1 || s->njoints > INVANIM_MAX_JOINTS)
+        return IA_ERR_ARG;
+    if (!p) { ia_track_default_params(&dp); p = &dp; }
+    if (prev->img[0].width != c->width || prev->img[0].height != c->height ||
+        next->img[0].width != c->width || next->img[0].height != c->height || !next->ix[0])
+        return IA_ERR_ARG;
+    f.n = ia_pose_dofs(s, f.dof);
+    if (f.n > INVANIM_MAX_DOF) return IA_ERR_CAPACITY;
+    if (work_bytes < IA__TRK_WORK(c->width, c->height, f.n)) return IA_ERR_NOMEM;
+    ia__trk_setup(&f, s, b, c, p, work);
 
     /* The model's own z-buffer at the previous pose decides visibility. */
-    ia_fk(s, pose, f.world);
+    ia_fk(s, from, f.world);
     ia_render_clear(&f.gray, 0, f.zbuf);
     st = ia_render_body(s, b, f.world, c, 0, &f.gray, f.zbuf);
     if (st) return st;
@@ -5544,7 +5659,7 @@ ia_status ia_track_frame(const ia_skeleton *s, const ia_body_shape *b, const ia_
     /* Place the samples once per level from the previous pose, then iterate
      * from the running estimate. */
     {
-        ia_pose prevpose = *pose, est = *pose;
+        ia_pose prevpose = *from, est = *pose;
         uint16_t counts[INVANIM_MAX_JOINTS];
         for (j = 0; j < f.n; j++) f.tot[j] = 0;
         for (l = levels - 1; l >= 0; l--) {
@@ -5564,6 +5679,13 @@ ia_status ia_track_frame(const ia_skeleton *s, const ia_body_shape *b, const ia_
             }
             f.nsamp = ns;
             if (!ns) continue;
+            /* Occlusion at the running estimate: the model's z-buffer there
+             * (each level starts nearer the new frame's pose), so samples the
+             * new frame hides (a leg passing the other) drop out. */
+            ia_fk(s, &est, f.world);
+            ia_render_clear(&f.gray, 0, f.zcur);
+            st = ia_render_body(s, b, f.world, c, 0, &f.gray, f.zcur);
+            if (st) break;
             {
                 ia__acc cur_cost;
                 ia_fk(s, &est, f.world);
@@ -5590,14 +5712,7 @@ ia_status ia_track_frame(const ia_skeleton *s, const ia_body_shape *b, const ia_
                     if (tmax > IA_FIX(0.2)) sc = IA__MIN(sc, ia_fix_div(IA_FIX(0.2), tmax));
                     for (bt = 0; bt < 5 && !ok; bt++, sc /= 2) {
                         ia_pose trial = est;
-                        for (j = 0; j < s->njoints; j++) {
-                            int cc = f.rcol[j];
-                            ia_vec3 wv = ia_vec3_make(0, 0, 0), dt = ia_vec3_make(0, 0, 0);
-                            if (j == 0 && s->j[0].has_pos)
-                                dt = ia_vec3_scale(ia_vec3_make(ia_fix_mul(f.y[0], sc), ia_fix_mul(f.y[1], sc), ia_fix_mul(f.y[2], sc)), f.len_unit);
-                            if (cc >= 0) wv = ia_vec3_make(ia_fix_mul(f.y[cc], sc), ia_fix_mul(f.y[cc + 1], sc), ia_fix_mul(f.y[cc + 2], sc));
-                            if (cc >= 0 || j == 0) ia_pose_apply_increment(&trial, j, wv, dt);
-                        }
+                        ia__trk_apply(&f, &trial, sc);
                         for (j = 0; j < f.n; j++) f.tot[j] = ia_fix_add(f.tot[j], ia_fix_mul(f.y[j], sc));
                         ia_fk(s, &trial, f.world);
                         st = ia__trk_step(&f, next, l, anchors, nanchors, 0, &cst, &r2, &u2);
@@ -5676,6 +5791,7 @@ void ia_track_interval_default_params(const ia_skeleton *s, ia_track_interval_pa
     ia_track_default_params(&p->frame);
     p->rounds = 3;
     p->correct = 1;
+    p->predict = 0;
     p->round_tol = ia_fix_mul(h, IA_FIX(0.001));
     p->use_ground = 0;
     p->ground_y = 0;
@@ -5686,6 +5802,13 @@ void ia_track_interval_default_params(const ia_skeleton *s, ia_track_interval_pa
 
 #define IA__TRK_WIN 3 /* pyramid border for bilinear samples only */
 
+/* A foot's state in one frame for the ground pass. */
+typedef struct ia__trk_hold {
+    ia_vec3 at;      /* its world position */
+    ia_vec3 target;  /* where its contact run holds it */
+    uint8_t contact; /* 1: low and slow; 2: in a run with a target */
+} ia__trk_hold;
+
 size_t ia_track_interval_work_bytes(const ia_skeleton *s, int width, int height, int n)
 {
     size_t tw = ia_track_work_bytes(s, width, height), pb;
@@ -5693,7 +5816,22 @@ size_t ia_track_interval_work_bytes(const ia_skeleton *s, int width, int height,
     pb = ia_pyramid_bytes(width, height, INVANIM_MAX_LEVELS, IA__TRK_WIN, IA_PYR_DERIVS);
     if (!pb) return 0;
     return tw + 2 * pb + sizeof(ia_pose) * (size_t)n * 2 + (size_t)n * s->njoints +
-           sizeof(ia_xform) * INVANIM_MAX_JOINTS * 2 + 64;
+           sizeof(ia_xform) * INVANIM_MAX_JOINTS * 2 + sizeof(ia__trk_hold) * (size_t)n * s->njoints + 64;
+}
+
+/* b moved on by the motion from a to b: rotations b (a^T b), translations
+ * 2 b - a (constant velocity). */
+static void ia__trk_extrapolate(const ia_skeleton *s, const ia_pose *a, const ia_pose *b, ia_pose *out)
+{
+    int j;
+    for (j = 0; j < s->njoints; j++) {
+        ia_rot3 at, d;
+        ia_rot3_transpose(&a->rot[j], &at);
+        ia_rot3_mul(&at, &b->rot[j], &d);
+        ia_rot3_mul(&b->rot[j], &d, &out->rot[j]);
+        ia_rot3_orthonormalize(&out->rot[j]);
+        out->pos[j] = ia_vec3_add(b->pos[j], ia_vec3_sub(b->pos[j], a->pos[j]));
+    }
 }
 
 /* Largest distance between corresponding nodes of two poses. */
@@ -5721,6 +5859,7 @@ ia_status ia_track_interval(const ia_skeleton *s, const ia_body_shape *b, const 
     void *pmem[2];
     ia_pose *est, *old;
     uint8_t *hidden;
+    ia__trk_hold *hold;
     ia_xform *wa, *wb;
     int16_t feet[INVANIM_MAX_JOINTS];
     int nfeet = 0, round, t, j, correct;
@@ -5744,19 +5883,30 @@ ia_status ia_track_interval(const ia_skeleton *s, const ia_body_shape *b, const 
     pmem[0] = w; w += pb;
     pmem[1] = w; w += pb;
     hidden = w; w += (size_t)n * s->njoints;
+    w += (8 - ((uintptr_t)w & 7)) & 7;
+    hold = (ia__trk_hold *)(void *)w; w += sizeof(ia__trk_hold) * (size_t)n * s->njoints;
     /* w now has tw bytes left for ia_track_frame (8-aligned below). */
 
-    /* Feet (see above). */
+    /* Feet (see above): the lowest 12% of the body at either keyframe
+     * (a foot raised at one is low at the other), at least three rotating
+     * parts below the root. */
     {
-        ia_fix lo = IA_FIX_MAX, hi = -IA_FIX_MAX, lim;
-        ia_fk(s, key0, wa);
-        for (j = 0; j < s->njoints; j++) { lo = IA__MIN(lo, wa[j].t.y); hi = IA__MAX(hi, wa[j].t.y); }
-        lim = ia_fix_add(lo, ia_fix_mul(ia_fix_sub(hi, lo), IA_FIX(0.12)));
-        for (j = 1; j < s->njoints; j++) {
-            int k, depth = 0;
-            for (k = s->j[j].parent; k >= 0; k = s->j[k].parent) depth += s->j[k].has_rot;
-            if (depth >= 3 && wa[j].t.y <= lim) feet[nfeet++] = (int16_t)j;
+        int kf;
+        uint8_t is_foot[INVANIM_MAX_JOINTS];
+        memset(is_foot, 0, sizeof is_foot);
+        for (kf = 0; kf < (key1 ? 2 : 1); kf++) {
+            ia_fix lo = IA_FIX_MAX, hi = -IA_FIX_MAX, lim;
+            ia_fk(s, kf ? key1 : key0, wa);
+            for (j = 0; j < s->njoints; j++) { lo = IA__MIN(lo, wa[j].t.y); hi = IA__MAX(hi, wa[j].t.y); }
+            lim = ia_fix_add(lo, ia_fix_mul(ia_fix_sub(hi, lo), IA_FIX(0.12)));
+            for (j = 1; j < s->njoints; j++) {
+                int k, depth = 0;
+                for (k = s->j[j].parent; k >= 0; k = s->j[k].parent) depth += s->j[k].has_rot;
+                if (depth >= 3 && wa[j].t.y <= lim) is_foot[j] = 1;
+            }
         }
+        for (j = 1; j < s->njoints; j++)
+            if (is_foot[j]) feet[nfeet++] = (int16_t)j;
     }
 
     poses[0] = *key0;
@@ -5775,7 +5925,7 @@ ia_status ia_track_interval(const ia_skeleton *s, const ia_body_shape *b, const 
         for (t = 0; t + 1 < n; t++) {
             ia_track_anchor anc[INVANIM_MAX_JOINTS];
             ia_track_report tr;
-            ia_pose start = poses[t], e;
+            ia_pose start = poses[t], e, guess;
             int na = 0, f2, pass;
             unsigned char *fw = w + ((8 - ((uintptr_t)w & 7)) & 7);
             st = frames(user, t + 1, &img);
@@ -5803,11 +5953,17 @@ ia_status ia_track_interval(const ia_skeleton *s, const ia_body_shape *b, const 
                 }
                 if (rep) rep->contacts += na;
             }
+            /* The initial guess: the previous round's corrected pose of
+             * frame t+1 (re-tracking from the corrected poses), or in the
+             * first round the motion of the last frame continued. */
+            if (round && (p->predict & 2)) guess = old[t + 1];
+            else if (!round && t && (p->predict & 1)) ia__trk_extrapolate(s, &poses[t - 1], &poses[t], &guess);
+            else guess = start;
             for (pass = 0; pass < 2; pass++) {
                 int lifted = 0;
-                e = start;
-                st = ia_track_frame(s, b, c, &pyr[cur], &pyr[cur ^ 1], &e, anc, na, &p->frame, fw,
-                                    tw, &tr);
+                e = guess;
+                st = ia_track_frame(s, b, c, &pyr[cur], &pyr[cur ^ 1], &start, &e, anc, na, &p->frame,
+                                    fw, tw, &tr);
                 if (st) return st;
                 if (!p->use_ground || !nfeet || pass) break;
                 /* A foot below the plane: lift it onto it and solve again. */
@@ -5865,6 +6021,80 @@ ia_status ia_track_interval(const ia_skeleton *s, const ia_body_shape *b, const 
             if (rep) rep->last_change = ch;
             if (ch <= p->round_tol) break;
         }
+    }
+    /* The ground plane on the final poses (the correction moves feet too).
+     * Per foot, its runs of contact (low and slow) are found over the
+     * interval; a run is held at one place: the keyframe's if it reaches
+     * one (so it meets the keyframe without a jump), else its mean (never
+     * below the plane); a foot below the plane elsewhere is lifted onto it.
+     * Each frame is then moved as little as the tracker's prior allows to
+     * satisfy them (the keyframes stay as given). */
+    if (p->use_ground && nfeet) {
+        int last = correct ? n - 1 : n, f2;
+        unsigned char *fw = w + ((8 - ((uintptr_t)w & 7)) & 7);
+#define IA__HOLD(t, f) hold[(size_t)(t) * s->njoints + (f)]
+        for (t = 0; t < n; t++) {
+            ia_fk(s, &poses[t], wa);
+            for (f2 = 0; f2 < nfeet; f2++) IA__HOLD(t, f2).at = wa[feet[f2]].t;
+        }
+        for (f2 = 0; f2 < nfeet; f2++) {
+            int t0;
+            for (t = 0; t < n; t++) {
+                ia_vec3 at = IA__HOLD(t, f2).at, nb = IA__HOLD(t ? t - 1 : (n > 1 ? 1 : 0), f2).at;
+                IA__HOLD(t, f2).contact = (uint8_t)(ia_fix_sub(at.y, p->ground_y) <= p->contact_height &&
+                                                   ia_vec3_norm(ia_vec3_sub(at, nb)) <= p->contact_speed);
+            }
+            for (t0 = 0; t0 < n;) {
+                int t1 = t0, k2;
+                ia_vec3 tgt;
+                if (!IA__HOLD(t0, f2).contact) { t0++; continue; }
+                while (t1 + 1 < n && IA__HOLD(t1 + 1, f2).contact) t1++;
+                if (t0 == 0) tgt = IA__HOLD(0, f2).at;
+                else if (t1 == n - 1 && correct) tgt = IA__HOLD(n - 1, f2).at;
+                else {
+                    ia__acc sx = IA__ACC_ZERO, sy = IA__ACC_ZERO, sz = IA__ACC_ZERO;
+                    ia_fix cnt2 = ia_fix_from_int(t1 - t0 + 1);
+                    for (k2 = t0; k2 <= t1; k2++) {
+                        sx = ia__acc_add(sx, ia__acc_of(IA__HOLD(k2, f2).at.x), &dummy_ovf);
+                        sy = ia__acc_add(sy, ia__acc_of(IA__HOLD(k2, f2).at.y), &dummy_ovf);
+                        sz = ia__acc_add(sz, ia__acc_of(IA__HOLD(k2, f2).at.z), &dummy_ovf);
+                    }
+                    tgt = ia_vec3_make(ia__acc_div(sx, cnt2, &dummy_ovf), ia__acc_div(sy, cnt2, &dummy_ovf),
+                                       ia__acc_div(sz, cnt2, &dummy_ovf));
+                }
+                if (tgt.y < p->ground_y) tgt.y = p->ground_y;
+                for (k2 = t0; k2 <= t1; k2++) {
+                    IA__HOLD(k2, f2).contact = 2;
+                    IA__HOLD(k2, f2).target = tgt;
+                }
+                t0 = t1 + 1;
+            }
+        }
+        for (t = 1; t < last; t++) {
+            ia_track_anchor anc[INVANIM_MAX_JOINTS];
+            int na = 0;
+            for (f2 = 0; f2 < nfeet; f2++) {
+                int jf = feet[f2];
+                if (IA__HOLD(t, f2).contact == 2) {
+                    anc[na].joint = (int16_t)jf;
+                    anc[na].axes = 7;
+                    anc[na].target = IA__HOLD(t, f2).target;
+                    anc[na].weight = p->ground_weight;
+                    na++;
+                } else if (IA__HOLD(t, f2).at.y < p->ground_y) {
+                    anc[na].joint = (int16_t)jf;
+                    anc[na].axes = 2;
+                    anc[na].target = ia_vec3_make(0, p->ground_y, 0);
+                    anc[na].weight = p->ground_weight;
+                    na++;
+                }
+            }
+            if (!na) continue;
+            if (rep) rep->contacts += na;
+            st = ia__trk_constrain(s, b, c, &poses[t], anc, na, &p->frame, fw);
+            if (st) return st;
+        }
+#undef IA__HOLD
     }
     return st;
 }

@@ -825,19 +825,21 @@ typedef struct ia_track_report {
  * skeleton. */
 size_t ia_track_work_bytes(const ia_skeleton *s, int width, int height);
 
-/* Estimate the pose in the next frame: *pose (in: prev frame's pose, out:
- * next frame's) moved by the increments that best explain the brightness
- * change from prev to next (pyramids of the two frames, IA_PYR_DERIVS on
- * next, the camera's size).  Samples are points on the body shape's
- * capsules visible in the model's own z-buffer at the prev pose; each gives
- * Ix u + Iy v + It = 0 with (u, v) written through the kinematic Jacobian;
- * stacked, robustly weighted, solved by damped least squares coarse to
- * fine, iterated; increments applied in each part's moving frame.  anchors
- * (may be NULL, nanchors 0) add scene constraints for the next frame. */
+/* Estimate the pose in the next frame.  from is the pose in the previous
+ * frame (prev, next: the two frames' pyramids, IA_PYR_DERIVS on next, the
+ * camera's size); *pose is the initial guess for the next frame (from
+ * itself, or a prediction) and receives the estimate.  Samples are points
+ * on the body shape's capsules visible in the model's own z-buffer at
+ * from; each gives Ix u + Iy v + It = 0 with (u, v) written through the
+ * kinematic Jacobian; stacked, robustly weighted, solved by damped least
+ * squares coarse to fine, iterated; increments applied in each part's
+ * moving frame; the prior pulls toward the guess.  anchors (may be NULL,
+ * nanchors 0) add scene constraints for the next frame. */
 ia_status ia_track_frame(const ia_skeleton *s, const ia_body_shape *b, const ia_camera *c,
-                         const ia_pyramid *prev, const ia_pyramid *next, ia_pose *pose,
-                         const ia_track_anchor *anchors, int nanchors, const ia_track_params *p,
-                         void *work, size_t work_bytes, ia_track_report *rep);
+                         const ia_pyramid *prev, const ia_pyramid *next, const ia_pose *from,
+                         ia_pose *pose, const ia_track_anchor *anchors, int nanchors,
+                         const ia_track_params *p, void *work, size_t work_bytes,
+                         ia_track_report *rep);
 
 /* --- A whole interval between two keyframes (the paper's procedure) --- */
 
@@ -854,6 +856,10 @@ typedef struct ia_track_interval_params {
                                round_tol between rounds */
     int correct;            /* 1: drift correction against the end keyframe (default);
                                0: plain accumulation (--no-correction) */
+    int predict;            /* 1 (default): each frame starts from a prediction (the
+                               last frame's motion continued; in later rounds the
+                               previous round's corrected pose); 0: from the last
+                               frame's pose */
     ia_fix round_tol;       /* file units (default: 0.1% of the body's rest height) */
     int use_ground;         /* 1: the ground plane y = ground_y holds feet in contact */
     ia_fix ground_y;
