@@ -4998,6 +4998,7 @@ typedef struct ia__trk {
     uint32_t sub[INVANIM_MAX_JOINTS];   /* samples used per node, then per subtree */
     uint32_t own[INVANIM_MAX_JOINTS];   /* samples used per node */
     ia_vec3 eye;                        /* the camera's centre, world frame */
+    uint8_t active[INVANIM_MAX_DOF];    /* columns with data or anchors */
     ia_vec3 vdir[INVANIM_MAX_JOINTS];   /* unit vector from each node to it */
     ia_fix share[INVANIM_MAX_JOINTS];   /* sqrt of the subtree's share */
 } ia__trk;
@@ -5483,6 +5484,7 @@ static ia_status ia__trk_step(ia__trk *f, const ia_pyramid *next, int l, const i
             for (i = 0; i < n; i++) { f->nrm[(size_t)k * n + i] = IA__ACC_ZERO; f->nrm[(size_t)i * n + k] = IA__ACC_ZERO; }
         }
     }
+    for (k = 0; k < n; k++) f->active[k] = f->nrm[(size_t)k * n + k] != IA__ACC_ZERO;
     /* Damping (Tikhonov toward no motion), Jacobi scaling, Cholesky. */
     {
         for (k = 0; k < n; k++) {
@@ -5512,21 +5514,34 @@ static ia_status ia__trk_step(ia__trk *f, const ia_pyramid *next, int l, const i
          * a part) is solved again with Marquardt damping added to the
          * scaled diagonal, 1/16 up to 4: a shorter, still downhill step. */
         ia_status st = IA_OK;
-        int attempt;
+        int attempt, na = 0, ka, ia;
+        int16_t act[INVANIM_MAX_DOF];
+        ia_fix yc[INVANIM_MAX_DOF];
+        /* Only the columns something observes are solved for (a hidden
+         * hand's have the prior alone, so their step is 0): the Cholesky
+         * is the cost, cubic in the columns. */
+        for (k = 0; k < n; k++)
+            if (f->active[k]) act[na++] = (int16_t)k;
         for (attempt = 0; attempt < 5; attempt++) {
             ia_fix extra = attempt ? ia_fix_mul(IA_FIX(1.0 / 16), ia_fix_from_int(1 << (2 * (attempt - 1)))) : 0;
-            for (k = 0; k < n; k++) {
-                for (i = 0; i <= k; i++) f->m[(size_t)k * n + i] = ia__fit_ratio(f->nrm[(size_t)k * n + i], f->d[k], f->d[i]);
-                f->m[(size_t)k * n + k] = ia_fix_add(f->m[(size_t)k * n + k], extra * (1 << IA__FIT_SL));
-                f->y[k] = ia__acc_div(f->rhs[k], f->d[k], &ovf) * (1 << IA__FIT_SL);
+            for (ka = 0; ka < na; ka++) {
+                k = act[ka];
+                for (ia = 0; ia <= ka; ia++) {
+                    i = act[ia];
+                    f->m[(size_t)ka * na + ia] = ia__fit_ratio(f->nrm[(size_t)k * n + i], f->d[k], f->d[i]);
+                }
+                f->m[(size_t)ka * na + ka] = ia_fix_add(f->m[(size_t)ka * na + ka], extra * (1 << IA__FIT_SL));
+                yc[ka] = ia__acc_div(f->rhs[k], f->d[k], &ovf) * (1 << IA__FIT_SL);
             }
-            st = ia_chol_factor(f->m, n);
-            if (st == IA_OK) st = ia_chol_solve(f->m, n, f->y, f->y);
+            if (!na) break;
+            st = ia_chol_factor(f->m, na);
+            if (st == IA_OK) st = ia_chol_solve(f->m, na, yc, yc);
             if (st != IA_ERR_ILLCOND && st != IA_ERR_SINGULAR) break;
         }
         if (st) return st;
+        for (k = 0; k < n; k++) f->y[k] = 0;
+        for (ka = 0; ka < na; ka++) f->y[act[ka]] = ia_fix_div(yc[ka], f->d[act[ka]]);
     }
-    for (k = 0; k < n; k++) f->y[k] = ia_fix_div(f->y[k], f->d[k]);
     return IA_OK;
 }
 
@@ -5796,7 +5811,7 @@ void ia_track_interval_default_params(const ia_skeleton *s, ia_track_interval_pa
     p->use_ground = 0;
     p->ground_y = 0;
     p->contact_height = ia_fix_mul(h, IA_FIX(0.03));
-    p->contact_speed = ia_fix_mul(h, IA_FIX(0.01));
+    p->contact_speed = ia_fix_mul(h, IA_FIX(0.004));
     p->ground_weight = ia_fix_div(IA_FIX(64.0), IA__MAX(ia_fix_mul(h, IA_FIX(0.01)), IA_FIX_EPS));
 }
 
@@ -6082,9 +6097,11 @@ ia_status ia_track_interval(const ia_skeleton *s, const ia_body_shape *b, const 
                     anc[na].weight = p->ground_weight;
                     na++;
                 } else if (IA__HOLD(t, f2).at.y < p->ground_y) {
+                    /* Lifted straight up (a vertical anchor alone would let
+                     * the solve flip a toe up rather than raise the foot). */
                     anc[na].joint = (int16_t)jf;
-                    anc[na].axes = 2;
-                    anc[na].target = ia_vec3_make(0, p->ground_y, 0);
+                    anc[na].axes = 7;
+                    anc[na].target = ia_vec3_make(IA__HOLD(t, f2).at.x, p->ground_y, IA__HOLD(t, f2).at.z);
                     anc[na].weight = p->ground_weight;
                     na++;
                 }

@@ -856,20 +856,23 @@ typedef struct ia_track_interval_params {
                                round_tol between rounds */
     int correct;            /* 1: drift correction against the end keyframe (default);
                                0: plain accumulation (--no-correction) */
-    int predict;            /* 1 (default): each frame starts from a prediction (the
-                               last frame's motion continued; in later rounds the
-                               previous round's corrected pose); 0: from the last
-                               frame's pose */
-    ia_fix round_tol;       /* file units (default: 0.1% of the body's rest height) */
+    int predict;            /* where each frame's solve starts: 0 (default) the last
+                               frame's pose; bit 0: the last frame's motion
+                               continued (first round); bit 1: the previous
+                               round's corrected pose (later rounds).  Measured no
+                               better on the bench clips, so off by default */
+    ia_fix round_tol;       /* file units (default: 0.1% of the body's size S) */
     int use_ground;         /* 1: the ground plane y = ground_y holds feet in contact */
     ia_fix ground_y;
-    ia_fix contact_height;  /* a foot node within this of the plane (default 3% of
-                               the rest height) */
-    ia_fix contact_speed;   /* and moving less than this per frame (default 1% of
-                               the rest height) is in contact */
-    ia_fix ground_weight;   /* px per file unit (default 64 / (1% of the rest height)) */
+    ia_fix contact_height;  /* a foot node within this of the plane (default 3% of S) */
+    ia_fix contact_speed;   /* and moving less than this per frame (default 0.4% of S)
+                               is in contact */
+    ia_fix ground_weight;   /* gray levels per file unit of a constraint's miss
+                               (default 64 / (1% of S)) */
 } ia_track_interval_params;
-/* Defaults for skeleton s (the tolerances scale with its rest height). */
+/* Defaults for skeleton s.  S, the body's size: the longest path between two
+ * ends of the tree in bone lengths (hand to hand or head to foot; about the
+ * height of a person, whatever the rest pose's orientation). */
 void ia_track_interval_default_params(const ia_skeleton *s, ia_track_interval_params *p);
 
 typedef struct ia_track_interval_report {
@@ -887,8 +890,18 @@ size_t ia_track_interval_work_bytes(const ia_skeleton *s, int width, int height,
 
 /* Track frames 0..n-1 (n >= 2) from key0 (frame 0's pose) and, unless
  * key1 is NULL or p->correct is 0, correct against key1 (frame n-1's pose)
- * and alternate re-tracking and correction.  poses[0..n-1] receive the
- * result (poses[0] = key0; with correction poses[n-1] = key1). */
+ * and alternate re-tracking and correction (the paper's procedure: each
+ * round re-measures every frame's increment from the corrected pose of the
+ * frame before, accumulates them from key0 and corrects again).  Parts
+ * hidden in a frame are interpolated (ia_pose_fill_hidden).  With
+ * use_ground, feet (the lowest 12% of the body at either keyframe, at least
+ * three rotating parts below the root) low and slow are held during
+ * tracking, and after the last correction each contact run is held at one
+ * place (the keyframe's if it reaches one) and feet below the plane are
+ * raised onto it, each frame moved as little as the tracker's prior allows.
+ * poses[0..n-1] receive the result (poses[0] = key0; with correction
+ * poses[n-1] = key1).  Frames come through the callback, in order, once per
+ * round; errors from it are returned as they are. */
 ia_status ia_track_interval(const ia_skeleton *s, const ia_body_shape *b, const ia_camera *c,
                             ia_track_frames_fn frames, void *user, int n, const ia_pose *key0,
                             const ia_pose *key1, const ia_track_interval_params *p,
