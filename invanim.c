@@ -944,13 +944,33 @@ void ia_rot3_to_euler(const ia_rot3 *r, ia_euler_order order, const ia_fix *prev
 }
 
 /* ---- exponential and logarithm maps ---- */
+#ifndef INVANIM_FLOAT
+/* R = cos t I + sin t [n]x + (1 - cos t) n n^T: n a Q30 unit axis, th the
+ * angle in Q32 radians. */
+static void ia__rot3_axis_angle(ia_rot3 *r, const ia_unit n[3], int64_t th)
+{
+    ia_unit s, c;
+    int64_t omc, acc;
+    int a, b;
+    ia__sincos_phase(ia__phase_rad(th), &s, &c);
+    omc = IA_UNIT_ONE - (int64_t)c;
+    for (a = 0; a < 3; a++)
+        for (b = 0; b < 3; b++) {
+            acc = omc * ia__rshift_round((int64_t)n[a] * n[b], 30);
+            if (a == b) acc += (int64_t)c * IA_UNIT_ONE;
+            else acc += (b == (a + 1) % 3 ? -(int64_t)s : (int64_t)s) * n[3 - a - b];
+            r->m[a][b] = ia__sat32(ia__rshift_round(acc, 30));
+        }
+}
+#endif
+
 /* R = cos t I + sin t [n]x + (1 - cos t) n n^T with t = |w|, n = w / t. */
 void ia_rot3_from_rotvec(ia_rot3 *r, ia_vec3 w)
 {
-    ia_unit n[3], s, c;
+    ia_unit n[3];
     int a, b;
 #ifndef INVANIM_FLOAT
-    int64_t v[3], th, omc, acc;
+    int64_t v[3], th;
     uint64_t sq = 0, q, rem;
     int m;
     v[0] = w.x; v[1] = w.y; v[2] = w.z;
@@ -965,17 +985,9 @@ void ia_rot3_from_rotvec(ia_rot3 *r, ia_vec3 w)
     rem = sq - q * q;
     if (m <= 16) th = (int64_t)((q << (16 - m)) + (rem << (16 - m)) / (2 * q));
     else th = (int64_t)((q + ((uint64_t)1 << (m - 17))) >> (m - 16));
-    ia__sincos_phase(ia__phase_rad(th), &s, &c);
-    omc = IA_UNIT_ONE - (int64_t)c;
-    for (a = 0; a < 3; a++)
-        for (b = 0; b < 3; b++) {
-            acc = omc * ia__rshift_round((int64_t)n[a] * n[b], 30);
-            if (a == b) acc += (int64_t)c * IA_UNIT_ONE;
-            else acc += (b == (a + 1) % 3 ? -(int64_t)s : (int64_t)s) * n[3 - a - b];
-            r->m[a][b] = ia__sat32(ia__rshift_round(acc, 30));
-        }
+    ia__rot3_axis_angle(r, n, th);
 #else
-    float th = sqrtf(w.x * w.x + w.y * w.y + w.z * w.z), omc;
+    float th = sqrtf(w.x * w.x + w.y * w.y + w.z * w.z), omc, s, c;
     if (th == 0) { ia_rot3_identity(r); return; }
     n[0] = w.x / th; n[1] = w.y / th; n[2] = w.z / th;
     s = sinf(th); c = cosf(th);
@@ -4666,23 +4678,15 @@ static void ia__log_w(const ia_rot3 *r, ia__w w[3])
 /* ia_rot3_from_rotvec from a Q30 vector, |w| < 4 rad (|w|^2 Q60 < 2^64). */
 static void ia__exp_w(ia_rot3 *r, const ia__w w[3])
 {
-    int32_t n[3], s, c;
+    int32_t n[3];
     uint64_t sq = 0, q;
-    int64_t th, omc, acc;
-    int a, b;
+    int64_t th;
+    int a;
     if (!ia__unit3(w, n, 30)) { ia_rot3_identity(r); return; }
     for (a = 0; a < 3; a++) sq += (uint64_t)IA__ABS(w[a]) * (uint64_t)IA__ABS(w[a]);
     q = ia__isqrt64(sq);                               /* |w| Q30, floor */
     th = (int64_t)(4 * q + (2 * (sq - q * q)) / q);    /* Q32, one Newton step */
-    ia__sincos_phase(ia__phase_rad(th), &s, &c);
-    omc = IA_UNIT_ONE - (int64_t)c;
-    for (a = 0; a < 3; a++)
-        for (b = 0; b < 3; b++) {
-            acc = omc * ia__rshift_round((int64_t)n[a] * n[b], 30);
-            if (a == b) acc += (int64_t)c * IA_UNIT_ONE;
-            else acc += (b == (a + 1) % 3 ? -(int64_t)s : (int64_t)s) * n[3 - a - b];
-            r->m[a][b] = ia__sat32(ia__rshift_round(acc, 30));
-        }
+    ia__rot3_axis_angle(r, n, th);
 }
 #else
 typedef float ia__w;

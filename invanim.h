@@ -186,6 +186,17 @@ static inline double ia_unit_to_double(ia_unit x)
     return (double)x / 1073741824.0;
 #endif
 }
+static inline ia_unit ia_unit_from_double(double d) /* rounded, saturating */
+{
+#ifdef INVANIM_FLOAT
+    return (ia_unit)d;
+#else
+    double s = d * 1073741824.0;
+    if (s > 2147483647.0) s = 2147483647.0;
+    if (s < -2147483647.0) s = -2147483647.0;
+    return (ia_unit)(s >= 0 ? s + 0.5 : s - 0.5);
+#endif
+}
 
 /* ------------------------------------------------------------------------
  * Small 3-D linear algebra

@@ -423,17 +423,7 @@ static void make_baseline(const ia_skeleton *s, const keyframes *k, int n, motio
     motion_fk(out);
 }
 
-static ia_unit unit_from_double(double d)
-{
-#ifdef INVANIM_FLOAT
-    return (ia_unit)d;
-#else
-    double v = d * 1073741824.0;
-    if (v > 2147483647.0) v = 2147483647.0;
-    if (v < -2147483647.0) v = -2147483647.0;
-    return (ia_unit)(v >= 0 ? v + 0.5 : v - 0.5);
-#endif
-}
+static ia_unit unit_from_double(double d) { return ia_unit_from_double(d); }
 
 static int write_bvh(const char *path, const motion *m)
 {

@@ -47,17 +47,7 @@ static double gauss(void)
 
 static double F(ia_fix x) { return ia_fix_to_double(x); }
 static ia_fix X(double d) { return ia_fix_from_double(d); }
-static ia_unit UX(double d)
-{
-#ifdef INVANIM_FLOAT
-    return (float)d;
-#else
-    double s = d * 1073741824.0;
-    if (s > 2147483647.0) s = 2147483647.0;
-    if (s < -2147483647.0) s = -2147483647.0;
-    return (ia_unit)(s >= 0 ? s + 0.5 : s - 0.5);
-#endif
-}
+static ia_unit UX(double d) { return ia_unit_from_double(d); }
 
 /* ---- double rotations: matrices, exp/log, quaternions ---- */
 typedef struct { double m[3][3]; } M3;

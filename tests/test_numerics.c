@@ -50,16 +50,7 @@ static double F(ia_fix x) { return ia_fix_to_double(x); }
 static double U(ia_unit x) { return ia_unit_to_double(x); }
 static double q16(double d);
 static ia_fix fx(double d) { return ia_fix_from_double(q16(d)); }
-static ia_unit ux(double d) {
-#ifdef INVANIM_FLOAT
-    return (float)d;
-#else
-    double s = d * 1073741824.0;
-    if (s > 2147483647.0) s = 2147483647.0;
-    if (s < -2147483647.0) s = -2147483647.0;
-    return (ia_unit)(s >= 0 ? s + 0.5 : s - 0.5);
-#endif
-}
+static ia_unit ux(double d) { return ia_unit_from_double(d); }
 static double satd(double v) /* the fixed range (float: no saturation) */
 {
     double m = FIXB ? 2147483647.0 / 65536.0 : 1e300;

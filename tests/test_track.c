@@ -163,7 +163,7 @@ static void test_known_motion(void)
         im.data = frame_px[1];
         CHECK(ia_pyramid_build(&py[1], &im, 3, 3, IA_PYR_DERIVS, pm[1], pb) == IA_OK);
         est = p0;
-        st = ia_track_frame(&s, &b, &cam, &py[0], &py[1], &est, NULL, 0, NULL, work, tw, &rep);
+        st = ia_track_frame(&s, &b, &cam, &py[0], &py[1], &p0, &est, NULL, 0, NULL, work, tw, &rep);
         CHECK_MSG(st == IA_OK, "mode %d: %s", mode, ia_strerror(st));
         if (getenv("TRK_DEBUG")) { int jj; for (jj = 0; jj < s.njoints; jj++) printf(" %s:%d%s", s.j[jj].name, rep.part_samples[jj], rep.hidden[jj] ? "H" : ""); printf("\n"); }
         before = err2d(&s, &cam, &p0, &p1);
@@ -183,13 +183,13 @@ static void test_known_motion(void)
     {
         ia_track_report rep;
         est = p0;
-        CHECK(ia_track_frame(NULL, &b, &cam, &py[0], &py[1], &est, NULL, 0, NULL, work, tw, &rep) == IA_ERR_ARG);
-        CHECK(ia_track_frame(&s, &b, &cam, &py[0], &py[1], &est, NULL, 1, NULL, work, tw, &rep) == IA_ERR_ARG);
-        CHECK(ia_track_frame(&s, &b, &cam, &py[0], &py[1], &est, NULL, 0, NULL, work, tw - 1, &rep) == IA_ERR_NOMEM);
+        CHECK(ia_track_frame(NULL, &b, &cam, &py[0], &py[1], &p0, &est, NULL, 0, NULL, work, tw, &rep) == IA_ERR_ARG);
+        CHECK(ia_track_frame(&s, &b, &cam, &py[0], &py[1], &p0, &est, NULL, 1, NULL, work, tw, &rep) == IA_ERR_ARG);
+        CHECK(ia_track_frame(&s, &b, &cam, &py[0], &py[1], &p0, &est, NULL, 0, NULL, work, tw - 1, &rep) == IA_ERR_NOMEM);
         {
             ia_camera small = cam;
             small.width = W / 2;
-            CHECK(ia_track_frame(&s, &b, &small, &py[0], &py[1], &est, NULL, 0, NULL, work, tw, &rep) == IA_ERR_ARG);
+            CHECK(ia_track_frame(&s, &b, &small, &py[0], &py[1], &p0, &est, NULL, 0, NULL, work, tw, &rep) == IA_ERR_ARG);
         }
         CHECK(ia_track_work_bytes(NULL, W, H) == 0);
         CHECK(ia_track_work_bytes(&s, 0, H) == 0);
