@@ -5011,7 +5011,7 @@ void ia_track_default_params(ia_track_params *p)
 {
     if (!p) return;
     p->levels = 3;
-    p->max_iters = 6;
+    p->max_iters = 4;
     p->sample_step = 2;
     p->min_samples = 12;
     p->damping = IA_FIX(10.0);
