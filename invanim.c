@@ -5014,7 +5014,7 @@ void ia_track_default_params(ia_track_params *p)
     p->max_iters = 4;
     p->sample_step = 2;
     p->min_samples = 12;
-    p->damping = IA_FIX(10.0);
+    p->damping = IA_FIX(16.0);
     p->robust = IA_FIX(8.0);
     p->max_samples = INVANIM_TRACK_MAX_SAMPLES;
 }
@@ -6091,7 +6091,20 @@ ia_status ia_track_interval(const ia_skeleton *s, const ia_body_shape *b, const 
         }
         for (t = 1; t < last; t++) {
             ia_track_anchor anc[INVANIM_MAX_JOINTS];
-            int na = 0;
+            int na = 0, pass, below = 1;
+            /* Up to three passes: lifting one foot node can lower another
+             * (a toe raised by turning the foot drops the heel). */
+            for (pass = 0; pass < 3 && below; pass++) {
+            if (pass) {
+                ia_fk(s, &poses[t], wa);
+                below = 0;
+                for (f2 = 0; f2 < nfeet; f2++) {
+                    IA__HOLD(t, f2).at = wa[feet[f2]].t;
+                    if (wa[feet[f2]].t.y < ia_fix_sub(p->ground_y, ia_fix_mul(p->contact_height, IA_FIX(0.05)))) below = 1;
+                }
+                if (!below) break;
+                na = 0;
+            }
             for (f2 = 0; f2 < nfeet; f2++) {
                 int jf = feet[f2];
                 if (IA__HOLD(t, f2).contact == 2) {
@@ -6110,10 +6123,11 @@ ia_status ia_track_interval(const ia_skeleton *s, const ia_body_shape *b, const 
                     na++;
                 }
             }
-            if (!na) continue;
-            if (rep) rep->contacts += na;
+            if (!na) break;
+            if (rep && !pass) rep->contacts += na;
             st = ia__trk_constrain(s, b, c, &poses[t], anc, na, &p->frame, fw);
             if (st) return st;
+            }
         }
 #undef IA__HOLD
     }

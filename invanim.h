@@ -813,11 +813,13 @@ typedef struct ia_track_params {
     int max_iters;      /* Gauss-Newton iterations per level (4) */
     int sample_step;    /* pixels between surface samples at level 0 (2) */
     int min_samples;    /* a part with fewer visible samples is hidden (12) */
-    ia_fix damping;     /* prior toward no motion: gray levels of mean
+    ia_fix damping;     /* prior toward the guess: gray levels of mean
                            residual per radian of a part's increment (or per
-                           rest height / 8 of the root's) (16) */
-    ia_fix robust;      /* Huber threshold on the brightness residual, gray
-                           levels (8) */
+                           body size / 8 of the root's), each part's weighted by
+                           the square root of its share of the samples (16) */
+    ia_fix robust;      /* Huber threshold on the brightness residual (coarse
+                           levels; Tukey's biweight at 4 times it on the
+                           finest), gray levels (8) */
     int max_samples;    /* at most INVANIM_TRACK_MAX_SAMPLES (the default) */
 } ia_track_params;
 void ia_track_default_params(ia_track_params *p);
