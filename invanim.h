@@ -603,9 +603,10 @@ void ia_render_clear(ia_image *target, int gray, int32_t *zbuf);
  * IA_RENDER_TEXTURED mostly ambient, 180..235, so a turning part keeps its
  * brightness as optical flow assumes).  With
  * IA_RENDER_TEXTURED the albedo (55..245) is a sum of two sinusoids of the
- * surface point in the parent node's frame, in units of the radius, with
- * per-node directions and phases, so the texture moves rigidly with the
- * part.
+ * drawn surface point itself (from the pixel's ray and depth) in the parent
+ * node's frame, in units of the radius, with per-node directions and
+ * phases, so the texture moves rigidly with the part at any angle to the
+ * view.
  *
  * IA_RENDER_STICK: lines from every node to its parent and a dot at every
  * node, white (255) with a black outline, over target; zbuf is neither
@@ -615,11 +616,11 @@ void ia_render_clear(ia_image *target, int gray, int32_t *zbuf);
  * image sides up to 4096 (else IA_ERR_ARG), f >= 8 pixels; capsules whose
  * ends project farther than 2048 pixels outside the image are skipped.
  *
- * Cost (callgrind, x86-64 -O3): about 200 instructions per pixel of every
- * capsule covering it (overlaps at joints count twice), 40 fewer without
+ * Cost (callgrind, x86-64 -O3): about 220 instructions per pixel of every
+ * capsule covering it (overlaps at joints count twice), 60 fewer without
  * the texture; a 320x240 textured frame of a 31-joint CMU skeleton covering
- * 16% of the image takes 4.1 million, 27% 6.5 million.  No heap; under 2
- * KB of stack. */
+ * 16% of the image takes 4.6 million, 27% 7.4 million (clearing included).
+ * No heap; under 2 KB of stack. */
 ia_status ia_render_body(const ia_skeleton *s, const ia_body_shape *b, const ia_xform *world,
                          const ia_camera *c, unsigned flags, ia_image *target, int32_t *zbuf);
 
