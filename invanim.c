@@ -1268,19 +1268,45 @@ static ia_status ia__dense_args(const void *a, int n)
     return IA_OK;
 }
 
+/* acc - sum a_i b_i over unit strides when no partial sum can pass the
+ * 64-bit range (the caller has bounded every term): no overflow test, so
+ * the loop has no branch to keep it from vectorising. */
+static ia__acc ia__dot_sub_bounded(ia__acc acc, const ia_fix *a, const ia_fix *b, int n)
+{
+    int i;
+    for (i = 0; i < n; i++) acc -= ia__prod(a[i], b[i]);
+    return acc;
+}
+
 ia_status ia_chol_factor(ia_fix *a, int n)
 {
-    int j, k, ovf = 0;
+    int j, k, ovf = 0, bounded = 1;
     ia_status st = ia__dense_args(a, n);
     if (st) return st;
+#ifndef INVANIM_FLOAT
+    /* Entries below 2^26 raw (1024.0) bound every factor entry of a
+     * positive definite matrix by the square root of its row's diagonal
+     * (|l_jk| <= sqrt(a_jj) < 2^21); any entry found past 2^26 switches
+     * back to the checked sums.  Below that no sum of up to
+     * INVANIM_MAX_DOF products passes 2^59, so the dot products need no
+     * overflow test (the tracker's and fitter's scaled systems, diagonal
+     * 256, qualify). */
+    for (j = 0; j < n && bounded; j++)
+        for (k = 0; k <= j; k++)
+            if (a[(size_t)j * n + k] >= (1 << 26) || a[(size_t)j * n + k] <= -(1 << 26)) { bounded = 0; break; }
+#endif
     for (j = 0; j < n; j++) {
         ia_fix *lj = a + (size_t)j * n;
         ia__acc s, ajj;
         /* l_jk = (a_jk - sum_{i<k} l_ki l_ji) / l_kk; rows < j of L are done
          * and a_jk is read just before l_jk replaces it. */
         for (k = 0; k < j; k++) {
-            ia__acc v = ia__dot_sub(ia__acc_of(lj[k]), a + (size_t)k * n, 1, lj, 1, k, &ovf);
+            ia__acc v = bounded ? ia__dot_sub_bounded(ia__acc_of(lj[k]), a + (size_t)k * n, lj, k)
+                                : ia__dot_sub(ia__acc_of(lj[k]), a + (size_t)k * n, 1, lj, 1, k, &ovf);
             lj[k] = ia__acc_div(v, a[(size_t)k * n + k], &ovf);
+            /* Past the definite bound: not positive definite; the checked
+             * sums take over (they report what the matrix is). */
+            if (lj[k] >= (1 << 26) || lj[k] <= -(1 << 26)) bounded = 0;
         }
         ajj = ia__acc_of(lj[j]);
         s = ia__dot_sub(ajj, lj, 1, lj, 1, j, &ovf);
@@ -5323,10 +5349,27 @@ static ia_status ia__trk_step(ia__trk *f, const ia_pyramid *next, int l, const i
         sv[3] = mv.x; sv[4] = mv.y; sv[5] = mv.z;
         r = ia_fix_div(r, gs);
         h = f->h + 27 * sm->node;
-        for (j = 0, q = 0; j < 6; j++) {
-            ia_fix wj = ia_fix_mul(w, sv[j]);
-            for (k = j; k < 6; k++, q++) h[q] = ia__acc_add(h[q], ia__prod(wj, sv[k]), &ovf);
-            h[21 + j] = ia__acc_add(h[21 + j], ia__prod(wj, r), &ovf);
+        {
+            /* Terms below 2^24 raw (256.0, as every sample of a sane view
+             * gives) cannot carry the 64-bit sums past 2^61 over
+             * INVANIM_TRACK_MAX_SAMPLES (2^13) samples: summed unchecked. */
+            ia_fix big = ia_fix_abs(r);
+            for (j = 0; j < 6; j++) big = IA__MAX(big, ia_fix_abs(sv[j]));
+#ifndef INVANIM_FLOAT
+            if (big < (1 << 24) && INVANIM_TRACK_MAX_SAMPLES <= 8192) {
+                for (j = 0, q = 0; j < 6; j++) {
+                    ia_fix wj = ia_fix_mul(w, sv[j]);
+                    for (k = j; k < 6; k++, q++) h[q] += ia__prod(wj, sv[k]);
+                    h[21 + j] += ia__prod(wj, r);
+                }
+                continue;
+            }
+#endif
+            for (j = 0, q = 0; j < 6; j++) {
+                ia_fix wj = ia_fix_mul(w, sv[j]);
+                for (k = j; k < 6; k++, q++) h[q] = ia__acc_add(h[q], ia__prod(wj, sv[k]), &ovf);
+                h[21 + j] = ia__acc_add(h[21 + j], ia__prod(wj, r), &ovf);
+            }
         }
     }
     *used = cnt;
