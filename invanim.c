@@ -5038,7 +5038,7 @@ void ia_track_default_params(ia_track_params *p)
     if (!p) return;
     p->levels = 3;
     p->max_iters = 4;
-    p->sample_step = 2;
+    p->sample_step = IA_FIX(2.0);
     p->min_samples = 12;
     p->damping = IA_FIX(16.0);
     p->robust = IA_FIX(8.0);
@@ -5717,7 +5717,7 @@ ia_status ia_track_frame(const ia_skeleton *s, const ia_body_shape *b, const ia_
 
     levels = IA__MIN(p->levels, IA__MIN(prev->levels, next->levels));
     if (levels < 1) levels = 1;
-    spacing0 = ia_fix_from_int(p->sample_step > 0 ? p->sample_step : 2);
+    spacing0 = p->sample_step >= IA_FIX(0.5) ? p->sample_step : IA_FIX(2.0);
     /* Place the samples once per level from the previous pose, then iterate
      * from the running estimate. */
     {

@@ -812,7 +812,8 @@ typedef struct ia_track_anchor {
 typedef struct ia_track_params {
     int levels;         /* pyramid levels used, coarse to fine (3) */
     int max_iters;      /* Gauss-Newton iterations per level (4) */
-    int sample_step;    /* pixels between surface samples at level 0 (2) */
+    ia_fix sample_step; /* pixels between surface samples at level 0 (2; at
+                           least 0.5) */
     int min_samples;    /* a part with fewer visible samples is hidden (12) */
     ia_fix damping;     /* prior toward the guess: gray levels of mean
                            residual per radian of a part's increment (or per
