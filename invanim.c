@@ -5159,13 +5159,8 @@ static int ia__trk_samples(ia__trk *f, const ia_pyramid *prev, int l, ia_fix spa
 {
     const ia_skeleton *s = f->s;
     const ia_camera *c = f->c;
-    ia_vec3 eye;
+    const ia_vec3 eye = f->eye;
     int j, ns = 0, lw = prev->img[l].width, lh = prev->img[l].height;
-    ia_rot3 rt;
-    ia_rot3_transpose(&c->world_to_cam.r, &rt);
-    eye = ia_rot3_apply(&rt, ia_vec3_make(-c->world_to_cam.t.x, -c->world_to_cam.t.y,
-                                          -c->world_to_cam.t.z));
-    f->eye = eye;
     if (counts)
         for (j = 0; j < s->njoints; j++) counts[j] = 0;
     for (j = 1; j < s->njoints; j++) {
@@ -5625,6 +5620,13 @@ static void ia__trk_setup(ia__trk *fp, const ia_skeleton *s, const ia_body_shape
     f.gray.width = c->width;
     f.gray.height = c->height;
     f.gray.stride = c->width;
+    f.nsamp = 0;
+    {
+        ia_rot3 rt;
+        ia_rot3_transpose(&c->world_to_cam.r, &rt);
+        f.eye = ia_rot3_apply(&rt, ia_vec3_make(-c->world_to_cam.t.x, -c->world_to_cam.t.y,
+                                                -c->world_to_cam.t.z));
+    }
 #undef f
 }
 
