@@ -233,7 +233,7 @@ static void test_intervals(void)
     static ia_xform w0[INVANIM_MAX_JOINTS];
     void *work;
     double height, lo = 1e30, hi = -1e30, cx = 0, cy = 0, cz = 0;
-    double mean[3] = {0, 0, 0}, endd[3] = {0, 0, 0}, base_mean = 0;
+    double mean[3] = {0, 0, 0}, endd[3] = {0, 0, 0}, base_mean = 0, ground = 1e30, pen = 0;
     if (!data) { SKIP("../shared/data absent: tracking real motion"); return; }
     snprintf(path, sizeof path, "%s/mocap/cmu/01_01.bvh", data);
     text = ia_t_slurp(path, NULL);
@@ -260,11 +260,19 @@ static void test_intervals(void)
                             V(cx + 2.26 * height, cy + 0.2 * height, cz + 2.26 * height), V(cx, cy, cz)) == IA_OK);
     wb = ia_track_interval_work_bytes(&cs, W, H, K + 1);
     work = malloc(wb);
-    /* mode 0: corrected (default rounds); 1: plain accumulation. */
-    for (mode = 0; mode < 2; mode++) {
+    /* The floor: the truth's lowest foot node over the frames used. */
+    for (f = 0; f < n; f++) {
+        ia_fk(&cs, &clip[f], w0);
+        for (j = 0; j < cs.njoints; j++)
+            if (strstr(cs.j[j].name, "Foot") || strstr(cs.j[j].name, "Toe")) ground = fmin(ground, F(w0[j].t.y));
+    }
+    /* mode 0: corrected (default rounds); 1: plain accumulation; 2:
+     * corrected with the ground plane. */
+    for (mode = 0; mode < 3; mode++) {
         ia_track_interval_params ip;
         ia_track_interval_default_params(&cs, &ip);
         if (mode == 1) ip.correct = 0;
+        if (mode == 2) { ip.use_ground = 1; ip.ground_y = X(ground); }
         for (cbase = 0; cbase + K < n; cbase += K) {
             ia_track_interval_report rep;
             ia_status st = ia_track_interval(&cs, &cb, &ccam, clip_frames, NULL, K + 1, &clip[cbase],
@@ -273,6 +281,13 @@ static void test_intervals(void)
             CHECK_MSG(st == IA_OK, "interval at %d: %s", cbase, ia_strerror(st));
             if (st) break;
             endd[mode] += err3d(&cs, &out[K - 1], &clip[cbase + K - 1], NULL) / height;
+            if (mode == 2)
+                for (k = 1; k < K; k++) {
+                    ia_fk(&cs, &out[k], w0);
+                    for (j = 0; j < cs.njoints; j++)
+                        if (strstr(cs.j[j].name, "Foot") || strstr(cs.j[j].name, "Toe"))
+                            pen = fmax(pen, ground - F(w0[j].t.y));
+                }
             for (k = 1; k < K; k++) {
                 mean[mode] += err3d(&cs, &out[k], &clip[cbase + k], NULL) / height;
                 if (mode == 0) {
@@ -288,6 +303,7 @@ static void test_intervals(void)
     }
     mean[0] /= NI * (K - 1);
     mean[1] /= NI * (K - 1);
+    mean[2] /= NI * (K - 1);
     base_mean /= NI * (K - 1);
     endd[0] /= NI;
     endd[1] /= NI;
@@ -295,14 +311,22 @@ static void test_intervals(void)
            "corrected, %.3f%% accumulated only, %.3f%% keyframes alone; error before the next "
            "keyframe %.3f%% corrected, %.3f%% accumulated\n",
            K, 100 * mean[0], 100 * mean[1], 100 * base_mean, 100 * endd[0], 100 * endd[1]);
-    /* Measured 2.4% against 3.3% for the keyframes alone and 5.6%
-     * accumulated; the issue's targets (half the baseline, 2%) are
-     * reported by make bench-track and not met yet. */
+    /* Measured 4.7% against 5.1% for the keyframes alone and 9.4%
+     * accumulated on these 24 frames (make bench-track's 188-frame clip:
+     * 1.8% against 4.1%); the issue's targets are reported there. */
     CHECK_MSG(mean[0] < base_mean, "tracked %.3f%% is no better than the keyframes alone %.3f%%",
               100 * mean[0], 100 * base_mean);
     CHECK_MSG(mean[0] < mean[1], "correction did not help: %.3f%% vs %.3f%%", 100 * mean[0], 100 * mean[1]);
     CHECK_MSG(endd[0] < 0.5 * endd[1], "interval-end error %.3f%% corrected vs %.3f%% accumulated",
               100 * endd[0], 100 * endd[1]);
+    /* The ground plane: no foot below it by more than 1 cm (CMU units are
+     * 5.644 cm; measured 0.0 here, 0.3-0.8 cm on the bench clips), and the
+     * motion still better than the keyframes alone. */
+    printf("with the ground plane at %.3f: mean %.3f%%, deepest foot %.3f units below it\n", ground,
+           100 * mean[2], pen);
+    CHECK_MSG(pen <= 1.0 / 5.644, "a foot %.3f units below the ground", pen);
+    CHECK_MSG(mean[2] < base_mean, "with the ground %.3f%% is no better than the keyframes alone %.3f%%",
+              100 * mean[2], 100 * base_mean);
     ORACLE("interval_mean", mean[0], 0.01);
     free(work);
 }
