@@ -5883,6 +5883,18 @@ size_t ia_track_interval_work_bytes(const ia_skeleton *s, int width, int height,
            sizeof(ia_xform) * INVANIM_MAX_JOINTS * 2 + sizeof(ia__trk_hold) * (size_t)n * s->njoints + 64;
 }
 
+/* Append an anchor: node j held at target on the axes set (weight as
+ * ia_track_anchor's). */
+static void ia__trk_anchor(ia_track_anchor *anc, int *na, int j, unsigned axes, ia_vec3 target,
+                           ia_fix weight)
+{
+    anc[*na].joint = (int16_t)j;
+    anc[*na].axes = (uint8_t)axes;
+    anc[*na].target = target;
+    anc[*na].weight = weight;
+    (*na)++;
+}
+
 /* b moved on by the motion from a to b: rotations b (a^T b), translations
  * 2 b - a (constant velocity). */
 static void ia__trk_extrapolate(const ia_skeleton *s, const ia_pose *a, const ia_pose *b, ia_pose *out)
@@ -6009,11 +6021,7 @@ ia_status ia_track_interval(const ia_skeleton *s, const ia_body_shape *b, const 
                     if (ia_fix_sub(at.y, p->ground_y) > p->contact_height) continue;
                     if (ia_vec3_norm(ia_vec3_sub(at, wb[jf].t)) > p->contact_speed) continue;
                     if (ia_fix_sub(wb[jf].t.y, p->ground_y) > p->contact_height) continue;
-                    anc[na].joint = (int16_t)jf;
-                    anc[na].axes = 7;
-                    anc[na].target = ia_vec3_make(at.x, IA__MAX(at.y, p->ground_y), at.z);
-                    anc[na].weight = p->ground_weight;
-                    na++;
+                    ia__trk_anchor(anc, &na, jf, 7, ia_vec3_make(at.x, IA__MAX(at.y, p->ground_y), at.z), p->ground_weight);
                 }
                 if (rep) rep->contacts += na;
             }
@@ -6037,11 +6045,7 @@ ia_status ia_track_interval(const ia_skeleton *s, const ia_body_shape *b, const 
                     if (wa[jf].t.y >= p->ground_y) continue;
                     for (k2 = 0; k2 < na; k2++) dup |= anc[k2].joint == jf;
                     if (dup) continue;
-                    anc[na].joint = (int16_t)jf;
-                    anc[na].axes = 2;
-                    anc[na].target = ia_vec3_make(0, p->ground_y, 0);
-                    anc[na].weight = p->ground_weight;
-                    na++;
+                    ia__trk_anchor(anc, &na, jf, 2, ia_vec3_make(0, p->ground_y, 0), p->ground_weight);
                     lifted = 1;
                 }
                 if (!lifted) break;
@@ -6140,38 +6144,30 @@ ia_status ia_track_interval(const ia_skeleton *s, const ia_body_shape *b, const 
             /* Up to three passes: lifting one foot node can lower another
              * (a toe raised by turning the foot drops the heel). */
             for (pass = 0; pass < 3 && below; pass++) {
-            if (pass) {
-                ia_fk(s, &poses[t], wa);
-                below = 0;
+                if (pass) {
+                    ia_fk(s, &poses[t], wa);
+                    below = 0;
+                    for (f2 = 0; f2 < nfeet; f2++) {
+                        IA__HOLD(t, f2).at = wa[feet[f2]].t;
+                        if (wa[feet[f2]].t.y < ia_fix_sub(p->ground_y, ia_fix_mul(p->contact_height, IA_FIX(0.05)))) below = 1;
+                    }
+                    if (!below) break;
+                    na = 0;
+                }
                 for (f2 = 0; f2 < nfeet; f2++) {
-                    IA__HOLD(t, f2).at = wa[feet[f2]].t;
-                    if (wa[feet[f2]].t.y < ia_fix_sub(p->ground_y, ia_fix_mul(p->contact_height, IA_FIX(0.05)))) below = 1;
+                    int jf = feet[f2];
+                    if (IA__HOLD(t, f2).contact == 2) {
+                        ia__trk_anchor(anc, &na, jf, 7, IA__HOLD(t, f2).target, p->ground_weight);
+                    } else if (IA__HOLD(t, f2).at.y < p->ground_y) {
+                        /* Lifted straight up (a vertical anchor alone would let
+                         * the solve flip a toe up rather than raise the foot). */
+                        ia__trk_anchor(anc, &na, jf, 7, ia_vec3_make(IA__HOLD(t, f2).at.x, p->ground_y, IA__HOLD(t, f2).at.z), p->ground_weight);
+                    }
                 }
-                if (!below) break;
-                na = 0;
-            }
-            for (f2 = 0; f2 < nfeet; f2++) {
-                int jf = feet[f2];
-                if (IA__HOLD(t, f2).contact == 2) {
-                    anc[na].joint = (int16_t)jf;
-                    anc[na].axes = 7;
-                    anc[na].target = IA__HOLD(t, f2).target;
-                    anc[na].weight = p->ground_weight;
-                    na++;
-                } else if (IA__HOLD(t, f2).at.y < p->ground_y) {
-                    /* Lifted straight up (a vertical anchor alone would let
-                     * the solve flip a toe up rather than raise the foot). */
-                    anc[na].joint = (int16_t)jf;
-                    anc[na].axes = 7;
-                    anc[na].target = ia_vec3_make(IA__HOLD(t, f2).at.x, p->ground_y, IA__HOLD(t, f2).at.z);
-                    anc[na].weight = p->ground_weight;
-                    na++;
-                }
-            }
-            if (!na) break;
-            if (rep && !pass) rep->contacts += na;
-            st = ia__trk_constrain(s, b, c, &poses[t], anc, na, &p->frame, fw);
-            if (st) return st;
+                if (!na) break;
+                if (rep && !pass) rep->contacts += na;
+                st = ia__trk_constrain(s, b, c, &poses[t], anc, na, &p->frame, fw);
+                if (st) return st;
             }
         }
 #undef IA__HOLD
