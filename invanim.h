@@ -923,6 +923,282 @@ ia_status ia_track_interval(const ia_skeleton *s, const ia_body_shape *b, const 
                             ia_pose *poses, void *work, size_t work_bytes,
                             ia_track_interval_report *rep);
 
+
+/* ------------------------------------------------------------------------
+ * Probabilities (grammar recognition)
+ *
+ * ia_prob: a non-negative number m * 2^e that never underflows: a scaled
+ * domain with a 32-bit mantissa (m in [2^31, 2^32), or m = 0 for zero) and
+ * a 32-bit exponent, so a product of 10,000 likelihoods of 1e-30 is still
+ * exact to 2^-31 relative.  The float build keeps m a double in [0.5, 1).
+ * Operations round to nearest; exponents saturate at +-2^30.
+ * ---------------------------------------------------------------------- */
+#ifdef INVANIM_FLOAT
+typedef struct ia_prob { double m; int32_t e; } ia_prob;
+#else
+typedef struct ia_prob { uint32_t m; int32_t e; } ia_prob;
+#endif
+
+ia_prob ia_prob_zero(void);
+ia_prob ia_prob_one(void);
+ia_prob ia_prob_from_ratio(uint32_t num, uint32_t den); /* den 0 gives 0 */
+ia_prob ia_prob_from_fix(ia_fix x);          /* x <= 0 gives 0 */
+ia_fix ia_prob_to_fix(ia_prob p);            /* saturating */
+ia_prob ia_prob_mul(ia_prob a, ia_prob b);
+ia_prob ia_prob_add(ia_prob a, ia_prob b);
+ia_prob ia_prob_sub(ia_prob a, ia_prob b);   /* max(a - b, 0) */
+ia_prob ia_prob_div(ia_prob a, ia_prob b);   /* b == 0 gives 0 */
+ia_prob ia_prob_max(ia_prob a, ia_prob b);
+int ia_prob_cmp(ia_prob a, ia_prob b);       /* -1, 0, 1 */
+int ia_prob_is_zero(ia_prob a);
+/* e^x for x in Q16.16 (any x: likelihoods from log-likelihoods); relative
+ * error <= 1e-6. */
+ia_prob ia_prob_exp(ia_fix x);
+/* log2 p in Q16.16 (saturating; p = 0 gives -IA_FIX_MAX). */
+ia_fix ia_prob_log2(ia_prob p);
+/* A decimal number ("0.25", "1e-300", "3.5E+2") as an ia_prob, exact to
+ * 2^-31 relative.  IA_ERR_FORMAT when the text is not one non-negative
+ * number. */
+ia_status ia_prob_parse(const char *s, size_t n, ia_prob *out);
+
+/* Host-side conversions (tests, ports, CLI), never linked by the core.
+ * ia_prob_split gives d in [0.5, 1) and *e2 with p = d * 2^*e2 (0 for 0),
+ * for printing numbers past double's range. */
+static inline double ia_prob_split(ia_prob p, long *e2)
+{
+#ifdef INVANIM_FLOAT
+    *e2 = p.m == 0 ? 0 : (long)p.e;
+    return p.m;
+#else
+    *e2 = p.m == 0 ? 0 : (long)p.e + 32;
+    return (double)p.m / 4294967296.0;
+#endif
+}
+static inline double ia_prob_to_double(ia_prob p) /* 0 below double's range */
+{
+    long e2;
+    double d = ia_prob_split(p, &e2);
+    if (d == 0 || e2 < -1070) return 0;
+    if (e2 > 1023) return 1e308 * 10;
+    while (e2 > 0) { long k = e2 > 60 ? 60 : e2; d *= (double)(1ULL << k); e2 -= k; }
+    while (e2 < 0) { long k = -e2 > 60 ? 60 : -e2; d /= (double)(1ULL << k); e2 += k; }
+    return d;
+}
+static inline ia_prob ia_prob_from_double(double d) /* d <= 0 (or NaN) gives 0 */
+{
+    ia_prob p;
+    int32_t e = 0;
+    if (!(d > 0)) { p.m = 0; p.e = 0; return p; }
+    if (d > 1e300) d = 1e300;
+    while (d >= 1.0) { d *= 0.5; e++; }
+    while (d < 0.5) { d *= 2.0; e--; }
+#ifdef INVANIM_FLOAT
+    p.m = d; p.e = e;
+#else
+    {
+        double s = d * 4294967296.0 + 0.5;
+        if (s >= 4294967296.0) { s = 2147483648.0; e++; }
+        p.m = (uint32_t)s; p.e = e - 32;
+    }
+#endif
+    return p;
+}
+
+/* ------------------------------------------------------------------------
+ * Probabilistic context-free grammars (the paper's chapter 4.2)
+ *
+ * Text in NLTK's PCFG syntax, so grammars move between invanim and NLTK:
+ *   # usucha
+ *   S -> 'h' 'k' [1.0] | A 'k' [0.0]
+ *   A -> 'h' 'r' [1.0]
+ *   E -> [0.3] | 'x' E [0.7]          (an empty alternative: epsilon)
+ * Terminals in single or double quotes, nonterminals bare words, `|`
+ * alternatives each with its probability in brackets, `#` comments, a
+ * trailing backslash continues a line; the first left-hand side is the
+ * start symbol; a left-hand side may have rules on several lines.
+ *
+ * Loading validates (each error names the line): the probabilities of a
+ * left-hand side must sum to 1 within 1e-3; every nonterminal used must be
+ * defined, reachable from the start symbol and productive; the grammar must
+ * be proper (the expected number of children of each nonterminal, a
+ * matrix, has spectral radius below 1, so no mass leaks to infinite
+ * derivations); every capacity below holds (IA_ERR_CAPACITY).
+ *
+ * Empty rules are compiled away exactly: each nonterminal's null
+ * probability is solved for, and each rule gets one variant per way its
+ * nullable symbols can be empty (renormalised, so the compiled grammar is
+ * a proper PCFG of the non-empty strings); trees still print the empty
+ * constituents.  The left-corner and unit closures R_L = (I - P_L)^-1 and
+ * R_U = (I - P_U)^-1 (Stolcke 1995) are computed at load time by an
+ * elimination that only adds, multiplies and divides non-negative numbers.
+ * ---------------------------------------------------------------------- */
+#ifndef INVANIM_PCFG_MAX_SYMBOLS
+#define INVANIM_PCFG_MAX_SYMBOLS 128   /* terminals + nonterminals */
+#endif
+#ifndef INVANIM_PCFG_MAX_RULES
+#define INVANIM_PCFG_MAX_RULES 256     /* compiled rules (empty-rule variants included) */
+#endif
+#ifndef INVANIM_PCFG_MAX_RHS
+#define INVANIM_PCFG_MAX_RHS 2048      /* right-hand-side symbols over all rules */
+#endif
+#ifndef INVANIM_PCFG_MAX_CLOSURE
+#define INVANIM_PCFG_MAX_CLOSURE 2048  /* non-zero entries of R_L plus R_U */
+#endif
+#ifndef INVANIM_PCFG_NAME_BYTES
+#define INVANIM_PCFG_NAME_BYTES 2048   /* symbol names, NUL-terminated */
+#endif
+
+/* Internal tables; public so a grammar is a plain struct the caller owns
+ * (a global, or a const image a firmware build embeds). */
+typedef struct ia_pcfg_rule {
+    uint16_t lhs;       /* symbol */
+    uint16_t rhs;       /* index of the first right-hand-side symbol */
+    uint16_t len;       /* right-hand-side length */
+    uint16_t src;       /* compiled rules: the source rule; source rules: its line */
+    uint32_t drop;      /* compiled rules: source positions that are empty (bit i) */
+    ia_prob p;          /* probability (compiled: renormalised) */
+    ia_prob v;          /* compiled: the best single derivation's weight (Viterbi) */
+} ia_pcfg_rule;
+typedef struct ia_pcfg_closure {
+    uint16_t row, col;  /* nonterminals */
+    uint16_t first;     /* R_U: the first unit rule of the best chain */
+    uint16_t kind;      /* 0 left corner, 1 unit */
+    ia_prob p;          /* R_L or R_U entry */
+    ia_prob v;          /* R_U: the best chain's Viterbi weight */
+} ia_pcfg_closure;
+typedef struct ia_pcfg {
+    int nsym, nterm;                /* symbols; terminals among them */
+    int start;                      /* start symbol */
+    int nsrc, nrule, nrhs, nclosure;
+    uint16_t name[INVANIM_PCFG_MAX_SYMBOLS];      /* offset in names */
+    uint8_t is_term[INVANIM_PCFG_MAX_SYMBOLS];
+    int16_t null_rule[INVANIM_PCFG_MAX_SYMBOLS];  /* best empty derivation's source rule, or -1 */
+    uint16_t rules_of[INVANIM_PCFG_MAX_SYMBOLS + 1]; /* compiled rules of each lhs: a range */
+    uint16_t lc_of[INVANIM_PCFG_MAX_SYMBOLS + 1];    /* R_L row ranges in closure */
+    uint16_t unit_of[INVANIM_PCFG_MAX_SYMBOLS + 1];  /* R_U column ranges (by col) */
+    ia_prob null_p[INVANIM_PCFG_MAX_SYMBOLS];     /* P(X =>* empty) */
+    ia_prob null_v[INVANIM_PCFG_MAX_SYMBOLS];     /* its best derivation */
+    ia_prob empty;                  /* probability of the empty sentence */
+    ia_pcfg_rule src[INVANIM_PCFG_MAX_RULES];     /* as written */
+    ia_pcfg_rule rule[INVANIM_PCFG_MAX_RULES];    /* compiled; rule 0 is start' -> S */
+    uint16_t rhs[INVANIM_PCFG_MAX_RHS];
+    ia_pcfg_closure closure[INVANIM_PCFG_MAX_CLOSURE];
+    char names[INVANIM_PCFG_NAME_BYTES];
+    int name_bytes;
+} ia_pcfg;
+
+typedef struct ia_pcfg_error {
+    int line;           /* 1-based; 0 when the problem is the grammar as a whole */
+    char msg[112];
+} ia_pcfg_error;
+
+ia_status ia_pcfg_parse(const char *text, size_t len, ia_pcfg *g, ia_pcfg_error *err);
+/* The terminal named name (length n), or -1. */
+int ia_pcfg_terminal(const ia_pcfg *g, const char *name, size_t n);
+const char *ia_pcfg_symbol_name(const ia_pcfg *g, int sym);
+
+/* ------------------------------------------------------------------------
+ * Earley-Stolcke parsing over lattices, online
+ *
+ * One parser per grammar (interpretation).  Input comes segment by
+ * segment; each segment carries candidate terminals with likelihoods, and
+ * scanning multiplies them in (Stolcke's lattice extension), so every
+ * number below sums (or, for Viterbi, maximises) over every candidate
+ * sequence weighted by its likelihoods.  A plain string is a lattice with
+ * one candidate of likelihood 1 per segment.
+ *
+ * After each segment: prefix (the probability that a sentence begins with
+ * the input), inside (the probability of the input as a whole sentence,
+ * summed over every parse) and viterbi (the best single parse).  The chart
+ * lives in the caller's work area: items from its start, one index per
+ * segment from its end; a segment that does not fit returns
+ * IA_ERR_CAPACITY and leaves the parser as it was before the call.
+ * ---------------------------------------------------------------------- */
+typedef struct ia_cand {
+    const char *sym;    /* terminal name (NUL-terminated) */
+    ia_prob like;       /* its likelihood */
+} ia_cand;
+
+typedef struct ia_earley_item {
+    uint16_t rule, dot;
+    uint32_t origin;    /* segment index where the rule started */
+    ia_prob alpha;      /* forward probability */
+    ia_prob gamma;      /* inner probability */
+    ia_prob vit;        /* Viterbi inner probability */
+    uint32_t bp_prev;   /* Viterbi: the item before the dot moved (or none) */
+    uint32_t bp_child;  /* Viterbi: the completed child, or none (scanned) */
+} ia_earley_item;
+
+typedef struct ia_earley {
+    const ia_pcfg *g;
+    ia_earley_item *item;
+    uint32_t *set_end;  /* set_end[-k]: one past segment k's last item (grows down) */
+    size_t cap_bytes;
+    uint32_t nitem;
+    int k;              /* segments consumed */
+    ia_prob prefix, inside, viterbi;
+    uint32_t best;      /* the item holding the Viterbi parse of the whole input */
+    size_t peak_bytes;  /* most chart bytes used */
+} ia_earley;
+
+/* Bytes of chart for n segments with m items per segment on average. */
+#define IA_EARLEY_BYTES(n, m) ((size_t)((n) + 1) * (sizeof(uint32_t) + \
+                                (size_t)(m) * sizeof(ia_earley_item)))
+/* Start a sentence (also a reset).  IA_ERR_NOMEM when the work area
+ * cannot hold the first segment's predictions. */
+ia_status ia_earley_init(ia_earley *p, const ia_pcfg *g, void *work, size_t bytes);
+/* One segment: n candidates (a terminal not in the grammar matches
+ * nothing; repeated names add up).  IA_ERR_CAPACITY when the chart is
+ * full (the parser is left unchanged). */
+ia_status ia_earley_step(ia_earley *p, const ia_cand *cand, int n);
+/* Chart bytes in use. */
+size_t ia_earley_chart_bytes(const ia_earley *p);
+/* The Viterbi tree of the whole input in NLTK's bracket form, e.g.
+ * "(S (A h r) k)", into buf (snprintf-like: returns the bytes wanted, the
+ * text NUL-terminated when it fits); 0 when the input has no parse. */
+size_t ia_earley_tree(const ia_earley *p, char *buf, size_t cap);
+
+/* Posteriors over interpretations from their probabilities (prefix or
+ * inside) and priors (NULL: uniform): post[i] = prior[i] like[i] / sum.
+ * All zero when every one is zero. */
+void ia_posteriors(const ia_prob *like, const ia_prob *prior, int n, ia_prob *post);
+
+/* ------------------------------------------------------------------------
+ * Alarms: the rule that raises an output when an interpretation wins
+ *
+ * An interpretation's alarm fires (callback with on = 1) when its posterior
+ * reaches on_threshold and it is armed; it then stays raised until the
+ * posterior falls below off_threshold (callback with on = 0: hysteresis),
+ * and cannot fire again until refractory time units have passed since it
+ * fired.  Time is the caller's (segments, frames or milliseconds).
+ * ---------------------------------------------------------------------- */
+#ifndef INVANIM_MAX_INTERPRETATIONS
+#define INVANIM_MAX_INTERPRETATIONS 32
+#endif
+typedef void (*ia_alarm_fn)(void *user, int interpretation, int on, int64_t time);
+typedef struct ia_alarm_params {
+    ia_prob on_threshold;   /* default 0.9 */
+    ia_prob off_threshold;  /* default 0.5 */
+    int64_t refractory;     /* default 0 */
+} ia_alarm_params;
+typedef struct ia_alarm {
+    ia_alarm_params p;
+    ia_alarm_fn fn;
+    void *user;
+    int n;
+    uint8_t raised[INVANIM_MAX_INTERPRETATIONS];
+    uint8_t fired_once[INVANIM_MAX_INTERPRETATIONS];
+    int64_t fired_at[INVANIM_MAX_INTERPRETATIONS];
+    int fires;              /* times fired so far */
+} ia_alarm;
+void ia_alarm_default_params(ia_alarm_params *p);
+/* IA_ERR_ARG for n outside 1..INVANIM_MAX_INTERPRETATIONS or thresholds
+ * with off > on. */
+ia_status ia_alarm_init(ia_alarm *a, const ia_alarm_params *p, int n, ia_alarm_fn fn,
+                        void *user);
+/* Feed the posteriors at a time (non-decreasing). */
+void ia_alarm_update(ia_alarm *a, int64_t time, const ia_prob *posterior);
+
 #ifdef __cplusplus
 }
 #endif
