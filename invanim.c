@@ -2,7 +2,7 @@
  * invanim.c - the whole invanim core.
  *
  * Freestanding C99: includes only <stdint.h>, <stddef.h> and <string.h>
- * (memcpy/memset).  No heap, no stdio, no libm, no OS call.  The fixed build
+ * (memcpy/memset/memcmp; the compiler may turn a counting loop into strlen).  No heap, no stdio, no libm, no OS call.  The fixed build
  * (default) uses no floating point at all; -DINVANIM_FLOAT builds the same
  * algorithms on float (and libm's float functions), the oracle the tests
  * compare the fixed build against.
@@ -21,6 +21,7 @@
  *  11. keyframe fitting from 2-D joints
  *  12. pose interpolation and drift correction
  *  13. motion capture from video: model-based tracking between keyframes
+ *  14. probabilities, PCFGs, Earley-Stolcke parsing over lattices, alarms
  */
 #include "invanim.h"
 
@@ -6173,4 +6174,1372 @@ ia_status ia_track_interval(const ia_skeleton *s, const ia_body_shape *b, const 
 #undef IA__HOLD
     }
     return st;
+}
+
+/* ========================================================================
+ * 14. Probabilities, PCFGs, Earley-Stolcke parsing over lattices, alarms
+ *
+ * The paper's chapter 4.2: habitual actions as sentences of primitive
+ * actions, one probabilistic grammar per interpretation, the most probable
+ * interpretation chosen in the Bayes sense.  The parser is Stolcke's
+ * (Computational Linguistics 21(2), 1995): Earley's chart with forward
+ * (alpha) and inner (gamma) probabilities, prediction through the
+ * left-corner closure R_L = (I - P_L)^-1 and completion through the unit
+ * closure R_U = (I - P_U)^-1, so left recursion and unit cycles cost one
+ * matrix each at load time instead of loops; scanning multiplies in each
+ * candidate's likelihood (his lattice extension, section 5.5).  Empty rules
+ * are compiled away exactly (null probabilities, renormalised variants).
+ * Numbers are ia_prob: a 32-bit mantissa with its own exponent.
+ * ====================================================================== */
+
+/* ---- ia_prob ---- */
+#define IA__PE_LIM ((int64_t)1 << 30)
+
+static ia_prob ia__prob_zero(void)
+{
+    ia_prob p;
+    p.m = 0; p.e = 0;
+    return p;
+}
+
+#ifdef INVANIM_FLOAT
+static ia_prob ia__prob_norm(double m, int64_t e)
+{
+    ia_prob p;
+    int k;
+    if (!(m > 0)) return ia__prob_zero();
+    m = frexp(m, &k);
+    e += k;
+    if (e > IA__PE_LIM) e = IA__PE_LIM;
+    if (e < -IA__PE_LIM) e = -IA__PE_LIM;
+    p.m = m; p.e = (int32_t)e;
+    return p;
+}
+ia_prob ia_prob_one(void) { return ia__prob_norm(1.0, 0); }
+ia_prob ia_prob_from_ratio(uint32_t num, uint32_t den)
+{
+    return den ? ia__prob_norm((double)num / (double)den, 0) : ia__prob_zero();
+}
+ia_prob ia_prob_from_fix(ia_fix x) { return ia__prob_norm((double)x, 0); }
+ia_fix ia_prob_to_fix(ia_prob p)
+{
+    double d;
+    if (p.m == 0 || p.e < -200) return 0;
+    if (p.e > 128) return IA_FIX_MAX;
+    d = ldexp(p.m, p.e);
+    return d > (double)IA_FIX_MAX ? IA_FIX_MAX : (ia_fix)d;
+}
+ia_prob ia_prob_mul(ia_prob a, ia_prob b)
+{
+    if (a.m == 0 || b.m == 0) return ia__prob_zero();
+    return ia__prob_norm(a.m * b.m, (int64_t)a.e + b.e);
+}
+ia_prob ia_prob_div(ia_prob a, ia_prob b)
+{
+    if (a.m == 0 || b.m == 0) return ia__prob_zero();
+    return ia__prob_norm(a.m / b.m, (int64_t)a.e - b.e);
+}
+static ia_prob ia__prob_addsub(ia_prob a, ia_prob b, int sub)
+{
+    int64_t d;
+    if (b.m == 0) return a;
+    if (a.m == 0) return sub ? ia__prob_zero() : b;
+    d = (int64_t)a.e - b.e;
+    if (sub && ia_prob_cmp(a, b) <= 0) return ia__prob_zero();
+    if (!sub && d < 0) { ia_prob t = a; a = b; b = t; d = -d; }
+    if (d > 80) return a;
+    return ia__prob_norm(sub ? a.m - ldexp(b.m, -(int)d) : a.m + ldexp(b.m, -(int)d), a.e);
+}
+ia_prob ia_prob_exp(ia_fix x)
+{
+    double y = (double)x * 1.4426950408889634, n = floor(y);
+    return ia__prob_norm(exp2(y - n), (int64_t)n);
+}
+ia_fix ia_prob_log2(ia_prob p)
+{
+    double d;
+    if (p.m == 0) return -IA_FIX_MAX;
+    d = log2(p.m) + (double)p.e;
+    if (d > 32767.0) return IA_FIX_MAX;
+    if (d < -32767.0) return -IA_FIX_MAX;
+    return (ia_fix)d;
+}
+#else
+/* x * 2^e as an ia_prob, rounded to nearest (x may be any 64-bit value). */
+static ia_prob ia__prob_norm(uint64_t x, int64_t e)
+{
+    ia_prob p;
+    int b = ia__bits64(x);
+    if (!x) return ia__prob_zero();
+    if (b > 32) {
+        int s = b - 32;
+        uint64_t r = (x + ((uint64_t)1 << (s - 1))) >> s;
+        if (r >> 32) { r >>= 1; s++; }
+        x = r;
+        e += s;
+    } else if (b < 32) {
+        x <<= 32 - b;
+        e -= 32 - b;
+    }
+    if (e > IA__PE_LIM) e = IA__PE_LIM;
+    if (e < -IA__PE_LIM) e = -IA__PE_LIM;
+    p.m = (uint32_t)x; p.e = (int32_t)e;
+    return p;
+}
+ia_prob ia_prob_one(void) { return ia__prob_norm(1, 0); }
+ia_prob ia_prob_mul(ia_prob a, ia_prob b)
+{
+    if (a.m == 0 || b.m == 0) return ia__prob_zero();
+    return ia__prob_norm((uint64_t)a.m * b.m, (int64_t)a.e + b.e);
+}
+ia_prob ia_prob_div(ia_prob a, ia_prob b)
+{
+    uint64_t n, q, r;
+    if (a.m == 0 || b.m == 0) return ia__prob_zero();
+    n = (uint64_t)a.m << 32;
+    q = n / b.m;                 /* in (2^31, 2^33) */
+    r = n - q * b.m;
+    /* one more bit for rounding: q2 = 2q + (2r >= b), rounded by norm */
+    q = (q << 1) | (uint64_t)((r << 1) >= b.m);
+    return ia__prob_norm(q, (int64_t)a.e - b.e - 33);
+}
+static ia_prob ia__prob_addsub(ia_prob a, ia_prob b, int sub)
+{
+    int64_t d;
+    uint64_t x, y;
+    if (b.m == 0) return a;
+    if (a.m == 0) return sub ? ia__prob_zero() : b;
+    if (sub && ia_prob_cmp(a, b) <= 0) return ia__prob_zero();
+    d = (int64_t)a.e - b.e;
+    if (!sub && d < 0) { ia_prob t = a; a = b; b = t; d = -d; }
+    if (d > 62) return a;
+    x = (uint64_t)a.m << 31;     /* < 2^63 */
+    y = ((uint64_t)b.m << 31) >> d;
+    return ia__prob_norm(sub ? x - y : x + y, (int64_t)a.e - 31);
+}
+ia_prob ia_prob_from_ratio(uint32_t num, uint32_t den)
+{
+    if (!den) return ia__prob_zero();
+    return ia_prob_div(ia__prob_norm(num, 0), ia__prob_norm(den, 0));
+}
+ia_prob ia_prob_from_fix(ia_fix x)
+{
+    return x > 0 ? ia__prob_norm((uint64_t)x, -16) : ia__prob_zero();
+}
+ia_fix ia_prob_to_fix(ia_prob p)
+{
+    int64_t s;
+    if (p.m == 0) return 0;
+    s = (int64_t)p.e + 16;
+    if (s >= 0) return s > 0 ? IA_FIX_MAX : (p.m > (uint32_t)IA_FIX_MAX ? IA_FIX_MAX : (ia_fix)p.m);
+    if (s < -33) return 0;
+    return (ia_fix)(((uint64_t)p.m + ((uint64_t)1 << (-s - 1))) >> -s);
+}
+/* 2^(i/16) in Q31, i = 0..15. */
+static const uint32_t ia__exp2_16[16] = {
+    2147483648u, 2242560872u, 2341847524u, 2445529972u, 2553802834u, 2666869345u,
+    2784941738u, 2908241642u, 3037000500u, 3171459999u, 3311872529u, 3458501653u,
+    3611622603u, 3771522796u, 3938502376u, 4112874773u};
+ia_prob ia_prob_exp(ia_fix x)
+{
+    /* y = x log2(e) in Q46: log2 e to 60 bits as 1549082005 * 2^30 -
+     * 343736809, so |x| up to 2^31 keeps y exact to 2^-45 (|y| < 2^62). */
+    int64_t y = (int64_t)x * 1549082005 - (((int64_t)x * 343736809) >> 30);
+    int64_t n = y >> 46;                        /* floor */
+    uint64_t f = ((uint64_t)y & (((uint64_t)1 << 46) - 1)) >> 14; /* fraction, Q32 */
+    uint64_t t, t2, t3, t4, s;
+    uint32_t idx = (uint32_t)(f >> 28);
+    /* 2^r for r = (f mod 2^28) / 2^32 < 1/16: e^t, t = r ln 2 < 0.0434, to
+     * the t^4 term (error below 1.4e-9). */
+    t = ((f & 0x0FFFFFFFu) * 2977044472u) >> 32; /* Q32 */
+    t2 = (t * t) >> 32;
+    t3 = (t2 * t) >> 32;
+    t4 = (t3 * t) >> 32;
+    s = ((uint64_t)1 << 32) + t + (t2 >> 1) + t3 / 6 + t4 / 24;
+    return ia__prob_norm((uint64_t)ia__exp2_16[idx] * (s >> 1), n - 31 - 31);
+}
+ia_fix ia_prob_log2(ia_prob p)
+{
+    int64_t v;
+    if (p.m == 0) return -IA_FIX_MAX;
+    /* log2(m / 2^31) in [0, 1): ln of the Q16 mantissa times log2 e. */
+    v = ((int64_t)ia_fix_log((ia_fix)(p.m >> 15)) * 1549082005 + ((int64_t)1 << 29)) >> 30;
+    v += ((int64_t)p.e + 31) << 16;
+    if (v > IA_FIX_MAX) return IA_FIX_MAX;
+    if (v < -IA_FIX_MAX) return -IA_FIX_MAX;
+    return (ia_fix)v;
+}
+#endif
+
+ia_prob ia_prob_zero(void) { return ia__prob_zero(); }
+int ia_prob_is_zero(ia_prob a) { return a.m == 0; }
+int ia_prob_cmp(ia_prob a, ia_prob b)
+{
+    if (a.m == 0 || b.m == 0) return (a.m != 0) - (b.m != 0);
+    if (a.e != b.e) return a.e > b.e ? 1 : -1;
+    return (a.m > b.m) - (a.m < b.m);
+}
+ia_prob ia_prob_add(ia_prob a, ia_prob b) { return ia__prob_addsub(a, b, 0); }
+ia_prob ia_prob_sub(ia_prob a, ia_prob b) { return ia__prob_addsub(a, b, 1); }
+ia_prob ia_prob_max(ia_prob a, ia_prob b) { return ia_prob_cmp(a, b) >= 0 ? a : b; }
+
+/* 10^k (0 <= k < 2^17): the float build by repeated squaring (double's
+ * 53 bits keep 10^100000 to 1e-11), the fixed one from 10^(2^i) correctly
+ * rounded, so at most 17 roundings (relative error below 4e-9). */
+static ia_prob ia__prob_pow10(int32_t k)
+{
+    ia_prob r = ia_prob_one();
+#ifdef INVANIM_FLOAT
+    ia_prob b = ia_prob_from_ratio(10, 1);
+    while (k) {
+        if (k & 1) r = ia_prob_mul(r, b);
+        b = ia_prob_mul(b, b);
+        k >>= 1;
+    }
+#else
+    static const ia_prob pow2k[17] = {
+        {2684354560u, -28}, {3355443200u, -25}, {2621440000u, -18}, {3200000000u, -5},
+        {2384185791u, 22}, {2646977960u, 75}, {3262652234u, 181}, {2478458826u, 394},
+        {2860444668u, 819}, {3810107567u, 1669}, {3379983751u, 3370}, {2659924830u, 6772},
+        {3294646787u, 13575}, {2527306193u, 27182}, {2974307442u, 54395}, {4119474794u, 108821},
+        {3951152922u, 217674}};
+    int i;
+    for (i = 0; i < 17 && k; i++, k >>= 1)
+        if (k & 1) r = ia_prob_mul(r, pow2k[i]);
+#endif
+    return r;
+}
+ia_status ia_prob_parse(const char *s, size_t n, ia_prob *out)
+{
+    ia__dec d;
+    ia_prob m;
+    if (!s || !out) return IA_ERR_ARG;
+    if (!ia__dec_scan(s, n, &d) || d.neg) return IA_ERR_FORMAT;
+#ifdef INVANIM_FLOAT
+    m = ia__prob_norm((double)d.m, 0);
+#else
+    m = ia__prob_norm(d.m, 0);
+#endif
+    *out = d.e >= 0 ? ia_prob_mul(m, ia__prob_pow10(d.e)) : ia_prob_div(m, ia__prob_pow10(-d.e));
+    return IA_OK;
+}
+
+/* ---- grammar text ---- */
+/* p (below 2^40) with 6 decimals. */
+static void ia__sb_prob6(ia__sb *b, ia_prob p)
+{
+    ia_prob s = ia_prob_mul(p, ia__prob_pow10(6));
+    uint64_t v = 0;
+#ifdef INVANIM_FLOAT
+    if (s.m) v = (uint64_t)(ldexp(s.m, s.e) + 0.5);
+#else
+    int64_t sh = (int64_t)s.e;
+    if (s.m && sh > -33) v = sh >= 0 ? (uint64_t)s.m << (sh > 24 ? 24 : sh)
+                                     : ((uint64_t)s.m + ((uint64_t)1 << (-sh - 1))) >> -sh;
+#endif
+    ia__sb_u64(b, v / 1000000u, 1);
+    ia__sb_putc(b, '.');
+    ia__sb_u64(b, v % 1000000u, 6);
+}
+
+#define IA__NONE16 0xFFFFu
+#define IA__NONE32 0xFFFFFFFFu
+
+static ia_status ia__pcfg_fail(ia_pcfg_error *err, int line, ia_status st, const char *m1,
+                               const char *word, const char *m2)
+{
+    ia__sb b;
+    if (!err) return st;
+    err->line = line;
+    b.buf = err->msg; b.cap = sizeof err->msg; b.n = 0;
+    ia__sb_puts(&b, m1);
+    if (word) {
+        size_t wl = ia__strlen(word);
+        ia__sb_putc(&b, '\'');
+        ia__sb_putn(&b, word, wl > 40 ? 40 : wl);
+        if (wl > 40) ia__sb_puts(&b, "...");
+        ia__sb_putc(&b, '\'');
+    }
+    if (m2) ia__sb_puts(&b, m2);
+    ia__sb_end(&b);
+    return st;
+}
+
+const char *ia_pcfg_symbol_name(const ia_pcfg *g, int sym)
+{
+    if (!g || sym < 0 || sym >= g->nsym) return "";
+    return g->names + g->name[sym];
+}
+
+static int ia__pcfg_find(const ia_pcfg *g, const char *w, size_t wl, int term)
+{
+    int i;
+    for (i = 0; i < g->nsym; i++) {
+        const char *nm = g->names + g->name[i];
+        if (g->is_term[i] == term && !memcmp(nm, w, wl) && nm[wl] == 0) return i;
+    }
+    return -1;
+}
+
+int ia_pcfg_terminal(const ia_pcfg *g, const char *name, size_t n)
+{
+    if (!g || !name) return -1;
+    return ia__pcfg_find(g, name, n, 1);
+}
+
+/* The symbol (w, wl, term), added when new; -1 when a capacity is full. */
+static int ia__pcfg_intern(ia_pcfg *g, const char *w, size_t wl, int term)
+{
+    int i = ia__pcfg_find(g, w, wl, term);
+    if (i >= 0) return i;
+    if (g->nsym >= INVANIM_PCFG_MAX_SYMBOLS - 1) return -1; /* one left for the start rule */
+    if ((size_t)g->name_bytes + wl + 1 > INVANIM_PCFG_NAME_BYTES) return -1;
+    i = g->nsym++;
+    g->name[i] = (uint16_t)g->name_bytes;
+    memcpy(g->names + g->name_bytes, w, wl);
+    g->names[g->name_bytes + wl] = 0;
+    g->name_bytes += (int)wl + 1;
+    g->is_term[i] = (uint8_t)term;
+    if (term) g->nterm++;
+    return i;
+}
+
+/* NLTK's nonterminal characters: [\w/][\w/^<>-]* (bytes past ASCII count
+ * as letters, so UTF-8 names work). */
+static int ia__pcfg_word_char(char c, int first)
+{
+    unsigned char u = (unsigned char)c;
+    if ((u >= 'a' && u <= 'z') || (u >= 'A' && u <= 'Z') || (u >= '0' && u <= '9') || u == '_' ||
+        u == '/' || u >= 0x80)
+        return 1;
+    return !first && (u == '^' || u == '<' || u == '>' || u == '-');
+}
+
+/* Blanks, and a backslash that ends a line (the production goes on). */
+static void ia__pcfg_skip(const char *t, size_t len, size_t *i, int *line)
+{
+    for (;;) {
+        while (*i < len && ia__is_blank(t[*i])) (*i)++;
+        if (*i < len && t[*i] == '\\') {
+            size_t j = *i + 1;
+            while (j < len && (t[j] == ' ' || t[j] == '\t' || t[j] == '\r')) j++;
+            if (j >= len || t[j] == '\n') {
+                *i = j < len ? j + 1 : j;
+                (*line)++;
+                continue;
+            }
+        }
+        return;
+    }
+}
+
+/* Read the productions of text into g->src (symbols interned). */
+static ia_status ia__pcfg_read(const char *t, size_t len, ia_pcfg *g, ia_pcfg_error *err)
+{
+    size_t i = 0;
+    int line = 1;
+    while (i < len) {
+        size_t w0;
+        int lhs, pline;
+        ia__pcfg_skip(t, len, &i, &line);
+        if (i >= len) break;
+        if (t[i] == '\n') { i++; line++; continue; }
+        if (t[i] == '#') {
+            while (i < len && t[i] != '\n') i++;
+            continue;
+        }
+        pline = line;
+        w0 = i;
+        if (!ia__pcfg_word_char(t[i], 1))
+            return ia__pcfg_fail(err, line, IA_ERR_FORMAT,
+                                 "expected a nonterminal at the start of a production", 0, 0);
+        while (i < len && ia__pcfg_word_char(t[i], 0)) {
+            if (t[i] == '-' && i + 1 < len && t[i + 1] == '>') break;
+            i++;
+        }
+        lhs = ia__pcfg_intern(g, t + w0, i - w0, 0);
+        if (lhs < 0)
+            return ia__pcfg_fail(err, line, IA_ERR_CAPACITY,
+                                 "too many symbols (INVANIM_PCFG_MAX_SYMBOLS, INVANIM_PCFG_NAME_BYTES)",
+                                 0, 0);
+        ia__pcfg_skip(t, len, &i, &line);
+        if (i + 1 >= len || t[i] != '-' || t[i + 1] != '>')
+            return ia__pcfg_fail(err, line, IA_ERR_FORMAT, "expected '->' after ",
+                                 g->names + g->name[lhs], 0);
+        i += 2;
+        for (;;) { /* one alternative a round */
+            ia_pcfg_rule *r;
+            int have_p = 0;
+            if (g->nsrc >= INVANIM_PCFG_MAX_RULES)
+                return ia__pcfg_fail(err, line, IA_ERR_CAPACITY, "too many rules (INVANIM_PCFG_MAX_RULES)",
+                                     0, 0);
+            r = &g->src[g->nsrc];
+            r->lhs = (uint16_t)lhs;
+            r->rhs = (uint16_t)g->nrhs;
+            r->len = 0;
+            r->src = (uint16_t)(pline > 65535 ? 65535 : pline);
+            r->drop = 0;
+            r->p = ia__prob_zero();
+            r->v = ia__prob_zero();
+            for (;;) {
+                ia__pcfg_skip(t, len, &i, &line);
+                if (i >= len || t[i] == '\n' || t[i] == '#' || t[i] == '|') break;
+                if (t[i] == '[') {
+                    size_t a = ++i;
+                    ia_prob pr;
+                    while (i < len && t[i] != ']' && t[i] != '\n') i++;
+                    if (i >= len || t[i] != ']')
+                        return ia__pcfg_fail(err, line, IA_ERR_FORMAT, "unterminated probability '['", 0, 0);
+                    while (a < i && ia__is_blank(t[a])) a++;
+                    {
+                        size_t b = i;
+                        while (b > a && ia__is_blank(t[b - 1])) b--;
+                        if (have_p)
+                            return ia__pcfg_fail(err, line, IA_ERR_FORMAT,
+                                                 "two probabilities in one alternative", 0, 0);
+                        if (ia_prob_parse(t + a, b - a, &pr) != IA_OK)
+                            return ia__pcfg_fail(err, line, IA_ERR_FORMAT,
+                                                 "a probability that is not a number in [0, 1]", 0, 0);
+                        if (ia_prob_cmp(pr, ia_prob_one()) > 0)
+                            return ia__pcfg_fail(err, line, IA_ERR_FORMAT, "a probability above 1", 0, 0);
+                    }
+                    i++;
+                    r->p = pr;
+                    have_p = 1;
+                    continue;
+                }
+                if (have_p)
+                    return ia__pcfg_fail(err, line, IA_ERR_FORMAT,
+                                         "a symbol after the probability (missing '|'?)", 0, 0);
+                if (g->nrhs >= INVANIM_PCFG_MAX_RHS)
+                    return ia__pcfg_fail(err, line, IA_ERR_CAPACITY,
+                                         "too many right-hand-side symbols (INVANIM_PCFG_MAX_RHS)", 0, 0);
+                if (t[i] == '\'' || t[i] == '"') {
+                    char q = t[i];
+                    size_t a = ++i;
+                    int s;
+                    while (i < len && t[i] != q && t[i] != '\n') i++;
+                    if (i >= len || t[i] != q)
+                        return ia__pcfg_fail(err, line, IA_ERR_FORMAT, "unterminated terminal (a quote is missing)",
+                                             0, 0);
+                    s = ia__pcfg_intern(g, t + a, i - a, 1);
+                    i++;
+                    if (s < 0)
+                        return ia__pcfg_fail(err, line, IA_ERR_CAPACITY,
+                                             "too many symbols (INVANIM_PCFG_MAX_SYMBOLS, INVANIM_PCFG_NAME_BYTES)",
+                                             0, 0);
+                    g->rhs[g->nrhs++] = (uint16_t)s;
+                } else if (ia__pcfg_word_char(t[i], 1)) {
+                    size_t a = i;
+                    int s;
+                    while (i < len && ia__pcfg_word_char(t[i], 0)) i++;
+                    s = ia__pcfg_intern(g, t + a, i - a, 0);
+                    if (s < 0)
+                        return ia__pcfg_fail(err, line, IA_ERR_CAPACITY,
+                                             "too many symbols (INVANIM_PCFG_MAX_SYMBOLS, INVANIM_PCFG_NAME_BYTES)",
+                                             0, 0);
+                    g->rhs[g->nrhs++] = (uint16_t)s;
+                } else {
+                    char cs[2];
+                    cs[0] = t[i]; cs[1] = 0;
+                    return ia__pcfg_fail(err, line, IA_ERR_FORMAT, "unexpected character ", cs, 0);
+                }
+                r->len++;
+            }
+            if (!have_p)
+                return ia__pcfg_fail(err, line, IA_ERR_FORMAT, "an alternative without a probability [p]", 0,
+                                     0);
+            g->nsrc++;
+            if (i < len && t[i] == '|') { i++; continue; }
+            break;
+        }
+        if (i < len && t[i] == '#')
+            while (i < len && t[i] != '\n') i++;
+    }
+    if (!g->nsrc) return ia__pcfg_fail(err, 0, IA_ERR_FORMAT, "no productions", 0, 0);
+    return IA_OK;
+}
+
+/* ---- signed numbers for the closures' eliminations ---- */
+typedef struct ia__sp { ia_prob v; int neg; } ia__sp;
+static ia__sp ia__sp_make(ia_prob v, int neg) { ia__sp s; s.v = v; s.neg = v.m ? neg : 0; return s; }
+static ia__sp ia__sp_add(ia__sp a, ia__sp b)
+{
+    if (a.neg == b.neg) return ia__sp_make(ia_prob_add(a.v, b.v), a.neg);
+    if (ia_prob_cmp(a.v, b.v) >= 0) return ia__sp_make(ia_prob_sub(a.v, b.v), a.neg);
+    return ia__sp_make(ia_prob_sub(b.v, a.v), b.neg);
+}
+static ia__sp ia__sp_mul(ia__sp a, ia__sp b) { return ia__sp_make(ia_prob_mul(a.v, b.v), a.neg ^ b.neg); }
+static ia__sp ia__sp_div(ia__sp a, ia__sp b) { return ia__sp_make(ia_prob_div(a.v, b.v), a.neg ^ b.neg); }
+
+/* ---- the matrices of a grammar, one dense row at a time ----
+ * kind 0: M, the expected children (source rules; the properness test);
+ * kind 1: P_L, left corners (compiled rules); kind 2: P_U^T, the unit
+ * relation transposed (row Y: every X with a unit rule X -> Y). */
+static void ia__pcfg_row(const ia_pcfg *g, int kind, int x, ia_prob *row)
+{
+    int i, k;
+    for (i = 0; i < g->nsym; i++) row[i] = ia__prob_zero();
+    if (kind == 0) {
+        for (i = 0; i < g->nsrc; i++) {
+            const ia_pcfg_rule *r = &g->src[i];
+            if (r->lhs != x || !r->p.m) continue;
+            for (k = 0; k < r->len; k++) {
+                int y = g->rhs[r->rhs + k];
+                if (!g->is_term[y]) row[y] = ia_prob_add(row[y], r->p);
+            }
+        }
+    } else if (kind == 1) {
+        for (i = g->rules_of[x]; i < g->rules_of[x + 1]; i++) {
+            const ia_pcfg_rule *r = &g->rule[i];
+            int y = g->rhs[r->rhs];
+            if (!g->is_term[y]) row[y] = ia_prob_add(row[y], r->p);
+        }
+    } else {
+        for (i = 1; i < g->nrule; i++) {
+            const ia_pcfg_rule *r = &g->rule[i];
+            if (r->len == 1 && g->rhs[r->rhs] == x && !g->is_term[x]) row[r->lhs] = ia_prob_add(row[r->lhs], r->p);
+        }
+    }
+}
+
+#ifndef INVANIM_PCFG_MAX_SCC
+#define INVANIM_PCFG_MAX_SCC 16  /* most nonterminals in one recursive group */
+#endif
+#define IA__REACH_WORDS ((INVANIM_PCFG_MAX_SYMBOLS + 31) / 32)
+
+/* The closure (I - A)^-1 of a kind's matrix A over the nonterminals, by
+ * strongly connected groups: each group's block inverted by Gauss-Jordan
+ * (an M-matrix needs no pivoting; a pivot that is not positive means the
+ * spectral radius is 1 or more), the rows combined with those of the
+ * groups it reaches, which are done first.  With emit, the non-zero
+ * entries go to g->closure as rows; without, only the test runs.  On an
+ * improper matrix *bad is the nonterminal whose pivot failed. */
+static ia_status ia__pcfg_closure(ia_pcfg *g, int kind, int emit, int *bad)
+{
+    uint32_t reach[INVANIM_PCFG_MAX_SYMBOLS][IA__REACH_WORDS];
+    uint16_t order[INVANIM_PCFG_MAX_SYMBOLS], cnt[INVANIM_PCFG_MAX_SYMBOLS];
+    uint8_t done[INVANIM_PCFG_MAX_SYMBOLS];
+    ia_prob row[INVANIM_PCFG_MAX_SYMBOLS], acc[INVANIM_PCFG_MAX_SYMBOLS];
+    ia__sp a[INVANIM_PCFG_MAX_SCC][INVANIM_PCFG_MAX_SCC];
+    int mem[INVANIM_PCFG_MAX_SCC];
+    int n = g->nsym, i, j, k, oi, nn = 0;
+    uint16_t *lo = kind == 1 ? g->lc_lo : g->unit_lo, *hi = kind == 1 ? g->lc_hi : g->unit_hi;
+    memset(reach, 0, sizeof reach);
+    for (i = 0; i < n; i++) {
+        if (g->is_term[i]) continue;
+        ia__pcfg_row(g, kind, i, row);
+        for (j = 0; j < n; j++)
+            if (row[j].m) reach[i][j >> 5] |= 1u << (j & 31);
+    }
+    for (k = 0; k < n; k++) /* Warshall: reach becomes the transitive closure */
+        for (i = 0; i < n; i++)
+            if (reach[i][k >> 5] >> (k & 31) & 1)
+                for (j = 0; j < IA__REACH_WORDS; j++) reach[i][j] |= reach[k][j];
+    for (i = 0; i < n; i++) {
+        int c = 0;
+        done[i] = 0;
+        if (g->is_term[i]) continue;
+        for (j = 0; j < n; j++) c += reach[i][j >> 5] >> (j & 31) & 1;
+        c += !(reach[i][i >> 5] >> (i & 31) & 1); /* |reach(i) + {i}|: strictly more than what it reaches */
+        cnt[i] = (uint16_t)c;
+        order[nn++] = (uint16_t)i;
+    }
+    for (i = 1; i < nn; i++) { /* fewest reached first: a group after every group it reaches */
+        uint16_t t = order[i];
+        for (j = i; j > 0 && cnt[order[j - 1]] > cnt[t]; j--) order[j] = order[j - 1];
+        order[j] = t;
+    }
+    for (oi = 0; oi < nn; oi++) {
+        int x = order[oi], m = 0, xi;
+        if (done[x]) continue;
+        for (j = 0; j < n; j++) {
+            if (g->is_term[j]) continue;
+            if (j == x || ((reach[x][j >> 5] >> (j & 31) & 1) && (reach[j][x >> 5] >> (x & 31) & 1))) {
+                if (m >= INVANIM_PCFG_MAX_SCC) { *bad = x; return IA_ERR_CAPACITY; }
+                mem[m++] = j;
+            }
+        }
+        for (i = 0; i < m; i++) {
+            ia__pcfg_row(g, kind, mem[i], row);
+            for (j = 0; j < m; j++)
+                a[i][j] = ia__sp_add(ia__sp_make(i == j ? ia_prob_one() : ia__prob_zero(), 0),
+                                     ia__sp_make(row[mem[j]], 1));
+        }
+        for (k = 0; k < m; k++) { /* in-place Gauss-Jordan inverse */
+            ia__sp piv = a[k][k], f;
+            if (piv.neg || ia_prob_cmp(piv.v, ia_prob_from_ratio(1, 1u << 24)) < 0) { *bad = mem[k]; return IA_ERR_FORMAT; }
+            a[k][k] = ia__sp_make(ia_prob_one(), 0);
+            for (j = 0; j < m; j++) a[k][j] = ia__sp_div(a[k][j], piv);
+            for (i = 0; i < m; i++) {
+                if (i == k || !a[i][k].v.m) continue;
+                f = a[i][k];
+                f.neg ^= 1;
+                a[i][k] = ia__sp_make(ia__prob_zero(), 0);
+                for (j = 0; j < m; j++) a[i][j] = ia__sp_add(a[i][j], ia__sp_mul(f, a[k][j]));
+            }
+        }
+        for (i = 0; i < m; i++) done[mem[i]] = 1;
+        if (!emit) continue;
+        for (xi = 0; xi < m; xi++) {
+            int zi;
+            for (j = 0; j < n; j++) acc[j] = ia__prob_zero();
+            for (zi = 0; zi < m; zi++) {
+                ia_prob c = a[xi][zi].neg ? ia__prob_zero() : a[xi][zi].v;
+                int z = mem[zi], w;
+                if (!c.m) continue;
+                acc[z] = ia_prob_add(acc[z], c);
+                ia__pcfg_row(g, kind, z, row);
+                for (w = 0; w < n; w++) {
+                    int e, inside = 0;
+                    ia_prob cw;
+                    if (!row[w].m) continue;
+                    for (e = 0; e < m; e++) inside |= mem[e] == w;
+                    if (inside) continue;
+                    cw = ia_prob_mul(c, row[w]);
+                    for (e = lo[w]; e < hi[w]; e++)
+                        acc[g->closure[e].col] = ia_prob_add(acc[g->closure[e].col],
+                                                             ia_prob_mul(cw, g->closure[e].p));
+                }
+            }
+            lo[mem[xi]] = (uint16_t)g->nclosure;
+            for (j = 0; j < n; j++) {
+                ia_pcfg_closure *ce;
+                if (!acc[j].m) continue;
+                if (g->nclosure >= INVANIM_PCFG_MAX_CLOSURE) { *bad = mem[xi]; return IA_ERR_CAPACITY; }
+                ce = &g->closure[g->nclosure++];
+                ce->row = (uint16_t)mem[xi];
+                ce->col = (uint16_t)j;
+                ce->kind = (uint16_t)(kind == 1 ? 0 : 1);
+                ce->first = IA__NONE16;
+                ce->p = acc[j];
+                ce->v = ia__prob_zero();
+            }
+            hi[mem[xi]] = (uint16_t)g->nclosure;
+        }
+    }
+    return IA_OK;
+}
+
+/* Best unit chains (Viterbi): for each completed Y and each X with
+ * R_U(X, Y) > 0, the largest product of unit-rule weights from X down to
+ * Y and the chain's first rule.  Weights are at most 1, so cycles never
+ * help and Bellman-Ford rounds end. */
+static void ia__pcfg_unit_viterbi(ia_pcfg *g)
+{
+    ia_prob best[INVANIM_PCFG_MAX_SYMBOLS];
+    uint16_t first[INVANIM_PCFG_MAX_SYMBOLS];
+    int y, i, e, round, changed;
+    for (y = 0; y < g->nsym; y++) {
+        if (g->is_term[y] || g->unit_lo[y] == g->unit_hi[y]) continue;
+        for (i = 0; i < g->nsym; i++) { best[i] = ia__prob_zero(); first[i] = IA__NONE16; }
+        best[y] = ia_prob_one();
+        for (round = 0, changed = 1; changed && round <= g->nsym; round++) {
+            changed = 0;
+            for (i = 1; i < g->nrule; i++) {
+                const ia_pcfg_rule *r = &g->rule[i];
+                int w = g->rhs[r->rhs];
+                ia_prob c;
+                if (r->len != 1 || g->is_term[w] || !best[w].m) continue;
+                c = ia_prob_mul(r->v, best[w]);
+                if (ia_prob_cmp(c, best[r->lhs]) > 0) {
+                    best[r->lhs] = c;
+                    first[r->lhs] = (uint16_t)i;
+                    changed = 1;
+                }
+            }
+        }
+        for (e = g->unit_lo[y]; e < g->unit_hi[y]; e++) {
+            g->closure[e].v = best[g->closure[e].col];
+            g->closure[e].first = first[g->closure[e].col];
+        }
+    }
+}
+
+/* Null probabilities e_X = P(X =>* empty) (the least fixed point, by
+ * Gauss-Seidel rounds from 0) and the best empty derivation of each. */
+static void ia__pcfg_nulls(ia_pcfg *g)
+{
+    int round, i, k, changed;
+    ia_prob tiny = ia_prob_from_ratio(1, 1u << 31);
+    for (i = 0; i < g->nsym; i++) {
+        g->null_p[i] = ia__prob_zero();
+        g->null_v[i] = ia__prob_zero();
+        g->null_rule[i] = -1;
+    }
+    tiny = ia_prob_mul(tiny, ia_prob_from_ratio(1, 1u << 12)); /* 2^-43 */
+    for (round = 0, changed = 1; changed && round < 100000; round++) {
+        ia_prob sum[INVANIM_PCFG_MAX_SYMBOLS];
+        changed = 0;
+        for (i = 0; i < g->nsym; i++) sum[i] = ia__prob_zero();
+        for (i = 0; i < g->nsrc; i++) {
+            const ia_pcfg_rule *r = &g->src[i];
+            ia_prob pr = r->p;
+            for (k = 0; k < r->len && pr.m; k++) {
+                int y = g->rhs[r->rhs + k];
+                pr = g->is_term[y] ? ia__prob_zero() : ia_prob_mul(pr, g->null_p[y]);
+            }
+            sum[r->lhs] = ia_prob_add(sum[r->lhs], pr);
+        }
+        for (i = 0; i < g->nsym; i++) {
+            ia_prob d = ia_prob_sub(sum[i], g->null_p[i]);
+            if (ia_prob_cmp(d, ia_prob_mul(sum[i], tiny)) > 0) changed = 1;
+            if (ia_prob_cmp(sum[i], g->null_p[i]) > 0) g->null_p[i] = sum[i];
+        }
+    }
+    for (round = 0, changed = 1; changed && round <= g->nsym; round++) {
+        changed = 0;
+        for (i = 0; i < g->nsrc; i++) {
+            const ia_pcfg_rule *r = &g->src[i];
+            ia_prob pr = r->p;
+            for (k = 0; k < r->len && pr.m; k++) {
+                int y = g->rhs[r->rhs + k];
+                pr = g->is_term[y] ? ia__prob_zero() : ia_prob_mul(pr, g->null_v[y]);
+            }
+            if (ia_prob_cmp(pr, g->null_v[r->lhs]) > 0) {
+                g->null_v[r->lhs] = pr;
+                g->null_rule[r->lhs] = (int16_t)i;
+                changed = 1;
+            }
+        }
+    }
+}
+
+/* Rule variants without the empty constituents. */
+static ia_status ia__pcfg_compile(ia_pcfg *g, ia_pcfg_error *err)
+{
+    int x, i, k;
+    ia_prob one = ia_prob_one();
+    int start2 = g->nsym;
+    ia_pcfg_rule *r0;
+    /* the start rule start' -> S, its own symbol */
+    g->name[start2] = (uint16_t)g->name_bytes; /* room kept by intern */
+    if ((size_t)g->name_bytes + 8 > INVANIM_PCFG_NAME_BYTES)
+        return ia__pcfg_fail(err, 0, IA_ERR_CAPACITY, "too many symbol names (INVANIM_PCFG_NAME_BYTES)", 0, 0);
+    memcpy(g->names + g->name_bytes, "<start>", 8);
+    g->name_bytes += 8;
+    g->is_term[start2] = 0;
+    g->null_p[start2] = ia__prob_zero();
+    g->null_v[start2] = ia__prob_zero();
+    g->null_rule[start2] = -1;
+    g->nsym++;
+    if (g->nrhs >= INVANIM_PCFG_MAX_RHS)
+        return ia__pcfg_fail(err, 0, IA_ERR_CAPACITY, "too many right-hand-side symbols (INVANIM_PCFG_MAX_RHS)", 0, 0);
+    r0 = &g->rule[0];
+    r0->lhs = (uint16_t)start2;
+    r0->rhs = (uint16_t)g->nrhs;
+    g->rhs[g->nrhs++] = (uint16_t)g->start;
+    r0->len = 1;
+    r0->src = IA__NONE16;
+    r0->drop = 0;
+    r0->p = ia_prob_sub(one, g->null_p[g->start]);
+    r0->v = one;
+    g->nrule = 1;
+    for (x = 0; x <= g->nsym; x++) g->rules_of[x] = 1;
+    for (x = 0; x < start2; x++) {
+        ia_prob notnull = ia_prob_sub(one, g->null_p[x]);
+        g->rules_of[x] = (uint16_t)g->nrule;
+        if (g->is_term[x] || !notnull.m) { g->rules_of[x + 1] = (uint16_t)g->nrule; continue; }
+        for (i = 0; i < g->nsrc; i++) {
+            const ia_pcfg_rule *s = &g->src[i];
+            int pos[16], np = 0;
+            uint32_t mask, nmask;
+            if (s->lhs != x || !s->p.m) continue;
+            for (k = 0; k < s->len; k++) {
+                int y = g->rhs[s->rhs + k];
+                if (g->is_term[y] || !g->null_p[y].m) continue;
+                if (np >= 16 || k >= 32)
+                    return ia__pcfg_fail(err, s->src, IA_ERR_CAPACITY,
+                                         "a rule with more than 16 symbols that can be empty (or one past position 32)",
+                                         0, 0);
+                pos[np++] = k;
+            }
+            nmask = 1u << np;
+            for (mask = 0; mask < nmask; mask++) {
+                ia_prob ps = ia_prob_div(s->p, notnull), pv = s->p;
+                uint32_t drop = 0;
+                int kept = s->len, j, ok = 1;
+                ia_pcfg_rule *r;
+                for (j = 0; j < np; j++) {
+                    int y = g->rhs[s->rhs + pos[j]];
+                    if (mask >> j & 1) {
+                        drop |= 1u << pos[j];
+                        kept--;
+                        ps = ia_prob_mul(ps, g->null_p[y]);
+                        pv = ia_prob_mul(pv, g->null_v[y]);
+                    } else {
+                        ia_prob nn = ia_prob_sub(one, g->null_p[y]);
+                        if (!nn.m) ok = 0;
+                        ps = ia_prob_mul(ps, nn);
+                    }
+                }
+                if (!kept || !ok || !ps.m) continue;
+                if (g->nrule >= INVANIM_PCFG_MAX_RULES)
+                    return ia__pcfg_fail(err, s->src, IA_ERR_CAPACITY,
+                                         "too many rules once empty constituents are compiled away (INVANIM_PCFG_MAX_RULES)",
+                                         0, 0);
+                if (g->nrhs + kept > INVANIM_PCFG_MAX_RHS)
+                    return ia__pcfg_fail(err, s->src, IA_ERR_CAPACITY,
+                                         "too many right-hand-side symbols (INVANIM_PCFG_MAX_RHS)", 0, 0);
+                r = &g->rule[g->nrule++];
+                r->lhs = (uint16_t)x;
+                r->rhs = (uint16_t)g->nrhs;
+                r->len = (uint16_t)kept;
+                r->src = (uint16_t)i;
+                r->drop = drop;
+                r->p = ps;
+                r->v = pv;
+                for (k = 0; k < s->len; k++)
+                    if (!(k < 32 && (drop >> k & 1))) g->rhs[g->nrhs++] = g->rhs[s->rhs + k];
+            }
+        }
+        g->rules_of[x + 1] = (uint16_t)g->nrule;
+    }
+    /* <start> keeps an empty range: its one rule, rule 0, is only ever the
+     * parser's first item, and nothing waits on <start> */
+    g->rules_of[start2] = g->rules_of[start2 + 1] = (uint16_t)g->nrule;
+    return IA_OK;
+}
+
+ia_status ia_pcfg_parse(const char *text, size_t len, ia_pcfg *g, ia_pcfg_error *err)
+{
+    ia_status st;
+    int i, k, x, bad = -1, changed;
+    uint8_t seen[INVANIM_PCFG_MAX_SYMBOLS], prod[INVANIM_PCFG_MAX_SYMBOLS];
+    int first_line[INVANIM_PCFG_MAX_SYMBOLS];
+    ia_prob sum[INVANIM_PCFG_MAX_SYMBOLS];
+    if (err) { err->line = 0; err->msg[0] = 0; }
+    if (!g || (!text && len)) return IA_ERR_ARG;
+    memset(g, 0, sizeof *g);
+    st = ia__pcfg_read(text, len, g, err);
+    if (st != IA_OK) return st;
+    g->start = g->src[0].lhs;
+    for (i = 0; i < g->nsym; i++) { first_line[i] = 0; sum[i] = ia__prob_zero(); }
+    for (i = g->nsrc - 1; i >= 0; i--) {
+        first_line[g->src[i].lhs] = g->src[i].src;
+        sum[g->src[i].lhs] = ia_prob_add(sum[g->src[i].lhs], g->src[i].p);
+    }
+    for (i = 0; i < g->nsrc; i++) /* undefined nonterminals, in file order */
+        for (k = 0; k < g->src[i].len; k++) {
+            int y = g->rhs[g->src[i].rhs + k];
+            if (!g->is_term[y] && !first_line[y])
+                return ia__pcfg_fail(err, g->src[i].src, IA_ERR_FORMAT, "undefined nonterminal ",
+                                     g->names + g->name[y], " (no rule has it on the left)");
+        }
+    for (x = 0; x < g->nsym; x++) {
+        ia__sb b;
+        char msg[40];
+        ia_prob lo = ia_prob_from_ratio(999, 1000), hi = ia_prob_from_ratio(1001, 1000);
+        if (g->is_term[x] || (ia_prob_cmp(sum[x], lo) >= 0 && ia_prob_cmp(sum[x], hi) <= 0)) continue;
+        b.buf = msg; b.cap = sizeof msg; b.n = 0;
+        ia__sb_puts(&b, " sum to ");
+        ia__sb_prob6(&b, sum[x]);
+        ia__sb_puts(&b, ", not 1 within 1e-3");
+        ia__sb_end(&b);
+        return ia__pcfg_fail(err, first_line[x], IA_ERR_FORMAT, "the probabilities of ", g->names + g->name[x],
+                             msg);
+    }
+    memset(seen, 0, sizeof seen); /* reachability from the start symbol */
+    seen[g->start] = 1;
+    for (changed = 1; changed;) {
+        changed = 0;
+        for (i = 0; i < g->nsrc; i++) {
+            if (!seen[g->src[i].lhs]) continue;
+            for (k = 0; k < g->src[i].len; k++) {
+                int y = g->rhs[g->src[i].rhs + k];
+                if (!seen[y]) { seen[y] = 1; changed = 1; }
+            }
+        }
+    }
+    for (x = 0; x < g->nsym; x++)
+        if (!g->is_term[x] && !seen[x])
+            return ia__pcfg_fail(err, first_line[x], IA_ERR_FORMAT, "nonterminal ", g->names + g->name[x],
+                                 " is unreachable from the start symbol");
+    memset(prod, 0, sizeof prod); /* productive: derives some string of terminals */
+    for (x = 0; x < g->nsym; x++) prod[x] = g->is_term[x];
+    for (changed = 1; changed;) {
+        changed = 0;
+        for (i = 0; i < g->nsrc; i++) {
+            int ok = g->src[i].p.m != 0;
+            if (prod[g->src[i].lhs]) continue;
+            for (k = 0; k < g->src[i].len && ok; k++) ok = prod[g->rhs[g->src[i].rhs + k]];
+            if (ok) { prod[g->src[i].lhs] = 1; changed = 1; }
+        }
+    }
+    for (x = 0; x < g->nsym; x++)
+        if (!prod[x])
+            return ia__pcfg_fail(err, first_line[x], IA_ERR_FORMAT, "nonterminal ", g->names + g->name[x],
+                                 " is unproductive (derives no string of terminals)");
+    st = ia__pcfg_closure(g, 0, 0, &bad);
+    if (st == IA_ERR_CAPACITY)
+        return ia__pcfg_fail(err, first_line[bad], st, "a recursive group of nonterminals larger than INVANIM_PCFG_MAX_SCC, at ",
+                             g->names + g->name[bad], 0);
+    if (st != IA_OK)
+        return ia__pcfg_fail(err, first_line[bad], IA_ERR_FORMAT, "improper grammar: the expected number of children of ",
+                             g->names + g->name[bad],
+                             "'s recursion has spectral radius >= 1 (mass leaks to infinite derivations)");
+    ia__pcfg_nulls(g);
+    g->empty = g->null_p[g->start];
+    st = ia__pcfg_compile(g, err);
+    if (st != IA_OK) return st;
+    st = ia__pcfg_closure(g, 1, 1, &bad);
+    if (st == IA_OK) st = ia__pcfg_closure(g, 2, 1, &bad);
+    if (st != IA_OK)
+        return ia__pcfg_fail(err, bad >= 0 && bad < g->nsym - 1 ? first_line[bad] : 0, st,
+                             st == IA_ERR_CAPACITY ? "the closures exceed INVANIM_PCFG_MAX_CLOSURE or INVANIM_PCFG_MAX_SCC at "
+                                                   : "the left-corner or unit closure is singular at ",
+                             g->names + g->name[bad], 0);
+    ia__pcfg_unit_viterbi(g);
+    return IA_OK;
+}
+
+/* ---- Earley-Stolcke ---- */
+#define IA__E_SETS(p) ((p)->set_end)
+static uint32_t ia__e_lo(const ia_earley *p, int k) { return k ? p->set_end[-(k - 1)] : 0; }
+static uint32_t ia__e_hi(const ia_earley *p, int k) { return p->set_end[-k]; }
+
+static int ia__e_fits(const ia_earley *p, uint32_t nitem, int k)
+{
+    return (size_t)nitem * sizeof(ia_earley_item) + (size_t)(k + 1) * sizeof(uint32_t) <= p->cap_bytes;
+}
+
+static int ia__e_next(const ia_pcfg *g, const ia_earley_item *it)
+{
+    const ia_pcfg_rule *r = &g->rule[it->rule];
+    return it->dot < r->len ? g->rhs[r->rhs + it->dot] : -1;
+}
+
+/* Predict: every nonterminal Z waited on in the set [lo, hi) with the sum
+ * of forward probabilities A[Z]; each Y with R_L(Z, Y) > 0 gets B[Y] +=
+ * A[Z] R_L(Z, Y); each rule Y -> v a new item with alpha = B[Y] P(rule). */
+static int ia__e_predict(ia_earley *p, uint32_t lo, uint32_t *hi, int k)
+{
+    const ia_pcfg *g = p->g;
+    ia_prob a[INVANIM_PCFG_MAX_SYMBOLS], b[INVANIM_PCFG_MAX_SYMBOLS];
+    uint8_t wa[INVANIM_PCFG_MAX_SYMBOLS];
+    uint16_t list[INVANIM_PCFG_MAX_SYMBOLS];
+    int nl = 0, i, y;
+    uint32_t j, n = *hi;
+    memset(wa, 0, (size_t)g->nsym);
+    for (j = lo; j < n; j++) {
+        int z = ia__e_next(g, &p->item[j]);
+        if (z < 0 || g->is_term[z]) continue;
+        if (!wa[z]) { wa[z] = 1; a[z] = ia__prob_zero(); list[nl++] = (uint16_t)z; }
+        a[z] = ia_prob_add(a[z], p->item[j].alpha);
+    }
+    if (!nl) return 1;
+    for (i = 0; i < g->nsym; i++) b[i] = ia__prob_zero();
+    for (i = 0; i < nl; i++) {
+        int z = list[i], e;
+        for (e = g->lc_lo[z]; e < g->lc_hi[z]; e++)
+            b[g->closure[e].col] = ia_prob_add(b[g->closure[e].col], ia_prob_mul(a[z], g->closure[e].p));
+    }
+    for (y = 0; y < g->nsym; y++) {
+        int r;
+        if (!b[y].m) continue;
+        for (r = g->rules_of[y]; r < g->rules_of[y + 1]; r++) {
+            ia_earley_item *it;
+            if (!ia__e_fits(p, n + 1, k)) return 0;
+            it = &p->item[n++];
+            it->rule = (uint16_t)r;
+            it->dot = 0;
+            it->origin = (uint32_t)k;
+            it->alpha = ia_prob_mul(b[y], g->rule[r].p);
+            it->gamma = g->rule[r].p;
+            it->vit = g->rule[r].v;
+            it->bp_prev = IA__NONE32;
+            it->bp_child = IA__NONE32;
+        }
+    }
+    *hi = n;
+    return 1;
+}
+
+size_t ia_earley_chart_bytes(const ia_earley *p)
+{
+    return p ? (size_t)p->nitem * sizeof(ia_earley_item) + (size_t)(p->k + 1) * sizeof(uint32_t) : 0;
+}
+
+static void ia__e_peak(ia_earley *p)
+{
+    size_t b = ia_earley_chart_bytes(p);
+    if (b > p->peak_bytes) p->peak_bytes = b;
+}
+
+ia_status ia_earley_init(ia_earley *p, const ia_pcfg *g, void *work, size_t bytes)
+{
+    uintptr_t a, e;
+    uint32_t hi = 1;
+    ia_earley_item *it;
+    if (!p || !g || !work || g->nrule < 1) return IA_ERR_ARG;
+    memset(p, 0, sizeof *p);
+    a = ((uintptr_t)work + 7u) & ~(uintptr_t)7u;
+    e = ((uintptr_t)work + bytes) & ~(uintptr_t)3u;
+    if (e < a + sizeof(ia_earley_item) + 2 * sizeof(uint32_t)) return IA_ERR_NOMEM;
+    p->g = g;
+    p->item = (ia_earley_item *)a;
+    p->set_end = (uint32_t *)e - 1;
+    p->cap_bytes = (size_t)(e - a);
+    p->k = 0;
+    it = &p->item[0];
+    it->rule = 0;
+    it->dot = 0;
+    it->origin = 0;
+    /* <start> -> . S, weighted by the probability of a non-empty sentence */
+    it->alpha = g->rule[0].p;
+    it->gamma = g->rule[0].p;
+    it->vit = g->rule[0].v;
+    it->bp_prev = IA__NONE32;
+    it->bp_child = IA__NONE32;
+    if (!ia__e_predict(p, 0, &hi, 0)) return IA_ERR_NOMEM;
+    p->nitem = hi;
+    p->set_end[0] = hi;
+    p->prefix = ia_prob_one();
+    p->inside = g->empty;
+    p->viterbi = g->null_v[g->start];
+    p->best = IA__NONE32;
+    ia__e_peak(p);
+    return IA_OK;
+}
+
+/* The item (rule, dot, origin) in [lo, n), or n. */
+static uint32_t ia__e_find(const ia_earley *p, uint32_t lo, uint32_t n, uint16_t rule, uint16_t dot,
+                           uint32_t origin)
+{
+    uint32_t j;
+    for (j = lo; j < n; j++) {
+        const ia_earley_item *it = &p->item[j];
+        if (it->rule == rule && it->dot == dot && it->origin == origin) return j;
+    }
+    return n;
+}
+
+static int ia__e_is_unit(const ia_pcfg *g, const ia_earley_item *it)
+{
+    const ia_pcfg_rule *r = &g->rule[it->rule];
+    return r->len == 1 && !g->is_term[g->rhs[r->rhs]];
+}
+
+ia_status ia_earley_step(ia_earley *p, const ia_cand *cand, int n)
+{
+    const ia_pcfg *g;
+    uint16_t tid[INVANIM_PCFG_MAX_SYMBOLS];
+    ia_prob tl[INVANIM_PCFG_MAX_SYMBOLS];
+    ia_prob ru[INVANIM_PCFG_MAX_SYMBOLS], rv[INVANIM_PCFG_MAX_SYMBOLS];
+    uint8_t mark[INVANIM_PCFG_MAX_SYMBOLS];
+    int nt = 0, c, k;
+    uint32_t lo, hi, base, m, j;
+    ia_prob prefix = ia__prob_zero(), inside = ia__prob_zero(), viterbi = ia__prob_zero();
+    uint32_t best = IA__NONE32;
+    int64_t cur;
+    if (!p || !p->g || (n && !cand) || n < 0) return IA_ERR_ARG;
+    g = p->g;
+    k = p->k;
+    if (k >= 0x7FFFFFFF - 1) return IA_ERR_CAPACITY;
+    for (c = 0; c < n; c++) { /* the segment's terminals; repeated names add */
+        int id, t;
+        if (!cand[c].sym) return IA_ERR_ARG;
+        id = ia__pcfg_find(g, cand[c].sym, ia__strlen(cand[c].sym), 1);
+        if (id < 0 || !cand[c].like.m) continue;
+        for (t = 0; t < nt && tid[t] != id; t++) {}
+        if (t == nt) { tid[nt] = (uint16_t)id; tl[nt++] = ia__prob_zero(); }
+        tl[t] = ia_prob_add(tl[t], cand[c].like);
+    }
+    lo = ia__e_lo(p, k);
+    hi = ia__e_hi(p, k);
+    base = m = p->nitem;
+    /* scan */
+    for (j = lo; j < hi && nt; j++) {
+        const ia_earley_item *w = &p->item[j];
+        int a = ia__e_next(g, w), t;
+        ia_earley_item *it;
+        if (a < 0 || !g->is_term[a]) continue;
+        for (t = 0; t < nt && tid[t] != a; t++) {}
+        if (t == nt) continue;
+        if (!ia__e_fits(p, m + 1, k + 1)) return IA_ERR_CAPACITY;
+        it = &p->item[m++];
+        it->rule = w->rule;
+        it->dot = (uint16_t)(w->dot + 1);
+        it->origin = w->origin;
+        it->alpha = ia_prob_mul(w->alpha, tl[t]);
+        it->gamma = ia_prob_mul(w->gamma, tl[t]);
+        it->vit = ia_prob_mul(w->vit, tl[t]);
+        it->bp_prev = j;
+        it->bp_child = IA__NONE32;
+        prefix = ia_prob_add(prefix, it->alpha);
+    }
+    /* complete, the complete non-unit items in decreasing origin: each one's
+     * inner probability is final when its turn comes, since completing an
+     * item of origin j only makes items of origin below j (or unit items,
+     * which R_U already accounts for and which complete nothing) */
+    memset(mark, 0, (size_t)g->nsym);
+    cur = (int64_t)k + 1;
+    for (;;) {
+        int64_t next = -1;
+        uint32_t ci;
+        for (ci = base; ci < m; ci++) {
+            const ia_earley_item *it = &p->item[ci];
+            if (ia__e_next(g, it) < 0 && (int64_t)it->origin < cur && (int64_t)it->origin > next &&
+                !ia__e_is_unit(g, it))
+                next = it->origin;
+        }
+        if (next < 0) break;
+        for (ci = base; ci < m; ci++) {
+            const ia_earley_item *cc = &p->item[ci];
+            uint32_t wlo, whi, wj;
+            int y, e;
+            if ((int64_t)cc->origin != next || ia__e_next(g, cc) >= 0 || ia__e_is_unit(g, cc)) continue;
+            y = g->rule[cc->rule].lhs;
+            if (g->unit_lo[y] == g->unit_hi[y]) continue;
+            for (e = g->unit_lo[y]; e < g->unit_hi[y]; e++) {
+                int z = g->closure[e].col;
+                mark[z] = 1;
+                ru[z] = g->closure[e].p;
+                rv[z] = g->closure[e].v;
+            }
+            wlo = ia__e_lo(p, (int)next);
+            whi = ia__e_hi(p, (int)next);
+            for (wj = wlo; wj < whi; wj++) {
+                const ia_earley_item *w = &p->item[wj];
+                int z = ia__e_next(g, w);
+                uint32_t at;
+                ia_prob f, vv;
+                ia_earley_item *it;
+                if (z < 0 || !mark[z]) continue;
+                cc = &p->item[ci];
+                f = ia_prob_mul(ru[z], cc->gamma);
+                vv = ia_prob_mul(ia_prob_mul(w->vit, rv[z]), cc->vit);
+                at = ia__e_find(p, base, m, w->rule, (uint16_t)(w->dot + 1), w->origin);
+                if (at == m) {
+                    if (!ia__e_fits(p, m + 1, k + 1)) {
+                        for (e = g->unit_lo[y]; e < g->unit_hi[y]; e++) mark[g->closure[e].col] = 0;
+                        return IA_ERR_CAPACITY;
+                    }
+                    it = &p->item[m++];
+                    it->rule = w->rule;
+                    it->dot = (uint16_t)(w->dot + 1);
+                    it->origin = w->origin;
+                    it->alpha = ia__prob_zero();
+                    it->gamma = ia__prob_zero();
+                    it->vit = ia__prob_zero();
+                    it->bp_prev = IA__NONE32;
+                    it->bp_child = IA__NONE32;
+                } else {
+                    it = &p->item[at];
+                }
+                it->alpha = ia_prob_add(it->alpha, ia_prob_mul(w->alpha, f));
+                it->gamma = ia_prob_add(it->gamma, ia_prob_mul(w->gamma, f));
+                if (ia_prob_cmp(vv, it->vit) > 0 || it->bp_prev == IA__NONE32) {
+                    it->vit = vv;
+                    it->bp_prev = wj;
+                    it->bp_child = ci;
+                }
+            }
+            for (e = g->unit_lo[y]; e < g->unit_hi[y]; e++) mark[g->closure[e].col] = 0;
+        }
+        cur = next;
+    }
+    j = ia__e_find(p, base, m, 0, 1, 0);
+    if (j < m) {
+        inside = p->item[j].gamma;
+        viterbi = p->item[j].vit;
+        best = j;
+    }
+    /* predict */
+    {
+        uint32_t hi2 = m;
+        if (!ia__e_fits(p, m, k + 1)) return IA_ERR_CAPACITY;
+        p->set_end[-(k + 1)] = m; /* claimed before predicting so the fit test counts it */
+        if (!ia__e_predict(p, base, &hi2, k + 1)) return IA_ERR_CAPACITY;
+        m = hi2;
+    }
+    p->set_end[-(k + 1)] = m;
+    p->nitem = m;
+    p->k = k + 1;
+    p->prefix = prefix;
+    p->inside = inside;
+    p->viterbi = viterbi;
+    p->best = best;
+    ia__e_peak(p);
+    return IA_OK;
+}
+
+/* ---- the Viterbi tree ---- */
+#ifndef INVANIM_PCFG_TREE_DEPTH
+#define INVANIM_PCFG_TREE_DEPTH 2048 /* deepest tree ia_earley_tree prints (recursion) */
+#endif
+
+static int ia__t_null(const ia_pcfg *g, ia__sb *b, int x, int depth)
+{
+    int r = g->null_rule[x], k;
+    if (depth > INVANIM_PCFG_TREE_DEPTH || r < 0) return 0;
+    ia__sb_putc(b, '(');
+    ia__sb_puts(b, g->names + g->name[x]);
+    ia__sb_putc(b, ' ');
+    for (k = 0; k < g->src[r].len; k++) {
+        if (k) ia__sb_putc(b, ' ');
+        if (!ia__t_null(g, b, g->rhs[g->src[r].rhs + k], depth + 1)) return 0;
+    }
+    ia__sb_putc(b, ')');
+    return 1;
+}
+
+/* Source position of kept symbol t of a compiled rule. */
+static int ia__t_srcpos(const ia_pcfg_rule *r, int t)
+{
+    int k = 0;
+    for (;; k++) {
+        if (k < 32 && (r->drop >> k & 1)) continue;
+        if (t-- == 0) return k;
+    }
+}
+
+static int ia__t_item(const ia_earley *p, ia__sb *b, uint32_t idx, int depth);
+
+/* The empty constituents of source rule positions [from, to). */
+static int ia__t_drops(const ia_pcfg *g, ia__sb *b, const ia_pcfg_rule *r, int from, int to, int depth)
+{
+    int k;
+    const ia_pcfg_rule *s = &g->src[r->src];
+    for (k = from; k < to; k++) {
+        ia__sb_putc(b, ' ');
+        if (!ia__t_null(g, b, g->rhs[s->rhs + k], depth + 1)) return 0;
+    }
+    return 1;
+}
+
+/* Nonterminal z rewritten down a best unit chain to the completed item c. */
+static int ia__t_chain(const ia_earley *p, ia__sb *b, int z, uint32_t c, int depth)
+{
+    const ia_pcfg *g = p->g;
+    int y = g->rule[p->item[c].rule].lhs, e, u = -1;
+    const ia_pcfg_rule *r;
+    if (depth > INVANIM_PCFG_TREE_DEPTH) return 0;
+    if (z == y) return ia__t_item(p, b, c, depth);
+    for (e = g->unit_lo[y]; e < g->unit_hi[y]; e++)
+        if (g->closure[e].col == z) u = g->closure[e].first;
+    if (u < 0 || u == (int)IA__NONE16) return 0;
+    r = &g->rule[u];
+    ia__sb_putc(b, '(');
+    ia__sb_puts(b, g->names + g->name[z]);
+    if (!ia__t_drops(g, b, r, 0, ia__t_srcpos(r, 0), depth)) return 0;
+    ia__sb_putc(b, ' ');
+    if (!ia__t_chain(p, b, g->rhs[r->rhs], c, depth + 1)) return 0;
+    if (!ia__t_drops(g, b, r, ia__t_srcpos(r, 0) + 1, g->src[r->src].len, depth)) return 0;
+    ia__sb_putc(b, ')');
+    return 1;
+}
+
+/* The children before the dot of item idx, in order. */
+static int ia__t_children(const ia_earley *p, ia__sb *b, uint32_t idx, int depth)
+{
+    const ia_pcfg *g = p->g;
+    const ia_earley_item *it = &p->item[idx];
+    const ia_pcfg_rule *r = &g->rule[it->rule];
+    int t, sp, prev_sp, sym;
+    if (it->dot == 0) return 1;
+    if (it->bp_prev == IA__NONE32) return 0;
+    if (!ia__t_children(p, b, it->bp_prev, depth)) return 0;
+    t = it->dot - 1;
+    sym = g->rhs[r->rhs + t];
+    sp = it->rule ? ia__t_srcpos(r, t) : 0;
+    prev_sp = t && it->rule ? ia__t_srcpos(r, t - 1) + 1 : 0;
+    if (it->rule && !ia__t_drops(g, b, r, prev_sp, sp, depth)) return 0;
+    ia__sb_putc(b, ' ');
+    if (g->is_term[sym]) {
+        ia__sb_puts(b, g->names + g->name[sym]);
+        return 1;
+    }
+    return it->bp_child != IA__NONE32 && ia__t_chain(p, b, sym, it->bp_child, depth + 1);
+}
+
+static int ia__t_item(const ia_earley *p, ia__sb *b, uint32_t idx, int depth)
+{
+    const ia_pcfg *g = p->g;
+    const ia_earley_item *it = &p->item[idx];
+    const ia_pcfg_rule *r = &g->rule[it->rule];
+    if (depth > INVANIM_PCFG_TREE_DEPTH) return 0;
+    ia__sb_putc(b, '(');
+    ia__sb_puts(b, g->names + g->name[r->lhs]);
+    if (!ia__t_children(p, b, idx, depth)) return 0;
+    if (!ia__t_drops(g, b, r, ia__t_srcpos(r, r->len - 1) + 1, g->src[r->src].len, depth)) return 0;
+    ia__sb_putc(b, ')');
+    return 1;
+}
+
+size_t ia_earley_tree(const ia_earley *p, char *buf, size_t cap)
+{
+    ia__sb b;
+    int ok;
+    b.buf = buf; b.cap = buf ? cap : 0; b.n = 0;
+    if (!p || !p->g) return 0;
+    if (p->k == 0) {
+        if (!p->g->empty.m) return 0;
+        ok = ia__t_null(p->g, &b, p->g->start, 0);
+    } else {
+        const ia_earley_item *top;
+        if (p->best == IA__NONE32) return 0;
+        top = &p->item[p->best]; /* <start> -> S . */
+        ok = top->bp_child != IA__NONE32 && ia__t_chain(p, &b, p->g->start, top->bp_child, 0);
+    }
+    if (!ok) {
+        if (cap && buf) buf[0] = 0;
+        return 0;
+    }
+    return ia__sb_end(&b);
+}
+
+void ia_posteriors(const ia_prob *like, const ia_prob *prior, int n, ia_prob *post)
+{
+    ia_prob sum = ia__prob_zero();
+    int i;
+    if (!like || !post || n <= 0) return;
+    for (i = 0; i < n; i++) {
+        post[i] = prior ? ia_prob_mul(prior[i], like[i]) : like[i];
+        sum = ia_prob_add(sum, post[i]);
+    }
+    for (i = 0; i < n; i++) post[i] = ia_prob_div(post[i], sum);
+}
+
+/* ---- alarms ---- */
+void ia_alarm_default_params(ia_alarm_params *p)
+{
+    if (!p) return;
+    p->on_threshold = ia_prob_from_ratio(9, 10);
+    p->off_threshold = ia_prob_from_ratio(1, 2);
+    p->refractory = 0;
+}
+
+ia_status ia_alarm_init(ia_alarm *a, const ia_alarm_params *p, int n, ia_alarm_fn fn, void *user)
+{
+    if (!a || n < 1 || n > INVANIM_MAX_INTERPRETATIONS) return IA_ERR_ARG;
+    memset(a, 0, sizeof *a);
+    if (p) a->p = *p; else ia_alarm_default_params(&a->p);
+    if (ia_prob_cmp(a->p.off_threshold, a->p.on_threshold) > 0 || a->p.refractory < 0) return IA_ERR_ARG;
+    a->fn = fn;
+    a->user = user;
+    a->n = n;
+    return IA_OK;
+}
+
+void ia_alarm_update(ia_alarm *a, int64_t time, const ia_prob *posterior)
+{
+    int i;
+    if (!a || !posterior) return;
+    for (i = 0; i < a->n; i++) {
+        ia_prob q = posterior[i];
+        if (a->raised[i]) {
+            if (ia_prob_cmp(q, a->p.off_threshold) < 0) {
+                a->raised[i] = 0;
+                if (a->fn) a->fn(a->user, i, 0, time);
+            }
+        } else if (ia_prob_cmp(q, a->p.on_threshold) >= 0 &&
+                   (!a->fired_once[i] || time - a->fired_at[i] >= a->p.refractory)) {
+            a->raised[i] = 1;
+            a->fired_once[i] = 1;
+            a->fired_at[i] = time;
+            a->fires++;
+            if (a->fn) a->fn(a->user, i, 1, time);
+        }
+    }
 }

@@ -956,9 +956,9 @@ int ia_prob_is_zero(ia_prob a);
 ia_prob ia_prob_exp(ia_fix x);
 /* log2 p in Q16.16 (saturating; p = 0 gives -IA_FIX_MAX). */
 ia_fix ia_prob_log2(ia_prob p);
-/* A decimal number ("0.25", "1e-300", "3.5E+2") as an ia_prob, exact to
- * 2^-31 relative.  IA_ERR_FORMAT when the text is not one non-negative
- * number. */
+/* A decimal number ("0.25", "1e-300", "3.5E+2") as an ia_prob: relative
+ * error below 1e-9 for exponents up to 100, below 5e-9 up to 1e100000.
+ * IA_ERR_FORMAT when the text is not one non-negative number. */
 ia_status ia_prob_parse(const char *s, size_t n, ia_prob *out);
 
 /* Host-side conversions (tests, ports, CLI), never linked by the core.
@@ -1060,8 +1060,10 @@ typedef struct ia_pcfg_rule {
     ia_prob v;          /* compiled: the best single derivation's weight (Viterbi) */
 } ia_pcfg_rule;
 typedef struct ia_pcfg_closure {
-    uint16_t row, col;  /* nonterminals */
-    uint16_t first;     /* R_U: the first unit rule of the best chain */
+    uint16_t row, col;  /* R_L: R_L(row, col); R_U: R_U(col, row), stored by the
+                           completed symbol `row` */
+    uint16_t first;     /* R_U: the first unit rule of the best chain from col
+                           down to row (0xFFFF: col == row) */
     uint16_t kind;      /* 0 left corner, 1 unit */
     ia_prob p;          /* R_L or R_U entry */
     ia_prob v;          /* R_U: the best chain's Viterbi weight */
@@ -1074,8 +1076,10 @@ typedef struct ia_pcfg {
     uint8_t is_term[INVANIM_PCFG_MAX_SYMBOLS];
     int16_t null_rule[INVANIM_PCFG_MAX_SYMBOLS];  /* best empty derivation's source rule, or -1 */
     uint16_t rules_of[INVANIM_PCFG_MAX_SYMBOLS + 1]; /* compiled rules of each lhs: a range */
-    uint16_t lc_of[INVANIM_PCFG_MAX_SYMBOLS + 1];    /* R_L row ranges in closure */
-    uint16_t unit_of[INVANIM_PCFG_MAX_SYMBOLS + 1];  /* R_U column ranges (by col) */
+    uint16_t lc_lo[INVANIM_PCFG_MAX_SYMBOLS];     /* R_L row X: closure[lc_lo[X] .. lc_hi[X]) */
+    uint16_t lc_hi[INVANIM_PCFG_MAX_SYMBOLS];
+    uint16_t unit_lo[INVANIM_PCFG_MAX_SYMBOLS];   /* R_U column Y (row Y of its transpose) */
+    uint16_t unit_hi[INVANIM_PCFG_MAX_SYMBOLS];
     ia_prob null_p[INVANIM_PCFG_MAX_SYMBOLS];     /* P(X =>* empty) */
     ia_prob null_v[INVANIM_PCFG_MAX_SYMBOLS];     /* its best derivation */
     ia_prob empty;                  /* probability of the empty sentence */

@@ -16,6 +16,7 @@ int ia_cmd_fk(int argc, char **argv);
 int ia_cmd_fit(int argc, char **argv);
 int ia_cmd_render(int argc, char **argv);
 int ia_cmd_track(int argc, char **argv);
+int ia_cmd_parse(int argc, char **argv);
 
 /* Read a whole file into a malloc'd, NUL-terminated buffer (*len excludes
  * the NUL).  On failure prints "invanim SUB: PATH: reason" and returns NULL. */
@@ -57,5 +58,28 @@ const char *cli_value(const char *sub, int argc, char **argv, int *i);
 double cli_now_us(void);
 /* 1 if argv holds -h or --help. */
 int cli_wants_help(int argc, char **argv);
+
+/* Grammars, lattices and probabilities (parse.c). */
+/* p with 10 significant digits ("%.9e"; exponents past double's range too). */
+void cli_prob_str(ia_prob p, char *buf, size_t cap);
+/* Load a grammar; on failure prints "invanim SUB: PATH:LINE: problem". */
+int cli_read_pcfg(const char *sub, const char *path, ia_pcfg *g);
+/* A lattice: nseg segments, each ncand[i] candidates (names malloc'd). */
+typedef struct cli_lattice {
+    int nseg, cap;
+    ia_cand **cand;
+    int *ncand;
+    int *line;      /* each segment's line in its file */
+} cli_lattice;
+/* One segment a line of symbol:likelihood pairs; `#` comments and blank
+ * lines skipped.  On failure prints "invanim SUB: PATH:LINE: problem". */
+int cli_read_lattice(const char *sub, const char *path, cli_lattice *l);
+/* Terminals separated by blanks, each a segment of likelihood 1. */
+int cli_lattice_from_string(const char *sub, const char *s, cli_lattice *l);
+void cli_lattice_free(cli_lattice *l);
+/* Parse all of l with g into p (its chart in *work, malloc'd and grown as
+ * needed; free it after); prefix[k] after each segment k (0: before any). */
+int cli_parse_run(const char *sub, const char *gpath, const ia_pcfg *g, const cli_lattice *l,
+                  ia_prob *prefix, ia_earley *p, void **work);
 
 #endif

@@ -21,6 +21,7 @@ static const struct {
     {"fit", ia_cmd_fit, "fit a keyframe pose to clicked 2-D joints through a camera"},
     {"render", ia_cmd_render, "render a BVH motion through a camera into a Y4M video"},
     {"track", ia_cmd_track, "track a body through a Y4M video from keyframes into a BVH"},
+    {"parse", ia_cmd_parse, "parse strings or lattices of actions with probabilistic grammars"},
 };
 
 static void usage(FILE *f)
