@@ -47,7 +47,7 @@ TEST_BIN_F := $(addsuffix _float,$(TEST_BIN))
 
 .PHONY: all lib cli test test-config demo bench bench-fk bench-fit bench-track fuzz cross install clean check-cxx test-float
 
-all: $(B)/libinvanim.a $(B)/invanim check-cxx
+all: $(B)/libinvanim.a $(B)/invanim $(B)/examples/tea check-cxx
 
 lib: $(B)/libinvanim.a
 
@@ -82,6 +82,15 @@ $(B)/obj/cli/%.o: examples/invanim/%.c $(CLI_HDR) $(PORT_HDR) invanim.h
 $(B)/invanim: $(CLI_OBJ) $(B)/libinvanim.a
 	$(CC) $(CFLAGS_ALL) -o $@ $(CLI_OBJ) $(B)/libinvanim.a $(LDLIBS_ALL)
 
+# Small programs under examples/ (each a readable use of the core API).
+$(B)/examples/%: examples/%.c $(B)/libinvanim.a
+	@mkdir -p $(dir $@)
+	$(CC) $(CFLAGS_ALL) -o $@ $< $(B)/libinvanim.a $(LDLIBS_ALL)
+
+$(B)/examples/tea: examples/tea/tea.c $(B)/libinvanim.a
+	@mkdir -p $(dir $@)
+	$(CC) $(CFLAGS_ALL) -o $@ $< $(B)/libinvanim.a $(LDLIBS_ALL)
+
 # The public header must also compile as C++.
 $(B)/cxx.ok: invanim.h $(PORT_HDR)
 	@mkdir -p $(dir $@)
@@ -103,7 +112,7 @@ $(B)/tests/%_float: tests/%.c tests/test.h $(wildcard tests/*.h) $(B)/libinvanim
 	$(CC) $(CFLAGS_ALL) -D_POSIX_C_SOURCE=200809L -DINVANIM_FLOAT -o $@ $< $(B)/libinvanim_float.a $(LDLIBS_ALL)
 
 # Float builds first: they write the oracle the fixed builds compare with.
-test: $(TEST_BIN_F) $(TEST_BIN) $(B)/invanim $(B)/eval_track check-cxx
+test: $(TEST_BIN_F) $(TEST_BIN) $(B)/invanim $(B)/eval_track $(B)/examples/tea check-cxx
 	@IA_BUILD=$(B) sh tests/run.sh $(B) $(TEST_BIN_F) $(TEST_BIN) tests/cli_test.sh tests/track_small.sh
 
 # A small-board option set through INVANIM_CONFIG_FILE (tests/config_small.h):

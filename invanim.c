@@ -6476,7 +6476,10 @@ static int ia__pcfg_find(const ia_pcfg *g, const char *w, size_t wl, int term)
     int i;
     for (i = 0; i < g->nsym; i++) {
         const char *nm = g->names + g->name[i];
-        if (g->is_term[i] == term && !memcmp(nm, w, wl) && nm[wl] == 0) return i;
+        size_t j;
+        if (g->is_term[i] != term) continue;
+        for (j = 0; j < wl && nm[j] && nm[j] == w[j]; j++) {}
+        if (j == wl && nm[wl] == 0) return i;
     }
     return -1;
 }
@@ -6618,7 +6621,9 @@ static ia_status ia__pcfg_read(const char *t, size_t len, ia_pcfg *g, ia_pcfg_er
                     char q = t[i];
                     size_t a = ++i;
                     int s;
-                    while (i < len && t[i] != q && t[i] != '\n') i++;
+                    while (i < len && t[i] != q && t[i] != '\n' && t[i] != 0) i++;
+                    if (i < len && t[i] == 0)
+                        return ia__pcfg_fail(err, line, IA_ERR_FORMAT, "a NUL byte in a terminal", 0, 0);
                     if (i >= len || t[i] != q)
                         return ia__pcfg_fail(err, line, IA_ERR_FORMAT, "unterminated terminal (a quote is missing)",
                                              0, 0);

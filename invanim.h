@@ -1033,19 +1033,19 @@ static inline ia_prob ia_prob_from_double(double d) /* d <= 0 (or NaN) gives 0 *
  * elimination that only adds, multiplies and divides non-negative numbers.
  * ---------------------------------------------------------------------- */
 #ifndef INVANIM_PCFG_MAX_SYMBOLS
-#define INVANIM_PCFG_MAX_SYMBOLS 128   /* terminals + nonterminals */
+#define INVANIM_PCFG_MAX_SYMBOLS 64   /* terminals + nonterminals */
 #endif
 #ifndef INVANIM_PCFG_MAX_RULES
-#define INVANIM_PCFG_MAX_RULES 256     /* compiled rules (empty-rule variants included) */
+#define INVANIM_PCFG_MAX_RULES 160     /* compiled rules (empty-rule variants included) */
 #endif
 #ifndef INVANIM_PCFG_MAX_RHS
-#define INVANIM_PCFG_MAX_RHS 2048      /* right-hand-side symbols over all rules */
+#define INVANIM_PCFG_MAX_RHS 1024      /* right-hand-side symbols over all rules */
 #endif
 #ifndef INVANIM_PCFG_MAX_CLOSURE
-#define INVANIM_PCFG_MAX_CLOSURE 2048  /* non-zero entries of R_L plus R_U */
+#define INVANIM_PCFG_MAX_CLOSURE 512  /* non-zero entries of R_L plus R_U */
 #endif
 #ifndef INVANIM_PCFG_NAME_BYTES
-#define INVANIM_PCFG_NAME_BYTES 2048   /* symbol names, NUL-terminated */
+#define INVANIM_PCFG_NAME_BYTES 1024   /* symbol names, NUL-terminated */
 #endif
 
 /* Internal tables; public so a grammar is a plain struct the caller owns

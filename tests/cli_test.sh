@@ -6,6 +6,7 @@
 # "N passed, N failed".
 b=${IA_BUILD:-build}
 inv="$b/invanim"
+B_EX="$b/examples/"
 tmp=$(mktemp -d "${TMPDIR:-/tmp}/ia_cli.XXXXXX")
 trap 'rm -rf "$tmp"' EXIT
 pass=0
@@ -245,8 +246,49 @@ check "track --rounds 0: usage error, no output" '[ $? -eq 2 ] && [ ! -e "$tmp/t
 trk --keyframes "$tmp/kf.txt" -o "$tmp/trk_bad.bvh" --camera "1,2,3" 2> "$tmp/err"
 check "track bad --camera: usage error naming --camera" '[ $? -eq 2 ] && grep -q -- "--camera" "$tmp/err" && [ ! -e "$tmp/trk_bad.bvh" ]'
 
+# ---- parse: the tea ceremony (the paper's Table 2), lattices, errors ----
+tea=examples/tea
+"$inv" parse $tea/usucha.pcfg $tea/koicha.pcfg --string "h r k" --tree > "$tmp/p.txt" 2> "$tmp/err"
+check "parse exit 0" '[ $? -eq 0 ]'
+check "parse usucha line" 'grep -qx "examples/tea/usucha.pcfg inside=0 viterbi=0 prefix=0" "$tmp/p.txt"'
+check "parse koicha line" 'grep -qx "examples/tea/koicha.pcfg inside=1.000000000e+00 viterbi=1.000000000e+00 prefix=1.000000000e+00" "$tmp/p.txt"'
+check "parse koicha tree" 'grep -qx "(S (A h r) k)" "$tmp/p.txt"'
+check "parse no tree for usucha" 'grep -qx "no parse" "$tmp/p.txt"'
+check "parse best line last" '[ "$(tail -n 1 "$tmp/p.txt")" = "best=examples/tea/koicha.pcfg posterior=1.000000000e+00" ]'
+"$inv" parse $tea/usucha.pcfg $tea/koicha.pcfg --lattice $tea/usucha_noisy.lat --online > "$tmp/p.txt" 2> "$tmp/err"
+check "parse --online lines" '[ "$(grep -c "^k=" "$tmp/p.txt")" -eq 4 ]'
+check "parse --online k=2 koicha ahead" 'grep -qx "k=2 examples/tea/koicha.pcfg prefix=4.200000000e-01 posterior=5.999999999e-01" "$tmp/p.txt" || grep -qx "k=2 examples/tea/koicha.pcfg prefix=4.200000000e-01 posterior=6.000000000e-01" "$tmp/p.txt"'
+check "parse lattice: usucha wins the whole" 'grep -q "^best=examples/tea/usucha.pcfg posterior=1.0*e+00$" "$tmp/p.txt"'
+printf "S -> 'a' [0.5] | 'b' [0.4]\n" > "$tmp/bad.pcfg"
+"$inv" parse "$tmp/bad.pcfg" --string "a" > "$tmp/p.txt" 2> "$tmp/err"
+check "parse bad grammar: exit 1, file and line, sum named" '[ $? -eq 1 ] && grep -q "bad.pcfg:1: the probabilities of .S. sum to 0.9" "$tmp/err" && [ ! -s "$tmp/p.txt" ]'
+printf "S -> A [1.0]\n\nA -> A 'x' [1.0]\n" > "$tmp/bad.pcfg"
+"$inv" parse "$tmp/bad.pcfg" --string "x" > /dev/null 2> "$tmp/err"
+check "parse unproductive: the first one, S on line 1" '[ $? -eq 1 ] && grep -q "bad.pcfg:1: nonterminal .S. is unproductive" "$tmp/err"'
+printf "h:0.5 k:0.5\n\nk:x\n" > "$tmp/bad.lat"
+"$inv" parse $tea/usucha.pcfg --lattice "$tmp/bad.lat" > /dev/null 2> "$tmp/err"
+check "parse bad lattice: exit 1, line 3" '[ $? -eq 1 ] && grep -q "bad.lat:3: likelihood .x. of .k." "$tmp/err"'
+printf "h:0.5 k\n" > "$tmp/bad.lat"
+"$inv" parse $tea/usucha.pcfg --lattice "$tmp/bad.lat" > /dev/null 2> "$tmp/err"
+check "parse lattice pair without a colon" '[ $? -eq 1 ] && grep -q "bad.lat:1: .k. is not symbol:likelihood" "$tmp/err"'
+"$inv" parse $tea/usucha.pcfg > /dev/null 2>&1
+check "parse without input: usage error" '[ $? -eq 2 ]'
+"$inv" parse $tea/usucha.pcfg --string "h k" --lattice $tea/usucha_noisy.lat > /dev/null 2>&1
+check "parse with both inputs: usage error" '[ $? -eq 2 ]'
+"$inv" parse $tea/nothere.pcfg --string "h k" > /dev/null 2> "$tmp/err"
+check "parse missing grammar file named" '[ $? -eq 1 ] && grep -q "nothere.pcfg" "$tmp/err"'
+# 10,000 symbols of S -> S 'x' | 'x': p q^(n-1) far below double's range, printed
+printf "S -> S 'x' [0.3] | 'x' [0.7]\n" > "$tmp/lr.pcfg"
+awk 'BEGIN { for (i = 0; i < 10000; i++) print "x:1" }' > "$tmp/long.lat"
+"$inv" parse "$tmp/lr.pcfg" --lattice "$tmp/long.lat" > "$tmp/p.txt" 2> "$tmp/err"
+# log10(0.7) + 9999 log10(0.3) = -5228.4195: 3.80648377e-5229 (0.3 in a 32-bit
+# mantissa, raised to the 9999th power, leaves 1.5e-6 relative)
+check "parse 10000 symbols: no underflow" 'grep -q "inside=3.8064[89][0-9]*e-5229 " "$tmp/p.txt"'
+"$B_EX"tea > "$tmp/tea.txt" 2>&1
+check "tea example: koicha from the noisy lattice, one alarm" '[ $? -eq 0 ] && grep -q "alarm koicha raised at segment 3" "$tmp/tea.txt" && [ "$(grep -c "alarm" "$tmp/tea.txt")" -eq 3 ]'
+
 # ---- help ----
-for c in flow demo fk render fit track; do
+for c in flow demo fk render fit track parse; do
   "$inv" "$c" --help > "$tmp/h" 2>&1
   check "$c --help" '[ $? -eq 0 ] && grep -q "usage: invanim $c" "$tmp/h"'
 done

@@ -1,7 +1,8 @@
 /*
  * tests/fuzz_parsers.c - libFuzzer target for every parser of untrusted
  * input: BVH (the core, from memory, then every MOTION row), body-shape
- * text, PGM/PPM (ports, from memory).  Build and run (clang):
+ * text, PGM/PPM (ports, from memory), PCFG text (then a parse of the
+ * grammar's own terminals and a Viterbi tree).  Build and run (clang):
  *   make fuzz            # or by hand:
  *   clang -g -O1 -fsanitize=fuzzer,address,undefined -I. -Iport \
  *     tests/fuzz_parsers.c invanim.c port/ia_pnm.c port/ia_port.c -o build/fuzz_parsers
@@ -27,7 +28,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     if (size < 1) return 0;
     text = (const char *)data + 1;
     len = size - 1;
-    switch (data[0] % 3) {
+    switch (data[0] % 4) {
     case 0:
         if (ia_bvh_parse(text, len, &sk, &motion_at, &motion_line, &err) == IA_OK) {
             ia_bvh_reader r;
@@ -53,6 +54,28 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         if (ia_bvh_parse(bvh, sizeof bvh - 1, &sk, &motion_at, &motion_line, &err) == IA_OK) {
             ia_body_shape_default(&sk, &shape);
             (void)ia_body_shape_parse(&sk, text, len, &shape, &line);
+        }
+        break;
+    }
+    case 2: {
+        static ia_pcfg g;
+        static ia_earley ep;
+        static unsigned char chart[1 << 16];
+        static char tree[4096];
+        ia_pcfg_error perr;
+        if (ia_pcfg_parse(text, len, &g, &perr) == IA_OK && ia_earley_init(&ep, &g, chart, sizeof chart) == IA_OK) {
+            int k, t;
+            /* the terminals in turn, each segment two candidates */
+            for (k = 0; k < 24; k++) {
+                ia_cand c[2];
+                for (t = 0; t < 2; t++) {
+                    int sym = (k * 7 + t * 3) % g.nsym;
+                    c[t].sym = ia_pcfg_symbol_name(&g, sym);
+                    c[t].like = ia_prob_from_ratio((unsigned)(k + t + 1), 32);
+                }
+                if (ia_earley_step(&ep, c, 2) != IA_OK) break;
+                (void)ia_earley_tree(&ep, tree, sizeof tree);
+            }
         }
         break;
     }
