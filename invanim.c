@@ -22,6 +22,7 @@
  *  12. pose interpolation and drift correction
  *  13. motion capture from video: model-based tracking between keyframes
  *  14. probabilities, PCFGs, Earley-Stolcke parsing over lattices, alarms
+ *  16. the eigenplane: pose vectors, KL expansion, trajectories
  */
 #include "invanim.h"
 
@@ -7547,4 +7548,409 @@ void ia_alarm_update(ia_alarm *a, int64_t time, const ia_prob *posterior)
             if (a->fn) a->fn(a->user, i, 1, time);
         }
     }
+}
+
+/* ========================================================================
+ * 16. The eigenplane: pose vectors, KL expansion, trajectories
+ *
+ * The paper's chapter 4.1: a pose needs 30 or more numbers, but the parts
+ * move together, so the KL expansion (principal components) of many
+ * motions' poses keeps their character in a few axes; on the two strongest
+ * (the eigenplane) each kind of motion draws its own curve, recognised as
+ * handwriting is: resampled by arc length, normalised, matched elastically.
+ * ====================================================================== */
+
+/* ---- pose vectors ---- */
+ia_status ia_posevec_layout_default(const ia_skeleton *s, int max_dim, ia_posevec_layout *l)
+{
+    int nchild[INVANIM_MAX_JOINTS], height[INVANIM_MAX_JOINTS], depth[INVANIM_MAX_JOINTS];
+    uint8_t in[INVANIM_MAX_JOINTS];
+    int j, pelvis = 0, count = 0;
+    if (!s || !l || s->njoints < 1 || max_dim < 3) return IA_ERR_ARG;
+    if (max_dim > INVANIM_KL_MAX_DIM) max_dim = INVANIM_KL_MAX_DIM;
+    for (j = 0; j < s->njoints; j++) { nchild[j] = 0; height[j] = 0; in[j] = 0; }
+    for (j = 0; j < s->njoints; j++) {
+        int p = s->j[j].parent;
+        depth[j] = p < 0 ? 0 : depth[p] + 1;
+        if (p >= 0 && !s->j[j].end_site) nchild[p]++;
+    }
+    for (j = s->njoints - 1; j > 0; j--) { /* children come after parents */
+        int p = s->j[j].parent;
+        if (!s->j[j].end_site && height[j] + 1 > height[p]) height[p] = height[j] + 1;
+    }
+    while (nchild[pelvis] == 1) { /* down a chain of single children */
+        int next = -1;
+        for (j = pelvis + 1; j < s->njoints; j++)
+            if (s->j[j].parent == pelvis && !s->j[j].end_site) { next = j; break; }
+        pelvis = next;
+    }
+    for (j = 0; j < s->njoints; j++) { /* the pelvis's subtree */
+        int a = j;
+        if (s->j[j].end_site || (!s->j[j].has_rot && j != pelvis)) continue;
+        while (a >= 0 && a != pelvis) a = s->j[a].parent;
+        if (a == pelvis) { in[j] = 1; count++; }
+    }
+    while (count * 3 > max_dim) { /* leave out the joints nearest the ends first */
+        int drop = -1;
+        for (j = 0; j < s->njoints; j++) {
+            if (!in[j] || j == pelvis) continue;
+            if (drop < 0 || height[j] < height[drop] || (height[j] == height[drop] && depth[j] >= depth[drop]))
+                drop = j;
+        }
+        if (drop < 0) break;
+        in[drop] = 0;
+        count--;
+    }
+    l->pelvis = pelvis;
+    l->njoints = 0;
+    l->joint[l->njoints++] = (int16_t)pelvis;
+    for (j = 0; j < s->njoints; j++)
+        if (in[j] && j != pelvis) l->joint[l->njoints++] = (int16_t)j;
+    l->dim = 3 * l->njoints;
+    return IA_OK;
+}
+
+void ia_posevec(const ia_skeleton *s, const ia_posevec_layout *l, const ia_pose *p, ia_fix *v)
+{
+    ia_rot3 w, h, t;
+    ia_fix psi, fx, fz;
+    ia_unit c, sn;
+    int j, a, chain[INVANIM_MAX_JOINTS], nc = 0;
+    ia_vec3 r;
+    /* the pelvis's world rotation */
+    for (a = l->pelvis; a >= 0; a = s->j[a].parent) chain[nc++] = a;
+    ia_rot3_identity(&w);
+    while (nc) ia_rot3_mul(&w, &p->rot[chain[--nc]], &w);
+    /* heading of its local +Z on the ground (local +X if +Z is vertical) */
+#ifdef INVANIM_FLOAT
+#define IA__U2F(u) (u)
+#else
+#define IA__U2F(u) ((ia_fix)((u) >> 14))
+#endif
+    fx = IA__U2F(w.m[0][2]);
+    fz = IA__U2F(w.m[2][2]);
+    if (ia_fix_abs(fx) + ia_fix_abs(fz) < IA_FIX(0.05))
+        psi = ia_fix_atan2(-IA__U2F(w.m[2][0]), IA__U2F(w.m[0][0]));
+    else
+        psi = ia_fix_atan2(fx, fz);
+#ifdef INVANIM_FLOAT
+    c = cosf(psi);
+    sn = sinf(psi);
+#else
+    c = ia_fix_cos(psi) * (1 << 14);
+    sn = ia_fix_sin(psi) * (1 << 14);
+#endif
+    /* R_y(-psi) */
+    ia_rot3_identity(&h);
+    h.m[0][0] = c; h.m[0][2] = -sn;
+    h.m[2][0] = sn; h.m[2][2] = c;
+    ia_rot3_mul(&h, &w, &t);
+    ia_rot3_orthonormalize(&t);
+    r = ia_rot3_to_rotvec(&t);
+    v[0] = r.x; v[1] = r.y; v[2] = r.z;
+    for (j = 1; j < l->njoints; j++) {
+        r = ia_rot3_to_rotvec(&p->rot[l->joint[j]]);
+        v[3 * j] = r.x; v[3 * j + 1] = r.y; v[3 * j + 2] = r.z;
+    }
+}
+
+/* ---- KL expansion ---- */
+ia_status ia_kl_train(const ia_fix *x, int n, int dim, int k, ia_kl *kl, void *work, size_t bytes)
+{
+    int64_t *csum, *sum;
+    ia_fix *a, *ev, *evals;
+    int i, j, r;
+    ia_status st;
+    int64_t cmax = 0;
+    int t;
+    if (!x || !kl || !work || n < 2 || dim < 1 || dim > INVANIM_KL_MAX_DIM || k < 1 || k > dim ||
+        k > INVANIM_KL_MAX_AXES || n >= (1 << 21))
+        return IA_ERR_ARG;
+    if (bytes < IA_KL_WORK_BYTES(dim)) return IA_ERR_NOMEM;
+    csum = (int64_t *)work;
+    sum = csum + (size_t)dim * dim;
+    a = (ia_fix *)(sum + dim);
+    ev = a + (size_t)dim * dim;
+    evals = ev + (size_t)dim * dim;
+    memset(kl, 0, sizeof *kl);
+    kl->dim = dim;
+    kl->k = k;
+#ifdef INVANIM_FLOAT
+    (void)sum;
+    for (i = 0; i < dim; i++) {
+        double m = 0;
+        for (r = 0; r < n; r++) m += x[(size_t)r * dim + i];
+        kl->mean[i] = (ia_fix)(m / n);
+    }
+    for (i = 0; i < dim; i++)
+        for (j = 0; j <= i; j++) {
+            double c = 0;
+            for (r = 0; r < n; r++)
+                c += ((double)x[(size_t)r * dim + i] - kl->mean[i]) * ((double)x[(size_t)r * dim + j] - kl->mean[j]);
+            a[(size_t)i * dim + j] = a[(size_t)j * dim + i] = (ia_fix)(c / n);
+        }
+    (void)csum; (void)cmax; (void)t;
+    st = ia_sym_eigen(a, dim, evals, ev, 0);
+    if (st != IA_OK) return st;
+    for (i = 0; i < dim; i++) {
+        double c = 0;
+        for (r = 0; r < n; r++)
+            c += ((double)x[(size_t)r * dim + i] - kl->mean[i]) * ((double)x[(size_t)r * dim + i] - kl->mean[i]);
+        kl->total_var += (ia_fix)(c / n);
+    }
+    for (j = 0; j < k; j++) kl->var[j] = evals[j];
+#else
+    for (i = 0; i < dim; i++) sum[i] = 0;
+    for (r = 0; r < n; r++)
+        for (i = 0; i < dim; i++) {
+            if (x[(size_t)r * dim + i] >= (1 << 20) || x[(size_t)r * dim + i] <= -(1 << 20)) return IA_ERR_ARG;
+            sum[i] += x[(size_t)r * dim + i];
+        }
+    for (i = 0; i < dim; i++) /* mean, rounded to nearest */
+        kl->mean[i] = (ia_fix)(sum[i] >= 0 ? (sum[i] + n / 2) / n : -((-sum[i] + n / 2) / n));
+    /* centred products, exact: |x - mean| < 2^21 raw, products < 2^42, n < 2^21 */
+    for (i = 0; i < dim; i++)
+        for (j = 0; j <= i; j++) csum[(size_t)i * dim + j] = 0;
+    for (r = 0; r < n; r++) {
+        const ia_fix *row = x + (size_t)r * dim;
+        for (i = 0; i < dim; i++) {
+            int64_t di = (int64_t)row[i] - kl->mean[i];
+            if (!di) continue;
+            for (j = 0; j <= i; j++) csum[(size_t)i * dim + j] += di * ((int64_t)row[j] - kl->mean[j]);
+        }
+    }
+    for (i = 0; i < dim; i++) { /* covariance in Q32: csum / n */
+        for (j = 0; j <= i; j++) {
+            int64_t c = csum[(size_t)i * dim + j] / n;
+            csum[(size_t)i * dim + j] = c;
+            if ((c < 0 ? -c : c) > cmax) cmax = c < 0 ? -c : c;
+        }
+    }
+    {
+        int64_t tv = 0;
+        for (i = 0; i < dim; i++) tv += csum[(size_t)i * dim + i];
+        kl->total_var = (ia_fix)ia__sat32(ia__rshift_round(tv, 16));
+    }
+    /* scale so the largest entry is about 2^28 raw (4096), the solver's
+     * best range: a = cov * 2^t in Q16 */
+    t = 28 + 16 - ia__bits64((uint64_t)(cmax ? cmax : 1));
+    for (i = 0; i < dim; i++)
+        for (j = 0; j <= i; j++) {
+            int64_t c = csum[(size_t)i * dim + j];
+            int sh = 16 - t; /* Q32 -> Q16 scaled by 2^t */
+            int64_t v = sh > 0 ? ia__rshift_round(c, sh) : c * ((int64_t)1 << -sh);
+            a[(size_t)i * dim + j] = a[(size_t)j * dim + i] = ia__sat32(v);
+        }
+    st = ia_sym_eigen(a, dim, evals, ev, 0);
+    if (st != IA_OK) return st;
+    for (j = 0; j < k; j++) { /* back to the data's units: / 2^t */
+        int64_t e = evals[j] < 0 ? 0 : evals[j];
+        kl->var[j] = t > 0 ? (ia_fix)ia__rshift_round(e, t) : ia__sat32(e * ((int64_t)1 << -t));
+    }
+#endif
+    for (j = 0; j < k; j++) { /* axes as unit rows, largest component positive */
+        int big = 0;
+        for (i = 0; i < dim; i++) {
+            kl->axis[j][i] = ev[(size_t)i * dim + j];
+            if (ia_fix_abs(kl->axis[j][i]) > ia_fix_abs(kl->axis[j][big])) big = i;
+        }
+        if (kl->axis[j][big] < 0)
+            for (i = 0; i < dim; i++) kl->axis[j][i] = -kl->axis[j][i];
+    }
+    return IA_OK;
+}
+
+void ia_kl_project(const ia_kl *kl, const ia_fix *x, int k, ia_fix *y)
+{
+    int i, j;
+    for (j = 0; j < k && j < kl->k; j++) {
+#ifdef INVANIM_FLOAT
+        double acc = 0;
+        for (i = 0; i < kl->dim; i++) acc += (double)kl->axis[j][i] * ((double)x[i] - kl->mean[i]);
+        y[j] = (ia_fix)acc;
+#else
+        int64_t acc = 0;
+        for (i = 0; i < kl->dim; i++) acc += (int64_t)kl->axis[j][i] * ((int64_t)x[i] - kl->mean[i]);
+        y[j] = ia__sat32(ia__rshift_round(acc, 16));
+#endif
+    }
+}
+
+/* ---- trajectories ---- */
+#ifdef INVANIM_FLOAT
+static double ia__traj_seg(const ia_fix *a, const ia_fix *b, int dim)
+{
+    double s = 0;
+    int d;
+    for (d = 0; d < dim; d++) s += ((double)b[d] - a[d]) * ((double)b[d] - a[d]);
+    return sqrt(s);
+}
+#else
+/* |b - a| in raw Q16 units (differences past 16384 clamp; 8 squares of
+ * at most 2^60 fit). */
+static int64_t ia__traj_seg(const ia_fix *a, const ia_fix *b, int dim)
+{
+    uint64_t s = 0;
+    int d;
+    for (d = 0; d < dim; d++) {
+        int64_t e = (int64_t)b[d] - a[d];
+        if (e < 0) e = -e;
+        if (e > ((int64_t)1 << 30)) e = (int64_t)1 << 30; /* 8 squares below 2^63 */
+        s += (uint64_t)e * (uint64_t)e;
+    }
+    {
+        /* rounded to nearest, so thousands of short segments add up without bias */
+        uint64_t r = ia__isqrt64(s);
+        return (int64_t)(s - r * r > r ? r + 1 : r);
+    }
+}
+#endif
+
+ia_status ia_traj_resample(const ia_fix *pts, int n, int dim, int m, ia_traj *out)
+{
+    int i, k, d;
+#ifdef INVANIM_FLOAT
+    double total = 0, acc = 0, target, step;
+#else
+    int64_t total = 0, acc = 0, target;
+#endif
+    if (!pts || !out || n < 1 || m < 2 || m > INVANIM_TRAJ_POINTS || dim < 1 || dim > INVANIM_TRAJ_MAX_DIM)
+        return IA_ERR_ARG;
+    out->n = m;
+    out->dim = dim;
+    for (i = 1; i < n; i++) total += ia__traj_seg(pts + (size_t)(i - 1) * dim, pts + (size_t)i * dim, dim);
+    for (d = 0; d < dim; d++) out->p[0][d] = pts[d];
+    if (total == 0) {
+        for (k = 1; k < m; k++)
+            for (d = 0; d < dim; d++) out->p[k][d] = pts[d];
+        return IA_OK;
+    }
+#ifdef INVANIM_FLOAT
+    step = total / (m - 1);
+#endif
+    /* walk the segments, emitting point k where the arc length reaches
+     * k / (m - 1) of the total */
+    k = 1;
+    for (i = 1; i < n && k < m - 1; i++) {
+        const ia_fix *a = pts + (size_t)(i - 1) * dim, *b = pts + (size_t)i * dim;
+#ifdef INVANIM_FLOAT
+        double len = ia__traj_seg(a, b, dim);
+        while (k < m - 1 && (target = step * k) <= acc + len) {
+            double f = len > 0 ? (target - acc) / len : 0;
+            for (d = 0; d < dim; d++) out->p[k][d] = (ia_fix)(a[d] + f * ((double)b[d] - a[d]));
+            k++;
+        }
+#else
+        int64_t len = ia__traj_seg(a, b, dim);
+        while (k < m - 1 && (target = (total * k + (m - 1) / 2) / (m - 1)) <= acc + len) {
+            int32_t f = len > 0 ? ia__div64_q16(target - acc, len) : 0; /* Q16 in [0, 1] */
+            for (d = 0; d < dim; d++)
+                out->p[k][d] = ia__sat32((int64_t)a[d] + ia__rshift_round((int64_t)f * ((int64_t)b[d] - a[d]), 16));
+            k++;
+        }
+#endif
+        acc += len;
+    }
+    for (; k < m; k++) /* the last point (and any left by rounding) */
+        for (d = 0; d < dim; d++) out->p[k][d] = pts[(size_t)(n - 1) * dim + d];
+    return IA_OK;
+}
+
+ia_fix ia_traj_normalize(ia_traj *t)
+{
+    int i, d;
+    ia_fix r;
+    if (!t || t->n < 1) return 0;
+    for (d = 0; d < t->dim; d++) {
+#ifdef INVANIM_FLOAT
+        double s = 0;
+#else
+        int64_t s = 0;
+#endif
+        ia_fix c;
+        for (i = 0; i < t->n; i++) s += t->p[i][d];
+        c = (ia_fix)(s / t->n);
+        for (i = 0; i < t->n; i++) t->p[i][d] -= c;
+    }
+#ifdef INVANIM_FLOAT
+    {
+        double s = 0;
+        for (i = 0; i < t->n; i++)
+            for (d = 0; d < t->dim; d++) s += (double)t->p[i][d] * t->p[i][d];
+        r = (ia_fix)sqrt(s / t->n);
+        if (r > 0)
+            for (i = 0; i < t->n; i++)
+                for (d = 0; d < t->dim; d++) t->p[i][d] /= r;
+    }
+#else
+    {
+        uint64_t s = 0;
+        for (i = 0; i < t->n; i++)
+            for (d = 0; d < t->dim; d++) {
+                int64_t v = t->p[i][d];
+                s += (uint64_t)(v * v) >> 6; /* |v| < 2^31: 64 points x 8 dims fit */
+            }
+        r = (ia_fix)ia__isqrt64((s / (uint64_t)t->n) << 6);
+        if (r > 0)
+            for (i = 0; i < t->n; i++)
+                for (d = 0; d < t->dim; d++) t->p[i][d] = ia__div64_q16(t->p[i][d], r);
+    }
+#endif
+    return r;
+}
+
+ia_fix ia_traj_dist(const ia_traj *a, const ia_traj *b)
+{
+    int i;
+#ifdef INVANIM_FLOAT
+    double s = 0;
+    for (i = 0; i < a->n; i++) s += ia__traj_seg(a->p[i], b->p[i], a->dim);
+    return (ia_fix)(s / a->n);
+#else
+    int64_t s = 0;
+    for (i = 0; i < a->n; i++) s += ia__traj_seg(a->p[i], b->p[i], a->dim);
+    return (ia_fix)(s / a->n);
+#endif
+}
+
+ia_fix ia_traj_dtw(const ia_traj *a, const ia_traj *b, int band)
+{
+    /* cost and path length of the best alignment ending at (i, j) */
+#ifdef INVANIM_FLOAT
+    double c0[INVANIM_TRAJ_POINTS + 1], c1[INVANIM_TRAJ_POINTS + 1];
+    const double inf = 1e300;
+#else
+    int64_t c0[INVANIM_TRAJ_POINTS + 1], c1[INVANIM_TRAJ_POINTS + 1];
+    const int64_t inf = INT64_MAX / 4;
+#endif
+    int l0[INVANIM_TRAJ_POINTS + 1], l1[INVANIM_TRAJ_POINTS + 1];
+    int i, j, n = a->n, m = b->n;
+    if (band < 0) band = n + m;
+    for (j = 0; j <= m; j++) { c0[j] = inf; l0[j] = 0; }
+    c0[0] = 0;
+    for (i = 1; i <= n; i++) {
+        c1[0] = inf;
+        l1[0] = 0;
+        for (j = 1; j <= m; j++) {
+            int dj = i * m / n - j; /* the band follows the diagonal of unequal lengths */
+            if (dj < 0) dj = -dj;
+            if (dj > band) { c1[j] = inf; l1[j] = 0; continue; }
+            {
+#ifdef INVANIM_FLOAT
+                double best = c0[j - 1], d = ia__traj_seg(a->p[i - 1], b->p[j - 1], a->dim);
+#else
+                int64_t best = c0[j - 1], d = ia__traj_seg(a->p[i - 1], b->p[j - 1], a->dim);
+#endif
+                int bl = l0[j - 1];
+                if (c0[j] < best || (c0[j] == best && l0[j] > bl)) { best = c0[j]; bl = l0[j]; }
+                if (c1[j - 1] < best || (c1[j - 1] == best && l1[j - 1] > bl)) { best = c1[j - 1]; bl = l1[j - 1]; }
+                c1[j] = best >= inf ? inf : best + d;
+                l1[j] = bl + 1;
+            }
+        }
+        memcpy(c0, c1, sizeof c0);
+        memcpy(l0, l1, sizeof l0);
+    }
+    if (c0[m] >= inf || !l0[m]) return IA_FIX_MAX;
+    return (ia_fix)(c0[m] / l0[m]);
 }

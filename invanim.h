@@ -1203,6 +1203,91 @@ ia_status ia_alarm_init(ia_alarm *a, const ia_alarm_params *p, int n, ia_alarm_f
 /* Feed the posteriors at a time (non-decreasing). */
 void ia_alarm_update(ia_alarm *a, int64_t time, const ia_prob *posterior);
 
+
+/* ------------------------------------------------------------------------
+ * The eigenplane (the paper's chapter 4.1): KL expansion of pose vectors
+ *
+ * A pose vector does not depend on where the actor stands or which way
+ * they face: the root position is dropped; the pelvis (the first node from
+ * the root with two or more children) contributes its world rotation with
+ * the heading (the rotation about world +Y that turns its local +Z axis,
+ * projected on the ground, to world +Z) removed; every other joint below
+ * it its rotation relative to its parent.  Each rotation is a rotation
+ * vector (axis times angle in radians, the logarithm map): 3 continuous
+ * numbers, no Euler wrap-around (the map jumps only at 180 degrees, which
+ * no joint reaches relative to its parent in human motion, nor the pelvis
+ * once its heading is gone).  Joints above the pelvis (a fixed scene root)
+ * are left out.
+ * ---------------------------------------------------------------------- */
+#ifndef INVANIM_KL_MAX_DIM
+#define INVANIM_KL_MAX_DIM INVANIM_MAX_DOF
+#endif
+#ifndef INVANIM_KL_MAX_AXES
+#define INVANIM_KL_MAX_AXES 12
+#endif
+
+typedef struct ia_posevec_layout {
+    int pelvis;                     /* node whose heading is removed */
+    int njoints;                    /* joints in the vector (pelvis first) */
+    int dim;                        /* 3 * njoints */
+    int16_t joint[INVANIM_MAX_JOINTS];
+} ia_posevec_layout;
+/* Every rotating joint from the pelvis down; when 3 per joint would pass
+ * max_dim (at most INVANIM_KL_MAX_DIM), the joints nearest the ends of the
+ * tree (fingers, toes) are left out first.  IA_ERR_ARG when max_dim < 3. */
+ia_status ia_posevec_layout_default(const ia_skeleton *s, int max_dim, ia_posevec_layout *l);
+/* The pose vector of p (l->dim values). */
+void ia_posevec(const ia_skeleton *s, const ia_posevec_layout *l, const ia_pose *p, ia_fix *v);
+
+/* The KL expansion: mean, the k strongest axes (unit vectors), their
+ * variances, and the total variance of the training vectors. */
+typedef struct ia_kl {
+    int dim, k;
+    ia_fix mean[INVANIM_KL_MAX_DIM];
+    ia_fix axis[INVANIM_KL_MAX_AXES][INVANIM_KL_MAX_DIM];
+    ia_fix var[INVANIM_KL_MAX_AXES];
+    ia_fix total_var;
+} ia_kl;
+/* Work bytes ia_kl_train needs for dim. */
+#define IA_KL_WORK_BYTES(dim) ((size_t)(dim) * (size_t)(dim) * (2 * sizeof(ia_fix) + sizeof(int64_t)) + \
+                               (size_t)(dim) * (sizeof(ia_fix) + sizeof(int64_t)))
+/* Train on n vectors of dim values (x: n rows): two passes (mean, then
+ * centred products summed exactly in 64 bits), the covariance scaled to
+ * the solver's best range, Jacobi eigen decomposition (ia_sym_eigen).
+ * Axes are signed so their largest component is positive.  Needs
+ * n >= 2, 1 <= k <= min(dim, INVANIM_KL_MAX_AXES); |x| < 2^14. */
+ia_status ia_kl_train(const ia_fix *x, int n, int dim, int k, ia_kl *kl, void *work, size_t bytes);
+/* y[0..k-1]: the projection of x on the first k axes (k <= kl->k). */
+void ia_kl_project(const ia_kl *kl, const ia_fix *x, int k, ia_fix *y);
+
+/* ------------------------------------------------------------------------
+ * Trajectories (eigenplane curves or plain 2-D strokes)
+ * ---------------------------------------------------------------------- */
+#ifndef INVANIM_TRAJ_POINTS
+#define INVANIM_TRAJ_POINTS 64
+#endif
+#ifndef INVANIM_TRAJ_MAX_DIM
+#define INVANIM_TRAJ_MAX_DIM 8
+#endif
+typedef struct ia_traj {
+    int n, dim;
+    ia_fix p[INVANIM_TRAJ_POINTS][INVANIM_TRAJ_MAX_DIM];
+} ia_traj;
+/* Resample a polyline of n points (pts: n rows of dim values) to m points
+ * equally spaced along its arc length (first and last kept).  A polyline
+ * of zero length gives m copies of its first point.  IA_ERR_ARG for n < 1,
+ * m outside 2..INVANIM_TRAJ_POINTS or dim outside 1..INVANIM_TRAJ_MAX_DIM. */
+ia_status ia_traj_resample(const ia_fix *pts, int n, int dim, int m, ia_traj *out);
+/* Centroid to the origin, then scaled so the RMS distance from it is 1
+ * (a single point stays at the origin).  Returns the scale removed. */
+ia_fix ia_traj_normalize(ia_traj *t);
+/* Mean Euclidean distance between corresponding points (same n and dim). */
+ia_fix ia_traj_dist(const ia_traj *a, const ia_traj *b);
+/* Dynamic time warping: the least mean point distance over monotone
+ * alignments within a Sakoe-Chiba band (|i - j| <= band; band < 0: no
+ * band), each step (1,0), (0,1) or (1,1), divided by the path length. */
+ia_fix ia_traj_dtw(const ia_traj *a, const ia_traj *b, int band);
+
 #ifdef __cplusplus
 }
 #endif

@@ -1,0 +1,312 @@
+/*
+ * tests/test_eigen.c - the eigenplane's parts: pose vectors (invariant to
+ * where the actor stands and faces), the KL expansion against closed forms
+ * (data built on known axes with known variances) and against a double
+ * computation of the same covariance, projection, arc-length resampling,
+ * normalisation and DTW against an independent double implementation.
+ */
+#include "test.h"
+
+static ia_fix data[4000 * 12];
+static unsigned char work[IA_KL_WORK_BYTES(INVANIM_KL_MAX_DIM)];
+static unsigned rs = 7;
+static double urand(void) { rs = rs * 1103515245u + 12345u; return ((rs >> 8) & 0xFFFF) / 65536.0; }
+static double nrand(void) { double u = urand() + 1e-9, v = urand(); return sqrt(-2 * log(u)) * cos(6.283185307179586 * v); }
+
+static void test_kl(void)
+{
+    enum { N = 4000, D = 12 };
+    static ia_kl kl;
+    double u[3][D], sd[3] = {1.5, 0.6, 0.05}, mean[D];
+    double cov[D][D], m[D];
+    int i, j, r, a;
+    /* three orthonormal axes by Gram-Schmidt on fixed vectors */
+    for (a = 0; a < 3; a++) {
+        double nn = 0;
+        for (i = 0; i < D; i++) u[a][i] = sin(1.3 * (a + 1) * (i + 1)) + (i == a ? 2 : 0);
+        for (j = 0; j < a; j++) {
+            double d = 0;
+            for (i = 0; i < D; i++) d += u[a][i] * u[j][i];
+            for (i = 0; i < D; i++) u[a][i] -= d * u[j][i];
+        }
+        for (i = 0; i < D; i++) nn += u[a][i] * u[a][i];
+        for (i = 0; i < D; i++) u[a][i] /= sqrt(nn);
+    }
+    for (i = 0; i < D; i++) mean[i] = 0.3 * cos(i);
+    for (r = 0; r < N; r++) {
+        double c[3];
+        for (a = 0; a < 3; a++) c[a] = sd[a] * nrand();
+        for (i = 0; i < D; i++) {
+            double v = mean[i];
+            for (a = 0; a < 3; a++) v += c[a] * u[a][i];
+            data[r * D + i] = ia_fix_from_double(v);
+        }
+    }
+    /* the sample covariance in double, from the same (rounded) numbers */
+    for (i = 0; i < D; i++) {
+        m[i] = 0;
+        for (r = 0; r < N; r++) m[i] += ia_fix_to_double(data[r * D + i]);
+        m[i] /= N;
+    }
+    for (i = 0; i < D; i++)
+        for (j = 0; j < D; j++) {
+            double c = 0;
+            for (r = 0; r < N; r++)
+                c += (ia_fix_to_double(data[r * D + i]) - m[i]) * (ia_fix_to_double(data[r * D + j]) - m[j]);
+            cov[i][j] = c / N;
+        }
+    CHECK(ia_kl_train(data, N, D, 3, &kl, work, sizeof work) == IA_OK);
+    for (i = 0; i < D; i++) CHECK_NEAR(ia_fix_to_double(kl.mean[i]), m[i], 2e-5);
+    for (a = 0; a < 3; a++) {
+        double d = 0, rq = 0, v[D];
+        for (i = 0; i < D; i++) d += ia_fix_to_double(kl.axis[a][i]) * u[a][i];
+        /* the axis is the true one (sampling moves it by about sd_other/sd/sqrt(N)) */
+        CHECK_MSG(fabs(fabs(d) - 1) < (a < 2 ? 2e-3 : 2e-2), "axis %d |dot| = %.6f", a, fabs(d));
+        /* its variance is the Rayleigh quotient of the double covariance */
+        for (i = 0; i < D; i++) v[i] = ia_fix_to_double(kl.axis[a][i]);
+        for (i = 0; i < D; i++)
+            for (j = 0; j < D; j++) rq += v[i] * cov[i][j] * v[j];
+        CHECK_NEAR(ia_fix_to_double(kl.var[a]), rq, TOLS(2e-4 + 1e-4 * rq, 1e-5 + 1e-5 * rq));
+        CHECK_NEAR(sqrt(ia_fix_to_double(kl.var[a])), sd[a], 0.05 * sd[a]);
+        ORACLE("kl.var", ia_fix_to_double(kl.var[a]), 2e-4 + 1e-4 * rq);
+    }
+    {
+        double tv = 0;
+        for (i = 0; i < D; i++) tv += cov[i][i];
+        CHECK_NEAR(ia_fix_to_double(kl.total_var), tv, 1e-3);
+        /* three axes explain all of it but the rounding */
+        CHECK(ia_fix_to_double(kl.var[0] + kl.var[1] + kl.var[2]) > 0.999 * tv - 1e-4);
+    }
+    /* projection: y = axis . (x - mean) */
+    for (r = 0; r < 50; r++) {
+        ia_fix y[3];
+        ia_kl_project(&kl, data + r * D, 3, y);
+        for (a = 0; a < 3; a++) {
+            double want = 0;
+            for (i = 0; i < D; i++)
+                want += ia_fix_to_double(kl.axis[a][i]) * (ia_fix_to_double(data[r * D + i]) - ia_fix_to_double(kl.mean[i]));
+            CHECK_NEAR(ia_fix_to_double(y[a]), want, 3e-5);
+        }
+    }
+    CHECK(ia_kl_train(data, 1, D, 3, &kl, work, sizeof work) == IA_ERR_ARG);
+    CHECK(ia_kl_train(data, N, D, D + 1, &kl, work, sizeof work) == IA_ERR_ARG);
+    CHECK(ia_kl_train(data, N, D, 3, &kl, work, 100) == IA_ERR_NOMEM);
+}
+
+/* A skeleton like Bandai's: a scene root with one child (the pelvis), legs and a spine. */
+static const char bvh[] =
+    "HIERARCHY\nROOT scene\n{\nOFFSET 0 0 0\nCHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n"
+    "JOINT hips\n{\nOFFSET 0 90 0\nCHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n"
+    "JOINT spine\n{\nOFFSET 0 10 0\nCHANNELS 3 Zrotation Xrotation Yrotation\nEnd Site\n{\nOFFSET 0 40 0\n}\n}\n"
+    "JOINT leg_l\n{\nOFFSET 10 0 0\nCHANNELS 3 Zrotation Xrotation Yrotation\n"
+    "JOINT foot_l\n{\nOFFSET 0 -80 0\nCHANNELS 3 Zrotation Xrotation Yrotation\nEnd Site\n{\nOFFSET 0 0 10\n}\n}\n}\n"
+    "JOINT leg_r\n{\nOFFSET -10 0 0\nCHANNELS 3 Zrotation Xrotation Yrotation\n"
+    "JOINT foot_r\n{\nOFFSET 0 -80 0\nCHANNELS 3 Zrotation Xrotation Yrotation\nEnd Site\n{\nOFFSET 0 0 10\n}\n}\n}\n"
+    "}\n}\nMOTION\nFrames: 0\nFrame Time: 0.033333\n";
+
+static void test_posevec(void)
+{
+    static ia_skeleton s;
+    static ia_pose p, q;
+    ia_posevec_layout l, l2;
+    size_t at;
+    int line, i, j, trial;
+    ia_bvh_error err;
+    ia_fix v[64], w[64];
+    CHECK(ia_bvh_parse(bvh, sizeof bvh - 1, &s, &at, &line, &err) == IA_OK);
+    CHECK(ia_posevec_layout_default(&s, 96, &l) == IA_OK);
+    CHECK_EQ_INT(l.pelvis, 1);                 /* hips: the first node with two children */
+    CHECK_EQ_INT(l.njoints, 6);                /* hips, spine, legs and feet */
+    CHECK_EQ_INT(l.dim, 18);
+    CHECK(ia_posevec_layout_default(&s, 12, &l2) == IA_OK);
+    /* room for 4: the feet (the deepest of the joints nearest the ends) go first */
+    CHECK_EQ_INT(l2.njoints, 4);
+    CHECK(l2.joint[0] == 1 && l2.joint[1] == 2 && l2.joint[2] == 4 && l2.joint[3] == 7);
+    for (trial = 0; trial < 50; trial++) {
+        ia_fix deg[3];
+        double psi = (urand() - 0.5) * 6.2, dx = (urand() - 0.5) * 500, dz = (urand() - 0.5) * 500;
+        ia_rot3 h, t;
+        for (j = 0; j < s.njoints; j++) {
+            p.pos[j] = s.j[j].offset;
+            for (i = 0; i < 3; i++) deg[i] = ia_fix_from_double((urand() - 0.5) * (j == 1 ? 60 : 150));
+            ia_rot3_from_euler(&p.rot[j], IA_EULER_ZXY, deg);
+        }
+        ia_rot3_identity(&p.rot[0]);
+        ia_posevec(&s, &l, &p, v);
+        /* the same pose turned about +Y by psi and moved on the ground */
+        q = p;
+        deg[0] = 0; deg[1] = 0; deg[2] = ia_fix_from_double(psi * 57.29577951308232);
+        ia_rot3_from_euler(&h, IA_EULER_ZXY, deg);
+        ia_rot3_mul(&h, &q.rot[1], &t);
+        q.rot[1] = t;
+        q.pos[1].x += ia_fix_from_double(dx);
+        q.pos[1].z += ia_fix_from_double(dz);
+        ia_posevec(&s, &l, &q, w);
+        for (i = 0; i < l.dim; i++) CHECK_NEAR(ia_fix_to_double(w[i]), ia_fix_to_double(v[i]), 2e-3);
+        /* the heading may sit on the scene root instead: the same vector */
+        q = p;
+        q.rot[0] = h;
+        ia_posevec(&s, &l, &q, w);
+        for (i = 0; i < l.dim; i++) CHECK_NEAR(ia_fix_to_double(w[i]), ia_fix_to_double(v[i]), 2e-3);
+        /* joints below the pelvis: their own rotation vectors */
+        for (j = 1; j < l.njoints; j++) {
+            ia_vec3 rv = ia_rot3_to_rotvec(&p.rot[l.joint[j]]);
+            CHECK(v[3 * j] == rv.x && v[3 * j + 1] == rv.y && v[3 * j + 2] == rv.z);
+        }
+        /* and the pelvis with no heading: its tilt only (no rotation about +Y left
+         * when the pose is a pure tilt about X) */
+    }
+}
+
+/* ---- trajectories, against a double implementation ---- */
+static void ref_resample(const double *pts, int n, int m, double *out)
+{
+    double total = 0, acc = 0, step;
+    int i, k = 1;
+    for (i = 1; i < n; i++) total += hypot(pts[2 * i] - pts[2 * i - 2], pts[2 * i + 1] - pts[2 * i - 1]);
+    step = total / (m - 1);
+    out[0] = pts[0]; out[1] = pts[1];
+    for (i = 1; i < n && k < m - 1; i++) {
+        double len = hypot(pts[2 * i] - pts[2 * i - 2], pts[2 * i + 1] - pts[2 * i - 1]);
+        while (k < m - 1 && step * k <= acc + len) {
+            double f = len > 0 ? (step * k - acc) / len : 0;
+            out[2 * k] = pts[2 * i - 2] + f * (pts[2 * i] - pts[2 * i - 2]);
+            out[2 * k + 1] = pts[2 * i - 1] + f * (pts[2 * i + 1] - pts[2 * i - 1]);
+            k++;
+        }
+        acc += len;
+    }
+    for (; k < m; k++) { out[2 * k] = pts[2 * n - 2]; out[2 * k + 1] = pts[2 * n - 1]; }
+}
+
+static double ref_dtw(const ia_traj *a, const ia_traj *b)
+{
+    static double c[65][65];
+    static int l[65][65];
+    int i, j;
+    for (i = 0; i <= a->n; i++)
+        for (j = 0; j <= b->n; j++) { c[i][j] = 1e300; l[i][j] = 0; }
+    c[0][0] = 0;
+    for (i = 1; i <= a->n; i++)
+        for (j = 1; j <= b->n; j++) {
+            double d = 0, best = c[i - 1][j - 1];
+            int k, bl = l[i - 1][j - 1];
+            for (k = 0; k < a->dim; k++) {
+                double e = ia_fix_to_double(a->p[i - 1][k]) - ia_fix_to_double(b->p[j - 1][k]);
+                d += e * e;
+            }
+            if (c[i - 1][j] < best || (c[i - 1][j] == best && l[i - 1][j] > bl)) { best = c[i - 1][j]; bl = l[i - 1][j]; }
+            if (c[i][j - 1] < best || (c[i][j - 1] == best && l[i][j - 1] > bl)) { best = c[i][j - 1]; bl = l[i][j - 1]; }
+            c[i][j] = best + sqrt(d);
+            l[i][j] = bl + 1;
+        }
+    return c[a->n][b->n] / l[a->n][b->n];
+}
+
+static void test_traj(void)
+{
+    static double pts[2 * 2000], ref[2 * 64];
+    static ia_fix fx[2 * 2000];
+    static ia_traj t, u, prev;
+    int i, n, trial;
+    /* a straight line sampled unevenly: points at exactly k * L / 63 */
+    for (i = 0; i < 1000; i++) {
+        double s = pow(i / 999.0, 2.5) * 630;
+        fx[2 * i] = ia_fix_from_double(s);
+        fx[2 * i + 1] = ia_fix_from_double(-0.5 * s);
+    }
+    CHECK(ia_traj_resample(fx, 1000, 2, 64, &t) == IA_OK);
+    for (i = 0; i < 64; i++) {
+        CHECK_NEAR(ia_fix_to_double(t.p[i][0]), 10.0 * i, 2e-3);
+        CHECK_NEAR(ia_fix_to_double(t.p[i][1]), -5.0 * i, 2e-3);
+    }
+    /* random strokes against the double resampler */
+    for (trial = 0; trial < 200; trial++) {
+        double x = 200, y = 200, ang = urand() * 6.28;
+        n = 5 + (int)(urand() * 300);
+        for (i = 0; i < n; i++) {
+            ang += (urand() - 0.5) * 0.8;
+            x += cos(ang) * urand() * 6;
+            y += sin(ang) * urand() * 6;
+            fx[2 * i] = ia_fix_from_double(x);
+            fx[2 * i + 1] = ia_fix_from_double(y);
+            pts[2 * i] = ia_fix_to_double(fx[2 * i]);
+            pts[2 * i + 1] = ia_fix_to_double(fx[2 * i + 1]);
+        }
+        CHECK(ia_traj_resample(fx, n, 2, 64, &t) == IA_OK);
+        ref_resample(pts, n, 64, ref);
+        for (i = 0; i < 64; i++) {
+            CHECK_NEAR(ia_fix_to_double(t.p[i][0]), ref[2 * i], TOLS(2e-3, 1e-3));
+            CHECK_NEAR(ia_fix_to_double(t.p[i][1]), ref[2 * i + 1], TOLS(2e-3, 1e-3));
+        }
+        /* normalised: centroid 0, RMS radius 1 */
+        u = t;
+        {
+            double cx = 0, cy = 0, rr = 0;
+            ia_fix sc = ia_traj_normalize(&u);
+            for (i = 0; i < 64; i++) { cx += ia_fix_to_double(u.p[i][0]); cy += ia_fix_to_double(u.p[i][1]); }
+            for (i = 0; i < 64; i++) rr += pow(ia_fix_to_double(u.p[i][0]), 2) + pow(ia_fix_to_double(u.p[i][1]), 2);
+            CHECK_NEAR(cx / 64, 0, 1e-3);
+            CHECK_NEAR(cy / 64, 0, 1e-3);
+            CHECK_NEAR(sqrt(rr / 64), 1, 1e-3);
+            CHECK(sc > 0);
+        }
+        /* DTW against the double dynamic programme, on this and the previous
+         * stroke (both normalised) */
+        if (trial) {
+            ia_fix d = ia_traj_dtw(&u, &prev, -1);
+            double want = ref_dtw(&u, &prev);
+            CHECK_NEAR(ia_fix_to_double(d), want, 1e-4 + 1e-5 * want);
+            ORACLE("traj.dtw", ia_fix_to_double(d), 2e-3);
+        }
+        prev = u;
+    }
+    /* DTW: a copy at another speed costs far less than point-to-point */
+    for (i = 0; i < 400; i++) {
+        double s = i / 399.0, s2 = pow(s, 1.8);
+        fx[2 * i] = ia_fix_from_double(cos(5 * s) * 3);
+        fx[2 * i + 1] = ia_fix_from_double(sin(7 * s) * 2);
+        pts[2 * i] = cos(5 * s2) * 3;
+        pts[2 * i + 1] = sin(7 * s2) * 2;
+    }
+    CHECK(ia_traj_resample(fx, 400, 2, 32, &t) == IA_OK);
+    for (i = 0; i < 32; i++) {
+        double s = pow(i / 31.0, 1.8) ;
+        (void)s;
+    }
+    {
+        /* u: the same curve with its first half slowed (time-warped samples) */
+        u.n = 32; u.dim = 2;
+        for (i = 0; i < 32; i++) {
+            double s = pow(i / 31.0, 1.6);
+            u.p[i][0] = ia_fix_from_double(cos(5 * s) * 3);
+            u.p[i][1] = ia_fix_from_double(sin(7 * s) * 2);
+        }
+        t.n = 32; t.dim = 2;
+        for (i = 0; i < 32; i++) {
+            double s = i / 31.0;
+            t.p[i][0] = ia_fix_from_double(cos(5 * s) * 3);
+            t.p[i][1] = ia_fix_from_double(sin(7 * s) * 2);
+        }
+        CHECK(ia_fix_to_double(ia_traj_dtw(&t, &u, -1)) < 0.35 * ia_fix_to_double(ia_traj_dist(&t, &u)));
+        CHECK(ia_traj_dtw(&t, &t, 3) == 0);
+        CHECK(ia_traj_dtw(&t, &u, 0) == ia_traj_dist(&t, &u)); /* a zero band is the diagonal */
+    }
+    /* zero length and argument errors */
+    for (i = 0; i < 10; i++) { fx[2 * i] = IA_FIX(3); fx[2 * i + 1] = IA_FIX(4); }
+    CHECK(ia_traj_resample(fx, 10, 2, 16, &t) == IA_OK);
+    CHECK(t.p[15][0] == IA_FIX(3) && t.p[7][1] == IA_FIX(4));
+    CHECK(ia_traj_normalize(&t) == 0 && t.p[3][0] == 0);
+    CHECK(ia_traj_resample(fx, 0, 2, 16, &t) == IA_ERR_ARG);
+    CHECK(ia_traj_resample(fx, 10, 2, INVANIM_TRAJ_POINTS + 1, &t) == IA_ERR_ARG);
+    CHECK(ia_traj_resample(fx, 10, INVANIM_TRAJ_MAX_DIM + 1, 16, &t) == IA_ERR_ARG);
+}
+
+int main(void)
+{
+    TEST_BEGIN("test_eigen");
+    test_kl();
+    test_posevec();
+    test_traj();
+    return TEST_END();
+}
