@@ -7954,3 +7954,442 @@ ia_fix ia_traj_dtw(const ia_traj *a, const ia_traj *b, int band)
     if (c0[m] >= inf || !l0[m]) return IA_FIX_MAX;
     return (ia_fix)(c0[m] / l0[m]);
 }
+
+/* ---- trajectory recognition ---- */
+void ia_match_default_params(ia_match_params *p)
+{
+    if (!p) return;
+    p->points = 32;
+    p->band = 4;
+    p->dir_weight = IA_FIX(0.05);
+}
+
+ia_status ia_rec_prepare(const ia_fix *pts, int n, int dim, const ia_match_params *mp, ia_rec_traj *out)
+{
+    static const ia_match_params def = {32, 4, IA_FIX(0.05)};
+    ia_traj t;
+    ia_status st;
+    int i, d;
+    ia_fix lo[INVANIM_TRAJ_MAX_DIM], hi[INVANIM_TRAJ_MAX_DIM], ext_max = 0;
+    if (!out) return IA_ERR_ARG;
+    if (!mp) mp = &def;
+    st = ia_traj_resample(pts, n, dim, mp->points, &t);
+    if (st != IA_OK) return st;
+    out->n = t.n;
+    out->dim = dim;
+    for (d = 0; d < dim; d++) {
+#ifdef INVANIM_FLOAT
+        double s = 0;
+#else
+        int64_t s = 0;
+#endif
+        ia_fix c;
+        for (i = 0; i < t.n; i++) s += t.p[i][d];
+        c = (ia_fix)(s / t.n);
+        lo[d] = hi[d] = t.p[0][d] - c;
+        for (i = 0; i < t.n; i++) {
+            t.p[i][d] -= c;
+            if (t.p[i][d] < lo[d]) lo[d] = t.p[i][d];
+            if (t.p[i][d] > hi[d]) hi[d] = t.p[i][d];
+        }
+        if (hi[d] - lo[d] > ext_max) ext_max = hi[d] - lo[d];
+    }
+    for (d = 0; d < dim; d++) {
+        ia_fix ext = hi[d] - lo[d], sc;
+        if (ext < ext_max / 64) ext = ext_max / 64;
+#ifdef INVANIM_FLOAT
+        sc = (ia_fix)sqrt((double)ext * ext_max);
+        for (i = 0; i < t.n; i++) out->p[i][d] = sc > 0 ? t.p[i][d] / sc : 0;
+#else
+        sc = (ia_fix)ia__isqrt64((uint64_t)ext * (uint64_t)ext_max);
+        for (i = 0; i < t.n; i++) out->p[i][d] = sc > 0 ? ia__div64_q16(t.p[i][d], sc) : 0;
+#endif
+    }
+    for (i = 0; i < t.n; i++) { /* unit directions, forward differences */
+        int a = i < t.n - 1 ? i : t.n - 2;
+#ifdef INVANIM_FLOAT
+        double s = 0, r;
+        for (d = 0; d < dim; d++) s += ((double)out->p[a + 1][d] - out->p[a][d]) * ((double)out->p[a + 1][d] - out->p[a][d]);
+        r = sqrt(s);
+        for (d = 0; d < dim; d++) out->d[i][d] = r > 0 ? (ia_fix)((out->p[a + 1][d] - out->p[a][d]) / r) : 0;
+#else
+        uint64_t s = 0;
+        uint32_t r;
+        for (d = 0; d < dim; d++) {
+            int64_t e = (int64_t)out->p[a + 1][d] - out->p[a][d];
+            s += (uint64_t)(e * e); /* normalised points: |e| < 2^20 */
+        }
+        r = ia__isqrt64(s);
+        for (d = 0; d < dim; d++)
+            out->d[i][d] = r ? ia__div64_q16((int64_t)out->p[a + 1][d] - out->p[a][d], r) : 0;
+#endif
+    }
+    return IA_OK;
+}
+
+/* The symmetric DP over (p, d) arrays with row strides. */
+static ia_fix ia__rec_dp(const ia_fix *ap, const ia_fix *ad, int as, int n, const ia_fix *bp, const ia_fix *bd,
+                         int bs, int m, int dim, const ia_match_params *mp)
+{
+#ifdef INVANIM_FLOAT
+    double g0[INVANIM_TRAJ_POINTS], g1[INVANIM_TRAJ_POINTS];
+    const double inf = 1e300;
+    double w = mp->dir_weight;
+#else
+    int64_t g0[INVANIM_TRAJ_POINTS], g1[INVANIM_TRAJ_POINTS];
+    const int64_t inf = INT64_MAX / 4;
+    int64_t w = mp->dir_weight;
+#endif
+    int i, j, k;
+    int64_t band = mp->band < 0 ? -1 : (int64_t)mp->band * (n > 1 ? n - 1 : 1);
+    for (i = 0; i < n; i++) {
+        for (j = 0; j < m; j++) {
+            int64_t off = (int64_t)i * (m - 1) - (int64_t)j * (n - 1);
+#ifdef INVANIM_FLOAT
+            double c = 0, cd = 0, best;
+#else
+            int64_t c = 0, cd = 0, best; /* squares of differences < 2^18: Q32 sums < 2^40 */
+#endif
+            if (band >= 0 && (off < 0 ? -off : off) > band) { g1[j] = inf; continue; }
+            for (k = 0; k < dim; k++) {
+#ifdef INVANIM_FLOAT
+                double e = (double)ap[i * as + k] - bp[j * bs + k], f = (double)ad[i * as + k] - bd[j * bs + k];
+#else
+                int64_t e = (int64_t)ap[i * as + k] - bp[j * bs + k], f = (int64_t)ad[i * as + k] - bd[j * bs + k];
+#endif
+                c += e * e;
+                cd += f * f;
+            }
+#ifdef INVANIM_FLOAT
+            c += w * cd;
+#else
+            c += (w * (cd >> 8)) >> 8; /* w (Q16) times a Q32 sum below 2^40 */
+#endif
+            if (i == 0 && j == 0) { g1[0] = 2 * c; continue; }
+            best = inf;
+            if (i > 0 && g0[j] < inf && g0[j] + c < best) best = g0[j] + c;
+            if (i > 0 && j > 0 && g0[j - 1] < inf && g0[j - 1] + 2 * c < best) best = g0[j - 1] + 2 * c;
+            if (j > 0 && g1[j - 1] < inf && g1[j - 1] + c < best) best = g1[j - 1] + c;
+            g1[j] = best;
+        }
+        memcpy(g0, g1, sizeof g0);
+    }
+    if (g0[m - 1] >= inf) return IA_FIX_MAX;
+#ifdef INVANIM_FLOAT
+    return (ia_fix)(g0[m - 1] / (n + m));
+#else
+    return ia__sat32(ia__rshift_round(g0[m - 1] / (n + m), 16)); /* Q32 -> Q16 */
+#endif
+}
+
+ia_fix ia_rec_match(const ia_rec_traj *a, const ia_rec_traj *b, const ia_match_params *mp)
+{
+    static const ia_match_params def = {32, 4, IA_FIX(0.05)};
+    if (!a || !b || a->dim != b->dim || a->n < 1 || b->n < 1) return IA_FIX_MAX;
+    return ia__rec_dp(&a->p[0][0], &a->d[0][0], INVANIM_TRAJ_MAX_DIM, a->n, &b->p[0][0], &b->d[0][0],
+                      INVANIM_TRAJ_MAX_DIM, b->n, a->dim, mp ? mp : &def);
+}
+
+void ia_rec_model_init(ia_rec_model *m, ia_rec_kind kind, int dim, const ia_match_params *mp)
+{
+    if (!m) return;
+    memset(m, 0, sizeof *m);
+    m->kind = kind;
+    m->dim = dim;
+    if (mp) m->match = *mp; else ia_match_default_params(&m->match);
+    m->reject = IA_FIX_MAX;
+}
+
+int ia_rec_class(ia_rec_model *m, const char *label)
+{
+    int i;
+    size_t n;
+    if (!m || !label || !*label) return -1;
+    n = ia__strlen(label);
+    if (n >= IA_REC_LABEL) return -1;
+    for (i = 0; i < m->nclass; i++)
+        if (!memcmp(m->label[i], label, n + 1)) return i;
+    if (m->nclass >= INVANIM_REC_MAX_CLASSES) return -1;
+    memcpy(m->label[m->nclass], label, n + 1);
+    return m->nclass++;
+}
+
+static size_t ia__rec_tsize(const ia_rec_model *m) { return (size_t)m->match.points * (size_t)m->dim * 2; }
+
+ia_status ia_rec_add_template(ia_rec_model *m, int cls, const ia_rec_traj *t)
+{
+    size_t sz, at;
+    int i, d;
+    if (!m || !t || cls < 0 || cls >= m->nclass || t->dim != m->dim || t->n != m->match.points) return IA_ERR_ARG;
+    sz = ia__rec_tsize(m);
+    at = (size_t)m->ntempl * sz;
+    if (m->ntempl >= INVANIM_REC_MAX_TEMPLATES || at + sz > INVANIM_REC_MAX_VALUES) return IA_ERR_CAPACITY;
+    for (i = 0; i < t->n; i++)
+        for (d = 0; d < t->dim; d++) {
+            m->tval[at + (size_t)i * t->dim + d] = t->p[i][d];
+            m->tval[at + sz / 2 + (size_t)i * t->dim + d] = t->d[i][d];
+        }
+    m->tclass[m->ntempl++] = (uint8_t)cls;
+    return IA_OK;
+}
+
+ia_status ia_rec_classify(const ia_rec_model *m, const ia_rec_traj *t, ia_rec_result *r)
+{
+    ia_fix best[INVANIM_REC_MAX_CLASSES];
+    int i, c;
+    size_t sz;
+    if (!m || !t || !r || t->dim != m->dim || m->nclass < 1) return IA_ERR_ARG;
+    sz = ia__rec_tsize(m);
+    for (c = 0; c < m->nclass; c++) best[c] = IA_FIX_MAX;
+    for (i = 0; i < m->ntempl; i++) {
+        const ia_fix *tp = m->tval + (size_t)i * sz;
+        ia_fix s = ia__rec_dp(&t->p[0][0], &t->d[0][0], INVANIM_TRAJ_MAX_DIM, t->n, tp, tp + sz / 2, m->dim,
+                              m->match.points, m->dim, &m->match);
+        if (s < best[m->tclass[i]]) best[m->tclass[i]] = s;
+    }
+    r->nearest = 0;
+    for (c = 1; c < m->nclass; c++)
+        if (best[c] < best[r->nearest]) r->nearest = c;
+    r->score = best[r->nearest];
+    r->second = IA_FIX_MAX;
+    for (c = 0; c < m->nclass; c++)
+        if (c != r->nearest && best[c] < r->second) r->second = best[c];
+    r->cls = r->score <= m->reject && r->score < IA_FIX_MAX ? r->nearest : -1;
+    return IA_OK;
+}
+
+ia_status ia_rec_pose_layout(const ia_rec_model *m, const ia_skeleton *s, ia_posevec_layout *l)
+{
+    int i, j;
+    if (!m || !s || !l || m->kind != IA_REC_POSES || m->njoints < 1) return IA_ERR_ARG;
+    l->njoints = m->njoints;
+    l->dim = 3 * m->njoints;
+    for (i = 0; i < m->njoints; i++) {
+        for (j = 0; j < s->njoints; j++)
+            if (!s->j[j].end_site && !memcmp(s->j[j].name, m->joint[i], ia__strlen(m->joint[i]) + 1)) break;
+        if (j == s->njoints) return IA_ERR_FORMAT;
+        l->joint[i] = (int16_t)j;
+    }
+    l->pelvis = l->joint[0];
+    return IA_OK;
+}
+
+/* ---- the model file ---- */
+size_t ia_rec_model_write(const ia_rec_model *m, char *buf, size_t cap)
+{
+    ia__sb b;
+    int i, j, d;
+    size_t sz;
+    b.buf = buf; b.cap = buf ? cap : 0; b.n = 0;
+    if (!m) return 0;
+    sz = ia__rec_tsize(m);
+    ia__sb_puts(&b, "invanim-model 1\nkind ");
+    ia__sb_puts(&b, m->kind == IA_REC_POSES ? "poses" : "strokes");
+    ia__sb_puts(&b, "\ndim ");
+    ia__sb_int(&b, m->dim);
+    ia__sb_puts(&b, "\nmatch ");
+    ia__sb_int(&b, m->match.points);
+    ia__sb_putc(&b, ' ');
+    ia__sb_int(&b, m->match.band);
+    ia__sb_putc(&b, ' ');
+    ia__sb_fix(&b, m->match.dir_weight);
+    ia__sb_puts(&b, "\nreject ");
+    if (m->reject == IA_FIX_MAX) ia__sb_puts(&b, "none"); else ia__sb_fix(&b, m->reject);
+    ia__sb_putc(&b, '\n');
+    if (m->kind == IA_REC_POSES) {
+        ia__sb_puts(&b, "joints ");
+        ia__sb_int(&b, m->njoints);
+        ia__sb_putc(&b, '\n');
+        for (i = 0; i < m->njoints; i++) { ia__sb_puts(&b, m->joint[i]); ia__sb_putc(&b, '\n'); }
+        ia__sb_puts(&b, "kl ");
+        ia__sb_int(&b, m->kl.dim);
+        ia__sb_putc(&b, ' ');
+        ia__sb_int(&b, m->kl.k);
+        ia__sb_putc(&b, ' ');
+        ia__sb_fix(&b, m->kl.total_var);
+        ia__sb_puts(&b, "\nmean");
+        for (d = 0; d < m->kl.dim; d++) { ia__sb_putc(&b, ' '); ia__sb_fix(&b, m->kl.mean[d]); }
+        ia__sb_putc(&b, '\n');
+        for (j = 0; j < m->kl.k; j++) {
+            ia__sb_puts(&b, "axis ");
+            ia__sb_fix(&b, m->kl.var[j]);
+            for (d = 0; d < m->kl.dim; d++) { ia__sb_putc(&b, ' '); ia__sb_fix(&b, m->kl.axis[j][d]); }
+            ia__sb_putc(&b, '\n');
+        }
+    }
+    for (i = 0; i < m->nclass; i++) {
+        ia__sb_puts(&b, "class ");
+        ia__sb_puts(&b, m->label[i]);
+        ia__sb_putc(&b, '\n');
+    }
+    for (j = 0; j < m->ntempl; j++) {
+        const ia_fix *tp = m->tval + (size_t)j * sz;
+        ia__sb_puts(&b, "template ");
+        ia__sb_int(&b, m->tclass[j]);
+        ia__sb_putc(&b, '\n');
+        for (i = 0; i < m->match.points; i++) {
+            for (d = 0; d < m->dim; d++) {
+                if (d) ia__sb_putc(&b, ' ');
+                ia__sb_fix(&b, tp[(size_t)i * m->dim + d]);
+            }
+            for (d = 0; d < m->dim; d++) {
+                ia__sb_putc(&b, ' ');
+                ia__sb_fix(&b, tp[sz / 2 + (size_t)i * m->dim + d]);
+            }
+            ia__sb_putc(&b, '\n');
+        }
+    }
+    return ia__sb_end(&b);
+}
+
+/* A line's words: up to max, as (start, length). */
+static int ia__words(const char *s, size_t n, const char **w, size_t *wl, int max)
+{
+    size_t i = 0;
+    int k = 0;
+    while (i < n && k < max) {
+        while (i < n && ia__is_blank(s[i])) i++;
+        if (i >= n) break;
+        w[k] = s + i;
+        while (i < n && !ia__is_blank(s[i])) i++;
+        wl[k] = (size_t)(s + i - w[k]);
+        k++;
+    }
+    while (i < n && ia__is_blank(s[i])) i++;
+    return i < n ? max + 1 : k; /* max + 1: more words than asked for */
+}
+
+static int ia__word_int(const char *w, size_t wl, int lo, int hi, int *out)
+{
+    size_t i = 0;
+    int neg = 0;
+    int64_t v = 0;
+    if (i < wl && w[i] == '-') { neg = 1; i++; }
+    if (i == wl) return 0;
+    for (; i < wl; i++) {
+        if (w[i] < '0' || w[i] > '9' || v > 100000000) return 0;
+        v = v * 10 + (w[i] - '0');
+    }
+    if (neg) v = -v;
+    if (v < lo || v > hi) return 0;
+    *out = (int)v;
+    return 1;
+}
+
+ia_status ia_rec_model_parse(const char *text, size_t len, ia_rec_model *m, int *err_line)
+{
+    size_t pos = 0, sz = 0;
+    int line = 0, stage = 0, want_joints = 0, kl_rows = 0, trow = 0, tcur = -1;
+    int dim = 0, kind = -1;
+    ia_match_params mp;
+    ia_fix rej = IA_FIX_MAX;
+    if (err_line) *err_line = 0;
+    if (!m || (!text && len)) return IA_ERR_ARG;
+    ia_match_default_params(&mp);
+    memset(m, 0, sizeof *m);
+#define IA__MFAIL(st) do { if (err_line) *err_line = line; memset(m, 0, sizeof *m); return (st); } while (0)
+    while (pos < len) {
+        const char *ls = text + pos, *w[2 + INVANIM_KL_MAX_DIM + 2 * INVANIM_TRAJ_MAX_DIM];
+        size_t wl[2 + INVANIM_KL_MAX_DIM + 2 * INVANIM_TRAJ_MAX_DIM], ll = 0;
+        int nw, i;
+        const int maxw = 2 + INVANIM_KL_MAX_DIM + 2 * INVANIM_TRAJ_MAX_DIM;
+        while (pos < len && text[pos] != '\n') { pos++; ll++; }
+        if (pos < len) pos++;
+        line++;
+        if (ll && ls[ll - 1] == '\r') ll--;
+        if (ll == 0 || ls[0] == '#') continue;
+        if (want_joints) { /* one joint name a line */
+            if (ll >= INVANIM_MAX_NAME) IA__MFAIL(IA_ERR_FORMAT);
+            memcpy(m->joint[m->njoints], ls, ll);
+            m->joint[m->njoints][ll] = 0;
+            m->njoints++;
+            want_joints--;
+            continue;
+        }
+        nw = ia__words(ls, ll, w, wl, maxw);
+        if (nw < 1 || nw > maxw) IA__MFAIL(IA_ERR_FORMAT);
+        if (stage == 0) {
+            if (nw != 2 || !ia__eqi(w[0], wl[0], "invanim-model")) IA__MFAIL(IA_ERR_FORMAT);
+            if (wl[1] != 1 || w[1][0] != '1') IA__MFAIL(IA_ERR_UNSUPPORTED);
+            stage = 1;
+            continue;
+        }
+        if (trow > 0) { /* a template row: dim point values, dim directions */
+            size_t at = (size_t)(m->ntempl - 1) * sz + (size_t)(mp.points - trow) * (size_t)dim;
+            if (nw != 2 * dim) IA__MFAIL(IA_ERR_FORMAT);
+            for (i = 0; i < 2 * dim; i++) {
+                ia_fix f;
+                if (ia__parse_fix(w[i], wl[i], &f) != IA_OK) IA__MFAIL(IA_ERR_FORMAT);
+                m->tval[at + (i < dim ? (size_t)i : sz / 2 + (size_t)(i - dim))] = f;
+            }
+            trow--;
+            continue;
+        }
+        if (kl_rows > 0) {
+            int j = m->kl.k - kl_rows;
+            if (!ia__eqi(w[0], wl[0], "axis") || nw != 2 + m->kl.dim) IA__MFAIL(IA_ERR_FORMAT);
+            if (ia__parse_fix(w[1], wl[1], &m->kl.var[j]) != IA_OK) IA__MFAIL(IA_ERR_FORMAT);
+            for (i = 0; i < m->kl.dim; i++)
+                if (ia__parse_fix(w[2 + i], wl[2 + i], &m->kl.axis[j][i]) != IA_OK) IA__MFAIL(IA_ERR_FORMAT);
+            kl_rows--;
+            continue;
+        }
+        if (ia__eqi(w[0], wl[0], "kind") && nw == 2 && stage == 1) {
+            if (ia__eqi(w[1], wl[1], "strokes")) kind = IA_REC_STROKES;
+            else if (ia__eqi(w[1], wl[1], "poses")) kind = IA_REC_POSES;
+            else IA__MFAIL(IA_ERR_FORMAT);
+        } else if (ia__eqi(w[0], wl[0], "dim") && nw == 2 && stage == 1) {
+            if (!ia__word_int(w[1], wl[1], 1, INVANIM_TRAJ_MAX_DIM, &dim)) IA__MFAIL(IA_ERR_FORMAT);
+        } else if (ia__eqi(w[0], wl[0], "match") && nw == 4 && stage == 1) {
+            if (!ia__word_int(w[1], wl[1], 2, INVANIM_TRAJ_POINTS, &mp.points) ||
+                !ia__word_int(w[2], wl[2], -1, INVANIM_TRAJ_POINTS, &mp.band) ||
+                ia__parse_fix(w[3], wl[3], &mp.dir_weight) != IA_OK || mp.dir_weight < 0)
+                IA__MFAIL(IA_ERR_FORMAT);
+        } else if (ia__eqi(w[0], wl[0], "reject") && nw == 2 && stage == 1) {
+            if (ia__eqi(w[1], wl[1], "none")) rej = IA_FIX_MAX;
+            else if (ia__parse_fix(w[1], wl[1], &rej) != IA_OK || rej < 0) IA__MFAIL(IA_ERR_FORMAT);
+        } else if (ia__eqi(w[0], wl[0], "joints") && nw == 2 && kind == IA_REC_POSES && !m->njoints) {
+            if (!ia__word_int(w[1], wl[1], 1, INVANIM_REC_MAX_POSE_JOINTS, &want_joints)) IA__MFAIL(IA_ERR_CAPACITY);
+        } else if (ia__eqi(w[0], wl[0], "kl") && nw == 4 && kind == IA_REC_POSES && !m->kl.dim) {
+            int kd, kk;
+            if (!ia__word_int(w[1], wl[1], 1, INVANIM_KL_MAX_DIM, &kd) ||
+                !ia__word_int(w[2], wl[2], 1, INVANIM_KL_MAX_AXES, &kk) || kk > kd ||
+                ia__parse_fix(w[3], wl[3], &m->kl.total_var) != IA_OK)
+                IA__MFAIL(IA_ERR_FORMAT);
+            m->kl.dim = kd;
+            m->kl.k = kk;
+        } else if (ia__eqi(w[0], wl[0], "mean") && m->kl.dim && nw == 1 + m->kl.dim) {
+            for (i = 0; i < m->kl.dim; i++)
+                if (ia__parse_fix(w[1 + i], wl[1 + i], &m->kl.mean[i]) != IA_OK) IA__MFAIL(IA_ERR_FORMAT);
+            kl_rows = m->kl.k;
+        } else if (ia__eqi(w[0], wl[0], "class") && nw == 2) {
+            if (wl[1] >= IA_REC_LABEL || m->nclass >= INVANIM_REC_MAX_CLASSES || m->ntempl) IA__MFAIL(IA_ERR_CAPACITY);
+            memcpy(m->label[m->nclass], w[1], wl[1]);
+            m->label[m->nclass][wl[1]] = 0;
+            m->nclass++;
+        } else if (ia__eqi(w[0], wl[0], "template") && nw == 2) {
+            if (kind < 0 || !dim || !m->nclass || !ia__word_int(w[1], wl[1], 0, m->nclass - 1, &tcur))
+                IA__MFAIL(IA_ERR_FORMAT);
+            if (stage == 1) { /* the header is complete: fix the sizes */
+                m->kind = kind;
+                m->dim = dim;
+                m->match = mp;
+                m->reject = rej;
+                if (kind == IA_REC_POSES && (!m->kl.dim || kl_rows || m->njoints * 3 != m->kl.dim || dim > m->kl.k))
+                    IA__MFAIL(IA_ERR_FORMAT);
+                sz = (size_t)mp.points * (size_t)dim * 2;
+                stage = 2;
+            }
+            if (m->ntempl >= INVANIM_REC_MAX_TEMPLATES || (size_t)(m->ntempl + 1) * sz > INVANIM_REC_MAX_VALUES)
+                IA__MFAIL(IA_ERR_CAPACITY);
+            m->tclass[m->ntempl++] = (uint8_t)tcur;
+            trow = mp.points;
+        } else {
+            IA__MFAIL(IA_ERR_FORMAT);
+        }
+    }
+    line++;
+    if (stage < 2 || trow || want_joints || kl_rows) IA__MFAIL(stage == 0 ? IA_ERR_FORMAT : IA_ERR_TRUNCATED);
+#undef IA__MFAIL
+    return IA_OK;
+}

@@ -1288,6 +1288,116 @@ ia_fix ia_traj_dist(const ia_traj *a, const ia_traj *b);
  * band), each step (1,0), (0,1) or (1,1), divided by the path length. */
 ia_fix ia_traj_dtw(const ia_traj *a, const ia_traj *b, int band);
 
+
+/* ------------------------------------------------------------------------
+ * Trajectory recognition, the character-recognition approach
+ *
+ * A trajectory (an eigenplane curve, or any k-D one, or a 2-D stroke) is
+ * resampled to `points` points equally spaced along its arc length,
+ * centred on its centroid, and scaled per axis by sqrt(extent_axis *
+ * extent_max) (halfway between keeping the aspect and squaring it; an axis
+ * narrower than 1/64 of the widest is scaled as if it were that wide).
+ * Each point gets its unit direction (forward difference, the last one
+ * repeated).  Two trajectories are matched elastically (dynamic
+ * programming, the symmetric pattern: a diagonal step counts its point
+ * twice, so every path weighs N + M points) within a band around the
+ * diagonal, the local cost |p - q|^2 + w |dp - dq|^2, the total divided by
+ * N + M.  A class scores its best template; the best class wins unless its
+ * score passes the rejection threshold (then `none`).  Measured on the $1
+ * unistroke logs: 32 points, band 4, w = 0.05.
+ * ---------------------------------------------------------------------- */
+#ifndef INVANIM_REC_MAX_CLASSES
+#define INVANIM_REC_MAX_CLASSES 24
+#endif
+#ifndef INVANIM_REC_MAX_TEMPLATES
+#define INVANIM_REC_MAX_TEMPLATES 96
+#endif
+#ifndef INVANIM_REC_MAX_VALUES
+#define INVANIM_REC_MAX_VALUES 12288    /* template numbers over all templates */
+#endif
+#ifndef INVANIM_REC_MAX_POSE_JOINTS
+#define INVANIM_REC_MAX_POSE_JOINTS 32  /* joints of a pose model's vector */
+#endif
+#define IA_REC_LABEL 32
+
+typedef enum ia_rec_kind {
+    IA_REC_STROKES = 0,     /* input: 2-D points (or any dims) used as they are */
+    IA_REC_POSES = 1        /* input: poses -> pose vectors -> the first k KL axes */
+} ia_rec_kind;
+
+typedef struct ia_match_params {
+    int points;             /* resampled points (default 32) */
+    int band;               /* |i - j| <= band on the diagonal (default 4; < 0: none) */
+    ia_fix dir_weight;      /* w (default 0.05) */
+} ia_match_params;
+void ia_match_default_params(ia_match_params *p);
+
+/* A trajectory ready to match: points and their unit directions. */
+typedef struct ia_rec_traj {
+    int n, dim;
+    ia_fix p[INVANIM_TRAJ_POINTS][INVANIM_TRAJ_MAX_DIM];
+    ia_fix d[INVANIM_TRAJ_POINTS][INVANIM_TRAJ_MAX_DIM];
+} ia_rec_traj;
+/* Resample, centre, scale and add directions (the steps above). */
+ia_status ia_rec_prepare(const ia_fix *pts, int n, int dim, const ia_match_params *mp, ia_rec_traj *out);
+/* The elastic distance of two prepared trajectories (same dim). */
+ia_fix ia_rec_match(const ia_rec_traj *a, const ia_rec_traj *b, const ia_match_params *mp);
+
+typedef struct ia_rec_model {
+    int kind;               /* ia_rec_kind */
+    int dim;                /* trajectory dims (POSES: the KL axes used) */
+    ia_match_params match;
+    ia_fix reject;          /* scores above it come out `none` (IA_FIX_MAX: never) */
+    int nclass;
+    char label[INVANIM_REC_MAX_CLASSES][IA_REC_LABEL];
+    int ntempl;
+    uint8_t tclass[INVANIM_REC_MAX_TEMPLATES];
+    ia_fix tval[INVANIM_REC_MAX_VALUES]; /* templates: n points x dim, then the directions */
+    /* IA_REC_POSES: the pose vector's joints (by name) and the KL axes */
+    int njoints;
+    char joint[INVANIM_REC_MAX_POSE_JOINTS][INVANIM_MAX_NAME];
+    int pelvis_index;       /* which of them is the pelvis (0) */
+    ia_kl kl;
+} ia_rec_model;
+
+/* Start an empty model. */
+void ia_rec_model_init(ia_rec_model *m, ia_rec_kind kind, int dim, const ia_match_params *mp);
+/* The class labelled label (added when new); -1 when full or label empty. */
+int ia_rec_class(ia_rec_model *m, const char *label);
+/* Add a prepared template of class cls.  IA_ERR_CAPACITY when full. */
+ia_status ia_rec_add_template(ia_rec_model *m, int cls, const ia_rec_traj *t);
+
+typedef struct ia_rec_result {
+    int cls;                /* the class, or -1 for none (rejected) */
+    int nearest;            /* the best class even when rejected */
+    ia_fix score;           /* its distance */
+    ia_fix second;          /* the next class's distance (IA_FIX_MAX if none) */
+} ia_rec_result;
+/* Classify a prepared trajectory (dim == m->dim). */
+ia_status ia_rec_classify(const ia_rec_model *m, const ia_rec_traj *t, ia_rec_result *r);
+
+/* A pose model's layout for skeleton s: its joints found by name.
+ * IA_ERR_FORMAT when one is missing. */
+ia_status ia_rec_pose_layout(const ia_rec_model *m, const ia_skeleton *s, ia_posevec_layout *l);
+
+/* The model as text (a documented, versioned format a firmware build can
+ * embed as a string):
+ *   invanim-model 1
+ *   kind strokes|poses
+ *   dim D
+ *   match POINTS BAND DIR_WEIGHT
+ *   reject T|none
+ *   joints N NAME...          (poses: one per line after the count)
+ *   kl DIM K TOTAL_VAR        (poses) then `mean` DIM numbers, K lines
+ *                             `axis VAR` + DIM numbers
+ *   class LABEL               (once per class, in order)
+ *   template CLASS_INDEX      then POINTS lines of D point values and D
+ *                             direction values
+ * Numbers have 6 decimals.  ia_rec_model_write returns the bytes wanted
+ * (snprintf-like); ia_rec_model_parse names the line of any problem. */
+size_t ia_rec_model_write(const ia_rec_model *m, char *buf, size_t cap);
+ia_status ia_rec_model_parse(const char *text, size_t len, ia_rec_model *m, int *err_line);
+
 #ifdef __cplusplus
 }
 #endif
