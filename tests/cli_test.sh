@@ -287,8 +287,44 @@ check "parse 10000 symbols: no underflow" 'grep -q "inside=3.8064[89][0-9]*e-522
 "$B_EX"tea > "$tmp/tea.txt" 2>&1
 check "tea example: koicha from the noisy lattice, one alarm" '[ $? -eq 0 ] && grep -q "alarm koicha raised at segment 3" "$tmp/tea.txt" && [ "$(grep -c "alarm" "$tmp/tea.txt")" -eq 3 ]'
 
+# ---- learn / classify / plot: 2-D trajectories ----
+stroke() { # shape seed scale -> x y lines
+  awk -v shape="$1" -v seed="$2" -v sc="$3" 'BEGIN { srand(seed); n = 60 + int(rand() * 40);
+    for (i = 0; i < n; i++) { t = i / (n - 1);
+      if (shape == "circle") { x = cos(6.2832 * t); y = sin(6.2832 * t) }
+      else { x = 2 * t - 1; y = (t < 0.5) ? 1 - 4 * t : 4 * t - 3 }
+      printf "%.3f %.3f\n", 100 + sc * x + rand() * 2, 100 + sc * y + rand() * 2 } }'
+}
+for k in 1 2 3; do
+  stroke circle $k $((40 + 10 * k)) > "$tmp/circle$k.txt"
+  stroke v $((10 + k)) $((30 + 12 * k)) > "$tmp/v$k.txt"
+done
+"$inv" learn -o "$tmp/m.model" "$tmp/circle1.txt:circle" "$tmp/circle2.txt:circle" "$tmp/v1.txt:v" "$tmp/v2.txt:v" 2> "$tmp/err"
+check "learn exit 0" '[ $? -eq 0 ] && head -n 1 "$tmp/m.model" | grep -qx "invanim-model 1"'
+"$inv" classify "$tmp/m.model" "$tmp/circle3.txt" "$tmp/v3.txt" > "$tmp/c.txt" 2> "$tmp/err"
+check "classify: FILE LABEL score lines" '[ $? -eq 0 ] && [ "$(wc -l < "$tmp/c.txt")" -eq 2 ] && grep -q "^$tmp/circle3.txt circle [0-9]*\.[0-9]\{6\}$" "$tmp/c.txt" && grep -q "^$tmp/v3.txt v " "$tmp/c.txt"'
+awk 'BEGIN { for (i = 0; i < 80; i++) { t = i / 79 * 12.566; printf "%.3f %.3f\n", 100 + 3 * t * cos(t), 100 + 3 * t * sin(t) } }' > "$tmp/spiral.txt"
+"$inv" classify "$tmp/m.model" "$tmp/spiral.txt" > "$tmp/c.txt" 2> /dev/null
+check "classify: an unknown shape is none" 'grep -q " none " "$tmp/c.txt"'
+"$inv" plot "$tmp/m.model" "$tmp/circle3.txt:circle" "$tmp/v3.txt" -o "$tmp/p.svg" 2> "$tmp/err"
+check "plot writes an SVG with a polyline per file" '[ $? -eq 0 ] && [ "$(grep -c "<polyline" "$tmp/p.svg")" -eq 2 ] && grep -q "</svg>" "$tmp/p.svg"'
+printf "1 2\n3 x\n" > "$tmp/bad.txt"
+"$inv" learn -o "$tmp/bad.model" "$tmp/circle1.txt:circle" "$tmp/bad.txt:v" 2> "$tmp/err"
+check "learn bad trajectory: file and line, no model" '[ $? -eq 1 ] && grep -q "bad.txt:2:" "$tmp/err" && [ ! -e "$tmp/bad.model" ]'
+"$inv" learn -o "$tmp/bad.model" "$tmp/circle1.txt:circle" "$tmp/arm.bvh:arm" 2> "$tmp/err"
+check "learn mixed kinds: usage error" '[ $? -eq 2 ] && [ ! -e "$tmp/bad.model" ]'
+"$inv" learn -o "$tmp/bad.model" "$tmp/circle1.txt" 2> /dev/null
+check "learn without a label: usage error" '[ $? -eq 2 ]'
+head -n 8 "$tmp/m.model" > "$tmp/cut.model"
+"$inv" classify "$tmp/cut.model" "$tmp/v3.txt" > /dev/null 2> "$tmp/err"
+check "classify truncated model: named" '[ $? -eq 1 ] && grep -q "cut.model:" "$tmp/err"'
+"$inv" learn -o "$tmp/arm.model" "$tmp/arm.bvh:a" "$tmp/arm.bvh:b" 2> "$tmp/err"
+check "learn from pose clips" '[ $? -eq 0 ] && grep -qx "kind poses" "$tmp/arm.model"'
+"$inv" classify "$tmp/arm.model" "$tmp/arm.bvh" > "$tmp/c.txt" 2> "$tmp/err"
+check "classify a pose clip" '[ $? -eq 0 ] && grep -q "^$tmp/arm.bvh [ab] 0.000000$" "$tmp/c.txt"'
+
 # ---- help ----
-for c in flow demo fk render fit track parse; do
+for c in flow demo fk render fit track parse learn classify plot; do
   "$inv" "$c" --help > "$tmp/h" 2>&1
   check "$c --help" '[ $? -eq 0 ] && grep -q "usage: invanim $c" "$tmp/h"'
 done

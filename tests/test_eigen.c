@@ -302,11 +302,159 @@ static void test_traj(void)
     CHECK(ia_traj_resample(fx, 10, INVANIM_TRAJ_MAX_DIM + 1, 16, &t) == IA_ERR_ARG);
 }
 
+
+/* ---- the recogniser on generated strokes ---- */
+static int gen_stroke(int cls, double *xy, int maxn)
+{
+    /* shapes drawn at a random speed profile, scale, place and slight rotation, with jitter */
+    double sc = 50 + 150 * urand(), ox = 500 * urand(), oy = 500 * urand(), rot = (urand() - 0.5) * 0.3;
+    double warp = 0.6 + 0.8 * urand();
+    int n = 40 + (int)(urand() * 80), i;
+    if (n > maxn) n = maxn;
+    for (i = 0; i < n; i++) {
+        double t = pow(i / (double)(n - 1), warp), x, y, c = cos(rot), s = sin(rot);
+        switch (cls) {
+        case 0: x = cos(6.2832 * t); y = sin(6.2832 * t); break;                    /* circle */
+        case 1: x = t < 0.5 ? 4 * t - 1 : 3 - 4 * t; y = t < 0.5 ? 1 - 4 * t : -3 + 4 * t; if (t >= 0.5) y = 4 * t - 3; break; /* v */
+        case 2: x = 2 * t - 1; y = (fmod(t * 4, 1) < 0.5 ? 1 : -1) * (fmod(t * 8, 2) < 1 ? fmod(t * 8, 1) : 1 - fmod(t * 8, 1)); break; /* zigzag */
+        case 3: { double u = fmod(t * 4, 1); int side = (int)(t * 4 > 3.999 ? 3 : t * 4);
+                  x = side == 0 ? -1 + 2 * u : side == 1 ? 1 : side == 2 ? 1 - 2 * u : -1;
+                  y = side == 0 ? -1 : side == 1 ? -1 + 2 * u : side == 2 ? 1 : 1 - 2 * u; break; } /* square */
+        case 4: x = t * 2 - 1; y = 0.5 * sin(3.1416 * t); break;                       /* arc */
+        default: x = (0.2 + 0.8 * t) * cos(12.566 * t); y = (0.2 + 0.8 * t) * sin(12.566 * t); break; /* spiral: unknown */
+        }
+        x += 0.02 * nrand(); y += 0.02 * nrand();
+        xy[2 * i] = ox + sc * (c * x - s * y);
+        xy[2 * i + 1] = oy + sc * (s * x + c * y);
+    }
+    return n;
+}
+
+static ia_rec_model rm, rm2;
+static char mtext[1 << 20], mtext2[1 << 20];
+
+static int prep_stroke(int cls, ia_rec_traj *t, const ia_match_params *mp)
+{
+    double xy[2 * 200];
+    ia_fix fx[2 * 200];
+    int n = gen_stroke(cls, xy, 200), i;
+    for (i = 0; i < 2 * n; i++) fx[i] = ia_fix_from_double(xy[i]);
+    return ia_rec_prepare(fx, n, 2, mp, t) == IA_OK;
+}
+
+static void test_recogniser(void)
+{
+    static ia_rec_traj t, tmpl[15];
+    ia_match_params mp;
+    ia_rec_result r;
+    int c, i, ok = 0, total = 0, rejected_known = 0, accepted_unknown = 0, line;
+    double kmax = 0, umin = 1e30;
+    static const char *names[5] = {"circle", "v", "zigzag", "square", "arc"};
+    ia_match_default_params(&mp);
+    ia_rec_model_init(&rm, IA_REC_STROKES, 2, &mp);
+    for (c = 0; c < 5; c++) {
+        int k = ia_rec_class(&rm, names[c]);
+        CHECK_EQ_INT(k, c);
+        for (i = 0; i < 3; i++) {
+            CHECK(prep_stroke(c, &tmpl[c * 3 + i], &mp));
+            CHECK(ia_rec_add_template(&rm, k, &tmpl[c * 3 + i]) == IA_OK);
+        }
+    }
+    CHECK_EQ_INT(ia_rec_class(&rm, "circle"), 0);
+    /* the rejection threshold from the templates alone: 3 times the worst
+     * leave-one-out distance of a template to its own class */
+    {
+        double worst = 0;
+        for (i = 0; i < 15; i++) {
+            double best = 1e30;
+            int j;
+            for (j = 0; j < 15; j++)
+                if (j != i && j / 3 == i / 3) best = fmin(best, ia_fix_to_double(ia_rec_match(&tmpl[i], &tmpl[j], &mp)));
+            worst = fmax(worst, best);
+        }
+        rm.reject = ia_fix_from_double(3 * worst);
+        printf("rejection threshold %.4f (3 x the worst leave-one-out distance)\n", 3 * worst);
+    }
+    for (c = 0; c < 5; c++)
+        for (i = 0; i < 40; i++) {
+            CHECK(prep_stroke(c, &t, &mp));
+            CHECK(ia_rec_classify(&rm, &t, &r) == IA_OK);
+            ok += r.nearest == c;
+            rejected_known += r.cls < 0;
+            if (ia_fix_to_double(r.score) > kmax) kmax = ia_fix_to_double(r.score);
+            total++;
+        }
+    for (i = 0; i < 40; i++) {
+        CHECK(prep_stroke(5, &t, &mp));
+        CHECK(ia_rec_classify(&rm, &t, &r) == IA_OK);
+        accepted_unknown += r.cls >= 0;
+        if (ia_fix_to_double(r.score) < umin) umin = ia_fix_to_double(r.score);
+    }
+    printf("known strokes score at most %.4f, spirals at least %.4f\n", kmax, umin);
+    printf("generated strokes: %d of %d recognised, %d known rejected, %d of 40 spirals accepted\n", ok, total,
+           rejected_known, accepted_unknown);
+    CHECK_MSG(ok >= total * 97 / 100, "%d of %d", ok, total);
+    CHECK_MSG(rejected_known <= total / 50, "%d known strokes rejected", rejected_known);
+    CHECK_MSG(accepted_unknown <= 4, "%d unknown strokes accepted", accepted_unknown);
+    /* the model file: write, parse, write again gives the same text, and the same scores */
+    {
+        size_t n1 = ia_rec_model_write(&rm, mtext, sizeof mtext), n2;
+        ia_rec_result r2;
+        CHECK(n1 > 0 && n1 < sizeof mtext);
+        CHECK(ia_rec_model_parse(mtext, n1, &rm2, &line) == IA_OK);
+        n2 = ia_rec_model_write(&rm2, mtext2, sizeof mtext2);
+        CHECK(n1 == n2 && !memcmp(mtext, mtext2, n1));
+        CHECK(prep_stroke(3, &t, &mp));
+        CHECK(ia_rec_classify(&rm, &t, &r) == IA_OK && ia_rec_classify(&rm2, &t, &r2) == IA_OK);
+        /* 6 decimals of each template number: scores agree to 1e-4 */
+        CHECK(r.nearest == r2.nearest);
+        CHECK_NEAR(ia_fix_to_double(r.score), ia_fix_to_double(r2.score), 1e-4);
+        CHECK(fabs(ia_fix_to_double(rm2.reject) - ia_fix_to_double(rm.reject)) <= 1e-6 && rm2.ntempl == 15 && rm2.nclass == 5 && !strcmp(rm2.label[4], "arc"));
+        /* every truncation is refused, none crashes; errors name a line */
+        {
+            size_t cut;
+            int refused = 0;
+            for (cut = 0; cut < n1; cut += 97) refused += ia_rec_model_parse(mtext, cut, &rm2, &line) != IA_OK;
+            CHECK_EQ_INT(refused, (int)((n1 + 96) / 97));
+        }
+        {
+            char bad[256];
+            snprintf(bad, sizeof bad, "invanim-model 2\nkind strokes\n");
+            CHECK(ia_rec_model_parse(bad, strlen(bad), &rm2, &line) == IA_ERR_UNSUPPORTED && line == 1);
+            snprintf(bad, sizeof bad, "invanim-model 1\nkind strokes\ndim 2\nmatch 4 1 0.05\nclass a\ntemplate 0\n1 2 3 4\n1 2 x 4\n");
+            CHECK(ia_rec_model_parse(bad, strlen(bad), &rm2, &line) == IA_ERR_FORMAT && line == 8);
+            snprintf(bad, sizeof bad, "invanim-model 1\nkind strokes\ndim 2\nmatch 4 1 0.05\nclass a\ntemplate 1\n");
+            CHECK(ia_rec_model_parse(bad, strlen(bad), &rm2, &line) == IA_ERR_FORMAT && line == 6);
+            snprintf(bad, sizeof bad, "invanim-model 1\nkind strokes\ndim 2\nbogus 1\n");
+            CHECK(ia_rec_model_parse(bad, strlen(bad), &rm2, &line) == IA_ERR_FORMAT && line == 4);
+        }
+    }
+    /* capacity */
+    {
+        int added = 0;
+        ia_status st = IA_OK;
+        ia_match_params big = mp;
+        big.points = 64;
+        ia_rec_model_init(&rm2, IA_REC_STROKES, 2, &big);
+        c = ia_rec_class(&rm2, "x");
+        while (st == IA_OK && added < 10000) {
+            CHECK(prep_stroke(0, &t, &big));
+            st = ia_rec_add_template(&rm2, c, &t);
+            added += st == IA_OK;
+        }
+        CHECK(st == IA_ERR_CAPACITY);
+        CHECK_EQ_INT(added, INVANIM_REC_MAX_VALUES / (64 * 2 * 2) < INVANIM_REC_MAX_TEMPLATES
+                                ? INVANIM_REC_MAX_VALUES / (64 * 2 * 2) : INVANIM_REC_MAX_TEMPLATES);
+        CHECK(ia_rec_class(&rm2, "a label far too long to fit in the thirty-two bytes") == -1);
+    }
+}
+
 int main(void)
 {
     TEST_BEGIN("test_eigen");
     test_kl();
     test_posevec();
     test_traj();
+    test_recogniser();
     return TEST_END();
 }

@@ -17,6 +17,9 @@ int ia_cmd_fit(int argc, char **argv);
 int ia_cmd_render(int argc, char **argv);
 int ia_cmd_track(int argc, char **argv);
 int ia_cmd_parse(int argc, char **argv);
+int ia_cmd_learn(int argc, char **argv);
+int ia_cmd_classify(int argc, char **argv);
+int ia_cmd_plot(int argc, char **argv);
 
 /* Read a whole file into a malloc'd, NUL-terminated buffer (*len excludes
  * the NUL).  On failure prints "invanim SUB: PATH: reason" and returns NULL. */
@@ -58,6 +61,10 @@ const char *cli_value(const char *sub, int argc, char **argv, int *i);
 double cli_now_us(void);
 /* 1 if argv holds -h or --help. */
 int cli_wants_help(int argc, char **argv);
+
+/* Write n bytes to path through a temporary file renamed into place (no
+ * partial file on failure); prints "invanim SUB: ..." and returns 0 on error. */
+int cli_write_atomic(const char *sub, const char *path, const char *data, size_t n);
 
 /* Grammars, lattices and probabilities (parse.c). */
 /* p with 10 significant digits ("%.9e"; exponents past double's range too). */

@@ -22,6 +22,9 @@ static const struct {
     {"render", ia_cmd_render, "render a BVH motion through a camera into a Y4M video"},
     {"track", ia_cmd_track, "track a body through a Y4M video from keyframes into a BVH"},
     {"parse", ia_cmd_parse, "parse strings or lattices of actions with probabilistic grammars"},
+    {"learn", ia_cmd_learn, "learn KL axes and trajectory templates from pose clips or 2-D strokes"},
+    {"classify", ia_cmd_classify, "classify pose clips or 2-D strokes with a learned model"},
+    {"plot", ia_cmd_plot, "draw trajectories on a model's eigenplane as SVG"},
 };
 
 static void usage(FILE *f)

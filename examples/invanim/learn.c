@@ -1,0 +1,578 @@
+/*
+ * invanim learn -o MODEL FILE:LABEL ...      learn the KL axes and templates
+ * invanim classify MODEL FILE ...            FILE LABEL score, per file
+ * invanim plot MODEL FILE[:LABEL] ... -o OUT.svg   trajectories on the eigenplane
+ *
+ * The paper's chapter 4.1: poses projected onto the strongest KL axes draw
+ * a trajectory per motion, recognised as handwriting is.  FILE is a .bvh
+ * pose clip or a .txt 2-D trajectory (`x y` lines); a model holds one kind.
+ * Also the CLI's atomic writer: cli_write_atomic.
+ */
+#include <errno.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "cli.h"
+
+static const char learn_help[] =
+    "usage: invanim learn -o MODEL FILE:LABEL ... [--axes K] [--points N] [--band B]\n"
+    "                     [--dir-weight W] [--reject T|auto|none]\n"
+    "\n"
+    "Learn a trajectory recogniser.  FILE is a .bvh pose clip (then the KL axes\n"
+    "of every clip's pose vectors are learned too, and each clip becomes its\n"
+    "trajectory on the first K axes; K = 2, the eigenplane, by default) or a\n"
+    "2-D trajectory in a .txt file (`x y` a line, `#` comments).  Every FILE is\n"
+    "one template of LABEL.\n"
+    "\n"
+    "  -o MODEL        the model (text, `invanim-model 1`; written to a temporary\n"
+    "                  file renamed into place)\n"
+    "  --axes K        KL axes a pose trajectory uses (1..8, default 2)\n"
+    "  --points N      points a trajectory is resampled to (2..64, default 32)\n"
+    "  --band B        elastic matching band (default 4; -1: none)\n"
+    "  --dir-weight W  weight of the directions in the match (default 0.05)\n"
+    "  --reject T      scores above T classify as `none`; `auto` (the default):\n"
+    "                  3 times the worst leave-one-out score of a template\n"
+    "                  against its own class (when every class has two or more\n"
+    "                  templates; else none); `none`: never\n"
+    "\n"
+    "Exit status: 0 ok, 1 bad input (the message names FILE:LINE), 2 bad usage.\n";
+
+static const char classify_help[] =
+    "usage: invanim classify MODEL FILE ...\n"
+    "\n"
+    "Prints `FILE LABEL score` per file, in order: the best class and its\n"
+    "elastic distance (6 decimals); LABEL is `none` when the score passes the\n"
+    "model's rejection threshold.\n"
+    "\n"
+    "Exit status: 0 ok, 1 bad input, 2 bad usage.\n";
+
+static const char plot_help[] =
+    "usage: invanim plot MODEL FILE[:LABEL] ... -o OUT.svg\n"
+    "\n"
+    "Draws each file's trajectory on the model's eigenplane (the first two KL\n"
+    "axes for pose clips, the plane itself for 2-D trajectories), one colour\n"
+    "per label (the one given, else the one classify finds), like the paper's\n"
+    "Fig. 7; a dot marks each start.\n"
+    "\n"
+    "Exit status: 0 ok, 1 bad input, 2 bad usage.\n";
+
+int cli_write_atomic(const char *sub, const char *path, const char *data, size_t n)
+{
+    char *tmp = (char *)malloc(strlen(path) + 32);
+    FILE *f;
+    if (!tmp) {
+        fprintf(stderr, "invanim %s: out of memory\n", sub);
+        return 0;
+    }
+    sprintf(tmp, "%s.tmp%ld", path, (long)getpid());
+    f = fopen(tmp, "wb");
+    if (!f) {
+        fprintf(stderr, "invanim %s: %s: %s\n", sub, tmp, strerror(errno));
+        free(tmp);
+        return 0;
+    }
+    if (fwrite(data, 1, n, f) != n || fclose(f) != 0) {
+        fprintf(stderr, "invanim %s: %s: write error\n", sub, tmp);
+        remove(tmp);
+        free(tmp);
+        return 0;
+    }
+    if (rename(tmp, path) != 0) {
+        fprintf(stderr, "invanim %s: %s: %s\n", sub, path, strerror(errno));
+        remove(tmp);
+        free(tmp);
+        return 0;
+    }
+    free(tmp);
+    return 1;
+}
+
+static int ends_with(const char *s, const char *suf)
+{
+    size_t a = strlen(s), b = strlen(suf);
+    return a >= b && !strcmp(s + a - b, suf);
+}
+
+/* A .txt trajectory: `x y` lines.  *pts malloc'd (n rows of 2). */
+static int read_txt(const char *sub, const char *path, ia_fix **pts, int *n)
+{
+    size_t len, i = 0;
+    int line = 0, cap = 0;
+    char *t = cli_read_file(sub, path, &len);
+    *pts = NULL;
+    *n = 0;
+    if (!t) return 0;
+    while (i < len) {
+        size_t e = i;
+        char *end;
+        double x, y;
+        line++;
+        while (e < len && t[e] != '\n') e++;
+        t[e] = 0;
+        while (t[i] == ' ' || t[i] == '\t' || t[i] == '\r') i++;
+        if (t[i] && t[i] != '#') {
+            errno = 0;
+            x = strtod(t + i, &end);
+            if (end == t + i) goto bad;
+            y = strtod(end, &end);
+            while (*end == ' ' || *end == '\t' || *end == '\r') end++;
+            if (errno || (*end && *end != '#') || !(x > -16384 && x < 16384 && y > -16384 && y < 16384)) goto bad;
+            if (*n == cap) {
+                ia_fix *np;
+                cap = cap ? cap * 2 : 256;
+                np = (ia_fix *)realloc(*pts, sizeof(ia_fix) * 2 * (size_t)cap);
+                if (!np) { fprintf(stderr, "invanim %s: out of memory\n", sub); goto fail; }
+                *pts = np;
+            }
+            (*pts)[2 * *n] = ia_fix_from_double(x);
+            (*pts)[2 * *n + 1] = ia_fix_from_double(y);
+            (*n)++;
+        }
+        i = e + 1;
+    }
+    free(t);
+    if (!*n) {
+        fprintf(stderr, "invanim %s: %s: no `x y` line\n", sub, path);
+        free(*pts);
+        *pts = NULL;
+        return 0;
+    }
+    return 1;
+bad:
+    fprintf(stderr, "invanim %s: %s:%d: expected `x y` (two numbers below 16384 in magnitude)\n", sub, path, line);
+fail:
+    free(t);
+    free(*pts);
+    *pts = NULL;
+    return 0;
+}
+
+/* A .bvh clip's pose vectors under layout l (found by joint name when the
+ * clip's skeleton is not the one l was made for).  *vec: nframes rows of
+ * l->dim.  With lay_from_clip, l is made from this clip. */
+static int read_bvh_vectors(const char *sub, const char *path, ia_rec_model *m, ia_posevec_layout *l,
+                            int lay_from_clip, ia_fix **vec, int *nframes)
+{
+    static ia_skeleton s;
+    static ia_pose pose;
+    char *text = NULL;
+    size_t len, at;
+    int line, f, j;
+    ia_bvh_reader rd;
+    ia_bvh_error err;
+    ia_fix *values = NULL;
+    *vec = NULL;
+    *nframes = 0;
+    if (!cli_read_bvh(sub, path, &s, &text, &len, &at, &line)) return 0;
+    if (s.nframes < 2) {
+        fprintf(stderr, "invanim %s: %s: a clip needs 2 or more frames\n", sub, path);
+        free(text);
+        return 0;
+    }
+    if (lay_from_clip) {
+        if (ia_posevec_layout_default(&s, INVANIM_KL_MAX_DIM, l) != IA_OK ||
+            l->njoints > INVANIM_REC_MAX_POSE_JOINTS) {
+            fprintf(stderr, "invanim %s: %s: more than %d joints for a pose vector\n", sub, path,
+                    INVANIM_REC_MAX_POSE_JOINTS);
+            free(text);
+            return 0;
+        }
+        m->njoints = l->njoints;
+        for (j = 0; j < l->njoints; j++) strcpy(m->joint[j], s.j[l->joint[j]].name);
+    } else if (ia_rec_pose_layout(m, &s, l) != IA_OK) {
+        fprintf(stderr, "invanim %s: %s: the skeleton lacks a joint of the model (", sub, path);
+        for (j = 0; j < m->njoints; j++) fprintf(stderr, "%s%s", j ? " " : "", m->joint[j]);
+        fprintf(stderr, ")\n");
+        free(text);
+        return 0;
+    }
+    values = (ia_fix *)malloc(sizeof(ia_fix) * (size_t)(s.nchannels + 1));
+    *vec = (ia_fix *)malloc(sizeof(ia_fix) * (size_t)l->dim * (size_t)s.nframes);
+    if (!values || !*vec) {
+        fprintf(stderr, "invanim %s: out of memory\n", sub);
+        goto fail;
+    }
+    ia_bvh_reader_init(&rd, text, len, at, line);
+    for (f = 0; f < s.nframes; f++) {
+        if (ia_bvh_next_frame(&rd, &s, values, &err) != IA_OK) {
+            fprintf(stderr, "invanim %s: %s:%d: %s\n", sub, path, err.line, err.msg);
+            goto fail;
+        }
+        ia_pose_from_channels(&s, values, &pose);
+        ia_posevec(&s, l, &pose, *vec + (size_t)f * (size_t)l->dim);
+    }
+    *nframes = s.nframes;
+    free(values);
+    free(text);
+    return 1;
+fail:
+    free(values);
+    free(text);
+    free(*vec);
+    *vec = NULL;
+    return 0;
+}
+
+/* A file's trajectory in the model's space: n rows of m->dim (malloc'd). */
+static int file_trajectory(const char *sub, const char *path, ia_rec_model *m, ia_fix **traj, int *n)
+{
+    if (m->kind == IA_REC_STROKES) {
+        if (!ends_with(path, ".txt")) {
+            fprintf(stderr, "invanim %s: %s: the model is of 2-D trajectories (.txt files)\n", sub, path);
+            return 0;
+        }
+        return read_txt(sub, path, traj, n);
+    } else {
+        ia_posevec_layout l;
+        ia_fix *vec;
+        int nf, f;
+        if (!ends_with(path, ".bvh")) {
+            fprintf(stderr, "invanim %s: %s: the model is of pose clips (.bvh files)\n", sub, path);
+            return 0;
+        }
+        if (!read_bvh_vectors(sub, path, m, &l, 0, &vec, &nf)) return 0;
+        *traj = (ia_fix *)malloc(sizeof(ia_fix) * (size_t)m->dim * (size_t)nf);
+        if (!*traj) { free(vec); return 0; }
+        for (f = 0; f < nf; f++) ia_kl_project(&m->kl, vec + (size_t)f * (size_t)l.dim, m->dim, *traj + (size_t)f * m->dim);
+        free(vec);
+        *n = nf;
+        return 1;
+    }
+}
+
+static int read_model(const char *sub, const char *path, ia_rec_model *m)
+{
+    size_t len;
+    int line;
+    char *t = cli_read_file(sub, path, &len);
+    ia_status st;
+    if (!t) return 0;
+    st = ia_rec_model_parse(t, len, m, &line);
+    free(t);
+    if (st != IA_OK) {
+        fprintf(stderr, "invanim %s: %s:%d: not a valid invanim-model 1 file (%s)\n", sub, path, line, ia_strerror(st));
+        return 0;
+    }
+    return 1;
+}
+
+static ia_rec_model model; /* about 60 KB: not on the stack */
+
+int ia_cmd_learn(int argc, char **argv)
+{
+    const char *out = NULL, *v, *reject = "auto";
+    int axes = 2, i, n = 0, rc = 1, kind = -1, total = 0, f;
+    ia_match_params mp;
+    char **file = NULL, **label = NULL;
+    ia_fix **vec = NULL;
+    int *nf = NULL;
+    ia_posevec_layout lay;
+    ia_fix *all = NULL;
+    static ia_rec_traj tr;
+    double rej = -1;
+    if (cli_wants_help(argc, argv)) { fputs(learn_help, stdout); return 0; }
+    ia_match_default_params(&mp);
+    file = (char **)calloc((size_t)argc, sizeof *file);
+    label = (char **)calloc((size_t)argc, sizeof *label);
+    vec = (ia_fix **)calloc((size_t)argc, sizeof *vec);
+    nf = (int *)calloc((size_t)argc, sizeof *nf);
+    if (!file || !label || !vec || !nf) goto out;
+    for (i = 1; i < argc; i++) {
+        const char *a = argv[i];
+        double d;
+        if (!strcmp(a, "-o")) {
+            if (!(out = cli_value("learn", argc, argv, &i))) { rc = 2; goto out; }
+        } else if (!strcmp(a, "--axes")) {
+            if (!(v = cli_value("learn", argc, argv, &i)) || !cli_int("learn", a, v, 1, INVANIM_TRAJ_MAX_DIM, &axes)) { rc = 2; goto out; }
+        } else if (!strcmp(a, "--points")) {
+            if (!(v = cli_value("learn", argc, argv, &i)) || !cli_int("learn", a, v, 2, INVANIM_TRAJ_POINTS, &mp.points)) { rc = 2; goto out; }
+        } else if (!strcmp(a, "--band")) {
+            if (!(v = cli_value("learn", argc, argv, &i)) || !cli_int("learn", a, v, -1, INVANIM_TRAJ_POINTS, &mp.band)) { rc = 2; goto out; }
+        } else if (!strcmp(a, "--dir-weight")) {
+            if (!(v = cli_value("learn", argc, argv, &i)) || !cli_double("learn", a, v, 0, 100, &d)) { rc = 2; goto out; }
+            mp.dir_weight = ia_fix_from_double(d);
+        } else if (!strcmp(a, "--reject")) {
+            if (!(reject = cli_value("learn", argc, argv, &i))) { rc = 2; goto out; }
+            if (strcmp(reject, "auto") && strcmp(reject, "none") && !cli_double("learn", a, reject, 0, 30000, &rej)) { rc = 2; goto out; }
+        } else if (a[0] == '-' && a[1]) {
+            fprintf(stderr, "invanim learn: unknown option %s (see invanim learn --help)\n", a);
+            rc = 2;
+            goto out;
+        } else {
+            char *c = strrchr(a, ':');
+            int k;
+            if (!c || c == a || !c[1]) {
+                fprintf(stderr, "invanim learn: %s: expected FILE:LABEL\n", a);
+                rc = 2;
+                goto out;
+            }
+            k = ends_with(a, ".txt") ? IA_REC_STROKES : -1;
+            file[n] = (char *)malloc((size_t)(c - a) + 1);
+            if (!file[n]) goto out;
+            memcpy(file[n], a, (size_t)(c - a));
+            file[n][c - a] = 0;
+            label[n] = c + 1;
+            k = ends_with(file[n], ".txt") ? IA_REC_STROKES : ends_with(file[n], ".bvh") ? IA_REC_POSES : -1;
+            if (k < 0 || (kind >= 0 && k != kind)) {
+                fprintf(stderr, "invanim learn: %s: every FILE must be a .bvh clip, or every one a .txt trajectory\n", file[n]);
+                rc = 2;
+                goto out;
+            }
+            kind = k;
+            n++;
+        }
+    }
+    if (!out || !n) {
+        fprintf(stderr, "usage: invanim learn -o MODEL FILE:LABEL ... (see invanim learn --help)\n");
+        rc = 2;
+        goto out;
+    }
+    ia_rec_model_init(&model, (ia_rec_kind)kind, kind == IA_REC_STROKES ? 2 : axes, &mp);
+    for (i = 0; i < n; i++) {
+        int ok = kind == IA_REC_STROKES ? read_txt("learn", file[i], &vec[i], &nf[i])
+                                         : read_bvh_vectors("learn", file[i], &model, &lay, i == 0, &vec[i], &nf[i]);
+        if (!ok) goto out;
+        total += nf[i];
+    }
+    if (kind == IA_REC_POSES) {
+        size_t bytes = IA_KL_WORK_BYTES(lay.dim);
+        void *work = malloc(bytes);
+        ia_status st;
+        ia_fix *pt;
+        all = (ia_fix *)malloc(sizeof(ia_fix) * (size_t)lay.dim * (size_t)total);
+        if (!work || !all) { free(work); fprintf(stderr, "invanim learn: out of memory\n"); goto out; }
+        for (i = 0, f = 0; i < n; i++) {
+            memcpy(all + (size_t)f * lay.dim, vec[i], sizeof(ia_fix) * (size_t)lay.dim * (size_t)nf[i]);
+            f += nf[i];
+        }
+        st = ia_kl_train(all, total, lay.dim, axes > INVANIM_KL_MAX_AXES ? INVANIM_KL_MAX_AXES : axes, &model.kl, work, bytes);
+        free(work);
+        if (st != IA_OK) {
+            fprintf(stderr, "invanim learn: the KL expansion failed: %s\n", ia_strerror(st));
+            goto out;
+        }
+        for (i = 0; i < n; i++) { /* each clip projected: its trajectory */
+            pt = (ia_fix *)malloc(sizeof(ia_fix) * (size_t)axes * (size_t)nf[i]);
+            if (!pt) goto out;
+            for (f = 0; f < nf[i]; f++) ia_kl_project(&model.kl, vec[i] + (size_t)f * lay.dim, axes, pt + (size_t)f * axes);
+            free(vec[i]);
+            vec[i] = pt;
+        }
+    }
+    for (i = 0; i < n; i++) {
+        int c = ia_rec_class(&model, label[i]);
+        ia_status st;
+        if (c < 0) {
+            fprintf(stderr, "invanim learn: %s: label '%s' too long or too many classes (%d)\n", file[i], label[i],
+                    INVANIM_REC_MAX_CLASSES);
+            goto out;
+        }
+        st = ia_rec_prepare(vec[i], nf[i], model.dim, &mp, &tr);
+        if (st == IA_OK) st = ia_rec_add_template(&model, c, &tr);
+        if (st != IA_OK) {
+            fprintf(stderr, "invanim learn: %s: %s\n", file[i], st == IA_ERR_CAPACITY ? "too many templates (INVANIM_REC_MAX_TEMPLATES, INVANIM_REC_MAX_VALUES)" : ia_strerror(st));
+            goto out;
+        }
+    }
+    if (!strcmp(reject, "auto")) {
+        /* leave-one-out: each template against the rest of its own class */
+        int c, every = 1;
+        double worst = 0;
+        size_t sz = (size_t)mp.points * (size_t)model.dim * 2;
+        for (c = 0; c < model.nclass; c++) {
+            int cnt = 0;
+            for (i = 0; i < model.ntempl; i++) cnt += model.tclass[i] == c;
+            if (cnt < 2) every = 0;
+        }
+        if (every) {
+            static ia_rec_traj a, b;
+            for (i = 0; i < model.ntempl; i++) {
+                int j, d, p;
+                double best = 1e30;
+                const ia_fix *tp = model.tval + (size_t)i * sz;
+                a.n = mp.points; a.dim = model.dim;
+                for (p = 0; p < mp.points; p++)
+                    for (d = 0; d < model.dim; d++) {
+                        a.p[p][d] = tp[(size_t)p * model.dim + d];
+                        a.d[p][d] = tp[sz / 2 + (size_t)p * model.dim + d];
+                    }
+                for (j = 0; j < model.ntempl; j++) {
+                    const ia_fix *tq = model.tval + (size_t)j * sz;
+                    if (j == i || model.tclass[j] != model.tclass[i]) continue;
+                    b.n = mp.points; b.dim = model.dim;
+                    for (p = 0; p < mp.points; p++)
+                        for (d = 0; d < model.dim; d++) {
+                            b.p[p][d] = tq[(size_t)p * model.dim + d];
+                            b.d[p][d] = tq[sz / 2 + (size_t)p * model.dim + d];
+                        }
+                    {
+                        double s = ia_fix_to_double(ia_rec_match(&a, &b, &mp));
+                        if (s < best) best = s;
+                    }
+                }
+                if (best > worst) worst = best;
+            }
+            model.reject = ia_fix_from_double(3 * worst);
+        }
+    } else if (rej >= 0) {
+        model.reject = ia_fix_from_double(rej);
+    }
+    {
+        size_t need = ia_rec_model_write(&model, NULL, 0);
+        char *buf = (char *)malloc(need + 1);
+        if (!buf) goto out;
+        ia_rec_model_write(&model, buf, need + 1);
+        if (!cli_write_atomic("learn", out, buf, need)) { free(buf); goto out; }
+        free(buf);
+    }
+    fprintf(stderr, "invanim learn: %d templates of %d classes (%s, %d dims, %d points)%s\n", model.ntempl,
+            model.nclass, kind == IA_REC_POSES ? "pose clips on KL axes" : "2-D trajectories", model.dim, mp.points,
+            model.reject == IA_FIX_MAX ? ", no rejection" : "");
+    if (kind == IA_REC_POSES) {
+        double tv = ia_fix_to_double(model.kl.total_var), sum = 0;
+        int j;
+        fprintf(stderr, "invanim learn: KL of %d pose vectors (%d dims):", total, lay.dim);
+        for (j = 0; j < model.kl.k; j++) {
+            sum += ia_fix_to_double(model.kl.var[j]);
+            fprintf(stderr, " axis %d %.1f%%", j + 1, tv > 0 ? 100 * ia_fix_to_double(model.kl.var[j]) / tv : 0);
+        }
+        fprintf(stderr, " (together %.1f%% of the variance)\n", tv > 0 ? 100 * sum / tv : 0);
+    }
+    rc = 0;
+out:
+    for (i = 0; i < argc && file && vec; i++) { free(file[i]); free(vec[i]); }
+    free(file); free(label); free(vec); free(nf); free(all);
+    return rc;
+}
+
+int ia_cmd_classify(int argc, char **argv)
+{
+    int i;
+    static ia_rec_traj tr;
+    if (cli_wants_help(argc, argv)) { fputs(classify_help, stdout); return 0; }
+    if (argc < 3) {
+        fprintf(stderr, "usage: invanim classify MODEL FILE ... (see invanim classify --help)\n");
+        return 2;
+    }
+    if (!read_model("classify", argv[1], &model)) return 1;
+    for (i = 2; i < argc; i++) {
+        ia_fix *pts;
+        int n;
+        ia_rec_result r;
+        if (!file_trajectory("classify", argv[i], &model, &pts, &n)) return 1;
+        if (ia_rec_prepare(pts, n, model.dim, &model.match, &tr) != IA_OK || ia_rec_classify(&model, &tr, &r) != IA_OK) {
+            fprintf(stderr, "invanim classify: %s: cannot classify\n", argv[i]);
+            free(pts);
+            return 1;
+        }
+        free(pts);
+        printf("%s %s %.6f\n", argv[i], r.cls < 0 ? "none" : model.label[r.cls], ia_fix_to_double(r.score));
+    }
+    return 0;
+}
+
+int ia_cmd_plot(int argc, char **argv)
+{
+    static const char *colour[] = {"#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b",
+                                   "#e377c2", "#7f7f7f", "#bcbd22", "#17becf", "#000000", "#aec7e8"};
+    const char *out = NULL, *mpath = NULL;
+    int i, nfile = 0, k, rc = 1, nlab = 0;
+    char **fl = NULL, **lab = NULL, *labels[64];
+    ia_fix **pts = NULL;
+    int *np = NULL;
+    double x0 = 1e30, x1 = -1e30, y0 = 1e30, y1 = -1e30;
+    char *svg = NULL;
+    size_t cap = 0, len = 0;
+    static ia_rec_traj tr;
+    if (cli_wants_help(argc, argv)) { fputs(plot_help, stdout); return 0; }
+    fl = (char **)calloc((size_t)argc, sizeof *fl);
+    lab = (char **)calloc((size_t)argc, sizeof *lab);
+    pts = (ia_fix **)calloc((size_t)argc, sizeof *pts);
+    np = (int *)calloc((size_t)argc, sizeof *np);
+    if (!fl || !lab || !pts || !np) goto out;
+    for (i = 1; i < argc; i++) {
+        if (!strcmp(argv[i], "-o")) {
+            if (!(out = cli_value("plot", argc, argv, &i))) { rc = 2; goto out; }
+        } else if (!mpath) {
+            mpath = argv[i];
+        } else {
+            char *c = strrchr(argv[i], ':');
+            fl[nfile] = strdup(argv[i]);
+            if (!fl[nfile]) goto out;
+            if (c && (ends_with(c, ".bvh") == 0 && ends_with(c, ".txt") == 0) && c[1]) {
+                fl[nfile][c - argv[i]] = 0;
+                lab[nfile] = c + 1;
+            }
+            nfile++;
+        }
+    }
+    if (!out || !mpath || !nfile) {
+        fprintf(stderr, "usage: invanim plot MODEL FILE[:LABEL] ... -o OUT.svg\n");
+        rc = 2;
+        goto out;
+    }
+    if (!read_model("plot", mpath, &model)) goto out;
+    if (model.dim < 2) {
+        fprintf(stderr, "invanim plot: %s: the model's trajectories have 1 dimension, no plane to draw\n", mpath);
+        goto out;
+    }
+    for (i = 0; i < nfile; i++) {
+        int p;
+        if (!file_trajectory("plot", fl[i], &model, &pts[i], &np[i])) goto out;
+        if (!lab[i]) {
+            ia_rec_result r;
+            if (ia_rec_prepare(pts[i], np[i], model.dim, &model.match, &tr) == IA_OK &&
+                ia_rec_classify(&model, &tr, &r) == IA_OK)
+                lab[i] = r.cls < 0 ? "none" : model.label[r.cls];
+            else
+                lab[i] = "none";
+        }
+        for (k = 0; k < nlab && strcmp(labels[k], lab[i]); k++) {}
+        if (k == nlab && nlab < 64) labels[nlab++] = lab[i];
+        for (p = 0; p < np[i]; p++) {
+            double x = ia_fix_to_double(pts[i][(size_t)p * model.dim]), y = ia_fix_to_double(pts[i][(size_t)p * model.dim + 1]);
+            if (x < x0) x0 = x;
+            if (x > x1) x1 = x;
+            if (y < y0) y0 = y;
+            if (y > y1) y1 = y;
+        }
+    }
+    if (x1 <= x0) x1 = x0 + 1;
+    if (y1 <= y0) y1 = y0 + 1;
+#define SVG_PUT(...) do { int need_ = snprintf(NULL, 0, __VA_ARGS__); \
+        if (len + (size_t)need_ + 1 > cap) { cap = (len + (size_t)need_ + 1) * 2; svg = (char *)realloc(svg, cap); if (!svg) goto out; } \
+        snprintf(svg + len, cap - len, __VA_ARGS__); len += (size_t)need_; } while (0)
+    SVG_PUT("<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"640\" height=\"520\" viewBox=\"0 0 640 520\">\n");
+    SVG_PUT("<rect width=\"640\" height=\"520\" fill=\"white\"/>\n");
+    SVG_PUT("<text x=\"20\" y=\"24\" font-family=\"sans-serif\" font-size=\"14\">%s</text>\n",
+            model.kind == IA_REC_POSES ? "eigenplane: KL axes 1 (right) and 2 (up)" : "trajectories");
+    {
+        /* axes through the origin when it is in view */
+        double sx = 560 / (x1 - x0), sy = 440 / (y1 - y0);
+        if (x0 < 0 && x1 > 0) SVG_PUT("<line x1=\"%.1f\" y1=\"40\" x2=\"%.1f\" y2=\"480\" stroke=\"#ccc\"/>\n", 40 - x0 * sx, 40 - x0 * sx);
+        if (y0 < 0 && y1 > 0) SVG_PUT("<line x1=\"40\" y1=\"%.1f\" x2=\"600\" y2=\"%.1f\" stroke=\"#ccc\"/>\n", 480 + y0 * sy, 480 + y0 * sy);
+        for (i = 0; i < nfile; i++) {
+            int p, c;
+            for (c = 0; c < nlab && strcmp(labels[c], lab[i]); c++) {}
+            SVG_PUT("<polyline fill=\"none\" stroke=\"%s\" stroke-width=\"1.5\" points=\"", colour[c % 12]);
+            for (p = 0; p < np[i]; p++) {
+                double x = ia_fix_to_double(pts[i][(size_t)p * model.dim]), y = ia_fix_to_double(pts[i][(size_t)p * model.dim + 1]);
+                SVG_PUT("%.1f,%.1f ", 40 + (x - x0) * sx, 480 - (y - y0) * sy);
+            }
+            SVG_PUT("\"/>\n<circle cx=\"%.1f\" cy=\"%.1f\" r=\"3\" fill=\"%s\"/>\n",
+                    40 + (ia_fix_to_double(pts[i][0]) - x0) * sx, 480 - (ia_fix_to_double(pts[i][1]) - y0) * sy, colour[c % 12]);
+        }
+        for (k = 0; k < nlab; k++)
+            SVG_PUT("<text x=\"500\" y=\"%d\" font-family=\"sans-serif\" font-size=\"12\" fill=\"%s\">%s</text>\n", 44 + 16 * k,
+                    colour[k % 12], labels[k]);
+    }
+    SVG_PUT("</svg>\n");
+#undef SVG_PUT
+    if (!cli_write_atomic("plot", out, svg, len)) goto out;
+    rc = 0;
+out:
+    for (i = 0; i < argc && fl && pts; i++) { free(fl[i]); free(pts[i]); }
+    free(fl); free(lab); free(pts); free(np); free(svg);
+    return rc;
+}
