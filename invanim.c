@@ -2506,23 +2506,31 @@ static void ia__sb_fix(ia__sb *b, ia_fix v)
     ia__sb_u64(b, micro, 6);
 }
 
-/* Error report: the line and a message (err may be NULL). */
-static ia_status ia__bvh_fail(ia_bvh_error *err, int line, ia_status st, const char *m1,
-                              const char *word, size_t wl, const char *m2)
+/* An error message into msg: m1, then word (quoted, cut after maxw bytes
+ * with "..."; none when NULL), then m2 (may be NULL). */
+static void ia__errmsg(char *msg, size_t cap, const char *m1, const char *word, size_t wl, size_t maxw,
+                       const char *m2)
 {
     ia__sb b;
-    if (!err) return st;
-    err->line = line;
-    b.buf = err->msg; b.cap = sizeof err->msg; b.n = 0;
+    b.buf = msg; b.cap = cap; b.n = 0;
     ia__sb_puts(&b, m1);
     if (word) {
         ia__sb_putc(&b, '\'');
-        ia__sb_putn(&b, word, wl > 32 ? 32 : wl);
-        if (wl > 32) ia__sb_puts(&b, "...");
+        ia__sb_putn(&b, word, wl > maxw ? maxw : wl);
+        if (wl > maxw) ia__sb_puts(&b, "...");
         ia__sb_putc(&b, '\'');
     }
     if (m2) ia__sb_puts(&b, m2);
     ia__sb_end(&b);
+}
+
+/* Error report: the line and a message (err may be NULL). */
+static ia_status ia__bvh_fail(ia_bvh_error *err, int line, ia_status st, const char *m1,
+                              const char *word, size_t wl, const char *m2)
+{
+    if (!err) return st;
+    err->line = line;
+    ia__errmsg(err->msg, sizeof err->msg, m1, word, wl, 32, m2);
     return st;
 }
 
@@ -6449,20 +6457,9 @@ static void ia__sb_prob6(ia__sb *b, ia_prob p)
 static ia_status ia__pcfg_fail(ia_pcfg_error *err, int line, ia_status st, const char *m1,
                                const char *word, const char *m2)
 {
-    ia__sb b;
     if (!err) return st;
     err->line = line;
-    b.buf = err->msg; b.cap = sizeof err->msg; b.n = 0;
-    ia__sb_puts(&b, m1);
-    if (word) {
-        size_t wl = ia__strlen(word);
-        ia__sb_putc(&b, '\'');
-        ia__sb_putn(&b, word, wl > 40 ? 40 : wl);
-        if (wl > 40) ia__sb_puts(&b, "...");
-        ia__sb_putc(&b, '\'');
-    }
-    if (m2) ia__sb_puts(&b, m2);
-    ia__sb_end(&b);
+    ia__errmsg(err->msg, sizeof err->msg, m1, word, word ? ia__strlen(word) : 0, 40, m2);
     return st;
 }
 
