@@ -45,7 +45,7 @@ CLI_OBJ    := $(patsubst examples/invanim/%.c,$(B)/obj/cli/%.o,$(CLI_SRC))
 TEST_BIN   := $(addprefix $(B)/tests/,$(TEST_NAMES))
 TEST_BIN_F := $(addsuffix _float,$(TEST_BIN))
 
-.PHONY: all lib cli test test-config demo bench bench-fk bench-fit bench-track fuzz cross install clean check-cxx test-float
+.PHONY: all lib cli test test-config demo bench bench-fk bench-fit bench-track bench-recognise fuzz cross install clean check-cxx test-float
 
 all: $(B)/libinvanim.a $(B)/invanim $(B)/examples/tea check-cxx
 
@@ -112,8 +112,8 @@ $(B)/tests/%_float: tests/%.c tests/test.h $(wildcard tests/*.h) $(B)/libinvanim
 	$(CC) $(CFLAGS_ALL) -D_POSIX_C_SOURCE=200809L -DINVANIM_FLOAT -o $@ $< $(B)/libinvanim_float.a $(LDLIBS_ALL)
 
 # Float builds first: they write the oracle the fixed builds compare with.
-test: $(TEST_BIN_F) $(TEST_BIN) $(B)/invanim $(B)/eval_track $(B)/examples/tea check-cxx
-	@IA_BUILD=$(B) sh tests/run.sh $(B) $(TEST_BIN_F) $(TEST_BIN) tests/cli_test.sh tests/track_small.sh
+test: $(TEST_BIN_F) $(TEST_BIN) $(B)/invanim $(B)/eval_track $(B)/examples/tea $(REC_TOOLS) check-cxx
+	@IA_BUILD=$(B) sh tests/run.sh $(B) $(TEST_BIN_F) $(TEST_BIN) tests/cli_test.sh tests/track_small.sh tests/recognise_small.sh
 
 # A small-board option set through INVANIM_CONFIG_FILE (tests/config_small.h):
 # the core, ports, CLI and tests all build with it, and the tests that do not
@@ -165,6 +165,17 @@ bench-track: $(B)/invanim $(B)/eval_track
 
 $(B)/eval_track: tests/eval_track.c $(B)/libinvanim.a
 	$(CC) $(CFLAGS_ALL) -D_POSIX_C_SOURCE=200809L -o $@ $< $(B)/libinvanim.a $(LDLIBS_ALL)
+
+# Gesture and motion recognition (issue 6): the $1 unistroke logs against
+# the plain nearest-template baseline, Bandai normal -> active against DTW,
+# unknown motions, and the cost of classifying a 200-frame clip (skipped
+# without ../shared/data; callgrind when valgrind is installed).
+REC_TOOLS := $(B)/bench_dollar $(B)/dtw_baseline $(B)/bench_classify
+bench-recognise: $(B)/invanim $(REC_TOOLS)
+	@sh tests/bench_recognise.sh $(B)
+
+$(B)/bench_dollar $(B)/dtw_baseline $(B)/bench_classify: $(B)/%: tests/%.c $(B)/libinvanim.a
+	$(CC) $(CFLAGS_ALL) -g -D_POSIX_C_SOURCE=200809L -o $@ $< $(B)/libinvanim.a $(LDLIBS_ALL)
 
 # ---- cross builds -------------------------------------------------------
 ARM_CC    ?= arm-none-eabi-gcc

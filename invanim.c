@@ -7607,13 +7607,13 @@ ia_status ia_posevec_layout_default(const ia_skeleton *s, int max_dim, ia_poseve
     return IA_OK;
 }
 
-void ia_posevec(const ia_skeleton *s, const ia_posevec_layout *l, const ia_pose *p, ia_fix *v)
+void ia_posevec_rotations(const ia_skeleton *s, const ia_posevec_layout *l, const ia_pose *p, ia_rot3 *rot,
+                          ia_fix *heading)
 {
-    ia_rot3 w, h, t;
+    ia_rot3 w, h;
     ia_fix psi, fx, fz;
     ia_unit c, sn;
     int j, a, chain[INVANIM_MAX_JOINTS], nc = 0;
-    ia_vec3 r;
     /* the pelvis's world rotation */
     for (a = l->pelvis; a >= 0; a = s->j[a].parent) chain[nc++] = a;
     ia_rot3_identity(&w);
@@ -7630,6 +7630,8 @@ void ia_posevec(const ia_skeleton *s, const ia_posevec_layout *l, const ia_pose 
         psi = ia_fix_atan2(-IA__U2F(w.m[2][0]), IA__U2F(w.m[0][0]));
     else
         psi = ia_fix_atan2(fx, fz);
+#undef IA__U2F
+    if (heading) *heading = psi;
 #ifdef INVANIM_FLOAT
     c = cosf(psi);
     sn = sinf(psi);
@@ -7641,12 +7643,25 @@ void ia_posevec(const ia_skeleton *s, const ia_posevec_layout *l, const ia_pose 
     ia_rot3_identity(&h);
     h.m[0][0] = c; h.m[0][2] = -sn;
     h.m[2][0] = sn; h.m[2][2] = c;
-    ia_rot3_mul(&h, &w, &t);
-    ia_rot3_orthonormalize(&t);
-    r = ia_rot3_to_rotvec(&t);
-    v[0] = r.x; v[1] = r.y; v[2] = r.z;
-    for (j = 1; j < l->njoints; j++) {
-        r = ia_rot3_to_rotvec(&p->rot[l->joint[j]]);
+    ia_rot3_mul(&h, &w, &rot[0]);
+    ia_rot3_orthonormalize(&rot[0]);
+    for (j = 1; j < l->njoints; j++) rot[j] = p->rot[l->joint[j]];
+}
+
+void ia_posevec(const ia_skeleton *s, const ia_posevec_layout *l, const ia_pose *p, ia_fix *v)
+{
+    ia_rot3 rot[INVANIM_MAX_JOINTS], t, rt;
+    int j;
+    ia_posevec_rotations(s, l, p, rot, NULL);
+    for (j = 0; j < l->njoints; j++) {
+        ia_vec3 r;
+        if (l->has_ref) {
+            ia_rot3_transpose(&l->ref[j], &rt);
+            ia_rot3_mul(&rt, &rot[j], &t);
+            r = ia_rot3_to_rotvec(&t);
+        } else {
+            r = ia_rot3_to_rotvec(&rot[j]);
+        }
         v[3 * j] = r.x; v[3 * j + 1] = r.y; v[3 * j + 2] = r.z;
     }
 }
@@ -7803,7 +7818,26 @@ static int64_t ia__traj_seg(const ia_fix *a, const ia_fix *b, int dim)
 }
 #endif
 
+/* Resample by the arc length of the first arc dims (all dims
+ * interpolated); a zero-length path is resampled evenly in time. */
+static ia_status ia__traj_resample(const ia_fix *pts, int n, int dim, int arc, int m, ia_traj *out);
+
 ia_status ia_traj_resample(const ia_fix *pts, int n, int dim, int m, ia_traj *out)
+{
+    int i, k, d;
+    if (!pts || !out || n < 1 || m < 2 || m > INVANIM_TRAJ_POINTS || dim < 1 || dim > INVANIM_TRAJ_MAX_DIM)
+        return IA_ERR_ARG;
+    for (i = 1; i < n; i++)
+        for (d = 0; d < dim; d++)
+            if (pts[(size_t)i * dim + d] != pts[d]) return ia__traj_resample(pts, n, dim, dim, m, out);
+    out->n = m;
+    out->dim = dim;
+    for (k = 0; k < m; k++) /* every point the same */
+        for (d = 0; d < dim; d++) out->p[k][d] = pts[d];
+    return IA_OK;
+}
+
+static ia_status ia__traj_resample(const ia_fix *pts, int n, int dim, int arc, int m, ia_traj *out)
 {
     int i, k, d;
 #ifdef INVANIM_FLOAT
@@ -7811,15 +7845,21 @@ ia_status ia_traj_resample(const ia_fix *pts, int n, int dim, int m, ia_traj *ou
 #else
     int64_t total = 0, acc = 0, target;
 #endif
-    if (!pts || !out || n < 1 || m < 2 || m > INVANIM_TRAJ_POINTS || dim < 1 || dim > INVANIM_TRAJ_MAX_DIM)
-        return IA_ERR_ARG;
     out->n = m;
     out->dim = dim;
-    for (i = 1; i < n; i++) total += ia__traj_seg(pts + (size_t)(i - 1) * dim, pts + (size_t)i * dim, dim);
+    for (i = 1; i < n; i++) total += ia__traj_seg(pts + (size_t)(i - 1) * dim, pts + (size_t)i * dim, arc);
     for (d = 0; d < dim; d++) out->p[0][d] = pts[d];
-    if (total == 0) {
-        for (k = 1; k < m; k++)
-            for (d = 0; d < dim; d++) out->p[k][d] = pts[d];
+    if (total == 0) { /* evenly in time */
+        for (k = 1; k < m; k++) {
+            int64_t at = (int64_t)k * (n - 1) * 65536 / (m - 1);
+            int i0 = (int)(at >> 16);
+            int32_t f = (int32_t)(at & 0xFFFF);
+            if (i0 >= n - 1) { i0 = n - 2 < 0 ? 0 : n - 2; f = n > 1 ? 65536 : 0; }
+            for (d = 0; d < dim; d++) {
+                int64_t a = pts[(size_t)i0 * dim + d], b = n > 1 ? pts[(size_t)(i0 + 1) * dim + d] : a;
+                out->p[k][d] = ia__sat32(a + ia__rshift_round((int64_t)f * (b - a), 16));
+            }
+        }
         return IA_OK;
     }
 #ifdef INVANIM_FLOAT
@@ -7831,14 +7871,14 @@ ia_status ia_traj_resample(const ia_fix *pts, int n, int dim, int m, ia_traj *ou
     for (i = 1; i < n && k < m - 1; i++) {
         const ia_fix *a = pts + (size_t)(i - 1) * dim, *b = pts + (size_t)i * dim;
 #ifdef INVANIM_FLOAT
-        double len = ia__traj_seg(a, b, dim);
+        double len = ia__traj_seg(a, b, arc);
         while (k < m - 1 && (target = step * k) <= acc + len) {
             double f = len > 0 ? (target - acc) / len : 0;
             for (d = 0; d < dim; d++) out->p[k][d] = (ia_fix)(a[d] + f * ((double)b[d] - a[d]));
             k++;
         }
 #else
-        int64_t len = ia__traj_seg(a, b, dim);
+        int64_t len = ia__traj_seg(a, b, arc);
         while (k < m - 1 && (target = (total * k + (m - 1) / 2) / (m - 1)) <= acc + len) {
             int32_t f = len > 0 ? ia__div64_q16(target - acc, len) : 0; /* Q16 in [0, 1] */
             for (d = 0; d < dim; d++)
@@ -7959,18 +7999,22 @@ void ia_match_default_params(ia_match_params *p)
     p->points = 32;
     p->band = 4;
     p->dir_weight = IA_FIX(0.05);
+    p->shape = 0;
 }
 
 ia_status ia_rec_prepare(const ia_fix *pts, int n, int dim, const ia_match_params *mp, ia_rec_traj *out)
 {
-    static const ia_match_params def = {32, 4, IA_FIX(0.05)};
+    static const ia_match_params def = {32, 4, IA_FIX(0.05), 0};
     ia_traj t;
     ia_status st;
-    int i, d;
+    int i, d, sh;
     ia_fix lo[INVANIM_TRAJ_MAX_DIM], hi[INVANIM_TRAJ_MAX_DIM], ext_max = 0;
     if (!out) return IA_ERR_ARG;
     if (!mp) mp = &def;
-    st = ia_traj_resample(pts, n, dim, mp->points, &t);
+    sh = mp->shape > 0 && mp->shape < dim ? mp->shape : dim;
+    if (!pts || n < 1 || mp->points < 2 || mp->points > INVANIM_TRAJ_POINTS || dim < 1 || dim > INVANIM_TRAJ_MAX_DIM)
+        return IA_ERR_ARG;
+    st = ia__traj_resample(pts, n, dim, sh, mp->points, &t);
     if (st != IA_OK) return st;
     out->n = t.n;
     out->dim = dim;
@@ -7981,6 +8025,10 @@ ia_status ia_rec_prepare(const ia_fix *pts, int n, int dim, const ia_match_param
         int64_t s = 0;
 #endif
         ia_fix c;
+        if (d >= sh) { /* a channel: as it is */
+            for (i = 0; i < t.n; i++) { out->p[i][d] = t.p[i][d]; out->d[i][d] = 0; }
+            continue;
+        }
         for (i = 0; i < t.n; i++) s += t.p[i][d];
         c = (ia_fix)(s / t.n);
         lo[d] = hi[d] = t.p[0][d] - c;
@@ -7991,7 +8039,7 @@ ia_status ia_rec_prepare(const ia_fix *pts, int n, int dim, const ia_match_param
         }
         if (hi[d] - lo[d] > ext_max) ext_max = hi[d] - lo[d];
     }
-    for (d = 0; d < dim; d++) {
+    for (d = 0; d < sh; d++) {
         ia_fix ext = hi[d] - lo[d], sc;
         if (ext < ext_max / 64) ext = ext_max / 64;
 #ifdef INVANIM_FLOAT
@@ -8002,22 +8050,22 @@ ia_status ia_rec_prepare(const ia_fix *pts, int n, int dim, const ia_match_param
         for (i = 0; i < t.n; i++) out->p[i][d] = sc > 0 ? ia__div64_q16(t.p[i][d], sc) : 0;
 #endif
     }
-    for (i = 0; i < t.n; i++) { /* unit directions, forward differences */
+    for (i = 0; i < t.n; i++) { /* unit directions of the shape, forward differences */
         int a = i < t.n - 1 ? i : t.n - 2;
 #ifdef INVANIM_FLOAT
-        double s = 0, r;
-        for (d = 0; d < dim; d++) s += ((double)out->p[a + 1][d] - out->p[a][d]) * ((double)out->p[a + 1][d] - out->p[a][d]);
-        r = sqrt(s);
-        for (d = 0; d < dim; d++) out->d[i][d] = r > 0 ? (ia_fix)((out->p[a + 1][d] - out->p[a][d]) / r) : 0;
+        double s2 = 0, r;
+        for (d = 0; d < sh; d++) s2 += ((double)out->p[a + 1][d] - out->p[a][d]) * ((double)out->p[a + 1][d] - out->p[a][d]);
+        r = sqrt(s2);
+        for (d = 0; d < sh; d++) out->d[i][d] = r > 0 ? (ia_fix)((out->p[a + 1][d] - out->p[a][d]) / r) : 0;
 #else
-        uint64_t s = 0;
+        uint64_t s2 = 0;
         uint32_t r;
-        for (d = 0; d < dim; d++) {
+        for (d = 0; d < sh; d++) {
             int64_t e = (int64_t)out->p[a + 1][d] - out->p[a][d];
-            s += (uint64_t)(e * e); /* normalised points: |e| < 2^20 */
+            s2 += (uint64_t)(e * e); /* normalised points: |e| < 2^20 */
         }
-        r = ia__isqrt64(s);
-        for (d = 0; d < dim; d++)
+        r = ia__isqrt64(s2);
+        for (d = 0; d < sh; d++)
             out->d[i][d] = r ? ia__div64_q16((int64_t)out->p[a + 1][d] - out->p[a][d], r) : 0;
 #endif
     }
@@ -8081,7 +8129,7 @@ static ia_fix ia__rec_dp(const ia_fix *ap, const ia_fix *ad, int as, int n, cons
 
 ia_fix ia_rec_match(const ia_rec_traj *a, const ia_rec_traj *b, const ia_match_params *mp)
 {
-    static const ia_match_params def = {32, 4, IA_FIX(0.05)};
+    static const ia_match_params def = {32, 4, IA_FIX(0.05), 0};
     if (!a || !b || a->dim != b->dim || a->n < 1 || b->n < 1) return IA_FIX_MAX;
     return ia__rec_dp(&a->p[0][0], &a->d[0][0], INVANIM_TRAJ_MAX_DIM, a->n, &b->p[0][0], &b->d[0][0],
                       INVANIM_TRAJ_MAX_DIM, b->n, a->dim, mp ? mp : &def);
@@ -8151,8 +8199,130 @@ ia_status ia_rec_classify(const ia_rec_model *m, const ia_rec_traj *t, ia_rec_re
     r->second = IA_FIX_MAX;
     for (c = 0; c < m->nclass; c++)
         if (c != r->nearest && best[c] < r->second) r->second = best[c];
-    r->cls = r->score <= m->reject && r->score < IA_FIX_MAX ? r->nearest : -1;
+    r->relative = IA_FIX_MAX;
+    if (m->spread[r->nearest] > 0 && r->score < IA_FIX_MAX) {
+        int64_t q = ((int64_t)r->score << 16) / m->spread[r->nearest];
+        r->relative = q > IA_FIX_MAX ? IA_FIX_MAX : (ia_fix)q;
+    }
+#ifdef INVANIM_FLOAT
+    if (m->spread[r->nearest] > 0 && r->score < IA_FIX_MAX) r->relative = r->score / m->spread[r->nearest];
+#endif
+    if (r->score >= IA_FIX_MAX)
+        r->cls = -1;
+    else if (m->reject_relative)
+        r->cls = r->relative <= m->reject ? r->nearest : -1;
+    else
+        r->cls = r->score <= m->reject ? r->nearest : -1;
     return IA_OK;
+}
+
+void ia_rec_compute_spreads(ia_rec_model *m)
+{
+    static ia_rec_traj a, b; /* 4 KB each: kept off the stack */
+    size_t sz;
+    int c, i, j, p, d;
+    if (!m) return;
+    sz = ia__rec_tsize(m);
+    for (c = 0; c < m->nclass; c++) {
+#ifdef INVANIM_FLOAT
+        double sum = 0;
+#else
+        int64_t sum = 0;
+#endif
+        int cnt = 0;
+        for (i = 0; i < m->ntempl; i++) {
+            ia_fix best = IA_FIX_MAX;
+            const ia_fix *tp = m->tval + (size_t)i * sz;
+            if (m->tclass[i] != c) continue;
+            a.n = m->match.points; a.dim = m->dim;
+            for (p = 0; p < a.n; p++)
+                for (d = 0; d < a.dim; d++) {
+                    a.p[p][d] = tp[(size_t)p * a.dim + d];
+                    a.d[p][d] = tp[sz / 2 + (size_t)p * a.dim + d];
+                }
+            for (j = 0; j < m->ntempl; j++) {
+                const ia_fix *tq = m->tval + (size_t)j * sz;
+                ia_fix s;
+                if (j == i || m->tclass[j] != c) continue;
+                b.n = a.n; b.dim = a.dim;
+                for (p = 0; p < b.n; p++)
+                    for (d = 0; d < b.dim; d++) {
+                        b.p[p][d] = tq[(size_t)p * b.dim + d];
+                        b.d[p][d] = tq[sz / 2 + (size_t)p * b.dim + d];
+                    }
+                s = ia_rec_match(&a, &b, &m->match);
+                if (s < best) best = s;
+            }
+            if (best < IA_FIX_MAX) { sum += best; cnt++; }
+        }
+        m->spread[c] = cnt ? (ia_fix)(sum / cnt) : 0;
+        if (cnt && m->spread[c] <= 0) m->spread[c] = IA_FIX_EPS;
+    }
+}
+
+void ia_rec_motion_channels(const ia_rec_model *m, const ia_fix *heading, const ia_vec3 *pos, int n, ia_fix *out,
+                            int stride)
+{
+    int f, k;
+#ifdef INVANIM_FLOAT
+    double unwrap = 0, prev = 0;
+#else
+    int64_t unwrap = 0, prev = 0;
+#endif
+    if (!m || !heading || !pos || !out || n < 1) return;
+    for (f = 0; f < n; f++) { /* heading turned since frame 0, unwrapped */
+#ifdef INVANIM_FLOAT
+        double h = heading[f], d = f ? h - prev : 0, v;
+        while (d > 3.14159265358979) d -= 6.28318530717959;
+        while (d < -3.14159265358979) d += 6.28318530717959;
+        unwrap += d;
+        prev = h;
+        v = unwrap * m->motion_scale[0];
+        out[(size_t)f * stride] = (ia_fix)(v > 4 ? 4 : v < -4 ? -4 : v);
+#else
+        int64_t h = heading[f], d = f ? h - prev : 0, v;
+        while (d > IA_FIX_PI) d -= 2 * (int64_t)IA_FIX_PI;
+        while (d < -IA_FIX_PI) d += 2 * (int64_t)IA_FIX_PI;
+        unwrap += d;
+        prev = h;
+        v = ia__rshift_round(unwrap * m->motion_scale[0], 16);
+        out[(size_t)f * stride] = (ia_fix)(v > IA_FIX(4) ? IA_FIX(4) : v < -IA_FIX(4) ? -IA_FIX(4) : v);
+#endif
+    }
+    /* forward speed in the heading frame; frame 0 copies frame 1 */
+    for (f = 0; f < n; f++) {
+        int a = f ? f : (n > 1 ? 1 : 0);
+        ia_fix dx = a ? pos[a].x - pos[a - 1].x : 0, dz = a ? pos[a].z - pos[a - 1].z : 0;
+        /* (R_y(-psi) d).z = sin(psi) dx + cos(psi) dz */
+        ia_fix sp = ia_fix_add(ia_fix_mul(ia_fix_sin(heading[a]), dx), ia_fix_mul(ia_fix_cos(heading[a]), dz));
+        out[(size_t)f * stride + 1] = sp;
+    }
+    /* a centred 15-frame mean (edges repeated), less the mean speed,
+     * scaled, in place: frames already overwritten are read back from a
+     * ring of the last 16 raw speeds */
+    {
+        ia_fix ring[16];
+#ifdef INVANIM_FLOAT
+        double acc = 0;
+#else
+        int64_t acc = 0;
+#endif
+        for (k = -7; k <= 7; k++) acc += out[(size_t)(k < 0 ? 0 : k >= n ? n - 1 : k) * stride + 1];
+        for (f = 0; f < n; f++) {
+            int gout = f - 7 < 0 ? 0 : f - 7, gin = f + 8 > n - 1 ? n - 1 : f + 8;
+            ia_fix vin;
+            ring[f & 15] = out[(size_t)f * stride + 1];
+#ifdef INVANIM_FLOAT
+            out[(size_t)f * stride + 1] = (ia_fix)((acc / 15 - m->motion_mean_speed) * m->motion_scale[1]);
+#else
+            out[(size_t)f * stride + 1] =
+                ia_fix_mul(ia__sat32((acc >= 0 ? acc + 7 : acc - 7) / 15 - m->motion_mean_speed), m->motion_scale[1]);
+#endif
+            vin = gin > f ? out[(size_t)gin * stride + 1] : ring[gin & 15];
+            acc += vin;
+            acc -= ring[gout & 15];
+        }
+    }
 }
 
 ia_status ia_rec_pose_layout(const ia_rec_model *m, const ia_skeleton *s, ia_posevec_layout *l)
@@ -8166,7 +8336,9 @@ ia_status ia_rec_pose_layout(const ia_rec_model *m, const ia_skeleton *s, ia_pos
             if (!s->j[j].end_site && !memcmp(s->j[j].name, m->joint[i], ia__strlen(m->joint[i]) + 1)) break;
         if (j == s->njoints) return IA_ERR_FORMAT;
         l->joint[i] = (int16_t)j;
+        ia_rot3_from_rotvec(&l->ref[i], m->ref[i]);
     }
+    l->has_ref = 1;
     l->pelvis = l->joint[0];
     return IA_OK;
 }
@@ -8190,14 +8362,36 @@ size_t ia_rec_model_write(const ia_rec_model *m, char *buf, size_t cap)
     ia__sb_int(&b, m->match.band);
     ia__sb_putc(&b, ' ');
     ia__sb_fix(&b, m->match.dir_weight);
+    ia__sb_putc(&b, ' ');
+    ia__sb_int(&b, m->match.shape);
     ia__sb_puts(&b, "\nreject ");
-    if (m->reject == IA_FIX_MAX) ia__sb_puts(&b, "none"); else ia__sb_fix(&b, m->reject);
+    if (m->reject == IA_FIX_MAX) ia__sb_puts(&b, "none");
+    else {
+        if (m->reject_relative) ia__sb_puts(&b, "relative ");
+        ia__sb_fix(&b, m->reject);
+    }
     ia__sb_putc(&b, '\n');
     if (m->kind == IA_REC_POSES) {
         ia__sb_puts(&b, "joints ");
         ia__sb_int(&b, m->njoints);
         ia__sb_putc(&b, '\n');
         for (i = 0; i < m->njoints; i++) { ia__sb_puts(&b, m->joint[i]); ia__sb_putc(&b, '\n'); }
+        ia__sb_puts(&b, "reference");
+        for (i = 0; i < m->njoints; i++) {
+            ia__sb_putc(&b, ' '); ia__sb_fix(&b, m->ref[i].x);
+            ia__sb_putc(&b, ' '); ia__sb_fix(&b, m->ref[i].y);
+            ia__sb_putc(&b, ' '); ia__sb_fix(&b, m->ref[i].z);
+        }
+        ia__sb_putc(&b, '\n');
+        if (m->motion) {
+            ia__sb_puts(&b, "motion ");
+            ia__sb_fix(&b, m->motion_scale[0]);
+            ia__sb_putc(&b, ' ');
+            ia__sb_fix(&b, m->motion_scale[1]);
+            ia__sb_putc(&b, ' ');
+            ia__sb_fix(&b, m->motion_mean_speed);
+            ia__sb_putc(&b, '\n');
+        }
         ia__sb_puts(&b, "kl ");
         ia__sb_int(&b, m->kl.dim);
         ia__sb_putc(&b, ' ');
@@ -8217,6 +8411,11 @@ size_t ia_rec_model_write(const ia_rec_model *m, char *buf, size_t cap)
     for (i = 0; i < m->nclass; i++) {
         ia__sb_puts(&b, "class ");
         ia__sb_puts(&b, m->label[i]);
+        ia__sb_putc(&b, '\n');
+    }
+    if (m->reject_relative) {
+        ia__sb_puts(&b, "spread");
+        for (i = 0; i < m->nclass; i++) { ia__sb_putc(&b, ' '); ia__sb_fix(&b, m->spread[i]); }
         ia__sb_putc(&b, '\n');
     }
     for (j = 0; j < m->ntempl; j++) {
@@ -8276,7 +8475,7 @@ static int ia__word_int(const char *w, size_t wl, int lo, int hi, int *out)
 ia_status ia_rec_model_parse(const char *text, size_t len, ia_rec_model *m, int *err_line)
 {
     size_t pos = 0, sz = 0;
-    int line = 0, stage = 0, want_joints = 0, kl_rows = 0, trow = 0, tcur = -1;
+    int line = 0, stage = 0, want_joints = 0, kl_rows = 0, trow = 0, tcur = -1, relative = 0, have_spread = 0;
     int dim = 0, kind = -1;
     ia_match_params mp;
     ia_fix rej = IA_FIX_MAX;
@@ -8337,14 +8536,33 @@ ia_status ia_rec_model_parse(const char *text, size_t len, ia_rec_model *m, int 
             else IA__MFAIL(IA_ERR_FORMAT);
         } else if (ia__eqi(w[0], wl[0], "dim") && nw == 2 && stage == 1) {
             if (!ia__word_int(w[1], wl[1], 1, INVANIM_TRAJ_MAX_DIM, &dim)) IA__MFAIL(IA_ERR_FORMAT);
-        } else if (ia__eqi(w[0], wl[0], "match") && nw == 4 && stage == 1) {
+        } else if (ia__eqi(w[0], wl[0], "match") && nw == 5 && stage == 1) {
             if (!ia__word_int(w[1], wl[1], 2, INVANIM_TRAJ_POINTS, &mp.points) ||
                 !ia__word_int(w[2], wl[2], -1, INVANIM_TRAJ_POINTS, &mp.band) ||
-                ia__parse_fix(w[3], wl[3], &mp.dir_weight) != IA_OK || mp.dir_weight < 0)
+                ia__parse_fix(w[3], wl[3], &mp.dir_weight) != IA_OK || mp.dir_weight < 0 ||
+                !ia__word_int(w[4], wl[4], 0, INVANIM_TRAJ_MAX_DIM, &mp.shape))
                 IA__MFAIL(IA_ERR_FORMAT);
-        } else if (ia__eqi(w[0], wl[0], "reject") && nw == 2 && stage == 1) {
-            if (ia__eqi(w[1], wl[1], "none")) rej = IA_FIX_MAX;
-            else if (ia__parse_fix(w[1], wl[1], &rej) != IA_OK || rej < 0) IA__MFAIL(IA_ERR_FORMAT);
+        } else if (ia__eqi(w[0], wl[0], "reject") && (nw == 2 || nw == 3) && stage == 1) {
+            if (nw == 3 && !ia__eqi(w[1], wl[1], "relative")) IA__MFAIL(IA_ERR_FORMAT);
+            relative = nw == 3;
+            if (ia__eqi(w[nw - 1], wl[nw - 1], "none") && nw == 2) rej = IA_FIX_MAX;
+            else if (ia__parse_fix(w[nw - 1], wl[nw - 1], &rej) != IA_OK || rej < 0) IA__MFAIL(IA_ERR_FORMAT);
+        } else if (ia__eqi(w[0], wl[0], "spread") && relative && nw == 1 + m->nclass && !m->ntempl) {
+            for (i = 0; i < m->nclass; i++)
+                if (ia__parse_fix(w[1 + i], wl[1 + i], &m->spread[i]) != IA_OK || m->spread[i] < 0) IA__MFAIL(IA_ERR_FORMAT);
+            have_spread = 1;
+        } else if (ia__eqi(w[0], wl[0], "reference") && kind == IA_REC_POSES && m->njoints && nw == 1 + 3 * m->njoints) {
+            for (i = 0; i < m->njoints; i++)
+                if (ia__parse_fix(w[1 + 3 * i], wl[1 + 3 * i], &m->ref[i].x) != IA_OK ||
+                    ia__parse_fix(w[2 + 3 * i], wl[2 + 3 * i], &m->ref[i].y) != IA_OK ||
+                    ia__parse_fix(w[3 + 3 * i], wl[3 + 3 * i], &m->ref[i].z) != IA_OK)
+                    IA__MFAIL(IA_ERR_FORMAT);
+        } else if (ia__eqi(w[0], wl[0], "motion") && kind == IA_REC_POSES && nw == 4) {
+            if (ia__parse_fix(w[1], wl[1], &m->motion_scale[0]) != IA_OK ||
+                ia__parse_fix(w[2], wl[2], &m->motion_scale[1]) != IA_OK ||
+                ia__parse_fix(w[3], wl[3], &m->motion_mean_speed) != IA_OK)
+                IA__MFAIL(IA_ERR_FORMAT);
+            m->motion = 1;
         } else if (ia__eqi(w[0], wl[0], "joints") && nw == 2 && kind == IA_REC_POSES && !m->njoints) {
             if (!ia__word_int(w[1], wl[1], 1, INVANIM_REC_MAX_POSE_JOINTS, &want_joints)) IA__MFAIL(IA_ERR_CAPACITY);
         } else if (ia__eqi(w[0], wl[0], "kl") && nw == 4 && kind == IA_REC_POSES && !m->kl.dim) {
@@ -8372,8 +8590,12 @@ ia_status ia_rec_model_parse(const char *text, size_t len, ia_rec_model *m, int 
                 m->dim = dim;
                 m->match = mp;
                 m->reject = rej;
-                if (kind == IA_REC_POSES && (!m->kl.dim || kl_rows || m->njoints * 3 != m->kl.dim || dim > m->kl.k))
+                m->reject_relative = relative;
+                if (kind == IA_REC_POSES && (!m->kl.dim || kl_rows || m->njoints * 3 != m->kl.dim ||
+                                             dim - 2 * m->motion > m->kl.k || dim - 2 * m->motion < 1 ||
+                                             (m->motion && mp.shape != dim - 2)))
                     IA__MFAIL(IA_ERR_FORMAT);
+                if (relative && !have_spread) IA__MFAIL(IA_ERR_FORMAT);
                 sz = (size_t)mp.points * (size_t)dim * 2;
                 stage = 2;
             }

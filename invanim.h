@@ -1231,6 +1231,14 @@ typedef struct ia_posevec_layout {
     int njoints;                    /* joints in the vector (pelvis first) */
     int dim;                        /* 3 * njoints */
     int16_t joint[INVANIM_MAX_JOINTS];
+    /* Optional reference rotations (has_ref): each joint's rotation is
+     * taken relative to its reference, ref^T R, before the logarithm, so a
+     * joint whose usual rotation is near 180 degrees (a leg bone pointing
+     * down from a hip frame pointing up) stays far from the map's jump;
+     * invanim learn uses each joint's mean rotation over the training
+     * frames. */
+    int has_ref;
+    ia_rot3 ref[INVANIM_MAX_JOINTS];
 } ia_posevec_layout;
 /* Every rotating joint from the pelvis down; when 3 per joint would pass
  * max_dim (at most INVANIM_KL_MAX_DIM), the joints nearest the ends of the
@@ -1238,6 +1246,11 @@ typedef struct ia_posevec_layout {
 ia_status ia_posevec_layout_default(const ia_skeleton *s, int max_dim, ia_posevec_layout *l);
 /* The pose vector of p (l->dim values). */
 void ia_posevec(const ia_skeleton *s, const ia_posevec_layout *l, const ia_pose *p, ia_fix *v);
+/* The rotations the vector encodes, before the references and the
+ * logarithm (rot: l->njoints; the pelvis's without its heading), and the
+ * pelvis's heading in radians, (-pi, pi] (may be NULL). */
+void ia_posevec_rotations(const ia_skeleton *s, const ia_posevec_layout *l, const ia_pose *p, ia_rot3 *rot,
+                          ia_fix *heading);
 
 /* The KL expansion: mean, the k strongest axes (unit vectors), their
  * variances, and the total variance of the training vectors. */
@@ -1329,6 +1342,11 @@ typedef struct ia_match_params {
     int points;             /* resampled points (default 32) */
     int band;               /* |i - j| <= band on the diagonal (default 4; < 0: none) */
     ia_fix dir_weight;      /* w (default 0.05) */
+    int shape;              /* the leading dims that are the shape (arc length,
+                               centring, scaling and directions come from them;
+                               the others, channels such as the heading turned,
+                               are resampled at the same places and matched as
+                               they are); 0 (default): every dim */
 } ia_match_params;
 void ia_match_default_params(ia_match_params *p);
 
@@ -1345,9 +1363,15 @@ ia_fix ia_rec_match(const ia_rec_traj *a, const ia_rec_traj *b, const ia_match_p
 
 typedef struct ia_rec_model {
     int kind;               /* ia_rec_kind */
-    int dim;                /* trajectory dims (POSES: the KL axes used) */
+    int dim;                /* trajectory dims (POSES: the KL axes used, then the
+                               motion channels) */
     ia_match_params match;
-    ia_fix reject;          /* scores above it come out `none` (IA_FIX_MAX: never) */
+    ia_fix reject;          /* scores above it come out `none` (IA_FIX_MAX: never);
+                               with reject_relative, the score divided by its
+                               class's spread */
+    int reject_relative;
+    ia_fix spread[INVANIM_REC_MAX_CLASSES]; /* each class's mean distance from a
+                               template to its nearest other template (0: unknown) */
     int nclass;
     char label[INVANIM_REC_MAX_CLASSES][IA_REC_LABEL];
     int ntempl;
@@ -1357,7 +1381,16 @@ typedef struct ia_rec_model {
     int njoints;
     char joint[INVANIM_REC_MAX_POSE_JOINTS][INVANIM_MAX_NAME];
     int pelvis_index;       /* which of them is the pelvis (0) */
+    ia_vec3 ref[INVANIM_REC_MAX_POSE_JOINTS]; /* their reference rotations (rotation vectors) */
     ia_kl kl;
+    /* motion channels (poses, motion = 1): after the KL axes, the heading
+     * turned since the clip's first frame times motion_scale[0] (clamped to
+     * +-4), and the pelvis's forward speed (file units per frame, in its
+     * heading frame, a centred 15-frame mean) less motion_mean_speed, times
+     * motion_scale[1] */
+    int motion;
+    ia_fix motion_scale[2];
+    ia_fix motion_mean_speed;
 } ia_rec_model;
 
 /* Start an empty model. */
@@ -1371,26 +1404,39 @@ typedef struct ia_rec_result {
     int cls;                /* the class, or -1 for none (rejected) */
     int nearest;            /* the best class even when rejected */
     ia_fix score;           /* its distance */
+    ia_fix relative;        /* the distance over the class's spread (IA_FIX_MAX
+                               when the spread is unknown) */
     ia_fix second;          /* the next class's distance (IA_FIX_MAX if none) */
 } ia_rec_result;
 /* Classify a prepared trajectory (dim == m->dim). */
 ia_status ia_rec_classify(const ia_rec_model *m, const ia_rec_traj *t, ia_rec_result *r);
 
-/* A pose model's layout for skeleton s: its joints found by name.
- * IA_ERR_FORMAT when one is missing. */
+/* Each class's spread from its templates (leave-one-out); classes with
+ * fewer than two templates get 0. */
+void ia_rec_compute_spreads(ia_rec_model *m);
+/* A pose model's layout for skeleton s: its joints found by name, their
+ * references set.  IA_ERR_FORMAT when one is missing. */
 ia_status ia_rec_pose_layout(const ia_rec_model *m, const ia_skeleton *s, ia_posevec_layout *l);
+/* The motion channels of a clip of n frames from the pelvis's heading
+ * (radians, each frame's, as ia_posevec_rotations gives it) and world
+ * position per frame: 2 values a frame into out[f * stride + 0..1]. */
+void ia_rec_motion_channels(const ia_rec_model *m, const ia_fix *heading, const ia_vec3 *pos, int n, ia_fix *out,
+                            int stride);
 
 /* The model as text (a documented, versioned format a firmware build can
  * embed as a string):
  *   invanim-model 1
  *   kind strokes|poses
  *   dim D
- *   match POINTS BAND DIR_WEIGHT
- *   reject T|none
+ *   match POINTS BAND DIR_WEIGHT SHAPE
+ *   reject T|none             or `reject relative T` (then `spread` below)
  *   joints N NAME...          (poses: one per line after the count)
+ *   reference X Y Z ...       (poses: each joint's reference rotation vector)
+ *   motion SCALE_H SCALE_U MEAN_SPEED   (poses with motion channels)
  *   kl DIM K TOTAL_VAR        (poses) then `mean` DIM numbers, K lines
  *                             `axis VAR` + DIM numbers
  *   class LABEL               (once per class, in order)
+ *   spread S...               (one per class; with relative rejection)
  *   template CLASS_INDEX      then POINTS lines of D point values and D
  *                             direction values
  * Numbers have 6 decimals.  ia_rec_model_write returns the bytes wanted

@@ -421,9 +421,9 @@ static void test_recogniser(void)
             char bad[256];
             snprintf(bad, sizeof bad, "invanim-model 2\nkind strokes\n");
             CHECK(ia_rec_model_parse(bad, strlen(bad), &rm2, &line) == IA_ERR_UNSUPPORTED && line == 1);
-            snprintf(bad, sizeof bad, "invanim-model 1\nkind strokes\ndim 2\nmatch 4 1 0.05\nclass a\ntemplate 0\n1 2 3 4\n1 2 x 4\n");
+            snprintf(bad, sizeof bad, "invanim-model 1\nkind strokes\ndim 2\nmatch 4 1 0.05 0\nclass a\ntemplate 0\n1 2 3 4\n1 2 x 4\n");
             CHECK(ia_rec_model_parse(bad, strlen(bad), &rm2, &line) == IA_ERR_FORMAT && line == 8);
-            snprintf(bad, sizeof bad, "invanim-model 1\nkind strokes\ndim 2\nmatch 4 1 0.05\nclass a\ntemplate 1\n");
+            snprintf(bad, sizeof bad, "invanim-model 1\nkind strokes\ndim 2\nmatch 4 1 0.05 0\nclass a\ntemplate 1\n");
             CHECK(ia_rec_model_parse(bad, strlen(bad), &rm2, &line) == IA_ERR_FORMAT && line == 6);
             snprintf(bad, sizeof bad, "invanim-model 1\nkind strokes\ndim 2\nbogus 1\n");
             CHECK(ia_rec_model_parse(bad, strlen(bad), &rm2, &line) == IA_ERR_FORMAT && line == 4);

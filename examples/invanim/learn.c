@@ -9,6 +9,7 @@
  * Also the CLI's atomic writer: cli_write_atomic.
  */
 #include <errno.h>
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
@@ -17,7 +18,7 @@
 
 static const char learn_help[] =
     "usage: invanim learn -o MODEL FILE:LABEL ... [--axes K] [--points N] [--band B]\n"
-    "                     [--dir-weight W] [--reject T|auto|none]\n"
+    "                     [--dir-weight W] [--no-motion] [--reject T|rel:T|auto|none]\n"
     "\n"
     "Learn a trajectory recogniser.  FILE is a .bvh pose clip (then the KL axes\n"
     "of every clip's pose vectors are learned too, and each clip becomes its\n"
@@ -31,19 +32,25 @@ static const char learn_help[] =
     "  --points N      points a trajectory is resampled to (2..64, default 32)\n"
     "  --band B        elastic matching band (default 4; -1: none)\n"
     "  --dir-weight W  weight of the directions in the match (default 0.05)\n"
-    "  --reject T      scores above T classify as `none`; `auto` (the default):\n"
-    "                  3 times the worst leave-one-out score of a template\n"
-    "                  against its own class (when every class has two or more\n"
-    "                  templates; else none); `none`: never\n"
+    "  --no-motion     pose clips: the KL axes alone, without the two motion\n"
+    "                  channels (the heading turned since the clip began, the\n"
+    "                  forward speed), which tell walking straight from turning\n"
+    "  --reject T      scores above T classify as `none`; rel:T: a score over its\n"
+    "                  class's spread (its templates' mean distance to their\n"
+    "                  nearest other) above T; `auto` (the default): rel: with T\n"
+    "                  3 times the worst leave-one-out template (when every class\n"
+    "                  has two or more templates; else never); `none`: never\n"
     "\n"
     "Exit status: 0 ok, 1 bad input (the message names FILE:LINE), 2 bad usage.\n";
 
 static const char classify_help[] =
-    "usage: invanim classify MODEL FILE ...\n"
+    "usage: invanim classify MODEL FILE ... [--detail]\n"
     "\n"
     "Prints `FILE LABEL score` per file, in order: the best class and its\n"
     "elastic distance (6 decimals); LABEL is `none` when the score passes the\n"
-    "model's rejection threshold.\n"
+    "model's rejection threshold.  --detail adds `nearest=LABEL` (the best class\n"
+    "even when rejected), `relative=R` (the score over that class's spread) and\n"
+    "`second=D` (the next class's distance).\n"
     "\n"
     "Exit status: 0 ok, 1 bad input, 2 bad usage.\n";
 
@@ -148,22 +155,36 @@ fail:
     return 0;
 }
 
-/* A .bvh clip's pose vectors under layout l (found by joint name when the
- * clip's skeleton is not the one l was made for).  *vec: nframes rows of
- * l->dim.  With lay_from_clip, l is made from this clip. */
-static int read_bvh_vectors(const char *sub, const char *path, ia_rec_model *m, ia_posevec_layout *l,
-                            int lay_from_clip, ia_fix **vec, int *nframes)
+/* A .bvh clip's frames: the rotations its pose vector encodes (before the
+ * references: nframes x l->njoints), the pelvis's heading and world
+ * position per frame, under layout l (made from this clip with
+ * lay_from_clip, else found by the model's joint names).  All malloc'd. */
+typedef struct clip_frames {
+    int n;
+    ia_rot3 *rot;
+    ia_fix *heading;
+    ia_vec3 *pos;
+} clip_frames;
+
+static void clip_free(clip_frames *c)
+{
+    free(c->rot); free(c->heading); free(c->pos);
+    memset(c, 0, sizeof *c);
+}
+
+static int read_bvh_frames(const char *sub, const char *path, ia_rec_model *m, ia_posevec_layout *l,
+                           int lay_from_clip, clip_frames *c)
 {
     static ia_skeleton s;
     static ia_pose pose;
+    static ia_xform world[INVANIM_MAX_JOINTS];
     char *text = NULL;
     size_t len, at;
     int line, f, j;
     ia_bvh_reader rd;
     ia_bvh_error err;
     ia_fix *values = NULL;
-    *vec = NULL;
-    *nframes = 0;
+    memset(c, 0, sizeof *c);
     if (!cli_read_bvh(sub, path, &s, &text, &len, &at, &line)) return 0;
     if (s.nframes < 2) {
         fprintf(stderr, "invanim %s: %s: a clip needs 2 or more frames\n", sub, path);
@@ -188,8 +209,10 @@ static int read_bvh_vectors(const char *sub, const char *path, ia_rec_model *m, 
         return 0;
     }
     values = (ia_fix *)malloc(sizeof(ia_fix) * (size_t)(s.nchannels + 1));
-    *vec = (ia_fix *)malloc(sizeof(ia_fix) * (size_t)l->dim * (size_t)s.nframes);
-    if (!values || !*vec) {
+    c->rot = (ia_rot3 *)malloc(sizeof(ia_rot3) * (size_t)l->njoints * (size_t)s.nframes);
+    c->heading = (ia_fix *)malloc(sizeof(ia_fix) * (size_t)s.nframes);
+    c->pos = (ia_vec3 *)malloc(sizeof(ia_vec3) * (size_t)s.nframes);
+    if (!values || !c->rot || !c->heading || !c->pos) {
         fprintf(stderr, "invanim %s: out of memory\n", sub);
         goto fail;
     }
@@ -200,18 +223,52 @@ static int read_bvh_vectors(const char *sub, const char *path, ia_rec_model *m, 
             goto fail;
         }
         ia_pose_from_channels(&s, values, &pose);
-        ia_posevec(&s, l, &pose, *vec + (size_t)f * (size_t)l->dim);
+        ia_posevec_rotations(&s, l, &pose, c->rot + (size_t)f * l->njoints, &c->heading[f]);
+        ia_fk(&s, &pose, world);
+        c->pos[f] = world[l->pelvis].t;
     }
-    *nframes = s.nframes;
+    c->n = s.nframes;
     free(values);
     free(text);
     return 1;
 fail:
     free(values);
     free(text);
-    free(*vec);
-    *vec = NULL;
+    clip_free(c);
     return 0;
+}
+
+/* Pose vectors of a clip's frames under l's references: n rows of l->dim. */
+static ia_fix *clip_vectors(const ia_posevec_layout *l, const clip_frames *c)
+{
+    ia_fix *v = (ia_fix *)malloc(sizeof(ia_fix) * (size_t)l->dim * (size_t)c->n);
+    int f, j;
+    if (!v) return NULL;
+    for (f = 0; f < c->n; f++)
+        for (j = 0; j < l->njoints; j++) {
+            ia_rot3 rt, t;
+            ia_vec3 r;
+            ia_rot3_transpose(&l->ref[j], &rt);
+            ia_rot3_mul(&rt, &c->rot[(size_t)f * l->njoints + j], &t);
+            r = ia_rot3_to_rotvec(&t);
+            v[(size_t)f * l->dim + 3 * j] = r.x;
+            v[(size_t)f * l->dim + 3 * j + 1] = r.y;
+            v[(size_t)f * l->dim + 3 * j + 2] = r.z;
+        }
+    return v;
+}
+
+/* A clip's trajectory in the model's space (n rows of m->dim): the KL
+ * axes, then the motion channels. */
+static ia_fix *clip_trajectory(const ia_rec_model *m, const ia_posevec_layout *l, const clip_frames *c)
+{
+    int axes = m->dim - 2 * m->motion, f;
+    ia_fix *v = clip_vectors(l, c), *t = (ia_fix *)malloc(sizeof(ia_fix) * (size_t)m->dim * (size_t)c->n);
+    if (!v || !t) { free(v); free(t); return NULL; }
+    for (f = 0; f < c->n; f++) ia_kl_project(&m->kl, v + (size_t)f * l->dim, axes, t + (size_t)f * m->dim);
+    if (m->motion) ia_rec_motion_channels(m, c->heading, c->pos, c->n, t + axes, m->dim);
+    free(v);
+    return t;
 }
 
 /* A file's trajectory in the model's space: n rows of m->dim (malloc'd). */
@@ -224,19 +281,17 @@ static int file_trajectory(const char *sub, const char *path, ia_rec_model *m, i
         }
         return read_txt(sub, path, traj, n);
     } else {
-        ia_posevec_layout l;
-        ia_fix *vec;
-        int nf, f;
+        static ia_posevec_layout l;
+        clip_frames c;
         if (!ends_with(path, ".bvh")) {
             fprintf(stderr, "invanim %s: %s: the model is of pose clips (.bvh files)\n", sub, path);
             return 0;
         }
-        if (!read_bvh_vectors(sub, path, m, &l, 0, &vec, &nf)) return 0;
-        *traj = (ia_fix *)malloc(sizeof(ia_fix) * (size_t)m->dim * (size_t)nf);
-        if (!*traj) { free(vec); return 0; }
-        for (f = 0; f < nf; f++) ia_kl_project(&m->kl, vec + (size_t)f * (size_t)l.dim, m->dim, *traj + (size_t)f * m->dim);
-        free(vec);
-        *n = nf;
+        if (!read_bvh_frames(sub, path, m, &l, 0, &c)) return 0;
+        *traj = clip_trajectory(m, &l, &c);
+        *n = c.n;
+        clip_free(&c);
+        if (!*traj) { fprintf(stderr, "invanim %s: out of memory\n", sub); return 0; }
         return 1;
     }
 }
@@ -262,7 +317,8 @@ static ia_rec_model model; /* about 60 KB: not on the stack */
 int ia_cmd_learn(int argc, char **argv)
 {
     const char *out = NULL, *v, *reject = "auto";
-    int axes = 2, i, n = 0, rc = 1, kind = -1, total = 0, f;
+    int axes = 2, i, n = 0, rc = 1, kind = -1, total = 0, f, motion = 1;
+    clip_frames *clips = NULL;
     ia_match_params mp;
     char **file = NULL, **label = NULL;
     ia_fix **vec = NULL;
@@ -294,7 +350,10 @@ int ia_cmd_learn(int argc, char **argv)
             mp.dir_weight = ia_fix_from_double(d);
         } else if (!strcmp(a, "--reject")) {
             if (!(reject = cli_value("learn", argc, argv, &i))) { rc = 2; goto out; }
-            if (strcmp(reject, "auto") && strcmp(reject, "none") && !cli_double("learn", a, reject, 0, 30000, &rej)) { rc = 2; goto out; }
+            if (strcmp(reject, "auto") && strcmp(reject, "none") &&
+                !cli_double("learn", a, strncmp(reject, "rel:", 4) ? reject : reject + 4, 0, 30000, &rej)) { rc = 2; goto out; }
+        } else if (!strcmp(a, "--no-motion")) {
+            motion = 0;
         } else if (a[0] == '-' && a[1]) {
             fprintf(stderr, "invanim learn: unknown option %s (see invanim learn --help)\n", a);
             rc = 2;
@@ -328,36 +387,86 @@ int ia_cmd_learn(int argc, char **argv)
         rc = 2;
         goto out;
     }
-    ia_rec_model_init(&model, (ia_rec_kind)kind, kind == IA_REC_STROKES ? 2 : axes, &mp);
-    for (i = 0; i < n; i++) {
-        int ok = kind == IA_REC_STROKES ? read_txt("learn", file[i], &vec[i], &nf[i])
-                                         : read_bvh_vectors("learn", file[i], &model, &lay, i == 0, &vec[i], &nf[i]);
-        if (!ok) goto out;
-        total += nf[i];
-    }
-    if (kind == IA_REC_POSES) {
-        size_t bytes = IA_KL_WORK_BYTES(lay.dim);
-        void *work = malloc(bytes);
-        ia_status st;
-        ia_fix *pt;
-        all = (ia_fix *)malloc(sizeof(ia_fix) * (size_t)lay.dim * (size_t)total);
-        if (!work || !all) { free(work); fprintf(stderr, "invanim learn: out of memory\n"); goto out; }
-        for (i = 0, f = 0; i < n; i++) {
-            memcpy(all + (size_t)f * lay.dim, vec[i], sizeof(ia_fix) * (size_t)lay.dim * (size_t)nf[i]);
-            f += nf[i];
+    if (kind == IA_REC_POSES && motion) mp.shape = axes;
+    ia_rec_model_init(&model, (ia_rec_kind)kind, kind == IA_REC_STROKES ? 2 : axes + 2 * motion, &mp);
+    model.motion = kind == IA_REC_POSES && motion;
+    if (kind == IA_REC_STROKES) {
+        for (i = 0; i < n; i++) {
+            if (!read_txt("learn", file[i], &vec[i], &nf[i])) goto out;
+            total += nf[i];
         }
+    } else {
+        size_t bytes;
+        void *work;
+        ia_status st;
+        double mean_rot[INVANIM_REC_MAX_POSE_JOINTS][9];
+        int j, e;
+        clips = (clip_frames *)calloc((size_t)n, sizeof *clips);
+        if (!clips) goto out;
+        for (i = 0; i < n; i++) {
+            if (!read_bvh_frames("learn", file[i], &model, &lay, i == 0, &clips[i])) goto out;
+            total += clips[i].n;
+        }
+        /* each joint's reference: the mean of its rotations, orthonormalised */
+        memset(mean_rot, 0, sizeof mean_rot);
+        for (i = 0; i < n; i++)
+            for (f = 0; f < clips[i].n; f++)
+                for (j = 0; j < lay.njoints; j++)
+                    for (e = 0; e < 9; e++)
+                        mean_rot[j][e] += ia_unit_to_double(clips[i].rot[(size_t)f * lay.njoints + j].m[e / 3][e % 3]);
+        for (j = 0; j < lay.njoints; j++) {
+            for (e = 0; e < 9; e++) lay.ref[j].m[e / 3][e % 3] = ia_unit_from_double(mean_rot[j][e] / total);
+            ia_rot3_orthonormalize(&lay.ref[j]);
+            model.ref[j] = ia_rot3_to_rotvec(&lay.ref[j]);
+            ia_rot3_from_rotvec(&lay.ref[j], model.ref[j]); /* as a model file gives it back */
+        }
+        lay.has_ref = 1;
+        all = (ia_fix *)malloc(sizeof(ia_fix) * (size_t)lay.dim * (size_t)total);
+        if (!all) { fprintf(stderr, "invanim learn: out of memory\n"); goto out; }
+        for (i = 0, f = 0; i < n; i++) {
+            ia_fix *v = clip_vectors(&lay, &clips[i]);
+            if (!v) goto out;
+            memcpy(all + (size_t)f * lay.dim, v, sizeof(ia_fix) * (size_t)lay.dim * (size_t)clips[i].n);
+            f += clips[i].n;
+            free(v);
+        }
+        bytes = IA_KL_WORK_BYTES(lay.dim);
+        work = malloc(bytes);
+        if (!work) { fprintf(stderr, "invanim learn: out of memory\n"); goto out; }
         st = ia_kl_train(all, total, lay.dim, axes > INVANIM_KL_MAX_AXES ? INVANIM_KL_MAX_AXES : axes, &model.kl, work, bytes);
         free(work);
         if (st != IA_OK) {
             fprintf(stderr, "invanim learn: the KL expansion failed: %s\n", ia_strerror(st));
             goto out;
         }
-        for (i = 0; i < n; i++) { /* each clip projected: its trajectory */
-            pt = (ia_fix *)malloc(sizeof(ia_fix) * (size_t)axes * (size_t)nf[i]);
-            if (!pt) goto out;
-            for (f = 0; f < nf[i]; f++) ia_kl_project(&model.kl, vec[i] + (size_t)f * lay.dim, axes, pt + (size_t)f * axes);
-            free(vec[i]);
-            vec[i] = pt;
+        if (model.motion) {
+            /* the channels' scales: each one's spread over the training frames
+             * made half the first axis's (0.5 sqrt(lambda_1) / std), the speed
+             * centred on its mean */
+            double sh = 0, shh = 0, su = 0, suu = 0, l1 = sqrt(ia_fix_to_double(model.kl.var[0])), sd;
+            ia_fix *ch = (ia_fix *)malloc(sizeof(ia_fix) * 2 * (size_t)total), *cp = ch;
+            if (!ch) goto out;
+            model.motion_scale[0] = model.motion_scale[1] = IA_FIX_ONE;
+            model.motion_mean_speed = 0;
+            for (i = 0; i < n; i++) {
+                ia_rec_motion_channels(&model, clips[i].heading, clips[i].pos, clips[i].n, cp, 2);
+                cp += 2 * (size_t)clips[i].n;
+            }
+            for (f = 0; f < total; f++) {
+                double h = ia_fix_to_double(ch[2 * f]), u = ia_fix_to_double(ch[2 * f + 1]);
+                sh += h; shh += h * h; su += u; suu += u * u;
+            }
+            free(ch);
+            sd = sqrt(fmax(shh / total - (sh / total) * (sh / total), 0));
+            model.motion_scale[0] = ia_fix_from_double(sd > 1e-4 ? 0.5 * l1 / sd : 1);
+            sd = sqrt(fmax(suu / total - (su / total) * (su / total), 0));
+            model.motion_scale[1] = ia_fix_from_double(sd > 1e-4 ? 0.5 * l1 / sd : 1);
+            model.motion_mean_speed = ia_fix_from_double(su / total);
+        }
+        for (i = 0; i < n; i++) {
+            vec[i] = clip_trajectory(&model, &lay, &clips[i]);
+            nf[i] = clips[i].n;
+            if (!vec[i]) { fprintf(stderr, "invanim learn: out of memory\n"); goto out; }
         }
     }
     for (i = 0; i < n; i++) {
@@ -376,22 +485,27 @@ int ia_cmd_learn(int argc, char **argv)
         }
     }
     if (!strcmp(reject, "auto")) {
-        /* leave-one-out: each template against the rest of its own class */
+        /* relative to each class's spread; 3 times the worst leave-one-out
+         * score of a template against the rest of its class */
         int c, every = 1;
-        double worst = 0;
-        size_t sz = (size_t)mp.points * (size_t)model.dim * 2;
         for (c = 0; c < model.nclass; c++) {
             int cnt = 0;
             for (i = 0; i < model.ntempl; i++) cnt += model.tclass[i] == c;
             if (cnt < 2) every = 0;
         }
         if (every) {
-            static ia_rec_traj a, b;
+            double worst = 0;
+            ia_rec_compute_spreads(&model);
+            model.reject_relative = 1;
+            model.reject = IA_FIX_MAX;
             for (i = 0; i < model.ntempl; i++) {
-                int j, d, p;
+                /* a template's nearest other of its class, over the spread */
+                int j, p, d;
                 double best = 1e30;
+                size_t sz = (size_t)mp.points * (size_t)model.dim * 2;
+                static ia_rec_traj a, b;
                 const ia_fix *tp = model.tval + (size_t)i * sz;
-                a.n = mp.points; a.dim = model.dim;
+                a.n = b.n = mp.points; a.dim = b.dim = model.dim;
                 for (p = 0; p < mp.points; p++)
                     for (d = 0; d < model.dim; d++) {
                         a.p[p][d] = tp[(size_t)p * model.dim + d];
@@ -400,21 +514,22 @@ int ia_cmd_learn(int argc, char **argv)
                 for (j = 0; j < model.ntempl; j++) {
                     const ia_fix *tq = model.tval + (size_t)j * sz;
                     if (j == i || model.tclass[j] != model.tclass[i]) continue;
-                    b.n = mp.points; b.dim = model.dim;
                     for (p = 0; p < mp.points; p++)
                         for (d = 0; d < model.dim; d++) {
                             b.p[p][d] = tq[(size_t)p * model.dim + d];
                             b.d[p][d] = tq[sz / 2 + (size_t)p * model.dim + d];
                         }
-                    {
-                        double s = ia_fix_to_double(ia_rec_match(&a, &b, &mp));
-                        if (s < best) best = s;
-                    }
+                    best = fmin(best, ia_fix_to_double(ia_rec_match(&a, &b, &mp)));
                 }
+                best /= fmax(ia_fix_to_double(model.spread[model.tclass[i]]), 1e-6);
                 if (best > worst) worst = best;
             }
             model.reject = ia_fix_from_double(3 * worst);
         }
+    } else if (!strncmp(reject, "rel:", 4)) {
+        ia_rec_compute_spreads(&model);
+        model.reject_relative = 1;
+        model.reject = ia_fix_from_double(rej);
     } else if (rej >= 0) {
         model.reject = ia_fix_from_double(rej);
     }
@@ -442,17 +557,26 @@ int ia_cmd_learn(int argc, char **argv)
     rc = 0;
 out:
     for (i = 0; i < argc && file && vec; i++) { free(file[i]); free(vec[i]); }
+    for (i = 0; i < n && clips; i++) clip_free(&clips[i]);
+    free(clips);
     free(file); free(label); free(vec); free(nf); free(all);
     return rc;
 }
 
 int ia_cmd_classify(int argc, char **argv)
 {
-    int i;
+    int i, detail = 0;
     static ia_rec_traj tr;
     if (cli_wants_help(argc, argv)) { fputs(classify_help, stdout); return 0; }
+    for (i = 1; i < argc; i++)
+        if (!strcmp(argv[i], "--detail")) {
+            detail = 1;
+            memmove(argv + i, argv + i + 1, sizeof *argv * (size_t)(argc - i - 1));
+            argc--;
+            i--;
+        }
     if (argc < 3) {
-        fprintf(stderr, "usage: invanim classify MODEL FILE ... (see invanim classify --help)\n");
+        fprintf(stderr, "usage: invanim classify MODEL FILE ... [--detail] (see invanim classify --help)\n");
         return 2;
     }
     if (!read_model("classify", argv[1], &model)) return 1;
@@ -467,7 +591,14 @@ int ia_cmd_classify(int argc, char **argv)
             return 1;
         }
         free(pts);
-        printf("%s %s %.6f\n", argv[i], r.cls < 0 ? "none" : model.label[r.cls], ia_fix_to_double(r.score));
+        printf("%s %s %.6f", argv[i], r.cls < 0 ? "none" : model.label[r.cls], ia_fix_to_double(r.score));
+        if (detail) {
+            printf(" nearest=%s relative=", model.label[r.nearest]);
+            if (r.relative == IA_FIX_MAX) printf("none"); else printf("%.6f", ia_fix_to_double(r.relative));
+            printf(" second=");
+            if (r.second == IA_FIX_MAX) printf("none"); else printf("%.6f", ia_fix_to_double(r.second));
+        }
+        putchar('\n');
     }
     return 0;
 }
