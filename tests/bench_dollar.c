@@ -120,8 +120,9 @@ int main(int argc, char **argv)
     int draws = 100, nsub = 10, s, i, j, g, r, a;
     static stroke st[NS];
     static ia_rec_traj tr[NS];
-    static double bf[NS][128], Dm[NS * NS], Db[NS * NS];
-    double acc[2][2] = {{0, 0}, {0, 0}}, worst1 = 1;
+    static double bf[NS][128], Dm[NS * NS], Db[NS * NS], Dd[NS * NS];
+    static ia_traj tt[NS];
+    double acc[3][2] = {{0, 0}, {0, 0}, {0, 0}}, worst1 = 1;
     long tests = 0;
     int used = 0;
     ia_match_params mp;
@@ -149,12 +150,17 @@ int main(int argc, char **argv)
             for (j = 0; j < 2 * n; j++) pts[j] = ia_fix_from_double(st[i].xy[j]);
             if (ia_rec_prepare(pts, n, 2, &mp, &tr[i]) != IA_OK) { fprintf(stderr, "prepare failed\n"); return 1; }
             baseline_feat(&st[i], bf[i]);
+            /* the DTW nearest template: the same prepared points, no directions */
+            tt[i].n = tr[i].n;
+            tt[i].dim = 2;
+            for (j = 0; j < tr[i].n; j++) { tt[i].p[j][0] = tr[i].p[j][0]; tt[i].p[j][1] = tr[i].p[j][1]; }
         }
         for (i = 0; i < NS; i++)
             for (j = 0; j < NS; j++) {
                 double e = 0;
                 int k;
                 Dm[i * NS + j] = ia_fix_to_double(ia_rec_match(&tr[i], &tr[j], &mp));
+                Dd[i * NS + j] = ia_fix_to_double(ia_traj_dtw(&tt[i], &tt[j], -1));
                 for (k = 0; k < 64; k++) e += hypot(bf[i][2 * k] - bf[j][2 * k], bf[i][2 * k + 1] - bf[j][2 * k + 1]);
                 Db[i * NS + j] = e / 64;
             }
@@ -165,6 +171,9 @@ int main(int argc, char **argv)
             rng = save; /* the same draws for the baseline */
             b1 = evaluate(Db, 1, draws, &tests);
             b3 = evaluate(Db, 3, draws, &tests);
+            rng = save;
+            acc[2][0] += evaluate(Dd, 1, draws, &tests);
+            acc[2][1] += evaluate(Dd, 3, draws, &tests);
             acc[0][0] += m1; acc[0][1] += m3; acc[1][0] += b1; acc[1][1] += b3;
             if (m1 < worst1) worst1 = m1;
             printf("s%02d  invanim E=1 %.2f%% E=3 %.2f%%   baseline E=1 %.2f%% E=3 %.2f%%\n", s, 100 * m1, 100 * m3,
@@ -185,6 +194,8 @@ int main(int argc, char **argv)
            100 * worst1);
     printf("  baseline (64 points, centred, bbox-scaled, mean Euclidean): E=1 %.2f%%  E=3 %.2f%%\n",
            100 * acc[1][0] / used, 100 * acc[1][1] / used);
+    printf("  DTW nearest template (ia_traj_dtw, the same 32 points, no band): E=1 %.2f%%  E=3 %.2f%%\n",
+           100 * acc[2][0] / used, 100 * acc[2][1] / used);
     printf("  targets: E=1 >= 99.3%%, E=3 >= 99.7%%: %s\n",
            acc[0][0] / used >= 0.993 && acc[0][1] / used >= 0.997 ? "met" : "NOT met");
     return 0;
