@@ -8218,9 +8218,8 @@ ia_status ia_rec_classify(const ia_rec_model *m, const ia_rec_traj *t, ia_rec_re
 
 void ia_rec_compute_spreads(ia_rec_model *m)
 {
-    static ia_rec_traj a, b; /* 4 KB each: kept off the stack */
     size_t sz;
-    int c, i, j, p, d;
+    int c, i, j;
     if (!m) return;
     sz = ia__rec_tsize(m);
     for (c = 0; c < m->nclass; c++) {
@@ -8234,23 +8233,12 @@ void ia_rec_compute_spreads(ia_rec_model *m)
             ia_fix best = IA_FIX_MAX;
             const ia_fix *tp = m->tval + (size_t)i * sz;
             if (m->tclass[i] != c) continue;
-            a.n = m->match.points; a.dim = m->dim;
-            for (p = 0; p < a.n; p++)
-                for (d = 0; d < a.dim; d++) {
-                    a.p[p][d] = tp[(size_t)p * a.dim + d];
-                    a.d[p][d] = tp[sz / 2 + (size_t)p * a.dim + d];
-                }
             for (j = 0; j < m->ntempl; j++) {
                 const ia_fix *tq = m->tval + (size_t)j * sz;
                 ia_fix s;
                 if (j == i || m->tclass[j] != c) continue;
-                b.n = a.n; b.dim = a.dim;
-                for (p = 0; p < b.n; p++)
-                    for (d = 0; d < b.dim; d++) {
-                        b.p[p][d] = tq[(size_t)p * b.dim + d];
-                        b.d[p][d] = tq[sz / 2 + (size_t)p * b.dim + d];
-                    }
-                s = ia_rec_match(&a, &b, &m->match);
+                s = ia__rec_dp(tp, tp + sz / 2, m->dim, m->match.points, tq, tq + sz / 2, m->dim, m->match.points,
+                               m->dim, &m->match);
                 if (s < best) best = s;
             }
             if (best < IA_FIX_MAX) { sum += best; cnt++; }
