@@ -6174,3 +6174,803 @@ ia_status ia_track_interval(const ia_skeleton *s, const ia_body_shape *b, const 
     }
     return st;
 }
+
+/* ========================================================================
+ * 15. Motion primitives: pose features, segmentation at acceleration
+ *     extrema, primitive models and their likelihoods
+ *
+ * The paper's chapter 4.1: motion is cut into segments where it changes
+ * (extrema of the acceleration), each segment is scored against a model of
+ * every primitive action, and the scores go to the grammar parser (section
+ * 14) as a lattice.  The features, the cut rule, the model and its file are
+ * documented with the declarations in invanim.h.  Everything here runs on
+ * a board: features per frame, the acceleration and cuts over a buffer of
+ * frames, likelihoods per segment; learning is a mean and a variance.
+ * ====================================================================== */
+
+#ifdef INVANIM_FLOAT
+#define IA__PRIM_U2F(u) (u)
+#else
+#define IA__PRIM_U2F(u) ((ia_fix)ia__rshift_round((int64_t)(u), 14))
+#endif
+
+static uint32_t ia__fnv1a(uint32_t h, const char *s, size_t n)
+{
+    size_t i;
+    for (i = 0; i < n; i++) { h ^= (uint8_t)s[i]; h *= 16777619u; }
+    return h;
+}
+
+ia_status ia_prim_body_init(ia_prim_body *b, const ia_skeleton *s)
+{
+    int j, k, pelvis = 0, nn = 0;
+    uint32_t h = 2166136261u;
+    if (!b || !s || s->njoints < 1 || s->njoints > INVANIM_MAX_JOINTS) return IA_ERR_ARG;
+    for (j = 0; j < s->njoints; j++) {
+        int kids = 0;
+        for (k = j + 1; k < s->njoints; k++)
+            if (s->j[k].parent == j && !s->j[k].end_site) kids++;
+        if (kids >= 2) { pelvis = j; break; }
+    }
+    for (j = pelvis + 1; j < s->njoints; j++) {
+        int a = s->j[j].parent;
+        while (a > pelvis) a = s->j[a].parent;
+        if (a != pelvis || s->j[j].end_site) continue;
+        if (3 * (nn + 1) + IA_PRIM_MOTION_DIMS > INVANIM_PRIM_MAX_DIM) return IA_ERR_CAPACITY;
+        b->node[nn++] = (int16_t)j;
+    }
+    for (j = 0; j < s->njoints; j++) {
+        uint8_t par[2];
+        par[0] = (uint8_t)(s->j[j].parent & 0xFF);
+        par[1] = (uint8_t)((s->j[j].parent >> 8) & 0xFF);
+        h = ia__fnv1a(h, s->j[j].name, ia__strlen(s->j[j].name) + 1);
+        h = ia__fnv1a(h, (const char *)par, 2);
+    }
+    b->pelvis = pelvis;
+    b->nnodes = nn;
+    b->pose_dim = 3 * nn;
+    b->dim = 3 * nn + IA_PRIM_MOTION_DIMS;
+    b->njoints = s->njoints;
+    b->signature = h;
+    b->size = ia__trk_rest_height(s);
+    /* fps = 1e9 / frame_ns, rounded in Q16.16 (frame_ns >= 1e5: <= 10 kHz). */
+    if (s->frame_ns >= 100000 && s->frame_ns <= 1000000000LL * 60) {
+#ifdef INVANIM_FLOAT
+        b->fps = (ia_fix)(1e9 / (double)s->frame_ns);
+#else
+        b->fps = ia__div64_q16(1000000000LL, s->frame_ns);
+#endif
+    } else {
+        b->fps = ia_fix_from_int(30);
+    }
+    return IA_OK;
+}
+
+void ia_prim_stream_reset(ia_prim_stream *st)
+{
+    if (!st) return;
+    st->frames = 0;
+    st->prev_pos = ia_vec3_make(0, 0, 0);
+    st->prev_yaw = 0;
+}
+
+/* v rotated by -yaw about +Y (c = cos yaw, s = sin yaw), then times k. */
+static ia_vec3 ia__prim_unyaw(ia_vec3 v, ia_fix c, ia_fix s, ia_fix k)
+{
+    ia_vec3 r;
+    r.x = ia_fix_sub(ia_fix_mul(c, v.x), ia_fix_mul(s, v.z));
+    r.y = v.y;
+    r.z = ia_fix_add(ia_fix_mul(s, v.x), ia_fix_mul(c, v.z));
+    return ia_vec3_scale(r, k);
+}
+
+ia_fix ia_prim_features(const ia_prim_body *b, const ia_xform *world, ia_prim_stream *st,
+                        ia_fix *out)
+{
+    const ia_xform *pw = &world[b->pelvis];
+    ia_fix a = ia_fix_sub(IA__PRIM_U2F(pw->r.m[0][2]), IA__PRIM_U2F(pw->r.m[2][0]));
+    ia_fix bb = ia_fix_add(IA__PRIM_U2F(pw->r.m[0][0]), IA__PRIM_U2F(pw->r.m[2][2]));
+    ia_fix yaw = ia_fix_atan2(a, bb), c = ia_fix_cos(yaw), s = ia_fix_sin(yaw);
+    ia_fix inv = ia_fix_div(IA_FIX_ONE, b->size);
+    int i, o = 0;
+    for (i = 0; i < b->nnodes; i++) {
+        ia_vec3 r = ia__prim_unyaw(ia_vec3_sub(world[b->node[i]].t, pw->t), c, s, inv);
+        out[o++] = r.x;
+        out[o++] = r.y;
+        out[o++] = r.z;
+    }
+    if (st && st->frames > 0) {
+        ia_vec3 v = ia__prim_unyaw(ia_vec3_sub(pw->t, st->prev_pos), c, s,
+                                   ia_fix_mul(inv, b->fps));
+        ia_fix dy = ia_fix_sub(yaw, st->prev_yaw);
+        if (dy > IA_FIX_PI) dy = ia_fix_sub(dy, 2 * IA_FIX_PI);
+        if (dy < -IA_FIX_PI) dy = ia_fix_add(dy, 2 * IA_FIX_PI);
+        out[o++] = v.x;
+        out[o++] = v.y;
+        out[o++] = v.z;
+        out[o++] = ia_fix_mul(dy, b->fps);
+    } else {
+        for (i = 0; i < IA_PRIM_MOTION_DIMS; i++) out[o++] = 0;
+    }
+    if (st) {
+        st->frames++;
+        st->prev_pos = pw->t;
+        st->prev_yaw = yaw;
+    }
+    return yaw;
+}
+
+void ia_prim_seg_default_params(ia_prim_seg_params *p)
+{
+    if (!p) return;
+    p->smooth = 3;
+    p->min_frames = 10;
+    p->min_accel = IA_FIX(2.0);
+}
+
+static int ia__prim_seg_ok(const ia_prim_seg_params *p)
+{
+    return p->smooth >= 0 && p->smooth <= 8 && p->min_frames >= 1 && p->min_frames <= 100000 &&
+           p->min_accel >= 0;
+}
+
+/* The second difference of the binomial kernel of radius r: integer taps
+ * d[0..2r+2] (centre r+1) with sum |d| <= 4^(r+1), the kernel's sum 4^r. */
+static void ia__prim_kernel(int r, int32_t *d)
+{
+    int32_t c[2 * 8 + 1];
+    int i, k;
+    for (i = 0; i <= 2 * r; i++) c[i] = 0;
+    c[0] = 1;
+    for (k = 1; k <= 2 * r; k++)
+        for (i = k; i > 0; i--) c[i] += c[i - 1];
+    for (i = 0; i <= 2 * r + 2; i++) {
+        int32_t lo = i - 2 >= 0 && i - 2 <= 2 * r ? c[i - 2] : 0;
+        int32_t mid = i - 1 >= 0 && i - 1 <= 2 * r ? c[i - 1] : 0;
+        int32_t hi = i <= 2 * r ? c[i] : 0;
+        d[i] = lo - 2 * mid + hi;
+    }
+}
+
+ia_status ia_prim_accel(const ia_prim_body *b, const ia_fix *feat, int n,
+                        const ia_prim_seg_params *p, ia_fix *accel)
+{
+    int32_t d[2 * 8 + 3];
+    int r, t, k, i, dim;
+    ia_fix fps2;
+    if (!b || !feat || !accel || n < 1) return IA_ERR_ARG;
+    if (!p || !ia__prim_seg_ok(p)) return IA_ERR_ARG;
+    r = p->smooth;
+    dim = b->dim;
+    ia__prim_kernel(r, d);
+    fps2 = ia_fix_mul(b->fps, b->fps);
+    for (t = 0; t < n; t++) {
+#ifdef INVANIM_FLOAT
+        double sum = 0;
+        for (i = 0; i < b->pose_dim; i++) {
+            double acc = 0;
+            for (k = 0; k <= 2 * r + 2; k++) {
+                int u = t + k - r - 1;
+                u = u < 0 ? 0 : u >= n ? n - 1 : u;
+                acc += (double)d[k] * feat[(size_t)u * dim + i];
+            }
+            acc /= (double)((int64_t)1 << (2 * r));
+            sum += acc * acc;
+        }
+        accel[t] = (ia_fix)(sqrt(sum) * fps2);
+#else
+        /* Per value: |sum d_k F| <= 4^(r+1) 2^31 <= 2^49 (r <= 8); divided
+         * by 4^r and clamped to 2^26 (1024 S per frame^2), its square is
+         * <= 2^52 and the sum over at most 3 INVANIM_MAX_JOINTS values
+         * stays below 2^61. */
+        uint64_t sum = 0;
+        for (i = 0; i < b->pose_dim; i++) {
+            int64_t acc = 0;
+            for (k = 0; k <= 2 * r + 2; k++) {
+                int u = t + k - r - 1;
+                u = u < 0 ? 0 : u >= n ? n - 1 : u;
+                acc += (int64_t)d[k] * feat[(size_t)u * dim + i];
+            }
+            if (r) acc = ia__rshift_round(acc, 2 * r);
+            if (acc > ((int64_t)1 << 26)) acc = (int64_t)1 << 26;
+            if (acc < -((int64_t)1 << 26)) acc = -((int64_t)1 << 26);
+            sum += (uint64_t)(acc * acc);
+        }
+        /* sqrt of a Q32 sum is Q16; rounded by the midpoint test. */
+        {
+            uint64_t q = ia__isqrt64(sum);
+            if (sum - q * q > q) q++;
+            accel[t] = ia_fix_mul((ia_fix)IA__MIN(q, (uint64_t)INT32_MAX), fps2);
+        }
+#endif
+    }
+    return IA_OK;
+}
+
+ia_status ia_prim_segment(const ia_prim_body *b, const ia_fix *feat, int n,
+                          const ia_prim_seg_params *p, ia_fix *accel, int *cuts, int max_cuts,
+                          int *ncuts)
+{
+    ia_prim_seg_params dp;
+    ia_status st;
+    int t, u, m, nc = 0, over = 0;
+    if (!ncuts || (!cuts && max_cuts > 0) || max_cuts < 0) return IA_ERR_ARG;
+    *ncuts = 0;
+    if (!p) { ia_prim_seg_default_params(&dp); p = &dp; }
+    st = ia_prim_accel(b, feat, n, p, accel);
+    if (st) return st;
+    m = p->min_frames;
+    for (t = m; t <= n - m; t++) {
+        int peak = accel[t] >= p->min_accel;
+        for (u = t - m; peak && u <= t + m; u++) {
+            if (u < 0 || u >= n || u == t) continue;
+            if (u < t ? accel[u] >= accel[t] : accel[u] > accel[t]) peak = 0;
+        }
+        if (!peak) continue;
+        if (nc < max_cuts) cuts[nc++] = t;
+        else over = 1;
+    }
+    *ncuts = nc;
+    return over ? IA_ERR_CAPACITY : IA_OK;
+}
+
+ia_status ia_prim_resample(const ia_fix *feat, int dim, int start, int end, int m, ia_fix *out)
+{
+    int k, i;
+    if (!feat || !out || dim < 1 || start < 0 || end <= start || m < 1) return IA_ERR_ARG;
+    for (k = 0; k < m; k++) {
+        /* position start + (end - 1 - start) k / (m - 1), in Q16 frames */
+        int64_t span = (int64_t)(end - 1 - start);
+        int64_t pos = m > 1 ? (span * 65536 * k + (m - 1) / 2) / (m - 1) : 0;
+        int f0 = start + (int)(pos >> 16);
+        int64_t w = pos & 0xFFFF;
+        const ia_fix *a = feat + (size_t)f0 * dim;
+        const ia_fix *bq = f0 + 1 < end ? a + dim : a;
+        for (i = 0; i < dim; i++) {
+#ifdef INVANIM_FLOAT
+            out[k * dim + i] = a[i] + (bq[i] - a[i]) * (ia_fix)((double)w / 65536.0);
+#else
+            out[k * dim + i] = ia__sat32(a[i] + ia__rshift_round(((int64_t)bq[i] - a[i]) * w, 16));
+#endif
+        }
+    }
+    return IA_OK;
+}
+
+static int ia__prim_name_ok(const char *s, size_t n)
+{
+    size_t i;
+    if (n < 1 || n >= INVANIM_PRIM_MAX_NAME) return 0;
+    for (i = 0; i < n; i++) {
+        char c = s[i];
+        if (!((c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
+              c == '_' || c == '-' || c == '.' || c == '+'))
+            return 0;
+    }
+    return 1;
+}
+
+ia_status ia_prim_model_init(ia_prim_model *m, const ia_prim_body *b, int samples,
+                             const ia_prim_seg_params *seg, ia_fix temper)
+{
+    if (!m || !b || samples < 2 || samples > INVANIM_PRIM_SAMPLES || temper <= 0 ||
+        b->dim < 1 || b->dim > INVANIM_PRIM_MAX_DIM)
+        return IA_ERR_ARG;
+    if (seg && !ia__prim_seg_ok(seg)) return IA_ERR_ARG;
+    m->njoints = b->njoints;
+    m->dim = b->dim;
+    m->samples = samples;
+    m->signature = b->signature;
+    if (seg) m->seg = *seg;
+    else ia_prim_seg_default_params(&m->seg);
+    m->temper = temper;
+    m->ntemplates = 0;
+    m->nsym = 0;
+    return IA_OK;
+}
+
+/* After a template's mean and sd are set: 1/sd, its ln sd term and its
+ * symbol.  IA_ERR_FORMAT for a spread below IA_PRIM_MIN_SD. */
+static ia_status ia__prim_finish(ia_prim_model *m, ia_prim_template *t)
+{
+    int n = m->samples * m->dim, i, s;
+#ifdef INVANIM_FLOAT
+    double lsum = 0;
+#else
+    int64_t lsum = 0;
+#endif
+    if (t->dur_sd < IA_PRIM_MIN_SD) return IA_ERR_FORMAT;
+    for (i = 0; i < n; i++) {
+        if (t->sd[i] < IA_PRIM_MIN_SD) return IA_ERR_FORMAT;
+        t->inv_sd[i] = ia_fix_div(IA_FIX_ONE, t->sd[i]);
+        lsum += ia_fix_log(t->sd[i]);
+    }
+    lsum += (int64_t)m->dim * ia_fix_log(t->dur_sd);
+#ifdef INVANIM_FLOAT
+    t->norm = (ia_fix)(lsum / (double)(n + m->dim));
+#else
+    t->norm = ia__sat32(lsum / (n + m->dim));
+#endif
+    for (s = 0; s < m->nsym; s++) {
+        const char *a = m->t[m->sym_first[s]].sym, *b = t->sym;
+        size_t k = 0;
+        while (a[k] && a[k] == b[k]) k++;
+        if (a[k] == b[k]) break;
+    }
+    if (s == m->nsym) {
+        if (m->nsym >= INVANIM_PRIM_MAX) return IA_ERR_CAPACITY;
+        m->sym_first[m->nsym++] = (int)(t - m->t);
+    }
+    t->symbol = s;
+    return IA_OK;
+}
+
+static void ia__prim_copy_name(char *dst, const char *src, size_t n)
+{
+    size_t i;
+    for (i = 0; i < n; i++) dst[i] = src[i];
+    dst[n] = 0;
+}
+
+/* Mean and spread of k values x[0], x[stride], ... (k <= 16384; each
+ * deviation clamped to 256, so the squares' sum stays below 2^62). */
+static void ia__prim_moments(const ia_fix *x, size_t stride, int k, ia_fix floor, ia_fix *mean,
+                             ia_fix *sd)
+{
+    int e;
+#ifdef INVANIM_FLOAT
+    double s = 0, v = 0, mu;
+    for (e = 0; e < k; e++) s += x[(size_t)e * stride];
+    mu = s / k;
+    for (e = 0; e < k; e++) { double dd = x[(size_t)e * stride] - mu; v += dd * dd; }
+    v /= k;
+    *mean = (ia_fix)mu;
+    *sd = (ia_fix)sqrt(v + (double)floor * floor);
+#else
+    int64_t s = 0, mu;
+    uint64_t v = 0, f2;
+    for (e = 0; e < k; e++) s += x[(size_t)e * stride];
+    mu = s >= 0 ? (s + k / 2) / k : -((-s + k / 2) / k);
+    for (e = 0; e < k; e++) {
+        int64_t dd = (int64_t)x[(size_t)e * stride] - mu;
+        if (dd > ((int64_t)1 << 24)) dd = (int64_t)1 << 24;
+        if (dd < -((int64_t)1 << 24)) dd = -((int64_t)1 << 24);
+        v += (uint64_t)(dd * dd);
+    }
+    v = (v + (uint64_t)k / 2) / (uint64_t)k;      /* Q32 variance */
+    f2 = (uint64_t)((int64_t)floor * floor);
+    v += f2;
+    {
+        uint64_t q = ia__isqrt64(v);
+        if (v - q * q > q) q++;
+        *mean = (ia_fix)mu;
+        *sd = (ia_fix)IA__MIN(q, (uint64_t)INT32_MAX);
+    }
+#endif
+}
+
+ia_status ia_prim_learn(ia_prim_model *m, const char *sym, const ia_fix *ex, const ia_fix *dur,
+                        int k, ia_fix floor)
+{
+    ia_prim_template *t;
+    int n, i;
+    size_t len;
+    ia_status st;
+    if (!m || !sym || !ex || !dur || k < 1 || k > 16384) return IA_ERR_ARG;
+    len = ia__strlen(sym);
+    if (!ia__prim_name_ok(sym, len)) return IA_ERR_ARG;
+    if (floor < IA_PRIM_MIN_SD) floor = IA_PRIM_MIN_SD;
+    if (m->ntemplates >= INVANIM_PRIM_MAX) return IA_ERR_CAPACITY;
+    t = &m->t[m->ntemplates];
+    ia__prim_copy_name(t->sym, sym, len);
+    t->examples = k;
+    n = m->samples * m->dim;
+    for (i = 0; i < n; i++) ia__prim_moments(ex + i, (size_t)n, k, floor, &t->mean[i], &t->sd[i]);
+    /* ln durations: the same moments, the logs taken in each pass. */
+    {
+#ifdef INVANIM_FLOAT
+        double s = 0, v = 0, mu;
+        for (i = 0; i < k; i++) s += ia_fix_log(dur[i]);
+        mu = s / k;
+        for (i = 0; i < k; i++) { double dd = ia_fix_log(dur[i]) - mu; v += dd * dd; }
+        t->dur_mean = (ia_fix)mu;
+        t->dur_sd = (ia_fix)sqrt(v / k + (double)floor * floor);
+#else
+        int64_t s = 0, mu;
+        uint64_t v = 0;
+        for (i = 0; i < k; i++) s += ia_fix_log(dur[i]);
+        mu = s >= 0 ? (s + k / 2) / k : -((-s + k / 2) / k);
+        for (i = 0; i < k; i++) {
+            int64_t dd = (int64_t)ia_fix_log(dur[i]) - mu;
+            if (dd > ((int64_t)1 << 24)) dd = (int64_t)1 << 24;
+            if (dd < -((int64_t)1 << 24)) dd = -((int64_t)1 << 24);
+            v += (uint64_t)(dd * dd);
+        }
+        v = (v + (uint64_t)k / 2) / (uint64_t)k + (uint64_t)((int64_t)floor * floor);
+        {
+            uint64_t q = ia__isqrt64(v);
+            if (v - q * q > q) q++;
+            t->dur_mean = (ia_fix)mu;
+            t->dur_sd = (ia_fix)IA__MIN(q, (uint64_t)INT32_MAX);
+        }
+#endif
+    }
+    st = ia__prim_finish(m, t);
+    if (st) return st;
+    m->ntemplates++;
+    return IA_OK;
+}
+
+ia_status ia_prim_model_check(const ia_prim_model *m, const ia_prim_body *b)
+{
+    if (!m || !b) return IA_ERR_ARG;
+    if (m->njoints != b->njoints || m->signature != b->signature || m->dim != b->dim)
+        return IA_ERR_FORMAT;
+    return IA_OK;
+}
+
+#define IA__PRIM_ZMAX 128
+#define IA__PRIM_LL_MIN IA_FIX(-30000.0)
+
+/* ll of one template against resampled x (samples * dim) and ln duration. */
+static ia_fix ia__prim_ll(const ia_prim_model *m, const ia_prim_template *t, const ia_fix *x,
+                          ia_fix ldur)
+{
+    int n = m->samples * m->dim, i;
+#ifdef INVANIM_FLOAT
+    double s = 0, z, mean;
+    for (i = 0; i < n; i++) {
+        z = ((double)x[i] - t->mean[i]) * t->inv_sd[i];
+        if (z > IA__PRIM_ZMAX) z = IA__PRIM_ZMAX;
+        if (z < -IA__PRIM_ZMAX) z = -IA__PRIM_ZMAX;
+        s += z * z;
+    }
+    z = ((double)ldur - t->dur_mean) / t->dur_sd;
+    if (z > IA__PRIM_ZMAX) z = IA__PRIM_ZMAX;
+    if (z < -IA__PRIM_ZMAX) z = -IA__PRIM_ZMAX;
+    s += m->dim * z * z;
+    mean = 0.5 * s / (double)(n + m->dim) + t->norm;
+    z = -(double)m->temper * mean;
+    return (ia_fix)(z < IA__PRIM_LL_MIN ? IA__PRIM_LL_MIN : z);
+#else
+    /* z in Q16 clamped to 128 = 2^23 raw: z^2 <= 2^46 (Q32), and the sum of
+     * at most (INVANIM_PRIM_SAMPLES + 1) INVANIM_PRIM_MAX_DIM of them (the
+     * duration counted dim times) stays far below 2^63 for any capacity
+     * below 2^16 values. */
+    uint64_t s = 0;
+    int64_t z, mean, ll;
+    const int64_t zmax = (int64_t)IA__PRIM_ZMAX << 16;
+    for (i = 0; i < n; i++) {
+        z = ia__rshift_round(((int64_t)x[i] - t->mean[i]) * t->inv_sd[i], 16);
+        if (z > zmax) z = zmax;
+        if (z < -zmax) z = -zmax;
+        s += (uint64_t)(z * z);
+    }
+    z = ia_fix_div(ia_fix_sub(ldur, t->dur_mean), t->dur_sd);
+    if (z > zmax) z = zmax;
+    if (z < -zmax) z = -zmax;
+    s += (uint64_t)m->dim * (uint64_t)(z * z);
+    /* mean of z^2 / 2 in Q16: s / (2 N 2^16); <= 2^13 */
+    mean = (int64_t)((s + (uint64_t)(n + m->dim) * 65536u) / ((uint64_t)(n + m->dim) * 131072u));
+    mean += t->norm;
+    ll = -ia__rshift_round(mean * m->temper, 16);
+    return ll < IA__PRIM_LL_MIN ? IA__PRIM_LL_MIN : (ia_fix)ll;
+#endif
+}
+
+ia_status ia_prim_loglik(const ia_prim_model *m, const ia_fix *feat, int start, int end,
+                         ia_fix fps, ia_fix *ll, ia_fix *sym_ll)
+{
+    ia_fix x[INVANIM_PRIM_SAMPLES * INVANIM_PRIM_MAX_DIM];
+    ia_fix ldur, tl[INVANIM_PRIM_MAX];
+    int i, s;
+    ia_status st;
+    if (!m || !feat || start < 0 || end <= start || fps <= 0) return IA_ERR_ARG;
+    st = ia_prim_resample(feat, m->dim, start, end, m->samples, x);
+    if (st) return st;
+    ldur = ia_fix_log(ia_fix_div(ia_fix_from_int(end - start), fps));
+    for (i = 0; i < m->ntemplates; i++) {
+        tl[i] = ia__prim_ll(m, &m->t[i], x, ldur);
+        if (ll) ll[i] = tl[i];
+    }
+    if (!sym_ll) return IA_OK;
+    /* log of the mean likelihood of a symbol's templates: max + log of the
+     * mean of e^(ll - max) (every term in (0, 1], at least one 1). */
+    for (s = 0; s < m->nsym; s++) {
+        ia_fix mx = -IA_FIX_MAX, sum = 0;
+        int cnt = 0;
+        for (i = 0; i < m->ntemplates; i++)
+            if (m->t[i].symbol == s && tl[i] > mx) mx = tl[i];
+        for (i = 0; i < m->ntemplates; i++)
+            if (m->t[i].symbol == s) {
+                sum = ia_fix_add(sum, ia_fix_exp(ia_fix_sub(tl[i], mx)));
+                cnt++;
+            }
+        sym_ll[s] = cnt > 1 ? ia_fix_add(mx, ia_fix_log(ia_fix_div(sum, ia_fix_from_int(cnt)))) : mx;
+    }
+    return IA_OK;
+}
+
+const char *ia_prim_symbol(const ia_prim_model *m, int i)
+{
+    if (!m || i < 0 || i >= m->nsym) return "";
+    return m->t[m->sym_first[i]].sym;
+}
+
+/* ---- the model file ---- */
+
+static ia_status ia__prim_fail(ia_prim_error *err, int line, ia_status st, const char *m1,
+                               const char *word, size_t wl, const char *m2)
+{
+    ia__sb b;
+    if (!err) return st;
+    err->line = line;
+    b.buf = err->msg; b.cap = sizeof err->msg; b.n = 0;
+    ia__sb_puts(&b, m1);
+    if (word) {
+        ia__sb_putc(&b, '\'');
+        ia__sb_putn(&b, word, wl > 32 ? 32 : wl);
+        if (wl > 32) ia__sb_puts(&b, "...");
+        ia__sb_putc(&b, '\'');
+    }
+    if (m2) ia__sb_puts(&b, m2);
+    ia__sb_end(&b);
+    return st;
+}
+
+/* One line's words (at most max); 0 words for a blank or comment line. */
+static int ia__prim_words(const char *t, size_t len, size_t *pos, const char **w, size_t *wl,
+                          int max, int *toomany)
+{
+    size_t p = *pos;
+    int n = 0;
+    *toomany = 0;
+    while (p < len && t[p] != '\n' && t[p]) {
+        size_t s;
+        while (p < len && ia__is_blank(t[p])) p++;
+        if (p >= len || t[p] == '\n' || !t[p]) break;
+        if (n == 0 && t[p] == '#') {
+            while (p < len && t[p] != '\n' && t[p]) p++;
+            break;
+        }
+        s = p;
+        while (p < len && t[p] && t[p] != '\n' && !ia__is_blank(t[p])) p++;
+        if (n < max) { w[n] = t + s; wl[n] = p - s; }
+        else *toomany = 1;
+        n++;
+    }
+    if (p < len && t[p] == '\n') p++;
+    if (p < len && !t[p]) p = len;
+    *pos = p;
+    return n;
+}
+
+static int ia__prim_int(const char *w, size_t wl, long lo, long hi, long *out)
+{
+    long v = 0;
+    size_t i = 0;
+    int neg = 0;
+    if (wl && (w[0] == '-' || w[0] == '+')) { neg = w[0] == '-'; i = 1; }
+    if (i >= wl) return 0;
+    for (; i < wl; i++) {
+        if (w[i] < '0' || w[i] > '9') return 0;
+        if (v > 100000000L) return 0;
+        v = v * 10 + (w[i] - '0');
+    }
+    if (neg) v = -v;
+    if (v < lo || v > hi) return 0;
+    *out = v;
+    return 1;
+}
+
+static int ia__prim_hex(const char *w, size_t wl, uint32_t *out)
+{
+    uint32_t v = 0;
+    size_t i;
+    if (wl != 8) return 0;
+    for (i = 0; i < wl; i++) {
+        char c = ia__lower(w[i]);
+        int d = c >= '0' && c <= '9' ? c - '0' : c >= 'a' && c <= 'f' ? c - 'a' + 10 : -1;
+        if (d < 0) return 0;
+        v = (v << 4) | (uint32_t)d;
+    }
+    *out = v;
+    return 1;
+}
+
+ia_status ia_prim_parse(const char *text, size_t len, ia_prim_model *m, ia_prim_error *err)
+{
+    /* Header keys in order, then template blocks. */
+    enum { H_MAGIC, H_BODY, H_SAMPLES, H_SEGMENT, H_TEMPER, H_TEMPLATES } state = H_MAGIC;
+    const char *w[INVANIM_PRIM_MAX_DIM + 2];
+    size_t wl[INVANIM_PRIM_MAX_DIM + 2], pos = 0;
+    int line = 0, n, toomany, want = 0; /* want: next mean/sd row, or -1 outside a block */
+    ia_prim_template *t = NULL;
+    long v;
+    ia_status st;
+    if (err) { err->line = 0; err->msg[0] = 0; }
+    if (!text || !m) return IA_ERR_ARG;
+    m->ntemplates = 0;
+    m->nsym = 0;
+    want = -1;
+    while (pos < len && text[pos]) {
+        line++;
+        n = ia__prim_words(text, len, &pos, w, wl, INVANIM_PRIM_MAX_DIM + 2, &toomany);
+        if (n == 0) continue;
+        if (toomany) return ia__prim_fail(err, line, IA_ERR_FORMAT, "too many values", NULL, 0, NULL);
+        switch (state) {
+        case H_MAGIC:
+            if (n != 2 || !ia__eqi(w[0], wl[0], "invanim-primitives"))
+                return ia__prim_fail(err, line, IA_ERR_FORMAT, "not a primitive model (no 'invanim-primitives 1' line)", NULL, 0, NULL);
+            if (!ia__prim_int(w[1], wl[1], 1, 1000000, &v) || v != IA_PRIM_FILE_VERSION)
+                return ia__prim_fail(err, line, IA_ERR_UNSUPPORTED, "unsupported version ", w[1], wl[1], NULL);
+            state = H_BODY;
+            continue;
+        case H_BODY:
+            if (n != 4 || !ia__eqi(w[0], wl[0], "body"))
+                return ia__prim_fail(err, line, IA_ERR_FORMAT, "expected 'body NODES SIGNATURE DIM'", NULL, 0, NULL);
+            if (!ia__prim_int(w[1], wl[1], 1, INVANIM_MAX_JOINTS, &v))
+                return ia__prim_fail(err, line, IA_ERR_FORMAT, "bad node count ", w[1], wl[1], NULL);
+            m->njoints = (int)v;
+            if (!ia__prim_hex(w[2], wl[2], &m->signature))
+                return ia__prim_fail(err, line, IA_ERR_FORMAT, "bad signature ", w[2], wl[2], " (8 hex digits)");
+            if (!ia__prim_int(w[3], wl[3], 1, 1000000, &v))
+                return ia__prim_fail(err, line, IA_ERR_FORMAT, "bad feature count ", w[3], wl[3], NULL);
+            if (v > INVANIM_PRIM_MAX_DIM)
+                return ia__prim_fail(err, line, IA_ERR_CAPACITY, "more features than INVANIM_PRIM_MAX_DIM: ", w[3], wl[3], NULL);
+            m->dim = (int)v;
+            state = H_SAMPLES;
+            continue;
+        case H_SAMPLES:
+            if (n != 2 || !ia__eqi(w[0], wl[0], "samples"))
+                return ia__prim_fail(err, line, IA_ERR_FORMAT, "expected 'samples M'", NULL, 0, NULL);
+            if (!ia__prim_int(w[1], wl[1], 2, 1000000, &v))
+                return ia__prim_fail(err, line, IA_ERR_FORMAT, "bad sample count ", w[1], wl[1], NULL);
+            if (v > INVANIM_PRIM_SAMPLES)
+                return ia__prim_fail(err, line, IA_ERR_CAPACITY, "more samples than INVANIM_PRIM_SAMPLES: ", w[1], wl[1], NULL);
+            m->samples = (int)v;
+            state = H_SEGMENT;
+            continue;
+        case H_SEGMENT:
+            if (n != 4 || !ia__eqi(w[0], wl[0], "segment"))
+                return ia__prim_fail(err, line, IA_ERR_FORMAT, "expected 'segment SMOOTH MIN_FRAMES MIN_ACCEL'", NULL, 0, NULL);
+            if (!ia__prim_int(w[1], wl[1], 0, 8, &v))
+                return ia__prim_fail(err, line, IA_ERR_FORMAT, "bad smoothing radius ", w[1], wl[1], " (0..8)");
+            m->seg.smooth = (int)v;
+            if (!ia__prim_int(w[2], wl[2], 1, 100000, &v))
+                return ia__prim_fail(err, line, IA_ERR_FORMAT, "bad minimum segment ", w[2], wl[2], NULL);
+            m->seg.min_frames = (int)v;
+            if (ia__parse_fix(w[3], wl[3], &m->seg.min_accel) || m->seg.min_accel < 0)
+                return ia__prim_fail(err, line, IA_ERR_FORMAT, "bad minimum acceleration ", w[3], wl[3], NULL);
+            state = H_TEMPER;
+            continue;
+        case H_TEMPER:
+            if (n != 2 || !ia__eqi(w[0], wl[0], "temper"))
+                return ia__prim_fail(err, line, IA_ERR_FORMAT, "expected 'temper T'", NULL, 0, NULL);
+            if (ia__parse_fix(w[1], wl[1], &m->temper) || m->temper <= 0 || m->temper > IA_FIX(1024.0))
+                return ia__prim_fail(err, line, IA_ERR_FORMAT, "bad temper ", w[1], wl[1], " (0 < T <= 1024)");
+            state = H_TEMPLATES;
+            continue;
+        case H_TEMPLATES:
+            break;
+        }
+        if (want < 0) {
+            ia_fix x;
+            if (!ia__eqi(w[0], wl[0], "template"))
+                return ia__prim_fail(err, line, IA_ERR_FORMAT, "expected 'template', got ", w[0], wl[0], NULL);
+            if (n != 5)
+                return ia__prim_fail(err, line, IA_ERR_FORMAT, "expected 'template SYMBOL EXAMPLES DUR_MEAN DUR_SD'", NULL, 0, NULL);
+            if (m->ntemplates >= INVANIM_PRIM_MAX)
+                return ia__prim_fail(err, line, IA_ERR_CAPACITY, "more templates than INVANIM_PRIM_MAX", NULL, 0, NULL);
+            t = &m->t[m->ntemplates];
+            if (!ia__prim_name_ok(w[1], wl[1]))
+                return ia__prim_fail(err, line, IA_ERR_FORMAT, "bad symbol ", w[1], wl[1], " (letters, digits, _-.+)");
+            ia__prim_copy_name(t->sym, w[1], wl[1]);
+            if (!ia__prim_int(w[2], wl[2], 1, 100000000L, &v))
+                return ia__prim_fail(err, line, IA_ERR_FORMAT, "bad example count ", w[2], wl[2], NULL);
+            t->examples = (int)v;
+            if (ia__parse_fix(w[3], wl[3], &x))
+                return ia__prim_fail(err, line, IA_ERR_FORMAT, "bad duration mean ", w[3], wl[3], NULL);
+            t->dur_mean = x;
+            if (ia__parse_fix(w[4], wl[4], &x) || x < IA_PRIM_MIN_SD)
+                return ia__prim_fail(err, line, IA_ERR_FORMAT, "bad duration spread ", w[4], wl[4], " (>= 1/256)");
+            t->dur_sd = x;
+            want = 0;
+            continue;
+        }
+        if (want == 2 * m->samples) {
+            if (n != 1 || !ia__eqi(w[0], wl[0], "end"))
+                return ia__prim_fail(err, line, IA_ERR_FORMAT, "expected 'end', got ", w[0], wl[0], NULL);
+            st = ia__prim_finish(m, t);
+            if (st == IA_ERR_CAPACITY)
+                return ia__prim_fail(err, line, st, "more symbols than INVANIM_PRIM_MAX", NULL, 0, NULL);
+            if (st) return ia__prim_fail(err, line, st, "bad template", NULL, 0, NULL);
+            m->ntemplates++;
+            want = -1;
+            continue;
+        }
+        {
+            int is_sd = want >= m->samples, k = is_sd ? want - m->samples : want, i;
+            ia_fix *dst = is_sd ? t->sd : t->mean;
+            if (!ia__eqi(w[0], wl[0], is_sd ? "sd" : "mean"))
+                return ia__prim_fail(err, line, IA_ERR_FORMAT, is_sd ? "expected 'sd', got " : "expected 'mean', got ", w[0], wl[0], NULL);
+            if (!ia__prim_int(w[1], wl[1], 0, 1000000, &v) || v != k)
+                return ia__prim_fail(err, line, IA_ERR_FORMAT, "rows out of order: ", w[1], wl[1], NULL);
+            if (n != m->dim + 2)
+                return ia__prim_fail(err, line, IA_ERR_FORMAT, "wrong number of values (want DIM)", NULL, 0, NULL);
+            for (i = 0; i < m->dim; i++) {
+                ia_fix x;
+                if (ia__parse_fix(w[i + 2], wl[i + 2], &x))
+                    return ia__prim_fail(err, line, IA_ERR_FORMAT, "not a number: ", w[i + 2], wl[i + 2], NULL);
+                if (is_sd && x < IA_PRIM_MIN_SD)
+                    return ia__prim_fail(err, line, IA_ERR_FORMAT, "spread below 1/256: ", w[i + 2], wl[i + 2], NULL);
+                dst[k * m->dim + i] = x;
+            }
+            want++;
+        }
+    }
+    if (state != H_TEMPLATES)
+        return ia__prim_fail(err, line, IA_ERR_TRUNCATED, "the header ends early", NULL, 0, NULL);
+    if (want >= 0)
+        return ia__prim_fail(err, line, IA_ERR_TRUNCATED, "the last template has no 'end'", NULL, 0, NULL);
+    if (m->ntemplates == 0)
+        return ia__prim_fail(err, line, IA_ERR_FORMAT, "no template", NULL, 0, NULL);
+    return IA_OK;
+}
+
+static void ia__sb_hex32(ia__sb *b, uint32_t v)
+{
+    int i;
+    for (i = 7; i >= 0; i--) ia__sb_putc(b, "0123456789abcdef"[(v >> (4 * i)) & 15]);
+}
+
+size_t ia_prim_write(const ia_prim_model *m, char *buf, size_t cap)
+{
+    ia__sb b;
+    int ti, k, i, r;
+    b.buf = buf; b.cap = cap; b.n = 0;
+    if (!m) return ia__sb_end(&b);
+    ia__sb_puts(&b, "invanim-primitives 1\n# invanim learn-primitives: per template, mean and sd of\n"
+                    "# ln(duration s), then mean and sd of each resampled feature value\n");
+    ia__sb_puts(&b, "body ");
+    ia__sb_int(&b, m->njoints);
+    ia__sb_putc(&b, ' ');
+    ia__sb_hex32(&b, m->signature);
+    ia__sb_putc(&b, ' ');
+    ia__sb_int(&b, m->dim);
+    ia__sb_puts(&b, "\nsamples ");
+    ia__sb_int(&b, m->samples);
+    ia__sb_puts(&b, "\nsegment ");
+    ia__sb_int(&b, m->seg.smooth);
+    ia__sb_putc(&b, ' ');
+    ia__sb_int(&b, m->seg.min_frames);
+    ia__sb_putc(&b, ' ');
+    ia__sb_fix(&b, m->seg.min_accel);
+    ia__sb_puts(&b, "\ntemper ");
+    ia__sb_fix(&b, m->temper);
+    ia__sb_putc(&b, '\n');
+    for (ti = 0; ti < m->ntemplates; ti++) {
+        const ia_prim_template *t = &m->t[ti];
+        ia__sb_puts(&b, "template ");
+        ia__sb_puts(&b, t->sym);
+        ia__sb_putc(&b, ' ');
+        ia__sb_int(&b, t->examples);
+        ia__sb_putc(&b, ' ');
+        ia__sb_fix(&b, t->dur_mean);
+        ia__sb_putc(&b, ' ');
+        ia__sb_fix(&b, t->dur_sd);
+        ia__sb_putc(&b, '\n');
+        for (r = 0; r < 2; r++)
+            for (k = 0; k < m->samples; k++) {
+                ia__sb_puts(&b, r ? "sd " : "mean ");
+                ia__sb_int(&b, k);
+                for (i = 0; i < m->dim; i++) {
+                    ia__sb_putc(&b, ' ');
+                    ia__sb_fix(&b, (r ? t->sd : t->mean)[k * m->dim + i]);
+                }
+                ia__sb_putc(&b, '\n');
+            }
+        ia__sb_puts(&b, "end\n");
+    }
+    return ia__sb_end(&b);
+}

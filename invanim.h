@@ -1199,6 +1199,197 @@ ia_status ia_alarm_init(ia_alarm *a, const ia_alarm_params *p, int n, ia_alarm_f
 /* Feed the posteriors at a time (non-decreasing). */
 void ia_alarm_update(ia_alarm *a, int64_t time, const ia_prob *posterior);
 
+/* ------------------------------------------------------------------------
+ * Motion primitives (issue 5, item 6): pose features that do not depend on
+ * where the actor stands or faces, segmentation at acceleration extrema,
+ * and a model of each primitive action whose likelihood of a segment feeds
+ * the lattice parser above.
+ *
+ * Features of a frame (ia_prim_features), from its forward kinematics:
+ * the pelvis is the first node (file order) with two or more children that
+ * are joints (Bandai Namco: Hips, below a fixed joint_Root; CMU: the root);
+ * its heading is the twist about world +Y of its world rotation R,
+ * yaw = atan2(R02 - R20, R00 + R22), which turning the whole body by phi
+ * about +Y shifts by exactly phi.  Then, for every joint below the pelvis
+ * (End Sites left out), in node order, its position relative to the pelvis
+ * rotated by -yaw about +Y and divided by the body's size S (the longest
+ * path between two ends of the rest skeleton, about a person's height or
+ * arm span): three values each, invariant to where the actor stands and
+ * faces.  After them IA_PRIM_MOTION_DIMS values of the pelvis's own motion
+ * since the frame before, also in the heading frame: forward-x, up and
+ * forward-z speed in S per second, and the yaw rate in radians per second
+ * (all 0 in the first frame of a stream).
+ *
+ * Segmentation (ia_prim_segment): the pose part of the features is
+ * smoothed by a binomial kernel of radius `smooth` frames and
+ * differentiated twice (one combined kernel, ends replicated), giving the
+ * acceleration norm A(t) in S per second^2 over all joints.  A cut (the
+ * first frame of a new segment) is put at every t that is a local maximum
+ * of A over t +- min_frames (earlier frame wins a tie), at least min_frames
+ * from either end, with A(t) >= min_accel; segments are therefore longer
+ * than min_frames.  A maximum of A is where the body reverses or starts
+ * and stops a movement (a hand's reversal puts the deceleration and the
+ * return's acceleration, one vector, on one peak).  Online, a cut at t is
+ * final once frame t + min_frames + smooth + 1 is in.
+ *
+ * A primitive model (ia_prim_model) is one or more templates per symbol,
+ * each the feature trajectory of its example segments resampled to
+ * `samples` frames (linear interpolation, first and last frames kept) with
+ * a mean and a spread per value, plus the mean and spread of ln(duration in
+ * seconds).  A segment's log-likelihood under a template is a tempered
+ * diagonal Gaussian,
+ *     ll = -temper / N * (sum_i (z_i^2 / 2 + ln sd_i) + D (z_d^2 / 2 + ln sd_d))
+ * z_i = (x_i - mean_i) / sd_i over the N' = samples * D resampled values,
+ * z_d the duration's, N = (samples + 1) D (the duration weighs as much as
+ * one resampled frame); the constant -ln(2 pi) / 2 is left out (it cancels
+ * in posteriors).  |z| is clamped to 128 and ll saturates at -30000, so a
+ * far template is merely very unlikely.  temper is the number of
+ * independent measurements a segment is taken to be worth (the D values of
+ * a frame are strongly correlated, so the untempered product would be
+ * overconfident by about that factor).  A symbol with several templates
+ * gets the log of their mean likelihood.
+ *
+ * The model file (ia_prim_parse / ia_prim_write), text, version 1:
+ *     invanim-primitives 1
+ *     # comments start with '#' (whole lines)
+ *     body NODES SIGNATURE DIM     skeleton nodes, signature (8 hex digits,
+ *                                  FNV-1a of the node names and parents),
+ *                                  feature values per frame
+ *     samples M                    2..INVANIM_PRIM_SAMPLES
+ *     segment SMOOTH MIN_FRAMES MIN_ACCEL
+ *     temper T                     (0, 1024]
+ *     template SYMBOL EXAMPLES DUR_MEAN DUR_SD
+ *     mean K V1 ... VDIM           K = 0..M-1, in order
+ *     sd K V1 ... VDIM             likewise, after the M mean lines
+ *     end
+ * one `template` ... `end` block per template.  A SYMBOL is 1 to
+ * INVANIM_PRIM_MAX_NAME - 1 characters of letters, digits and `_-.+`.
+ * Spreads must be >= 1/256 (so 1/sd fits the fixed build); numbers are
+ * decimal.  Errors name the line.
+ * ---------------------------------------------------------------------- */
+#ifndef INVANIM_PRIM_MAX
+#define INVANIM_PRIM_MAX 32          /* templates in a model */
+#endif
+#ifndef INVANIM_PRIM_MAX_DIM
+#define INVANIM_PRIM_MAX_DIM 96      /* feature values per frame (3 per joint + 4) */
+#endif
+#ifndef INVANIM_PRIM_SAMPLES
+#define INVANIM_PRIM_SAMPLES 8       /* most resampled frames per template */
+#endif
+#ifndef INVANIM_PRIM_MAX_NAME
+#define INVANIM_PRIM_MAX_NAME 32     /* symbol name bytes, NUL included */
+#endif
+#define IA_PRIM_MOTION_DIMS 4
+#define IA_PRIM_FILE_VERSION 1
+
+/* What the features of a skeleton are: built once per skeleton. */
+typedef struct ia_prim_body {
+    int pelvis;                       /* node giving position and heading */
+    int nnodes;                       /* joints below the pelvis used */
+    int16_t node[INVANIM_MAX_JOINTS];
+    int dim;                          /* 3 nnodes + IA_PRIM_MOTION_DIMS */
+    int pose_dim;                     /* 3 nnodes: the part segmentation uses */
+    int njoints;
+    uint32_t signature;               /* FNV-1a of node names and parents */
+    ia_fix size;                      /* S, file units */
+    ia_fix fps;                       /* frames per second (from Frame Time; 30 if 0) */
+} ia_prim_body;
+/* IA_ERR_ARG for a NULL or empty skeleton, IA_ERR_CAPACITY when the
+ * features would pass INVANIM_PRIM_MAX_DIM. */
+ia_status ia_prim_body_init(ia_prim_body *b, const ia_skeleton *s);
+
+/* The previous frame, for the motion features. */
+typedef struct ia_prim_stream {
+    int frames;
+    ia_vec3 prev_pos;
+    ia_fix prev_yaw;
+} ia_prim_stream;
+void ia_prim_stream_reset(ia_prim_stream *st);
+/* One frame's b->dim features from its world transforms (ia_fk); st may be
+ * NULL (motion features 0).  Returns the heading (radians, [-pi, pi]). */
+ia_fix ia_prim_features(const ia_prim_body *b, const ia_xform *world, ia_prim_stream *st,
+                        ia_fix *out);
+
+typedef struct ia_prim_seg_params {
+    int smooth;         /* binomial smoothing radius, frames, 0..8 (3) */
+    int min_frames;     /* a cut is the largest maximum within this many frames (10) */
+    ia_fix min_accel;   /* smaller maxima are no cut, S per second^2 (2) */
+} ia_prim_seg_params;
+void ia_prim_seg_default_params(ia_prim_seg_params *p);
+/* The acceleration norm A(t) of n frames of features (n * b->dim, row per
+ * frame) into accel[0..n-1]. */
+ia_status ia_prim_accel(const ia_prim_body *b, const ia_fix *feat, int n,
+                        const ia_prim_seg_params *p, ia_fix *accel);
+/* Cuts of n frames (ascending frame indices, each the first frame of a
+ * segment; segments [0, c0), [c0, c1), ..., [c_last, n)).  accel (n
+ * entries) is the work area and receives A(t).  *ncuts gets the count;
+ * IA_ERR_CAPACITY when more than max_cuts were found (the first max_cuts
+ * are kept). */
+ia_status ia_prim_segment(const ia_prim_body *b, const ia_fix *feat, int n,
+                          const ia_prim_seg_params *p, ia_fix *accel, int *cuts, int max_cuts,
+                          int *ncuts);
+/* Frames [start, end) of n-frame features resampled to m frames
+ * (m * dim values into out). */
+ia_status ia_prim_resample(const ia_fix *feat, int dim, int start, int end, int m, ia_fix *out);
+
+typedef struct ia_prim_template {
+    char sym[INVANIM_PRIM_MAX_NAME];
+    int symbol;                       /* index in the model's symbol list */
+    int examples;                     /* segments it was learned from */
+    ia_fix dur_mean, dur_sd;          /* ln(duration in seconds) */
+    ia_fix norm;                      /* derived: the ln sd part of ll */
+    ia_fix mean[INVANIM_PRIM_SAMPLES * INVANIM_PRIM_MAX_DIM]; /* [k * dim + i] */
+    ia_fix sd[INVANIM_PRIM_SAMPLES * INVANIM_PRIM_MAX_DIM];
+    ia_fix inv_sd[INVANIM_PRIM_SAMPLES * INVANIM_PRIM_MAX_DIM]; /* derived */
+} ia_prim_template;
+typedef struct ia_prim_model {
+    int njoints, dim, samples;
+    uint32_t signature;
+    ia_prim_seg_params seg;
+    ia_fix temper;
+    int ntemplates, nsym;
+    int sym_first[INVANIM_PRIM_MAX];  /* each symbol's first template */
+    ia_prim_template t[INVANIM_PRIM_MAX];
+} ia_prim_model;
+#define IA_PRIM_MIN_SD IA_FIX(1.0 / 256.0)
+
+/* An empty model for body b (samples 2..INVANIM_PRIM_SAMPLES; seg NULL:
+ * defaults; temper > 0). */
+ia_status ia_prim_model_init(ia_prim_model *m, const ia_prim_body *b, int samples,
+                             const ia_prim_seg_params *seg, ia_fix temper);
+/* Learn a template for symbol sym from k >= 1 examples: ex holds k rows of
+ * m->samples * m->dim resampled features (ia_prim_resample), dur their
+ * durations in seconds.  Spread: sqrt(variance + floor^2) (floor >=
+ * IA_PRIM_MIN_SD, for values and ln duration alike), so one example gives
+ * spread floor.  IA_ERR_CAPACITY when the model is full, IA_ERR_ARG for a
+ * bad name or k outside 1..16384. */
+ia_status ia_prim_learn(ia_prim_model *m, const char *sym, const ia_fix *ex, const ia_fix *dur,
+                        int k, ia_fix floor);
+/* IA_OK when the model was learned on b's skeleton (same nodes,
+ * signature and feature count), else IA_ERR_FORMAT. */
+ia_status ia_prim_model_check(const ia_prim_model *m, const ia_prim_body *b);
+/* Log-likelihood of frames [start, end) of feat (rows of m->dim) under
+ * every template (ll[0..ntemplates-1]) and every symbol (sym_ll[0..nsym-1],
+ * either may be NULL).  fps: frames per second (b->fps). */
+ia_status ia_prim_loglik(const ia_prim_model *m, const ia_fix *feat, int start, int end,
+                         ia_fix fps, ia_fix *ll, ia_fix *sym_ll);
+/* The symbol list, for lattices: name of symbol i. */
+const char *ia_prim_symbol(const ia_prim_model *m, int i);
+/* Every symbol as a lattice candidate, likelihood e^(sym_ll) (ia_prob_exp):
+ * out gets m->nsym entries. */
+ia_status ia_prim_candidates(const ia_prim_model *m, const ia_fix *feat, int start, int end,
+                             ia_fix fps, ia_cand *out);
+
+typedef struct ia_prim_error {
+    int line;           /* 1-based; 0 for the model as a whole */
+    char msg[96];
+} ia_prim_error;
+/* Read a model file.  On error m is unspecified and err names the line. */
+ia_status ia_prim_parse(const char *text, size_t len, ia_prim_model *m, ia_prim_error *err);
+/* Write it (snprintf-like: the bytes wanted; NUL-terminated when it fits).
+ * Numbers have 6 decimals, which read back to the same Q16.16 values. */
+size_t ia_prim_write(const ia_prim_model *m, char *buf, size_t cap);
+
 #ifdef __cplusplus
 }
 #endif
