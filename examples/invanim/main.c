@@ -21,6 +21,8 @@ static const struct {
     {"fit", ia_cmd_fit, "fit a keyframe pose to clicked 2-D joints through a camera"},
     {"render", ia_cmd_render, "render a BVH motion through a camera into a Y4M video"},
     {"track", ia_cmd_track, "track a body through a Y4M video from keyframes into a BVH"},
+    {"learn-primitives", ia_cmd_learn_primitives, "learn primitive actions from example BVH clips"},
+    {"segment", ia_cmd_segment, "cut a BVH motion and score its segments: a lattice file"},
 };
 
 static void usage(FILE *f)
@@ -32,7 +34,7 @@ static void usage(FILE *f)
             "       invanim COMMAND --help\n\ncommands:\n",
             INVANIM_VERSION_STRING);
     for (i = 0; i < sizeof commands / sizeof commands[0]; i++)
-        fprintf(f, "  %-8s %s\n", commands[i].name, commands[i].summary);
+        fprintf(f, "  %-16s %s\n", commands[i].name, commands[i].summary);
     fprintf(f, "\nExit status: 0 on success, 1 on bad input or failure, 2 on bad usage.\n");
 }
 

@@ -1,0 +1,533 @@
+/*
+ * invanim learn-primitives -o PRIM CLIP.bvh:SYMBOL ...
+ * invanim segment MOTION.bvh --primitives PRIM [-o LATTICE]
+ * invanim recognize MOTION.bvh --primitives PRIM G1.pcfg ... [--online]
+ *
+ * Motion primitives (the paper's chapter 4.1): pose features free of where
+ * the actor stands and faces, cuts at maxima of their acceleration, one
+ * template per primitive learned from example clips, and each segment's
+ * likelihood under every primitive, written as a lattice for the grammar
+ * parser (`invanim parse --lattice`) or parsed at once (`recognize`).
+ * The core does the features, the cuts and the likelihoods
+ * (ia_prim_features, ia_prim_segment, ia_prim_loglik); learning is a mean
+ * and a spread (ia_prim_learn) over segments collected here.
+ */
+#include <errno.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "cli.h"
+
+static const char learn_help[] =
+    "usage: invanim learn-primitives -o PRIM CLIP.bvh:SYMBOL ... [--samples M]\n"
+    "                                [--smooth R] [--min-frames L] [--min-accel A]\n"
+    "                                [--temper T] [--floor F] [--whole]\n"
+    "\n"
+    "Learn a model of each primitive action from example clips.  Every clip is\n"
+    "cut as `invanim segment` cuts (at maxima of the pose acceleration) and each\n"
+    "of its segments is an example of SYMBOL; a symbol's examples (from all its\n"
+    "clips) give one template: the features resampled to M frames, their mean\n"
+    "and spread, and the mean and spread of ln(duration).  All clips must share\n"
+    "one skeleton.  The model file format is documented in invanim.h (\"Motion\n"
+    "primitives\"); the segmentation parameters and temper are stored in it.\n"
+    "\n"
+    "  -o PRIM         the model file (written to a temporary file, renamed into\n"
+    "                  place when complete)\n"
+    "  CLIP.bvh:SYMBOL an example clip and its symbol (letters, digits, _-.+;\n"
+    "                  the last ':' splits); a symbol may have several clips\n"
+    "  --samples M     resampled frames per template, 2..%d (default 8)\n"
+    "  --smooth R      binomial smoothing radius before differentiating, frames,\n"
+    "                  0..8 (default 3)\n"
+    "  --min-frames L  a cut is the largest acceleration maximum within L frames\n"
+    "                  either side; segments are longer than L (default 10)\n"
+    "  --min-accel A   maxima below A body sizes per s^2 are no cut (default 2)\n"
+    "  --temper T      independent measurements a segment is worth: scales every\n"
+    "                  log-likelihood (default 8)\n"
+    "  --floor F       least spread of a value, body sizes (or ln s) (default 0.05)\n"
+    "  --whole         each clip is one example (no cutting)\n"
+    "\n"
+    "Prints one line per symbol: SYMBOL clips=N segments=N per-clip=X.\n"
+    "Exit status: 0 ok, 1 bad input (the message names the file and line), 2 bad\n"
+    "usage.\n";
+
+static const char segment_help[] =
+    "usage: invanim segment MOTION.bvh --primitives PRIM [-o LATTICE]\n"
+    "\n"
+    "Cut a motion at maxima of its pose acceleration (the model's segmentation\n"
+    "parameters) and score every segment under every primitive of PRIM.  Output,\n"
+    "a lattice file for `invanim parse --lattice`: a `#` header, then per segment\n"
+    "a comment line `# segment K frames A-B` (0-based, B inclusive) and a line of\n"
+    "`symbol:likelihood` pairs separated by spaces, in the model's symbol order.\n"
+    "A likelihood is e^ll, ll the template log-likelihood (invanim.h: a tempered\n"
+    "diagonal Gaussian of the resampled features and the duration), printed as\n"
+    "M.MMMMMMe-E whatever its size (it may be far below double's range).\n"
+    "\n"
+    "  -o LATTICE   write there (temporary file renamed into place) instead of\n"
+    "               standard output\n"
+    "\n"
+    "Exit status: 0 ok, 1 bad input (the message names the file and line), 2 bad\n"
+    "usage.\n";
+
+/* ---- shared: a motion's features ---- */
+
+typedef struct prim_motion {
+    ia_skeleton s;
+    ia_prim_body body;
+    int n;          /* frames */
+    ia_fix *feat;   /* n * body.dim */
+} prim_motion;
+
+/* Every frame's features of a BVH file; 0 (message printed) on failure. */
+static int prim_load(const char *sub, const char *path, prim_motion *m)
+{
+    static ia_pose pose;
+    static ia_xform world[INVANIM_MAX_JOINTS];
+    char *text;
+    size_t len, motion_at;
+    int motion_line, cap = 0;
+    ia_fix *values;
+    ia_bvh_reader rd;
+    ia_bvh_error err;
+    ia_prim_stream ps;
+    ia_status st;
+    m->feat = NULL;
+    m->n = 0;
+    if (!cli_read_bvh(sub, path, &m->s, &text, &len, &motion_at, &motion_line)) return 0;
+    st = ia_prim_body_init(&m->body, &m->s);
+    if (st) {
+        fprintf(stderr, "invanim %s: %s: %s (%d joints below the pelvis; at most %d features)\n",
+                sub, path, ia_strerror(st), m->body.nnodes, INVANIM_PRIM_MAX_DIM);
+        free(text);
+        return 0;
+    }
+    values = (ia_fix *)calloc((size_t)m->s.nchannels + 1, sizeof *values);
+    if (!values) goto oom;
+    ia_bvh_reader_init(&rd, text, len, motion_at, motion_line);
+    ia_prim_stream_reset(&ps);
+    for (;;) {
+        st = ia_bvh_next_frame(&rd, &m->s, values, &err);
+        if (st == IA_ERR_EOF) break;
+        if (st != IA_OK) {
+            fprintf(stderr, "invanim %s: %s:%d: %s\n", sub, path, err.line, err.msg);
+            free(values);
+            free(text);
+            free(m->feat);
+            m->feat = NULL;
+            return 0;
+        }
+        if (m->n == cap) {
+            ia_fix *nf;
+            cap = cap ? cap * 2 : 1024;
+            nf = (ia_fix *)realloc(m->feat, (size_t)cap * (size_t)m->body.dim * sizeof *nf);
+            if (!nf) { free(values); goto oom; }
+            m->feat = nf;
+        }
+        ia_pose_from_channels(&m->s, values, &pose);
+        ia_fk(&m->s, &pose, world);
+        ia_prim_features(&m->body, world, &ps, m->feat + (size_t)m->n * (size_t)m->body.dim);
+        m->n++;
+    }
+    free(values);
+    free(text);
+    if (m->n < 2) {
+        fprintf(stderr, "invanim %s: %s: fewer than 2 frames\n", sub, path);
+        free(m->feat);
+        m->feat = NULL;
+        return 0;
+    }
+    /* The first frame has no motion before it: take the second's. */
+    memcpy(m->feat + m->body.pose_dim, m->feat + m->body.dim + m->body.pose_dim,
+           IA_PRIM_MOTION_DIMS * sizeof *m->feat);
+    return 1;
+oom:
+    fprintf(stderr, "invanim %s: %s: out of memory\n", sub, path);
+    free(text);
+    free(m->feat);
+    m->feat = NULL;
+    return 0;
+}
+
+/* The cuts of a motion: segment starts seg[0] = 0, seg[1..k-1], and
+ * seg[k] = n; returns k (segments), 0 on failure. */
+static int prim_cut(const char *sub, const char *path, const prim_motion *m,
+                    const ia_prim_seg_params *sp, int **seg_out)
+{
+    ia_fix *accel = (ia_fix *)malloc((size_t)m->n * sizeof *accel);
+    int *seg = (int *)malloc(((size_t)m->n + 2) * sizeof *seg);
+    int nc = 0;
+    ia_status st;
+    if (!accel || !seg) {
+        fprintf(stderr, "invanim %s: %s: out of memory\n", sub, path);
+        free(accel);
+        free(seg);
+        return 0;
+    }
+    st = ia_prim_segment(&m->body, m->feat, m->n, sp, accel, seg + 1, m->n, &nc);
+    free(accel);
+    if (st) {
+        fprintf(stderr, "invanim %s: %s: segmentation: %s\n", sub, path, ia_strerror(st));
+        free(seg);
+        return 0;
+    }
+    seg[0] = 0;
+    seg[nc + 1] = m->n;
+    *seg_out = seg;
+    return nc + 1;
+}
+
+/* ll (natural log) of a likelihood as "M.MMMMMMe-E", exact past double's
+ * range. */
+static void prim_print_like(FILE *f, double ll)
+{
+    double l10 = ll / log(10.0), e = floor(l10), mant = pow(10.0, l10 - e);
+    if (mant >= 9.9999995) { mant /= 10; e += 1; }
+    fprintf(f, "%.6fe%ld", mant, (long)e);
+}
+
+/* A temporary file beside path; NULL (message printed) on failure. */
+static FILE *prim_open_tmp(const char *sub, const char *path, char **tmp)
+{
+    FILE *f;
+    *tmp = (char *)malloc(strlen(path) + 32);
+    if (!*tmp) {
+        fprintf(stderr, "invanim %s: out of memory\n", sub);
+        return NULL;
+    }
+    sprintf(*tmp, "%s.tmp%ld", path, (long)getpid());
+    f = fopen(*tmp, "wb");
+    if (!f) {
+        fprintf(stderr, "invanim %s: %s: %s\n", sub, *tmp, strerror(errno));
+        free(*tmp);
+        *tmp = NULL;
+    }
+    return f;
+}
+
+/* Close and rename into place; 0 (message printed, temporary removed) on
+ * failure. */
+static int prim_close_tmp(const char *sub, const char *path, FILE *f, char *tmp)
+{
+    int bad = ferror(f);
+    if (fclose(f) != 0) bad = 1;
+    if (bad) {
+        fprintf(stderr, "invanim %s: %s: write error\n", sub, tmp);
+        remove(tmp);
+        free(tmp);
+        return 0;
+    }
+    if (rename(tmp, path) != 0) {
+        fprintf(stderr, "invanim %s: %s: %s\n", sub, path, strerror(errno));
+        remove(tmp);
+        free(tmp);
+        return 0;
+    }
+    free(tmp);
+    return 1;
+}
+
+/* Load a model file and check it against a motion's body. */
+static int prim_load_model(const char *sub, const char *path, ia_prim_model *pm)
+{
+    ia_prim_error err;
+    ia_status st;
+    size_t len;
+    char *text = cli_read_file(sub, path, &len);
+    if (!text) return 0;
+    st = ia_prim_parse(text, len, pm, &err);
+    free(text);
+    if (st) {
+        fprintf(stderr, "invanim %s: %s:%d: %s\n", sub, path, err.line, err.msg);
+        return 0;
+    }
+    return 1;
+}
+
+static int prim_check_body(const char *sub, const char *mpath, const char *ppath,
+                           const ia_prim_model *pm, const prim_motion *m)
+{
+    if (ia_prim_model_check(pm, &m->body) == IA_OK) return 1;
+    fprintf(stderr,
+            "invanim %s: %s: another skeleton than %s was learned on (%d nodes, signature "
+            "%08lx, %d features; the model: %d, %08lx, %d)\n",
+            sub, mpath, ppath, m->body.njoints, (unsigned long)m->body.signature, m->body.dim,
+            pm->njoints, (unsigned long)pm->signature, pm->dim);
+    return 0;
+}
+
+/* ---- learn-primitives ---- */
+
+typedef struct prim_class {
+    char sym[INVANIM_PRIM_MAX_NAME];
+    int clips, k, cap;
+    ia_fix *ex;     /* k rows of samples * dim */
+    ia_fix *dur;    /* k durations, seconds */
+} prim_class;
+
+int ia_cmd_learn_primitives(int argc, char **argv)
+{
+    static const char *sub = "learn-primitives";
+    static ia_prim_model pm;
+    static prim_class cls[INVANIM_PRIM_MAX];
+    const char *outp = NULL, *v;
+    const char **clip = NULL;
+    int nclip = 0, ncls = 0, i, c, samples = 8, whole = 0, rc = 1, have_body = 0;
+    double temper = 8, floor_sd = 0.05, min_accel;
+    ia_prim_seg_params sp;
+    ia_prim_body body0;
+    char *tmp = NULL, *buf = NULL;
+    const char *first_clip = NULL;
+    FILE *f;
+    size_t need;
+
+    if (cli_wants_help(argc, argv)) {
+        printf(learn_help, INVANIM_PRIM_SAMPLES);
+        return 0;
+    }
+    ia_prim_seg_default_params(&sp);
+    min_accel = ia_fix_to_double(sp.min_accel);
+    clip = (const char **)calloc((size_t)argc + 1, sizeof *clip);
+    if (!clip) { fprintf(stderr, "invanim %s: out of memory\n", sub); return 1; }
+    for (i = 1; i < argc; i++) {
+        if (!strcmp(argv[i], "-o")) {
+            if (!(outp = cli_value(sub, argc, argv, &i))) goto usage;
+        } else if (!strcmp(argv[i], "--samples")) {
+            if (!(v = cli_value(sub, argc, argv, &i)) ||
+                !cli_int(sub, "--samples", v, 2, INVANIM_PRIM_SAMPLES, &samples)) goto usage;
+        } else if (!strcmp(argv[i], "--smooth")) {
+            if (!(v = cli_value(sub, argc, argv, &i)) ||
+                !cli_int(sub, "--smooth", v, 0, 8, &sp.smooth)) goto usage;
+        } else if (!strcmp(argv[i], "--min-frames")) {
+            if (!(v = cli_value(sub, argc, argv, &i)) ||
+                !cli_int(sub, "--min-frames", v, 1, 100000, &sp.min_frames)) goto usage;
+        } else if (!strcmp(argv[i], "--min-accel")) {
+            if (!(v = cli_value(sub, argc, argv, &i)) ||
+                !cli_double(sub, "--min-accel", v, 0, 30000, &min_accel)) goto usage;
+        } else if (!strcmp(argv[i], "--temper")) {
+            if (!(v = cli_value(sub, argc, argv, &i)) ||
+                !cli_double(sub, "--temper", v, 0.001, 1024, &temper)) goto usage;
+        } else if (!strcmp(argv[i], "--floor")) {
+            if (!(v = cli_value(sub, argc, argv, &i)) ||
+                !cli_double(sub, "--floor", v, 1.0 / 256, 100, &floor_sd)) goto usage;
+        } else if (!strcmp(argv[i], "--whole")) {
+            whole = 1;
+        } else if (argv[i][0] == '-' && argv[i][1]) {
+            fprintf(stderr, "invanim %s: unknown option '%s' (see invanim %s --help)\n", sub,
+                    argv[i], sub);
+            goto usage;
+        } else {
+            clip[nclip++] = argv[i];
+        }
+    }
+    if (!outp) {
+        fprintf(stderr, "invanim %s: no -o PRIM given (see invanim %s --help)\n", sub, sub);
+        goto usage;
+    }
+    if (!nclip) {
+        fprintf(stderr, "invanim %s: no CLIP.bvh:SYMBOL given (see invanim %s --help)\n", sub, sub);
+        goto usage;
+    }
+    sp.min_accel = ia_fix_from_double(min_accel);
+
+    for (c = 0; c < nclip; c++) {
+        const char *colon = strrchr(clip[c], ':');
+        char path[4096], sym[INVANIM_PRIM_MAX_NAME];
+        size_t pl, sl, k;
+        prim_motion m;
+        int *seg = NULL, nseg, s, j;
+        prim_class *pc;
+        if (!colon || colon == clip[c] || !colon[1]) {
+            fprintf(stderr, "invanim %s: '%s': not CLIP.bvh:SYMBOL\n", sub, clip[c]);
+            goto usage;
+        }
+        pl = (size_t)(colon - clip[c]);
+        sl = strlen(colon + 1);
+        if (pl >= sizeof path) { fprintf(stderr, "invanim %s: '%s': path too long\n", sub, clip[c]); goto done; }
+        if (sl >= INVANIM_PRIM_MAX_NAME) {
+            fprintf(stderr, "invanim %s: '%s': symbol longer than %d bytes\n", sub, clip[c],
+                    INVANIM_PRIM_MAX_NAME - 1);
+            goto usage;
+        }
+        for (k = 0; k < sl; k++) {
+            char ch = colon[1 + k];
+            if (!((ch >= 'a' && ch <= 'z') || (ch >= 'A' && ch <= 'Z') || (ch >= '0' && ch <= '9') ||
+                  ch == '_' || ch == '-' || ch == '.' || ch == '+')) {
+                fprintf(stderr, "invanim %s: '%s': bad symbol (letters, digits, _-.+)\n", sub, clip[c]);
+                goto usage;
+            }
+        }
+        memcpy(path, clip[c], pl);
+        path[pl] = 0;
+        memcpy(sym, colon + 1, sl + 1);
+        if (!prim_load(sub, path, &m)) goto done;
+        if (!have_body) {
+            body0 = m.body;
+            have_body = 1;
+            first_clip = clip[c];
+            if (ia_prim_model_init(&pm, &body0, samples, &sp, ia_fix_from_double(temper)) != IA_OK) {
+                fprintf(stderr, "invanim %s: bad model parameters\n", sub);
+                free(m.feat);
+                goto done;
+            }
+        } else if (ia_prim_model_check(&pm, &m.body) != IA_OK) {
+            fprintf(stderr, "invanim %s: %s: another skeleton than %s's\n", sub, path, first_clip);
+            free(m.feat);
+            goto done;
+        }
+        if (whole) {
+            seg = (int *)malloc(2 * sizeof *seg);
+            if (!seg) { free(m.feat); fprintf(stderr, "invanim %s: out of memory\n", sub); goto done; }
+            seg[0] = 0;
+            seg[1] = m.n;
+            nseg = 1;
+        } else if (!(nseg = prim_cut(sub, path, &m, &sp, &seg))) {
+            free(m.feat);
+            goto done;
+        }
+        for (j = 0; j < ncls; j++)
+            if (!strcmp(cls[j].sym, sym)) break;
+        if (j == ncls) {
+            if (ncls == INVANIM_PRIM_MAX) {
+                fprintf(stderr, "invanim %s: more than %d symbols (INVANIM_PRIM_MAX)\n", sub,
+                        INVANIM_PRIM_MAX);
+                free(m.feat);
+                free(seg);
+                goto done;
+            }
+            memset(&cls[ncls], 0, sizeof cls[ncls]);
+            strcpy(cls[ncls].sym, sym);
+            ncls++;
+        }
+        pc = &cls[j];
+        pc->clips++;
+        for (s = 0; s < nseg; s++) {
+            size_t row = (size_t)samples * (size_t)pm.dim;
+            if (pc->k == pc->cap) {
+                int nc2 = pc->cap ? pc->cap * 2 : 64;
+                ia_fix *ne = (ia_fix *)realloc(pc->ex, (size_t)nc2 * row * sizeof *ne);
+                ia_fix *nd = ne ? (ia_fix *)realloc(pc->dur, (size_t)nc2 * sizeof *nd) : NULL;
+                if (ne) pc->ex = ne;
+                if (!ne || !nd) {
+                    fprintf(stderr, "invanim %s: out of memory\n", sub);
+                    free(m.feat);
+                    free(seg);
+                    goto done;
+                }
+                pc->dur = nd;
+                pc->cap = nc2;
+            }
+            ia_prim_resample(m.feat, pm.dim, seg[s], seg[s + 1], samples, pc->ex + (size_t)pc->k * row);
+            pc->dur[pc->k] = ia_fix_div(ia_fix_from_int(seg[s + 1] - seg[s]), m.body.fps);
+            pc->k++;
+        }
+        free(seg);
+        free(m.feat);
+    }
+    for (c = 0; c < ncls; c++) {
+        ia_status st;
+        if (cls[c].k > 16384) {
+            fprintf(stderr, "invanim %s: %s: more than 16384 segments\n", sub, cls[c].sym);
+            goto done;
+        }
+        st = ia_prim_learn(&pm, cls[c].sym, cls[c].ex, cls[c].dur, cls[c].k,
+                           ia_fix_from_double(floor_sd));
+        if (st) {
+            fprintf(stderr, "invanim %s: %s: %s\n", sub, cls[c].sym, ia_strerror(st));
+            goto done;
+        }
+    }
+    need = ia_prim_write(&pm, NULL, 0);
+    buf = (char *)malloc(need + 1);
+    if (!buf) { fprintf(stderr, "invanim %s: out of memory\n", sub); goto done; }
+    ia_prim_write(&pm, buf, need + 1);
+    if (!(f = prim_open_tmp(sub, outp, &tmp))) goto done;
+    fwrite(buf, 1, need, f);
+    if (!prim_close_tmp(sub, outp, f, tmp)) goto done;
+    for (c = 0; c < ncls; c++)
+        printf("%s clips=%d segments=%d per-clip=%.3f\n", cls[c].sym, cls[c].clips, cls[c].k,
+               (double)cls[c].k / cls[c].clips);
+    rc = 0;
+done:
+    for (c = 0; c < ncls; c++) { free(cls[c].ex); free(cls[c].dur); }
+    free(buf);
+    free(clip);
+    return rc;
+usage:
+    for (c = 0; c < ncls; c++) { free(cls[c].ex); free(cls[c].dur); }
+    free(clip);
+    return 2;
+}
+
+/* ---- segment ---- */
+
+int ia_cmd_segment(int argc, char **argv)
+{
+    static const char *sub = "segment";
+    static ia_prim_model pm;
+    const char *mpath = NULL, *ppath = NULL, *outp = NULL;
+    prim_motion m;
+    int i, k, nseg, rc = 1, s;
+    int *seg = NULL;
+    char *tmp = NULL;
+    FILE *f = stdout;
+    ia_fix sym_ll[INVANIM_PRIM_MAX];
+
+    if (cli_wants_help(argc, argv)) {
+        fputs(segment_help, stdout);
+        return 0;
+    }
+    for (i = 1; i < argc; i++) {
+        if (!strcmp(argv[i], "--primitives")) {
+            if (!(ppath = cli_value(sub, argc, argv, &i))) return 2;
+        } else if (!strcmp(argv[i], "-o")) {
+            if (!(outp = cli_value(sub, argc, argv, &i))) return 2;
+        } else if (argv[i][0] == '-' && argv[i][1]) {
+            fprintf(stderr, "invanim %s: unknown option '%s' (see invanim %s --help)\n", sub,
+                    argv[i], sub);
+            return 2;
+        } else if (!mpath) {
+            mpath = argv[i];
+        } else {
+            fprintf(stderr, "invanim %s: one motion only (see invanim %s --help)\n", sub, sub);
+            return 2;
+        }
+    }
+    if (!mpath || !ppath) {
+        fprintf(stderr, "invanim %s: needs MOTION.bvh and --primitives PRIM (see invanim %s --help)\n",
+                sub, sub);
+        return 2;
+    }
+    if (!prim_load_model(sub, ppath, &pm)) return 1;
+    if (!prim_load(sub, mpath, &m)) return 1;
+    if (!prim_check_body(sub, mpath, ppath, &pm, &m)) goto done;
+    if (!(nseg = prim_cut(sub, mpath, &m, &pm.seg, &seg))) goto done;
+    if (outp && strcmp(outp, "-") && !(f = prim_open_tmp(sub, outp, &tmp))) goto done;
+    fprintf(f, "# invanim segment %s: %d frames, %d segments, primitives %s\n", mpath, m.n, nseg,
+            ppath);
+    for (k = 0; k < nseg; k++) {
+        ia_status st = ia_prim_loglik(&pm, m.feat, seg[k], seg[k + 1], m.body.fps, NULL, sym_ll);
+        if (st) {
+            fprintf(stderr, "invanim %s: %s: segment %d: %s\n", sub, mpath, k + 1, ia_strerror(st));
+            if (tmp) { fclose(f); remove(tmp); free(tmp); }
+            goto done;
+        }
+        fprintf(f, "# segment %d frames %d-%d\n", k + 1, seg[k], seg[k + 1] - 1);
+        for (s = 0; s < pm.nsym; s++) {
+            fprintf(f, "%s%s:", s ? " " : "", ia_prim_symbol(&pm, s));
+            prim_print_like(f, ia_fix_to_double(sym_ll[s]));
+        }
+        fputc('\n', f);
+    }
+    if (tmp) {
+        if (!prim_close_tmp(sub, outp, f, tmp)) goto done;
+    } else if (fflush(stdout) != 0) {
+        fprintf(stderr, "invanim %s: write error\n", sub);
+        goto done;
+    }
+    rc = 0;
+done:
+    free(seg);
+    free(m.feat);
+    return rc;
+}
