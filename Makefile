@@ -154,6 +154,9 @@ $(B)/bench_fk: tests/bench_fk.c $(B)/libinvanim.a
 bench-track: $(B)/invanim $(B)/eval_track
 	@sh tests/bench_track.sh $(B)
 
+$(B)/make_routine: tests/make_routine.c $(B)/libinvanim.a
+	$(CC) $(CFLAGS_ALL) -D_POSIX_C_SOURCE=200809L -o $@ $< $(B)/libinvanim.a $(LDLIBS_ALL)
+
 $(B)/eval_track: tests/eval_track.c $(B)/libinvanim.a
 	$(CC) $(CFLAGS_ALL) -D_POSIX_C_SOURCE=200809L -o $@ $< $(B)/libinvanim.a $(LDLIBS_ALL)
 

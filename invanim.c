@@ -6254,14 +6254,16 @@ void ia_prim_stream_reset(ia_prim_stream *st)
     st->prev_yaw = 0;
 }
 
-/* v rotated by -yaw about +Y (c = cos yaw, s = sin yaw), then times k. */
-static ia_vec3 ia__prim_unyaw(ia_vec3 v, ia_fix c, ia_fix s, ia_fix k)
+/* v rotated by -yaw about +Y (c = cos yaw, s = sin yaw), then divided by
+ * the body size (a division, not a product with 1/size, which Q16.16
+ * would hold to only 0.1% for a size of 180). */
+static ia_vec3 ia__prim_unyaw(ia_vec3 v, ia_fix c, ia_fix s, ia_fix size)
 {
     ia_vec3 r;
-    r.x = ia_fix_sub(ia_fix_mul(c, v.x), ia_fix_mul(s, v.z));
-    r.y = v.y;
-    r.z = ia_fix_add(ia_fix_mul(s, v.x), ia_fix_mul(c, v.z));
-    return ia_vec3_scale(r, k);
+    r.x = ia_fix_div(ia_fix_sub(ia_fix_mul(c, v.x), ia_fix_mul(s, v.z)), size);
+    r.y = ia_fix_div(v.y, size);
+    r.z = ia_fix_div(ia_fix_add(ia_fix_mul(s, v.x), ia_fix_mul(c, v.z)), size);
+    return r;
 }
 
 ia_fix ia_prim_features(const ia_prim_body *b, const ia_xform *world, ia_prim_stream *st,
@@ -6271,17 +6273,16 @@ ia_fix ia_prim_features(const ia_prim_body *b, const ia_xform *world, ia_prim_st
     ia_fix a = ia_fix_sub(IA__PRIM_U2F(pw->r.m[0][2]), IA__PRIM_U2F(pw->r.m[2][0]));
     ia_fix bb = ia_fix_add(IA__PRIM_U2F(pw->r.m[0][0]), IA__PRIM_U2F(pw->r.m[2][2]));
     ia_fix yaw = ia_fix_atan2(a, bb), c = ia_fix_cos(yaw), s = ia_fix_sin(yaw);
-    ia_fix inv = ia_fix_div(IA_FIX_ONE, b->size);
     int i, o = 0;
     for (i = 0; i < b->nnodes; i++) {
-        ia_vec3 r = ia__prim_unyaw(ia_vec3_sub(world[b->node[i]].t, pw->t), c, s, inv);
+        ia_vec3 r = ia__prim_unyaw(ia_vec3_sub(world[b->node[i]].t, pw->t), c, s, b->size);
         out[o++] = r.x;
         out[o++] = r.y;
         out[o++] = r.z;
     }
     if (st && st->frames > 0) {
-        ia_vec3 v = ia__prim_unyaw(ia_vec3_sub(pw->t, st->prev_pos), c, s,
-                                   ia_fix_mul(inv, b->fps));
+        ia_vec3 v = ia__prim_unyaw(ia_vec3_scale(ia_vec3_sub(pw->t, st->prev_pos), b->fps), c, s,
+                                   b->size);
         ia_fix dy = ia_fix_sub(yaw, st->prev_yaw);
         if (dy > IA_FIX_PI) dy = ia_fix_sub(dy, 2 * IA_FIX_PI);
         if (dy < -IA_FIX_PI) dy = ia_fix_add(dy, 2 * IA_FIX_PI);
