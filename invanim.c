@@ -6675,19 +6675,30 @@ ia_status ia_prim_loglik(const ia_prim_model *m, const ia_fix *feat, int start, 
         if (ll) ll[i] = tl[i];
     }
     if (!sym_ll) return IA_OK;
-    /* log of the mean likelihood of a symbol's templates: max + log of the
-     * mean of e^(ll - max) (every term in (0, 1], at least one 1). */
+    /* A symbol's templates are a mixture weighted by their examples: ll =
+     * max + log(sum_t w_t e^(ll_t - max)), w_t = examples_t / total; every
+     * e^(...) in (0, 1] and at least one is 1, so the sum is in (0, 1]
+     * (Q16.16: 2^-16 resolution, 2 ulp for the log's argument). */
     for (s = 0; s < m->nsym; s++) {
         ia_fix mx = -IA_FIX_MAX, sum = 0;
+        int64_t tot = 0;
         int cnt = 0;
         for (i = 0; i < m->ntemplates; i++)
-            if (m->t[i].symbol == s && tl[i] > mx) mx = tl[i];
-        for (i = 0; i < m->ntemplates; i++)
             if (m->t[i].symbol == s) {
-                sum = ia_fix_add(sum, ia_fix_exp(ia_fix_sub(tl[i], mx)));
+                if (tl[i] > mx) mx = tl[i];
+                tot += m->t[i].examples;
                 cnt++;
             }
-        sym_ll[s] = cnt > 1 ? ia_fix_add(mx, ia_fix_log(ia_fix_div(sum, ia_fix_from_int(cnt)))) : mx;
+        for (i = 0; i < m->ntemplates && cnt > 1; i++)
+            if (m->t[i].symbol == s) {
+#ifdef INVANIM_FLOAT
+                ia_fix w = (ia_fix)((double)m->t[i].examples / (double)tot);
+#else
+                ia_fix w = ia__div64_q16(m->t[i].examples, tot);
+#endif
+                sum = ia_fix_add(sum, ia_fix_mul(w, ia_fix_exp(ia_fix_sub(tl[i], mx))));
+            }
+        sym_ll[s] = cnt > 1 ? ia_fix_add(mx, ia_fix_log(sum)) : mx;
     }
     return IA_OK;
 }

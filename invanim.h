@@ -1247,7 +1247,8 @@ void ia_alarm_update(ia_alarm *a, int64_t time, const ia_prob *posterior);
  * independent measurements a segment is taken to be worth (the D values of
  * a frame are strongly correlated, so the untempered product would be
  * overconfident by about that factor).  A symbol with several templates
- * gets the log of their mean likelihood.
+ * (clusters of its examples) is their mixture, each weighted by its share
+ * of the symbol's examples.
  *
  * The model file (ia_prim_parse / ia_prim_write), text, version 1:
  *     invanim-primitives 1
@@ -1268,7 +1269,7 @@ void ia_alarm_update(ia_alarm *a, int64_t time, const ia_prob *posterior);
  * decimal.  Errors name the line.
  * ---------------------------------------------------------------------- */
 #ifndef INVANIM_PRIM_MAX
-#define INVANIM_PRIM_MAX 32          /* templates in a model */
+#define INVANIM_PRIM_MAX 64          /* templates in a model (about 9 KB each) */
 #endif
 #ifndef INVANIM_PRIM_MAX_DIM
 #define INVANIM_PRIM_MAX_DIM 96      /* feature values per frame (3 per joint + 4) */

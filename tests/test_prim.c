@@ -269,7 +269,7 @@ static void test_model(void)
         CHECK_EQ_INT(ia_prim_resample(feat, body.dim, seg[k + 1], seg[k + 2], M, ex + k * row), IA_OK);
         dur[k] = ia_fix_div(ia_fix_from_int(seg[k + 2] - seg[k + 1]), body.fps);
     }
-    CHECK_EQ_INT(ia_prim_learn(&model, "swing", ex, dur, nc - 1, IA_FIX(0.1)), IA_OK);
+    CHECK_EQ_INT(ia_prim_learn(&model, "swing", ex, dur, nc - 4, IA_FIX(0.1)), IA_OK);
     CHECK_EQ_INT(model.ntemplates, 3);
     CHECK_EQ_INT(model.nsym, 2);
     CHECK(!strcmp(ia_prim_symbol(&model, 0), "swing"));
@@ -300,7 +300,8 @@ static void test_model(void)
                 ORACLE(key, ia_fix_to_double(ll[j]), 0.03 + 6e-4 * fabs(d[j]));
             }
             mx = d[0] > d[2] ? d[0] : d[2];
-            want = mx + log((exp(d[0] - mx) + exp(d[2] - mx)) / 2);
+            want = mx + log((model.t[0].examples * exp(d[0] - mx) + model.t[2].examples * exp(d[2] - mx)) /
+                            (model.t[0].examples + model.t[2].examples));
             CHECK_NEAR(ia_fix_to_double(sl[0]), want, TOLS(0.03 + 2e-4 * fabs(want), 1e-3 * (1 + fabs(want))));
             CHECK_NEAR(ia_fix_to_double(sl[1]), d[1], TOLS(0.02 + 2e-4 * fabs(d[1]), 1e-3 * (1 + fabs(d[1]))));
             /* The right symbol wins: swing on the wave's inner segments, hold on the still clip. */

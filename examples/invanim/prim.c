@@ -23,13 +23,15 @@
 static const char learn_help[] =
     "usage: invanim learn-primitives -o PRIM CLIP.bvh:SYMBOL ... [--samples M]\n"
     "                                [--smooth R] [--min-frames L] [--min-accel A]\n"
-    "                                [--temper T] [--floor F] [--whole]\n"
+    "                                [--temper T] [--floor F] [--clusters K] [--whole]\n"
     "\n"
     "Learn a model of each primitive action from example clips.  Every clip is\n"
     "cut as `invanim segment` cuts (at maxima of the pose acceleration) and each\n"
     "of its segments is an example of SYMBOL; a symbol's examples (from all its\n"
-    "clips) give one template: the features resampled to M frames, their mean\n"
-    "and spread, and the mean and spread of ln(duration).  All clips must share\n"
+    "clips) are split by k-means into at most K clusters of 3 or more examples,\n"
+    "each a template: the features resampled to M frames, their mean and\n"
+    "spread, and the mean and spread of ln(duration); the symbol's likelihood\n"
+    "is the templates' mixture weighted by their examples.  All clips must share\n"
     "one skeleton.  The model file format is documented in invanim.h (\"Motion\n"
     "primitives\"); the segmentation parameters and temper are stored in it.\n"
     "\n"
@@ -46,9 +48,10 @@ static const char learn_help[] =
     "  --temper T      independent measurements a segment is worth: scales every\n"
     "                  log-likelihood (default 8)\n"
     "  --floor F       least spread of a value, body sizes (or ln s) (default 0.05)\n"
+    "  --clusters K    templates per symbol at most, 1..64 (default 3)\n"
     "  --whole         each clip is one example (no cutting)\n"
     "\n"
-    "Prints one line per symbol: SYMBOL clips=N segments=N per-clip=X.\n"
+    "Prints one line per symbol: SYMBOL clips=N segments=N per-clip=X templates=N.\n"
     "Exit status: 0 ok, 1 bad input (the message names the file and line), 2 bad\n"
     "usage.\n";
 
@@ -256,11 +259,116 @@ static int prim_check_body(const char *sub, const char *mpath, const char *ppath
     return 0;
 }
 
+/* Split a symbol's k examples (rows of n values, durations dur) into at
+ * most K clusters of at least 3 examples each: k-means on the values and
+ * ln duration (the duration counted dim times, as in the likelihood), each
+ * coordinate scaled by its spread over the examples; deterministic seeds
+ * (the example nearest the mean, then each time the one farthest from the
+ * seeds so far).  label[e] gets the cluster; returns the cluster count. */
+static int prim_kmeans(const ia_fix *ex, const ia_fix *dur, int k, int n, int dim, int K,
+                       int *label)
+{
+    double *sc = (double *)calloc((size_t)n + 1, sizeof *sc);
+    double *cen = NULL, *best = (double *)malloc((size_t)k * sizeof *best);
+    int *cnt = NULL, c, e, i, it, nk;
+    nk = K < k / 3 ? K : k / 3;
+    if (nk < 1) nk = 1;
+    if (!sc || !best || nk == 1) {
+        for (e = 0; e < k; e++) label[e] = 0;
+        free(sc);
+        free(best);
+        return 1;
+    }
+    cen = (double *)calloc((size_t)nk * ((size_t)n + 1), sizeof *cen);
+    cnt = (int *)calloc((size_t)nk, sizeof *cnt);
+    if (!cen || !cnt) {
+        for (e = 0; e < k; e++) label[e] = 0;
+        free(sc); free(best); free(cen); free(cnt);
+        return 1;
+    }
+#define X(e, i) ((i) < n ? ia_fix_to_double(ex[(size_t)(e) * n + (i)]) : log(ia_fix_to_double(dur[e])))
+    for (i = 0; i <= n; i++) {
+        double s = 0, s2 = 0;
+        for (e = 0; e < k; e++) { double v = X(e, i); s += v; s2 += v * v; }
+        s /= k;
+        s2 = s2 / k - s * s;
+        sc[i] = (i < n ? 1.0 : (double)dim) / (s2 + 0.05 * 0.05);
+        cen[i] = s; /* centre 0 starts at the mean */
+    }
+    {
+        int c0 = 0;
+        double dm = 1e300;
+        for (e = 0; e < k; e++) {
+            double d = 0;
+            for (i = 0; i <= n; i++) d += sc[i] * (X(e, i) - cen[i]) * (X(e, i) - cen[i]);
+            if (d < dm) { dm = d; c0 = e; }
+        }
+        for (i = 0; i <= n; i++) cen[i] = X(c0, i);
+    }
+    for (c = 1; c < nk; c++) {
+        int far = 0;
+        double dfar = -1;
+        for (e = 0; e < k; e++) {
+            double dmin = 1e300;
+            int c2;
+            for (c2 = 0; c2 < c; c2++) {
+                double d = 0;
+                for (i = 0; i <= n; i++) {
+                    double dd = X(e, i) - cen[(size_t)c2 * (n + 1) + i];
+                    d += sc[i] * dd * dd;
+                }
+                if (d < dmin) dmin = d;
+            }
+            if (dmin > dfar) { dfar = dmin; far = e; }
+        }
+        for (i = 0; i <= n; i++) cen[(size_t)c * (n + 1) + i] = X(far, i);
+    }
+    for (it = 0; it < 50; it++) {
+        int moved = 0;
+        for (e = 0; e < k; e++) {
+            int bc = 0;
+            double bd = 1e300;
+            for (c = 0; c < nk; c++) {
+                double d = 0;
+                for (i = 0; i <= n; i++) {
+                    double dd = X(e, i) - cen[(size_t)c * (n + 1) + i];
+                    d += sc[i] * dd * dd;
+                }
+                if (d < bd) { bd = d; bc = c; }
+            }
+            if (it == 0 || label[e] != bc) moved = 1;
+            label[e] = bc;
+        }
+        if (!moved) break;
+        memset(cen, 0, (size_t)nk * ((size_t)n + 1) * sizeof *cen);
+        memset(cnt, 0, (size_t)nk * sizeof *cnt);
+        for (e = 0; e < k; e++) {
+            cnt[label[e]]++;
+            for (i = 0; i <= n; i++) cen[(size_t)label[e] * (n + 1) + i] += X(e, i);
+        }
+        for (c = 0; c < nk; c++)
+            for (i = 0; i <= n && cnt[c]; i++) cen[(size_t)c * (n + 1) + i] /= cnt[c];
+    }
+#undef X
+    /* Renumber the non-empty clusters 0.. in order of first appearance. */
+    {
+        int map[64], m = 0;
+        for (c = 0; c < nk; c++) map[c] = -1;
+        for (e = 0; e < k; e++) {
+            if (map[label[e]] < 0) map[label[e]] = m++;
+            label[e] = map[label[e]];
+        }
+        nk = m;
+    }
+    free(sc); free(best); free(cen); free(cnt);
+    return nk;
+}
+
 /* ---- learn-primitives ---- */
 
 typedef struct prim_class {
     char sym[INVANIM_PRIM_MAX_NAME];
-    int clips, k, cap;
+    int clips, k, cap, templates;
     ia_fix *ex;     /* k rows of samples * dim */
     ia_fix *dur;    /* k durations, seconds */
 } prim_class;
@@ -272,7 +380,7 @@ int ia_cmd_learn_primitives(int argc, char **argv)
     static prim_class cls[INVANIM_PRIM_MAX];
     const char *outp = NULL, *v;
     const char **clip = NULL;
-    int nclip = 0, ncls = 0, i, c, samples = 8, whole = 0, rc = 1, have_body = 0;
+    int nclip = 0, ncls = 0, i, c, samples = 8, whole = 0, rc = 1, have_body = 0, clusters = 3;
     double temper = 8, floor_sd = 0.05, min_accel;
     ia_prim_seg_params sp;
     ia_prim_body body0;
@@ -310,6 +418,9 @@ int ia_cmd_learn_primitives(int argc, char **argv)
         } else if (!strcmp(argv[i], "--floor")) {
             if (!(v = cli_value(sub, argc, argv, &i)) ||
                 !cli_double(sub, "--floor", v, 1.0 / 256, 100, &floor_sd)) goto usage;
+        } else if (!strcmp(argv[i], "--clusters")) {
+            if (!(v = cli_value(sub, argc, argv, &i)) ||
+                !cli_int(sub, "--clusters", v, 1, 64, &clusters)) goto usage;
         } else if (!strcmp(argv[i], "--whole")) {
             whole = 1;
         } else if (argv[i][0] == '-' && argv[i][1]) {
@@ -425,17 +536,39 @@ int ia_cmd_learn_primitives(int argc, char **argv)
         free(m.feat);
     }
     for (c = 0; c < ncls; c++) {
-        ia_status st;
-        if (cls[c].k > 16384) {
-            fprintf(stderr, "invanim %s: %s: more than 16384 segments\n", sub, cls[c].sym);
+        prim_class *pc = &cls[c];
+        size_t row = (size_t)samples * (size_t)pm.dim;
+        int *label = (int *)malloc((size_t)pc->k * sizeof *label), nk, q, e, kk;
+        ia_fix *sub_ex = (ia_fix *)malloc((size_t)pc->k * row * sizeof *sub_ex);
+        ia_fix *sub_dur = (ia_fix *)malloc((size_t)pc->k * sizeof *sub_dur);
+        if (!label || !sub_ex || !sub_dur) {
+            fprintf(stderr, "invanim %s: out of memory\n", sub);
+            free(label); free(sub_ex); free(sub_dur);
             goto done;
         }
-        st = ia_prim_learn(&pm, cls[c].sym, cls[c].ex, cls[c].dur, cls[c].k,
-                           ia_fix_from_double(floor_sd));
-        if (st) {
-            fprintf(stderr, "invanim %s: %s: %s\n", sub, cls[c].sym, ia_strerror(st));
+        if (pc->k > 16384) {
+            fprintf(stderr, "invanim %s: %s: more than 16384 segments\n", sub, pc->sym);
+            free(label); free(sub_ex); free(sub_dur);
             goto done;
         }
+        nk = prim_kmeans(pc->ex, pc->dur, pc->k, (int)row, pm.dim, clusters, label);
+        pc->templates = nk;
+        for (q = 0; q < nk; q++) {
+            ia_status st;
+            for (e = 0, kk = 0; e < pc->k; e++)
+                if (label[e] == q) {
+                    memcpy(sub_ex + (size_t)kk * row, pc->ex + (size_t)e * row, row * sizeof *sub_ex);
+                    sub_dur[kk++] = pc->dur[e];
+                }
+            st = ia_prim_learn(&pm, pc->sym, sub_ex, sub_dur, kk, ia_fix_from_double(floor_sd));
+            if (st) {
+                fprintf(stderr, "invanim %s: %s: %s%s\n", sub, pc->sym, ia_strerror(st),
+                        st == IA_ERR_CAPACITY ? " (more templates than INVANIM_PRIM_MAX)" : "");
+                free(label); free(sub_ex); free(sub_dur);
+                goto done;
+            }
+        }
+        free(label); free(sub_ex); free(sub_dur);
     }
     need = ia_prim_write(&pm, NULL, 0);
     buf = (char *)malloc(need + 1);
@@ -445,8 +578,8 @@ int ia_cmd_learn_primitives(int argc, char **argv)
     fwrite(buf, 1, need, f);
     if (!prim_close_tmp(sub, outp, f, tmp)) goto done;
     for (c = 0; c < ncls; c++)
-        printf("%s clips=%d segments=%d per-clip=%.3f\n", cls[c].sym, cls[c].clips, cls[c].k,
-               (double)cls[c].k / cls[c].clips);
+        printf("%s clips=%d segments=%d per-clip=%.3f templates=%d\n", cls[c].sym, cls[c].clips,
+               cls[c].k, (double)cls[c].k / cls[c].clips, cls[c].templates);
     rc = 0;
 done:
     for (c = 0; c < ncls; c++) { free(cls[c].ex); free(cls[c].dur); }
