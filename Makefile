@@ -104,7 +104,7 @@ $(B)/tests/%_float: tests/%.c tests/test.h $(wildcard tests/*.h) $(B)/libinvanim
 
 # Float builds first: they write the oracle the fixed builds compare with.
 test: $(TEST_BIN_F) $(TEST_BIN) $(B)/invanim $(B)/eval_track check-cxx
-	@IA_BUILD=$(B) sh tests/run.sh $(B) $(TEST_BIN_F) $(TEST_BIN) tests/cli_test.sh tests/track_small.sh
+	@IA_BUILD=$(B) sh tests/run.sh $(B) $(TEST_BIN_F) $(TEST_BIN) tests/cli_test.sh tests/prim_cli_test.sh tests/track_small.sh
 
 # A small-board option set through INVANIM_CONFIG_FILE (tests/config_small.h):
 # the core, ports, CLI and tests all build with it, and the tests that do not
