@@ -5,6 +5,7 @@
 #   make test SAN=1      the same under ASan + UBSan (objects in build/san)
 #   make demo            the README's first command
 #   make bench           LK against OpenCV on the Middlebury pairs
+#   make bench-recognize-routines  recognising routines of real motion
 #   make cross           Cortex-M0/M4 builds of the core, and the unit tests on
 #                        32-bit ARM under qemu-arm
 #   make install PREFIX=/usr/local
@@ -45,7 +46,7 @@ CLI_OBJ    := $(patsubst examples/invanim/%.c,$(B)/obj/cli/%.o,$(CLI_SRC))
 TEST_BIN   := $(addprefix $(B)/tests/,$(TEST_NAMES))
 TEST_BIN_F := $(addsuffix _float,$(TEST_BIN))
 
-.PHONY: all lib cli test test-config demo bench bench-fk bench-fit bench-track fuzz cross install clean check-cxx test-float
+.PHONY: all lib cli test test-config demo bench bench-fk bench-fit bench-track bench-recognize-routines fuzz cross install clean check-cxx test-float
 
 all: $(B)/libinvanim.a $(B)/invanim check-cxx
 
@@ -103,8 +104,8 @@ $(B)/tests/%_float: tests/%.c tests/test.h $(wildcard tests/*.h) $(B)/libinvanim
 	$(CC) $(CFLAGS_ALL) -D_POSIX_C_SOURCE=200809L -DINVANIM_FLOAT -o $@ $< $(B)/libinvanim_float.a $(LDLIBS_ALL)
 
 # Float builds first: they write the oracle the fixed builds compare with.
-test: $(TEST_BIN_F) $(TEST_BIN) $(B)/invanim $(B)/eval_track check-cxx
-	@IA_BUILD=$(B) sh tests/run.sh $(B) $(TEST_BIN_F) $(TEST_BIN) tests/cli_test.sh tests/prim_cli_test.sh tests/track_small.sh
+test: $(TEST_BIN_F) $(TEST_BIN) $(B)/invanim $(B)/eval_track $(B)/make_routine check-cxx
+	@IA_BUILD=$(B) PYTHON=$(PYTHON) sh tests/run.sh $(B) $(TEST_BIN_F) $(TEST_BIN) tests/cli_test.sh tests/prim_cli_test.sh tests/track_small.sh tests/routines_small.sh
 
 # A small-board option set through INVANIM_CONFIG_FILE (tests/config_small.h):
 # the core, ports, CLI and tests all build with it, and the tests that do not
@@ -153,6 +154,14 @@ $(B)/bench_fk: tests/bench_fk.c $(B)/libinvanim.a
 # keyframe-only baseline (skipped without the data; --small: the make-test case).
 bench-track: $(B)/invanim $(B)/eval_track
 	@sh tests/bench_track.sh $(B)
+
+# Primitives and grammars on real motion (issue 5, item 6): routines built
+# from Bandai Namco clips (tests/make_routine), primitives learned from the
+# other takes, `invanim recognize` against one grammar per routine; routine
+# accuracy, cuts near the true joins, per-segment labels, timings (skipped
+# without ../shared/data; --small is the make-test case).
+bench-recognize-routines: $(B)/invanim $(B)/make_routine
+	@$(PYTHON) tests/bench_routines.py $(B)
 
 $(B)/make_routine: tests/make_routine.c $(B)/libinvanim.a
 	$(CC) $(CFLAGS_ALL) -D_POSIX_C_SOURCE=200809L -o $@ $< $(B)/libinvanim.a $(LDLIBS_ALL)

@@ -7839,6 +7839,7 @@ ia_status ia_prim_model_init(ia_prim_model *m, const ia_prim_body *b, int sample
     if (seg) m->seg = *seg;
     else ia_prim_seg_default_params(&m->seg);
     m->temper = temper;
+    m->outlier = IA_FIX(-10.0);
     m->ntemplates = 0;
     m->nsym = 0;
     return IA_OK;
@@ -8167,7 +8168,7 @@ static int ia__prim_hex(const char *w, size_t wl, uint32_t *out)
 ia_status ia_prim_parse(const char *text, size_t len, ia_prim_model *m, ia_prim_error *err)
 {
     /* Header keys in order, then template blocks. */
-    enum { H_MAGIC, H_BODY, H_SAMPLES, H_SEGMENT, H_TEMPER, H_TEMPLATES } state = H_MAGIC;
+    enum { H_MAGIC, H_BODY, H_SAMPLES, H_SEGMENT, H_TEMPER, H_OUTLIER, H_TEMPLATES } state = H_MAGIC;
     const char *w[INVANIM_PRIM_MAX_DIM + 2];
     size_t wl[INVANIM_PRIM_MAX_DIM + 2], pos = 0;
     int line = 0, n, toomany, want = 0; /* want: next mean/sd row, or -1 outside a block */
@@ -8235,6 +8236,13 @@ ia_status ia_prim_parse(const char *text, size_t len, ia_prim_model *m, ia_prim_
                 return ia__prim_fail(err, line, IA_ERR_FORMAT, "expected 'temper T'", NULL, 0, NULL);
             if (ia__parse_fix(w[1], wl[1], &m->temper) || m->temper <= 0 || m->temper > IA_FIX(1024.0))
                 return ia__prim_fail(err, line, IA_ERR_FORMAT, "bad temper ", w[1], wl[1], " (0 < T <= 1024)");
+            state = H_OUTLIER;
+            continue;
+        case H_OUTLIER:
+            if (n != 2 || !ia__eqi(w[0], wl[0], "outlier"))
+                return ia__prim_fail(err, line, IA_ERR_FORMAT, "expected 'outlier L'", NULL, 0, NULL);
+            if (ia__parse_fix(w[1], wl[1], &m->outlier) || m->outlier > 0 || m->outlier < IA_FIX(-1000.0))
+                return ia__prim_fail(err, line, IA_ERR_FORMAT, "bad outlier ", w[1], wl[1], " (-1000 <= L <= 0)");
             state = H_TEMPLATES;
             continue;
         case H_TEMPLATES:
@@ -8334,6 +8342,8 @@ size_t ia_prim_write(const ia_prim_model *m, char *buf, size_t cap)
     ia__sb_fix(&b, m->seg.min_accel);
     ia__sb_puts(&b, "\ntemper ");
     ia__sb_fix(&b, m->temper);
+    ia__sb_puts(&b, "\noutlier ");
+    ia__sb_fix(&b, m->outlier);
     ia__sb_putc(&b, '\n');
     for (ti = 0; ti < m->ntemplates; ti++) {
         const ia_prim_template *t = &m->t[ti];
@@ -8359,4 +8369,27 @@ size_t ia_prim_write(const ia_prim_model *m, char *buf, size_t cap)
         ia__sb_puts(&b, "end\n");
     }
     return ia__sb_end(&b);
+}
+
+ia_status ia_prim_candidates(const ia_prim_model *m, const ia_fix *feat, int start, int end,
+                             ia_fix fps, ia_cand *out)
+{
+    ia_fix sl[INVANIM_PRIM_MAX];
+    int s;
+    ia_status st;
+    if (!out) return IA_ERR_ARG;
+    st = ia_prim_loglik(m, feat, start, end, fps, NULL, sl);
+    if (st) return st;
+    {
+        /* The outlier share: e^(max ll + outlier) added to every symbol. */
+        ia_fix mx = -IA_FIX_MAX;
+        ia_prob floor_p;
+        for (s = 0; s < m->nsym; s++) mx = IA__MAX(mx, sl[s]);
+        floor_p = ia_prob_exp(ia_fix_add(mx, m->outlier));
+        for (s = 0; s < m->nsym; s++) {
+            out[s].sym = ia_prim_symbol(m, s);
+            out[s].like = ia_prob_add(ia_prob_exp(sl[s]), floor_p);
+        }
+    }
+    return IA_OK;
 }

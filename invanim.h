@@ -1252,7 +1252,12 @@ void ia_alarm_update(ia_alarm *a, int64_t time, const ia_prob *posterior);
  * a frame are strongly correlated, so the untempered product would be
  * overconfident by about that factor).  A symbol with several templates
  * (clusters of its examples) is their mixture, each weighted by its share
- * of the symbol's examples.
+ * of the symbol's examples.  In a lattice (ia_prim_candidates) every
+ * symbol's likelihood also gets e^(outlier) times the best symbol's: a
+ * segment is, with that small probability, an outlier (a join between
+ * actions, a movement no example showed) that any symbol may have made, so
+ * one odd segment costs an interpretation at most -outlier in log
+ * likelihood instead of vetoing it (default -10).
  *
  * The model file (ia_prim_parse / ia_prim_write), text, version 1:
  *     invanim-primitives 1
@@ -1263,6 +1268,7 @@ void ia_alarm_update(ia_alarm *a, int64_t time, const ia_prob *posterior);
  *     samples M                    2..INVANIM_PRIM_SAMPLES
  *     segment SMOOTH MIN_FRAMES MIN_ACCEL
  *     temper T                     (0, 1024]
+ *     outlier L                    [-1000, 0]: ln of the outlier share below
  *     template SYMBOL EXAMPLES DUR_MEAN DUR_SD
  *     mean K V1 ... VDIM           K = 0..M-1, in order
  *     sd K V1 ... VDIM             likewise, after the M mean lines
@@ -1352,6 +1358,7 @@ typedef struct ia_prim_model {
     uint32_t signature;
     ia_prim_seg_params seg;
     ia_fix temper;
+    ia_fix outlier;                   /* ln of the outlier share (<= 0) */
     int ntemplates, nsym;
     int sym_first[INVANIM_PRIM_MAX];  /* each symbol's first template */
     ia_prim_template t[INVANIM_PRIM_MAX];
@@ -1359,7 +1366,7 @@ typedef struct ia_prim_model {
 #define IA_PRIM_MIN_SD IA_FIX(1.0 / 256.0)
 
 /* An empty model for body b (samples 2..INVANIM_PRIM_SAMPLES; seg NULL:
- * defaults; temper > 0). */
+ * defaults; temper > 0; outlier -10, set m->outlier to change it). */
 ia_status ia_prim_model_init(ia_prim_model *m, const ia_prim_body *b, int samples,
                              const ia_prim_seg_params *seg, ia_fix temper);
 /* Learn a template for symbol sym from k >= 1 examples: ex holds k rows of
@@ -1380,8 +1387,9 @@ ia_status ia_prim_loglik(const ia_prim_model *m, const ia_fix *feat, int start, 
                          ia_fix fps, ia_fix *ll, ia_fix *sym_ll);
 /* The symbol list, for lattices: name of symbol i. */
 const char *ia_prim_symbol(const ia_prim_model *m, int i);
-/* Every symbol as a lattice candidate, likelihood e^(sym_ll) (ia_prob_exp):
- * out gets m->nsym entries. */
+/* Every symbol as a lattice candidate, likelihood e^(sym_ll) +
+ * e^(max sym_ll + outlier) (ia_prob_exp, ia_prob_add): out gets m->nsym
+ * entries, their names pointing into m. */
 ia_status ia_prim_candidates(const ia_prim_model *m, const ia_fix *feat, int start, int end,
                              ia_fix fps, ia_cand *out);
 

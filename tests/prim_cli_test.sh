@@ -7,7 +7,7 @@
 b=${IA_BUILD:-build}
 inv="$b/invanim"
 tmp=$(mktemp -d "${TMPDIR:-/tmp}/ia_prim.XXXXXX")
-trap 'rm -rf "$tmp"' EXIT
+trap '[ -n "$KEEP" ] || rm -rf "$tmp"' EXIT
 pass=0
 fail=0
 ok() { pass=$((pass + 1)); }
@@ -94,7 +94,7 @@ check "segment: cuts at the reversals 10, 30, ..., 110" \
   '[ "$(grep "^# segment" "$tmp/lat.txt" | sed "s/.*frames //" | tr "\n" " ")" = "0-9 10-29 30-49 50-69 70-89 90-109 110-119 " ]'
 check "segment: one lattice line per segment" '[ "$(grep -vc "^#" "$tmp/lat.txt")" -eq 7 ]'
 check "segment: symbol:likelihood pairs, model order" \
-  '[ "$(grep -v "^#" "$tmp/lat.txt" | grep -Evc "^swing:[0-9]\.[0-9]{6}e-?[0-9]+ hold:[0-9]\.[0-9]{6}e-?[0-9]+$")" -eq 0 ]'
+  '[ "$(grep -v "^#" "$tmp/lat.txt" | grep -Evc "^swing:[0-9]\.[0-9]{9}e[-+][0-9]+ hold:[0-9]\.[0-9]{9}e[-+][0-9]+$")" -eq 0 ]'
 # Inner segments are swings: swing more likely than hold (compare log10).
 check "segment: inner segments are most likely swing" \
   '[ "$(grep -v "^#" "$tmp/lat.txt" | sed -n "2,6p" | awk "{split(\$1,a,\":\"); split(a[2],x,\"e\"); split(\$2,b,\":\"); split(b[2],y,\"e\"); if (log(x[1])/log(10)+x[2] > log(y[1])/log(10)+y[2]) n++} END {print n+0}")" -eq 5 ]'
@@ -126,15 +126,41 @@ sed 's/JOINT Hand/JOINT Hand2/' "$tmp/swing.bvh" > "$tmp/other.bvh"
 check "learn: clips of two skeletons exit 1" '[ $? -eq 1 ] && grep -q "another skeleton" "$tmp/e3.txt"'
 "$inv" segment "$tmp/other.bvh" --primitives "$tmp/m.prim" > /dev/null 2> "$tmp/e4.txt"
 check "segment: another skeleton exit 1" '[ $? -eq 1 ] && grep -q "another skeleton" "$tmp/e4.txt"'
-sed '9s/^mean 0 /mean 0 x/' "$tmp/m.prim" > "$tmp/bad.prim"
+sed '10s/^mean 0 /mean 0 x/' "$tmp/m.prim" > "$tmp/bad.prim"
 "$inv" segment "$tmp/swing2.bvh" --primitives "$tmp/bad.prim" -o "$tmp/lat4.txt" > /dev/null 2> "$tmp/e5.txt"
 check "segment: bad model exit 1" '[ $? -eq 1 ]'
-check "segment: the model's line named" 'grep -q "bad.prim:9: not a number" "$tmp/e5.txt"'
+check "segment: the model's line named" 'grep -q "bad.prim:10: not a number" "$tmp/e5.txt"'
 check "segment: no lattice after an error" '[ ! -e "$tmp/lat4.txt" ]'
 "$inv" segment "$tmp/swing2.bvh" > /dev/null 2>&1
 check "segment: no --primitives exit 2" '[ $? -eq 2 ]'
 "$inv" learn-primitives --help | grep -q "^usage: invanim learn-primitives"
 check "learn-primitives --help" '[ $? -eq 0 ]'
+
+# recognize: a swinging motion against "swings" and "holds".
+printf "S -> SW [1.0]\nSW -> 'swing' SW [0.8] | 'swing' [0.2]\n" > "$tmp/swings.pcfg"
+printf "S -> H [1.0]\nH -> 'hold' H [0.8] | 'hold' [0.2]\n" > "$tmp/holds.pcfg"
+"$inv" recognize "$tmp/swing2.bvh" --primitives "$tmp/m.prim" "$tmp/holds.pcfg" "$tmp/swings.pcfg" > "$tmp/rec.txt" 2>&1
+check "recognize exit 0" '[ $? -eq 0 ]'
+check "recognize: the segment lines" '[ "$(grep -c "^# segment [0-9]* frames " "$tmp/rec.txt")" -eq 7 ]'
+check "recognize: a result line per grammar, parse's format" \
+  '[ "$(grep -Ec "^$tmp/(holds|swings).pcfg inside=[0-9.e+-]+ viterbi=[0-9.e+-]+ prefix=[0-9.e+-]+$" "$tmp/rec.txt")" -eq 2 ]'
+check "recognize: best=swings" 'grep -q "^best=$tmp/swings.pcfg posterior=" "$tmp/rec.txt"'
+"$inv" segment "$tmp/swing2.bvh" --primitives "$tmp/m.prim" -o "$tmp/lat5.txt" && \
+  "$inv" parse "$tmp/holds.pcfg" "$tmp/swings.pcfg" --lattice "$tmp/lat5.txt" > "$tmp/parse.txt" 2>&1
+# The lattice file carries 10 digits, ia_prob about 9.6: compare 8.
+r8() { sed -E 's/([0-9]\.[0-9]{7})[0-9]{2}e/\1e/g'; }
+check "recognize prints what segment | parse prints (8 digits)" \
+  '[ "$(grep -v "^#" "$tmp/rec.txt" | r8)" = "$(r8 < "$tmp/parse.txt")" ]'
+"$inv" recognize "$tmp/swing2.bvh" --primitives "$tmp/m.prim" "$tmp/holds.pcfg" "$tmp/swings.pcfg" --online > "$tmp/rec2.txt" 2>&1
+check "recognize --online: k=K lines per segment and grammar" \
+  '[ "$(grep -Ec "^k=[1-7] $tmp/(holds|swings).pcfg prefix=[0-9.e+-]+ posterior=[0-9.e+-]+$" "$tmp/rec2.txt")" -eq 14 ]'
+check "recognize --online: after segment 1 comes k=1" '[ "$(sed -n 2p "$tmp/rec2.txt" | cut -d" " -f1)" = "k=1" ]'
+printf "S -> 'swing' [0.5]\n" > "$tmp/bad.pcfg"
+"$inv" recognize "$tmp/swing2.bvh" --primitives "$tmp/m.prim" "$tmp/bad.pcfg" > "$tmp/rec3.txt" 2> "$tmp/e6.txt"
+check "recognize: bad grammar exit 1, nothing printed" '[ $? -eq 1 ] && [ ! -s "$tmp/rec3.txt" ]'
+check "recognize: the grammar's line named" 'grep -q "bad.pcfg:1:" "$tmp/e6.txt"'
+"$inv" recognize "$tmp/swing2.bvh" "$tmp/swings.pcfg" > /dev/null 2>&1
+check "recognize: no --primitives exit 2" '[ $? -eq 2 ]'
 
 echo "prim_cli_test: $pass passed, $fail failed"
 [ "$fail" -eq 0 ]

@@ -310,6 +310,25 @@ static void test_model(void)
         }
     }
 
+    /* Lattice candidates: e^sl + e^(max sl + outlier), as log2 (the values
+     * pass double's range). */
+    {
+        ia_cand cand[INVANIM_PRIM_MAX];
+        double a, bq, mx, want;
+        model.outlier = IA_FIX(-7.5);
+        CHECK_EQ_INT(ia_prim_loglik(&model, feat2, 3, 9, body.fps, NULL, sl), IA_OK);
+        CHECK_EQ_INT(ia_prim_candidates(&model, feat2, 3, 9, body.fps, cand), IA_OK);
+        mx = ia_fix_to_double(sl[0] > sl[1] ? sl[0] : sl[1]);
+        for (i = 0; i < 2; i++) {
+            a = ia_fix_to_double(sl[i]);
+            bq = mx - 7.5;
+            want = ((a > bq ? a : bq) + log1p(exp(-fabs(a - bq)))) / log(2.0);
+            CHECK(!strcmp(cand[i].sym, ia_prim_symbol(&model, i)));
+            CHECK_NEAR(ia_fix_to_double(ia_prob_log2(cand[i].like)), want, TOLS(1e-3, 1e-4) * (1 + fabs(want)));
+        }
+        model.outlier = IA_FIX(-10.0);
+    }
+
     /* Round trip through the file format. */
     n1 = ia_prim_write(&model, text1, sizeof text1);
     CHECK(n1 > 0 && n1 < sizeof text1);
@@ -370,6 +389,8 @@ static void test_bad_files(void)
         {"samples 6", "samples 99", IA_ERR_CAPACITY},
         {"segment 3 10", "segment 9 10", IA_ERR_FORMAT},
         {"temper 8.000000", "temper 0", IA_ERR_FORMAT},
+        {"outlier -10.000000", "outlier 1", IA_ERR_FORMAT},
+        {"outlier -10.000000", "outliers -10", IA_ERR_FORMAT},
         {"template hold", "template ho:ld", IA_ERR_FORMAT},
         {"template hold 2 ", "template hold 0 ", IA_ERR_FORMAT},
         {"mean 1 ", "mean 2 ", IA_ERR_FORMAT},
@@ -398,8 +419,10 @@ static void test_bad_files(void)
         const char *h = "invanim-primitives 1\nbody 12 0123abcd 19\nsamples 6\n";
         CHECK_EQ_INT(ia_prim_parse(h, strlen(h), &model2, &err), IA_ERR_TRUNCATED);
         h = "invanim-primitives 1\nbody 12 0123abcd 19\nsamples 6\nsegment 3 10 2\ntemper 8\n";
+        CHECK_EQ_INT(ia_prim_parse(h, strlen(h), &model2, &err), IA_ERR_TRUNCATED);
+        h = "invanim-primitives 1\nbody 12 0123abcd 19\nsamples 6\nsegment 3 10 2\ntemper 8\noutlier -5\n";
         CHECK_EQ_INT(ia_prim_parse(h, strlen(h), &model2, &err), IA_ERR_FORMAT);
-        CHECK_EQ_INT(err.line, 5);
+        CHECK_EQ_INT(err.line, 6);
         h = "invanim-primitives 1\nbody 12 0123abcdx 19\n";
         CHECK_EQ_INT(ia_prim_parse(h, strlen(h), &model2, &err), IA_ERR_FORMAT);
         CHECK_EQ_INT(err.line, 2);

@@ -24,6 +24,7 @@ static const struct {
     {"parse", ia_cmd_parse, "parse strings or lattices of actions with probabilistic grammars"},
     {"learn-primitives", ia_cmd_learn_primitives, "learn primitive actions from example BVH clips"},
     {"segment", ia_cmd_segment, "cut a BVH motion and score its segments: a lattice file"},
+    {"recognize", ia_cmd_recognize, "segment a BVH motion and parse it: which grammar it is"},
 };
 
 static void usage(FILE *f)

@@ -1,7 +1,7 @@
 /*
  * invanim learn-primitives -o PRIM CLIP.bvh:SYMBOL ...
  * invanim segment MOTION.bvh --primitives PRIM [-o LATTICE]
- * invanim recognize MOTION.bvh --primitives PRIM G1.pcfg ... [--online]
+ * invanim recognize MOTION.bvh --primitives PRIM G1.pcfg ... [--online] [--tree]
  *
  * Motion primitives (the paper's chapter 4.1): pose features free of where
  * the actor stands and faces, cuts at maxima of their acceleration, one
@@ -23,7 +23,8 @@
 static const char learn_help[] =
     "usage: invanim learn-primitives -o PRIM CLIP.bvh:SYMBOL ... [--samples M]\n"
     "                                [--smooth R] [--min-frames L] [--min-accel A]\n"
-    "                                [--temper T] [--floor F] [--clusters K] [--whole]\n"
+    "                                [--temper T] [--outlier L] [--floor F]\n"
+    "                                [--clusters K] [--whole]\n"
     "\n"
     "Learn a model of each primitive action from example clips.  Every clip is\n"
     "cut as `invanim segment` cuts (at maxima of the pose acceleration) and each\n"
@@ -47,6 +48,9 @@ static const char learn_help[] =
     "  --min-accel A   maxima below A body sizes per s^2 are no cut (default 2)\n"
     "  --temper T      independent measurements a segment is worth: scales every\n"
     "                  log-likelihood (default 8)\n"
+    "  --outlier L     ln of the share of outlier segments: in a lattice every\n"
+    "                  symbol's likelihood gets e^L times the best one's, so one\n"
+    "                  odd segment costs at most -L (default -10)\n"
     "  --floor F       least spread of a value, body sizes (or ln s) (default 0.05)\n"
     "  --clusters K    templates per symbol at most, 1..64 (default 3)\n"
     "  --whole         each clip is one example (no cutting)\n"
@@ -63,12 +67,38 @@ static const char segment_help[] =
     "a lattice file for `invanim parse --lattice`: a `#` header, then per segment\n"
     "a comment line `# segment K frames A-B` (0-based, B inclusive) and a line of\n"
     "`symbol:likelihood` pairs separated by spaces, in the model's symbol order.\n"
-    "A likelihood is e^ll, ll the template log-likelihood (invanim.h: a tempered\n"
-    "diagonal Gaussian of the resampled features and the duration), printed as\n"
-    "M.MMMMMMe-E whatever its size (it may be far below double's range).\n"
+    "A likelihood is e^ll (ia_prob_exp), ll the symbol's log-likelihood\n"
+    "(invanim.h: a mixture of tempered diagonal Gaussians of the resampled\n"
+    "features and the duration), printed with 10 significant digits as\n"
+    "`invanim parse` prints probabilities (exponents past double's range too).\n"
     "\n"
     "  -o LATTICE   write there (temporary file renamed into place) instead of\n"
     "               standard output\n"
+    "\n"
+    "Exit status: 0 ok, 1 bad input (the message names the file and line), 2 bad\n"
+    "usage.\n";
+
+static const char recognize_help[] =
+    "usage: invanim recognize MOTION.bvh --primitives PRIM G1.pcfg [G2.pcfg ...]\n"
+    "                         [--online] [--tree]\n"
+    "\n"
+    "Recognise which interpretation (one grammar each, NLTK's PCFG syntax) a\n"
+    "motion is: `invanim segment` (cuts and every segment's likelihood under\n"
+    "every primitive), then `invanim parse --lattice` over that lattice, in one\n"
+    "run.  Output: per segment K a comment line `# segment K frames A-B` (0-based,\n"
+    "B inclusive); with --online it is followed by `k=K FILE prefix=<p>\n"
+    "posterior=<p>` for every grammar (the posterior over prefix probabilities\n"
+    "after K segments, uniform priors: what a board running the parser online\n"
+    "would know then).  Then, as `invanim parse` prints them, per grammar\n"
+    "`FILE inside=<p> viterbi=<p> prefix=<p>` (--tree: its Viterbi tree on the\n"
+    "next line), and `best=FILE posterior=<p>` (uniform priors over inside).\n"
+    "The cuts are those of the whole motion; a cut at frame t depends on frames\n"
+    "up to t + MIN_FRAMES + SMOOTH + 1 only, so an online segmenter makes the same\n"
+    "cuts that many frames later.\n"
+    "\n"
+    "  --primitives PRIM  the model (invanim learn-primitives)\n"
+    "  --online           the per-segment lines above\n"
+    "  --tree             each grammar's Viterbi tree (NLTK bracket form)\n"
     "\n"
     "Exit status: 0 ok, 1 bad input (the message names the file and line), 2 bad\n"
     "usage.\n";
@@ -178,15 +208,6 @@ static int prim_cut(const char *sub, const char *path, const prim_motion *m,
     seg[nc + 1] = m->n;
     *seg_out = seg;
     return nc + 1;
-}
-
-/* ll (natural log) of a likelihood as "M.MMMMMMe-E", exact past double's
- * range. */
-static void prim_print_like(FILE *f, double ll)
-{
-    double l10 = ll / log(10.0), e = floor(l10), mant = pow(10.0, l10 - e);
-    if (mant >= 9.9999995) { mant /= 10; e += 1; }
-    fprintf(f, "%.6fe%ld", mant, (long)e);
 }
 
 /* A temporary file beside path; NULL (message printed) on failure. */
@@ -381,7 +402,7 @@ int ia_cmd_learn_primitives(int argc, char **argv)
     const char *outp = NULL, *v;
     const char **clip = NULL;
     int nclip = 0, ncls = 0, i, c, samples = 8, whole = 0, rc = 1, have_body = 0, clusters = 3;
-    double temper = 8, floor_sd = 0.05, min_accel;
+    double temper = 8, floor_sd = 0.05, min_accel, outlier = -10;
     ia_prim_seg_params sp;
     ia_prim_body body0;
     char *tmp = NULL, *buf = NULL;
@@ -418,6 +439,9 @@ int ia_cmd_learn_primitives(int argc, char **argv)
         } else if (!strcmp(argv[i], "--floor")) {
             if (!(v = cli_value(sub, argc, argv, &i)) ||
                 !cli_double(sub, "--floor", v, 1.0 / 256, 100, &floor_sd)) goto usage;
+        } else if (!strcmp(argv[i], "--outlier")) {
+            if (!(v = cli_value(sub, argc, argv, &i)) ||
+                !cli_double(sub, "--outlier", v, -1000, 0, &outlier)) goto usage;
         } else if (!strcmp(argv[i], "--clusters")) {
             if (!(v = cli_value(sub, argc, argv, &i)) ||
                 !cli_int(sub, "--clusters", v, 1, 64, &clusters)) goto usage;
@@ -481,6 +505,7 @@ int ia_cmd_learn_primitives(int argc, char **argv)
                 free(m.feat);
                 goto done;
             }
+            pm.outlier = ia_fix_from_double(outlier);
         } else if (ia_prim_model_check(&pm, &m.body) != IA_OK) {
             fprintf(stderr, "invanim %s: %s: another skeleton than %s's\n", sub, path, first_clip);
             free(m.feat);
@@ -604,7 +629,8 @@ int ia_cmd_segment(int argc, char **argv)
     int *seg = NULL;
     char *tmp = NULL;
     FILE *f = stdout;
-    ia_fix sym_ll[INVANIM_PRIM_MAX];
+    ia_cand cand[INVANIM_PRIM_MAX];
+    char pb[48];
 
     if (cli_wants_help(argc, argv)) {
         fputs(segment_help, stdout);
@@ -639,7 +665,7 @@ int ia_cmd_segment(int argc, char **argv)
     fprintf(f, "# invanim segment %s: %d frames, %d segments, primitives %s\n", mpath, m.n, nseg,
             ppath);
     for (k = 0; k < nseg; k++) {
-        ia_status st = ia_prim_loglik(&pm, m.feat, seg[k], seg[k + 1], m.body.fps, NULL, sym_ll);
+        ia_status st = ia_prim_candidates(&pm, m.feat, seg[k], seg[k + 1], m.body.fps, cand);
         if (st) {
             fprintf(stderr, "invanim %s: %s: segment %d: %s\n", sub, mpath, k + 1, ia_strerror(st));
             if (tmp) { fclose(f); remove(tmp); free(tmp); }
@@ -647,8 +673,8 @@ int ia_cmd_segment(int argc, char **argv)
         }
         fprintf(f, "# segment %d frames %d-%d\n", k + 1, seg[k], seg[k + 1] - 1);
         for (s = 0; s < pm.nsym; s++) {
-            fprintf(f, "%s%s:", s ? " " : "", ia_prim_symbol(&pm, s));
-            prim_print_like(f, ia_fix_to_double(sym_ll[s]));
+            cli_prob_str(cand[s].like, pb, sizeof pb);
+            fprintf(f, "%s%s:%s", s ? " " : "", cand[s].sym, pb);
         }
         fputc('\n', f);
     }
@@ -660,6 +686,164 @@ int ia_cmd_segment(int argc, char **argv)
     }
     rc = 0;
 done:
+    free(seg);
+    free(m.feat);
+    return rc;
+}
+
+/* ---- recognize ---- */
+
+int ia_cmd_recognize(int argc, char **argv)
+{
+    static const char *sub = "recognize";
+    static ia_prim_model pm;
+    const char *mpath = NULL, *ppath = NULL;
+    const char **gpath;
+    int ng = 0, online = 0, tree = 0, i, k, s, nseg = 0, rc = 1;
+    int *seg = NULL;
+    prim_motion m;
+    cli_lattice l;
+    ia_pcfg *g = NULL;
+    ia_earley *p = NULL;
+    void **work = NULL;
+    ia_prob **pre = NULL, *like = NULL, *post = NULL;
+    ia_cand cand[INVANIM_PRIM_MAX];
+    char b1[48], b2[48], b3[48];
+
+    memset(&l, 0, sizeof l);
+    m.feat = NULL;
+    if (cli_wants_help(argc, argv)) {
+        fputs(recognize_help, stdout);
+        return 0;
+    }
+    gpath = (const char **)calloc((size_t)argc, sizeof *gpath);
+    if (!gpath) { fprintf(stderr, "invanim %s: out of memory\n", sub); return 1; }
+    for (i = 1; i < argc; i++) {
+        if (!strcmp(argv[i], "--primitives")) {
+            if (!(ppath = cli_value(sub, argc, argv, &i))) { free(gpath); return 2; }
+        } else if (!strcmp(argv[i], "--online")) {
+            online = 1;
+        } else if (!strcmp(argv[i], "--tree")) {
+            tree = 1;
+        } else if (argv[i][0] == '-' && argv[i][1]) {
+            fprintf(stderr, "invanim %s: unknown option '%s' (see invanim %s --help)\n", sub,
+                    argv[i], sub);
+            free(gpath);
+            return 2;
+        } else if (!mpath) {
+            mpath = argv[i];
+        } else {
+            gpath[ng++] = argv[i];
+        }
+    }
+    if (!mpath || !ppath || !ng) {
+        fprintf(stderr, "invanim %s: needs MOTION.bvh, --primitives PRIM and one or more grammars "
+                        "(see invanim %s --help)\n", sub, sub);
+        free(gpath);
+        return 2;
+    }
+    if (ng > INVANIM_MAX_INTERPRETATIONS) {
+        fprintf(stderr, "invanim %s: at most %d grammars\n", sub, INVANIM_MAX_INTERPRETATIONS);
+        free(gpath);
+        return 2;
+    }
+    g = (ia_pcfg *)calloc((size_t)ng, sizeof *g);
+    p = (ia_earley *)calloc((size_t)ng, sizeof *p);
+    work = (void **)calloc((size_t)ng, sizeof *work);
+    pre = (ia_prob **)calloc((size_t)ng, sizeof *pre);
+    like = (ia_prob *)calloc((size_t)ng, sizeof *like);
+    post = (ia_prob *)calloc((size_t)ng, sizeof *post);
+    if (!g || !p || !work || !pre || !like || !post) {
+        fprintf(stderr, "invanim %s: out of memory\n", sub);
+        goto out;
+    }
+    /* Every input is read and checked before anything is printed. */
+    for (i = 0; i < ng; i++)
+        if (!cli_read_pcfg(sub, gpath[i], &g[i])) goto out;
+    if (!prim_load_model(sub, ppath, &pm)) goto out;
+    if (!prim_load(sub, mpath, &m)) goto out;
+    if (!prim_check_body(sub, mpath, ppath, &pm, &m)) goto out;
+    if (!(nseg = prim_cut(sub, mpath, &m, &pm.seg, &seg))) goto out;
+
+    /* The lattice: every symbol of the model in every segment. */
+    l.cand = (ia_cand **)calloc((size_t)nseg, sizeof *l.cand);
+    l.ncand = (int *)calloc((size_t)nseg, sizeof *l.ncand);
+    l.line = (int *)calloc((size_t)nseg, sizeof *l.line);
+    if (!l.cand || !l.ncand || !l.line) goto oom;
+    l.cap = nseg;
+    for (k = 0; k < nseg; k++) {
+        ia_status st = ia_prim_candidates(&pm, m.feat, seg[k], seg[k + 1], m.body.fps, cand);
+        if (st) {
+            fprintf(stderr, "invanim %s: %s: segment %d: %s\n", sub, mpath, k + 1, ia_strerror(st));
+            goto out;
+        }
+        l.cand[k] = (ia_cand *)calloc((size_t)pm.nsym, sizeof **l.cand);
+        l.nseg = k + 1;
+        if (!l.cand[k]) goto oom;
+        for (s = 0; s < pm.nsym; s++) {
+            char *name = (char *)malloc(strlen(cand[s].sym) + 1);
+            if (!name) goto oom;
+            strcpy(name, cand[s].sym);
+            l.cand[k][s].sym = name;
+            l.cand[k][s].like = cand[s].like;
+            l.ncand[k] = s + 1;
+        }
+        l.line[k] = k + 1;
+    }
+    for (i = 0; i < ng; i++) {
+        pre[i] = (ia_prob *)calloc((size_t)nseg + 1, sizeof **pre);
+        if (!pre[i]) goto oom;
+        if (!cli_parse_run(sub, gpath[i], &g[i], &l, pre[i], &p[i], &work[i])) goto out;
+    }
+    for (k = 1; k <= nseg; k++) {
+        printf("# segment %d frames %d-%d\n", k, seg[k - 1], seg[k] - 1);
+        if (!online) continue;
+        for (i = 0; i < ng; i++) like[i] = pre[i][k];
+        ia_posteriors(like, NULL, ng, post);
+        for (i = 0; i < ng; i++) {
+            cli_prob_str(pre[i][k], b1, sizeof b1);
+            cli_prob_str(post[i], b2, sizeof b2);
+            printf("k=%d %s prefix=%s posterior=%s\n", k, gpath[i], b1, b2);
+        }
+    }
+    for (i = 0; i < ng; i++) {
+        cli_prob_str(p[i].inside, b1, sizeof b1);
+        cli_prob_str(p[i].viterbi, b2, sizeof b2);
+        cli_prob_str(p[i].prefix, b3, sizeof b3);
+        printf("%s inside=%s viterbi=%s prefix=%s\n", gpath[i], b1, b2, b3);
+        if (tree) {
+            size_t n = ia_earley_tree(&p[i], NULL, 0);
+            char *t = n ? (char *)malloc(n + 1) : NULL;
+            if (n && t) {
+                ia_earley_tree(&p[i], t, n + 1);
+                printf("%s\n", t);
+            } else {
+                printf("no parse\n");
+            }
+            free(t);
+        }
+        like[i] = p[i].inside;
+    }
+    {
+        int best = 0;
+        ia_posteriors(like, NULL, ng, post);
+        for (i = 1; i < ng; i++)
+            if (ia_prob_cmp(post[i], post[best]) > 0) best = i;
+        cli_prob_str(post[best], b1, sizeof b1);
+        printf("best=%s posterior=%s\n", gpath[best], b1);
+    }
+    if (fflush(stdout) != 0) {
+        fprintf(stderr, "invanim %s: write error\n", sub);
+        goto out;
+    }
+    rc = 0;
+    goto out;
+oom:
+    fprintf(stderr, "invanim %s: out of memory\n", sub);
+out:
+    for (i = 0; i < ng && work && pre; i++) { free(work[i]); free(pre[i]); }
+    cli_lattice_free(&l);
+    free(g); free(p); free(work); free(pre); free(like); free(post); free(gpath);
     free(seg);
     free(m.feat);
     return rc;
