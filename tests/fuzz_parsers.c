@@ -2,7 +2,9 @@
  * tests/fuzz_parsers.c - libFuzzer target for every parser of untrusted
  * input: BVH (the core, from memory, then every MOTION row), body-shape
  * text, PGM/PPM (ports, from memory), PCFG text (then a parse of the
- * grammar's own terminals and a Viterbi tree).  Build and run (clang):
+ * grammar's own terminals and a Viterbi tree), primitive model files (then
+ * writing them back and every likelihood of a segment).  Build and run
+ * (clang):
  *   make fuzz            # or by hand:
  *   clang -g -O1 -fsanitize=fuzzer,address,undefined -I. -Iport \
  *     tests/fuzz_parsers.c invanim.c port/ia_pnm.c port/ia_port.c -o build/fuzz_parsers
@@ -28,7 +30,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     if (size < 1) return 0;
     text = (const char *)data + 1;
     len = size - 1;
-    switch (data[0] % 4) {
+    switch (data[0] % 5) {
     case 0:
         if (ia_bvh_parse(text, len, &sk, &motion_at, &motion_line, &err) == IA_OK) {
             ia_bvh_reader r;
@@ -76,6 +78,20 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
                 if (ia_earley_step(&ep, c, 2) != IA_OK) break;
                 (void)ia_earley_tree(&ep, tree, sizeof tree);
             }
+        }
+        break;
+    }
+    case 3: {
+        static ia_prim_model pm;
+        static ia_fix feat[20 * INVANIM_PRIM_MAX_DIM];
+        static char out[1 << 16];
+        ia_prim_error perr;
+        ia_cand cand[INVANIM_PRIM_MAX];
+        int i;
+        if (ia_prim_parse(text, len, &pm, &perr) == IA_OK) {
+            for (i = 0; i < 20 * pm.dim; i++) feat[i] = (ia_fix)((uint32_t)i * 2654435761u) >> 8;
+            (void)ia_prim_write(&pm, out, sizeof out);
+            (void)ia_prim_candidates(&pm, feat, 3, 20, IA_FIX(30.0), cand);
         }
         break;
     }
