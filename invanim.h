@@ -1382,7 +1382,9 @@ ia_status ia_prim_learn(ia_prim_model *m, const char *sym, const ia_fix *ex, con
 ia_status ia_prim_model_check(const ia_prim_model *m, const ia_prim_body *b);
 /* Log-likelihood of frames [start, end) of feat (rows of m->dim) under
  * every template (ll[0..ntemplates-1]) and every symbol (sym_ll[0..nsym-1],
- * either may be NULL).  fps: frames per second (b->fps). */
+ * either may be NULL).  fps: frames per second (b->fps).  Stack: the
+ * resampled segment, 4 INVANIM_PRIM_SAMPLES INVANIM_PRIM_MAX_DIM bytes
+ * (3 KB at the defaults), and 4 INVANIM_PRIM_MAX. */
 ia_status ia_prim_loglik(const ia_prim_model *m, const ia_fix *feat, int start, int end,
                          ia_fix fps, ia_fix *ll, ia_fix *sym_ll);
 /* The symbol list, for lattices: name of symbol i. */

@@ -2,7 +2,7 @@
 """Recognise routines built from real motion (issue 5, item 6).
 
 Routines are sequences of Bandai Namco clips (dataset-2: ten actions, three
-takes each) joined by tests/make_routine (each clip moved and turned to
+takes each in the "normal" style, three more "active") joined by tests/make_routine (each clip moved and turned to
 start where the last one ended, 8 blended frames between them).  For each
 fold f the primitives are learned (invanim learn-primitives) from the two
 takes other than f of every action; each routine is then built from the
@@ -10,8 +10,12 @@ takes f, and `invanim recognize` runs it against one grammar per routine
 (NLTK PCFG syntax, each action a run of one or more segments).  Reported:
 routine accuracy (best= names the right grammar), how often the
 segmentation puts a cut within 10 frames (1/3 s) of a true join, the mean
-distance of the nearest cut, and per-segment accuracy (segments lying
-inside one clip whose most likely symbol is that clip's action).
+distance of the nearest cut, per-segment accuracy (segments lying inside
+one clip whose most likely symbol is that clip's action), and online (the
+posterior over prefix probabilities after each segment) after what share
+of the segments the right routine leads for good.  The full run then
+builds the routines from the three "active" takes with the primitives
+learned from all normal takes (the style itself held out).
 
 usage: bench_routines.py BUILD_DIR [--small]
   --small   one fold, two routines (the `make test` case; a few seconds)
@@ -51,9 +55,18 @@ def data_dir():
     return d if os.path.exists(os.path.join(d, "README.md")) else None
 
 
-def clip(data, action, take):
-    return os.path.join(data, "mocap/bandai/dataset-2",
-                        "dataset-2_%s_normal_%03d.bvh" % (ACTIONS[action], take))
+def clip(data, action, take, style="normal"):
+    d = "dataset-2" if style == "normal" else "dataset-2-" + style
+    return os.path.join(data, "mocap/bandai", d,
+                        "dataset-2_%s_%s_%03d.bvh" % (ACTIONS[action], style, take))
+
+
+def log10p(v):
+    """log10 of a printed probability (also past double's range); -inf for 0."""
+    if v == "0":
+        return -math.inf
+    mant, e = v.lower().split("e")
+    return math.log10(float(mant)) + int(e)
 
 
 def run(cmd):
@@ -75,19 +88,24 @@ def main():
         print("skipped: no ../shared/data")
         print("0 passed, 0 failed, 1 skipped")
         return 0
-    folds = [3] if small else [1, 2, 3]
+    # (test takes, their style, the takes learned from): the three folds of
+    # the normal takes, then (full run) the "active" takes with everything
+    # learned from the three normal takes: the style itself held out.
+    conds = [(f, "normal", [t for t in (1, 2, 3) if t != f]) for f in ([3] if small else [1, 2, 3])]
+    if not small and os.path.exists(os.path.join(data, "mocap/bandai/dataset-2-active")):
+        conds += [(f, "active", [1, 2, 3]) for f in (1, 2, 3)]
     routines = ["r1", "r2"] if small else sorted(ROUTINES)
     actions = sorted({a for r in routines for a in ROUTINES[r]})
     tmp = tempfile.mkdtemp(prefix="ia_routines.")
     right = total = 0
-    joins = joins_hit = 0
-    offsets = []
-    seg_right = seg_total = 0
     t_learn = t_rec = 0.0
     rec_frames = 0
-    for f in folds:
-        prim = os.path.join(tmp, "fold%d.prim" % f)
-        ex = ["%s:%s" % (clip(data, a, t), a) for a in actions for t in (1, 2, 3) if t != f]
+    stats = {}
+    for f, style, learn_takes in conds:
+        st = stats.setdefault(style, {"right": 0, "total": 0, "joins": 0, "hit": 0, "off": [],
+                                      "seg_right": 0, "seg_total": 0, "lead": [], "online_end": 0})
+        prim = os.path.join(tmp, "learn%s.prim" % "".join(map(str, learn_takes)))
+        ex = ["%s:%s" % (clip(data, a, t), a) for a in actions for t in learn_takes]
         t0 = time.time()
         out = run([inv, "learn-primitives", "-o", prim] + ex)
         t_learn += time.time() - t0
@@ -108,8 +126,8 @@ def main():
                     fh.write("%s -> '%s' %s [%.6f] | '%s' [%.6f]\n" % (a.upper(), a, a.upper(), p, a, 1 - p))
             grammars.append(g)
         for r in routines:
-            bvh = os.path.join(tmp, "%s_take%d.bvh" % (r, f))
-            mko = run([mk, "-o", bvh] + [clip(data, a, f) for a in ROUTINES[r]])
+            bvh = os.path.join(tmp, "%s_%s%d.bvh" % (r, style, f))
+            mko = run([mk, "-o", bvh] + [clip(data, a, f, style) for a in ROUTINES[r]])
             truth = [int(x.split()[1]) for x in mko.splitlines() if x.startswith("join")]
             nframes = int([x for x in mko.splitlines() if x.startswith("frames")][0].split()[1])
             bounds = [0] + truth + [nframes]
@@ -131,34 +149,60 @@ def main():
                     cands.append(best)
             cuts = [a for a, _ in segs[1:]]
             for j in truth:
-                joins += 1
+                st["joins"] += 1
                 d = min(abs(c - j) for c in cuts) if cuts else 10 ** 9
-                offsets.append(d)
-                joins_hit += d <= TOL
+                st["off"].append(d)
+                st["hit"] += d <= TOL
             for (a, b), best in zip(segs, cands):
                 for k in range(len(bounds) - 1):
                     if a >= bounds[k] and b <= bounds[k + 1]:
-                        seg_total += 1
-                        seg_right += best == ROUTINES[r][k]
+                        st["seg_total"] += 1
+                        st["seg_right"] += best == ROUTINES[r][k]
             t0 = time.time()
-            out = run([inv, "recognize", bvh, "--primitives", prim] + grammars)
+            out = run([inv, "recognize", bvh, "--primitives", prim, "--online"] + grammars)
             t_rec += time.time() - t0
             rec_frames += nframes
+            # Online: the first segment after which the right grammar leads
+            # (prefix posterior) to the end.
+            post = {}
+            for line in out.splitlines():
+                m = re.match(r"k=(\d+) (\S+) prefix=\S+ posterior=(\S+)", line)
+                if m:
+                    post.setdefault(int(m.group(1)), {})[os.path.basename(m.group(2))[:-5]] = log10p(m.group(3))
+            lead = None
+            for k in sorted(post, reverse=True):
+                if max(post[k], key=post[k].get) != r:
+                    break
+                lead = k
+            if lead is not None:
+                st["lead"].append(lead / len(segs))
+                st["online_end"] += 1
             m = re.search(r"^best=(\S+) posterior=(\S+)", out, re.M)
             got = os.path.basename(m.group(1))[:-5] if m else "?"
             ok = got == r
+            st["right"] += ok
+            st["total"] += 1
             right += ok
             total += 1
-            print("fold %d %s (%s): %d frames, %d segments, best=%s posterior=%s %s" % (
-                f, r, " ".join(ROUTINES[r]), nframes, len(segs), got, m.group(2) if m else "?",
-                "ok" if ok else "WRONG"))
-    print("routines recognised: %d of %d (%.1f%%)" % (right, total, 100.0 * right / total))
-    print("joins with a cut within %d frames: %d of %d (%.1f%%); nearest cut %.1f frames on average"
-          % (TOL, joins_hit, joins, 100.0 * joins_hit / joins, sum(offsets) / len(offsets)))
-    print("segments inside one clip labelled with its action: %d of %d (%.1f%%)"
-          % (seg_right, seg_total, 100.0 * seg_right / max(1, seg_total)))
-    print("time: learn-primitives %.2f s per fold; recognize %.1f ms per routine (%.0f frames/s)"
-          % (t_learn / len(folds), 1000 * t_rec / total, rec_frames / max(t_rec, 1e-9)))
+            print("%s take %d %s (%s): %d frames, %d segments, best=%s posterior=%s %s%s" % (
+                style, f, r, " ".join(ROUTINES[r]), nframes, len(segs), got,
+                m.group(2) if m else "?", "ok" if ok else "WRONG",
+                "; online it leads from segment %d" % lead if lead else "; online it does not lead at the end"))
+    for style, st in stats.items():
+        held = "takes held out" if style == "normal" else "style held out (learned from normal takes)"
+        print("%s takes, %s:" % (style, held))
+        print("  routines recognised: %d of %d (%.1f%%)" % (st["right"], st["total"], 100.0 * st["right"] / st["total"]))
+        print("  online: the right routine leads at the end in %d of %d; it leads for good after %.0f%% of "
+              "the segments on average (median %.0f%%)" % (
+                  st["online_end"], st["total"], 100.0 * sum(st["lead"]) / max(1, len(st["lead"])),
+                  100.0 * sorted(st["lead"])[len(st["lead"]) // 2] if st["lead"] else 0))
+        print("  joins with a cut within %d frames: %d of %d (%.1f%%); nearest cut %.1f frames on average"
+              % (TOL, st["hit"], st["joins"], 100.0 * st["hit"] / st["joins"], sum(st["off"]) / len(st["off"])))
+        print("  segments inside one clip labelled with its action: %d of %d (%.1f%%)"
+              % (st["seg_right"], st["seg_total"], 100.0 * st["seg_right"] / max(1, st["seg_total"])))
+    print("time: learn-primitives %.2f s per model; recognize %.1f ms per routine (%.0f frames/s, "
+          "the whole command: BVH reading, features, cuts, likelihoods, %d parses)"
+          % (t_learn / len(conds), 1000 * t_rec / total, rec_frames / max(t_rec, 1e-9), len(routines)))
     print("%d passed, %d failed" % (right, total - right))
     return 0 if right == total or not small else 1
 
