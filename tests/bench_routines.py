@@ -20,7 +20,7 @@ learned from all normal takes (the style itself held out).
 usage: bench_routines.py BUILD_DIR [--small]
   --small   one fold, two routines (the `make test` case; a few seconds)
 Skips (exit 0, "skipped: no ../shared/data") without the data.  Last line:
-"N passed, N failed" (passed = routines recognised; with --small, failing
+"bench_routines: N passed, N failed" (passed = routines recognised; with --small, failing
 to recognise either routine fails the test).
 """
 import math
@@ -86,7 +86,7 @@ def main():
     data = data_dir()
     if not data or not os.path.exists(os.path.join(data, "mocap/bandai/dataset-2")):
         print("skipped: no ../shared/data")
-        print("0 passed, 0 failed, 1 skipped")
+        print("bench_routines: 0 passed, 0 failed, 1 skipped")
         return 0
     # (test takes, their style, the takes learned from): the three folds of
     # the normal takes, then (full run) the "active" takes with everything
@@ -203,7 +203,7 @@ def main():
     print("time: learn-primitives %.2f s per model; recognize %.1f ms per routine (%.0f frames/s, "
           "the whole command: BVH reading, features, cuts, likelihoods, %d parses)"
           % (t_learn / len(conds), 1000 * t_rec / total, rec_frames / max(t_rec, 1e-9), len(routines)))
-    print("%d passed, %d failed" % (right, total - right))
+    print("bench_routines: %d passed, %d failed" % (right, total - right))
     return 0 if right == total or not small else 1
 
 
