@@ -6364,7 +6364,7 @@ ia_fix ia_prob_log2(ia_prob p)
     if (p.m == 0) return -IA_FIX_MAX;
     /* log2(m / 2^31) in [0, 1): ln of the Q16 mantissa times log2 e. */
     v = ((int64_t)ia_fix_log((ia_fix)(p.m >> 15)) * 1549082005 + ((int64_t)1 << 29)) >> 30;
-    v += ((int64_t)p.e + 31) << 16;
+    v += ((int64_t)p.e + 31) * 65536; /* a product: p.e + 31 may be negative */
     if (v > IA_FIX_MAX) return IA_FIX_MAX;
     if (v < -IA_FIX_MAX) return -IA_FIX_MAX;
     return (ia_fix)v;
