@@ -119,7 +119,7 @@ test: $(TEST_BIN_F) $(TEST_BIN) $(B)/invanim $(B)/eval_track $(B)/examples/tea $
 # A small-board option set through INVANIM_CONFIG_FILE (tests/config_small.h):
 # the core, ports, CLI and tests all build with it, and the tests that do not
 # assume the default window and level counts pass.
-CONFIG_TESTS := test_numerics test_dense test_images test_ports
+CONFIG_TESTS := test_numerics test_dense test_images test_ports test_prim
 test-config:
 	@$(MAKE) --no-print-directory B=build/config \
 	  CFLAGS='-DINVANIM_CONFIG_FILE=\"tests/config_small.h\"' \

@@ -40,7 +40,8 @@ static const char learn_help[] =
     "                  place when complete)\n"
     "  CLIP.bvh:SYMBOL an example clip and its symbol (letters, digits, _-.+;\n"
     "                  the last ':' splits); a symbol may have several clips\n"
-    "  --samples M     resampled frames per template, 2..%d (default 8)\n"
+    "  --samples M     resampled frames per template, 2..%d (default 8, or the\n"
+    "                  build's INVANIM_PRIM_SAMPLES when smaller)\n"
     "  --smooth R      binomial smoothing radius before differentiating, frames,\n"
     "                  0..8 (default 3)\n"
     "  --min-frames L  a cut is the largest acceleration maximum within L frames\n"
@@ -401,7 +402,9 @@ int ia_cmd_learn_primitives(int argc, char **argv)
     static prim_class cls[INVANIM_PRIM_MAX];
     const char *outp = NULL, *v;
     const char **clip = NULL;
-    int nclip = 0, ncls = 0, i, c, samples = 8, whole = 0, rc = 1, have_body = 0, clusters = 3;
+    int nclip = 0, ncls = 0, i, c, samples, whole = 0, rc = 1, have_body = 0, clusters = 3;
+    /* 8 resampled frames, or fewer when the build holds fewer */
+    samples = INVANIM_PRIM_SAMPLES < 8 ? INVANIM_PRIM_SAMPLES : 8;
     double temper = 8, floor_sd = 0.05, min_accel, outlier = -10;
     ia_prim_seg_params sp;
     ia_prim_body body0;
