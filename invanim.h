@@ -1214,7 +1214,8 @@ void ia_alarm_update(ia_alarm *a, int64_t time, const ia_prob *posterior);
  * are joints (Bandai Namco: Hips, below a fixed joint_Root; CMU: the root);
  * its heading is the twist about world +Y of its world rotation R,
  * yaw = atan2(R02 - R20, R00 + R22), which turning the whole body by phi
- * about +Y shifts by exactly phi.  Then, for every joint below the pelvis
+ * about +Y shifts by exactly phi (undefined only for a pelvis turned half
+ * a turn about a horizontal axis from its rest orientation; 0 then).  Then, for every joint below the pelvis
  * (End Sites left out), in node order, its position relative to the pelvis
  * rotated by -yaw about +Y and divided by the body's size S (the longest
  * path between two ends of the rest skeleton, about a person's height or

@@ -131,8 +131,9 @@ static int prim_load(const char *sub, const char *path, prim_motion *m)
     if (!cli_read_bvh(sub, path, &m->s, &text, &len, &motion_at, &motion_line)) return 0;
     st = ia_prim_body_init(&m->body, &m->s);
     if (st) {
-        fprintf(stderr, "invanim %s: %s: %s (%d joints below the pelvis; at most %d features)\n",
-                sub, path, ia_strerror(st), m->body.nnodes, INVANIM_PRIM_MAX_DIM);
+        fprintf(stderr, "invanim %s: %s: %s (3 features per joint below the pelvis + %d; this "
+                "build holds %d)\n", sub, path, ia_strerror(st), IA_PRIM_MOTION_DIMS,
+                INVANIM_PRIM_MAX_DIM);
         free(text);
         return 0;
     }
