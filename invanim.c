@@ -22,6 +22,7 @@
  *  12. pose interpolation and drift correction
  *  13. motion capture from video: model-based tracking between keyframes
  *  14. probabilities, PCFGs, Earley-Stolcke parsing over lattices, alarms
+ *  16. the eigenplane: pose vectors, KL expansion, trajectories
  */
 #include "invanim.h"
 
@@ -8391,5 +8392,849 @@ ia_status ia_prim_candidates(const ia_prim_model *m, const ia_fix *feat, int sta
             out[s].like = ia_prob_add(ia_prob_exp(sl[s]), floor_p);
         }
     }
+    return IA_OK;
+}
+
+/* ========================================================================
+ * 16. The eigenplane: pose vectors, KL expansion, trajectories
+ *
+ * The paper's chapter 4.1: a pose needs 30 or more numbers, but the parts
+ * move together, so the KL expansion (principal components) of many
+ * motions' poses keeps their character in a few axes; on the two strongest
+ * (the eigenplane) each kind of motion draws its own curve, recognised as
+ * handwriting is: resampled by arc length, normalised, matched elastically.
+ * ====================================================================== */
+
+/* ---- pose vectors ---- */
+ia_status ia_posevec_layout_default(const ia_skeleton *s, int max_dim, ia_posevec_layout *l)
+{
+    int nchild[INVANIM_MAX_JOINTS], height[INVANIM_MAX_JOINTS], depth[INVANIM_MAX_JOINTS];
+    uint8_t in[INVANIM_MAX_JOINTS];
+    int j, pelvis = 0, count = 0;
+    if (!s || !l || s->njoints < 1 || max_dim < 3) return IA_ERR_ARG;
+    if (max_dim > INVANIM_KL_MAX_DIM) max_dim = INVANIM_KL_MAX_DIM;
+    for (j = 0; j < s->njoints; j++) { nchild[j] = 0; height[j] = 0; in[j] = 0; }
+    for (j = 0; j < s->njoints; j++) {
+        int p = s->j[j].parent;
+        depth[j] = p < 0 ? 0 : depth[p] + 1;
+        if (p >= 0 && !s->j[j].end_site) nchild[p]++;
+    }
+    for (j = s->njoints - 1; j > 0; j--) { /* children come after parents */
+        int p = s->j[j].parent;
+        if (!s->j[j].end_site && height[j] + 1 > height[p]) height[p] = height[j] + 1;
+    }
+    while (nchild[pelvis] == 1) { /* down a chain of single children */
+        int next = -1;
+        for (j = pelvis + 1; j < s->njoints; j++)
+            if (s->j[j].parent == pelvis && !s->j[j].end_site) { next = j; break; }
+        pelvis = next;
+    }
+    for (j = 0; j < s->njoints; j++) { /* the pelvis's subtree */
+        int a = j;
+        if (s->j[j].end_site || (!s->j[j].has_rot && j != pelvis)) continue;
+        while (a >= 0 && a != pelvis) a = s->j[a].parent;
+        if (a == pelvis) { in[j] = 1; count++; }
+    }
+    while (count * 3 > max_dim) { /* leave out the joints nearest the ends first */
+        int drop = -1;
+        for (j = 0; j < s->njoints; j++) {
+            if (!in[j] || j == pelvis) continue;
+            if (drop < 0 || height[j] < height[drop] || (height[j] == height[drop] && depth[j] >= depth[drop]))
+                drop = j;
+        }
+        if (drop < 0) break;
+        in[drop] = 0;
+        count--;
+    }
+    l->pelvis = pelvis;
+    l->njoints = 0;
+    l->joint[l->njoints++] = (int16_t)pelvis;
+    for (j = 0; j < s->njoints; j++)
+        if (in[j] && j != pelvis) l->joint[l->njoints++] = (int16_t)j;
+    l->dim = 3 * l->njoints;
+    return IA_OK;
+}
+
+void ia_posevec(const ia_skeleton *s, const ia_posevec_layout *l, const ia_pose *p, ia_fix *v)
+{
+    ia_rot3 w, h, t;
+    ia_fix psi, fx, fz;
+    ia_unit c, sn;
+    int j, a, chain[INVANIM_MAX_JOINTS], nc = 0;
+    ia_vec3 r;
+    /* the pelvis's world rotation */
+    for (a = l->pelvis; a >= 0; a = s->j[a].parent) chain[nc++] = a;
+    ia_rot3_identity(&w);
+    while (nc) ia_rot3_mul(&w, &p->rot[chain[--nc]], &w);
+    /* heading of its local +Z on the ground (local +X if +Z is vertical) */
+#ifdef INVANIM_FLOAT
+#define IA__U2F(u) (u)
+#else
+#define IA__U2F(u) ((ia_fix)((u) >> 14))
+#endif
+    fx = IA__U2F(w.m[0][2]);
+    fz = IA__U2F(w.m[2][2]);
+    if (ia_fix_abs(fx) + ia_fix_abs(fz) < IA_FIX(0.05))
+        psi = ia_fix_atan2(-IA__U2F(w.m[2][0]), IA__U2F(w.m[0][0]));
+    else
+        psi = ia_fix_atan2(fx, fz);
+#ifdef INVANIM_FLOAT
+    c = cosf(psi);
+    sn = sinf(psi);
+#else
+    c = ia_fix_cos(psi) * (1 << 14);
+    sn = ia_fix_sin(psi) * (1 << 14);
+#endif
+    /* R_y(-psi) */
+    ia_rot3_identity(&h);
+    h.m[0][0] = c; h.m[0][2] = -sn;
+    h.m[2][0] = sn; h.m[2][2] = c;
+    ia_rot3_mul(&h, &w, &t);
+    ia_rot3_orthonormalize(&t);
+    r = ia_rot3_to_rotvec(&t);
+    v[0] = r.x; v[1] = r.y; v[2] = r.z;
+    for (j = 1; j < l->njoints; j++) {
+        r = ia_rot3_to_rotvec(&p->rot[l->joint[j]]);
+        v[3 * j] = r.x; v[3 * j + 1] = r.y; v[3 * j + 2] = r.z;
+    }
+}
+
+/* ---- KL expansion ---- */
+ia_status ia_kl_train(const ia_fix *x, int n, int dim, int k, ia_kl *kl, void *work, size_t bytes)
+{
+    int64_t *csum, *sum;
+    ia_fix *a, *ev, *evals;
+    int i, j, r;
+    ia_status st;
+    int64_t cmax = 0;
+    int t;
+    if (!x || !kl || !work || n < 2 || dim < 1 || dim > INVANIM_KL_MAX_DIM || k < 1 || k > dim ||
+        k > INVANIM_KL_MAX_AXES || n >= (1 << 21))
+        return IA_ERR_ARG;
+    if (bytes < IA_KL_WORK_BYTES(dim)) return IA_ERR_NOMEM;
+    csum = (int64_t *)work;
+    sum = csum + (size_t)dim * dim;
+    a = (ia_fix *)(sum + dim);
+    ev = a + (size_t)dim * dim;
+    evals = ev + (size_t)dim * dim;
+    memset(kl, 0, sizeof *kl);
+    kl->dim = dim;
+    kl->k = k;
+#ifdef INVANIM_FLOAT
+    (void)sum;
+    for (i = 0; i < dim; i++) {
+        double m = 0;
+        for (r = 0; r < n; r++) m += x[(size_t)r * dim + i];
+        kl->mean[i] = (ia_fix)(m / n);
+    }
+    for (i = 0; i < dim; i++)
+        for (j = 0; j <= i; j++) {
+            double c = 0;
+            for (r = 0; r < n; r++)
+                c += ((double)x[(size_t)r * dim + i] - kl->mean[i]) * ((double)x[(size_t)r * dim + j] - kl->mean[j]);
+            a[(size_t)i * dim + j] = a[(size_t)j * dim + i] = (ia_fix)(c / n);
+        }
+    (void)csum; (void)cmax; (void)t;
+    st = ia_sym_eigen(a, dim, evals, ev, 0);
+    if (st != IA_OK) return st;
+    for (i = 0; i < dim; i++) {
+        double c = 0;
+        for (r = 0; r < n; r++)
+            c += ((double)x[(size_t)r * dim + i] - kl->mean[i]) * ((double)x[(size_t)r * dim + i] - kl->mean[i]);
+        kl->total_var += (ia_fix)(c / n);
+    }
+    for (j = 0; j < k; j++) kl->var[j] = evals[j];
+#else
+    for (i = 0; i < dim; i++) sum[i] = 0;
+    for (r = 0; r < n; r++)
+        for (i = 0; i < dim; i++) {
+            if (x[(size_t)r * dim + i] >= (1 << 20) || x[(size_t)r * dim + i] <= -(1 << 20)) return IA_ERR_ARG;
+            sum[i] += x[(size_t)r * dim + i];
+        }
+    for (i = 0; i < dim; i++) /* mean, rounded to nearest */
+        kl->mean[i] = (ia_fix)(sum[i] >= 0 ? (sum[i] + n / 2) / n : -((-sum[i] + n / 2) / n));
+    /* centred products, exact: |x - mean| < 2^21 raw, products < 2^42, n < 2^21 */
+    for (i = 0; i < dim; i++)
+        for (j = 0; j <= i; j++) csum[(size_t)i * dim + j] = 0;
+    for (r = 0; r < n; r++) {
+        const ia_fix *row = x + (size_t)r * dim;
+        for (i = 0; i < dim; i++) {
+            int64_t di = (int64_t)row[i] - kl->mean[i];
+            if (!di) continue;
+            for (j = 0; j <= i; j++) csum[(size_t)i * dim + j] += di * ((int64_t)row[j] - kl->mean[j]);
+        }
+    }
+    for (i = 0; i < dim; i++) { /* covariance in Q32: csum / n */
+        for (j = 0; j <= i; j++) {
+            int64_t c = csum[(size_t)i * dim + j] / n;
+            csum[(size_t)i * dim + j] = c;
+            if ((c < 0 ? -c : c) > cmax) cmax = c < 0 ? -c : c;
+        }
+    }
+    {
+        int64_t tv = 0;
+        for (i = 0; i < dim; i++) tv += csum[(size_t)i * dim + i];
+        kl->total_var = (ia_fix)ia__sat32(ia__rshift_round(tv, 16));
+    }
+    /* scale so the largest entry is about 2^28 raw (4096), the solver's
+     * best range: a = cov * 2^t in Q16 */
+    t = 28 + 16 - ia__bits64((uint64_t)(cmax ? cmax : 1));
+    for (i = 0; i < dim; i++)
+        for (j = 0; j <= i; j++) {
+            int64_t c = csum[(size_t)i * dim + j];
+            int sh = 16 - t; /* Q32 -> Q16 scaled by 2^t */
+            int64_t v = sh > 0 ? ia__rshift_round(c, sh) : c * ((int64_t)1 << -sh);
+            a[(size_t)i * dim + j] = a[(size_t)j * dim + i] = ia__sat32(v);
+        }
+    st = ia_sym_eigen(a, dim, evals, ev, 0);
+    if (st != IA_OK) return st;
+    for (j = 0; j < k; j++) { /* back to the data's units: / 2^t */
+        int64_t e = evals[j] < 0 ? 0 : evals[j];
+        kl->var[j] = t > 0 ? (ia_fix)ia__rshift_round(e, t) : ia__sat32(e * ((int64_t)1 << -t));
+    }
+#endif
+    for (j = 0; j < k; j++) { /* axes as unit rows, largest component positive */
+        int big = 0;
+        for (i = 0; i < dim; i++) {
+            kl->axis[j][i] = ev[(size_t)i * dim + j];
+            if (ia_fix_abs(kl->axis[j][i]) > ia_fix_abs(kl->axis[j][big])) big = i;
+        }
+        if (kl->axis[j][big] < 0)
+            for (i = 0; i < dim; i++) kl->axis[j][i] = -kl->axis[j][i];
+    }
+    return IA_OK;
+}
+
+void ia_kl_project(const ia_kl *kl, const ia_fix *x, int k, ia_fix *y)
+{
+    int i, j;
+    for (j = 0; j < k && j < kl->k; j++) {
+#ifdef INVANIM_FLOAT
+        double acc = 0;
+        for (i = 0; i < kl->dim; i++) acc += (double)kl->axis[j][i] * ((double)x[i] - kl->mean[i]);
+        y[j] = (ia_fix)acc;
+#else
+        int64_t acc = 0;
+        for (i = 0; i < kl->dim; i++) acc += (int64_t)kl->axis[j][i] * ((int64_t)x[i] - kl->mean[i]);
+        y[j] = ia__sat32(ia__rshift_round(acc, 16));
+#endif
+    }
+}
+
+/* ---- trajectories ---- */
+#ifdef INVANIM_FLOAT
+static double ia__traj_seg(const ia_fix *a, const ia_fix *b, int dim)
+{
+    double s = 0;
+    int d;
+    for (d = 0; d < dim; d++) s += ((double)b[d] - a[d]) * ((double)b[d] - a[d]);
+    return sqrt(s);
+}
+#else
+/* |b - a| in raw Q16 units (differences past 16384 clamp; 8 squares of
+ * at most 2^60 fit). */
+static int64_t ia__traj_seg(const ia_fix *a, const ia_fix *b, int dim)
+{
+    uint64_t s = 0;
+    int d;
+    for (d = 0; d < dim; d++) {
+        int64_t e = (int64_t)b[d] - a[d];
+        if (e < 0) e = -e;
+        if (e > ((int64_t)1 << 30)) e = (int64_t)1 << 30; /* 8 squares below 2^63 */
+        s += (uint64_t)e * (uint64_t)e;
+    }
+    {
+        /* rounded to nearest, so thousands of short segments add up without bias */
+        uint64_t r = ia__isqrt64(s);
+        return (int64_t)(s - r * r > r ? r + 1 : r);
+    }
+}
+#endif
+
+ia_status ia_traj_resample(const ia_fix *pts, int n, int dim, int m, ia_traj *out)
+{
+    int i, k, d;
+#ifdef INVANIM_FLOAT
+    double total = 0, acc = 0, target, step;
+#else
+    int64_t total = 0, acc = 0, target;
+#endif
+    if (!pts || !out || n < 1 || m < 2 || m > INVANIM_TRAJ_POINTS || dim < 1 || dim > INVANIM_TRAJ_MAX_DIM)
+        return IA_ERR_ARG;
+    out->n = m;
+    out->dim = dim;
+    for (i = 1; i < n; i++) total += ia__traj_seg(pts + (size_t)(i - 1) * dim, pts + (size_t)i * dim, dim);
+    for (d = 0; d < dim; d++) out->p[0][d] = pts[d];
+    if (total == 0) {
+        for (k = 1; k < m; k++)
+            for (d = 0; d < dim; d++) out->p[k][d] = pts[d];
+        return IA_OK;
+    }
+#ifdef INVANIM_FLOAT
+    step = total / (m - 1);
+#endif
+    /* walk the segments, emitting point k where the arc length reaches
+     * k / (m - 1) of the total */
+    k = 1;
+    for (i = 1; i < n && k < m - 1; i++) {
+        const ia_fix *a = pts + (size_t)(i - 1) * dim, *b = pts + (size_t)i * dim;
+#ifdef INVANIM_FLOAT
+        double len = ia__traj_seg(a, b, dim);
+        while (k < m - 1 && (target = step * k) <= acc + len) {
+            double f = len > 0 ? (target - acc) / len : 0;
+            for (d = 0; d < dim; d++) out->p[k][d] = (ia_fix)(a[d] + f * ((double)b[d] - a[d]));
+            k++;
+        }
+#else
+        int64_t len = ia__traj_seg(a, b, dim);
+        while (k < m - 1 && (target = (total * k + (m - 1) / 2) / (m - 1)) <= acc + len) {
+            int32_t f = len > 0 ? ia__div64_q16(target - acc, len) : 0; /* Q16 in [0, 1] */
+            for (d = 0; d < dim; d++)
+                out->p[k][d] = ia__sat32((int64_t)a[d] + ia__rshift_round((int64_t)f * ((int64_t)b[d] - a[d]), 16));
+            k++;
+        }
+#endif
+        acc += len;
+    }
+    for (; k < m; k++) /* the last point (and any left by rounding) */
+        for (d = 0; d < dim; d++) out->p[k][d] = pts[(size_t)(n - 1) * dim + d];
+    return IA_OK;
+}
+
+ia_fix ia_traj_normalize(ia_traj *t)
+{
+    int i, d;
+    ia_fix r;
+    if (!t || t->n < 1) return 0;
+    for (d = 0; d < t->dim; d++) {
+#ifdef INVANIM_FLOAT
+        double s = 0;
+#else
+        int64_t s = 0;
+#endif
+        ia_fix c;
+        for (i = 0; i < t->n; i++) s += t->p[i][d];
+        c = (ia_fix)(s / t->n);
+        for (i = 0; i < t->n; i++) t->p[i][d] -= c;
+    }
+#ifdef INVANIM_FLOAT
+    {
+        double s = 0;
+        for (i = 0; i < t->n; i++)
+            for (d = 0; d < t->dim; d++) s += (double)t->p[i][d] * t->p[i][d];
+        r = (ia_fix)sqrt(s / t->n);
+        if (r > 0)
+            for (i = 0; i < t->n; i++)
+                for (d = 0; d < t->dim; d++) t->p[i][d] /= r;
+    }
+#else
+    {
+        uint64_t s = 0;
+        for (i = 0; i < t->n; i++)
+            for (d = 0; d < t->dim; d++) {
+                int64_t v = t->p[i][d];
+                s += (uint64_t)(v * v) >> 6; /* |v| < 2^31: 64 points x 8 dims fit */
+            }
+        r = (ia_fix)ia__isqrt64((s / (uint64_t)t->n) << 6);
+        if (r > 0)
+            for (i = 0; i < t->n; i++)
+                for (d = 0; d < t->dim; d++) t->p[i][d] = ia__div64_q16(t->p[i][d], r);
+    }
+#endif
+    return r;
+}
+
+ia_fix ia_traj_dist(const ia_traj *a, const ia_traj *b)
+{
+    int i;
+#ifdef INVANIM_FLOAT
+    double s = 0;
+    for (i = 0; i < a->n; i++) s += ia__traj_seg(a->p[i], b->p[i], a->dim);
+    return (ia_fix)(s / a->n);
+#else
+    int64_t s = 0;
+    for (i = 0; i < a->n; i++) s += ia__traj_seg(a->p[i], b->p[i], a->dim);
+    return (ia_fix)(s / a->n);
+#endif
+}
+
+ia_fix ia_traj_dtw(const ia_traj *a, const ia_traj *b, int band)
+{
+    /* cost and path length of the best alignment ending at (i, j) */
+#ifdef INVANIM_FLOAT
+    double c0[INVANIM_TRAJ_POINTS + 1], c1[INVANIM_TRAJ_POINTS + 1];
+    const double inf = 1e300;
+#else
+    int64_t c0[INVANIM_TRAJ_POINTS + 1], c1[INVANIM_TRAJ_POINTS + 1];
+    const int64_t inf = INT64_MAX / 4;
+#endif
+    int l0[INVANIM_TRAJ_POINTS + 1], l1[INVANIM_TRAJ_POINTS + 1];
+    int i, j, n = a->n, m = b->n;
+    if (band < 0) band = n + m;
+    for (j = 0; j <= m; j++) { c0[j] = inf; l0[j] = 0; }
+    c0[0] = 0;
+    for (i = 1; i <= n; i++) {
+        c1[0] = inf;
+        l1[0] = 0;
+        for (j = 1; j <= m; j++) {
+            int dj = i * m / n - j; /* the band follows the diagonal of unequal lengths */
+            if (dj < 0) dj = -dj;
+            if (dj > band) { c1[j] = inf; l1[j] = 0; continue; }
+            {
+#ifdef INVANIM_FLOAT
+                double best = c0[j - 1], d = ia__traj_seg(a->p[i - 1], b->p[j - 1], a->dim);
+#else
+                int64_t best = c0[j - 1], d = ia__traj_seg(a->p[i - 1], b->p[j - 1], a->dim);
+#endif
+                int bl = l0[j - 1];
+                if (c0[j] < best || (c0[j] == best && l0[j] > bl)) { best = c0[j]; bl = l0[j]; }
+                if (c1[j - 1] < best || (c1[j - 1] == best && l1[j - 1] > bl)) { best = c1[j - 1]; bl = l1[j - 1]; }
+                c1[j] = best >= inf ? inf : best + d;
+                l1[j] = bl + 1;
+            }
+        }
+        memcpy(c0, c1, sizeof c0);
+        memcpy(l0, l1, sizeof l0);
+    }
+    if (c0[m] >= inf || !l0[m]) return IA_FIX_MAX;
+    return (ia_fix)(c0[m] / l0[m]);
+}
+
+/* ---- trajectory recognition ---- */
+void ia_match_default_params(ia_match_params *p)
+{
+    if (!p) return;
+    p->points = 32;
+    p->band = 4;
+    p->dir_weight = IA_FIX(0.05);
+}
+
+ia_status ia_rec_prepare(const ia_fix *pts, int n, int dim, const ia_match_params *mp, ia_rec_traj *out)
+{
+    static const ia_match_params def = {32, 4, IA_FIX(0.05)};
+    ia_traj t;
+    ia_status st;
+    int i, d;
+    ia_fix lo[INVANIM_TRAJ_MAX_DIM], hi[INVANIM_TRAJ_MAX_DIM], ext_max = 0;
+    if (!out) return IA_ERR_ARG;
+    if (!mp) mp = &def;
+    st = ia_traj_resample(pts, n, dim, mp->points, &t);
+    if (st != IA_OK) return st;
+    out->n = t.n;
+    out->dim = dim;
+    for (d = 0; d < dim; d++) {
+#ifdef INVANIM_FLOAT
+        double s = 0;
+#else
+        int64_t s = 0;
+#endif
+        ia_fix c;
+        for (i = 0; i < t.n; i++) s += t.p[i][d];
+        c = (ia_fix)(s / t.n);
+        lo[d] = hi[d] = t.p[0][d] - c;
+        for (i = 0; i < t.n; i++) {
+            t.p[i][d] -= c;
+            if (t.p[i][d] < lo[d]) lo[d] = t.p[i][d];
+            if (t.p[i][d] > hi[d]) hi[d] = t.p[i][d];
+        }
+        if (hi[d] - lo[d] > ext_max) ext_max = hi[d] - lo[d];
+    }
+    for (d = 0; d < dim; d++) {
+        ia_fix ext = hi[d] - lo[d], sc;
+        if (ext < ext_max / 64) ext = ext_max / 64;
+#ifdef INVANIM_FLOAT
+        sc = (ia_fix)sqrt((double)ext * ext_max);
+        for (i = 0; i < t.n; i++) out->p[i][d] = sc > 0 ? t.p[i][d] / sc : 0;
+#else
+        sc = (ia_fix)ia__isqrt64((uint64_t)ext * (uint64_t)ext_max);
+        for (i = 0; i < t.n; i++) out->p[i][d] = sc > 0 ? ia__div64_q16(t.p[i][d], sc) : 0;
+#endif
+    }
+    for (i = 0; i < t.n; i++) { /* unit directions, forward differences */
+        int a = i < t.n - 1 ? i : t.n - 2;
+#ifdef INVANIM_FLOAT
+        double s = 0, r;
+        for (d = 0; d < dim; d++) s += ((double)out->p[a + 1][d] - out->p[a][d]) * ((double)out->p[a + 1][d] - out->p[a][d]);
+        r = sqrt(s);
+        for (d = 0; d < dim; d++) out->d[i][d] = r > 0 ? (ia_fix)((out->p[a + 1][d] - out->p[a][d]) / r) : 0;
+#else
+        uint64_t s = 0;
+        uint32_t r;
+        for (d = 0; d < dim; d++) {
+            int64_t e = (int64_t)out->p[a + 1][d] - out->p[a][d];
+            s += (uint64_t)(e * e); /* normalised points: |e| < 2^20 */
+        }
+        r = ia__isqrt64(s);
+        for (d = 0; d < dim; d++)
+            out->d[i][d] = r ? ia__div64_q16((int64_t)out->p[a + 1][d] - out->p[a][d], r) : 0;
+#endif
+    }
+    return IA_OK;
+}
+
+/* The symmetric DP over (p, d) arrays with row strides. */
+static ia_fix ia__rec_dp(const ia_fix *ap, const ia_fix *ad, int as, int n, const ia_fix *bp, const ia_fix *bd,
+                         int bs, int m, int dim, const ia_match_params *mp)
+{
+#ifdef INVANIM_FLOAT
+    double g0[INVANIM_TRAJ_POINTS], g1[INVANIM_TRAJ_POINTS];
+    const double inf = 1e300;
+    double w = mp->dir_weight;
+#else
+    int64_t g0[INVANIM_TRAJ_POINTS], g1[INVANIM_TRAJ_POINTS];
+    const int64_t inf = INT64_MAX / 4;
+    int64_t w = mp->dir_weight;
+#endif
+    int i, j, k;
+    int64_t band = mp->band < 0 ? -1 : (int64_t)mp->band * (n > 1 ? n - 1 : 1);
+    for (i = 0; i < n; i++) {
+        for (j = 0; j < m; j++) {
+            int64_t off = (int64_t)i * (m - 1) - (int64_t)j * (n - 1);
+#ifdef INVANIM_FLOAT
+            double c = 0, cd = 0, best;
+#else
+            int64_t c = 0, cd = 0, best; /* squares of differences < 2^18: Q32 sums < 2^40 */
+#endif
+            if (band >= 0 && (off < 0 ? -off : off) > band) { g1[j] = inf; continue; }
+            for (k = 0; k < dim; k++) {
+#ifdef INVANIM_FLOAT
+                double e = (double)ap[i * as + k] - bp[j * bs + k], f = (double)ad[i * as + k] - bd[j * bs + k];
+#else
+                int64_t e = (int64_t)ap[i * as + k] - bp[j * bs + k], f = (int64_t)ad[i * as + k] - bd[j * bs + k];
+#endif
+                c += e * e;
+                cd += f * f;
+            }
+#ifdef INVANIM_FLOAT
+            c += w * cd;
+#else
+            c += (w * (cd >> 8)) >> 8; /* w (Q16) times a Q32 sum below 2^40 */
+#endif
+            if (i == 0 && j == 0) { g1[0] = 2 * c; continue; }
+            best = inf;
+            if (i > 0 && g0[j] < inf && g0[j] + c < best) best = g0[j] + c;
+            if (i > 0 && j > 0 && g0[j - 1] < inf && g0[j - 1] + 2 * c < best) best = g0[j - 1] + 2 * c;
+            if (j > 0 && g1[j - 1] < inf && g1[j - 1] + c < best) best = g1[j - 1] + c;
+            g1[j] = best;
+        }
+        memcpy(g0, g1, sizeof g0);
+    }
+    if (g0[m - 1] >= inf) return IA_FIX_MAX;
+#ifdef INVANIM_FLOAT
+    return (ia_fix)(g0[m - 1] / (n + m));
+#else
+    return ia__sat32(ia__rshift_round(g0[m - 1] / (n + m), 16)); /* Q32 -> Q16 */
+#endif
+}
+
+ia_fix ia_rec_match(const ia_rec_traj *a, const ia_rec_traj *b, const ia_match_params *mp)
+{
+    static const ia_match_params def = {32, 4, IA_FIX(0.05)};
+    if (!a || !b || a->dim != b->dim || a->n < 1 || b->n < 1) return IA_FIX_MAX;
+    return ia__rec_dp(&a->p[0][0], &a->d[0][0], INVANIM_TRAJ_MAX_DIM, a->n, &b->p[0][0], &b->d[0][0],
+                      INVANIM_TRAJ_MAX_DIM, b->n, a->dim, mp ? mp : &def);
+}
+
+void ia_rec_model_init(ia_rec_model *m, ia_rec_kind kind, int dim, const ia_match_params *mp)
+{
+    if (!m) return;
+    memset(m, 0, sizeof *m);
+    m->kind = kind;
+    m->dim = dim;
+    if (mp) m->match = *mp; else ia_match_default_params(&m->match);
+    m->reject = IA_FIX_MAX;
+}
+
+int ia_rec_class(ia_rec_model *m, const char *label)
+{
+    int i;
+    size_t n;
+    if (!m || !label || !*label) return -1;
+    n = ia__strlen(label);
+    if (n >= IA_REC_LABEL) return -1;
+    for (i = 0; i < m->nclass; i++)
+        if (!memcmp(m->label[i], label, n + 1)) return i;
+    if (m->nclass >= INVANIM_REC_MAX_CLASSES) return -1;
+    memcpy(m->label[m->nclass], label, n + 1);
+    return m->nclass++;
+}
+
+static size_t ia__rec_tsize(const ia_rec_model *m) { return (size_t)m->match.points * (size_t)m->dim * 2; }
+
+ia_status ia_rec_add_template(ia_rec_model *m, int cls, const ia_rec_traj *t)
+{
+    size_t sz, at;
+    int i, d;
+    if (!m || !t || cls < 0 || cls >= m->nclass || t->dim != m->dim || t->n != m->match.points) return IA_ERR_ARG;
+    sz = ia__rec_tsize(m);
+    at = (size_t)m->ntempl * sz;
+    if (m->ntempl >= INVANIM_REC_MAX_TEMPLATES || at + sz > INVANIM_REC_MAX_VALUES) return IA_ERR_CAPACITY;
+    for (i = 0; i < t->n; i++)
+        for (d = 0; d < t->dim; d++) {
+            m->tval[at + (size_t)i * t->dim + d] = t->p[i][d];
+            m->tval[at + sz / 2 + (size_t)i * t->dim + d] = t->d[i][d];
+        }
+    m->tclass[m->ntempl++] = (uint8_t)cls;
+    return IA_OK;
+}
+
+ia_status ia_rec_classify(const ia_rec_model *m, const ia_rec_traj *t, ia_rec_result *r)
+{
+    ia_fix best[INVANIM_REC_MAX_CLASSES];
+    int i, c;
+    size_t sz;
+    if (!m || !t || !r || t->dim != m->dim || m->nclass < 1) return IA_ERR_ARG;
+    sz = ia__rec_tsize(m);
+    for (c = 0; c < m->nclass; c++) best[c] = IA_FIX_MAX;
+    for (i = 0; i < m->ntempl; i++) {
+        const ia_fix *tp = m->tval + (size_t)i * sz;
+        ia_fix s = ia__rec_dp(&t->p[0][0], &t->d[0][0], INVANIM_TRAJ_MAX_DIM, t->n, tp, tp + sz / 2, m->dim,
+                              m->match.points, m->dim, &m->match);
+        if (s < best[m->tclass[i]]) best[m->tclass[i]] = s;
+    }
+    r->nearest = 0;
+    for (c = 1; c < m->nclass; c++)
+        if (best[c] < best[r->nearest]) r->nearest = c;
+    r->score = best[r->nearest];
+    r->second = IA_FIX_MAX;
+    for (c = 0; c < m->nclass; c++)
+        if (c != r->nearest && best[c] < r->second) r->second = best[c];
+    r->cls = r->score <= m->reject && r->score < IA_FIX_MAX ? r->nearest : -1;
+    return IA_OK;
+}
+
+ia_status ia_rec_pose_layout(const ia_rec_model *m, const ia_skeleton *s, ia_posevec_layout *l)
+{
+    int i, j;
+    if (!m || !s || !l || m->kind != IA_REC_POSES || m->njoints < 1) return IA_ERR_ARG;
+    l->njoints = m->njoints;
+    l->dim = 3 * m->njoints;
+    for (i = 0; i < m->njoints; i++) {
+        for (j = 0; j < s->njoints; j++)
+            if (!s->j[j].end_site && !memcmp(s->j[j].name, m->joint[i], ia__strlen(m->joint[i]) + 1)) break;
+        if (j == s->njoints) return IA_ERR_FORMAT;
+        l->joint[i] = (int16_t)j;
+    }
+    l->pelvis = l->joint[0];
+    return IA_OK;
+}
+
+/* ---- the model file ---- */
+size_t ia_rec_model_write(const ia_rec_model *m, char *buf, size_t cap)
+{
+    ia__sb b;
+    int i, j, d;
+    size_t sz;
+    b.buf = buf; b.cap = buf ? cap : 0; b.n = 0;
+    if (!m) return 0;
+    sz = ia__rec_tsize(m);
+    ia__sb_puts(&b, "invanim-model 1\nkind ");
+    ia__sb_puts(&b, m->kind == IA_REC_POSES ? "poses" : "strokes");
+    ia__sb_puts(&b, "\ndim ");
+    ia__sb_int(&b, m->dim);
+    ia__sb_puts(&b, "\nmatch ");
+    ia__sb_int(&b, m->match.points);
+    ia__sb_putc(&b, ' ');
+    ia__sb_int(&b, m->match.band);
+    ia__sb_putc(&b, ' ');
+    ia__sb_fix(&b, m->match.dir_weight);
+    ia__sb_puts(&b, "\nreject ");
+    if (m->reject == IA_FIX_MAX) ia__sb_puts(&b, "none"); else ia__sb_fix(&b, m->reject);
+    ia__sb_putc(&b, '\n');
+    if (m->kind == IA_REC_POSES) {
+        ia__sb_puts(&b, "joints ");
+        ia__sb_int(&b, m->njoints);
+        ia__sb_putc(&b, '\n');
+        for (i = 0; i < m->njoints; i++) { ia__sb_puts(&b, m->joint[i]); ia__sb_putc(&b, '\n'); }
+        ia__sb_puts(&b, "kl ");
+        ia__sb_int(&b, m->kl.dim);
+        ia__sb_putc(&b, ' ');
+        ia__sb_int(&b, m->kl.k);
+        ia__sb_putc(&b, ' ');
+        ia__sb_fix(&b, m->kl.total_var);
+        ia__sb_puts(&b, "\nmean");
+        for (d = 0; d < m->kl.dim; d++) { ia__sb_putc(&b, ' '); ia__sb_fix(&b, m->kl.mean[d]); }
+        ia__sb_putc(&b, '\n');
+        for (j = 0; j < m->kl.k; j++) {
+            ia__sb_puts(&b, "axis ");
+            ia__sb_fix(&b, m->kl.var[j]);
+            for (d = 0; d < m->kl.dim; d++) { ia__sb_putc(&b, ' '); ia__sb_fix(&b, m->kl.axis[j][d]); }
+            ia__sb_putc(&b, '\n');
+        }
+    }
+    for (i = 0; i < m->nclass; i++) {
+        ia__sb_puts(&b, "class ");
+        ia__sb_puts(&b, m->label[i]);
+        ia__sb_putc(&b, '\n');
+    }
+    for (j = 0; j < m->ntempl; j++) {
+        const ia_fix *tp = m->tval + (size_t)j * sz;
+        ia__sb_puts(&b, "template ");
+        ia__sb_int(&b, m->tclass[j]);
+        ia__sb_putc(&b, '\n');
+        for (i = 0; i < m->match.points; i++) {
+            for (d = 0; d < m->dim; d++) {
+                if (d) ia__sb_putc(&b, ' ');
+                ia__sb_fix(&b, tp[(size_t)i * m->dim + d]);
+            }
+            for (d = 0; d < m->dim; d++) {
+                ia__sb_putc(&b, ' ');
+                ia__sb_fix(&b, tp[sz / 2 + (size_t)i * m->dim + d]);
+            }
+            ia__sb_putc(&b, '\n');
+        }
+    }
+    return ia__sb_end(&b);
+}
+
+/* A line's words: up to max, as (start, length). */
+static int ia__words(const char *s, size_t n, const char **w, size_t *wl, int max)
+{
+    size_t i = 0;
+    int k = 0;
+    while (i < n && k < max) {
+        while (i < n && ia__is_blank(s[i])) i++;
+        if (i >= n) break;
+        w[k] = s + i;
+        while (i < n && !ia__is_blank(s[i])) i++;
+        wl[k] = (size_t)(s + i - w[k]);
+        k++;
+    }
+    while (i < n && ia__is_blank(s[i])) i++;
+    return i < n ? max + 1 : k; /* max + 1: more words than asked for */
+}
+
+static int ia__word_int(const char *w, size_t wl, int lo, int hi, int *out)
+{
+    size_t i = 0;
+    int neg = 0;
+    int64_t v = 0;
+    if (i < wl && w[i] == '-') { neg = 1; i++; }
+    if (i == wl) return 0;
+    for (; i < wl; i++) {
+        if (w[i] < '0' || w[i] > '9' || v > 100000000) return 0;
+        v = v * 10 + (w[i] - '0');
+    }
+    if (neg) v = -v;
+    if (v < lo || v > hi) return 0;
+    *out = (int)v;
+    return 1;
+}
+
+ia_status ia_rec_model_parse(const char *text, size_t len, ia_rec_model *m, int *err_line)
+{
+    size_t pos = 0, sz = 0;
+    int line = 0, stage = 0, want_joints = 0, kl_rows = 0, trow = 0, tcur = -1;
+    int dim = 0, kind = -1;
+    ia_match_params mp;
+    ia_fix rej = IA_FIX_MAX;
+    if (err_line) *err_line = 0;
+    if (!m || (!text && len)) return IA_ERR_ARG;
+    ia_match_default_params(&mp);
+    memset(m, 0, sizeof *m);
+#define IA__MFAIL(st) do { if (err_line) *err_line = line; memset(m, 0, sizeof *m); return (st); } while (0)
+    while (pos < len) {
+        const char *ls = text + pos, *w[2 + INVANIM_KL_MAX_DIM + 2 * INVANIM_TRAJ_MAX_DIM];
+        size_t wl[2 + INVANIM_KL_MAX_DIM + 2 * INVANIM_TRAJ_MAX_DIM], ll = 0;
+        int nw, i;
+        const int maxw = 2 + INVANIM_KL_MAX_DIM + 2 * INVANIM_TRAJ_MAX_DIM;
+        while (pos < len && text[pos] != '\n') { pos++; ll++; }
+        if (pos < len) pos++;
+        line++;
+        if (ll && ls[ll - 1] == '\r') ll--;
+        if (ll == 0 || ls[0] == '#') continue;
+        if (want_joints) { /* one joint name a line */
+            if (ll >= INVANIM_MAX_NAME) IA__MFAIL(IA_ERR_FORMAT);
+            memcpy(m->joint[m->njoints], ls, ll);
+            m->joint[m->njoints][ll] = 0;
+            m->njoints++;
+            want_joints--;
+            continue;
+        }
+        nw = ia__words(ls, ll, w, wl, maxw);
+        if (nw < 1 || nw > maxw) IA__MFAIL(IA_ERR_FORMAT);
+        if (stage == 0) {
+            if (nw != 2 || !ia__eqi(w[0], wl[0], "invanim-model")) IA__MFAIL(IA_ERR_FORMAT);
+            if (wl[1] != 1 || w[1][0] != '1') IA__MFAIL(IA_ERR_UNSUPPORTED);
+            stage = 1;
+            continue;
+        }
+        if (trow > 0) { /* a template row: dim point values, dim directions */
+            size_t at = (size_t)(m->ntempl - 1) * sz + (size_t)(mp.points - trow) * (size_t)dim;
+            if (nw != 2 * dim) IA__MFAIL(IA_ERR_FORMAT);
+            for (i = 0; i < 2 * dim; i++) {
+                ia_fix f;
+                if (ia__parse_fix(w[i], wl[i], &f) != IA_OK) IA__MFAIL(IA_ERR_FORMAT);
+                m->tval[at + (i < dim ? (size_t)i : sz / 2 + (size_t)(i - dim))] = f;
+            }
+            trow--;
+            continue;
+        }
+        if (kl_rows > 0) {
+            int j = m->kl.k - kl_rows;
+            if (!ia__eqi(w[0], wl[0], "axis") || nw != 2 + m->kl.dim) IA__MFAIL(IA_ERR_FORMAT);
+            if (ia__parse_fix(w[1], wl[1], &m->kl.var[j]) != IA_OK) IA__MFAIL(IA_ERR_FORMAT);
+            for (i = 0; i < m->kl.dim; i++)
+                if (ia__parse_fix(w[2 + i], wl[2 + i], &m->kl.axis[j][i]) != IA_OK) IA__MFAIL(IA_ERR_FORMAT);
+            kl_rows--;
+            continue;
+        }
+        if (ia__eqi(w[0], wl[0], "kind") && nw == 2 && stage == 1) {
+            if (ia__eqi(w[1], wl[1], "strokes")) kind = IA_REC_STROKES;
+            else if (ia__eqi(w[1], wl[1], "poses")) kind = IA_REC_POSES;
+            else IA__MFAIL(IA_ERR_FORMAT);
+        } else if (ia__eqi(w[0], wl[0], "dim") && nw == 2 && stage == 1) {
+            if (!ia__word_int(w[1], wl[1], 1, INVANIM_TRAJ_MAX_DIM, &dim)) IA__MFAIL(IA_ERR_FORMAT);
+        } else if (ia__eqi(w[0], wl[0], "match") && nw == 4 && stage == 1) {
+            if (!ia__word_int(w[1], wl[1], 2, INVANIM_TRAJ_POINTS, &mp.points) ||
+                !ia__word_int(w[2], wl[2], -1, INVANIM_TRAJ_POINTS, &mp.band) ||
+                ia__parse_fix(w[3], wl[3], &mp.dir_weight) != IA_OK || mp.dir_weight < 0)
+                IA__MFAIL(IA_ERR_FORMAT);
+        } else if (ia__eqi(w[0], wl[0], "reject") && nw == 2 && stage == 1) {
+            if (ia__eqi(w[1], wl[1], "none")) rej = IA_FIX_MAX;
+            else if (ia__parse_fix(w[1], wl[1], &rej) != IA_OK || rej < 0) IA__MFAIL(IA_ERR_FORMAT);
+        } else if (ia__eqi(w[0], wl[0], "joints") && nw == 2 && kind == IA_REC_POSES && !m->njoints) {
+            if (!ia__word_int(w[1], wl[1], 1, INVANIM_REC_MAX_POSE_JOINTS, &want_joints)) IA__MFAIL(IA_ERR_CAPACITY);
+        } else if (ia__eqi(w[0], wl[0], "kl") && nw == 4 && kind == IA_REC_POSES && !m->kl.dim) {
+            int kd, kk;
+            if (!ia__word_int(w[1], wl[1], 1, INVANIM_KL_MAX_DIM, &kd) ||
+                !ia__word_int(w[2], wl[2], 1, INVANIM_KL_MAX_AXES, &kk) || kk > kd ||
+                ia__parse_fix(w[3], wl[3], &m->kl.total_var) != IA_OK)
+                IA__MFAIL(IA_ERR_FORMAT);
+            m->kl.dim = kd;
+            m->kl.k = kk;
+        } else if (ia__eqi(w[0], wl[0], "mean") && m->kl.dim && nw == 1 + m->kl.dim) {
+            for (i = 0; i < m->kl.dim; i++)
+                if (ia__parse_fix(w[1 + i], wl[1 + i], &m->kl.mean[i]) != IA_OK) IA__MFAIL(IA_ERR_FORMAT);
+            kl_rows = m->kl.k;
+        } else if (ia__eqi(w[0], wl[0], "class") && nw == 2) {
+            if (wl[1] >= IA_REC_LABEL || m->nclass >= INVANIM_REC_MAX_CLASSES || m->ntempl) IA__MFAIL(IA_ERR_CAPACITY);
+            memcpy(m->label[m->nclass], w[1], wl[1]);
+            m->label[m->nclass][wl[1]] = 0;
+            m->nclass++;
+        } else if (ia__eqi(w[0], wl[0], "template") && nw == 2) {
+            if (kind < 0 || !dim || !m->nclass || !ia__word_int(w[1], wl[1], 0, m->nclass - 1, &tcur))
+                IA__MFAIL(IA_ERR_FORMAT);
+            if (stage == 1) { /* the header is complete: fix the sizes */
+                m->kind = kind;
+                m->dim = dim;
+                m->match = mp;
+                m->reject = rej;
+                if (kind == IA_REC_POSES && (!m->kl.dim || kl_rows || m->njoints * 3 != m->kl.dim || dim > m->kl.k))
+                    IA__MFAIL(IA_ERR_FORMAT);
+                sz = (size_t)mp.points * (size_t)dim * 2;
+                stage = 2;
+            }
+            if (m->ntempl >= INVANIM_REC_MAX_TEMPLATES || (size_t)(m->ntempl + 1) * sz > INVANIM_REC_MAX_VALUES)
+                IA__MFAIL(IA_ERR_CAPACITY);
+            m->tclass[m->ntempl++] = (uint8_t)tcur;
+            trow = mp.points;
+        } else {
+            IA__MFAIL(IA_ERR_FORMAT);
+        }
+    }
+    line++;
+    if (stage < 2 || trow || want_joints || kl_rows) IA__MFAIL(stage == 0 ? IA_ERR_FORMAT : IA_ERR_TRUNCATED);
+#undef IA__MFAIL
     return IA_OK;
 }

@@ -1203,6 +1203,7 @@ ia_status ia_alarm_init(ia_alarm *a, const ia_alarm_params *p, int n, ia_alarm_f
 /* Feed the posteriors at a time (non-decreasing). */
 void ia_alarm_update(ia_alarm *a, int64_t time, const ia_prob *posterior);
 
+
 /* ------------------------------------------------------------------------
  * Motion primitives (issue 5, item 6): pose features that do not depend on
  * where the actor stands or faces, segmentation at acceleration extrema,
@@ -1405,6 +1406,200 @@ ia_status ia_prim_parse(const char *text, size_t len, ia_prim_model *m, ia_prim_
 /* Write it (snprintf-like: the bytes wanted; NUL-terminated when it fits).
  * Numbers have 6 decimals, which read back to the same Q16.16 values. */
 size_t ia_prim_write(const ia_prim_model *m, char *buf, size_t cap);
+
+/* ------------------------------------------------------------------------
+ * The eigenplane (the paper's chapter 4.1): KL expansion of pose vectors
+ *
+ * A pose vector does not depend on where the actor stands or which way
+ * they face: the root position is dropped; the pelvis (the first node from
+ * the root with two or more children) contributes its world rotation with
+ * the heading (the rotation about world +Y that turns its local +Z axis,
+ * projected on the ground, to world +Z) removed; every other joint below
+ * it its rotation relative to its parent.  Each rotation is a rotation
+ * vector (axis times angle in radians, the logarithm map): 3 continuous
+ * numbers, no Euler wrap-around (the map jumps only at 180 degrees, which
+ * no joint reaches relative to its parent in human motion, nor the pelvis
+ * once its heading is gone).  Joints above the pelvis (a fixed scene root)
+ * are left out.
+ * ---------------------------------------------------------------------- */
+#ifndef INVANIM_KL_MAX_DIM
+#define INVANIM_KL_MAX_DIM INVANIM_MAX_DOF
+#endif
+#ifndef INVANIM_KL_MAX_AXES
+#define INVANIM_KL_MAX_AXES 12
+#endif
+
+typedef struct ia_posevec_layout {
+    int pelvis;                     /* node whose heading is removed */
+    int njoints;                    /* joints in the vector (pelvis first) */
+    int dim;                        /* 3 * njoints */
+    int16_t joint[INVANIM_MAX_JOINTS];
+} ia_posevec_layout;
+/* Every rotating joint from the pelvis down; when 3 per joint would pass
+ * max_dim (at most INVANIM_KL_MAX_DIM), the joints nearest the ends of the
+ * tree (fingers, toes) are left out first.  IA_ERR_ARG when max_dim < 3. */
+ia_status ia_posevec_layout_default(const ia_skeleton *s, int max_dim, ia_posevec_layout *l);
+/* The pose vector of p (l->dim values). */
+void ia_posevec(const ia_skeleton *s, const ia_posevec_layout *l, const ia_pose *p, ia_fix *v);
+
+/* The KL expansion: mean, the k strongest axes (unit vectors), their
+ * variances, and the total variance of the training vectors. */
+typedef struct ia_kl {
+    int dim, k;
+    ia_fix mean[INVANIM_KL_MAX_DIM];
+    ia_fix axis[INVANIM_KL_MAX_AXES][INVANIM_KL_MAX_DIM];
+    ia_fix var[INVANIM_KL_MAX_AXES];
+    ia_fix total_var;
+} ia_kl;
+/* Work bytes ia_kl_train needs for dim. */
+#define IA_KL_WORK_BYTES(dim) ((size_t)(dim) * (size_t)(dim) * (2 * sizeof(ia_fix) + sizeof(int64_t)) + \
+                               (size_t)(dim) * (sizeof(ia_fix) + sizeof(int64_t)))
+/* Train on n vectors of dim values (x: n rows): two passes (mean, then
+ * centred products summed exactly in 64 bits), the covariance scaled to
+ * the solver's best range, Jacobi eigen decomposition (ia_sym_eigen).
+ * Axes are signed so their largest component is positive.  Needs
+ * n >= 2, 1 <= k <= min(dim, INVANIM_KL_MAX_AXES); |x| < 2^14. */
+ia_status ia_kl_train(const ia_fix *x, int n, int dim, int k, ia_kl *kl, void *work, size_t bytes);
+/* y[0..k-1]: the projection of x on the first k axes (k <= kl->k). */
+void ia_kl_project(const ia_kl *kl, const ia_fix *x, int k, ia_fix *y);
+
+/* ------------------------------------------------------------------------
+ * Trajectories (eigenplane curves or plain 2-D strokes)
+ * ---------------------------------------------------------------------- */
+#ifndef INVANIM_TRAJ_POINTS
+#define INVANIM_TRAJ_POINTS 64
+#endif
+#ifndef INVANIM_TRAJ_MAX_DIM
+#define INVANIM_TRAJ_MAX_DIM 8
+#endif
+typedef struct ia_traj {
+    int n, dim;
+    ia_fix p[INVANIM_TRAJ_POINTS][INVANIM_TRAJ_MAX_DIM];
+} ia_traj;
+/* Resample a polyline of n points (pts: n rows of dim values) to m points
+ * equally spaced along its arc length (first and last kept).  A polyline
+ * of zero length gives m copies of its first point.  IA_ERR_ARG for n < 1,
+ * m outside 2..INVANIM_TRAJ_POINTS or dim outside 1..INVANIM_TRAJ_MAX_DIM. */
+ia_status ia_traj_resample(const ia_fix *pts, int n, int dim, int m, ia_traj *out);
+/* Centroid to the origin, then scaled so the RMS distance from it is 1
+ * (a single point stays at the origin).  Returns the scale removed. */
+ia_fix ia_traj_normalize(ia_traj *t);
+/* Mean Euclidean distance between corresponding points (same n and dim). */
+ia_fix ia_traj_dist(const ia_traj *a, const ia_traj *b);
+/* Dynamic time warping: the least mean point distance over monotone
+ * alignments within a Sakoe-Chiba band (|i - j| <= band; band < 0: no
+ * band), each step (1,0), (0,1) or (1,1), divided by the path length. */
+ia_fix ia_traj_dtw(const ia_traj *a, const ia_traj *b, int band);
+
+
+/* ------------------------------------------------------------------------
+ * Trajectory recognition, the character-recognition approach
+ *
+ * A trajectory (an eigenplane curve, or any k-D one, or a 2-D stroke) is
+ * resampled to `points` points equally spaced along its arc length,
+ * centred on its centroid, and scaled per axis by sqrt(extent_axis *
+ * extent_max) (halfway between keeping the aspect and squaring it; an axis
+ * narrower than 1/64 of the widest is scaled as if it were that wide).
+ * Each point gets its unit direction (forward difference, the last one
+ * repeated).  Two trajectories are matched elastically (dynamic
+ * programming, the symmetric pattern: a diagonal step counts its point
+ * twice, so every path weighs N + M points) within a band around the
+ * diagonal, the local cost |p - q|^2 + w |dp - dq|^2, the total divided by
+ * N + M.  A class scores its best template; the best class wins unless its
+ * score passes the rejection threshold (then `none`).  Measured on the $1
+ * unistroke logs: 32 points, band 4, w = 0.05.
+ * ---------------------------------------------------------------------- */
+#ifndef INVANIM_REC_MAX_CLASSES
+#define INVANIM_REC_MAX_CLASSES 24
+#endif
+#ifndef INVANIM_REC_MAX_TEMPLATES
+#define INVANIM_REC_MAX_TEMPLATES 96
+#endif
+#ifndef INVANIM_REC_MAX_VALUES
+#define INVANIM_REC_MAX_VALUES 12288    /* template numbers over all templates */
+#endif
+#ifndef INVANIM_REC_MAX_POSE_JOINTS
+#define INVANIM_REC_MAX_POSE_JOINTS 32  /* joints of a pose model's vector */
+#endif
+#define IA_REC_LABEL 32
+
+typedef enum ia_rec_kind {
+    IA_REC_STROKES = 0,     /* input: 2-D points (or any dims) used as they are */
+    IA_REC_POSES = 1        /* input: poses -> pose vectors -> the first k KL axes */
+} ia_rec_kind;
+
+typedef struct ia_match_params {
+    int points;             /* resampled points (default 32) */
+    int band;               /* |i - j| <= band on the diagonal (default 4; < 0: none) */
+    ia_fix dir_weight;      /* w (default 0.05) */
+} ia_match_params;
+void ia_match_default_params(ia_match_params *p);
+
+/* A trajectory ready to match: points and their unit directions. */
+typedef struct ia_rec_traj {
+    int n, dim;
+    ia_fix p[INVANIM_TRAJ_POINTS][INVANIM_TRAJ_MAX_DIM];
+    ia_fix d[INVANIM_TRAJ_POINTS][INVANIM_TRAJ_MAX_DIM];
+} ia_rec_traj;
+/* Resample, centre, scale and add directions (the steps above). */
+ia_status ia_rec_prepare(const ia_fix *pts, int n, int dim, const ia_match_params *mp, ia_rec_traj *out);
+/* The elastic distance of two prepared trajectories (same dim). */
+ia_fix ia_rec_match(const ia_rec_traj *a, const ia_rec_traj *b, const ia_match_params *mp);
+
+typedef struct ia_rec_model {
+    int kind;               /* ia_rec_kind */
+    int dim;                /* trajectory dims (POSES: the KL axes used) */
+    ia_match_params match;
+    ia_fix reject;          /* scores above it come out `none` (IA_FIX_MAX: never) */
+    int nclass;
+    char label[INVANIM_REC_MAX_CLASSES][IA_REC_LABEL];
+    int ntempl;
+    uint8_t tclass[INVANIM_REC_MAX_TEMPLATES];
+    ia_fix tval[INVANIM_REC_MAX_VALUES]; /* templates: n points x dim, then the directions */
+    /* IA_REC_POSES: the pose vector's joints (by name) and the KL axes */
+    int njoints;
+    char joint[INVANIM_REC_MAX_POSE_JOINTS][INVANIM_MAX_NAME];
+    int pelvis_index;       /* which of them is the pelvis (0) */
+    ia_kl kl;
+} ia_rec_model;
+
+/* Start an empty model. */
+void ia_rec_model_init(ia_rec_model *m, ia_rec_kind kind, int dim, const ia_match_params *mp);
+/* The class labelled label (added when new); -1 when full or label empty. */
+int ia_rec_class(ia_rec_model *m, const char *label);
+/* Add a prepared template of class cls.  IA_ERR_CAPACITY when full. */
+ia_status ia_rec_add_template(ia_rec_model *m, int cls, const ia_rec_traj *t);
+
+typedef struct ia_rec_result {
+    int cls;                /* the class, or -1 for none (rejected) */
+    int nearest;            /* the best class even when rejected */
+    ia_fix score;           /* its distance */
+    ia_fix second;          /* the next class's distance (IA_FIX_MAX if none) */
+} ia_rec_result;
+/* Classify a prepared trajectory (dim == m->dim). */
+ia_status ia_rec_classify(const ia_rec_model *m, const ia_rec_traj *t, ia_rec_result *r);
+
+/* A pose model's layout for skeleton s: its joints found by name.
+ * IA_ERR_FORMAT when one is missing. */
+ia_status ia_rec_pose_layout(const ia_rec_model *m, const ia_skeleton *s, ia_posevec_layout *l);
+
+/* The model as text (a documented, versioned format a firmware build can
+ * embed as a string):
+ *   invanim-model 1
+ *   kind strokes|poses
+ *   dim D
+ *   match POINTS BAND DIR_WEIGHT
+ *   reject T|none
+ *   joints N NAME...          (poses: one per line after the count)
+ *   kl DIM K TOTAL_VAR        (poses) then `mean` DIM numbers, K lines
+ *                             `axis VAR` + DIM numbers
+ *   class LABEL               (once per class, in order)
+ *   template CLASS_INDEX      then POINTS lines of D point values and D
+ *                             direction values
+ * Numbers have 6 decimals.  ia_rec_model_write returns the bytes wanted
+ * (snprintf-like); ia_rec_model_parse names the line of any problem. */
+size_t ia_rec_model_write(const ia_rec_model *m, char *buf, size_t cap);
+ia_status ia_rec_model_parse(const char *text, size_t len, ia_rec_model *m, int *err_line);
 
 #ifdef __cplusplus
 }
