@@ -7696,7 +7696,7 @@ static void ia__prim_kernel(int r, int32_t *d)
 {
     int32_t c[2 * 8 + 1];
     int i, k;
-    for (i = 0; i <= 2 * r; i++) c[i] = 0;
+    for (i = 0; i < 2 * 8 + 1; i++) c[i] = 0;
     c[0] = 1;
     for (k = 1; k <= 2 * r; k++)
         for (i = k; i > 0; i--) c[i] += c[i - 1];
@@ -7708,59 +7708,79 @@ static void ia__prim_kernel(int r, int32_t *d)
     }
 }
 
+/* A(t) from the 2r + 3 frames around t (fr[k] = frame t + k - r - 1, the
+ * ends already replicated), kernel d, fps^2. */
+static ia_fix ia__prim_accel_at(const ia_prim_body *b, int r, const int32_t *d,
+                                const ia_fix *const *fr, ia_fix fps2)
+{
+    int k, i;
+#ifdef INVANIM_FLOAT
+    double sum = 0;
+    for (i = 0; i < b->pose_dim; i++) {
+        double acc = 0;
+        for (k = 0; k <= 2 * r + 2; k++) acc += (double)d[k] * fr[k][i];
+        acc /= (double)((int64_t)1 << (2 * r));
+        sum += acc * acc;
+    }
+    return (ia_fix)(sqrt(sum) * fps2);
+#else
+    /* Per value: |sum d_k F| <= 4^(r+1) 2^31 <= 2^49 (r <= 8); divided by
+     * 4^r and clamped to 2^26 (1024 S per frame^2), its square is <= 2^52
+     * and the sum over at most 3 INVANIM_MAX_JOINTS values stays below
+     * 2^61. */
+    uint64_t sum = 0, q;
+    for (i = 0; i < b->pose_dim; i++) {
+        int64_t acc = 0;
+        for (k = 0; k <= 2 * r + 2; k++) acc += (int64_t)d[k] * fr[k][i];
+        if (r) acc = ia__rshift_round(acc, 2 * r);
+        if (acc > ((int64_t)1 << 26)) acc = (int64_t)1 << 26;
+        if (acc < -((int64_t)1 << 26)) acc = -((int64_t)1 << 26);
+        sum += (uint64_t)(acc * acc);
+    }
+    /* sqrt of a Q32 sum is Q16; rounded by the midpoint test. */
+    q = ia__isqrt64(sum);
+    if (sum - q * q > q) q++;
+    return ia_fix_mul((ia_fix)IA__MIN(q, (uint64_t)INT32_MAX), fps2);
+#endif
+}
+
 ia_status ia_prim_accel(const ia_prim_body *b, const ia_fix *feat, int n,
                         const ia_prim_seg_params *p, ia_fix *accel)
 {
     int32_t d[2 * 8 + 3];
-    int r, t, k, i, dim;
+    const ia_fix *fr[2 * 8 + 3];
+    int r, t, k;
     ia_fix fps2;
     if (!b || !feat || !accel || n < 1) return IA_ERR_ARG;
     if (!p || !ia__prim_seg_ok(p)) return IA_ERR_ARG;
     r = p->smooth;
-    dim = b->dim;
     ia__prim_kernel(r, d);
     fps2 = ia_fix_mul(b->fps, b->fps);
     for (t = 0; t < n; t++) {
-#ifdef INVANIM_FLOAT
-        double sum = 0;
-        for (i = 0; i < b->pose_dim; i++) {
-            double acc = 0;
-            for (k = 0; k <= 2 * r + 2; k++) {
-                int u = t + k - r - 1;
-                u = u < 0 ? 0 : u >= n ? n - 1 : u;
-                acc += (double)d[k] * feat[(size_t)u * dim + i];
-            }
-            acc /= (double)((int64_t)1 << (2 * r));
-            sum += acc * acc;
+        for (k = 0; k <= 2 * r + 2; k++) {
+            int u = t + k - r - 1;
+            u = u < 0 ? 0 : u >= n ? n - 1 : u;
+            fr[k] = feat + (size_t)u * (size_t)b->dim;
         }
-        accel[t] = (ia_fix)(sqrt(sum) * fps2);
-#else
-        /* Per value: |sum d_k F| <= 4^(r+1) 2^31 <= 2^49 (r <= 8); divided
-         * by 4^r and clamped to 2^26 (1024 S per frame^2), its square is
-         * <= 2^52 and the sum over at most 3 INVANIM_MAX_JOINTS values
-         * stays below 2^61. */
-        uint64_t sum = 0;
-        for (i = 0; i < b->pose_dim; i++) {
-            int64_t acc = 0;
-            for (k = 0; k <= 2 * r + 2; k++) {
-                int u = t + k - r - 1;
-                u = u < 0 ? 0 : u >= n ? n - 1 : u;
-                acc += (int64_t)d[k] * feat[(size_t)u * dim + i];
-            }
-            if (r) acc = ia__rshift_round(acc, 2 * r);
-            if (acc > ((int64_t)1 << 26)) acc = (int64_t)1 << 26;
-            if (acc < -((int64_t)1 << 26)) acc = -((int64_t)1 << 26);
-            sum += (uint64_t)(acc * acc);
-        }
-        /* sqrt of a Q32 sum is Q16; rounded by the midpoint test. */
-        {
-            uint64_t q = ia__isqrt64(sum);
-            if (sum - q * q > q) q++;
-            accel[t] = ia_fix_mul((ia_fix)IA__MIN(q, (uint64_t)INT32_MAX), fps2);
-        }
-#endif
+        accel[t] = ia__prim_accel_at(b, r, d, fr, fps2);
     }
     return IA_OK;
+}
+
+/* Is t a cut among the accelerations a(u), u in [lo, hi] (the frames that
+ * exist within t +- m)? */
+static int ia__prim_is_cut(ia_fix at, const ia_prim_seg_params *p, int64_t t, int64_t lo,
+                           int64_t hi, const ia_fix *ring, int64_t cap)
+{
+    int64_t u;
+    if (at < p->min_accel) return 0;
+    for (u = lo; u <= hi; u++) {
+        ia_fix au;
+        if (u == t) continue;
+        au = ring[u % cap];
+        if (u < t ? au >= at : au > at) return 0;
+    }
+    return 1;
 }
 
 ia_status ia_prim_segment(const ia_prim_body *b, const ia_fix *feat, int n,
@@ -7788,6 +7808,93 @@ ia_status ia_prim_segment(const ia_prim_body *b, const ia_fix *feat, int n,
     }
     *ncuts = nc;
     return over ? IA_ERR_CAPACITY : IA_OK;
+}
+
+/* ---- the same cuts online ----
+ * Frame j completes A(j - r - 1) (frames before 0 are frame 0, as in the
+ * batch); A(t + m) completes the decision on t.  The rings hold the last
+ * 2r + 3 frames' pose features and the last 2 INVANIM_PRIM_MAX_WINDOW + 1
+ * accelerations; ia_prim_segmenter_finish replicates the last frame as the
+ * batch does at the end. */
+
+ia_status ia_prim_segmenter_init(ia_prim_segmenter *s, const ia_prim_body *b,
+                                 const ia_prim_seg_params *p)
+{
+    if (!s || !b || b->pose_dim > INVANIM_PRIM_MAX_DIM) return IA_ERR_ARG;
+    if (p) s->p = *p;
+    else ia_prim_seg_default_params(&s->p);
+    if (!ia__prim_seg_ok(&s->p)) return IA_ERR_ARG;
+    if (s->p.min_frames > INVANIM_PRIM_MAX_WINDOW) return IA_ERR_CAPACITY;
+    s->b = b;
+    s->frames = 0;
+    s->naccel = 0;
+    s->next = s->p.min_frames;
+    ia__prim_kernel(s->p.smooth, s->kernel);
+    s->fps2 = ia_fix_mul(b->fps, b->fps);
+    return IA_OK;
+}
+
+#define IA__SEG_FCAP (2 * 8 + 3)
+#define IA__SEG_ACAP (2 * INVANIM_PRIM_MAX_WINDOW + 1)
+
+/* A(t) from the ring, frames clamped to [0, last]. */
+static void ia__prim_seg_accel(ia_prim_segmenter *s, int64_t t, int64_t last)
+{
+    const ia_fix *fr[2 * 8 + 3];
+    int k, r = s->p.smooth;
+    for (k = 0; k <= 2 * r + 2; k++) {
+        int64_t u = t + k - r - 1;
+        u = u < 0 ? 0 : u > last ? last : u;
+        /* frame 0 stays in the ring while it is needed: t <= r here */
+        fr[k] = s->feat + (size_t)(u % IA__SEG_FCAP) * INVANIM_PRIM_MAX_DIM;
+    }
+    s->accel[t % IA__SEG_ACAP] = ia__prim_accel_at(s->b, r, s->kernel, fr, s->fps2);
+    s->naccel = t + 1;
+}
+
+/* Decide the candidates whose windows are complete (end < 0: the stream
+ * goes on; else it ended at frame end - 1); cuts into out, at most max. */
+static int ia__prim_seg_decide(ia_prim_segmenter *s, int64_t end, int *out, int max)
+{
+    int n = 0, m = s->p.min_frames;
+    while (n < max) {
+        int64_t t = s->next, hi;
+        if (end < 0) {
+            if (t + m >= s->naccel) break;
+            hi = t + m;
+        } else {
+            if (t > end - m) break;
+            hi = IA__MIN(t + m, end - 1);
+        }
+        if (ia__prim_is_cut(s->accel[t % IA__SEG_ACAP], &s->p, t, t - m, hi, s->accel, IA__SEG_ACAP))
+            out[n++] = (int)t;
+        s->next++;
+    }
+    return n;
+}
+
+int ia_prim_segmenter_push(ia_prim_segmenter *s, const ia_fix *feat, int *cut)
+{
+    int i, r;
+    int64_t j;
+    if (!s || !feat || !cut) return 0;
+    r = s->p.smooth;
+    j = s->frames;
+    for (i = 0; i < s->b->pose_dim; i++)
+        s->feat[(size_t)(j % IA__SEG_FCAP) * INVANIM_PRIM_MAX_DIM + i] = feat[i];
+    s->frames = j + 1;
+    if (j - r - 1 >= 0) ia__prim_seg_accel(s, j - r - 1, j);
+    /* cuts are more than min_frames apart, so one push decides one at most */
+    return ia__prim_seg_decide(s, -1, cut, 1);
+}
+
+int ia_prim_segmenter_finish(ia_prim_segmenter *s, int *cuts, int max_cuts)
+{
+    int64_t t, n;
+    if (!s || (!cuts && max_cuts > 0) || s->frames < 1) return 0;
+    n = s->frames;
+    for (t = s->naccel; t < n; t++) ia__prim_seg_accel(s, t, n - 1);
+    return ia__prim_seg_decide(s, n, cuts, max_cuts);
 }
 
 ia_status ia_prim_resample(const ia_fix *feat, int dim, int start, int end, int m, ia_fix *out)

@@ -1235,8 +1235,9 @@ void ia_alarm_update(ia_alarm *a, int64_t time, const ia_prob *posterior);
  * from either end, with A(t) >= min_accel; segments are therefore longer
  * than min_frames.  A maximum of A is where the body reverses or starts
  * and stops a movement (a hand's reversal puts the deceleration and the
- * return's acceleration, one vector, on one peak).  Online, a cut at t is
- * final once frame t + min_frames + smooth + 1 is in.
+ * return's acceleration, one vector, on one peak).  Online
+ * (ia_prim_segmenter), a cut at t is final once frame
+ * t + min_frames + smooth + 1 is in.
  *
  * A primitive model (ia_prim_model) is one or more templates per symbol,
  * each the feature trajectory of its example segments resampled to
@@ -1341,6 +1342,30 @@ ia_status ia_prim_accel(const ia_prim_body *b, const ia_fix *feat, int n,
 ia_status ia_prim_segment(const ia_prim_body *b, const ia_fix *feat, int n,
                           const ia_prim_seg_params *p, ia_fix *accel, int *cuts, int max_cuts,
                           int *ncuts);
+/* The same cuts online, frame by frame, in static memory: push each
+ * frame's features (b->dim values; the pose part is kept) as it comes;
+ * push returns 1 with *cut set when a cut became final (frame
+ * *cut + min_frames + smooth + 1 has just come in), else 0.  When the
+ * stream ends, finish returns the cuts still pending (near the end, where
+ * the batch replicates the last frame; at most max_cuts written).  The cuts
+ * are exactly ia_prim_segment's.  min_frames at most
+ * INVANIM_PRIM_MAX_WINDOW (IA_ERR_CAPACITY); b must outlive s. */
+#ifndef INVANIM_PRIM_MAX_WINDOW
+#define INVANIM_PRIM_MAX_WINDOW 32
+#endif
+typedef struct ia_prim_segmenter {
+    const ia_prim_body *b;
+    ia_prim_seg_params p;
+    int64_t frames, naccel, next;
+    int32_t kernel[2 * 8 + 3];
+    ia_fix fps2;
+    ia_fix feat[(2 * 8 + 3) * INVANIM_PRIM_MAX_DIM];     /* ring of frames */
+    ia_fix accel[2 * INVANIM_PRIM_MAX_WINDOW + 1];      /* ring of A(t) */
+} ia_prim_segmenter;
+ia_status ia_prim_segmenter_init(ia_prim_segmenter *s, const ia_prim_body *b,
+                                 const ia_prim_seg_params *p);
+int ia_prim_segmenter_push(ia_prim_segmenter *s, const ia_fix *feat, int *cut);
+int ia_prim_segmenter_finish(ia_prim_segmenter *s, int *cuts, int max_cuts);
 /* Frames [start, end) of n-frame features resampled to m frames
  * (m * dim values into out). */
 ia_status ia_prim_resample(const ia_fix *feat, int dim, int start, int end, int m, ia_fix *out);

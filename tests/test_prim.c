@@ -207,6 +207,74 @@ static void test_segmentation(void)
     CHECK_EQ_INT(ia_prim_segment(&body, feat, NF, &p, accel, cuts, 64, &nc), IA_ERR_ARG);
 }
 
+/* The online segmenter against the batch cuts of the same n frames; each
+ * cut must come out when frame cut + min_frames + smooth + 1 is pushed
+ * (or at the end).  Returns the cut count. */
+static int online_vs_batch(const ia_fix *f, int n, const ia_prim_seg_params *p, const char *what)
+{
+    static ia_prim_segmenter sg;
+    static int bc[4096], oc[4096];
+    static ia_fix acc[4096];
+    int nb = 0, no = 0, t, cut, late = 0, i, same;
+    if (n > 4096) return 0;
+    CHECK_EQ_INT(ia_prim_segment(&body, f, n, p, acc, bc, 4096, &nb), IA_OK);
+    CHECK_EQ_INT(ia_prim_segmenter_init(&sg, &body, p), IA_OK);
+    for (t = 0; t < n; t++)
+        if (ia_prim_segmenter_push(&sg, f + (size_t)t * body.dim, &cut)) {
+            if (cut + p->min_frames + p->smooth + 1 != t) late++;
+            oc[no++] = cut;
+        }
+    no += ia_prim_segmenter_finish(&sg, oc + no, 4096 - no);
+    same = no == nb;
+    for (i = 0; same && i < nb; i++) same = oc[i] == bc[i];
+    CHECK_MSG(same, "%s: online %d cuts, batch %d (smooth %d, min_frames %d)", what, no, nb,
+              p->smooth, p->min_frames);
+    CHECK_MSG(late == 0, "%s: %d cuts not reported at frame cut + min_frames + smooth + 1", what, late);
+    return nb;
+}
+
+static void test_online(void)
+{
+    ia_prim_seg_params p;
+    static ia_fix rw[600 * INVANIM_PRIM_MAX_DIM];
+    static ia_prim_segmenter sg;
+    unsigned long long x = 88172645463325252ULL;
+    int t, i, r, m, total = 0, cut;
+    double v[3 * INVANIM_MAX_JOINTS];
+    ia_prim_seg_default_params(&p);
+    CHECK_EQ_INT(online_vs_batch(feat, NF, &p, "triangle"), 10);
+    /* A random walk in every pose value (xorshift, no libc rand), all radii
+     * and windows: the online cuts are the batch's, ends included. */
+    for (i = 0; i < body.pose_dim; i++) v[i] = 0;
+    for (t = 0; t < 600; t++)
+        for (i = 0; i < body.dim; i++) {
+            if (i < body.pose_dim) {
+                x ^= x << 13; x ^= x >> 7; x ^= x << 17;
+                v[i] += ((double)(x % 2001) - 1000) * 1e-5;
+                rw[t * body.dim + i] = ia_fix_from_double(v[i]);
+            } else {
+                rw[t * body.dim + i] = 0;
+            }
+        }
+    for (r = 0; r <= 8; r += 2)
+        for (m = 1; m <= INVANIM_PRIM_MAX_WINDOW; m = m * 2 + 1) {
+            p.smooth = r;
+            p.min_frames = m;
+            p.min_accel = IA_FIX(0.01);
+            total += online_vs_batch(rw, 600, &p, "random walk");
+            total += online_vs_batch(rw, 2 * m + 1, &p, "short");
+            total += online_vs_batch(rw, 3, &p, "three frames");
+        }
+    CHECK_MSG(total > 100, "the random walks made only %d cuts", total);
+    /* One frame only: nothing to cut. */
+    ia_prim_seg_default_params(&p);
+    CHECK_EQ_INT(ia_prim_segmenter_init(&sg, &body, &p), IA_OK);
+    CHECK_EQ_INT(ia_prim_segmenter_push(&sg, feat, &cut), 0);
+    CHECK_EQ_INT(ia_prim_segmenter_finish(&sg, &cut, 1), 0);
+    p.min_frames = INVANIM_PRIM_MAX_WINDOW + 1;
+    CHECK_EQ_INT(ia_prim_segmenter_init(&sg, &body, &p), IA_ERR_CAPACITY);
+}
+
 /* ll by the documented formula, in double, from the template as stored. */
 static double ll_double(const ia_prim_model *m, const ia_prim_template *t, const ia_fix *x, int frames)
 {
@@ -438,6 +506,7 @@ int main(void)
     TEST_BEGIN("test_prim");
     test_features();
     test_segmentation();
+    test_online();
     test_model();
     test_bad_files();
     return TEST_END();
