@@ -25,6 +25,9 @@ static const struct {
     {"learn", ia_cmd_learn, "learn KL axes and trajectory templates from pose clips or 2-D strokes"},
     {"classify", ia_cmd_classify, "classify pose clips or 2-D strokes with a learned model"},
     {"plot", ia_cmd_plot, "draw trajectories on a model's eigenplane as SVG"},
+    {"learn-primitives", ia_cmd_learn_primitives, "learn primitive actions from example BVH clips"},
+    {"segment", ia_cmd_segment, "cut a BVH motion and score its segments: a lattice file"},
+    {"recognize", ia_cmd_recognize, "segment a BVH motion and parse it: which grammar it is"},
 };
 
 static void usage(FILE *f)
@@ -36,7 +39,7 @@ static void usage(FILE *f)
             "       invanim COMMAND --help\n\ncommands:\n",
             INVANIM_VERSION_STRING);
     for (i = 0; i < sizeof commands / sizeof commands[0]; i++)
-        fprintf(f, "  %-8s %s\n", commands[i].name, commands[i].summary);
+        fprintf(f, "  %-16s %s\n", commands[i].name, commands[i].summary);
     fprintf(f, "\nExit status: 0 on success, 1 on bad input or failure, 2 on bad usage.\n");
 }
 
