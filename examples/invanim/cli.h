@@ -91,5 +91,11 @@ void cli_lattice_free(cli_lattice *l);
  * needed; free it after); prefix[k] after each segment k (0: before any). */
 int cli_parse_run(const char *sub, const char *gpath, const ia_pcfg *g, const cli_lattice *l,
                   ia_prob *prefix, ia_earley *p, void **work);
+/* parse's lines: `k=K FILE prefix=<p> posterior=<p>` for segment k (pre[i]:
+ * grammar i's prefix after each segment), and the results: per grammar
+ * `FILE inside=<p> viterbi=<p> prefix=<p>` (with tree, the Viterbi tree or
+ * `no parse` after it), then `best=FILE posterior=<p>`. */
+void cli_print_online(const char *const *gpath, int ng, ia_prob *const *pre, int k);
+void cli_print_results(const char *const *gpath, int ng, const ia_earley *p, int tree);
 
 #endif

@@ -236,6 +236,54 @@ int cli_parse_run(const char *sub, const char *gpath, const ia_pcfg *g, const cl
     }
 }
 
+void cli_print_online(const char *const *gpath, int ng, ia_prob *const *pre, int k)
+{
+    ia_prob like[INVANIM_MAX_INTERPRETATIONS], post[INVANIM_MAX_INTERPRETATIONS];
+    char b1[40], b2[40];
+    int i;
+    if (ng < 1 || ng > INVANIM_MAX_INTERPRETATIONS) return;
+    memset(like, 0, sizeof like);
+    for (i = 0; i < ng; i++) like[i] = pre[i][k];
+    ia_posteriors(like, NULL, ng, post);
+    for (i = 0; i < ng; i++) {
+        cli_prob_str(pre[i][k], b1, sizeof b1);
+        cli_prob_str(post[i], b2, sizeof b2);
+        printf("k=%d %s prefix=%s posterior=%s\n", k, gpath[i], b1, b2);
+    }
+}
+
+void cli_print_results(const char *const *gpath, int ng, const ia_earley *p, int tree)
+{
+    ia_prob like[INVANIM_MAX_INTERPRETATIONS], post[INVANIM_MAX_INTERPRETATIONS];
+    char b1[40], b2[40], b3[40];
+    int i, best = 0;
+    if (ng < 1 || ng > INVANIM_MAX_INTERPRETATIONS) return;
+    memset(like, 0, sizeof like);
+    for (i = 0; i < ng; i++) {
+        cli_prob_str(p[i].inside, b1, sizeof b1);
+        cli_prob_str(p[i].viterbi, b2, sizeof b2);
+        cli_prob_str(p[i].prefix, b3, sizeof b3);
+        printf("%s inside=%s viterbi=%s prefix=%s\n", gpath[i], b1, b2, b3);
+        if (tree) {
+            size_t n = ia_earley_tree(&p[i], NULL, 0);
+            char *t = n ? (char *)malloc(n + 1) : NULL;
+            if (n && t) {
+                ia_earley_tree(&p[i], t, n + 1);
+                printf("%s\n", t);
+            } else {
+                printf("no parse\n");
+            }
+            free(t);
+        }
+        like[i] = p[i].inside;
+    }
+    ia_posteriors(like, NULL, ng, post);
+    for (i = 1; i < ng; i++)
+        if (ia_prob_cmp(post[i], post[best]) > 0) best = i;
+    cli_prob_str(post[best], b1, sizeof b1);
+    printf("best=%s posterior=%s\n", gpath[best], b1);
+}
+
 int ia_cmd_parse(int argc, char **argv)
 {
     const char *str = NULL, *lat = NULL;
@@ -244,9 +292,8 @@ int ia_cmd_parse(int argc, char **argv)
     ia_pcfg *g = NULL;
     ia_earley *p = NULL;
     void **work = NULL;
-    ia_prob **pre = NULL, *like = NULL, *post = NULL;
+    ia_prob **pre = NULL;
     cli_lattice l;
-    char b1[40], b2[40], b3[40];
     memset(&l, 0, sizeof l);
     if (cli_wants_help(argc, argv)) {
         fputs(parse_help, stdout);
@@ -287,9 +334,7 @@ int ia_cmd_parse(int argc, char **argv)
     p = (ia_earley *)calloc((size_t)ng, sizeof *p);
     work = (void **)calloc((size_t)ng, sizeof *work);
     pre = (ia_prob **)calloc((size_t)ng, sizeof *pre);
-    like = (ia_prob *)calloc((size_t)ng, sizeof *like);
-    post = (ia_prob *)calloc((size_t)ng, sizeof *post);
-    if (!g || !p || !work || !pre || !like || !post) goto out;
+    if (!g || !p || !work || !pre) goto out;
     for (i = 0; i < ng; i++)
         if (!cli_read_pcfg("parse", gpath[i], &g[i])) goto out;
     if (str ? !cli_lattice_from_string("parse", str, &l) : !cli_read_lattice("parse", lat, &l)) goto out;
@@ -299,46 +344,13 @@ int ia_cmd_parse(int argc, char **argv)
         if (!cli_parse_run("parse", gpath[i], &g[i], &l, pre[i], &p[i], &work[i])) goto out;
     }
     if (online)
-        for (k = 1; k <= l.nseg; k++) {
-            for (i = 0; i < ng; i++) like[i] = pre[i][k];
-            ia_posteriors(like, NULL, ng, post);
-            for (i = 0; i < ng; i++) {
-                cli_prob_str(pre[i][k], b1, sizeof b1);
-                cli_prob_str(post[i], b2, sizeof b2);
-                printf("k=%d %s prefix=%s posterior=%s\n", k, gpath[i], b1, b2);
-            }
-        }
-    for (i = 0; i < ng; i++) {
-        cli_prob_str(p[i].inside, b1, sizeof b1);
-        cli_prob_str(p[i].viterbi, b2, sizeof b2);
-        cli_prob_str(p[i].prefix, b3, sizeof b3);
-        printf("%s inside=%s viterbi=%s prefix=%s\n", gpath[i], b1, b2, b3);
-        if (tree) {
-            size_t n = ia_earley_tree(&p[i], NULL, 0);
-            char *t = n ? (char *)malloc(n + 1) : NULL;
-            if (n && t) {
-                ia_earley_tree(&p[i], t, n + 1);
-                printf("%s\n", t);
-            } else {
-                printf("no parse\n");
-            }
-            free(t);
-        }
-        like[i] = p[i].inside;
-    }
-    {
-        int best = 0;
-        ia_posteriors(like, NULL, ng, post);
-        for (i = 1; i < ng; i++)
-            if (ia_prob_cmp(post[i], post[best]) > 0) best = i;
-        cli_prob_str(post[best], b1, sizeof b1);
-        printf("best=%s posterior=%s\n", gpath[best], b1);
-    }
+        for (k = 1; k <= l.nseg; k++) cli_print_online(gpath, ng, pre, k);
+    cli_print_results(gpath, ng, p, tree);
     rc = 0;
 out:
-    if (rc && !(g && p && work && pre && like && post)) fprintf(stderr, "invanim parse: out of memory\n");
+    if (rc && !(g && p && work && pre)) fprintf(stderr, "invanim parse: out of memory\n");
     for (i = 0; i < ng && work && pre; i++) { free(work[i]); free(pre[i]); }
     cli_lattice_free(&l);
-    free(g); free(p); free(work); free(pre); free(like); free(post); free(gpath);
+    free(g); free(p); free(work); free(pre); free(gpath);
     return rc;
 }

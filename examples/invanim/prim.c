@@ -710,9 +710,8 @@ int ia_cmd_recognize(int argc, char **argv)
     ia_pcfg *g = NULL;
     ia_earley *p = NULL;
     void **work = NULL;
-    ia_prob **pre = NULL, *like = NULL, *post = NULL;
+    ia_prob **pre = NULL;
     ia_cand cand[INVANIM_PRIM_MAX];
-    char b1[48], b2[48], b3[48];
 
     memset(&l, 0, sizeof l);
     m.feat = NULL;
@@ -755,9 +754,7 @@ int ia_cmd_recognize(int argc, char **argv)
     p = (ia_earley *)calloc((size_t)ng, sizeof *p);
     work = (void **)calloc((size_t)ng, sizeof *work);
     pre = (ia_prob **)calloc((size_t)ng, sizeof *pre);
-    like = (ia_prob *)calloc((size_t)ng, sizeof *like);
-    post = (ia_prob *)calloc((size_t)ng, sizeof *post);
-    if (!g || !p || !work || !pre || !like || !post) {
+    if (!g || !p || !work || !pre) {
         fprintf(stderr, "invanim %s: out of memory\n", sub);
         goto out;
     }
@@ -801,41 +798,9 @@ int ia_cmd_recognize(int argc, char **argv)
     }
     for (k = 1; k <= nseg; k++) {
         printf("# segment %d frames %d-%d\n", k, seg[k - 1], seg[k] - 1);
-        if (!online) continue;
-        for (i = 0; i < ng; i++) like[i] = pre[i][k];
-        ia_posteriors(like, NULL, ng, post);
-        for (i = 0; i < ng; i++) {
-            cli_prob_str(pre[i][k], b1, sizeof b1);
-            cli_prob_str(post[i], b2, sizeof b2);
-            printf("k=%d %s prefix=%s posterior=%s\n", k, gpath[i], b1, b2);
-        }
+        if (online) cli_print_online((const char *const *)gpath, ng, pre, k);
     }
-    for (i = 0; i < ng; i++) {
-        cli_prob_str(p[i].inside, b1, sizeof b1);
-        cli_prob_str(p[i].viterbi, b2, sizeof b2);
-        cli_prob_str(p[i].prefix, b3, sizeof b3);
-        printf("%s inside=%s viterbi=%s prefix=%s\n", gpath[i], b1, b2, b3);
-        if (tree) {
-            size_t n = ia_earley_tree(&p[i], NULL, 0);
-            char *t = n ? (char *)malloc(n + 1) : NULL;
-            if (n && t) {
-                ia_earley_tree(&p[i], t, n + 1);
-                printf("%s\n", t);
-            } else {
-                printf("no parse\n");
-            }
-            free(t);
-        }
-        like[i] = p[i].inside;
-    }
-    {
-        int best = 0;
-        ia_posteriors(like, NULL, ng, post);
-        for (i = 1; i < ng; i++)
-            if (ia_prob_cmp(post[i], post[best]) > 0) best = i;
-        cli_prob_str(post[best], b1, sizeof b1);
-        printf("best=%s posterior=%s\n", gpath[best], b1);
-    }
+    cli_print_results((const char *const *)gpath, ng, p, tree);
     if (fflush(stdout) != 0) {
         fprintf(stderr, "invanim %s: write error\n", sub);
         goto out;
@@ -847,7 +812,7 @@ oom:
 out:
     for (i = 0; i < ng && work && pre; i++) { free(work[i]); free(pre[i]); }
     cli_lattice_free(&l);
-    free(g); free(p); free(work); free(pre); free(like); free(post); free(gpath);
+    free(g); free(p); free(work); free(pre); free(gpath);
     free(seg);
     free(m.feat);
     return rc;
