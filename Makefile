@@ -4,7 +4,9 @@
 #   make test            unit and end-to-end tests (float oracle first, then fixed)
 #   make test SAN=1      the same under ASan + UBSan (objects in build/san)
 #   make demo            the README's first command
-#   make bench           LK against OpenCV on the Middlebury pairs
+#   make bench           LK against OpenCV on the Middlebury pairs, then bench-parse
+#   make bench-parse     30 tea-ceremony grammars on a 200-segment lattice
+#                        (callgrind instructions, chart bytes) and NLTK speed
 #   make cross           Cortex-M0/M4 builds of the core, and the unit tests on
 #                        32-bit ARM under qemu-arm
 #   make install PREFIX=/usr/local
@@ -45,7 +47,7 @@ CLI_OBJ    := $(patsubst examples/invanim/%.c,$(B)/obj/cli/%.o,$(CLI_SRC))
 TEST_BIN   := $(addprefix $(B)/tests/,$(TEST_NAMES))
 TEST_BIN_F := $(addsuffix _float,$(TEST_BIN))
 
-.PHONY: all lib cli test test-config demo bench bench-fk bench-fit bench-track fuzz cross install clean check-cxx test-float
+.PHONY: all lib cli test test-config demo bench bench-fk bench-fit bench-track bench-parse fuzz cross install clean check-cxx test-float
 
 all: $(B)/libinvanim.a $(B)/invanim check-cxx
 
@@ -82,6 +84,16 @@ $(B)/obj/cli/%.o: examples/invanim/%.c $(CLI_HDR) $(PORT_HDR) invanim.h
 $(B)/invanim: $(CLI_OBJ) $(B)/libinvanim.a
 	$(CC) $(CFLAGS_ALL) -o $@ $(CLI_OBJ) $(B)/libinvanim.a $(LDLIBS_ALL)
 
+# The same CLI on the float build: the oracle tests/pcfg_ref.py holds to 1e-9.
+CLI_OBJ_F := $(patsubst examples/invanim/%.c,$(B)/objf/cli/%.o,$(CLI_SRC))
+
+$(B)/objf/cli/%.o: examples/invanim/%.c $(CLI_HDR) $(PORT_HDR) invanim.h
+	@mkdir -p $(dir $@)
+	$(CC) $(CFLAGS_ALL) -DINVANIM_FLOAT -D_POSIX_C_SOURCE=200809L -Iexamples/invanim -c $< -o $@
+
+$(B)/invanim_float: $(CLI_OBJ_F) $(B)/libinvanim_float.a
+	$(CC) $(CFLAGS_ALL) -o $@ $(CLI_OBJ_F) $(B)/libinvanim_float.a $(LDLIBS_ALL)
+
 # The public header must also compile as C++.
 $(B)/cxx.ok: invanim.h $(PORT_HDR)
 	@mkdir -p $(dir $@)
@@ -103,8 +115,8 @@ $(B)/tests/%_float: tests/%.c tests/test.h $(wildcard tests/*.h) $(B)/libinvanim
 	$(CC) $(CFLAGS_ALL) -D_POSIX_C_SOURCE=200809L -DINVANIM_FLOAT -o $@ $< $(B)/libinvanim_float.a $(LDLIBS_ALL)
 
 # Float builds first: they write the oracle the fixed builds compare with.
-test: $(TEST_BIN_F) $(TEST_BIN) $(B)/invanim $(B)/eval_track check-cxx
-	@IA_BUILD=$(B) sh tests/run.sh $(B) $(TEST_BIN_F) $(TEST_BIN) tests/cli_test.sh tests/track_small.sh
+test: $(TEST_BIN_F) $(TEST_BIN) $(B)/invanim $(B)/invanim_float $(B)/eval_track check-cxx
+	@IA_BUILD=$(B) PYTHON=$(PYTHON) sh tests/run.sh $(B) $(TEST_BIN_F) $(TEST_BIN) tests/cli_test.sh tests/track_small.sh tests/pcfg_ref.sh
 
 # A small-board option set through INVANIM_CONFIG_FILE (tests/config_small.h):
 # the core, ports, CLI and tests all build with it, and the tests that do not
@@ -120,8 +132,9 @@ test-config:
 demo: $(B)/invanim
 	@sh examples/demo.sh $(B)
 
-bench: $(B)/invanim
+bench: $(B)/invanim $(B)/bench_parse
 	@sh tests/bench.sh $(B) $(PYTHON)
+	@sh tests/bench_parse.sh $(B) $(PYTHON)
 
 # Keyframe fitting against the issue's target (mean 3-D joint error <= 2%
 # of body height, 1-pixel noise): the real-clip fits of test_fit.
@@ -155,6 +168,18 @@ bench-track: $(B)/invanim $(B)/eval_track
 	@sh tests/bench_track.sh $(B)
 
 $(B)/eval_track: tests/eval_track.c $(B)/libinvanim.a
+	$(CC) $(CFLAGS_ALL) -D_POSIX_C_SOURCE=200809L -o $@ $< $(B)/libinvanim.a $(LDLIBS_ALL)
+
+# Recognition at the paper's scale (issue 5): 30 tea-ceremony grammars, a
+# 200-segment lattice with 3 candidates a segment, parsed online through the
+# core API (tests/bench_parse.c); instructions under callgrind (skipped
+# without valgrind), chart bytes, the winner; then NLTK's InsideChartParser
+# and ViterbiParser against invanim on the same grammars and strings
+# (skipped without nltk).
+bench-parse: $(B)/bench_parse $(B)/invanim
+	@sh tests/bench_parse.sh $(B) $(PYTHON)
+
+$(B)/bench_parse: tests/bench_parse.c $(B)/libinvanim.a
 	$(CC) $(CFLAGS_ALL) -D_POSIX_C_SOURCE=200809L -o $@ $< $(B)/libinvanim.a $(LDLIBS_ALL)
 
 # ---- cross builds -------------------------------------------------------

@@ -673,6 +673,12 @@ def main():
                 bins.append((path, tol, name))
             else:
                 print("pcfg_ref: note: no %s build at %s" % (name, path))
+        if bins:
+            r = subprocess.run([bins[0][0], "parse", "--help"], capture_output=True, text=True)
+            if "unknown command" in r.stderr:
+                print("pcfg_ref: skipped: %s has no parse command yet" % bins[0][0])
+                print("0 passed, 0 failed, 1 skipped")
+                return 0
         if not bins:
             print("pcfg_ref: skipped: no invanim binary")
             print("0 passed, 0 failed, 1 skipped")

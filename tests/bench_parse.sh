@@ -1,0 +1,59 @@
+#!/bin/sh
+# tests/bench_parse.sh - `make bench-parse`: recognition at the paper's
+# scale (issue 5).  Usage: sh tests/bench_parse.sh BUILD_DIR PYTHON
+#
+# "About 30 kinds of temae, each about 200 primitive actions": 30 grammars
+# from tests/tea_grammars.py (a temae is 20 procedures of about 10
+# primitives from 18, some optional, some repeated; the temae share most
+# procedures), a 200-segment lattice of one of them with 3 candidates per
+# segment, recognised online by BUILD/bench_parse through the core API
+# (every segment to every grammar, posteriors after each).  Reports the
+# chart bytes and the winner (must be the true temae), the instructions of
+# the parsing alone (callgrind --toggle-collect=run_parse; skipped without
+# valgrind) against the target of 150 M, the chart against 64 KiB; then
+# NLTK's parsers against invanim's (tests/bench_nltk.py; skipped without
+# nltk).  Exits non-zero when the winner is wrong or bench_parse fails; a
+# missed target is reported as MISSED (a report, not a test).
+b=${1:-build}
+py=${2:-/usr/bin/python3}
+here=$(dirname "$0")
+tea="$b/tea"
+if ! "$py" -c 'import random' >/dev/null 2>&1; then
+  echo "bench-parse: skipped: no $py to generate the grammars"
+  exit 0
+fi
+"$py" "$here/tea_grammars.py" "$tea" --temae 30 --procedures 20 --segments 200 --candidates 3 || exit 1
+truth=$(sed -n 's/^temae \([0-9]*\)$/\1/p' "$tea/truth.txt")
+truth=$(expr "$truth" + 0)
+grammars=$(ls "$tea"/temae*.pcfg | sort)
+echo "bench-parse: 30 temae grammars, $(wc -l < "$tea/lattice.lat") segments x 3 candidates, true temae $truth"
+"$b/bench_parse" "$tea/lattice.lat" $grammars --truth "$truth" > "$b/bench_parse.out"
+rc=$?
+grep -v '^grammar ' "$b/bench_parse.out"
+sed -n 's/^grammar \([^ ]*\) rules=\([0-9]*\) chart_bytes=[0-9]* peak_bytes=\([0-9]*\).*posterior=\([^ ]*\).*/  \1 rules \2 peak chart \3 B posterior \4/p' "$b/bench_parse.out" | sed -n '1,3p;$p'
+echo "  (first three and last grammar; all in $b/bench_parse.out)"
+[ $rc -eq 0 ] || { echo "bench-parse: FAIL: bench_parse exit $rc"; exit 1; }
+
+peak_max=$(sed -n 's/.*max_grammar_peak_bytes=\([0-9]*\).*/\1/p' "$b/bench_parse.out")
+peak_total=$(sed -n 's/.*peak_total_bytes=\([0-9]*\).*/\1/p' "$b/bench_parse.out")
+v() { if [ "$1" -le "$2" ]; then echo "met"; else echo "MISSED"; fi; }
+echo "bench-parse: chart: largest grammar $peak_max B, all 30 $peak_total B; target 65536 B: per grammar $(v "$peak_max" 65536), all together $(v "$peak_total" 65536)"
+
+if command -v valgrind >/dev/null 2>&1; then
+  ins=$(valgrind --tool=callgrind --toggle-collect=run_parse --callgrind-out-file=/dev/null \
+        "$b/bench_parse" "$tea/lattice.lat" $grammars 2>&1 >/dev/null | sed -n 's/.*Collected : //p')
+  segs=$(wc -l < "$tea/lattice.lat")
+  if [ -n "$ins" ]; then
+    echo "bench-parse: callgrind: $ins instructions for the online recognition ($(( ins / segs )) per segment over 30 grammars, $(( ins / segs / 30 )) per grammar and segment); target 150000000: $(v "$ins" 150000000)"
+  else
+    echo "bench-parse: callgrind: no Collected line"
+  fi
+else
+  echo "bench-parse: callgrind skipped: valgrind not installed"
+fi
+
+if "$py" -c 'import nltk' >/dev/null 2>&1; then
+  "$py" "$here/bench_nltk.py" "$b"
+else
+  echo "bench-parse: NLTK comparison skipped: $py cannot import nltk"
+fi
