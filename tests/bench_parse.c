@@ -11,8 +11,9 @@
  * and peak), their total, the winning interpretation and its posterior
  * (over inside; and over prefix, what an online recogniser sees), and with
  * --truth I whether grammar I (0-based) won.  Parsing is the function
- * run_parse, so `valgrind --tool=callgrind --toggle-collect=run_parse`
- * counts it alone (file reading and grammar loading excluded).  --work
+ * run_parse, so `valgrind --tool=callgrind --toggle-collect='run_parse*'`
+ * counts it alone (file reading and grammar loading excluded; the
+ * wildcard catches a clone the compiler may make).  --work
  * gives each parser that many bytes of chart (default 1 MiB, so the peak
  * is what the chart needs, not what it was given).
  *
@@ -44,6 +45,7 @@ static void *work[MAX_G];
 static ia_cand lattice[MAX_SEG][MAX_CAND];
 static int ncand[MAX_SEG];
 static ia_prob like_prefix[MAX_G], post_prefix[MAX_G], like_inside[MAX_G], post_inside[MAX_G];
+static int died_at[MAX_G];      /* the segment (1-based) after which the prefix was 0; 0: alive */
 
 static char *read_file(const char *path, size_t *len)
 {
@@ -102,6 +104,12 @@ static int read_segments(char *text, int plain, const char *what)
                 return -1;
             }
             for (; tok; tok = strtok(NULL, " \t\r")) {
+                if (plain && ncand[nseg]) {     /* a string: one symbol a segment */
+                    if (++nseg >= MAX_SEG) {
+                        fprintf(stderr, "bench_parse: %s: more than %d segments\n", what, MAX_SEG);
+                        return -1;
+                    }
+                }
                 char *colon = plain ? NULL : strrchr(tok, ':');
                 ia_prob l = ia_prob_one();
                 if (ncand[nseg] == MAX_CAND) {
@@ -147,6 +155,7 @@ static BENCH_NOINLINE ia_status run_parse(int ng, int nseg, size_t bytes, int *b
                 return st;
             }
             like_prefix[i] = parsers[i].prefix;
+            if (!died_at[i] && ia_prob_is_zero(like_prefix[i])) died_at[i] = k + 1;
         }
         ia_posteriors(like_prefix, NULL, ng, post_prefix);
     }
@@ -212,7 +221,7 @@ int main(int argc, char **argv)
     char *lat_text;
     size_t len, bytes = (size_t)1 << 20, total = 0, peak_total = 0, peak_max = 0;
     int ng = 0, i, nseg, truth = -1, bad_g = -1, bad_k = -1, w, wp, ok = 1;
-    long seg_cands = 0;
+    long seg_cands = 0, alive = 0;
     ia_status st;
     if (argc >= 6 && !strcmp(argv[1], "--time") && !strcmp(argv[3], "--string"))
         return time_string(atoi(argv[2]) > 0 ? atoi(argv[2]) : 1, argv[4], argv[5]);
@@ -256,9 +265,10 @@ int main(int argc, char **argv)
         total += c;
         peak_total += parsers[i].peak_bytes;
         if (parsers[i].peak_bytes > peak_max) peak_max = parsers[i].peak_bytes;
-        printf("grammar %s rules=%d chart_bytes=%lu peak_bytes=%lu items=%lu", gpath[i],
-               grammars[i].nrule, (unsigned long)c, (unsigned long)parsers[i].peak_bytes,
-               (unsigned long)parsers[i].nitem);
+        printf("grammar %s rules=%d chart_bytes=%lu peak_bytes=%lu items=%lu alive_segments=%d",
+               gpath[i], grammars[i].nrule, (unsigned long)c, (unsigned long)parsers[i].peak_bytes,
+               (unsigned long)parsers[i].nitem, died_at[i] ? died_at[i] - 1 : nseg);
+        alive += died_at[i] ? died_at[i] - 1 : nseg;
         print_prob("inside", parsers[i].inside);
         print_prob("prefix", parsers[i].prefix);
         print_prob("posterior", post_inside[i]);
@@ -266,8 +276,9 @@ int main(int argc, char **argv)
     }
     w = argmax(post_inside, ng);
     wp = argmax(post_prefix, ng);
-    printf("segments=%d grammars=%d candidates=%ld (%.2f per segment)\n", nseg, ng, seg_cands,
-           (double)seg_cands / nseg);
+    printf("segments=%d grammars=%d candidates=%ld (%.2f per segment) alive_grammar_segments=%ld "
+           "(%.1f grammars alive per segment on average)\n", nseg, ng, seg_cands,
+           (double)seg_cands / nseg, alive, (double)alive / nseg);
     printf("chart: total_bytes=%lu peak_total_bytes=%lu max_grammar_peak_bytes=%lu "
            "mean_grammar_peak_bytes=%lu\n",
            (unsigned long)total, (unsigned long)peak_total, (unsigned long)peak_max,

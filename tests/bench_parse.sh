@@ -7,53 +7,68 @@
 # primitives from 18, some optional, some repeated; the temae share most
 # procedures), a 200-segment lattice of one of them with 3 candidates per
 # segment, recognised online by BUILD/bench_parse through the core API
-# (every segment to every grammar, posteriors after each).  Reports the
-# chart bytes and the winner (must be the true temae), the instructions of
-# the parsing alone (callgrind --toggle-collect=run_parse; skipped without
-# valgrind) against the target of 150 M, the chart against 64 KiB; then
-# NLTK's parsers against invanim's (tests/bench_nltk.py; skipped without
-# nltk).  Exits non-zero when the winner is wrong or bench_parse fails; a
-# missed target is reported as MISSED (a report, not a test).
+# (every segment to every grammar, posteriors after each).  Two sets:
+#   spread  the temae differ anywhere (most wrong ones die early)
+#   late    they differ only from the 15th procedure on, so all 30 grammars
+#           stay alive for most of the lattice: the costly case
+# For each: the chart bytes and the winner (must be the true temae), the
+# instructions of the parsing alone (callgrind --toggle-collect='run_parse*';
+# skipped without valgrind) against the target of 150 M, the chart against
+# 64 KiB.  Then NLTK's parsers against invanim's (tests/bench_nltk.py;
+# skipped without nltk).  Exits non-zero when a winner is wrong or
+# bench_parse fails; a missed target is reported as MISSED (a report, not a
+# test).
 b=${1:-build}
 py=${2:-/usr/bin/python3}
 here=$(dirname "$0")
-tea="$b/tea"
 if ! "$py" -c 'import random' >/dev/null 2>&1; then
   echo "bench-parse: skipped: no $py to generate the grammars"
   exit 0
 fi
-"$py" "$here/tea_grammars.py" "$tea" --temae 30 --procedures 20 --segments 200 --candidates 3 || exit 1
-truth=$(sed -n 's/^temae \([0-9]*\)$/\1/p' "$tea/truth.txt")
-truth=$(expr "$truth" + 0)
-grammars=$(ls "$tea"/temae*.pcfg | sort)
-echo "bench-parse: 30 temae grammars, $(wc -l < "$tea/lattice.lat") segments x 3 candidates, true temae $truth"
-"$b/bench_parse" "$tea/lattice.lat" $grammars --truth "$truth" > "$b/bench_parse.out"
-rc=$?
-grep -v '^grammar ' "$b/bench_parse.out"
-sed -n 's/^grammar \([^ ]*\) rules=\([0-9]*\) chart_bytes=[0-9]* peak_bytes=\([0-9]*\).*posterior=\([^ ]*\).*/  \1 rules \2 peak chart \3 B posterior \4/p' "$b/bench_parse.out" | sed -n '1,3p;$p'
-echo "  (first three and last grammar; all in $b/bench_parse.out)"
-[ $rc -eq 0 ] || { echo "bench-parse: FAIL: bench_parse exit $rc"; exit 1; }
-
-peak_max=$(sed -n 's/.*max_grammar_peak_bytes=\([0-9]*\).*/\1/p' "$b/bench_parse.out")
-peak_total=$(sed -n 's/.*peak_total_bytes=\([0-9]*\).*/\1/p' "$b/bench_parse.out")
 v() { if [ "$1" -le "$2" ]; then echo "met"; else echo "MISSED"; fi; }
-echo "bench-parse: chart: largest grammar $peak_max B, all 30 $peak_total B; target 65536 B: per grammar $(v "$peak_max" 65536), all together $(v "$peak_total" 65536)"
+status=0
 
-if command -v valgrind >/dev/null 2>&1; then
-  ins=$(valgrind --tool=callgrind --toggle-collect=run_parse --callgrind-out-file=/dev/null \
-        "$b/bench_parse" "$tea/lattice.lat" $grammars 2>&1 >/dev/null | sed -n 's/.*Collected : //p')
+scenario() { # NAME GENERATOR-ARGS...
+  name=$1; shift
+  tea="$b/tea_$name"
+  "$py" "$here/tea_grammars.py" "$tea" --temae 30 --procedures 20 --segments 200 --candidates 3 "$@" || return 1
+  truth=$(sed -n 's/^temae \([0-9]*\)$/\1/p' "$tea/truth.txt")
+  truth=$(expr "$truth" + 0)
+  grammars=$(ls "$tea"/temae*.pcfg | sort)
   segs=$(wc -l < "$tea/lattice.lat")
-  if [ -n "$ins" ]; then
-    echo "bench-parse: callgrind: $ins instructions for the online recognition ($(( ins / segs )) per segment over 30 grammars, $(( ins / segs / 30 )) per grammar and segment); target 150000000: $(v "$ins" 150000000)"
+  echo "## bench-parse, $name: 30 temae grammars, $segs segments x 3 candidates, true temae $truth"
+  "$b/bench_parse" "$tea/lattice.lat" $grammars --truth "$truth" > "$tea/bench_parse.out"
+  rc=$?
+  grep -v '^grammar ' "$tea/bench_parse.out"
+  sed -n 's/^grammar \([^ ]*\) rules=\([0-9]*\) chart_bytes=[0-9]* peak_bytes=\([0-9]*\) items=[0-9]* alive_segments=\([0-9]*\).*posterior=\([^ ]*\).*/  \1: \2 compiled rules, peak chart \3 B, alive \4 segments, posterior \5/p' \
+    "$tea/bench_parse.out" | sed -n '1,3p;$p'
+  echo "  (first three and last grammar; every one in $tea/bench_parse.out)"
+  [ $rc -eq 0 ] || { echo "bench-parse: FAIL: bench_parse exit $rc"; return 1; }
+  peak_max=$(sed -n 's/.*max_grammar_peak_bytes=\([0-9]*\).*/\1/p' "$tea/bench_parse.out")
+  peak_total=$(sed -n 's/.*peak_total_bytes=\([0-9]*\).*/\1/p' "$tea/bench_parse.out")
+  echo "bench-parse, $name: chart: largest grammar $peak_max B, all 30 together $peak_total B; target 65536 B: per grammar $(v "$peak_max" 65536), all together $(v "$peak_total" 65536)"
+  if command -v valgrind >/dev/null 2>&1; then
+    ins=$(valgrind --tool=callgrind --toggle-collect='run_parse*' --callgrind-out-file=/dev/null \
+          "$b/bench_parse" "$tea/lattice.lat" $grammars 2>&1 >/dev/null | sed -n 's/.*Collected : //p')
+    if [ -n "$ins" ] && [ "$ins" -gt 0 ]; then
+      echo "bench-parse, $name: callgrind: $ins instructions for the online recognition ($(( ins / segs )) per segment for 30 grammars, $(( ins / segs / 30 )) per grammar and segment); target 150000000: $(v "$ins" 150000000)"
+    else
+      echo "bench-parse, $name: callgrind: FAIL: no instructions collected in run_parse"
+      return 1
+    fi
   else
-    echo "bench-parse: callgrind: no Collected line"
+    echo "bench-parse, $name: callgrind skipped: valgrind not installed"
   fi
-else
-  echo "bench-parse: callgrind skipped: valgrind not installed"
-fi
+  echo
+}
+
+scenario spread || status=1
+scenario late --vary-from 14 || status=1
 
 if "$py" -c 'import nltk' >/dev/null 2>&1; then
-  "$py" "$here/bench_nltk.py" "$b"
+  echo "## bench-parse: NLTK against invanim (one grammar, one string; epsilon-free temae)"
+  "$py" "$here/bench_nltk.py" "$b" || status=1
 else
   echo "bench-parse: NLTK comparison skipped: $py cannot import nltk"
 fi
+exit $status

@@ -4,7 +4,7 @@ noisy lattice from one of them (deterministic: everything from --seed).
 
 Usage: python3 tests/tea_grammars.py OUTDIR [--temae 30] [--procedures 20]
            [--segments 200] [--candidates 3] [--seed 2006] [--epsilon-free]
-           [--strings N]
+           [--strings N] [--vary-from SLOT]
 
 The paper's scale: about 30 kinds of temae, each about 200 primitive
 actions.  A temae is a sequence of procedures (S -> P.. P.. ... [1.0]); a
@@ -14,7 +14,9 @@ procedure is about 10 primitives from an alphabet of 18, some optional
 some of them: a slot is either the common procedure or one of its
 variants (one to three primitives substituted, dropped, inserted, or made
 optional), so most temae have most procedures in common and any two differ
-in a few places, as real temae do.
+in a few places, as real temae do.  With --vary-from SLOT only the slots
+from SLOT on have variants: every temae shares the opening, so every
+grammar stays alive that long (the costly case for a recogniser).
 
 With --epsilon-free each procedure's optional primitives are expanded into
 alternatives with the products of their probabilities (the same language
@@ -71,14 +73,15 @@ def random_procedure(rng, length):
 
 
 def variant_of(rng, proc):
-    """One to three edits of a procedure."""
+    """One to three edits of a procedure: a primitive replaced by a similar
+    one, dropped, inserted, or made optional."""
     v = list(proc)
     for _ in range(rng.randint(1, 3)):
         op = rng.choice(["sub", "sub", "drop", "ins", "opt"])
         i = rng.randrange(len(v))
         nopt = sum(1 for _, k in v if k == "opt")
-        if op == "sub":
-            v[i] = (rng.choice([x for x in PRIMS if x != v[i][0]]), v[i][1])
+        if op == "sub":     # a similar motion in its place (what a recogniser confuses)
+            v[i] = (rng.choice(CONFUSE[v[i][0]]), v[i][1])
         elif op == "drop" and len(v) > 6:
             del v[i]
         elif op == "ins" and len(v) < 13:
@@ -88,12 +91,13 @@ def variant_of(rng, proc):
     return v
 
 
-def build(rng, ntemae, nslots):
+def build(rng, ntemae, nslots, vary_from):
     """The procedure library and each temae's slot choices."""
     common = [random_procedure(rng, rng.randint(8, 12)) for _ in range(nslots)]
-    # a third of the slots have variants (1-3 each)
+    # a third of the slots (from vary_from on) have variants (1-3 each)
+    free = list(range(min(vary_from, nslots - 1), nslots))
     variants = {s: [variant_of(rng, common[s]) for _ in range(rng.randint(1, 3))]
-                for s in rng.sample(range(nslots), max(1, nslots // 3 + 1))}
+                for s in rng.sample(free, min(len(free), max(1, nslots // 3 + 1)))}
     temae, seen = [], set()
     for _ in range(100000):
         if len(temae) == ntemae:
@@ -194,9 +198,11 @@ def main():
     ap.add_argument("--seed", type=int, default=2006)
     ap.add_argument("--epsilon-free", action="store_true")
     ap.add_argument("--strings", type=int, default=0)
+    ap.add_argument("--vary-from", type=int, default=0,
+                    help="only slots from this one on have variants (temae share their opening)")
     a = ap.parse_args()
     rng = random.Random(a.seed)
-    procs, temae = build(rng, a.temae, a.procedures)
+    procs, temae = build(rng, a.temae, a.procedures, a.vary_from)
     os.makedirs(a.outdir, exist_ok=True)
     for t, choice in enumerate(temae):
         with open(os.path.join(a.outdir, "temae%02d.pcfg" % t), "w") as f:
