@@ -6,7 +6,7 @@ Usage: /usr/bin/python3 tests/pcfg_ref.py [--invanim build/invanim]
            [--selftest]
 
 Random PCFGs (seeded) in NLTK's syntax, in families of three grammars over
-one alphabet: left recursion, unit productions and unit cycles (A -> B,
+one alphabet (strings up to 12 symbols): left recursion, unit productions and unit cycles (A -> B,
 B -> A), epsilon rules, ambiguous rules.  Inputs: strings sampled from the
 grammars, strings in none of them, and lattices (2-4 segments, 2-3
 candidates each, sometimes a terminal no grammar has, sometimes a name
@@ -50,7 +50,9 @@ Checks of the references themselves (--selftest runs only these):
            along a derivation).
   sums     prefix(w) = inside(w) + sum over terminals a of prefix(w a).
 `invanim parse` (fixed: relative error <= 1e-4; float: <= 1e-9, or the
-resolution of the digits it printed if coarser) on every value above 1e-30;
+resolution of the digits it printed if coarser) on every value above 1e-30,
+and below it too (the header promises a scaled domain that never
+underflows);
 an exact zero must be printed as 0; the best interpretation must be the
 exact one's (inputs whose best two are within 1e-6 of each other are not
 asked); --online's prefix and posterior after every segment; --tree's tree
@@ -215,10 +217,15 @@ def solve(m, c):
 
 class Exact:
     """Inside, Viterbi and prefix probabilities of one string (a tuple of
-    terminals, non-empty) under a Grammar, exactly."""
+    terminals, non-empty) or one lattice (a list of dicts terminal ->
+    likelihood: a terminal's span weight is its likelihood, so the sums run
+    over every candidate sequence too and the max over sequences and
+    trees together) under a Grammar, exactly."""
 
     def __init__(self, g, w):
-        self.g, self.w, self.n = g, tuple(w), len(w)
+        # a string is a lattice of one candidate of likelihood 1 a segment
+        self.segs = [x if isinstance(x, dict) else {x: Fraction(1)} for x in w]
+        self.g, self.n = g, len(w)
         self.N, self.Nv = g.null(), g.nullv()
         self._inside_chart()
 
@@ -227,7 +234,7 @@ class Exact:
             return nullt[x] if self.g.is_nt(x) else 0
         if self.g.is_nt(x):
             return table.get((x, i, j), 0)
-        return 1 if (j == i + 1 and self.w[i] == x) else 0
+        return self.segs[i].get(x, 0) if j == i + 1 else 0
 
     def _seq(self, rhs, i, j, table, nullt, vit):
         """Weight of rhs covering [i, j] exactly (sum or max over splits)."""
@@ -314,7 +321,7 @@ class Exact:
         def pi_of(x, j):
             if g.is_nt(x):
                 return pi.get((x, j), 0)
-            return 1 if (j == n - 1 and self.w[j] == x) else 0
+            return self.segs[j].get(x, 0) if j == n - 1 else 0
 
         for i in range(n - 1, -1, -1):
             c = []
@@ -452,8 +459,13 @@ def random_grammar(rng, terms, features):
             alts[b].append((a,))
             alts["S"].append((a,))
         if "eps" in features:
-            for a in rng.sample(nts[1:], rng.randint(1, 2)):
+            nul = rng.sample(nts[1:], rng.randint(1, 2))
+            for a in nul:
                 alts[a].append(())
+            if "hidden" in features:
+                # left recursion behind a nullable symbol: A -> N A t
+                a = rng.choice(nts)
+                alts[a].append((nul[0], a, rng.choice(terms)))
         if "ambig" in features:
             # two trees for the same strings: S -> A t and S -> B -> A t
             a, b = rng.sample(nts[1:], 2)
@@ -571,7 +583,7 @@ def parse_output(out, files):
 
 class Tally:
     def __init__(self, verbose):
-        self.passed = self.failed = 0
+        self.passed = self.failed = self.tiny = 0
         self.verbose = verbose
         self.fails = []
 
@@ -595,9 +607,9 @@ class Tally:
         if ref == 0:
             return self.check(got == 0, "%s: want 0, got %s" % (what, text))
         if ref <= Fraction(1, 10 ** 30):
-            # below the issue's 1e-30 floor: only "tiny and not negative"
-            return self.check(0 <= got <= 2 * Fraction(1, 10 ** 30), "%s: want %.6g (tiny), got %s"
-                              % (what, float(ref), text))
+            # below the issue's 1e-30 floor the header still promises relative
+            # accuracy (a scaled domain that never underflows): held to the same
+            self.tiny += 1
         res = Fraction(5, 10 ** digits_of(text))     # half a unit of the last digit printed
         t = max(Fraction(tol), res)
         err = abs(got - ref) / ref
@@ -643,10 +655,18 @@ def lattice_refs(g, lat, cache):
     return inside, vit, pre
 
 
+def lattice_chart(g, lat):
+    """The lattice's inside, Viterbi and prefix after each segment, by the
+    chart over the lattice itself."""
+    e = Exact(g, lat)
+    return e.inside(), e.viterbi(), [Exact(g, lat[:k]).prefix() for k in range(1, len(lat))] + \
+        [e.prefix()]
+
+
 def make_family(rng, fam):
     terms = ["a", "b", "c", "d"][:rng.randint(2, 4)]
     kinds = [{"left"}, {"cycle"}, {"eps"}, {"ambig"}, {"left", "eps"}, {"cycle", "eps"},
-             {"left", "cycle", "ambig"}, set()]
+             {"left", "cycle", "ambig"}, set(), {"eps", "hidden"}, {"eps", "hidden", "cycle"}]
     gs = []
     for k in range(3):
         feats = kinds[(fam * 3 + k) % len(kinds)]
@@ -689,7 +709,7 @@ def main():
     tmp = a.keep or tempfile.mkdtemp(prefix="pcfg_ref.")
     os.makedirs(tmp, exist_ok=True)
     stats = {"nltk_inside": 0, "nltk_viterbi": 0, "search": 0, "strings": 0, "lattices": 0,
-             "zero": 0, "search_tight": 0, "unit_cycle": 0, "epsilon": 0, "invanim_runs": 0}
+             "zero": 0, "search_tight": 0, "lattice_brute": 0, "unit_cycle": 0, "epsilon": 0, "invanim_runs": 0}
     for fam in range(a.families):
         cache = {}                  # (id(grammar), string) -> Exact, this family's grammars only
         terms, gs = make_family(rng, fam)
@@ -708,7 +728,7 @@ def main():
             got = 0
             for _ in range(60):
                 try:
-                    s = sample(rng, g, 6)
+                    s = sample(rng, g, 12 if got == 2 else 6)
                 except ValueError:
                     continue
                 if s not in strings:
@@ -722,18 +742,33 @@ def main():
                 strings.append(s)
                 break
         lattices = []
-        for _ in range(3):
-            base = strings[rng.randrange(len(strings))][:4]
+        for li in range(4):
+            if li < 3:
+                base = strings[rng.randrange(len(strings))][:4]
+            else:
+                # a long one (brute force is out of reach: the lattice chart only)
+                base = max(strings, key=len)
+                for _ in range(300):
+                    try:
+                        cand = sample(rng, rng.choice(gs)[0], 14)
+                    except ValueError:
+                        continue
+                    if len(cand) > len(base):
+                        base = cand
+                    if len(base) >= 9:
+                        break
             if len(base) < 2:
                 base = base + (rng.choice(terms),)
             lat, text = [], []
-            for sym in base:
+            for k, sym in enumerate(base):
                 cands = [sym] + rng.sample([t for t in terms if t != sym],
                                            min(len(terms) - 1, rng.randint(1, 2)))
                 if rng.random() < 0.2:
                     cands.append("zz")           # in no grammar: matches nothing
                 if rng.random() < 0.15:
                     cands.append(cands[0])       # repeated: adds up
+                if li == 2 and k == len(base) - 1 and fam % 4 == 0:
+                    cands = ["zz"]               # nothing matches: all zero from here
                 rng.shuffle(cands)
                 seg, line = {}, []
                 for c in cands:
@@ -744,7 +779,7 @@ def main():
                     line.append("%s:%s" % (c, lt))
                 lat.append(seg)
                 text.append(" ".join(line))
-            lattices.append((lat, "\n".join(text) + "\n"))
+            lattices.append((lat, "\n".join(text) + "\n", li < 3))
 
         # reference checks of the references
         for g, feats in gs:
@@ -797,7 +832,14 @@ def main():
                 with open(lpath, "w") as f:
                     f.write(lat[1])
                 args = ["--lattice", lpath]
-                refs = [lattice_refs(g, lat[0], cache) for g, _ in gs]
+                refs = [lattice_chart(g, lat[0]) for g, _ in gs]
+                if lat[2]:
+                    for (g, _), r in zip(gs, refs):
+                        b = lattice_refs(g, lat[0], cache)
+                        T.check(r[0] == b[0] and r[1] == b[1] and r[2] == b[2],
+                                "ref: lattice chart vs brute force %s %s: %s vs %s"
+                                % (g.text(), lpath, [float(x) for x in r[:2]], [float(x) for x in b[:2]]))
+                        stats["lattice_brute"] += 1
                 stats["lattices"] += 1
                 desc = "lattice %s" % lpath
             insides = [r[0] for r in refs]
@@ -859,10 +901,12 @@ def main():
     print("pcfg_ref: %d families of 3 grammars (%d with a unit cycle, %d with empty rules); "
           "%d strings, %d lattices, %d zero insides; references checked against NLTK "
           "(%d inside, %d viterbi) and derivation search (%d strings; %d of the inside and prefix "
-          "brackets within 1e-6 relative); %d invanim runs"
+          "brackets within 1e-6 relative), lattice charts against brute force (%d); "
+          "%d invanim runs, %d values below 1e-30 checked"
           % (a.families, stats["unit_cycle"], stats["epsilon"], stats["strings"],
              stats["lattices"], stats["zero"], stats["nltk_inside"], stats["nltk_viterbi"],
-             stats["search"], stats["search_tight"], stats["invanim_runs"]))
+             stats["search"], stats["search_tight"], stats["lattice_brute"],
+             stats["invanim_runs"], T.tiny))
     print("%d passed, %d failed" % (T.passed, T.failed))
     return 1 if T.failed else 0
 
