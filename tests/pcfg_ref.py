@@ -78,7 +78,7 @@ try:
 except ImportError:
     if __name__ == "__main__":
         print("pcfg_ref: skipped: nltk cannot be imported by %s" % sys.executable)
-        print("0 passed, 0 failed, 1 skipped")
+        print("pcfg_ref: 0 passed, 0 failed, 1 skipped")
         sys.exit(0)
     raise
 
@@ -697,11 +697,11 @@ def main():
             r = subprocess.run([bins[0][0], "parse", "--help"], capture_output=True, text=True)
             if "unknown command" in r.stderr:
                 print("pcfg_ref: skipped: %s has no parse command yet" % bins[0][0])
-                print("0 passed, 0 failed, 1 skipped")
+                print("pcfg_ref: 0 passed, 0 failed, 1 skipped")
                 return 0
         if not bins:
             print("pcfg_ref: skipped: no invanim binary")
-            print("0 passed, 0 failed, 1 skipped")
+            print("pcfg_ref: 0 passed, 0 failed, 1 skipped")
             return 0
 
     rng = random.Random(a.seed)
@@ -907,7 +907,7 @@ def main():
              stats["lattices"], stats["zero"], stats["nltk_inside"], stats["nltk_viterbi"],
              stats["search"], stats["search_tight"], stats["lattice_brute"],
              stats["invanim_runs"], T.tiny))
-    print("%d passed, %d failed" % (T.passed, T.failed))
+    print("pcfg_ref: %d passed, %d failed" % (T.passed, T.failed))
     return 1 if T.failed else 0
 
 

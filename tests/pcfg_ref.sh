@@ -8,7 +8,7 @@ py=${PYTHON:-/usr/bin/python3}
 here=$(dirname "$0")
 if ! "$py" -c 'import nltk, numpy' >/dev/null 2>&1; then
   echo "pcfg_ref: skipped: $py cannot import nltk and numpy (python3-nltk)"
-  echo "0 passed, 0 failed, 1 skipped"
+  echo "pcfg_ref: 0 passed, 0 failed, 1 skipped"
   exit 0
 fi
 exec "$py" "$here/pcfg_ref.py" --invanim "$b/invanim" --float "$b/invanim_float" ${PCFG_REF_ARGS:-}
