@@ -70,14 +70,13 @@ import tempfile
 from decimal import Decimal
 from fractions import Fraction
 
-import numpy
-
 try:
+    import numpy
     import nltk
     from nltk.parse.pchart import InsideChartParser
 except ImportError:
     if __name__ == "__main__":
-        print("pcfg_ref: skipped: nltk cannot be imported by %s" % sys.executable)
+        print("pcfg_ref: skipped: nltk or numpy cannot be imported by %s" % sys.executable)
         print("pcfg_ref: 0 passed, 0 failed, 1 skipped")
         sys.exit(0)
     raise
