@@ -673,6 +673,43 @@ def make_family(rng, fam):
     return terms, gs
 
 
+def fixed_cases(bins, tmp, T):
+    """Cases the random families do not reach: Catalan ambiguity (S -> S S,
+    40 symbols: about 10^20 trees, beyond NLTK's enumeration; the exact chart
+    as reference) and long streams: 500 segments of likelihood 1e-30 on a
+    left- and a right-recursive grammar, closed form (1/2)^n 10^(-30 n) for
+    inside and Viterbi, twice that for the prefix: far below double's
+    range, where only the scaled domain keeps the digits."""
+    cat = Grammar([("S", ("S", "S"), Fraction(3, 10), "0.3"), ("S", ("a",), Fraction(7, 10), "0.7")])
+    gl = Grammar([("S", ("S", "a"), Fraction(1, 2), "0.5"), ("S", ("a",), Fraction(1, 2), "0.5")])
+    gr = Grammar([("S", ("a", "S"), Fraction(1, 2), "0.5"), ("S", ("a",), Fraction(1, 2), "0.5")])
+    paths = {}
+    for name, g in (("catalan", cat), ("left", gl), ("right", gr)):
+        paths[name] = os.path.join(tmp, "fixed_%s.pcfg" % name)
+        with open(paths[name], "w") as f:
+            f.write(g.text())
+    n_long = 500
+    lpath = os.path.join(tmp, "fixed_long.lat")
+    with open(lpath, "w") as f:
+        f.write("a:1e-30 b:0.5\n" * n_long)
+    long_in = Fraction(1, 2) ** n_long * Fraction(1, 10 ** 30) ** n_long
+    for path, tol, bname in bins:
+        for n in (8, 40):
+            e = Exact(cat, ("a",) * n)
+            rc, out, err = run_invanim(path, [paths["catalan"]], ["--string", " ".join("a" * n)])
+            vals = parse_output(out, [paths["catalan"]])[0].get(paths["catalan"], {})
+            for key, ref in (("inside", e.inside()), ("viterbi", e.viterbi()), ("prefix", e.prefix())):
+                T.close(ref, vals.get(key), tol, "%s catalan a^%d %s" % (bname, n, key))
+        rc, out, err = run_invanim(path, [paths["left"], paths["right"]], ["--lattice", lpath])
+        vals, best, post, _, _ = parse_output(out, [paths["left"], paths["right"]])
+        for name in ("left", "right"):
+            v = vals.get(paths[name], {})
+            T.close(long_in, v.get("inside"), tol, "%s long stream %s inside" % (bname, name))
+            T.close(long_in, v.get("viterbi"), tol, "%s long stream %s viterbi" % (bname, name))
+            T.close(2 * long_in, v.get("prefix"), tol, "%s long stream %s prefix" % (bname, name))
+        T.close(Fraction(1, 2), post, tol, "%s long stream posterior of two equal grammars" % bname)
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--invanim", default="build/invanim")
@@ -897,6 +934,8 @@ def main():
                         if sum(pk) > 0:
                             T.close(pk[gi] / sum(pk), posttext, tol,
                                     "%s --online k=%d %s posterior" % (tag, k, fpath))
+    if not a.selftest:
+        fixed_cases(bins, tmp, T)
     print("pcfg_ref: %d families of 3 grammars (%d with a unit cycle, %d with empty rules); "
           "%d strings, %d lattices, %d zero insides; references checked against NLTK "
           "(%d inside, %d viterbi) and derivation search (%d strings; %d of the inside and prefix "
