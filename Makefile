@@ -132,7 +132,7 @@ test-config:
 demo: $(B)/invanim
 	@sh examples/demo.sh $(B)
 
-bench: $(B)/invanim $(B)/bench_parse
+bench: $(B)/invanim $(B)/bench_parse $(B)/bench_parse_float
 	@sh tests/bench.sh $(B) $(PYTHON)
 	@sh tests/bench_parse.sh $(B) $(PYTHON)
 
@@ -176,11 +176,14 @@ $(B)/eval_track: tests/eval_track.c $(B)/libinvanim.a
 # without valgrind), chart bytes, the winner; then NLTK's InsideChartParser
 # and ViterbiParser against invanim on the same grammars and strings
 # (skipped without nltk).
-bench-parse: $(B)/bench_parse $(B)/invanim
+bench-parse: $(B)/bench_parse $(B)/bench_parse_float $(B)/invanim
 	@sh tests/bench_parse.sh $(B) $(PYTHON)
 
 $(B)/bench_parse: tests/bench_parse.c $(B)/libinvanim.a
 	$(CC) $(CFLAGS_ALL) -D_POSIX_C_SOURCE=200809L -o $@ $< $(B)/libinvanim.a $(LDLIBS_ALL)
+
+$(B)/bench_parse_float: tests/bench_parse.c $(B)/libinvanim_float.a
+	$(CC) $(CFLAGS_ALL) -D_POSIX_C_SOURCE=200809L -DINVANIM_FLOAT -o $@ $< $(B)/libinvanim_float.a $(LDLIBS_ALL)
 
 # ---- cross builds -------------------------------------------------------
 ARM_CC    ?= arm-none-eabi-gcc

@@ -18,8 +18,10 @@ empty rules; the expansion is the same language and distribution) with 2,
           --string S as a process (start, grammar loading, parse, print),
           best of --runs.
 The ratios are NLTK's time over bench_parse's.  The values are compared too
-(relative 1e-4: the fixed build's tolerance), so a fast wrong answer shows.
-Exits 0 unless it cannot run at all.
+(relative 1e-4: the fixed build's tolerance), so a fast wrong answer shows;
+and invanim on the same temae written with empty rules (O_x -> 'x' | [],
+the same language and distribution) must give NLTK's numbers as well.
+Exits 1 when a value differs, else 0 (the times are a report).
 """
 import argparse
 import os
@@ -115,6 +117,24 @@ def main():
                 disagree += 1
                 print("bench-parse: %s of %s (%d symbols): NLTK %.9g, invanim %s"
                       % (name, gpath, len(s), ref, got.get(key)))
+        # the same temae with its empty rules (what NLTK cannot take): the same
+        # language and distribution, so the same inside and Viterbi
+        de = os.path.join(a.build, "tea_nltk", "p%d_eps" % nproc)
+        subprocess.run([sys.executable, os.path.join(HERE, "tea_grammars.py"), de,
+                        "--procedures", str(nproc), "--temae", "1", "--segments", "0",
+                        "--strings", "1", "--seed", str(2006 + nproc)], check=True)
+        r = subprocess.run([bp, "--time", "1", "--string", " ".join(s), os.path.join(de, "temae00.pcfg")],
+                           capture_output=True, text=True)
+        ge = kv(r.stdout) if r.returncode == 0 else {}
+        for name, ref, key in (("inside", v_in, "inside"), ("viterbi", v_vi, "viterbi")):
+            txt = ge.get(key, "")
+            mine = float(txt) if txt and "*" not in txt else None
+            if mine is not None and ref > 0 and abs(mine - ref) <= 1e-4 * ref:
+                agree += 1
+            else:
+                disagree += 1
+                print("bench-parse: %s of %s with empty rules (%d symbols): NLTK on the expanded "
+                      "grammar %.9g, invanim %s" % (name, de, len(s), ref, txt or r.stderr.strip()))
         rows.append((nproc, len(s), t_in, t_vi, best_us * 1e-6, t_cli, v_in))
     print()
     print("| procedures | symbols | NLTK Inside ms | NLTK Viterbi ms | invanim us | "
@@ -126,7 +146,7 @@ def main():
                  "%.2f" % (t_cli * 1e3) if t_cli is not None else "-", v))
     print()
     print("bench-parse: NLTK agreement: %d values agree within 1e-4, %d differ" % (agree, disagree))
-    return 0
+    return 1 if disagree else 0
 
 
 if __name__ == "__main__":

@@ -44,6 +44,36 @@ scenario() { # NAME GENERATOR-ARGS...
     "$tea/bench_parse.out" | sed -n '1,3p;$p'
   echo "  (first three and last grammar; every one in $tea/bench_parse.out)"
   [ $rc -eq 0 ] || { echo "bench-parse: FAIL: bench_parse exit $rc"; return 1; }
+  # the float build of the same program: every grammar's numbers within 1e-4
+  if [ -x "$b/bench_parse_float" ]; then
+    "$b/bench_parse_float" "$tea/lattice.lat" $grammars --truth "$truth" > "$tea/bench_parse_float.out" 2>&1
+    "$py" - "$tea/bench_parse.out" "$tea/bench_parse_float.out" <<'PY' || return 1
+import sys
+from decimal import Decimal
+def vals(path):
+    out = {}
+    for line in open(path):
+        if line.startswith("grammar "):
+            kv = dict(t.split("=", 1) for t in line.split() if "=" in t)
+            out[line.split()[1]] = kv
+    return out
+fx, fl = vals(sys.argv[1]), vals(sys.argv[2])
+bad = 0
+def num(t):
+    if "*2^" in t:
+        m, e = t.split("*2^")
+        return Decimal(m) * Decimal(2) ** int(e)
+    return Decimal(t)
+for g in fx:
+    for key in ("inside", "prefix", "posterior"):
+        a, b = num(fx[g][key]), num(fl.get(g, {}).get(key, "-1"))
+        if (a == 0) != (b == 0) or (b != 0 and abs(a - b) > Decimal("1e-4") * b):
+            bad += 1
+            print("bench-parse: FAIL: %s %s: fixed %s, float %s" % (g, key, fx[g][key], fl.get(g, {}).get(key)))
+print("bench-parse: fixed against float build: %d of %d values within 1e-4" % (3 * len(fx) - bad, 3 * len(fx)))
+sys.exit(1 if bad or len(fl) != len(fx) else 0)
+PY
+  fi
   peak_max=$(sed -n 's/.*max_grammar_peak_bytes=\([0-9]*\).*/\1/p' "$tea/bench_parse.out")
   peak_total=$(sed -n 's/.*peak_total_bytes=\([0-9]*\).*/\1/p' "$tea/bench_parse.out")
   echo "bench-parse, $name: chart: largest grammar $peak_max B, all 30 together $peak_total B; target 65536 B: per grammar $(v "$peak_max" 65536), all together $(v "$peak_total" 65536)"
