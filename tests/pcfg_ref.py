@@ -436,17 +436,18 @@ def prob_texts(rng, k, units=20):
     return out
 
 
-def random_grammar(rng, terms, features):
-    """features: a set of 'left', 'cycle', 'eps', 'ambig'."""
+def random_grammar(rng, terms, features, big=False):
+    """features: a set of 'left', 'cycle', 'eps', 'hidden', 'ambig'; big:
+    up to 8 nonterminals, 4 more alternatives each, right-hand sides up to 5."""
     for _ in range(1000):
-        nts = ["S", "A", "B", "C", "D", "E"][:rng.randint(3, 5)]
+        nts = ["S", "A", "B", "C", "D", "E", "F", "G"][:rng.randint(5, 8) if big else rng.randint(3, 5)]
         alts = {a: [] for a in nts}
         for a in nts:
             # one alternative that can end the recursion: terminals only
             alts[a].append(tuple(rng.choice(terms) for _ in range(rng.randint(1, 2))))
-            for _ in range(rng.randint(0, 2)):
+            for _ in range(rng.randint(0, 4 if big else 2)):
                 rhs = []
-                for _ in range(rng.randint(1, 3)):
+                for _ in range(rng.randint(1, 5 if big else 3)):
                     rhs.append(rng.choice(nts[1:]) if rng.random() < 0.5 else rng.choice(terms))
                 alts[a].append(tuple(rhs))
         if "left" in features:
@@ -662,14 +663,14 @@ def lattice_chart(g, lat):
         [e.prefix()]
 
 
-def make_family(rng, fam):
+def make_family(rng, fam, big=False):
     terms = ["a", "b", "c", "d"][:rng.randint(2, 4)]
     kinds = [{"left"}, {"cycle"}, {"eps"}, {"ambig"}, {"left", "eps"}, {"cycle", "eps"},
              {"left", "cycle", "ambig"}, set(), {"eps", "hidden"}, {"eps", "hidden", "cycle"}]
     gs = []
     for k in range(3):
         feats = kinds[(fam * 3 + k) % len(kinds)]
-        gs.append((random_grammar(rng, terms, feats), feats))
+        gs.append((random_grammar(rng, terms, feats, big), feats))
     return terms, gs
 
 
@@ -717,6 +718,7 @@ def main():
     ap.add_argument("--seed", type=int, default=2006)
     ap.add_argument("--families", type=int, default=24)
     ap.add_argument("--selftest", action="store_true", help="only check the references")
+    ap.add_argument("--big", action="store_true", help="larger grammars (slower)")
     ap.add_argument("--keep", help="write the grammars and inputs to this directory")
     ap.add_argument("-v", action="store_true")
     a = ap.parse_args()
@@ -748,7 +750,7 @@ def main():
              "zero": 0, "search_tight": 0, "lattice_brute": 0, "unit_cycle": 0, "epsilon": 0, "invanim_runs": 0}
     for fam in range(a.families):
         cache = {}                  # (id(grammar), string) -> Exact, this family's grammars only
-        terms, gs = make_family(rng, fam)
+        terms, gs = make_family(rng, fam, a.big)
         files = []
         for k, (g, feats) in enumerate(gs):
             path = os.path.join(tmp, "f%02d_g%d.pcfg" % (fam, k))
