@@ -6,6 +6,7 @@
 # "N passed, N failed".
 b=${IA_BUILD:-build}
 inv="$b/invanim"
+B_EX="$b/examples/"
 tmp=$(mktemp -d "${TMPDIR:-/tmp}/ia_cli.XXXXXX")
 trap 'rm -rf "$tmp"' EXIT
 pass=0
@@ -245,8 +246,85 @@ check "track --rounds 0: usage error, no output" '[ $? -eq 2 ] && [ ! -e "$tmp/t
 trk --keyframes "$tmp/kf.txt" -o "$tmp/trk_bad.bvh" --camera "1,2,3" 2> "$tmp/err"
 check "track bad --camera: usage error naming --camera" '[ $? -eq 2 ] && grep -q -- "--camera" "$tmp/err" && [ ! -e "$tmp/trk_bad.bvh" ]'
 
+# ---- parse: the tea ceremony (the paper's Table 2), lattices, errors ----
+tea=examples/tea
+"$inv" parse $tea/usucha.pcfg $tea/koicha.pcfg --string "h r k" --tree > "$tmp/p.txt" 2> "$tmp/err"
+check "parse exit 0" '[ $? -eq 0 ]'
+check "parse usucha line" 'grep -qx "examples/tea/usucha.pcfg inside=0 viterbi=0 prefix=0" "$tmp/p.txt"'
+check "parse koicha line" 'grep -qx "examples/tea/koicha.pcfg inside=1.000000000e+00 viterbi=1.000000000e+00 prefix=1.000000000e+00" "$tmp/p.txt"'
+check "parse koicha tree" 'grep -qx "(S (A h r) k)" "$tmp/p.txt"'
+check "parse no tree for usucha" 'grep -qx "no parse" "$tmp/p.txt"'
+check "parse best line last" '[ "$(tail -n 1 "$tmp/p.txt")" = "best=examples/tea/koicha.pcfg posterior=1.000000000e+00" ]'
+"$inv" parse $tea/usucha.pcfg $tea/koicha.pcfg --lattice $tea/usucha_noisy.lat --online > "$tmp/p.txt" 2> "$tmp/err"
+check "parse --online lines" '[ "$(grep -c "^k=" "$tmp/p.txt")" -eq 4 ]'
+check "parse --online k=2 koicha ahead" 'grep -qx "k=2 examples/tea/koicha.pcfg prefix=4.200000000e-01 posterior=5.999999999e-01" "$tmp/p.txt" || grep -qx "k=2 examples/tea/koicha.pcfg prefix=4.200000000e-01 posterior=6.000000000e-01" "$tmp/p.txt"'
+check "parse lattice: usucha wins the whole" 'grep -q "^best=examples/tea/usucha.pcfg posterior=1.0*e+00$" "$tmp/p.txt"'
+printf "S -> 'a' [0.5] | 'b' [0.4]\n" > "$tmp/bad.pcfg"
+"$inv" parse "$tmp/bad.pcfg" --string "a" > "$tmp/p.txt" 2> "$tmp/err"
+check "parse bad grammar: exit 1, file and line, sum named" '[ $? -eq 1 ] && grep -q "bad.pcfg:1: the probabilities of .S. sum to 0.9" "$tmp/err" && [ ! -s "$tmp/p.txt" ]'
+printf "S -> A [1.0]\n\nA -> A 'x' [1.0]\n" > "$tmp/bad.pcfg"
+"$inv" parse "$tmp/bad.pcfg" --string "x" > /dev/null 2> "$tmp/err"
+check "parse unproductive: the first one, S on line 1" '[ $? -eq 1 ] && grep -q "bad.pcfg:1: nonterminal .S. is unproductive" "$tmp/err"'
+printf "h:0.5 k:0.5\n\nk:x\n" > "$tmp/bad.lat"
+"$inv" parse $tea/usucha.pcfg --lattice "$tmp/bad.lat" > /dev/null 2> "$tmp/err"
+check "parse bad lattice: exit 1, line 3" '[ $? -eq 1 ] && grep -q "bad.lat:3: likelihood .x. of .k." "$tmp/err"'
+printf "h:0.5 k\n" > "$tmp/bad.lat"
+"$inv" parse $tea/usucha.pcfg --lattice "$tmp/bad.lat" > /dev/null 2> "$tmp/err"
+check "parse lattice pair without a colon" '[ $? -eq 1 ] && grep -q "bad.lat:1: .k. is not symbol:likelihood" "$tmp/err"'
+"$inv" parse $tea/usucha.pcfg > /dev/null 2>&1
+check "parse without input: usage error" '[ $? -eq 2 ]'
+"$inv" parse $tea/usucha.pcfg --string "h k" --lattice $tea/usucha_noisy.lat > /dev/null 2>&1
+check "parse with both inputs: usage error" '[ $? -eq 2 ]'
+"$inv" parse $tea/nothere.pcfg --string "h k" > /dev/null 2> "$tmp/err"
+check "parse missing grammar file named" '[ $? -eq 1 ] && grep -q "nothere.pcfg" "$tmp/err"'
+# 10,000 symbols of S -> S 'x' | 'x': p q^(n-1) far below double's range, printed
+printf "S -> S 'x' [0.3] | 'x' [0.7]\n" > "$tmp/lr.pcfg"
+awk 'BEGIN { for (i = 0; i < 10000; i++) print "x:1" }' > "$tmp/long.lat"
+"$inv" parse "$tmp/lr.pcfg" --lattice "$tmp/long.lat" > "$tmp/p.txt" 2> "$tmp/err"
+# log10(0.7) + 9999 log10(0.3) = -5228.4195: 3.80648377e-5229 (0.3 in a 32-bit
+# mantissa, raised to the 9999th power, leaves 1.5e-6 relative)
+check "parse 10000 symbols: no underflow" 'grep -q "inside=3.8064[89][0-9]*e-5229 " "$tmp/p.txt"'
+"$B_EX"tea > "$tmp/tea.txt" 2>&1
+check "tea example: koicha from the noisy lattice, one alarm" '[ $? -eq 0 ] && grep -q "alarm koicha raised at segment 3" "$tmp/tea.txt" && [ "$(grep -c "alarm" "$tmp/tea.txt")" -eq 3 ]'
+
+# ---- learn / classify / plot: 2-D trajectories ----
+stroke() { # shape seed scale -> x y lines
+  awk -v shape="$1" -v seed="$2" -v sc="$3" 'BEGIN { srand(seed); n = 60 + int(rand() * 40);
+    for (i = 0; i < n; i++) { t = i / (n - 1);
+      if (shape == "circle") { x = cos(6.2832 * t); y = sin(6.2832 * t) }
+      else { x = 2 * t - 1; y = (t < 0.5) ? 1 - 4 * t : 4 * t - 3 }
+      printf "%.3f %.3f\n", 100 + sc * x + rand() * 2, 100 + sc * y + rand() * 2 } }'
+}
+for k in 1 2 3; do
+  stroke circle $k $((40 + 10 * k)) > "$tmp/circle$k.txt"
+  stroke v $((10 + k)) $((30 + 12 * k)) > "$tmp/v$k.txt"
+done
+"$inv" learn -o "$tmp/m.model" "$tmp/circle1.txt:circle" "$tmp/circle2.txt:circle" "$tmp/v1.txt:v" "$tmp/v2.txt:v" 2> "$tmp/err"
+check "learn exit 0" '[ $? -eq 0 ] && head -n 1 "$tmp/m.model" | grep -qx "invanim-model 1"'
+"$inv" classify "$tmp/m.model" "$tmp/circle3.txt" "$tmp/v3.txt" > "$tmp/c.txt" 2> "$tmp/err"
+check "classify: FILE LABEL score lines" '[ $? -eq 0 ] && [ "$(wc -l < "$tmp/c.txt")" -eq 2 ] && grep -q "^$tmp/circle3.txt circle [0-9]*\.[0-9]\{6\}$" "$tmp/c.txt" && grep -q "^$tmp/v3.txt v " "$tmp/c.txt"'
+awk 'BEGIN { for (i = 0; i < 80; i++) { t = i / 79 * 12.566; printf "%.3f %.3f\n", 100 + 3 * t * cos(t), 100 + 3 * t * sin(t) } }' > "$tmp/spiral.txt"
+"$inv" classify "$tmp/m.model" "$tmp/spiral.txt" > "$tmp/c.txt" 2> /dev/null
+check "classify: an unknown shape is none" 'grep -q " none " "$tmp/c.txt"'
+"$inv" plot "$tmp/m.model" "$tmp/circle3.txt:circle" "$tmp/v3.txt" -o "$tmp/p.svg" 2> "$tmp/err"
+check "plot writes an SVG with a polyline per file" '[ $? -eq 0 ] && [ "$(grep -c "<polyline" "$tmp/p.svg")" -eq 2 ] && grep -q "</svg>" "$tmp/p.svg"'
+printf "1 2\n3 x\n" > "$tmp/bad.txt"
+"$inv" learn -o "$tmp/bad.model" "$tmp/circle1.txt:circle" "$tmp/bad.txt:v" 2> "$tmp/err"
+check "learn bad trajectory: file and line, no model" '[ $? -eq 1 ] && grep -q "bad.txt:2:" "$tmp/err" && [ ! -e "$tmp/bad.model" ]'
+"$inv" learn -o "$tmp/bad.model" "$tmp/circle1.txt:circle" "$tmp/arm.bvh:arm" 2> "$tmp/err"
+check "learn mixed kinds: usage error" '[ $? -eq 2 ] && [ ! -e "$tmp/bad.model" ]'
+"$inv" learn -o "$tmp/bad.model" "$tmp/circle1.txt" 2> /dev/null
+check "learn without a label: usage error" '[ $? -eq 2 ]'
+head -n 8 "$tmp/m.model" > "$tmp/cut.model"
+"$inv" classify "$tmp/cut.model" "$tmp/v3.txt" > /dev/null 2> "$tmp/err"
+check "classify truncated model: named" '[ $? -eq 1 ] && grep -q "cut.model:" "$tmp/err"'
+"$inv" learn -o "$tmp/arm.model" "$tmp/arm.bvh:a" "$tmp/arm.bvh:b" 2> "$tmp/err"
+check "learn from pose clips" '[ $? -eq 0 ] && grep -qx "kind poses" "$tmp/arm.model"'
+"$inv" classify "$tmp/arm.model" "$tmp/arm.bvh" > "$tmp/c.txt" 2> "$tmp/err"
+check "classify a pose clip" '[ $? -eq 0 ] && grep -q "^$tmp/arm.bvh [ab] 0.000000$" "$tmp/c.txt"'
+
 # ---- help ----
-for c in flow demo fk render fit track; do
+for c in flow demo fk render fit track parse learn classify plot; do
   "$inv" "$c" --help > "$tmp/h" 2>&1
   check "$c --help" '[ $? -eq 0 ] && grep -q "usage: invanim $c" "$tmp/h"'
 done
