@@ -135,6 +135,24 @@ static int read_segments(char *text, int plain, const char *what)
     return nseg;
 }
 
+/* One segment to every parser, then the posteriors (a function of its own
+ * so callgrind can dump after each: --dump-after='parse_segment*'). */
+static BENCH_NOINLINE ia_status parse_segment(int ng, int k, int *bad_g)
+{
+    int i;
+    ia_status st;
+    for (i = 0; i < ng; i++) {
+        if ((st = ia_earley_step(&parsers[i], lattice[k], ncand[k])) != IA_OK) {
+            *bad_g = i;
+            return st;
+        }
+        like_prefix[i] = parsers[i].prefix;
+        if (!died_at[i] && ia_prob_is_zero(like_prefix[i])) died_at[i] = k + 1;
+    }
+    ia_posteriors(like_prefix, NULL, ng, post_prefix);
+    return IA_OK;
+}
+
 /* Everything that is parsing: init, every segment to every parser, the
  * posteriors after each segment. */
 static BENCH_NOINLINE ia_status run_parse(int ng, int nseg, size_t bytes, int *bad_g, int *bad_k)
@@ -147,18 +165,11 @@ static BENCH_NOINLINE ia_status run_parse(int ng, int nseg, size_t bytes, int *b
             *bad_k = -1;
             return st;
         }
-    for (k = 0; k < nseg; k++) {
-        for (i = 0; i < ng; i++) {
-            if ((st = ia_earley_step(&parsers[i], lattice[k], ncand[k])) != IA_OK) {
-                *bad_g = i;
-                *bad_k = k;
-                return st;
-            }
-            like_prefix[i] = parsers[i].prefix;
-            if (!died_at[i] && ia_prob_is_zero(like_prefix[i])) died_at[i] = k + 1;
+    for (k = 0; k < nseg; k++)
+        if ((st = parse_segment(ng, k, bad_g)) != IA_OK) {
+            *bad_k = k;
+            return st;
         }
-        ia_posteriors(like_prefix, NULL, ng, post_prefix);
-    }
     for (i = 0; i < ng; i++) like_inside[i] = parsers[i].inside;
     ia_posteriors(like_inside, NULL, ng, post_inside);
     return IA_OK;

@@ -86,6 +86,16 @@ PY
       echo "bench-parse, $name: callgrind: FAIL: no instructions collected in run_parse"
       return 1
     fi
+    # one dump after every segment: the worst segment is what a real-time
+    # recogniser must fit between two segments
+    cg=$(mktemp -d "${TMPDIR:-/tmp}/ia_cg.XXXXXX")
+    valgrind --tool=callgrind --collect-atstart=no --toggle-collect=parse_segment \
+      --dump-after=parse_segment --callgrind-out-file="$cg/cg.out" \
+      "$b/bench_parse" "$tea/lattice.lat" $grammars > /dev/null 2>&1
+    per=$(for f in "$cg"/cg.out.*; do sed -n 's/^summary: //p' "$f"; done | sort -n |
+          awk '{a[NR]=$1} END {if (NR) printf "min %d, median %d, max %d over %d segments", a[1], a[int((NR+1)/2)], a[NR], NR}')
+    rm -rf "$cg"
+    echo "bench-parse, $name: callgrind per segment (30 grammars and the posteriors): ${per:-no per-segment dumps (parse_segment renamed by the compiler?)}"
   else
     echo "bench-parse, $name: callgrind skipped: valgrind not installed"
   fi
