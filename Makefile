@@ -123,6 +123,10 @@ $(B)/tests/%_float: tests/%.c tests/test.h $(wildcard tests/*.h) $(B)/libinvanim
 	@mkdir -p $(dir $@)
 	$(CC) $(CFLAGS_ALL) -D_POSIX_C_SOURCE=200809L -DINVANIM_FLOAT -o $@ $< $(B)/libinvanim_float.a $(LDLIBS_ALL)
 
+# The recognition tools recognise_small.sh runs (defined before `test`: make
+# expands a rule's prerequisites where it reads the rule).
+REC_TOOLS := $(B)/bench_dollar $(B)/dtw_baseline $(B)/bench_classify
+
 # Float builds first: they write the oracle the fixed builds compare with.
 test: $(TEST_BIN_F) $(TEST_BIN) $(B)/invanim $(B)/invanim_float $(B)/eval_track $(B)/examples/tea $(REC_TOOLS) check-cxx
 	@IA_BUILD=$(B) PYTHON=$(PYTHON) sh tests/run.sh $(B) $(TEST_BIN_F) $(TEST_BIN) tests/cli_test.sh tests/track_small.sh tests/recognise_small.sh tests/pcfg_ref.sh
@@ -198,7 +202,6 @@ $(B)/bench_parse_float: tests/bench_parse.c $(B)/libinvanim_float.a
 # the plain nearest-template baseline, Bandai normal -> active against DTW,
 # unknown motions, and the cost of classifying a 200-frame clip (skipped
 # without ../shared/data; callgrind when valgrind is installed).
-REC_TOOLS := $(B)/bench_dollar $(B)/dtw_baseline $(B)/bench_classify
 bench-recognise: $(B)/invanim $(REC_TOOLS)
 	@sh tests/bench_recognise.sh $(B)
 
