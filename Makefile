@@ -4,7 +4,10 @@
 #   make test            unit and end-to-end tests (float oracle first, then fixed)
 #   make test SAN=1      the same under ASan + UBSan (objects in build/san)
 #   make demo            the README's first command
-#   make bench           LK against OpenCV on the Middlebury pairs
+#   make bench           LK against OpenCV on the Middlebury pairs, then bench-parse
+#   make bench-parse     30 tea-ceremony grammars on a 200-segment lattice
+#                        (callgrind instructions, chart bytes) and NLTK speed
+#   make bench-recognise   gestures and motion on the eigenplane against baselines
 #   make bench-recognize-routines  recognising routines of real motion
 #   make cross           Cortex-M0/M4 builds of the core, and the unit tests on
 #                        32-bit ARM under qemu-arm
@@ -46,7 +49,7 @@ CLI_OBJ    := $(patsubst examples/invanim/%.c,$(B)/obj/cli/%.o,$(CLI_SRC))
 TEST_BIN   := $(addprefix $(B)/tests/,$(TEST_NAMES))
 TEST_BIN_F := $(addsuffix _float,$(TEST_BIN))
 
-.PHONY: all lib cli test test-config demo bench bench-fk bench-fit bench-track bench-recognise bench-recognize-routines fuzz cross install clean check-cxx test-float
+.PHONY: all lib cli test test-config demo bench bench-fk bench-fit bench-track bench-parse bench-recognise bench-recognize-routines fuzz cross install clean check-cxx test-float
 
 all: $(B)/libinvanim.a $(B)/invanim $(B)/examples/tea check-cxx
 
@@ -83,6 +86,16 @@ $(B)/obj/cli/%.o: examples/invanim/%.c $(CLI_HDR) $(PORT_HDR) invanim.h
 $(B)/invanim: $(CLI_OBJ) $(B)/libinvanim.a
 	$(CC) $(CFLAGS_ALL) -o $@ $(CLI_OBJ) $(B)/libinvanim.a $(LDLIBS_ALL)
 
+# The same CLI on the float build: the oracle tests/pcfg_ref.py holds to 1e-9.
+CLI_OBJ_F := $(patsubst examples/invanim/%.c,$(B)/objf/cli/%.o,$(CLI_SRC))
+
+$(B)/objf/cli/%.o: examples/invanim/%.c $(CLI_HDR) $(PORT_HDR) invanim.h
+	@mkdir -p $(dir $@)
+	$(CC) $(CFLAGS_ALL) -DINVANIM_FLOAT -D_POSIX_C_SOURCE=200809L -Iexamples/invanim -c $< -o $@
+
+$(B)/invanim_float: $(CLI_OBJ_F) $(B)/libinvanim_float.a
+	$(CC) $(CFLAGS_ALL) -o $@ $(CLI_OBJ_F) $(B)/libinvanim_float.a $(LDLIBS_ALL)
+
 # Small programs under examples/ (each a readable use of the core API).
 $(B)/examples/%: examples/%.c $(B)/libinvanim.a
 	@mkdir -p $(dir $@)
@@ -112,9 +125,13 @@ $(B)/tests/%_float: tests/%.c tests/test.h $(wildcard tests/*.h) $(B)/libinvanim
 	@mkdir -p $(dir $@)
 	$(CC) $(CFLAGS_ALL) -D_POSIX_C_SOURCE=200809L -DINVANIM_FLOAT -o $@ $< $(B)/libinvanim_float.a $(LDLIBS_ALL)
 
+# The recognition tools recognise_small.sh runs (defined before `test`: make
+# expands a rule's prerequisites where it reads the rule).
+REC_TOOLS := $(B)/bench_dollar $(B)/dtw_baseline $(B)/bench_classify
+
 # Float builds first: they write the oracle the fixed builds compare with.
-test: $(TEST_BIN_F) $(TEST_BIN) $(B)/invanim $(B)/eval_track $(B)/examples/tea $(B)/make_routine $(REC_TOOLS) check-cxx
-	@IA_BUILD=$(B) PYTHON=$(PYTHON) sh tests/run.sh $(B) $(TEST_BIN_F) $(TEST_BIN) tests/cli_test.sh tests/prim_cli_test.sh tests/track_small.sh tests/routines_small.sh tests/recognise_small.sh
+test: $(TEST_BIN_F) $(TEST_BIN) $(B)/invanim $(B)/invanim_float $(B)/eval_track $(B)/examples/tea $(B)/make_routine $(REC_TOOLS) check-cxx
+	@IA_BUILD=$(B) PYTHON=$(PYTHON) sh tests/run.sh $(B) $(TEST_BIN_F) $(TEST_BIN) tests/cli_test.sh tests/prim_cli_test.sh tests/track_small.sh tests/routines_small.sh tests/recognise_small.sh tests/pcfg_ref.sh
 
 # A small-board option set through INVANIM_CONFIG_FILE (tests/config_small.h):
 # the core, ports, CLI and tests all build with it, and the tests that do not
@@ -130,8 +147,9 @@ test-config:
 demo: $(B)/invanim
 	@sh examples/demo.sh $(B)
 
-bench: $(B)/invanim
+bench: $(B)/invanim $(B)/bench_parse $(B)/bench_parse_float
 	@sh tests/bench.sh $(B) $(PYTHON)
+	@sh tests/bench_parse.sh $(B) $(PYTHON)
 
 # Keyframe fitting against the issue's target (mean 3-D joint error <= 2%
 # of body height, 1-pixel noise): the real-clip fits of test_fit.
@@ -178,11 +196,25 @@ $(B)/make_routine: tests/make_routine.c $(B)/libinvanim.a
 $(B)/eval_track: tests/eval_track.c $(B)/libinvanim.a
 	$(CC) $(CFLAGS_ALL) -D_POSIX_C_SOURCE=200809L -o $@ $< $(B)/libinvanim.a $(LDLIBS_ALL)
 
+# Recognition at the paper's scale (issue 5): 30 tea-ceremony grammars, a
+# 200-segment lattice with 3 candidates a segment, parsed online through the
+# core API (tests/bench_parse.c); instructions under callgrind (skipped
+# without valgrind), chart bytes, the winner; then NLTK's InsideChartParser
+# and ViterbiParser against invanim on the same grammars and strings
+# (skipped without nltk).
+bench-parse: $(B)/bench_parse $(B)/bench_parse_float $(B)/invanim
+	@sh tests/bench_parse.sh $(B) $(PYTHON)
+
+$(B)/bench_parse: tests/bench_parse.c $(B)/libinvanim.a
+	$(CC) $(CFLAGS_ALL) -D_POSIX_C_SOURCE=200809L -o $@ $< $(B)/libinvanim.a $(LDLIBS_ALL)
+
+$(B)/bench_parse_float: tests/bench_parse.c $(B)/libinvanim_float.a
+	$(CC) $(CFLAGS_ALL) -D_POSIX_C_SOURCE=200809L -DINVANIM_FLOAT -o $@ $< $(B)/libinvanim_float.a $(LDLIBS_ALL)
+
 # Gesture and motion recognition (issue 6): the $1 unistroke logs against
 # the plain nearest-template baseline, Bandai normal -> active against DTW,
 # unknown motions, and the cost of classifying a 200-frame clip (skipped
 # without ../shared/data; callgrind when valgrind is installed).
-REC_TOOLS := $(B)/bench_dollar $(B)/dtw_baseline $(B)/bench_classify
 bench-recognise: $(B)/invanim $(REC_TOOLS)
 	@sh tests/bench_recognise.sh $(B)
 
