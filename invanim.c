@@ -7098,13 +7098,50 @@ ia_status ia_pcfg_parse(const char *text, size_t len, ia_pcfg *g, ia_pcfg_error 
 }
 
 /* ---- Earley-Stolcke ---- */
-#define IA__E_SETS(p) ((p)->set_end)
-static uint32_t ia__e_lo(const ia_earley *p, int k) { return k ? p->set_end[-(k - 1)] : 0; }
-static uint32_t ia__e_hi(const ia_earley *p, int k) { return p->set_end[-k]; }
+/* Where each segment's items end.  Dense: set_end[-k] for every segment k.
+ * Compact (online): (segment, end) pairs for the non-empty sets only,
+ * segment at set_end[-2i], end at set_end[-2i - 1], in increasing segment
+ * order; a set without a pair is empty. */
+static int ia__e_pair(const ia_earley *p, int k) /* the last pair of segment <= k, or -1 */
+{
+    int lo = 0, hi = (int)p->nsets - 1, at = -1;
+    while (lo <= hi) {
+        int mid = (lo + hi) / 2;
+        if ((int)p->set_end[-2 * mid] <= k) { at = mid; lo = mid + 1; } else hi = mid - 1;
+    }
+    return at;
+}
+static uint32_t ia__e_hi(const ia_earley *p, int k)
+{
+    int i;
+    if (!p->compact) return p->set_end[-k];
+    i = ia__e_pair(p, k);
+    return i < 0 ? 0 : p->set_end[-2 * i - 1];
+}
+static uint32_t ia__e_lo(const ia_earley *p, int k) { return k ? ia__e_hi(p, k - 1) : 0; }
+
+/* Bytes of the set index when the newest set is k (while a step builds set
+ * k = p->k + 1, its entry is claimed beyond the stored ones). */
+static size_t ia__e_index_bytes(const ia_earley *p, int k)
+{
+    if (!p->compact) return (size_t)(k + 1) * sizeof(uint32_t);
+    return (size_t)(p->nsets + (k > p->k ? 1 : 0)) * 2 * sizeof(uint32_t);
+}
 
 static int ia__e_fits(const ia_earley *p, uint32_t nitem, int k)
 {
-    return (size_t)nitem * sizeof(ia_earley_item) + (size_t)(k + 1) * sizeof(uint32_t) <= p->cap_bytes;
+    return (size_t)nitem * sizeof(ia_earley_item) + ia__e_index_bytes(p, k) <= p->cap_bytes;
+}
+
+/* Claim (or move) the newest set's end while a step builds it. */
+static void ia__e_claim(ia_earley *p, int k, uint32_t end)
+{
+    if (!p->compact) {
+        p->set_end[-k] = end;
+    } else {
+        p->set_end[-2 * (int)p->nsets] = (uint32_t)k;
+        p->set_end[-2 * (int)p->nsets - 1] = end;
+    }
 }
 
 static int ia__e_next(const ia_pcfg *g, const ia_earley_item *it)
@@ -7161,7 +7198,7 @@ static int ia__e_predict(ia_earley *p, uint32_t lo, uint32_t *hi, int k)
 
 size_t ia_earley_chart_bytes(const ia_earley *p)
 {
-    return p ? (size_t)p->nitem * sizeof(ia_earley_item) + (size_t)(p->k + 1) * sizeof(uint32_t) : 0;
+    return p ? (size_t)p->nitem * sizeof(ia_earley_item) + ia__e_index_bytes(p, p->k) : 0;
 }
 
 static void ia__e_peak(ia_earley *p)
@@ -7170,7 +7207,17 @@ static void ia__e_peak(ia_earley *p)
     if (b > p->peak_bytes) p->peak_bytes = b;
 }
 
+static ia_status ia__earley_init(ia_earley *p, const ia_pcfg *g, void *work, size_t bytes, int compact);
+ia_status ia_earley_init_online(ia_earley *p, const ia_pcfg *g, void *work, size_t bytes)
+{
+    return ia__earley_init(p, g, work, bytes, 1);
+}
 ia_status ia_earley_init(ia_earley *p, const ia_pcfg *g, void *work, size_t bytes)
+{
+    return ia__earley_init(p, g, work, bytes, 0);
+}
+
+static ia_status ia__earley_init(ia_earley *p, const ia_pcfg *g, void *work, size_t bytes, int compact)
 {
     uintptr_t a, e;
     uint32_t hi = 1;
@@ -7185,6 +7232,8 @@ ia_status ia_earley_init(ia_earley *p, const ia_pcfg *g, void *work, size_t byte
     p->set_end = (uint32_t *)e - 1;
     p->cap_bytes = (size_t)(e - a);
     p->k = 0;
+    p->compact = compact;
+    p->nsets = 0;
     it = &p->item[0];
     it->rule = 0;
     it->dot = 0;
@@ -7195,9 +7244,12 @@ ia_status ia_earley_init(ia_earley *p, const ia_pcfg *g, void *work, size_t byte
     it->vit = g->rule[0].v;
     it->bp_prev = IA__NONE32;
     it->bp_child = IA__NONE32;
+    p->k = -1; /* set 0 is being built: its index entry is claimed */
     if (!ia__e_predict(p, 0, &hi, 0)) return IA_ERR_NOMEM;
+    p->k = 0;
     p->nitem = hi;
-    p->set_end[0] = hi;
+    ia__e_claim(p, 0, hi);
+    p->nsets = compact ? 1 : 0;
     p->prefix = ia_prob_one();
     p->inside = g->empty;
     p->viterbi = g->null_v[g->start];
@@ -7353,11 +7405,39 @@ ia_status ia_earley_step(ia_earley *p, const ia_cand *cand, int n)
     {
         uint32_t hi2 = m;
         if (!ia__e_fits(p, m, k + 1)) return IA_ERR_CAPACITY;
-        p->set_end[-(k + 1)] = m; /* claimed before predicting so the fit test counts it */
         if (!ia__e_predict(p, base, &hi2, k + 1)) return IA_ERR_CAPACITY;
         m = hi2;
     }
-    p->set_end[-(k + 1)] = m;
+    {
+        size_t b = (size_t)m * sizeof(ia_earley_item) + ia__e_index_bytes(p, k + 1);
+        if (b > p->peak_bytes) p->peak_bytes = b;
+    }
+    if (!p->compact) {
+        p->set_end[-(k + 1)] = m;
+    } else {
+        /* set k keeps its items waiting for a nonterminal (later completions
+         * advance them); set k + 1 drops its complete items (done with) */
+        uint32_t w = lo, kend;
+        int last = (int)p->nsets - 1; /* set k's pair: the newest set always has one */
+        for (j = lo; j < hi; j++) {
+            int z = ia__e_next(g, &p->item[j]);
+            if (z >= 0 && !g->is_term[z]) p->item[w++] = p->item[j];
+        }
+        kend = w;
+        for (j = base; j < m; j++) /* items only move down (w <= j) */
+            if (ia__e_next(g, &p->item[j]) >= 0) p->item[w++] = p->item[j];
+        m = w;
+        if (kend == lo && k > 0) { /* set k is empty: its pair becomes set k + 1's */
+            p->set_end[-2 * last] = (uint32_t)(k + 1);
+            p->set_end[-2 * last - 1] = m;
+        } else {
+            p->set_end[-2 * last - 1] = kend;
+            p->set_end[-2 * (last + 1)] = (uint32_t)(k + 1);
+            p->set_end[-2 * (last + 1) - 1] = m;
+            p->nsets++;
+        }
+        best = IA__NONE32;
+    }
     p->nitem = m;
     p->k = k + 1;
     p->prefix = prefix;

@@ -929,9 +929,11 @@ ia_status ia_track_interval(const ia_skeleton *s, const ia_body_shape *b, const 
  *
  * ia_prob: a non-negative number m * 2^e that never underflows: a scaled
  * domain with a 32-bit mantissa (m in [2^31, 2^32), or m = 0 for zero) and
- * a 32-bit exponent, so a product of 10,000 likelihoods of 1e-30 is still
- * exact to 2^-31 relative.  The float build keeps m a double in [0.5, 1).
- * Operations round to nearest; exponents saturate at +-2^30.
+ * a 32-bit exponent, so a product of 10,000 likelihoods of 1e-30 never
+ * underflows.  Each operation rounds to nearest (2^-32 relative); a
+ * likelihood's own rounding repeats once per factor, so 10,000 factors of
+ * 0.3 are off by 1.6e-6 relative.  The float build keeps m a double in
+ * [0.5, 1).  Exponents saturate at +-2^30.
  * ---------------------------------------------------------------------- */
 #ifdef INVANIM_FLOAT
 typedef struct ia_prob { double m; int32_t e; } ia_prob;
@@ -1142,7 +1144,11 @@ typedef struct ia_earley {
     int k;              /* segments consumed */
     ia_prob prefix, inside, viterbi;
     uint32_t best;      /* the item holding the Viterbi parse of the whole input */
-    size_t peak_bytes;  /* most chart bytes used */
+    size_t peak_bytes;  /* most chart bytes used (within a step too) */
+    int compact;        /* ia_earley_init_online: the chart keeps only what later
+                           segments need (no Viterbi tree); its sets are then
+                           (segment, end) pairs, only the non-empty ones */
+    uint32_t nsets;     /* compact: the pairs stored */
 } ia_earley;
 
 /* Bytes of chart for n segments with m items per segment on average. */
@@ -1151,6 +1157,15 @@ typedef struct ia_earley {
 /* Start a sentence (also a reset).  IA_ERR_NOMEM when the work area
  * cannot hold the first segment's predictions. */
 ia_status ia_earley_init(ia_earley *p, const ia_pcfg *g, void *work, size_t bytes);
+/* The same for online use over long streams: after each segment the
+ * chart keeps only the items later segments can use (those waiting for a
+ * nonterminal, and the newest set's), so it grows with the nesting of the
+ * sentence, not with its length, and the Viterbi probability is still
+ * computed but ia_earley_tree has no tree to print (returns 0).  Write
+ * repetition left-recursively (S -> S 'a'): a right-recursive rule
+ * (S -> 'a' S) makes each segment's completion walk back over every
+ * earlier one, so its time grows with the square of the input. */
+ia_status ia_earley_init_online(ia_earley *p, const ia_pcfg *g, void *work, size_t bytes);
 /* One segment: n candidates (a terminal not in the grammar matches
  * nothing; repeated names add up).  IA_ERR_CAPACITY when the chart is
  * full (the parser is left unchanged). */

@@ -4,7 +4,7 @@
  * lattice fed online segment by segment to every parser in turn, the
  * posteriors over the interpretations after every segment.
  *
- * Usage: bench_parse LATTICE G1.pcfg [G2.pcfg ...] [--truth I] [--work BYTES]
+ * Usage: bench_parse LATTICE G1.pcfg [G2.pcfg ...] [--truth I] [--work BYTES] [--online]
  *        bench_parse --time REPEAT --string "a b c" G.pcfg
  *
  * The first form prints the chart bytes of every grammar (in use at the end
@@ -153,6 +153,8 @@ static BENCH_NOINLINE ia_status parse_segment(int ng, int k, int *bad_g)
     return IA_OK;
 }
 
+static int online; /* --online: ia_earley_init_online (the compact chart, no trees) */
+
 /* Everything that is parsing: init, every segment to every parser, the
  * posteriors after each segment. */
 static BENCH_NOINLINE ia_status run_parse(int ng, int nseg, size_t bytes, int *bad_g, int *bad_k)
@@ -160,7 +162,7 @@ static BENCH_NOINLINE ia_status run_parse(int ng, int nseg, size_t bytes, int *b
     int i, k;
     ia_status st;
     for (i = 0; i < ng; i++)
-        if ((st = ia_earley_init(&parsers[i], &grammars[i], work[i], bytes)) != IA_OK) {
+        if ((st = (online ? ia_earley_init_online : ia_earley_init)(&parsers[i], &grammars[i], work[i], bytes)) != IA_OK) {
             *bad_g = i;
             *bad_k = -1;
             return st;
@@ -239,6 +241,8 @@ int main(int argc, char **argv)
     for (i = 1; i < argc; i++) {
         if (!strcmp(argv[i], "--truth") && i + 1 < argc)
             truth = atoi(argv[++i]);
+        else if (!strcmp(argv[i], "--online"))
+            online = 1;
         else if (!strcmp(argv[i], "--work") && i + 1 < argc)
             bytes = (size_t)strtoul(argv[++i], NULL, 10);
         else if (!lat_path)

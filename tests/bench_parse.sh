@@ -76,7 +76,15 @@ PY
   fi
   peak_max=$(sed -n 's/.*max_grammar_peak_bytes=\([0-9]*\).*/\1/p' "$tea/bench_parse.out")
   peak_total=$(sed -n 's/.*peak_total_bytes=\([0-9]*\).*/\1/p' "$tea/bench_parse.out")
-  echo "bench-parse, $name: chart: largest grammar $peak_max B, all 30 together $peak_total B; target 65536 B: per grammar $(v "$peak_max" 65536), all together $(v "$peak_total" 65536)"
+  echo "bench-parse, $name: full chart (Viterbi trees kept): largest grammar $peak_max B, all 30 together $peak_total B; target 65536 B: per grammar $(v "$peak_max" 65536), all together $(v "$peak_total" 65536)"
+  # the online chart (ia_earley_init_online: what later segments need, no trees)
+  "$b/bench_parse" "$tea/lattice.lat" $grammars --truth "$truth" --online > "$tea/bench_parse_online.out" || { echo "bench-parse: FAIL: bench_parse --online"; return 1; }
+  omax=$(sed -n 's/.*max_grammar_peak_bytes=\([0-9]*\).*/\1/p' "$tea/bench_parse_online.out")
+  ototal=$(sed -n 's/.*peak_total_bytes=\([0-9]*\).*/\1/p' "$tea/bench_parse_online.out")
+  grep '^grammar ' "$tea/bench_parse.out" | sed 's/ chart_bytes=[0-9]* peak_bytes=[0-9]* items=[0-9]*//' > "$tea/full.num"
+  grep '^grammar ' "$tea/bench_parse_online.out" | sed 's/ chart_bytes=[0-9]* peak_bytes=[0-9]* items=[0-9]*//' > "$tea/online.num"
+  same=$(cmp -s "$tea/full.num" "$tea/online.num" && echo "the same numbers" || echo "DIFFERENT numbers")
+  echo "bench-parse, $name: online chart: largest grammar $omax B, all 30 together $ototal B ($same as the full chart); target 65536 B: all together $(v "$ototal" 65536)"
   if command -v valgrind >/dev/null 2>&1; then
     ins=$(valgrind --tool=callgrind --toggle-collect='run_parse*' --callgrind-out-file=/dev/null \
           "$b/bench_parse" "$tea/lattice.lat" $grammars 2>&1 >/dev/null | sed -n 's/.*Collected : //p')

@@ -187,6 +187,17 @@ static void test_closed_forms(void)
     }
     CHECK_MSG(ia_earley_chart_bytes(&p) < (size_t)10001 * 4 * sizeof(ia_earley_item), "%zu",
               ia_earley_chart_bytes(&p));
+    {
+        /* online: the chart stays a few items however long the stream */
+        static ia_earley q;
+        static unsigned char small[4096];
+        ia_prob in = p.inside;
+        CHECK(ia_earley_init_online(&q, &G1, small, sizeof small) == IA_OK);
+        for (n = 1; n <= 10000; n++) CHECK(ia_earley_step(&q, &x, 1) == IA_OK);
+        CHECK(ia_prob_cmp(q.inside, in) == 0);
+        CHECK_MSG(q.peak_bytes < 1024, "online peak %zu bytes", q.peak_bytes);
+        CHECK(ia_earley_tree(&q, NULL, 0) == 0);
+    }
     /* S -> S S [q] | 'x' [p]: C(n-1) p^n q^(n-1) */
     pp = 0.65; q = 0.35;
     CHECK(load(&G1, "S -> S S [0.35] | 'x' [0.65]\n"));
@@ -353,9 +364,15 @@ static int bf_merge(bf_deriv *d, int n, double *vmax)
     return m;
 }
 
+static unsigned char chart2[1 << 20];
+static long online_same, online_differ;
+
+/* Parse n characters, each a terminal; the online (compacted) chart must
+ * give exactly the same numbers. */
 static ia_status parse_chars(const ia_pcfg *g, ia_earley *p, const char *s, int n)
 {
-    ia_status st = ia_earley_init(p, g, chart, sizeof chart);
+    static ia_earley q;
+    ia_status st = ia_earley_init(p, g, chart, sizeof chart), st2 = ia_earley_init_online(&q, g, chart2, sizeof chart2);
     int i;
     for (i = 0; i < n && st == IA_OK; i++) {
         char t[2];
@@ -363,7 +380,15 @@ static ia_status parse_chars(const ia_pcfg *g, ia_earley *p, const char *s, int 
         t[0] = s[i]; t[1] = 0;
         c.sym = t; c.like = ia_prob_one();
         st = ia_earley_step(p, &c, 1);
+        if (st2 == IA_OK) st2 = ia_earley_step(&q, &c, 1);
     }
+    /* (a short input may take more bytes online: each set's index entry is
+     * 8 bytes there, 4 in the full chart) */
+    if (st == IA_OK && st2 == IA_OK && ia_prob_cmp(p->inside, q.inside) == 0 && ia_prob_cmp(p->prefix, q.prefix) == 0 &&
+        ia_prob_cmp(p->viterbi, q.viterbi) == 0)
+        online_same++;
+    else
+        online_differ++;
     return st;
 }
 
@@ -472,6 +497,7 @@ static void test_bruteforce(void)
         free(vmax);
         free(d);
     }
+    CHECK_MSG(online_differ == 0 && online_same > 400, "online chart: %ld same, %ld differ", online_same, online_differ);
     CHECK_MSG(grammars >= 40 && strings >= 400 && complete_grammars >= 20, "%d grammars, %d strings, %d complete",
               grammars, strings, complete_grammars);
     printf("brute force: %d random finite grammars with empty rules, %d strings, 3 lattices each; "
