@@ -123,7 +123,8 @@ def main():
                 for a in dict.fromkeys(ROUTINES[r]):
                     # A run of segments: geometric with the learned mean length.
                     p = max(0.05, min(0.95, 1.0 - 1.0 / max(1.0, per_clip.get(a, 2.0))))
-                    fh.write("%s -> '%s' %s [%.6f] | '%s' [%.6f]\n" % (a.upper(), a, a.upper(), p, a, 1 - p))
+                    # left-recursive: the chart stays linear in the segments
+                    fh.write("%s -> %s '%s' [%.6f] | '%s' [%.6f]\n" % (a.upper(), a.upper(), a, p, a, 1 - p))
             grammars.append(g)
         for r in routines:
             bvh = os.path.join(tmp, "%s_%s%d.bvh" % (r, style, f))
