@@ -68,6 +68,11 @@ int cli_wants_help(int argc, char **argv);
 /* Write n bytes to path through a temporary file renamed into place (no
  * partial file on failure); prints "invanim SUB: ..." and returns 0 on error. */
 int cli_write_atomic(const char *sub, const char *path, const char *data, size_t n);
+/* The same for a stream: a temporary file beside path (NULL, message
+ * printed, on failure), then closed and renamed into place (0, message
+ * printed, temporary removed, on failure; frees tmp either way). */
+FILE *cli_open_tmp(const char *sub, const char *path, char **tmp);
+int cli_commit_tmp(const char *sub, const char *path, FILE *f, char *tmp);
 
 /* Grammars, lattices and probabilities (parse.c). */
 /* p with 10 significant digits ("%.9e"; exponents past double's range too). */

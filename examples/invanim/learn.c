@@ -6,7 +6,7 @@
  * The paper's chapter 4.1: poses projected onto the strongest KL axes draw
  * a trajectory per motion, recognised as handwriting is.  FILE is a .bvh
  * pose clip or a .txt 2-D trajectory (`x y` lines); a model holds one kind.
- * Also the CLI's atomic writer: cli_write_atomic.
+ * Also the CLI's atomic writers: cli_open_tmp, cli_commit_tmp, cli_write_atomic.
  */
 #include <errno.h>
 #include <math.h>
@@ -64,22 +64,32 @@ static const char plot_help[] =
     "\n"
     "Exit status: 0 ok, 1 bad input, 2 bad usage.\n";
 
-int cli_write_atomic(const char *sub, const char *path, const char *data, size_t n)
+/* A temporary file beside path; NULL (message printed) on failure. */
+FILE *cli_open_tmp(const char *sub, const char *path, char **tmp)
 {
-    char *tmp = (char *)malloc(strlen(path) + 32);
     FILE *f;
-    if (!tmp) {
+    *tmp = (char *)malloc(strlen(path) + 32);
+    if (!*tmp) {
         fprintf(stderr, "invanim %s: out of memory\n", sub);
-        return 0;
+        return NULL;
     }
-    sprintf(tmp, "%s.tmp%ld", path, (long)getpid());
-    f = fopen(tmp, "wb");
+    sprintf(*tmp, "%s.tmp%ld", path, (long)getpid());
+    f = fopen(*tmp, "wb");
     if (!f) {
-        fprintf(stderr, "invanim %s: %s: %s\n", sub, tmp, strerror(errno));
-        free(tmp);
-        return 0;
+        fprintf(stderr, "invanim %s: %s: %s\n", sub, *tmp, strerror(errno));
+        free(*tmp);
+        *tmp = NULL;
     }
-    if (fwrite(data, 1, n, f) != n || fclose(f) != 0) {
+    return f;
+}
+
+/* Close and rename into place; 0 (message printed, temporary removed) on
+ * failure. */
+int cli_commit_tmp(const char *sub, const char *path, FILE *f, char *tmp)
+{
+    int bad = ferror(f);
+    if (fclose(f) != 0) bad = 1;
+    if (bad) {
         fprintf(stderr, "invanim %s: %s: write error\n", sub, tmp);
         remove(tmp);
         free(tmp);
@@ -93,6 +103,21 @@ int cli_write_atomic(const char *sub, const char *path, const char *data, size_t
     }
     free(tmp);
     return 1;
+}
+
+int cli_write_atomic(const char *sub, const char *path, const char *data, size_t n)
+{
+    char *tmp;
+    FILE *f = cli_open_tmp(sub, path, &tmp);
+    if (!f) return 0;
+    if (n && fwrite(data, 1, n, f) != n) {
+        fclose(f);
+        fprintf(stderr, "invanim %s: %s: write error\n", sub, tmp);
+        remove(tmp);
+        free(tmp);
+        return 0;
+    }
+    return cli_commit_tmp(sub, path, f, tmp);
 }
 
 static int ends_with(const char *s, const char *suf)

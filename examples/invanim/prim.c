@@ -212,46 +212,6 @@ static int prim_cut(const char *sub, const char *path, const prim_motion *m,
     return nc + 1;
 }
 
-/* A temporary file beside path; NULL (message printed) on failure. */
-static FILE *prim_open_tmp(const char *sub, const char *path, char **tmp)
-{
-    FILE *f;
-    *tmp = (char *)malloc(strlen(path) + 32);
-    if (!*tmp) {
-        fprintf(stderr, "invanim %s: out of memory\n", sub);
-        return NULL;
-    }
-    sprintf(*tmp, "%s.tmp%ld", path, (long)getpid());
-    f = fopen(*tmp, "wb");
-    if (!f) {
-        fprintf(stderr, "invanim %s: %s: %s\n", sub, *tmp, strerror(errno));
-        free(*tmp);
-        *tmp = NULL;
-    }
-    return f;
-}
-
-/* Close and rename into place; 0 (message printed, temporary removed) on
- * failure. */
-static int prim_close_tmp(const char *sub, const char *path, FILE *f, char *tmp)
-{
-    int bad = ferror(f);
-    if (fclose(f) != 0) bad = 1;
-    if (bad) {
-        fprintf(stderr, "invanim %s: %s: write error\n", sub, tmp);
-        remove(tmp);
-        free(tmp);
-        return 0;
-    }
-    if (rename(tmp, path) != 0) {
-        fprintf(stderr, "invanim %s: %s: %s\n", sub, path, strerror(errno));
-        remove(tmp);
-        free(tmp);
-        return 0;
-    }
-    free(tmp);
-    return 1;
-}
 
 /* Load a model file and check it against a motion's body. */
 static int prim_load_model(const char *sub, const char *path, ia_prim_model *pm)
@@ -603,9 +563,9 @@ int ia_cmd_learn_primitives(int argc, char **argv)
     buf = (char *)malloc(need + 1);
     if (!buf) { fprintf(stderr, "invanim %s: out of memory\n", sub); goto done; }
     ia_prim_write(&pm, buf, need + 1);
-    if (!(f = prim_open_tmp(sub, outp, &tmp))) goto done;
+    if (!(f = cli_open_tmp(sub, outp, &tmp))) goto done;
     fwrite(buf, 1, need, f);
-    if (!prim_close_tmp(sub, outp, f, tmp)) goto done;
+    if (!cli_commit_tmp(sub, outp, f, tmp)) goto done;
     for (c = 0; c < ncls; c++)
         printf("%s clips=%d segments=%d per-clip=%.3f templates=%d\n", cls[c].sym, cls[c].clips,
                cls[c].k, (double)cls[c].k / cls[c].clips, cls[c].templates);
@@ -665,7 +625,7 @@ int ia_cmd_segment(int argc, char **argv)
     if (!prim_load(sub, mpath, &m)) return 1;
     if (!prim_check_body(sub, mpath, ppath, &pm, &m)) goto done;
     if (!(nseg = prim_cut(sub, mpath, &m, &pm.seg, &seg))) goto done;
-    if (outp && strcmp(outp, "-") && !(f = prim_open_tmp(sub, outp, &tmp))) goto done;
+    if (outp && strcmp(outp, "-") && !(f = cli_open_tmp(sub, outp, &tmp))) goto done;
     fprintf(f, "# invanim segment %s: %d frames, %d segments, primitives %s\n", mpath, m.n, nseg,
             ppath);
     for (k = 0; k < nseg; k++) {
@@ -683,7 +643,7 @@ int ia_cmd_segment(int argc, char **argv)
         fputc('\n', f);
     }
     if (tmp) {
-        if (!prim_close_tmp(sub, outp, f, tmp)) goto done;
+        if (!cli_commit_tmp(sub, outp, f, tmp)) goto done;
     } else if (fflush(stdout) != 0) {
         fprintf(stderr, "invanim %s: write error\n", sub);
         goto done;
