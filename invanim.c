@@ -8632,6 +8632,7 @@ ia_status ia_posevec_layout_default(const ia_skeleton *s, int max_dim, ia_poseve
         count--;
     }
     l->pelvis = pelvis;
+    l->has_ref = 0;
     l->njoints = 0;
     l->joint[l->njoints++] = (int16_t)pelvis;
     for (j = 0; j < s->njoints; j++)
