@@ -87,7 +87,7 @@ __attribute__((noinline)) int classify_clip(int n, ia_rec_result *res)
 int main(int argc, char **argv)
 {
     size_t len, at;
-    int line, f, n = 200;
+    int line = 0, f, n = 200;
     char *text;
     ia_bvh_error err;
     ia_bvh_reader rd;
