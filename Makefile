@@ -190,7 +190,7 @@ bench-track: $(B)/invanim $(B)/eval_track
 bench-recognize-routines: $(B)/invanim $(B)/make_routine
 	@$(PYTHON) tests/bench_routines.py $(B)
 
-$(B)/make_routine: tests/make_routine.c $(B)/libinvanim.a
+$(B)/make_routine: tests/make_routine.c tests/slurp.h $(B)/libinvanim.a
 	$(CC) $(CFLAGS_ALL) -D_POSIX_C_SOURCE=200809L -o $@ $< $(B)/libinvanim.a $(LDLIBS_ALL)
 
 $(B)/eval_track: tests/eval_track.c $(B)/libinvanim.a
@@ -218,7 +218,7 @@ $(B)/bench_parse_float: tests/bench_parse.c $(B)/libinvanim_float.a
 bench-recognise: $(B)/invanim $(REC_TOOLS)
 	@sh tests/bench_recognise.sh $(B)
 
-$(B)/bench_dollar $(B)/dtw_baseline $(B)/bench_classify: $(B)/%: tests/%.c $(B)/libinvanim.a
+$(B)/bench_dollar $(B)/dtw_baseline $(B)/bench_classify: $(B)/%: tests/%.c tests/slurp.h $(B)/libinvanim.a
 	$(CC) $(CFLAGS_ALL) -g -D_POSIX_C_SOURCE=200809L -o $@ $< $(B)/libinvanim.a $(LDLIBS_ALL)
 
 # ---- cross builds -------------------------------------------------------

@@ -13,6 +13,7 @@
 #include <string.h>
 
 #include "invanim.h"
+#include "slurp.h"
 
 #define MAXF 400
 static ia_rec_model model;
@@ -25,22 +26,6 @@ static ia_fix heading[MAXF];
 static ia_vec3 pelvis[MAXF];
 static ia_rec_traj prepared;
 
-static char *slurp(const char *path, size_t *len)
-{
-    FILE *f = fopen(path, "rb");
-    char *b;
-    long n;
-    if (!f) return NULL;
-    fseek(f, 0, SEEK_END);
-    n = ftell(f);
-    fseek(f, 0, SEEK_SET);
-    b = (char *)malloc((size_t)n + 1);
-    if (!b || fread(b, 1, (size_t)n, f) != (size_t)n) { free(b); fclose(f); return NULL; }
-    fclose(f);
-    b[n] = 0;
-    *len = (size_t)n;
-    return b;
-}
 
 /* The pelvis's world position: its chain of transforms only. */
 static ia_vec3 pelvis_position(const ia_pose *p, int pelvis)
@@ -96,13 +81,13 @@ int main(int argc, char **argv)
     if (argc < 3) { fprintf(stderr, "usage: bench_classify MODEL CLIP.bvh [FRAMES]\n"); return 2; }
     if (argc > 3) n = atoi(argv[3]);
     if (n < 2 || n > MAXF) return 2;
-    text = slurp(argv[1], &len);
+    text = ia_t_slurp(argv[1], &len);
     if (!text || ia_rec_model_parse(text, len, &model, &line) != IA_OK || model.kind != IA_REC_POSES) {
         fprintf(stderr, "bench_classify: %s: not a pose model (line %d)\n", argv[1], line);
         return 1;
     }
     free(text);
-    text = slurp(argv[2], &len);
+    text = ia_t_slurp(argv[2], &len);
     if (!text || ia_bvh_parse(text, len, &skel, &at, &line, &err) != IA_OK || skel.nframes < n ||
         ia_rec_pose_layout(&model, &skel, &layout) != IA_OK) {
         fprintf(stderr, "bench_classify: %s: unreadable, shorter than %d frames, or not the model's skeleton\n", argv[2], n);

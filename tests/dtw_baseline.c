@@ -14,23 +14,8 @@
 #include <string.h>
 
 #include "invanim.h"
+#include "slurp.h"
 
-static char *slurp(const char *path, size_t *len)
-{
-    FILE *f = fopen(path, "rb");
-    char *b;
-    long n;
-    if (!f) return NULL;
-    fseek(f, 0, SEEK_END);
-    n = ftell(f);
-    fseek(f, 0, SEEK_SET);
-    b = (char *)malloc((size_t)n + 1);
-    if (!b || fread(b, 1, (size_t)n, f) != (size_t)n) { free(b); fclose(f); return NULL; }
-    fclose(f);
-    b[n] = 0;
-    *len = (size_t)n;
-    return b;
-}
 
 typedef struct clip { char label[64]; int n, d; double *x; } clip;
 
@@ -48,7 +33,7 @@ static int load(const char *arg, clip *c)
     if (!colon) return 0;
     snprintf(path, sizeof path, "%.*s", (int)(colon - arg), arg);
     snprintf(c->label, sizeof c->label, "%s", colon + 1);
-    text = slurp(path, &len);
+    text = ia_t_slurp(path, &len);
     if (!text || ia_bvh_parse(text, len, &s, &at, &line, &err) != IA_OK) { free(text); return 0; }
     c->d = 0;
     for (j = 0; j < s.njoints; j++)

@@ -22,27 +22,8 @@
 #include <unistd.h>
 
 #include "invanim.h"
+#include "slurp.h"
 
-static char *slurp(const char *path, size_t *len)
-{
-    FILE *f = fopen(path, "rb");
-    char *buf;
-    long n;
-    if (!f) return NULL;
-    fseek(f, 0, SEEK_END);
-    n = ftell(f);
-    fseek(f, 0, SEEK_SET);
-    buf = n >= 0 ? (char *)malloc((size_t)n + 1) : NULL;
-    if (!buf || fread(buf, 1, (size_t)n, f) != (size_t)n) {
-        fclose(f);
-        free(buf);
-        return NULL;
-    }
-    fclose(f);
-    buf[n] = 0;
-    *len = (size_t)n;
-    return buf;
-}
 
 static ia_skeleton s0, s1;
 static ia_prim_body body;
@@ -86,7 +67,7 @@ int main(int argc, char **argv)
         ia_status st;
         ia_rot3 turn;
         ia_vec3 from = {0, 0, 0}, to = {0, 0, 0};
-        char *text = slurp(clip[c], &len);
+        char *text = ia_t_slurp(clip[c], &len);
         if (!text) {
             fprintf(stderr, "make_routine: %s: %s\n", clip[c], strerror(errno));
             return 1;

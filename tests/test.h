@@ -184,28 +184,7 @@ static int ia_t_end(void)
 }
 #define TEST_END() ia_t_end()
 
-/* A whole file, malloc'd and NUL-terminated (*len may be NULL); NULL when
- * it cannot be read. */
-static inline char *ia_t_slurp(const char *path, size_t *len)
-{
-    FILE *f = fopen(path, "rb");
-    char *buf;
-    long n;
-    if (!f) return NULL;
-    fseek(f, 0, SEEK_END);
-    n = ftell(f);
-    fseek(f, 0, SEEK_SET);
-    buf = n >= 0 ? (char *)malloc((size_t)n + 1) : NULL;
-    if (!buf || fread(buf, 1, (size_t)n, f) != (size_t)n) {
-        fclose(f);
-        free(buf);
-        return NULL;
-    }
-    fclose(f);
-    buf[n] = 0;
-    if (len) *len = (size_t)n;
-    return buf;
-}
+#include "slurp.h"
 
 /* Where ../shared/data is (IA_DATA overrides); NULL when absent. */
 static inline const char *ia_t_data_dir(void)
