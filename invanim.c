@@ -9231,6 +9231,7 @@ ia_status ia_rec_classify(const ia_rec_model *m, const ia_rec_traj *t, ia_rec_re
         if (best[c] < best[r->nearest]) r->nearest = c;
     r->score = best[r->nearest];
     r->second = IA_FIX_MAX;
+    for (c = 0; c < INVANIM_REC_MAX_CLASSES; c++) r->best[c] = c < m->nclass ? best[c] : IA_FIX_MAX;
     for (c = 0; c < m->nclass; c++)
         if (c != r->nearest && best[c] < r->second) r->second = best[c];
     r->relative = IA_FIX_MAX;
@@ -9375,7 +9376,7 @@ size_t ia_rec_model_write(const ia_rec_model *m, char *buf, size_t cap)
     if (!m) return 0;
     sz = ia__rec_tsize(m);
     ia__sb_puts(&b, "invanim-model 1\nkind ");
-    ia__sb_puts(&b, m->kind == IA_REC_POSES ? "poses" : "strokes");
+    ia__sb_puts(&b, m->kind == IA_REC_POSES ? "poses" : m->kind == IA_REC_FLOW ? "flow" : "strokes");
     ia__sb_puts(&b, "\ndim ");
     ia__sb_int(&b, m->dim);
     ia__sb_puts(&b, "\nmatch ");
@@ -9405,7 +9406,27 @@ size_t ia_rec_model_write(const ia_rec_model *m, char *buf, size_t cap)
             ia__sb_putc(&b, ' '); ia__sb_fix(&b, m->ref[i].z);
         }
         ia__sb_putc(&b, '\n');
-        if (m->motion) {
+    }
+    if (m->kind == IA_REC_FLOW) {
+        const ia_flow_params *f = &m->flow;
+        int v[9], q;
+        v[0] = f->grid_x; v[1] = f->grid_y; v[2] = f->cells_x; v[3] = f->cells_y; v[4] = f->win; v[5] = f->levels;
+        ia__sb_puts(&b, "flow");
+        for (q = 0; q < 6; q++) { ia__sb_putc(&b, ' '); ia__sb_int(&b, v[q]); }
+        ia__sb_putc(&b, ' '); ia__sb_fix(&b, f->on);
+        ia__sb_putc(&b, ' '); ia__sb_fix(&b, f->off);
+        v[6] = f->hold; v[7] = f->min_frames; v[8] = f->max_rest;
+        for (q = 6; q < 9; q++) { ia__sb_putc(&b, ' '); ia__sb_int(&b, v[q]); }
+        ia__sb_putc(&b, ' '); ia__sb_fix(&b, f->magnitude);
+        ia__sb_putc(&b, '\n');
+        if (f->roi[2] > 0) {
+            ia__sb_puts(&b, "roi");
+            for (q = 0; q < 4; q++) { ia__sb_putc(&b, ' '); ia__sb_int(&b, f->roi[q]); }
+            ia__sb_putc(&b, '\n');
+        }
+    }
+    if (m->kind == IA_REC_POSES || m->kind == IA_REC_FLOW) {
+        if (m->kind == IA_REC_POSES && m->motion) {
             ia__sb_puts(&b, "motion ");
             ia__sb_fix(&b, m->motion_scale[0]);
             ia__sb_putc(&b, ' ');
@@ -9494,6 +9515,8 @@ static int ia__word_int(const char *w, size_t wl, int lo, int hi, int *out)
     return 1;
 }
 
+static int ia__flow_params_ok(const ia_flow_params *p);
+
 ia_status ia_rec_model_parse(const char *text, size_t len, ia_rec_model *m, int *err_line)
 {
     size_t pos = 0, sz = 0;
@@ -9555,7 +9578,25 @@ ia_status ia_rec_model_parse(const char *text, size_t len, ia_rec_model *m, int 
         if (ia__eqi(w[0], wl[0], "kind") && nw == 2 && stage == 1) {
             if (ia__eqi(w[1], wl[1], "strokes")) kind = IA_REC_STROKES;
             else if (ia__eqi(w[1], wl[1], "poses")) kind = IA_REC_POSES;
+            else if (ia__eqi(w[1], wl[1], "flow")) kind = IA_REC_FLOW;
             else IA__MFAIL(IA_ERR_FORMAT);
+        } else if (ia__eqi(w[0], wl[0], "flow") && nw == 13 && kind == IA_REC_FLOW) {
+            ia_flow_params *f = &m->flow;
+            if (!ia__word_int(w[1], wl[1], 1, INVANIM_WATCH_MAX_POINTS, &f->grid_x) ||
+                !ia__word_int(w[2], wl[2], 1, INVANIM_WATCH_MAX_POINTS, &f->grid_y) ||
+                !ia__word_int(w[3], wl[3], 1, INVANIM_WATCH_MAX_CELLS, &f->cells_x) ||
+                !ia__word_int(w[4], wl[4], 1, INVANIM_WATCH_MAX_CELLS, &f->cells_y) ||
+                !ia__word_int(w[5], wl[5], 3, INVANIM_LK_MAX_WIN, &f->win) ||
+                !ia__word_int(w[6], wl[6], 1, INVANIM_MAX_LEVELS, &f->levels) ||
+                ia__parse_fix(w[7], wl[7], &f->on) != IA_OK || ia__parse_fix(w[8], wl[8], &f->off) != IA_OK ||
+                !ia__word_int(w[9], wl[9], 1, 1000, &f->hold) ||
+                !ia__word_int(w[10], wl[10], 2, 100000, &f->min_frames) ||
+                !ia__word_int(w[11], wl[11], 1, 100000, &f->max_rest) ||
+                ia__parse_fix(w[12], wl[12], &f->magnitude) != IA_OK || !ia__flow_params_ok(f))
+                IA__MFAIL(IA_ERR_FORMAT);
+        } else if (ia__eqi(w[0], wl[0], "roi") && nw == 5 && kind == IA_REC_FLOW && stage == 1) {
+            for (i = 0; i < 4; i++)
+                if (!ia__word_int(w[1 + i], wl[1 + i], i < 2 ? 0 : 16, 65535, &m->flow.roi[i])) IA__MFAIL(IA_ERR_FORMAT);
         } else if (ia__eqi(w[0], wl[0], "dim") && nw == 2 && stage == 1) {
             if (!ia__word_int(w[1], wl[1], 1, INVANIM_TRAJ_MAX_DIM, &dim)) IA__MFAIL(IA_ERR_FORMAT);
         } else if (ia__eqi(w[0], wl[0], "match") && nw == 5 && stage == 1) {
@@ -9587,7 +9628,7 @@ ia_status ia_rec_model_parse(const char *text, size_t len, ia_rec_model *m, int 
             m->motion = 1;
         } else if (ia__eqi(w[0], wl[0], "joints") && nw == 2 && kind == IA_REC_POSES && !m->njoints) {
             if (!ia__word_int(w[1], wl[1], 1, INVANIM_REC_MAX_POSE_JOINTS, &want_joints)) IA__MFAIL(IA_ERR_CAPACITY);
-        } else if (ia__eqi(w[0], wl[0], "kl") && nw == 4 && kind == IA_REC_POSES && !m->kl.dim) {
+        } else if (ia__eqi(w[0], wl[0], "kl") && nw == 4 && (kind == IA_REC_POSES || kind == IA_REC_FLOW) && !m->kl.dim) {
             int kd, kk;
             if (!ia__word_int(w[1], wl[1], 1, INVANIM_KL_MAX_DIM, &kd) ||
                 !ia__word_int(w[2], wl[2], 1, INVANIM_KL_MAX_AXES, &kk) || kk > kd ||
@@ -9617,6 +9658,11 @@ ia_status ia_rec_model_parse(const char *text, size_t len, ia_rec_model *m, int 
                                              dim - 2 * m->motion > m->kl.k || dim - 2 * m->motion < 1 ||
                                              (m->motion && mp.shape != dim - 2)))
                     IA__MFAIL(IA_ERR_FORMAT);
+                if (kind == IA_REC_FLOW && (!m->flow.grid_x || !m->kl.dim || kl_rows ||
+                                            m->kl.dim != 2 * m->flow.cells_x * m->flow.cells_y ||
+                                            (m->flow.magnitude > 0 ? (dim & 1) || dim / 2 > m->kl.k || mp.shape != dim / 2
+                                                                   : dim > m->kl.k)))
+                    IA__MFAIL(IA_ERR_FORMAT);
                 if (relative && !have_spread) IA__MFAIL(IA_ERR_FORMAT);
                 sz = (size_t)mp.points * (size_t)dim * 2;
                 stage = 2;
@@ -9633,4 +9679,368 @@ ia_status ia_rec_model_parse(const char *text, size_t len, ia_rec_model *m, int 
     if (stage < 2 || trow || want_joints || kl_rows) IA__MFAIL(stage == 0 ? IA_ERR_FORMAT : IA_ERR_TRUNCATED);
 #undef IA__MFAIL
     return IA_OK;
+}
+
+/* ========================================================================
+ * 17. Watching video: flow descriptors and action spotting
+ *
+ * The front end the paper's recognition (chapter 4.1) needs on a camera: a
+ * sparse LK grid over the region of interest gives each frame's motion per
+ * cell (the motion descriptor) and its energy; energy cuts the stream into
+ * actions, and each action's summed descriptors, projected on the model's
+ * KL axes, are recognised as a trajectory.  See the header for the rules.
+ * ====================================================================== */
+void ia_flow_default_params(ia_flow_params *p)
+{
+    if (!p) return;
+    p->grid_x = 10;
+    p->grid_y = 8;
+    p->cells_x = 3;
+    p->cells_y = 3;
+    p->win = 9;
+    p->levels = 3;
+    p->on = IA_FIX(0.004);
+    p->off = IA_FIX(0.002);
+    p->hold = 2;
+    p->min_frames = 6;
+    p->max_rest = 15;
+    p->magnitude = 0;
+    p->roi[0] = p->roi[1] = p->roi[2] = p->roi[3] = 0;
+}
+
+static int ia__flow_params_ok(const ia_flow_params *p)
+{
+    return p->grid_x >= 1 && p->grid_y >= 1 && p->grid_x * p->grid_y <= INVANIM_WATCH_MAX_POINTS &&
+           p->cells_x >= 1 && p->cells_y >= 1 && p->cells_x * p->cells_y <= INVANIM_WATCH_MAX_CELLS &&
+           p->cells_x <= p->grid_x && p->cells_y <= p->grid_y && p->win >= 3 && (p->win & 1) &&
+           p->win <= INVANIM_LK_MAX_WIN && p->levels >= 1 && p->levels <= INVANIM_MAX_LEVELS && p->on > 0 &&
+           p->off > 0 && p->off <= p->on && p->hold >= 1 && p->min_frames >= 2 &&
+           p->min_frames < INVANIM_WATCH_MAX_FRAMES && p->max_rest >= p->hold && p->magnitude >= 0;
+}
+
+size_t ia_watch_work_bytes(int rw, int rh, const ia_flow_params *p)
+{
+    ia_flow_params d;
+    size_t one;
+    if (!p) { ia_flow_default_params(&d); p = &d; }
+    if (rw < 1 || rh < 1) return 0;
+    one = ia_pyramid_bytes(rw, rh, p->levels, p->win, IA_PYR_DERIVS);
+    one = (one + 15) & ~(size_t)15;
+    return 2 * one + 16;
+}
+
+/* Close the open segment (its rows stay for ia_watch_path until the next
+ * one starts). */
+static void ia__watch_reset_segment(ia_watch *w)
+{
+    w->active = 0;
+    w->nresume = 0;
+    w->quiet = 0;
+    w->tried = 0;
+    memset(w->acc, 0, sizeof w->acc);
+}
+
+ia_status ia_watch_init(ia_watch *w, const ia_flow_params *p, const ia_rec_model *m, int width, int height,
+                        int rx, int ry, int rw, int rh, void *work, size_t bytes)
+{
+    size_t need, one;
+    unsigned char *base;
+    int i, j;
+    if (!w) return IA_ERR_ARG;
+    memset(w, 0, sizeof *w);
+    if (m) {
+        if (m->kind != IA_REC_FLOW || m->nclass < 1) return IA_ERR_ARG;
+        if (!p) p = &m->flow;
+    }
+    if (p) w->p = *p;
+    else ia_flow_default_params(&w->p);
+    if (!ia__flow_params_ok(&w->p)) return IA_ERR_ARG;
+    if (m && (m->kl.dim != 2 * w->p.cells_x * w->p.cells_y ||
+              (m->flow.magnitude > 0 ? (m->dim & 1) || m->dim / 2 > m->kl.k : m->dim > m->kl.k)))
+        return IA_ERR_ARG;
+    if (rw == 0 && rh == 0) { rx = 0; ry = 0; rw = width; rh = height; }
+    if (width < 16 || height < 16 || rx < 0 || ry < 0 || rw < 16 || rh < 16 || rx > width - rw ||
+        ry > height - rh)
+        return IA_ERR_ARG;
+    w->model = m;
+    w->width = width;
+    w->height = height;
+    w->rx = rx; w->ry = ry; w->rw = rw; w->rh = rh;
+    one = ia_pyramid_bytes(rw, rh, w->p.levels, w->p.win, IA_PYR_DERIVS);
+    one = (one + 15) & ~(size_t)15;
+    need = ia_watch_work_bytes(rw, rh, &w->p);
+    if (!work || bytes < need) return IA_ERR_NOMEM;
+    base = (unsigned char *)work;
+    base += (16 - ((uintptr_t)base & 15)) & 15;
+    w->mem[0] = base;
+    w->mem[1] = base + one;
+    w->pyr_bytes = one;
+    ia_lk_default_params(&w->lk);
+    w->lk.win = w->p.win;
+    w->lk.max_level = w->p.levels - 1;
+    w->lk.max_iters = 10;
+    w->lk.eps = IA_FIX(0.03);
+    /* Only points on texture: sensor noise on a plain wall has mean squared
+     * gradients of a few (gray levels per pixel)^2 and would track noise. */
+    w->lk.min_eig = IA_FIX(8.0);
+    w->dim = 2 * w->p.cells_x * w->p.cells_y;
+    /* The grid: the centre of each of grid_x x grid_y tiles of the region
+     * (coordinates in the region's own pixels). */
+    w->npts = 0;
+    for (j = 0; j < w->p.grid_y; j++)
+        for (i = 0; i < w->p.grid_x; i++) {
+            ia_point *q = &w->grid[w->npts];
+            int cx = i * w->p.cells_x / w->p.grid_x, cy = j * w->p.cells_y / w->p.grid_y;
+#ifdef INVANIM_FLOAT
+            q->x = (ia_fix)((i + 0.5) * rw / w->p.grid_x);
+            q->y = (ia_fix)((j + 0.5) * rh / w->p.grid_y);
+#else
+            q->x = (ia_fix)((((int64_t)(2 * i + 1) * rw) << 15) / w->p.grid_x);
+            q->y = (ia_fix)((((int64_t)(2 * j + 1) * rh) << 15) / w->p.grid_y);
+#endif
+            w->cell[w->npts] = (uint8_t)(cy * w->p.cells_x + cx);
+            w->npts++;
+        }
+    w->cur = -1;
+    if (m) {
+        ia_fix zero[IA_WATCH_MAX_DESC];
+        memset(zero, 0, sizeof zero);
+        ia_kl_project(&m->kl, zero, m->flow.magnitude > 0 ? m->dim / 2 : m->dim, w->proj0);
+    }
+    ia__watch_reset_segment(w);
+    return IA_OK;
+}
+
+/* Recognise rows [from, from + n) of the open segment, the path taken
+ * relative to row `from`.  1 when it matched a class. */
+static int ia__watch_try(ia_watch *w, int from, int n, ia_rec_result *r)
+{
+    const ia_rec_model *m = w->model;
+    int k = m->flow.magnitude > 0 ? m->dim / 2 : m->dim, i, j;
+    ia_fix base[INVANIM_TRAJ_MAX_DIM];
+    ia_kl_project(&m->kl, w->seg[from], k, base);
+    for (i = 0; i < n; i++) {
+        ia_fix *y = w->proj + (size_t)i * (size_t)m->dim;
+        ia_kl_project(&m->kl, w->seg[from + i], k, y);
+        /* a path starts at the origin: KL coordinates are relative to the
+         * training mean, so only from = 0 lands there; subtract the start */
+        for (j = 0; j < k; j++) y[j] = ia_fix_add(ia_fix_sub(y[j], base[j]), w->proj0[j]);
+        if (m->flow.magnitude > 0)
+            for (j = 0; j < k; j++) y[k + j] = ia_fix_mul(y[j], m->flow.magnitude);
+    }
+    w->tries++;
+    if (ia_rec_prepare(w->proj, n, m->dim, &m->match, &w->traj) != IA_OK) return 0;
+    if (ia_rec_classify(m, &w->traj, r) != IA_OK) return 0;
+    return r->cls >= 0;
+}
+
+/* Decide the open segment: recognise it (model) or hand it out (no model).
+ * 1: an event; 0: not yet (too short, or it matched nothing). */
+static int ia__watch_decide(ia_watch *w, ia_watch_event *ev)
+{
+    int n = w->last_moving - w->start + 2;
+    if (n > w->len) n = w->len;
+    if (w->last_moving - w->start + 1 < w->p.min_frames || n < 2) return 0;
+    if (w->model) {
+        ia_rec_result whole, part;
+        int ok = ia__watch_try(w, 0, n, &whole), okp, start = w->start, i;
+        w->last_try.kind = IA_WATCH_NONE;
+        w->last_try.rec = whole;
+        w->last_try.start = w->start;
+        w->last_try.end = w->last_moving;
+        w->last_try.frame = w->frame - 1;
+        for (i = 0; i < w->nresume; i++) {
+            int r = w->resume[i];
+            if (n - r < w->p.min_frames + 1) continue;
+            okp = ia__watch_try(w, r, n - r, &part);
+            if (okp && (!ok || part.score < whole.score)) {
+                whole = part;
+                ok = 1;
+                start = w->resume_frame[i];
+            }
+        }
+        if (!ok) return 0;
+        ev->kind = IA_WATCH_ACTION;
+        ev->rec = whole;
+        ev->start = start;
+        w->actions++;
+    } else {
+        ev->kind = IA_WATCH_SEGMENT;
+        ev->start = w->start;
+    }
+    ev->end = w->last_moving;
+    ev->frame = w->frame - 1;
+    w->len = n;
+    return 1;
+}
+
+/* The newest frame's descriptor and energy from the tracked grid.  The
+ * energy is the mean speed of the fastest quarter of the tracked points (at
+ * least one): an arm waving moves a few points only, and the mean over
+ * every point would depend on how much of the region is still. */
+static void ia__watch_describe(ia_watch *w)
+{
+    int i, c, ncell = w->p.cells_x * w->p.cells_y, good = 0, top;
+    int cnt[INVANIM_WATCH_MAX_CELLS];
+    ia_fix speed[INVANIM_WATCH_MAX_POINTS];
+#ifdef INVANIM_FLOAT
+    double sx[INVANIM_WATCH_MAX_CELLS], sy[INVANIM_WATCH_MAX_CELLS], se = 0;
+#else
+    int64_t sx[INVANIM_WATCH_MAX_CELLS], sy[INVANIM_WATCH_MAX_CELLS], se = 0;
+#endif
+    for (c = 0; c < ncell; c++) { cnt[c] = 0; sx[c] = 0; sy[c] = 0; }
+    for (i = 0; i < w->npts; i++) {
+        ia_fix dx, dy, sp;
+        int k;
+        if (!w->status[i]) continue;
+        dx = w->next[i].x - w->grid[i].x;
+        dy = w->next[i].y - w->grid[i].y;
+        c = w->cell[i];
+        sx[c] += dx;
+        sy[c] += dy;
+        cnt[c]++;
+        sp = ia_fix_sqrt(ia_fix_mul(dx, dx) + ia_fix_mul(dy, dy));
+        for (k = good; k > 0 && speed[k - 1] < sp; k--) speed[k] = speed[k - 1]; /* descending */
+        speed[k] = sp;
+        good++;
+    }
+    w->tracked = good;
+    top = (good + 3) / 4;
+    for (i = 0; i < top; i++) se += speed[i];
+    for (c = 0; c < ncell; c++) {
+        if (!cnt[c]) { w->desc[2 * c] = 0; w->desc[2 * c + 1] = 0; continue; }
+#ifdef INVANIM_FLOAT
+        w->desc[2 * c] = (ia_fix)(sx[c] / ((double)cnt[c] * w->rh));
+        w->desc[2 * c + 1] = (ia_fix)(sy[c] / ((double)cnt[c] * w->rh));
+#else
+        {
+            int64_t den = (int64_t)cnt[c] * w->rh;
+            w->desc[2 * c] = (ia_fix)((sx[c] >= 0 ? sx[c] + den / 2 : sx[c] - den / 2) / den);
+            w->desc[2 * c + 1] = (ia_fix)((sy[c] >= 0 ? sy[c] + den / 2 : sy[c] - den / 2) / den);
+        }
+#endif
+    }
+#ifdef INVANIM_FLOAT
+    w->energy = top ? (ia_fix)(se / ((double)top * w->rh)) : 0;
+#else
+    w->energy = top ? (ia_fix)((se + (int64_t)top * w->rh / 2) / ((int64_t)top * w->rh)) : 0;
+#endif
+}
+
+ia_status ia_watch_frame(ia_watch *w, const ia_image *img, ia_watch_event *ev)
+{
+    ia_image roi;
+    ia_status st;
+    int nxt, i;
+    if (!w || !img || !ev || !img->data || img->width != w->width || img->height != w->height ||
+        img->stride < img->width)
+        return IA_ERR_ARG;
+    memset(ev, 0, sizeof *ev);
+    ev->kind = IA_WATCH_NONE;
+    ev->rec.cls = -1;
+    roi.data = img->data + (size_t)w->ry * (size_t)img->stride + (size_t)w->rx;
+    roi.width = w->rw;
+    roi.height = w->rh;
+    roi.stride = img->stride;
+    nxt = w->cur < 0 ? 0 : 1 - w->cur;
+    st = ia_pyramid_build(&w->pyr[nxt], &roi, w->p.levels, w->p.win, IA_PYR_DERIVS, w->mem[nxt], w->pyr_bytes);
+    if (st != IA_OK) return st;
+    if (w->cur < 0) {
+        w->cur = nxt;
+        w->energy = 0;
+        memset(w->desc, 0, sizeof w->desc);
+        w->frame++;
+        return IA_OK;
+    }
+    st = ia_lk_track(&w->pyr[w->cur], &w->pyr[nxt], w->grid, w->next, w->status, NULL, w->npts, &w->lk);
+    if (st != IA_OK) return st;
+    w->cur = nxt;
+    ia__watch_describe(w);
+    w->frame++;
+    /* The segment: frame w->frame - 1 is the newest. */
+    if (!w->active) {
+        if (w->energy <= w->p.on) return IA_OK;
+        ia__watch_reset_segment(w);
+        w->active = 1;
+        w->start = w->frame - 1;
+        w->last_moving = w->start;
+        memset(w->seg[0], 0, sizeof w->seg[0]);
+        w->len = 1;
+    }
+    if (w->len >= INVANIM_WATCH_MAX_FRAMES) { /* too long for an action: drop it */
+        w->dropped++;
+        ia__watch_reset_segment(w);
+        return IA_OK;
+    }
+    for (i = 0; i < w->dim; i++) {
+        w->acc[i] += w->desc[i];
+        w->seg[w->len][i] = w->acc[i];
+    }
+    w->len++;
+    if (w->energy >= w->p.off) {
+        if (w->tried) { /* motion again after a try that matched nothing */
+            if (w->nresume == 4) {
+                memmove(w->resume, w->resume + 1, 3 * sizeof w->resume[0]);
+                memmove(w->resume_frame, w->resume_frame + 1, 3 * sizeof w->resume_frame[0]);
+                w->nresume = 3;
+            }
+            w->resume[w->nresume] = w->len - 2;
+            w->resume_frame[w->nresume] = w->frame - 1;
+            w->nresume++;
+        }
+        w->quiet = 0;
+        w->last_moving = w->frame - 1;
+        w->tried = 0;
+        return IA_OK;
+    }
+    w->quiet++;
+    if (w->model && w->quiet >= w->p.hold && !w->tried) {
+        w->tried = 1;
+        if (ia__watch_decide(w, ev)) { ia__watch_reset_segment(w); return IA_OK; }
+    }
+    if (w->quiet >= w->p.max_rest) {
+        if (!w->model && ia__watch_decide(w, ev)) { ia__watch_reset_segment(w); return IA_OK; }
+        if (w->model) w->dropped++;
+        ia__watch_reset_segment(w);
+    }
+    return IA_OK;
+}
+
+ia_status ia_watch_flush(ia_watch *w, ia_watch_event *ev)
+{
+    if (!w || !ev) return IA_ERR_ARG;
+    memset(ev, 0, sizeof *ev);
+    ev->rec.cls = -1;
+    if (w->active) {
+        if (!ia__watch_decide(w, ev) && w->model) w->dropped++;
+        ia__watch_reset_segment(w);
+    }
+    return IA_OK;
+}
+
+const ia_fix *ia_watch_path(const ia_watch *w, int *n, int *stride)
+{
+    if (n) *n = w ? w->len : 0;
+    if (stride) *stride = IA_WATCH_MAX_DESC;
+    return w ? w->seg[0] : NULL;
+}
+
+int ia_watch_candidates(const ia_watch *w, const ia_watch_event *ev, ia_cand *cand, int max)
+{
+    const ia_rec_model *m;
+    int c, k = 0;
+    if (!w || !ev || !cand || !w->model || ev->kind != IA_WATCH_ACTION) return 0;
+    m = w->model;
+    for (c = 0; c < m->nclass && k < max; c++) {
+        ia_fix s = ev->rec.best[c], r;
+        if (s >= IA_FIX_MAX) continue;
+        r = s;
+        if (m->spread[c] > 0) r = ia_fix_div(s, m->spread[c]);
+        if (m->reject_relative ? r > m->reject : s > m->reject) continue;
+        if (r > IA_FIX(60.0)) continue; /* exp(-1800): nothing */
+        cand[k].sym = m->label[c];
+        cand[k].like = ia_prob_exp(-(ia_fix_mul(r, r) / 2));
+        k++;
+    }
+    return k;
 }

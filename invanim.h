@@ -1578,8 +1578,37 @@ ia_fix ia_traj_dtw(const ia_traj *a, const ia_traj *b, int band);
 
 typedef enum ia_rec_kind {
     IA_REC_STROKES = 0,     /* input: 2-D points (or any dims) used as they are */
-    IA_REC_POSES = 1        /* input: poses -> pose vectors -> the first k KL axes */
+    IA_REC_POSES = 1,       /* input: poses -> pose vectors -> the first k KL axes */
+    IA_REC_FLOW = 2         /* input: video -> flow descriptors (ia_watch) -> the
+                               first k KL axes */
 } ia_rec_kind;
+
+/* How video becomes motion descriptors (ia_watch, below), kept in a flow
+ * model so watching uses what learning used.  Sizes are fractions of the
+ * region of interest's height, so a model holds at another resolution. */
+typedef struct ia_flow_params {
+    int grid_x, grid_y;     /* LK points across and down the region (10 x 8) */
+    int cells_x, cells_y;   /* descriptor cells (3 x 3): 2 values each */
+    int win;                /* LK window (9) */
+    int levels;             /* pyramid levels (3) */
+    ia_fix on;              /* motion energy (mean point speed over the region's
+                               height, per frame) that starts an action (0.004) */
+    ia_fix off;             /* energy below which a frame is quiet (0.002) */
+    int hold;               /* quiet frames that end an action (2): the latency */
+    int min_frames;         /* shortest action (6 frames) */
+    int max_rest;           /* quiet frames after which motion that matched
+                               nothing is dropped (15) */
+    ia_fix magnitude;       /* > 0: after the k KL axes (the shape, which
+                               ia_rec_prepare centres and scales), the same k
+                               coordinates again as channels matched as they
+                               are, times magnitude, so a small movement does
+                               not pass for a large one of the same shape
+                               (dim = 2 k); 0: the axes alone (dim = k) */
+    int roi[4];             /* the region learned on (x, y, w, h; w = 0: the
+                               whole frame): a default for callers, which
+                               ia_watch_init does not read */
+} ia_flow_params;
+void ia_flow_default_params(ia_flow_params *p);
 
 typedef struct ia_match_params {
     int points;             /* resampled points (default 32) */
@@ -1634,6 +1663,8 @@ typedef struct ia_rec_model {
     int motion;
     ia_fix motion_scale[2];
     ia_fix motion_mean_speed;
+    /* IA_REC_FLOW: how descriptors are made (and the KL axes above) */
+    ia_flow_params flow;
 } ia_rec_model;
 
 /* Start an empty model. */
@@ -1650,6 +1681,7 @@ typedef struct ia_rec_result {
     ia_fix relative;        /* the distance over the class's spread (IA_FIX_MAX
                                when the spread is unknown) */
     ia_fix second;          /* the next class's distance (IA_FIX_MAX if none) */
+    ia_fix best[INVANIM_REC_MAX_CLASSES]; /* every class's distance */
 } ia_rec_result;
 /* Classify a prepared trajectory (dim == m->dim). */
 ia_status ia_rec_classify(const ia_rec_model *m, const ia_rec_traj *t, ia_rec_result *r);
@@ -1669,14 +1701,16 @@ void ia_rec_motion_channels(const ia_rec_model *m, const ia_fix *heading, const 
 /* The model as text (a documented, versioned format a firmware build can
  * embed as a string):
  *   invanim-model 1
- *   kind strokes|poses
+ *   kind strokes|poses|flow
  *   dim D
  *   match POINTS BAND DIR_WEIGHT SHAPE
  *   reject T|none             or `reject relative T` (then `spread` below)
  *   joints N NAME...          (poses: one per line after the count)
  *   reference X Y Z ...       (poses: each joint's reference rotation vector)
  *   motion SCALE_H SCALE_U MEAN_SPEED   (poses with motion channels)
- *   kl DIM K TOTAL_VAR        (poses) then `mean` DIM numbers, K lines
+ *   flow GX GY CX CY WIN LEVELS ON OFF HOLD MIN REST MAGNITUDE   (flow: ia_flow_params)
+ *   roi X Y W H               (flow, optional: the region learned on)
+ *   kl DIM K TOTAL_VAR        (poses, flow) then `mean` DIM numbers, K lines
  *                             `axis VAR` + DIM numbers
  *   class LABEL               (once per class, in order)
  *   spread S...               (one per class; with relative rejection)
@@ -1686,6 +1720,116 @@ void ia_rec_motion_channels(const ia_rec_model *m, const ia_fix *heading, const 
  * (snprintf-like); ia_rec_model_parse names the line of any problem. */
 size_t ia_rec_model_write(const ia_rec_model *m, char *buf, size_t cap);
 ia_status ia_rec_model_parse(const char *text, size_t len, ia_rec_model *m, int *err_line);
+
+
+/* ------------------------------------------------------------------------
+ * Watching video: flow descriptors, action spotting and the live pipeline
+ *
+ * Per frame: a grid of points over the region of interest is tracked from
+ * the frame before by the pyramidal LK tracker (the grid is laid anew each
+ * frame, so every point measures one frame's motion); the points' mean
+ * displacement in each of a few cells, over the region's height, is the
+ * frame's motion descriptor, and their mean speed its motion energy.  An
+ * action starts when the energy passes `on`, and the descriptors summed
+ * since then trace its path (where each part of the region has moved to,
+ * a pose of sorts); after `hold` quiet frames (energy below `off`) that
+ * path is projected on the model's KL axes and recognised as a trajectory
+ * (ia_rec_classify).  Motion that matches nothing stays open, since a
+ * reversal (a wave at its top) is quiet for a moment too; when it ends
+ * again the whole and each part since the motion resumed (the newest four
+ * such points) are tried, since the first part may have been something
+ * else; the best match wins.
+ * Motion that never matches is dropped after max_rest quiet frames; so is
+ * motion longer than
+ * INVANIM_WATCH_MAX_FRAMES.  Without a model the same segments come out
+ * whole (ending after max_rest quiet frames, or at ia_watch_flush), to
+ * learn from.  Memory: the struct and two pyramids of the region in the
+ * caller's work area (ia_watch_work_bytes).
+ * ---------------------------------------------------------------------- */
+#ifndef INVANIM_WATCH_MAX_POINTS
+#define INVANIM_WATCH_MAX_POINTS 256
+#endif
+#ifndef INVANIM_WATCH_MAX_CELLS
+#define INVANIM_WATCH_MAX_CELLS 16
+#endif
+#ifndef INVANIM_WATCH_MAX_FRAMES
+#define INVANIM_WATCH_MAX_FRAMES 128
+#endif
+#define IA_WATCH_MAX_DESC (2 * INVANIM_WATCH_MAX_CELLS)
+
+typedef enum ia_watch_event_kind {
+    IA_WATCH_NONE = 0,
+    IA_WATCH_ACTION = 1,    /* an action was recognised (model given) */
+    IA_WATCH_SEGMENT = 2    /* a segment of motion ended (no model: learning) */
+} ia_watch_event_kind;
+
+typedef struct ia_watch_event {
+    int kind;               /* ia_watch_event_kind */
+    int frame;              /* the frame it was decided on (0-based) */
+    int start, end;         /* the action's first and last moving frames */
+    ia_rec_result rec;      /* ACTION: the recognition (rec.cls >= 0) */
+} ia_watch_event;
+
+typedef struct ia_watch {
+    ia_flow_params p;
+    ia_lk_params lk;
+    const ia_rec_model *model;      /* NULL: segments only */
+    int rx, ry, rw, rh;             /* the region of interest */
+    int width, height;              /* the frames' size */
+    int npts;
+    ia_point grid[INVANIM_WATCH_MAX_POINTS];
+    ia_point next[INVANIM_WATCH_MAX_POINTS];
+    uint8_t status[INVANIM_WATCH_MAX_POINTS];
+    uint8_t cell[INVANIM_WATCH_MAX_POINTS];
+    int dim;                        /* descriptor values: 2 per cell */
+    ia_pyramid pyr[2];
+    unsigned char *mem[2];
+    size_t pyr_bytes;
+    int cur;                        /* which pyramid holds the newest frame */
+    int frame;                      /* frames seen */
+    ia_fix energy;                  /* the newest frame's motion energy */
+    int tracked;                    /* points the newest frame tracked */
+    ia_fix desc[IA_WATCH_MAX_DESC]; /* the newest frame's descriptor */
+    /* the open segment */
+    int active, start, last_moving, quiet, len, tried;
+    int nresume;                    /* rows where motion resumed after a try
+                                       that matched nothing (the newest 4) */
+    int resume[4], resume_frame[4];
+    ia_fix proj0[INVANIM_TRAJ_MAX_DIM]; /* the origin on the KL axes */
+    ia_watch_event last_try;        /* the newest try, matched or not (for
+                                       diagnostics: rec.nearest, rec.score) */
+    int tries;
+    ia_fix acc[IA_WATCH_MAX_DESC];
+    ia_fix seg[INVANIM_WATCH_MAX_FRAMES][IA_WATCH_MAX_DESC]; /* the path, a row a frame */
+    ia_fix proj[INVANIM_WATCH_MAX_FRAMES * INVANIM_TRAJ_MAX_DIM];
+    ia_rec_traj traj;
+    int actions, dropped;           /* counters */
+} ia_watch;
+
+/* Work bytes (two pyramids of a rw x rh region). */
+size_t ia_watch_work_bytes(int rw, int rh, const ia_flow_params *p);
+/* Watch frames of width x height, the region (rx, ry, rw, rh) (rw = 0:
+ * the whole frame).  p NULL: the model's flow parameters, or the defaults
+ * without a model.  A model must be IA_REC_FLOW with its descriptor's
+ * size.  IA_ERR_ARG for a region outside the frame or smaller than 16 x
+ * 16, grid or cells past the capacities; IA_ERR_NOMEM for a short work
+ * area. */
+ia_status ia_watch_init(ia_watch *w, const ia_flow_params *p, const ia_rec_model *m, int width, int height,
+                        int rx, int ry, int rw, int rh, void *work, size_t bytes);
+/* One frame (width x height; only the region is read).  ev->kind tells
+ * whether an action was recognised (or, without a model, a segment
+ * ended) on this frame. */
+ia_status ia_watch_frame(ia_watch *w, const ia_image *img, ia_watch_event *ev);
+/* End of input: the open segment is decided now (as if quiet long enough). */
+ia_status ia_watch_flush(ia_watch *w, ia_watch_event *ev);
+/* The path of the segment an event reported: *n rows of w->dim values
+ * (valid until the next frame). */
+const ia_fix *ia_watch_path(const ia_watch *w, int *n, int *stride);
+/* Lattice candidates of a recognised action for ia_earley_step: each class
+ * within the model's rejection gives its label with likelihood
+ * exp(-(score / spread)^2 / 2) (the relative score; the plain score when
+ * spreads are unknown).  Returns how many (at most max). */
+int ia_watch_candidates(const ia_watch *w, const ia_watch_event *ev, ia_cand *cand, int max);
 
 #ifdef __cplusplus
 }
