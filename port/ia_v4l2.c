@@ -331,8 +331,8 @@ static ia_status ia__v4l2_map(ia_v4l2 *cam, char *err, size_t errlen)
     cam->driver_buffers = rb.count;
     if (rb.count < IA_V4L2_MIN_BUFFERS)
         return ia_port_fail(err, errlen, IA_ERR_IO, cam->device,
-                            "only %u buffers available (need at least %d)", rb.count,
-                            IA_V4L2_MIN_BUFFERS);
+                            "driver gave only %u buffer%s (at least %d needed)", rb.count,
+                            rb.count == 1 ? "" : "s", IA_V4L2_MIN_BUFFERS);
     cam->nbuffers = rb.count > IA_V4L2_MAX_BUFFERS ? IA_V4L2_MAX_BUFFERS : (int)rb.count;
 
     for (i = 0; i < (unsigned)cam->nbuffers; i++) {

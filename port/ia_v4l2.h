@@ -27,7 +27,7 @@
  *                       "permission denied", "device busy" and other failed
  *                       calls (REQBUFS, QUERYBUF, mmap, QBUF, STREAMON, poll,
  *                       DQBUF: the call and strerror are named);
- *                       "only N buffers available (need at least 2)";
+ *                       "driver gave only N buffers (at least 2 needed)";
  *                       "device lost while streaming" (ENODEV or EIO from
  *                       DQBUF/QBUF, POLLERR/POLLHUP/POLLNVAL from poll);
  *                       "no frame within N ms" (the timeout)
