@@ -221,6 +221,12 @@ bench-recognise: $(B)/invanim $(REC_TOOLS)
 $(B)/bench_dollar $(B)/dtw_baseline $(B)/bench_classify: $(B)/%: tests/%.c tests/slurp.h $(B)/libinvanim.a
 	$(CC) $(CFLAGS_ALL) -g -D_POSIX_C_SOURCE=200809L -o $@ $< $(B)/libinvanim.a $(LDLIBS_ALL)
 
+# Real-device checks: capture a few frames from each /dev/video* through
+# the V4L2 port (tests/devices.sh; skipped cleanly when there is none).
+.PHONY: test-devices
+test-devices: $(B)/tests/test_v4l2
+	@sh tests/devices.sh $(B)
+
 # ---- cross builds -------------------------------------------------------
 ARM_CC    ?= arm-none-eabi-gcc
 ARM_SIZE  ?= arm-none-eabi-size

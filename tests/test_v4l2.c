@@ -208,7 +208,7 @@ static void fk_init(fake *f, const char *path)
 
 static void fk_script(fake *f, const fake_ev *ev, int n)
 {
-    memcpy(f->ev, ev, sizeof(fake_ev) * (size_t)n);
+    if (n) memcpy(f->ev, ev, sizeof(fake_ev) * (size_t)n);
     f->nev = n;
     f->at = 0;
 }
