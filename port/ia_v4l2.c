@@ -236,7 +236,7 @@ static int ia__v4l2_try_format(ia_v4l2 *cam, unsigned fourcc, unsigned w, unsign
 static ia_status ia__v4l2_negotiate(ia_v4l2 *cam, int width, int height, char *err, size_t errlen)
 {
     unsigned offered[IA__V4L2_MAX_ENUM];
-    int n, i, k, tried[IA__V4L2_NPREF];
+    int n, i, k;
     unsigned w = (unsigned)width, h = (unsigned)height;
     struct v4l2_format cur;
 
@@ -252,12 +252,10 @@ static ia_status ia__v4l2_negotiate(ia_v4l2 *cam, int width, int height, char *e
     n = ia__v4l2_enum(cam, offered, IA__V4L2_MAX_ENUM);
     if (n == 0) /* a driver without ENUM_FMT: its current format is all it offers */
         offered[n++] = cam->multiplanar ? cur.fmt.pix_mp.pixelformat : cur.fmt.pix.pixelformat;
-    memset(tried, 0, sizeof tried);
     for (k = 0; k < IA__V4L2_NPREF; k++) {
         for (i = 0; i < n; i++)
             if (offered[i] == ia__v4l2_pref[k]) break;
-        if (i == n || tried[k]) continue;
-        tried[k] = 1;
+        if (i == n) continue;
         i = ia__v4l2_try_format(cam, ia__v4l2_pref[k], w, h, err, errlen);
         if (i == 1) return IA_OK;
         if (i < 0) return (ia_status)i;
