@@ -117,6 +117,63 @@ $(B)/cxx.ok: invanim.h $(PORT_HDR)
 
 check-cxx: $(B)/cxx.ok
 
+# ---- libcamera (port/ia_libcamera.cpp, C++17 behind port/ia_libcamera.h) --
+# When `pkg-config --exists libcamera` and the C++ compiler (IA_CXX, default
+# c++; clang++ when CC is clang) are both there: port/ia_libcamera.cpp goes
+# into build/libinvanim.a and the float library, every C file is compiled
+# with -DIA_HAVE_LIBCAMERA (port/ia_libcamera_stub.c then compiles to
+# nothing), and every link (CLI, tests, tools) gets libcamera, libstdc++ and
+# pthread; invanim.pc gets them in Requires.private / Libs.private.
+# Otherwise port/ia_libcamera_stub.c provides the API (open says the build
+# has no libcamera support).  SAN=1 compiles the .cpp with the sanitizers too.
+# tests/test_libcamera_queue.cpp (hand-off queue, camera choice, format
+# order; no libcamera needed) builds and runs under `make test` whenever the
+# C++ compiler exists.  `make test-libcamera-devices` grabs 5 frames from the
+# first camera (skipped with a message when libcamera lists none).
+IA_CXX    ?= $(if $(findstring clang,$(CC)),clang++,c++)
+CXXWARN   := -std=c++17 -Wall -Wextra -Wpedantic -Werror
+HAVE_CXX  := $(shell command -v $(IA_CXX) >/dev/null 2>&1 && echo 1)
+HAVE_LIBCAMERA := $(if $(HAVE_CXX),$(shell pkg-config --exists libcamera 2>/dev/null && echo 1))
+ifeq ($(HAVE_LIBCAMERA),1)
+LIBCAMERA_CFLAGS := $(shell pkg-config --cflags libcamera)
+LIBCAMERA_LIBS   := $(shell pkg-config --libs libcamera)
+CFLAGS_ALL += -DIA_HAVE_LIBCAMERA=1
+LDLIBS_ALL += $(LIBCAMERA_LIBS) -lstdc++ -lpthread
+PC_REQUIRES_PRIVATE := libcamera
+PC_LIBS_PRIVATE     := -lm -lstdc++ -lpthread
+LC_DEPS := port/ia_libcamera.cpp port/ia_libcamera_impl.hpp $(PORT_HDR) invanim.h
+
+$(B)/obj/port/ia_libcamera.o: $(LC_DEPS)
+	@mkdir -p $(dir $@)
+	$(IA_CXX) $(CXXWARN) $(OPT) $(SANFL) -I. -Iport $(LIBCAMERA_CFLAGS) -DIA_HAVE_LIBCAMERA=1 $(CXXFLAGS) -c $< -o $@
+
+$(B)/objf/port/ia_libcamera.o: $(LC_DEPS)
+	@mkdir -p $(dir $@)
+	$(IA_CXX) $(CXXWARN) $(OPT) $(SANFL) -I. -Iport $(LIBCAMERA_CFLAGS) -DIA_HAVE_LIBCAMERA=1 -DINVANIM_FLOAT $(CXXFLAGS) -c $< -o $@
+
+$(B)/libinvanim.a: $(B)/obj/port/ia_libcamera.o
+$(B)/libinvanim_float.a: $(B)/objf/port/ia_libcamera.o
+else
+PC_REQUIRES_PRIVATE :=
+PC_LIBS_PRIVATE     := -lm
+endif
+
+ifeq ($(HAVE_CXX),1)
+LC_TEST_BIN  := $(B)/tests/test_libcamera_queue
+LC_TEST_NOTE := :
+$(B)/tests/test_libcamera_queue: tests/test_libcamera_queue.cpp port/ia_libcamera_impl.hpp port/ia_libcamera.h
+	@mkdir -p $(dir $@)
+	$(IA_CXX) $(CXXWARN) $(OPT) $(SANFL) -I. -Iport $(CXXFLAGS) -o $@ $< -lpthread $(SANFL) $(LDFLAGS)
+else
+LC_TEST_BIN  :=
+LC_TEST_NOTE := echo "test_libcamera_queue: skipped (no C++ compiler $(IA_CXX))"
+endif
+
+.PHONY: test-libcamera-devices
+test-libcamera-devices: $(B)/tests/test_libcamera
+	@$(B)/tests/test_libcamera --device
+# ---- end of libcamera ---------------------------------------------------
+
 $(B)/tests/%: tests/%.c tests/test.h $(wildcard tests/*.h) $(B)/libinvanim.a
 	@mkdir -p $(dir $@)
 	$(CC) $(CFLAGS_ALL) -D_POSIX_C_SOURCE=200809L -o $@ $< $(B)/libinvanim.a $(LDLIBS_ALL)
@@ -130,8 +187,9 @@ $(B)/tests/%_float: tests/%.c tests/test.h $(wildcard tests/*.h) $(B)/libinvanim
 REC_TOOLS := $(B)/bench_dollar $(B)/dtw_baseline $(B)/bench_classify
 
 # Float builds first: they write the oracle the fixed builds compare with.
-test: $(TEST_BIN_F) $(TEST_BIN) $(B)/invanim $(B)/invanim_float $(B)/eval_track $(B)/examples/tea $(B)/make_routine $(REC_TOOLS) check-cxx
-	@IA_BUILD=$(B) PYTHON=$(PYTHON) sh tests/run.sh $(B) $(TEST_BIN_F) $(TEST_BIN) tests/cli_test.sh tests/prim_cli_test.sh tests/track_small.sh tests/routines_small.sh tests/recognise_small.sh tests/pcfg_ref.sh
+test: $(TEST_BIN_F) $(TEST_BIN) $(LC_TEST_BIN) $(B)/invanim $(B)/invanim_float $(B)/eval_track $(B)/examples/tea $(B)/make_routine $(REC_TOOLS) check-cxx
+	@$(LC_TEST_NOTE)
+	@IA_BUILD=$(B) PYTHON=$(PYTHON) sh tests/run.sh $(B) $(TEST_BIN_F) $(TEST_BIN) $(LC_TEST_BIN) tests/cli_test.sh tests/prim_cli_test.sh tests/track_small.sh tests/routines_small.sh tests/recognise_small.sh tests/pcfg_ref.sh
 
 # A small-board option set through INVANIM_CONFIG_FILE (tests/config_small.h):
 # the core, ports, CLI and tests all build with it, and the tests that do not
@@ -248,7 +306,8 @@ install: $(B)/libinvanim.a $(B)/invanim
 	for h in $(PORT_HDR); do install -m 644 $$h '$(DESTDIR)$(PREFIX)/include/invanim/' || exit 1; done
 	install -m 644 $(B)/libinvanim.a '$(DESTDIR)$(PREFIX)/lib/'
 	install -m 755 $(B)/invanim '$(DESTDIR)$(PREFIX)/bin/'
-	sed -e 's|@PREFIX@|$(PREFIX)|g' -e 's|@VERSION@|$(VERSION)|g' invanim.pc.in > $(B)/invanim.pc
+	sed -e 's|@PREFIX@|$(PREFIX)|g' -e 's|@VERSION@|$(VERSION)|g' \
+	  -e 's|@REQUIRES_PRIVATE@|$(PC_REQUIRES_PRIVATE)|g' -e 's|@LIBS_PRIVATE@|$(PC_LIBS_PRIVATE)|g' invanim.pc.in > $(B)/invanim.pc
 	install -m 644 $(B)/invanim.pc '$(DESTDIR)$(PREFIX)/lib/pkgconfig/'
 
 clean:
