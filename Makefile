@@ -142,14 +142,16 @@ LDLIBS_ALL += $(LIBCAMERA_LIBS) -lstdc++ -lpthread
 PC_REQUIRES_PRIVATE := libcamera
 PC_LIBS_PRIVATE     := -lm -lstdc++ -lpthread
 LC_DEPS := port/ia_libcamera.cpp port/ia_libcamera_impl.hpp $(PORT_HDR) invanim.h
+# The C driver links the programs; clang's then lacks UBSan's C++ (vptr) runtime.
+LC_SANFL := $(SANFL) $(if $(SANFL),-fno-sanitize=vptr $(if $(findstring clang,$(IA_CXX)),-fno-sanitize=function))
 
 $(B)/obj/port/ia_libcamera.o: $(LC_DEPS)
 	@mkdir -p $(dir $@)
-	$(IA_CXX) $(CXXWARN) $(OPT) $(SANFL) -I. -Iport $(LIBCAMERA_CFLAGS) -DIA_HAVE_LIBCAMERA=1 $(CXXFLAGS) -c $< -o $@
+	$(IA_CXX) $(CXXWARN) $(OPT) $(LC_SANFL) -I. -Iport $(LIBCAMERA_CFLAGS) -DIA_HAVE_LIBCAMERA=1 $(CXXFLAGS) -c $< -o $@
 
 $(B)/objf/port/ia_libcamera.o: $(LC_DEPS)
 	@mkdir -p $(dir $@)
-	$(IA_CXX) $(CXXWARN) $(OPT) $(SANFL) -I. -Iport $(LIBCAMERA_CFLAGS) -DIA_HAVE_LIBCAMERA=1 -DINVANIM_FLOAT $(CXXFLAGS) -c $< -o $@
+	$(IA_CXX) $(CXXWARN) $(OPT) $(LC_SANFL) -I. -Iport $(LIBCAMERA_CFLAGS) -DIA_HAVE_LIBCAMERA=1 -DINVANIM_FLOAT $(CXXFLAGS) -c $< -o $@
 
 $(B)/libinvanim.a: $(B)/obj/port/ia_libcamera.o
 $(B)/libinvanim_float.a: $(B)/objf/port/ia_libcamera.o

@@ -12,7 +12,7 @@ const char *ia_libcamera_format_name(ia_libcamera_format fmt)
     static const char *const names[IA_LIBCAMERA_NFORMATS] = {
         "YUV420", "NV12", "NV21", "YVU420", "YUYV", "UYVY", "R8"
     };
-    if ((int)fmt < 0 || (int)fmt >= IA_LIBCAMERA_NFORMATS) return "?";
+    if ((unsigned)fmt >= (unsigned)IA_LIBCAMERA_NFORMATS) return "?";
     return names[fmt];
 }
 
@@ -22,8 +22,8 @@ ia_status ia_libcamera_luma(ia_libcamera_format fmt, const uint8_t *src, size_t 
     size_t row_bytes, need;
     int y;
     if (!src || !luma || width < 1 || height < 1 || width > INVANIM_MAX_IMAGE_DIM ||
-        height > INVANIM_MAX_IMAGE_DIM || stride < width || (int)fmt < 0 ||
-        (int)fmt >= IA_LIBCAMERA_NFORMATS)
+        height > INVANIM_MAX_IMAGE_DIM || stride < width ||
+        (unsigned)fmt >= (unsigned)IA_LIBCAMERA_NFORMATS)
         return IA_ERR_ARG;
     row_bytes = (fmt == IA_LIBCAMERA_YUYV || fmt == IA_LIBCAMERA_UYVY) ? 2u * (size_t)width
                                                                        : (size_t)width;

@@ -230,6 +230,8 @@ static void test_open(void)
     int count = -1;
     ia_status st;
 
+#ifdef IA_HAVE_LIBCAMERA
+    CHECK(ia_libcamera_supported() == 1);
     CHECK_EQ_INT(ia_libcamera_open(&c, NULL, 640, 0, err, sizeof err), IA_ERR_ARG);
     CHECK(c == NULL);
     CHECK(strncmp(err, "libcamera: ", 11) == 0);
@@ -237,9 +239,6 @@ static void test_open(void)
     CHECK_EQ_INT(ia_libcamera_open(&c, NULL, -1, -1, err, sizeof err), IA_ERR_ARG);
     CHECK(c == NULL);
     CHECK_EQ_INT(ia_libcamera_open(NULL, NULL, 0, 0, err, sizeof err), IA_ERR_ARG);
-
-#ifdef IA_HAVE_LIBCAMERA
-    CHECK(ia_libcamera_supported() == 1);
 #if IA_T_PROC
     if (have_media_node()) {
         SKIP("a /dev/media node exists: this machine may have a camera; the no-camera checks need none");
@@ -298,7 +297,9 @@ static int device_check(void)
     int count = 0, k, round;
     ia_status st = ia_libcamera_list(ids, sizeof ids, &count, err, sizeof err);
     if (st != IA_OK || count == 0) {
-        printf("test-devices: libcamera skipped: %s\n", st != IA_OK ? err : "no camera");
+        const char *why = st != IA_OK ? err : "no camera";
+        if (strncmp(why, "libcamera: ", 11) == 0) why += 11;
+        printf("test-devices: libcamera skipped: %s\n", why);
         printf("0 passed, 0 failed, 1 skipped\n");
         return 0;
     }
