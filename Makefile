@@ -131,7 +131,7 @@ check-cxx: $(B)/cxx.ok
 # C++ compiler exists.  `make test-libcamera-devices` grabs 5 frames from the
 # first camera (skipped with a message when libcamera lists none).
 IA_CXX    ?= $(if $(findstring clang,$(CC)),clang++,c++)
-CXXWARN   := -std=c++17 -Wall -Wextra -Wpedantic -Werror
+CXXWARN   := -Wall -Wextra -Wpedantic -Werror
 HAVE_CXX  := $(shell command -v $(IA_CXX) >/dev/null 2>&1 && echo 1)
 HAVE_LIBCAMERA := $(if $(HAVE_CXX),$(shell pkg-config --exists libcamera 2>/dev/null && echo 1))
 ifeq ($(HAVE_LIBCAMERA),1)
@@ -141,17 +141,21 @@ CFLAGS_ALL += -DIA_HAVE_LIBCAMERA=1
 LDLIBS_ALL += $(LIBCAMERA_LIBS) -lstdc++ -lpthread
 PC_REQUIRES_PRIVATE := libcamera
 PC_LIBS_PRIVATE     := -lm -lstdc++ -lpthread
+# C++17, or C++20 when libcamera's headers need it (newer ones use std::span);
+# probed only when the .cpp is compiled.
+LC_STD = $(shell printf '\043include <libcamera/camera.h>\n\043include <libcamera/framebuffer.h>\n' | \
+  $(IA_CXX) -std=c++17 $(LIBCAMERA_CFLAGS) -fsyntax-only -x c++ - >/dev/null 2>&1 && echo -std=c++17 || echo -std=c++20)
 LC_DEPS := port/ia_libcamera.cpp port/ia_libcamera_impl.hpp $(PORT_HDR) invanim.h
 # The C driver links the programs; clang's then lacks UBSan's C++ (vptr) runtime.
 LC_SANFL := $(SANFL) $(if $(SANFL),-fno-sanitize=vptr $(if $(findstring clang,$(IA_CXX)),-fno-sanitize=function))
 
 $(B)/obj/port/ia_libcamera.o: $(LC_DEPS)
 	@mkdir -p $(dir $@)
-	$(IA_CXX) $(CXXWARN) $(OPT) $(LC_SANFL) -I. -Iport $(LIBCAMERA_CFLAGS) -DIA_HAVE_LIBCAMERA=1 $(CXXFLAGS) -c $< -o $@
+	$(IA_CXX) $(CXXWARN) $(LC_STD) $(OPT) $(LC_SANFL) -I. -Iport $(LIBCAMERA_CFLAGS) -DIA_HAVE_LIBCAMERA=1 $(CXXFLAGS) -c $< -o $@
 
 $(B)/objf/port/ia_libcamera.o: $(LC_DEPS)
 	@mkdir -p $(dir $@)
-	$(IA_CXX) $(CXXWARN) $(OPT) $(LC_SANFL) -I. -Iport $(LIBCAMERA_CFLAGS) -DIA_HAVE_LIBCAMERA=1 -DINVANIM_FLOAT $(CXXFLAGS) -c $< -o $@
+	$(IA_CXX) $(CXXWARN) $(LC_STD) $(OPT) $(LC_SANFL) -I. -Iport $(LIBCAMERA_CFLAGS) -DIA_HAVE_LIBCAMERA=1 -DINVANIM_FLOAT $(CXXFLAGS) -c $< -o $@
 
 $(B)/libinvanim.a: $(B)/obj/port/ia_libcamera.o
 $(B)/libinvanim_float.a: $(B)/objf/port/ia_libcamera.o
@@ -165,7 +169,7 @@ LC_TEST_BIN  := $(B)/tests/test_libcamera_queue
 LC_TEST_NOTE := :
 $(B)/tests/test_libcamera_queue: tests/test_libcamera_queue.cpp port/ia_libcamera_impl.hpp port/ia_libcamera.h
 	@mkdir -p $(dir $@)
-	$(IA_CXX) $(CXXWARN) $(OPT) $(SANFL) -I. -Iport $(CXXFLAGS) -o $@ $< -lpthread $(SANFL) $(LDFLAGS)
+	$(IA_CXX) -std=c++17 $(CXXWARN) $(OPT) $(SANFL) -I. -Iport $(if $(HAVE_LIBCAMERA),$(LIBCAMERA_CFLAGS) -DIA_HAVE_LIBCAMERA=1) $(CXXFLAGS) -o $@ $< -lpthread $(SANFL) $(LDFLAGS)
 else
 LC_TEST_BIN  :=
 LC_TEST_NOTE := echo "test_libcamera_queue: skipped (no C++ compiler $(IA_CXX))"

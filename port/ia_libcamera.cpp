@@ -5,17 +5,31 @@
  * Built by the Makefile only when pkg-config finds libcamera and c++ exists,
  * with -DIA_HAVE_LIBCAMERA (which turns port/ia_libcamera_stub.c off).
  *
- * Versions: libcamera 0.0.x (Debian 12 has 0.0.3) and 0.1 and later differ
- * in what this file touches only in Camera::generateConfiguration, which
- * took `const StreamRoles &` (a std::vector) up to 0.0.x and takes a
- * `Span<const StreamRole>` from 0.1 on (an initializer_list overload came
- * later still).  <libcamera/version.h> and its LIBCAMERA_VERSION_MAJOR /
- * MINOR / PATCH macros exist in both.  The rest used here (CameraManager
- * start/stop/cameras, acquire/release, validate/configure, stride,
- * FrameBufferAllocator, createRequest/addBuffer/queueRequest,
- * Request::reuse(ReuseBuffers), FrameMetadata status, SharedFD::get,
- * Signal::connect/disconnect) is the same in both.  The configuration's
- * transform (0.0.x) / orientation (0.2+) is left at its default.
+ * Versions: what this file touches differs between libcamera 0.0.x (Debian
+ * 12 has 0.0.3) and 0.1 and later in these places only:
+ *   - Camera::generateConfiguration took `const StreamRoles &` (a
+ *     std::vector) up to 0.0.x and takes a `Span<const StreamRole>` from
+ *     0.1, later joined by a std::initializer_list overload (and libcamera's
+ *     main-branch headers move to std::span).  A `const std::vector<
+ *     StreamRole>` lvalue binds to every one of these (and not to the
+ *     initializer_list overload), so viewfinder_config() needs no #if;
+ *     tests/test_libcamera_queue.cpp compiles the call against mocks of
+ *     the three signatures over the installed libcamera::Span.
+ *   - FrameBuffer::planes() returns a const std::vector & (0.0.3) and a
+ *     std::span in main-branch headers: only empty() and [0] are used.
+ *   - FrameMetadata gained FrameStartup: anything but FrameSuccess is
+ *     skipped.
+ *   - CameraConfiguration::transform (0.0.x, 0.1) became orientation
+ *     (0.2): left at its default here, so neither is named.
+ *   - Headers that use std::span need C++20: the Makefile compiles this file
+ *     as C++17 and falls back to C++20 when libcamera's headers do not
+ *     compile as C++17.
+ * <libcamera/version.h> with LIBCAMERA_VERSION_MAJOR / MINOR / PATCH exists
+ * in all of them (checked below; IA_LC_VERSION is the number, for what
+ * comes next).  Unchanged across them: CameraManager start/stop/cameras,
+ * acquire/release, validate/configure, StreamConfiguration stride and
+ * formats(), FrameBufferAllocator, createRequest/addBuffer/queueRequest,
+ * Request::reuse(ReuseBuffers), SharedFD::get, Signal connect/disconnect.
  */
 #include "ia_libcamera.h"
 #include "ia_libcamera_impl.hpp"
@@ -25,7 +39,6 @@
 #include <string.h>
 #include <sys/mman.h>
 
-#include <array>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -45,12 +58,8 @@
 #if !defined(LIBCAMERA_VERSION_MAJOR) || !defined(LIBCAMERA_VERSION_MINOR)
 #error "libcamera/version.h gave no LIBCAMERA_VERSION_MAJOR/MINOR"
 #endif
-#if LIBCAMERA_VERSION_MAJOR > 0 || LIBCAMERA_VERSION_MINOR >= 1
-#define IA_LC_SPAN_ROLES 1 /* generateConfiguration(Span<const StreamRole>) */
-#include <libcamera/base/span.h>
-#else
-#define IA_LC_SPAN_ROLES 0 /* generateConfiguration(const StreamRoles &) */
-#endif
+#define IA_LC_VERSION (LIBCAMERA_VERSION_MAJOR * 10000 + LIBCAMERA_VERSION_MINOR * 100 + LIBCAMERA_VERSION_PATCH)
+static_assert(IA_LC_VERSION >= 3, "libcamera 0.0.3 or later");
 
 using namespace libcamera;
 
@@ -180,13 +189,10 @@ ia_status fail(char *err, size_t errlen, ia_status st, const std::string &msg)
 
 std::unique_ptr<CameraConfiguration> viewfinder_config(Camera &cam)
 {
-#if IA_LC_SPAN_ROLES
-    const std::array<StreamRole, 1> roles{ { StreamRole::Viewfinder } };
-    return cam.generateConfiguration(Span<const StreamRole>(roles));
-#else
-    const StreamRoles roles{ StreamRole::Viewfinder };
+    /* An lvalue vector: `const StreamRoles &` (0.0.x), Span<const
+     * StreamRole> (0.1+) and std::span all take it (see the top). */
+    const std::vector<StreamRole> roles{ StreamRole::Viewfinder };
     return cam.generateConfiguration(roles);
-#endif
 }
 
 std::string offered_text(const StreamConfiguration &sc)

@@ -12,10 +12,17 @@
  *     close() are still delivered, then Closed; drain() empties;
  *   - the choice of camera: first, by id, the two error messages;
  *   - the order of pixel formats tried against what a stream offers;
- *   - the fourccs against their four characters.
+ *   - the fourccs against their four characters;
+ *   - with libcamera's headers (IA_HAVE_LIBCAMERA): the call form
+ *     viewfinder_config() uses binds to each generateConfiguration
+ *     signature libcamera has had (0.0.x `const StreamRoles &`, 0.1
+ *     `Span<const StreamRole>`, later that plus an initializer_list
+ *     overload), written here as mock classes over the installed
+ *     libcamera::Span and StreamRole: only 0.0.3 is installed, so this is
+ *     how far the newer API can be compiled here.
  *
  * Built with the C++ compiler (C++17) when there is one; needs no
- * libcamera.  Last line "N passed, N failed".
+ * libcamera library.  Last line "N passed, N failed".
  */
 #include <atomic>
 #include <chrono>
@@ -26,6 +33,14 @@
 #include <vector>
 
 #include "ia_libcamera_impl.hpp"
+
+#ifdef IA_HAVE_LIBCAMERA
+#include <initializer_list>
+#include <memory>
+
+#include <libcamera/base/span.h>
+#include <libcamera/stream.h>
+#endif
 
 static int n_pass, n_fail;
 
@@ -219,6 +234,54 @@ static void test_fourcc()
     CHECK(ia_lc::kFourcc[IA_LIBCAMERA_NV12] == 0x3231564eu);
 }
 
+#ifdef IA_HAVE_LIBCAMERA
+namespace api {
+using libcamera::Span;
+using libcamera::StreamRole;
+/* The three shapes of Camera::generateConfiguration; each reports what it got. */
+struct Cam00 {
+    std::unique_ptr<int> generateConfiguration(const libcamera::StreamRoles &roles = {})
+    {
+        return std::unique_ptr<int>(new int(roles.size() == 1 && roles[0] == StreamRole::Viewfinder ? 1 : 0));
+    }
+};
+struct Cam01 {
+    std::unique_ptr<int> generateConfiguration(Span<const StreamRole> roles = {})
+    {
+        return std::unique_ptr<int>(new int(roles.size() == 1 && roles[0] == StreamRole::Viewfinder ? 1 : 0));
+    }
+};
+struct Cam02 {
+    std::unique_ptr<int> generateConfiguration(Span<const StreamRole> roles = {})
+    {
+        return std::unique_ptr<int>(new int(roles.size() == 1 && roles[0] == StreamRole::Viewfinder ? 1 : 0));
+    }
+    std::unique_ptr<int> generateConfiguration(std::initializer_list<StreamRole> roles)
+    {
+        (void)roles;
+        return std::unique_ptr<int>(new int(2)); /* must not be chosen */
+    }
+};
+/* The call as port/ia_libcamera.cpp's viewfinder_config() makes it. */
+template <class C>
+int call(C &cam)
+{
+    const std::vector<StreamRole> roles{ StreamRole::Viewfinder };
+    return *cam.generateConfiguration(roles);
+}
+} /* namespace api */
+
+static void test_generate_configuration_shapes()
+{
+    api::Cam00 a;
+    api::Cam01 b;
+    api::Cam02 c;
+    CHECK(api::call(a) == 1);
+    CHECK(api::call(b) == 1);
+    CHECK(api::call(c) == 1);
+}
+#endif
+
 int main()
 {
     test_order_one_producer();
@@ -229,6 +292,9 @@ int main()
     test_pick_camera();
     test_format_order();
     test_fourcc();
+#ifdef IA_HAVE_LIBCAMERA
+    test_generate_configuration_shapes();
+#endif
     std::printf("test_libcamera_queue: %d passed, %d failed\n", n_pass, n_fail);
     return n_fail != 0;
 }
