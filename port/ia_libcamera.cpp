@@ -420,6 +420,13 @@ ia_status ia_libcamera_read(ia_libcamera *c, uint8_t *luma, int stride, int time
             }
             r->reuse(Request::ReuseBuffers);
             int ret = c->camera->queueRequest(r);
+            if (ret < 0 && c->done.closed()) {
+                /* Gone: a frame already copied is still good; after it,
+                 * pop says Closed. */
+                if (st == IA_OK) break;
+                return ia_port_fail(err, errlen, IA_ERR_IO, "libcamera", "camera %s disconnected",
+                                    c->id.c_str());
+            }
             if (ret < 0)
                 return ia_port_fail(err, errlen, IA_ERR_IO, "libcamera", "camera %s: requeue failed: %s",
                                     c->id.c_str(), strerror(-ret));
@@ -428,9 +435,10 @@ ia_status ia_libcamera_read(ia_libcamera *c, uint8_t *luma, int stride, int time
                 return ia_port_fail(err, errlen, IA_ERR_IO, "libcamera",
                                     "camera %s: frame does not fit its buffer (%s)", c->id.c_str(),
                                     ia_strerror(st));
-            ia_port_ok(err, errlen);
-            return IA_OK;
+            break;
         }
+        ia_port_ok(err, errlen);
+        return IA_OK;
     } catch (const std::bad_alloc &) {
         return ia_port_fail(err, errlen, IA_ERR_NOMEM, "libcamera", "out of memory");
     } catch (...) {

@@ -47,9 +47,11 @@
  *          On any failure everything is released (no thread, no manager
  *          left running) and *out is NULL.
  *   read   IA_ERR_ARG          c or luma NULL, stride < width
- *          IA_ERR_IO           "libcamera: camera X: no frame within N ms"
+ *          IA_ERR_IO           "libcamera: no frame within N ms (camera X)"
  *                              "libcamera: camera X disconnected"
  *                              "libcamera: camera X: requeue failed: ..."
+ *                              "libcamera: camera X: frame does not fit its
+ *                              buffer (...)"
  *          timeout_ms < 0 waits until a frame comes or the camera goes.
  *   list   IA_ERR_IO / IA_ERR_UNSUPPORTED as for open; no camera is IA_OK
  *          with count 0.
