@@ -8,9 +8,10 @@
  * one of them (busy_offset) held by another consumer.  Each failure mode
  * the real library reports through errno is a field: open_errno (EACCES,
  * ENODEV ...), info_errno, request_errno, set_errno.  Every value the line
- * is given (the request's initial value first) is appended to vals; with
- * record_fd >= 0 each is also written there as '0' or '1', and a release
- * as 'R' (write() only: the signal handler may be the one writing).
+ * is given (the request's initial value first) is appended to vals, and to
+ * trace as '0' or '1' (a release as 'R'); with record_fd >= 0 each of those
+ * characters is also written there (write() only: the signal handler may be
+ * the one writing).
  *
  * One file defines the state: the fake includes this with FAKE_GPIOD_DEFINE.
  */
@@ -42,6 +43,8 @@ typedef struct fake_gpiod {
     char req_consumer[32];
     int nvals;
     int vals[FAKE_GPIOD_MAX_VALS];
+    char trace[FAKE_GPIOD_MAX_VALS + 1]; /* the same, and 'R' for a release, as text */
+    int ntrace;
     int record_fd;
 } fake_gpiod;
 
@@ -56,6 +59,16 @@ void fake_gpiod_mark(char c);
 #include <string.h>
 #include <unistd.h>
 fake_gpiod fake_gpiod_state;
+
+/* src (NULL: "") into dst[cap], cut and terminated. */
+static void fake_gpiod_copy(char *dst, size_t cap, const char *src)
+{
+    size_t n = 0;
+    if (src)
+        while (n + 1 < cap && src[n]) n++;
+    memcpy(dst, src ? src : "", n);
+    dst[n] = 0;
+}
 
 void fake_gpiod_reset(void)
 {
@@ -79,6 +92,10 @@ void fake_gpiod_reset(void)
 
 void fake_gpiod_mark(char c)
 {
+    if (fake_gpiod_state.ntrace < FAKE_GPIOD_MAX_VALS) {
+        fake_gpiod_state.trace[fake_gpiod_state.ntrace++] = c;
+        fake_gpiod_state.trace[fake_gpiod_state.ntrace] = 0;
+    }
     if (fake_gpiod_state.record_fd >= 0) {
         ssize_t r = write(fake_gpiod_state.record_fd, &c, 1);
         (void)r;

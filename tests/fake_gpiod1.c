@@ -131,8 +131,8 @@ int gpiod_line_request_output_flags(struct gpiod_line *line, const char *consume
     S.req_offset = line->offset;
     S.req_output = 1;
     S.req_active_low = (flags & GPIOD_LINE_REQUEST_FLAG_ACTIVE_LOW) != 0;
-    strncpy(S.req_consumer, consumer ? consumer : "", sizeof S.req_consumer - 1);
-    strncpy(line->consumer, S.req_consumer, sizeof line->consumer - 1);
+    fake_gpiod_copy(S.req_consumer, sizeof S.req_consumer, consumer ? consumer : "");
+    fake_gpiod_copy(line->consumer, sizeof line->consumer, S.req_consumer);
     fake_gpiod_value(default_val != 0);
     return 0;
 }

@@ -228,7 +228,7 @@ void gpiod_request_config_free(struct gpiod_request_config *config)
 
 void gpiod_request_config_set_consumer(struct gpiod_request_config *config, const char *consumer)
 {
-    strncpy(config->consumer, consumer ? consumer : "", sizeof config->consumer - 1);
+    fake_gpiod_copy(config->consumer, sizeof config->consumer, consumer ? consumer : "");
 }
 
 struct gpiod_line_request *gpiod_chip_request_lines(struct gpiod_chip *chip, struct gpiod_request_config *req_cfg,
@@ -255,7 +255,7 @@ struct gpiod_line_request *gpiod_chip_request_lines(struct gpiod_chip *chip, str
     S.req_offset = line_cfg->offset;
     S.req_output = line_cfg->settings.direction == GPIOD_LINE_DIRECTION_OUTPUT;
     S.req_active_low = line_cfg->settings.active_low;
-    strncpy(S.req_consumer, req_cfg ? req_cfg->consumer : "", sizeof S.req_consumer - 1);
+    fake_gpiod_copy(S.req_consumer, sizeof S.req_consumer, req_cfg ? req_cfg->consumer : "");
     fake_gpiod_value(line_cfg->settings.value == GPIOD_LINE_VALUE_ACTIVE);
     return r;
 }
