@@ -9,6 +9,7 @@
 #                        (callgrind instructions, chart bytes) and NLTK speed
 #   make bench-recognise   gestures and motion on the eigenplane against baselines
 #   make bench-recognize-routines  recognising routines of real motion
+#   make test-devices    checks on real devices when there are any (GPIO chips)
 #   make cross           Cortex-M0/M4 builds of the core, and the unit tests on
 #                        32-bit ARM under qemu-arm
 #   make install PREFIX=/usr/local
@@ -32,8 +33,27 @@ B       := build
 SANFL   :=
 endif
 
+# libgpiod for the GPIO alarm (port/ia_gpio.c only): pkg-config's libgpiod
+# 1.x -> -DIA_GPIO_LIBGPIOD=1, 2.x or later -> =2, absent (or GPIOD=0) ->
+# none, the kernel's GPIO character device interface directly.
+PKG_CONFIG ?= pkg-config
+GPIOD   ?= auto
+ifeq ($(GPIOD),0)
+GPIOD_API :=
+else
+GPIOD_API := $(shell v=$$($(PKG_CONFIG) --modversion libgpiod 2>/dev/null) && m=$${v%%.*} && \
+               if [ "$$m" = 1 ]; then echo 1; elif [ "$$m" -ge 2 ] 2>/dev/null; then echo 2; fi)
+endif
+ifneq ($(GPIOD_API),)
+GPIOD_CFLAGS := -DIA_GPIO_LIBGPIOD=$(GPIOD_API) $(shell $(PKG_CONFIG) --cflags libgpiod)
+GPIOD_LIBS   := $(shell $(PKG_CONFIG) --libs libgpiod)
+else
+GPIOD_CFLAGS :=
+GPIOD_LIBS   :=
+endif
+
 CFLAGS_ALL = $(WARN) $(OPT) $(SANFL) -I. -Iport $(CFLAGS)
-LDLIBS_ALL = $(SANFL) -lm $(LDFLAGS)
+LDLIBS_ALL = $(SANFL) $(GPIOD_LIBS) -lm $(LDFLAGS)
 
 CORE_DEPS := invanim.h invanim.c $(wildcard *.inc)
 PORT_SRC  := $(wildcard port/*.c)
@@ -49,7 +69,7 @@ CLI_OBJ    := $(patsubst examples/invanim/%.c,$(B)/obj/cli/%.o,$(CLI_SRC))
 TEST_BIN   := $(addprefix $(B)/tests/,$(TEST_NAMES))
 TEST_BIN_F := $(addsuffix _float,$(TEST_BIN))
 
-.PHONY: all lib cli test test-config demo bench bench-fk bench-fit bench-track bench-parse bench-recognise bench-recognize-routines fuzz cross install clean check-cxx test-float
+.PHONY: all lib cli test test-config test-devices test-devices-gpio FORCE demo bench bench-fk bench-fit bench-track bench-parse bench-recognise bench-recognize-routines fuzz cross install clean check-cxx test-float
 
 all: $(B)/libinvanim.a $(B)/invanim $(B)/examples/tea check-cxx
 
@@ -65,11 +85,19 @@ $(B)/objf/invanim.o: $(CORE_DEPS)
 
 $(B)/obj/port/%.o: port/%.c $(PORT_HDR) invanim.h
 	@mkdir -p $(dir $@)
-	$(CC) $(CFLAGS_ALL) -c $< -o $@
+	$(CC) $(CFLAGS_ALL) $(PORT_CFLAGS) -c $< -o $@
 
 $(B)/objf/port/%.o: port/%.c $(PORT_HDR) invanim.h
 	@mkdir -p $(dir $@)
-	$(CC) $(CFLAGS_ALL) -DINVANIM_FLOAT -c $< -o $@
+	$(CC) $(CFLAGS_ALL) $(PORT_CFLAGS) -DINVANIM_FLOAT -c $< -o $@
+
+# Only the GPIO port sees libgpiod; it is rebuilt when the choice changes.
+$(B)/obj/port/ia_gpio.o $(B)/objf/port/ia_gpio.o: PORT_CFLAGS = $(GPIOD_CFLAGS)
+$(B)/obj/port/ia_gpio.o $(B)/objf/port/ia_gpio.o: $(B)/gpiod.flags
+$(B)/gpiod.flags: FORCE
+	@mkdir -p $(dir $@)
+	@echo '$(GPIOD_CFLAGS) $(GPIOD_LIBS)' | cmp -s - $@ || echo '$(GPIOD_CFLAGS) $(GPIOD_LIBS)' > $@
+FORCE:
 
 $(B)/libinvanim.a: $(B)/obj/invanim.o $(PORT_OBJ)
 	@rm -f $@
@@ -129,9 +157,37 @@ $(B)/tests/%_float: tests/%.c tests/test.h $(wildcard tests/*.h) $(B)/libinvanim
 # expands a rule's prerequisites where it reads the rule).
 REC_TOOLS := $(B)/bench_dollar $(B)/dtw_baseline $(B)/bench_classify
 
+# The GPIO port's libgpiod backends against fake libraries, whatever is
+# installed: port/ia_gpio.c built with IA_GPIO_LIBGPIOD=1 (2) and
+# tests/fake_gpiod1/gpiod.h (fake_gpiod2/gpiod.h), linked with
+# tests/fake_gpiod1.c (2), running tests/test_gpio.c with IA_GPIO_TEST_FAKE.
+# Where a real libgpiod header is installed, the fake of that version is
+# also compiled against it (a declaration that drifted fails the build).
+GPIO_FAKES := $(B)/tests/test_gpio_fake1 $(B)/tests/test_gpio_fake2
+GPIO_FAKE_CHECK := $(if $(GPIOD_API),$(B)/obj/gpio_fake$(GPIOD_API)/fake_gpiod_real_header.o)
+
+.PRECIOUS: $(B)/obj/gpio_fake%/ia_gpio.o $(B)/obj/gpio_fake%/fake_gpiod.o
+
+$(B)/obj/gpio_fake%/ia_gpio.o: port/ia_gpio.c $(PORT_HDR) invanim.h tests/fake_gpiod%/gpiod.h
+	@mkdir -p $(dir $@)
+	$(CC) $(CFLAGS_ALL) -Itests/fake_gpiod$* -DIA_GPIO_LIBGPIOD=$* -c $< -o $@
+
+$(B)/obj/gpio_fake%/fake_gpiod.o: tests/fake_gpiod%.c tests/fake_gpiod.h tests/fake_gpiod%/gpiod.h
+	@mkdir -p $(dir $@)
+	$(CC) $(CFLAGS_ALL) -D_POSIX_C_SOURCE=200809L -Itests -Itests/fake_gpiod$* -c $< -o $@
+
+$(B)/obj/gpio_fake%/fake_gpiod_real_header.o: tests/fake_gpiod%.c tests/fake_gpiod.h
+	@mkdir -p $(dir $@)
+	$(CC) $(CFLAGS_ALL) -D_POSIX_C_SOURCE=200809L -Itests $(shell $(PKG_CONFIG) --cflags libgpiod) -c $< -o $@
+
+$(B)/tests/test_gpio_fake%: tests/test_gpio.c tests/test.h tests/fake_gpiod.h $(B)/obj/gpio_fake%/ia_gpio.o $(B)/obj/gpio_fake%/fake_gpiod.o $(B)/libinvanim.a
+	@mkdir -p $(dir $@)
+	$(CC) $(CFLAGS_ALL) -D_POSIX_C_SOURCE=200809L -DIA_GPIO_TEST_FAKE=$* -Itests -o $@ $< \
+	  $(B)/obj/gpio_fake$*/ia_gpio.o $(B)/obj/gpio_fake$*/fake_gpiod.o $(B)/libinvanim.a $(SANFL) -lm $(LDFLAGS)
+
 # Float builds first: they write the oracle the fixed builds compare with.
-test: $(TEST_BIN_F) $(TEST_BIN) $(B)/invanim $(B)/invanim_float $(B)/eval_track $(B)/examples/tea $(B)/make_routine $(REC_TOOLS) check-cxx
-	@IA_BUILD=$(B) PYTHON=$(PYTHON) sh tests/run.sh $(B) $(TEST_BIN_F) $(TEST_BIN) tests/cli_test.sh tests/prim_cli_test.sh tests/track_small.sh tests/routines_small.sh tests/recognise_small.sh tests/pcfg_ref.sh
+test: $(TEST_BIN_F) $(TEST_BIN) $(GPIO_FAKES) $(GPIO_FAKE_CHECK) $(B)/invanim $(B)/invanim_float $(B)/eval_track $(B)/examples/tea $(B)/make_routine $(REC_TOOLS) check-cxx
+	@IA_BUILD=$(B) PYTHON=$(PYTHON) sh tests/run.sh $(B) $(TEST_BIN_F) $(TEST_BIN) $(GPIO_FAKES) tests/cli_test.sh tests/prim_cli_test.sh tests/track_small.sh tests/routines_small.sh tests/recognise_small.sh tests/pcfg_ref.sh
 
 # A small-board option set through INVANIM_CONFIG_FILE (tests/config_small.h):
 # the core, ports, CLI and tests all build with it, and the tests that do not
@@ -221,6 +277,16 @@ bench-recognise: $(B)/invanim $(REC_TOOLS)
 $(B)/bench_dollar $(B)/dtw_baseline $(B)/bench_classify: $(B)/%: tests/%.c tests/slurp.h $(B)/libinvanim.a
 	$(CC) $(CFLAGS_ALL) -g -D_POSIX_C_SOURCE=200809L -o $@ $< $(B)/libinvanim.a $(LDLIBS_ALL)
 
+# Real devices: every /dev/gpiochip* listed read-only, a line driven only
+# when IA_TEST_GPIO=CHIP:LINE names one (tests/gpio_devices.sh); skipped
+# when there is no chip.  (Other device checks add to test-devices.)
+test-devices: test-devices-gpio
+test-devices-gpio: $(B)/gpio_probe
+	@sh tests/gpio_devices.sh $(B)
+
+$(B)/gpio_probe: tests/gpio_probe.c $(B)/libinvanim.a
+	$(CC) $(CFLAGS_ALL) -D_POSIX_C_SOURCE=200809L -o $@ $< $(B)/libinvanim.a $(LDLIBS_ALL)
+
 # ---- cross builds -------------------------------------------------------
 ARM_CC    ?= arm-none-eabi-gcc
 ARM_SIZE  ?= arm-none-eabi-size
@@ -248,7 +314,7 @@ install: $(B)/libinvanim.a $(B)/invanim
 	for h in $(PORT_HDR); do install -m 644 $$h '$(DESTDIR)$(PREFIX)/include/invanim/' || exit 1; done
 	install -m 644 $(B)/libinvanim.a '$(DESTDIR)$(PREFIX)/lib/'
 	install -m 755 $(B)/invanim '$(DESTDIR)$(PREFIX)/bin/'
-	sed -e 's|@PREFIX@|$(PREFIX)|g' -e 's|@VERSION@|$(VERSION)|g' invanim.pc.in > $(B)/invanim.pc
+	sed -e 's|@PREFIX@|$(PREFIX)|g' -e 's|@VERSION@|$(VERSION)|g' -e 's|@GPIOD_LIBS@|$(GPIOD_LIBS)|g' invanim.pc.in > $(B)/invanim.pc
 	install -m 644 $(B)/invanim.pc '$(DESTDIR)$(PREFIX)/lib/pkgconfig/'
 
 clean:
