@@ -131,8 +131,10 @@ ia_status ia_gpio_spec_parse(const char *text, ia_gpio_spec *spec, char *err, si
 
 /* Request the line as an output, inactive.  os NULL: real calls (the uAPI
  * backend uses it; the libgpiod backends go through libgpiod, and the
- * signal handler of gpiod2 uses its ioctl on the request's descriptor).
- * On failure the alarm is left closed (ia_gpio_close is still safe). */
+ * signal handler of gpiod2 uses its ioctl on the request's descriptor);
+ * a table passed in must outlive the alarm.  `a` must not be open already
+ * (close it first).  On failure the alarm is left closed (ia_gpio_close is
+ * still safe) with `error`, `sys_errno` and `path` saying what failed. */
 ia_status ia_gpio_open(ia_gpio_alarm *a, const ia_gpio_spec *spec, const ia_os *os, char *err,
                        size_t errlen);
 /* Drive the line active; in pulse mode it goes inactive again at
