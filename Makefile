@@ -45,8 +45,8 @@ GPIOD_API := $(shell v=$$($(PKG_CONFIG) --modversion libgpiod 2>/dev/null) && m=
                if [ "$$m" = 1 ]; then echo 1; elif [ "$$m" -ge 2 ] 2>/dev/null; then echo 2; fi)
 endif
 ifneq ($(GPIOD_API),)
-GPIOD_CFLAGS := -DIA_GPIO_LIBGPIOD=$(GPIOD_API) $(shell $(PKG_CONFIG) --cflags libgpiod)
-GPIOD_LIBS   := $(shell $(PKG_CONFIG) --libs libgpiod)
+GPIOD_CFLAGS := $(strip -DIA_GPIO_LIBGPIOD=$(GPIOD_API) $(shell $(PKG_CONFIG) --cflags libgpiod))
+GPIOD_LIBS   := $(strip $(shell $(PKG_CONFIG) --libs libgpiod))
 else
 GPIOD_CFLAGS :=
 GPIOD_LIBS   :=
