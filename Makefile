@@ -4,9 +4,11 @@
 #   make test            unit and end-to-end tests (float oracle first, then fixed)
 #   make test SAN=1      the same under ASan + UBSan (objects in build/san)
 #   make demo            the README's first command
-#   make bench           LK against OpenCV on the Middlebury pairs, then bench-parse
+#   make bench           LK against OpenCV on the Middlebury pairs, bench-parse,
+#                        bench-watch
 #   make bench-parse     30 tea-ceremony grammars on a 200-segment lattice
 #                        (callgrind instructions, chart bytes) and NLTK speed
+#   make bench-watch     the live pipeline: recognition, speed, a 100,000-frame soak
 #   make bench-recognise   gestures and motion on the eigenplane against baselines
 #   make bench-recognize-routines  recognising routines of real motion
 #   make cross           Cortex-M0/M4 builds of the core, and the unit tests on
@@ -49,7 +51,7 @@ CLI_OBJ    := $(patsubst examples/invanim/%.c,$(B)/obj/cli/%.o,$(CLI_SRC))
 TEST_BIN   := $(addprefix $(B)/tests/,$(TEST_NAMES))
 TEST_BIN_F := $(addsuffix _float,$(TEST_BIN))
 
-.PHONY: all lib cli test test-config demo bench bench-fk bench-fit bench-track bench-parse bench-recognise bench-recognize-routines fuzz cross install clean check-cxx test-float
+.PHONY: all lib cli test test-config demo bench bench-watch bench-fk bench-fit bench-track bench-parse bench-recognise bench-recognize-routines fuzz cross install clean check-cxx test-float
 
 all: $(B)/libinvanim.a $(B)/invanim $(B)/examples/tea check-cxx
 
@@ -130,8 +132,8 @@ $(B)/tests/%_float: tests/%.c tests/test.h $(wildcard tests/*.h) $(B)/libinvanim
 REC_TOOLS := $(B)/bench_dollar $(B)/dtw_baseline $(B)/bench_classify
 
 # Float builds first: they write the oracle the fixed builds compare with.
-test: $(TEST_BIN_F) $(TEST_BIN) $(B)/invanim $(B)/invanim_float $(B)/eval_track $(B)/examples/tea $(B)/make_routine $(REC_TOOLS) check-cxx
-	@IA_BUILD=$(B) PYTHON=$(PYTHON) sh tests/run.sh $(B) $(TEST_BIN_F) $(TEST_BIN) tests/cli_test.sh tests/prim_cli_test.sh tests/track_small.sh tests/routines_small.sh tests/recognise_small.sh tests/pcfg_ref.sh
+test: $(TEST_BIN_F) $(TEST_BIN) $(B)/invanim $(B)/invanim_float $(B)/y4m_loop $(B)/eval_track $(B)/examples/tea $(B)/make_routine $(REC_TOOLS) check-cxx
+	@IA_BUILD=$(B) PYTHON=$(PYTHON) sh tests/run.sh $(B) $(TEST_BIN_F) $(TEST_BIN) tests/cli_test.sh tests/prim_cli_test.sh tests/track_small.sh tests/routines_small.sh tests/recognise_small.sh tests/pcfg_ref.sh tests/watch_cli_test.sh
 
 # A small-board option set through INVANIM_CONFIG_FILE (tests/config_small.h):
 # the core, ports, CLI and tests all build with it, and the tests that do not
@@ -150,6 +152,7 @@ demo: $(B)/invanim
 bench: $(B)/invanim $(B)/bench_parse $(B)/bench_parse_float
 	@sh tests/bench.sh $(B) $(PYTHON)
 	@sh tests/bench_parse.sh $(B) $(PYTHON)
+	@$(MAKE) --no-print-directory bench-watch
 
 # Keyframe fitting against the issue's target (mean 3-D joint error <= 2%
 # of body height, 1-pixel noise): the real-clip fits of test_fit.
@@ -226,6 +229,18 @@ $(B)/bench_dollar $(B)/dtw_baseline $(B)/bench_classify: $(B)/%: tests/%.c tests
 .PHONY: test-devices
 test-devices: $(B)/tests/test_v4l2
 	@sh tests/devices.sh $(B)
+
+# The live pipeline (issue 7): recognition over 12 seeds of the built-in
+# motions (actions right and in order, false alarms on other motion,
+# latency), frames per second and callgrind instructions per frame at
+# 320x240, and a 100,000-frame soak through standard input (no alarm,
+# constant memory).
+bench-watch: $(B)/invanim $(B)/y4m_loop
+	@sh tests/bench_watch.sh $(B)
+
+$(B)/y4m_loop: tests/y4m_loop.c
+	@mkdir -p $(dir $@)
+	$(CC) $(CFLAGS_ALL) -o $@ $< $(LDLIBS_ALL)
 
 # ---- cross builds -------------------------------------------------------
 ARM_CC    ?= arm-none-eabi-gcc

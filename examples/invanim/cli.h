@@ -103,4 +103,15 @@ int cli_parse_run(const char *sub, const char *gpath, const ia_pcfg *g, const cl
 void cli_print_online(const char *const *gpath, int ng, ia_prob *const *pre, int k);
 void cli_print_results(const char *const *gpath, int ng, const ia_earley *p, int tree);
 
+/* A recogniser model (invanim-model 1); on failure prints "invanim SUB: PATH:LINE: ...". */
+int cli_read_rec_model(const char *sub, const char *path, ia_rec_model *m);
+/* The descriptor path of the longest action in a .y4m clip (ia_watch
+ * without a model) in the region roi (x, y, w, h; NULL or w = 0: the whole
+ * frame): *n rows of *dim values, malloc'd. */
+int cli_flow_path(const char *sub, const char *path, const ia_flow_params *fp, const int *roi, ia_fix **rows, int *n,
+                  int *dim);
+/* --roi x,y,w,h (w, h >= 16); prints the problem. */
+int cli_parse_roi(const char *sub, const char *v, int *roi);
+int ia_cmd_watch(int argc, char **argv);
+int ia_cmd_motions(int argc, char **argv);
 #endif

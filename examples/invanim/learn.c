@@ -19,12 +19,15 @@
 static const char learn_help[] =
     "usage: invanim learn -o MODEL FILE:LABEL ... [--axes K] [--points N] [--band B]\n"
     "                     [--dir-weight W] [--no-motion] [--reject T|rel:T|auto|none]\n"
+    "                     [--roi x,y,w,h] [--grid NxM] [--cells NxM] [--magnitude W]\n"
     "\n"
     "Learn a trajectory recogniser.  FILE is a .bvh pose clip (then the KL axes\n"
     "of every clip's pose vectors are learned too, and each clip becomes its\n"
-    "trajectory on the first K axes; K = 2, the eigenplane, by default) or a\n"
-    "2-D trajectory in a .txt file (`x y` a line, `#` comments).  Every FILE is\n"
-    "one template of LABEL.\n"
+    "trajectory on the first K axes; K = 2, the eigenplane, by default), a .y4m\n"
+    "video of one action (a flow model for invanim watch: the clip's longest\n"
+    "stretch of motion, its flow descriptors summed over time, on the KL axes of\n"
+    "every clip's descriptors) or a 2-D trajectory in a .txt file (`x y` a line,\n"
+    "`#` comments).  Every FILE is one template of LABEL.\n"
     "\n"
     "  -o MODEL        the model (text, `invanim-model 1`; written to a temporary\n"
     "                  file renamed into place)\n"
@@ -32,14 +35,23 @@ static const char learn_help[] =
     "  --points N      points a trajectory is resampled to (2..64, default 32)\n"
     "  --band B        elastic matching band (default 4; -1: none)\n"
     "  --dir-weight W  weight of the directions in the match (default 0.05)\n"
+    "  --roi x,y,w,h   videos: the region watched (kept in the model as watch's\n"
+    "                  default; default the whole frame)\n"
+    "  --grid NxM      videos: LK points across and down the region (10x8)\n"
+    "  --cells NxM     videos: descriptor cells (3x3; 2 values each)\n"
+    "  --magnitude W   videos: the K axes again as channels matched unscaled, the\n"
+    "                  first axis's spread made W times a shape's (default 1; 0:\n"
+    "                  none), so that a small motion does not pass for a larger\n"
+    "                  one of the same shape\n"
     "  --no-motion     pose clips: the KL axes alone, without the two motion\n"
     "                  channels (the heading turned since the clip began, the\n"
     "                  forward speed), which tell walking straight from turning\n"
     "  --reject T      scores above T classify as `none`; rel:T: a score over its\n"
     "                  class's spread (its templates' mean distance to their\n"
     "                  nearest other) above T; `auto` (the default): rel: with T\n"
-    "                  3 times the worst leave-one-out template (when every class\n"
-    "                  has two or more templates; else never); `none`: never\n"
+    "                  3 times (videos: 1.5 times; auto:F: F times) the worst\n"
+    "                  leave-one-out template (when every class has two or more\n"
+    "                  templates; else never); `none`: never\n"
     "\n"
     "Exit status: 0 ok, 1 bad input (the message names FILE:LINE), 2 bad usage.\n";
 
@@ -296,9 +308,38 @@ static ia_fix *clip_trajectory(const ia_rec_model *m, const ia_posevec_layout *l
     return t;
 }
 
+/* A flow path's trajectory: the KL axes, then (magnitude) the same
+ * coordinates scaled, n rows of m->dim (malloc'd). */
+static ia_fix *flow_trajectory(const ia_rec_model *m, const ia_fix *rows, int n, int dim)
+{
+    int k = m->flow.magnitude > 0 ? m->dim / 2 : m->dim, j, a;
+    ia_fix *t = (ia_fix *)malloc(sizeof(ia_fix) * (size_t)m->dim * (size_t)n);
+    if (!t) return NULL;
+    for (j = 0; j < n; j++) {
+        ia_fix *y = t + (size_t)j * m->dim;
+        ia_kl_project(&m->kl, rows + (size_t)j * dim, k, y);
+        if (m->flow.magnitude > 0)
+            for (a = 0; a < k; a++) y[k + a] = ia_fix_mul(y[a], m->flow.magnitude);
+    }
+    return t;
+}
+
 /* A file's trajectory in the model's space: n rows of m->dim (malloc'd). */
 static int file_trajectory(const char *sub, const char *path, ia_rec_model *m, ia_fix **traj, int *n)
 {
+    if (m->kind == IA_REC_FLOW) {
+        ia_fix *rows;
+        int dim;
+        if (!ends_with(path, ".y4m")) {
+            fprintf(stderr, "invanim %s: %s: the model is of videos (.y4m files)\n", sub, path);
+            return 0;
+        }
+        if (!cli_flow_path(sub, path, &m->flow, m->flow.roi, &rows, n, &dim)) return 0;
+        *traj = flow_trajectory(m, rows, *n, dim);
+        if (!*traj) { free(rows); fprintf(stderr, "invanim %s: out of memory\n", sub); return 0; }
+        free(rows);
+        return 1;
+    }
     if (m->kind == IA_REC_STROKES) {
         if (!ends_with(path, ".txt")) {
             fprintf(stderr, "invanim %s: %s: the model is of 2-D trajectories (.txt files)\n", sub, path);
@@ -321,7 +362,7 @@ static int file_trajectory(const char *sub, const char *path, ia_rec_model *m, i
     }
 }
 
-static int read_model(const char *sub, const char *path, ia_rec_model *m)
+int cli_read_rec_model(const char *sub, const char *path, ia_rec_model *m)
 {
     size_t len;
     int line;
@@ -352,6 +393,8 @@ int ia_cmd_learn(int argc, char **argv)
     ia_fix *all = NULL;
     static ia_rec_traj tr;
     double rej = -1;
+    int flow_roi[4] = {0, 0, 0, 0}, grid[2] = {0, 0}, cells[2] = {0, 0};
+    double magnitude = 1.0, auto_factor = 0;
     if (cli_wants_help(argc, argv)) { fputs(learn_help, stdout); return 0; }
     ia_match_default_params(&mp);
     file = (char **)calloc((size_t)argc, sizeof *file);
@@ -375,10 +418,25 @@ int ia_cmd_learn(int argc, char **argv)
             mp.dir_weight = ia_fix_from_double(d);
         } else if (!strcmp(a, "--reject")) {
             if (!(reject = cli_value("learn", argc, argv, &i))) { rc = 2; goto out; }
-            if (strcmp(reject, "auto") && strcmp(reject, "none") &&
+            if (!strncmp(reject, "auto:", 5)) {
+                if (!cli_double("learn", a, reject + 5, 0.1, 1000, &auto_factor)) { rc = 2; goto out; }
+            } else if (strcmp(reject, "auto") && strcmp(reject, "none") &&
                 !cli_double("learn", a, strncmp(reject, "rel:", 4) ? reject : reject + 4, 0, 30000, &rej)) { rc = 2; goto out; }
         } else if (!strcmp(a, "--no-motion")) {
             motion = 0;
+        } else if (!strcmp(a, "--magnitude")) {
+            if (!(v = cli_value("learn", argc, argv, &i)) || !cli_double("learn", a, v, 0, 100, &magnitude)) { rc = 2; goto out; }
+        } else if (!strcmp(a, "--roi")) {
+            if (!(v = cli_value("learn", argc, argv, &i)) || !cli_parse_roi("learn", v, flow_roi)) { rc = 2; goto out; }
+        } else if (!strcmp(a, "--grid") || !strcmp(a, "--cells")) {
+            int *g = a[2] == 'g' ? grid : cells, lim = a[2] == 'g' ? INVANIM_WATCH_MAX_POINTS : INVANIM_WATCH_MAX_CELLS;
+            char ch;
+            if (!(v = cli_value("learn", argc, argv, &i))) { rc = 2; goto out; }
+            if (sscanf(v, "%dx%d%c", &g[0], &g[1], &ch) != 2 || g[0] < 1 || g[1] < 1 || g[0] * g[1] > lim) {
+                fprintf(stderr, "invanim learn: %s %s: expected NxM (at most %d in all)\n", a, v, lim);
+                rc = 2;
+                goto out;
+            }
         } else if (a[0] == '-' && a[1]) {
             fprintf(stderr, "invanim learn: unknown option %s (see invanim learn --help)\n", a);
             rc = 2;
@@ -397,9 +455,10 @@ int ia_cmd_learn(int argc, char **argv)
             memcpy(file[n], a, (size_t)(c - a));
             file[n][c - a] = 0;
             label[n] = c + 1;
-            k = ends_with(file[n], ".txt") ? IA_REC_STROKES : ends_with(file[n], ".bvh") ? IA_REC_POSES : -1;
+            k = ends_with(file[n], ".txt") ? IA_REC_STROKES : ends_with(file[n], ".bvh") ? IA_REC_POSES
+                : ends_with(file[n], ".y4m") ? IA_REC_FLOW : -1;
             if (k < 0 || (kind >= 0 && k != kind)) {
-                fprintf(stderr, "invanim learn: %s: every FILE must be a .bvh clip, or every one a .txt trajectory\n", file[n]);
+                fprintf(stderr, "invanim learn: %s: every FILE must be a .bvh clip, every one a .y4m video, or every one a .txt trajectory\n", file[n]);
                 rc = 2;
                 goto out;
             }
@@ -413,13 +472,57 @@ int ia_cmd_learn(int argc, char **argv)
         goto out;
     }
     if (kind == IA_REC_POSES && motion) mp.shape = axes;
-    ia_rec_model_init(&model, (ia_rec_kind)kind, kind == IA_REC_STROKES ? 2 : axes + 2 * motion, &mp);
+    if (kind == IA_REC_FLOW && magnitude > 0) mp.shape = axes;
+    ia_rec_model_init(&model, (ia_rec_kind)kind,
+                      kind == IA_REC_STROKES ? 2 : kind == IA_REC_FLOW ? axes * (magnitude > 0 ? 2 : 1) : axes + 2 * motion,
+                      &mp);
     model.motion = kind == IA_REC_POSES && motion;
     if (kind == IA_REC_STROKES) {
         for (i = 0; i < n; i++) {
             if (!read_txt("learn", file[i], &vec[i], &nf[i])) goto out;
             total += nf[i];
         }
+    } else if (kind == IA_REC_FLOW) {
+        /* each clip's longest action as a descriptor path; KL axes of every
+         * path's rows; each path projected is a template */
+        int dim = 0, j;
+        size_t bytes;
+        void *work;
+        ia_status st;
+        ia_fix *rows[1];
+        ia_flow_default_params(&model.flow);
+        memcpy(model.flow.roi, flow_roi, sizeof flow_roi);
+        if (grid[0]) { model.flow.grid_x = grid[0]; model.flow.grid_y = grid[1]; }
+        if (cells[0]) { model.flow.cells_x = cells[0]; model.flow.cells_y = cells[1]; }
+        for (i = 0; i < n; i++) {
+            if (!cli_flow_path("learn", file[i], &model.flow, model.flow.roi, &vec[i], &nf[i], &dim)) goto out;
+            total += nf[i];
+        }
+        all = (ia_fix *)malloc(sizeof(ia_fix) * (size_t)dim * (size_t)total);
+        if (!all) { fprintf(stderr, "invanim learn: out of memory\n"); goto out; }
+        for (i = 0, f = 0; i < n; i++) {
+            memcpy(all + (size_t)f * dim, vec[i], sizeof(ia_fix) * (size_t)dim * (size_t)nf[i]);
+            f += nf[i];
+        }
+        bytes = IA_KL_WORK_BYTES(dim);
+        work = malloc(bytes);
+        if (!work) { fprintf(stderr, "invanim learn: out of memory\n"); goto out; }
+        st = ia_kl_train(all, total, dim, axes > INVANIM_KL_MAX_AXES ? INVANIM_KL_MAX_AXES : axes, &model.kl, work, bytes);
+        free(work);
+        if (st != IA_OK) {
+            fprintf(stderr, "invanim learn: the KL expansion failed: %s\n", ia_strerror(st));
+            goto out;
+        }
+        /* the magnitude channels: the first axis's spread over the training
+         * rows made MAGNITUDE_WEIGHT of a shape's (RMS 1) */
+        if (magnitude) model.flow.magnitude = ia_fix_from_double(magnitude / sqrt(fmax(ia_fix_to_double(model.kl.var[0]), 1e-12)));
+        for (i = 0; i < n; i++) {
+            rows[0] = flow_trajectory(&model, vec[i], nf[i], dim);
+            if (!rows[0]) { fprintf(stderr, "invanim learn: out of memory\n"); goto out; }
+            free(vec[i]);
+            vec[i] = rows[0];
+        }
+        (void)j;
     } else {
         size_t bytes;
         void *work;
@@ -509,7 +612,7 @@ int ia_cmd_learn(int argc, char **argv)
             goto out;
         }
     }
-    if (!strcmp(reject, "auto")) {
+    if (!strncmp(reject, "auto", 4)) {
         /* relative to each class's spread; 3 times the worst leave-one-out
          * score of a template against the rest of its class */
         int c, every = 1;
@@ -549,7 +652,8 @@ int ia_cmd_learn(int argc, char **argv)
                 best /= fmax(ia_fix_to_double(model.spread[model.tclass[i]]), 1e-6);
                 if (best > worst) worst = best;
             }
-            model.reject = ia_fix_from_double(3 * worst);
+            if (auto_factor <= 0) auto_factor = kind == IA_REC_FLOW ? 1.5 : 3;
+            model.reject = ia_fix_from_double(auto_factor * worst);
         }
     } else if (!strncmp(reject, "rel:", 4)) {
         ia_rec_compute_spreads(&model);
@@ -567,7 +671,7 @@ int ia_cmd_learn(int argc, char **argv)
         free(buf);
     }
     fprintf(stderr, "invanim learn: %d templates of %d classes (%s, %d dims, %d points)%s\n", model.ntempl,
-            model.nclass, kind == IA_REC_POSES ? "pose clips on KL axes" : "2-D trajectories", model.dim, mp.points,
+            model.nclass, kind == IA_REC_POSES ? "pose clips on KL axes" : kind == IA_REC_FLOW ? "video flow paths on KL axes" : "2-D trajectories", model.dim, mp.points,
             model.reject == IA_FIX_MAX ? ", no rejection" : "");
     if (kind == IA_REC_POSES) {
         double tv = ia_fix_to_double(model.kl.total_var), sum = 0;
@@ -604,7 +708,7 @@ int ia_cmd_classify(int argc, char **argv)
         fprintf(stderr, "usage: invanim classify MODEL FILE ... [--detail] (see invanim classify --help)\n");
         return 2;
     }
-    if (!read_model("classify", argv[1], &model)) return 1;
+    if (!cli_read_rec_model("classify", argv[1], &model)) return 1;
     for (i = 2; i < argc; i++) {
         ia_fix *pts;
         int n;
@@ -668,7 +772,7 @@ int ia_cmd_plot(int argc, char **argv)
         rc = 2;
         goto out;
     }
-    if (!read_model("plot", mpath, &model)) goto out;
+    if (!cli_read_rec_model("plot", mpath, &model)) goto out;
     if (model.dim < 2) {
         fprintf(stderr, "invanim plot: %s: the model's trajectories have 1 dimension, no plane to draw\n", mpath);
         goto out;

@@ -27,6 +27,8 @@ static const struct {
     {"plot", ia_cmd_plot, "draw trajectories on a model's eigenplane as SVG"},
     {"learn-primitives", ia_cmd_learn_primitives, "learn primitive actions from example BVH clips"},
     {"segment", ia_cmd_segment, "cut a BVH motion and score its segments: a lattice file"},
+    {"motions", ia_cmd_motions, "write the built-in demo motions (three actions and others) as BVH"},
+    {"watch", ia_cmd_watch, "watch a video or camera for learned actions and raise alarms"},
     {"recognize", ia_cmd_recognize, "segment a BVH motion and parse it: which grammar it is"},
 };
 

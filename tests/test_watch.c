@@ -1,0 +1,331 @@
+/*
+ * tests/test_watch.c - core section 17: flow descriptors, action spotting
+ * (ia_watch) and flow models.
+ *
+ * Truth: frames are sampled from a smooth texture formula moved by known
+ * offsets, so each frame's true motion is known exactly; a descriptor cell
+ * is its points' mean displacement over the region's height, the energy
+ * the fastest quarter's mean speed.  Actions are motion paths whose start,
+ * end and class are known by construction; the recogniser must name them
+ * hold frames after they end, reject a path of another shape and of the
+ * same shape but a third the size (the magnitude channels), and keep
+ * constant memory over a long quiet stream.  The float build is the oracle
+ * of the fixed one.  Flow models round-trip through their text.
+ */
+#include "test.h"
+
+#define W 160
+#define H 120
+
+static double tex(double x, double y)
+{
+    static const double k[8][3] = {{0.31, 0.17, 0.4}, {-0.22, 0.29, 1.3}, {0.41, -0.13, 2.1}, {0.07, 0.45, 0.2},
+                                   {-0.38, -0.21, 2.9}, {0.19, 0.36, 1.7}, {0.52, 0.05, 0.9}, {-0.11, -0.49, 2.4}};
+    double v = 128;
+    int i;
+    for (i = 0; i < 8; i++) v += 14 * sin(k[i][0] * x + k[i][1] * y + k[i][2]);
+    return v;
+}
+
+/* The frame of the texture moved by (ox, oy). */
+static void frame_at(uint8_t *img, double ox, double oy)
+{
+    int x, y;
+    for (y = 0; y < H; y++)
+        for (x = 0; x < W; x++) {
+            double v = tex(x - ox, y - oy);
+            img[y * W + x] = (uint8_t)(v < 0 ? 0 : v > 255 ? 255 : v + 0.5);
+        }
+}
+
+static uint8_t img[W * H];
+static unsigned char work[1 << 20];
+static ia_watch wt;
+
+static void test_descriptor(void)
+{
+    ia_flow_params p;
+    ia_image im;
+    ia_watch_event ev;
+    int c, f;
+    static const double mv[4][2] = {{1.0, 0.0}, {0.0, -1.5}, {2.25, 1.75}, {-0.6, 0.3}};
+    ia_flow_default_params(&p);
+    CHECK(ia_watch_work_bytes(W, H, &p) <= sizeof work);
+    CHECK_EQ_INT(ia_watch_init(&wt, &p, NULL, W, H, 0, 0, 0, 0, work, sizeof work), IA_OK);
+    CHECK_EQ_INT(wt.dim, 18);
+    CHECK_EQ_INT(wt.npts, 80);
+    im.data = img; im.width = W; im.height = H; im.stride = W;
+    frame_at(img, 0, 0);
+    CHECK_EQ_INT(ia_watch_frame(&wt, &im, &ev), IA_OK);
+    CHECK(wt.energy == 0);
+    for (f = 0; f < 4; f++) {
+        double ox = 0, oy = 0, sp = sqrt(mv[f][0] * mv[f][0] + mv[f][1] * mv[f][1]);
+        int k;
+        for (k = 0; k <= f; k++) { ox += mv[k][0]; oy += mv[k][1]; }
+        frame_at(img, ox, oy);
+        CHECK_EQ_INT(ia_watch_frame(&wt, &im, &ev), IA_OK);
+        CHECK(wt.tracked >= 72); /* points near the edges may lose the texture */
+        for (c = 0; c < 9; c++) {
+            CHECK_NEAR(ia_fix_to_double(wt.desc[2 * c]), mv[f][0] / H, 0.05 / H);
+            CHECK_NEAR(ia_fix_to_double(wt.desc[2 * c + 1]), mv[f][1] / H, 0.05 / H);
+            ORACLE("watch.desc", ia_fix_to_double(wt.desc[2 * c]) * H, 0.01);
+            ORACLE("watch.desc", ia_fix_to_double(wt.desc[2 * c + 1]) * H, 0.01);
+        }
+        CHECK_NEAR(ia_fix_to_double(wt.energy), sp / H, 0.05 / H);
+        ORACLE("watch.energy", ia_fix_to_double(wt.energy) * H, 0.01);
+    }
+    /* a region: the grid lives in it, the descriptor the same motion */
+    CHECK_EQ_INT(ia_watch_init(&wt, &p, NULL, W, H, 30, 20, 90, 80, work, sizeof work), IA_OK);
+    frame_at(img, 0, 0);
+    CHECK_EQ_INT(ia_watch_frame(&wt, &im, &ev), IA_OK);
+    frame_at(img, 1.5, -0.5);
+    CHECK_EQ_INT(ia_watch_frame(&wt, &im, &ev), IA_OK);
+    CHECK_NEAR(ia_fix_to_double(wt.desc[0]), 1.5 / 80, 0.03 / 80);
+    CHECK_NEAR(ia_fix_to_double(wt.desc[1]), -0.5 / 80, 0.03 / 80);
+    /* bad arguments */
+    CHECK_EQ_INT(ia_watch_init(&wt, &p, NULL, W, H, 150, 0, 20, 20, work, sizeof work), IA_ERR_ARG);
+    CHECK_EQ_INT(ia_watch_init(&wt, &p, NULL, W, H, 0, 0, 8, 8, work, sizeof work), IA_ERR_ARG);
+    CHECK_EQ_INT(ia_watch_init(&wt, &p, NULL, W, H, 0, 0, 0, 0, work, 1000), IA_ERR_NOMEM);
+    p.cells_x = 5; p.cells_y = 4; /* 20 cells > INVANIM_WATCH_MAX_CELLS (16) */
+    CHECK_EQ_INT(ia_watch_init(&wt, &p, NULL, W, H, 0, 0, 0, 0, work, sizeof work), IA_ERR_ARG);
+    ia_flow_default_params(&p);
+    p.off = p.on + 1;
+    CHECK_EQ_INT(ia_watch_init(&wt, &p, NULL, W, H, 0, 0, 0, 0, work, sizeof work), IA_ERR_ARG);
+    ia_flow_default_params(&p);
+    CHECK_EQ_INT(ia_watch_init(&wt, &p, NULL, W, H, 0, 0, 0, 0, work, sizeof work), IA_OK);
+    im.width = W - 2;
+    CHECK_EQ_INT(ia_watch_frame(&wt, &im, &ev), IA_ERR_ARG);
+}
+
+/* The frame of an action's state: shape 0 the texture moved right by a
+ * pixels, 1 zoomed about the centre by 1 + a / 80, 2 turned about the
+ * centre by a / 60 radians (so the cells move differently). */
+static void frame_warp(uint8_t *im, int shape, double a)
+{
+    double c = cos(a / 60), s = sin(a / 60), z = 1 + a / 80;
+    int x, y;
+    if (shape == 0) { frame_at(im, a, 0); return; }
+    for (y = 0; y < H; y++)
+        for (x = 0; x < W; x++) {
+            double u = x - W / 2.0, v = y - H / 2.0, px, py, val;
+            if (shape == 1) { px = u / z; py = v / z; }
+            else { px = c * u + s * v; py = -s * u + c * v; }
+            val = tex(px + W / 2.0, py + H / 2.0);
+            im[y * W + x] = (uint8_t)(val < 0 ? 0 : val > 255 ? 255 : val + 0.5);
+        }
+}
+
+/* A take: `rest` still frames, then an action of the shape (out and back,
+ * a sine arch of amplitude amp) over n frames, then `after` still frames.
+ * Feeds each frame; returns the events seen in evs[] (at most 8), and the
+ * first and last frames that moved. */
+
+static int take(int shape, double amp, int n, int rest, int after, ia_watch_event *evs, int *first_moving,
+                int *last_moving)
+{
+    ia_image im;
+    ia_watch_event ev;
+    int f, k = 0, total = rest + n + after;
+    double prev = 0;
+    im.data = img; im.width = W; im.height = H; im.stride = W;
+    *first_moving = -1;
+    for (f = 0; f < total; f++) {
+        double a = 0;
+        if (f >= rest && f < rest + n) a = amp * sin((f - rest + 1.0) / n * 3.14159265358979);
+        if (fabs(a - prev) > 1e-9) {
+            if (*first_moving < 0) *first_moving = wt.frame;
+            *last_moving = wt.frame;
+        }
+        prev = a;
+        frame_warp(img, shape, a);
+        if (ia_watch_frame(&wt, &im, &ev) != IA_OK) return -1;
+        if (ev.kind != IA_WATCH_NONE && k < 8) evs[k++] = ev;
+    }
+    return k;
+}
+
+static ia_rec_model model;
+static ia_rec_traj tr;
+
+static void test_spotting(void)
+{
+    ia_flow_params p;
+    ia_watch_event ev[8];
+    static ia_fix rows[3][4][INVANIM_WATCH_MAX_FRAMES * IA_WATCH_MAX_DESC];
+    static int nrows[3][4];
+    static ia_fix all[12 * INVANIM_WATCH_MAX_FRAMES * IA_WATCH_MAX_DESC];
+    static unsigned char klwork[IA_KL_WORK_BYTES(18)];
+    ia_match_params mp;
+    int s, t, k, fm, lm, total = 0, i, j, n;
+    ia_flow_default_params(&p);
+    /* learning: each take one segment, ending max_rest quiet frames after
+     * the motion, its start and end the true first and last moving frames */
+    for (s = 0; s < 3; s++)
+        for (t = 0; t < 4; t++) {
+            const ia_fix *path;
+            int stride;
+            CHECK_EQ_INT(ia_watch_init(&wt, &p, NULL, W, H, 0, 0, 0, 0, work, sizeof work), IA_OK);
+            k = take(s, 6.0 + t, 24 + 3 * t, 5, 20, ev, &fm, &lm);
+            CHECK_EQ_INT(k, 1);
+            if (k != 1) continue;
+            CHECK_EQ_INT(ev[0].kind, IA_WATCH_SEGMENT);
+            CHECK(abs(ev[0].start - fm) <= 1);
+            CHECK(abs(ev[0].end - lm) <= 1);
+            CHECK_EQ_INT(ev[0].frame, ev[0].end + p.max_rest);
+            path = ia_watch_path(&wt, &n, &stride);
+            CHECK(n >= ev[0].end - ev[0].start + 1);
+            /* the path ends where the action ends: back at the start (within
+             * the tracking error summed over the frames) */
+            for (i = 0; i < wt.dim; i++) CHECK_NEAR(ia_fix_to_double(path[(size_t)(n - 1) * stride + i]) * H, 0, 1.0);
+            nrows[s][t] = n;
+            for (j = 0; j < n; j++)
+                for (i = 0; i < wt.dim; i++) {
+                    rows[s][t][j * wt.dim + i] = path[(size_t)j * stride + i];
+                    all[(size_t)(total + j) * wt.dim + i] = path[(size_t)j * stride + i];
+                }
+            total += n;
+        }
+    /* a flow model on two KL axes plus the magnitude channels */
+    ia_match_default_params(&mp);
+    mp.shape = 2;
+    ia_rec_model_init(&model, IA_REC_FLOW, 4, &mp);
+    model.flow = p;
+    CHECK_EQ_INT(ia_kl_train(all, total, 18, 2, &model.kl, klwork, sizeof klwork), IA_OK);
+    model.flow.magnitude = ia_fix_div(IA_FIX_ONE, ia_fix_sqrt(model.kl.var[0]));
+    {
+        static const char *names[3] = {"slide", "zoom", "turn"};
+        for (s = 0; s < 3; s++) CHECK_EQ_INT(ia_rec_class(&model, names[s]), s);
+    }
+    for (s = 0; s < 3; s++)
+        for (t = 0; t < 4; t++) {
+            static ia_fix y[INVANIM_WATCH_MAX_FRAMES * 4];
+            for (j = 0; j < nrows[s][t]; j++) {
+                ia_kl_project(&model.kl, &rows[s][t][j * 18], 2, &y[j * 4]);
+                y[j * 4 + 2] = ia_fix_mul(y[j * 4], model.flow.magnitude);
+                y[j * 4 + 3] = ia_fix_mul(y[j * 4 + 1], model.flow.magnitude);
+            }
+            CHECK_EQ_INT(ia_rec_prepare(y, nrows[s][t], 4, &mp, &tr), IA_OK);
+            CHECK_EQ_INT(ia_rec_add_template(&model, s, &tr), IA_OK);
+        }
+    ia_rec_compute_spreads(&model);
+    model.reject_relative = 1;
+    model.reject = IA_FIX(6.0);
+    /* watching: each new take (sizes and durations between the training
+     * ones) named hold frames after its last moving frame */
+    for (s = 0; s < 3; s++) {
+        CHECK_EQ_INT(ia_watch_init(&wt, NULL, &model, W, H, 0, 0, 0, 0, work, sizeof work), IA_OK);
+        k = take(s, 7.5, 29, 4, 6, ev, &fm, &lm);
+        CHECK_EQ_INT(k, 1);
+        if (k < 1) continue;
+        CHECK_EQ_INT(ev[0].kind, IA_WATCH_ACTION);
+        CHECK_EQ_INT(ev[0].rec.cls, s);
+        CHECK(abs(ev[0].end - lm) <= 1);
+        CHECK_EQ_INT(ev[0].frame - ev[0].end, p.hold);
+        ORACLE("watch.score", ia_fix_to_double(ev[0].rec.score), 0.02);
+        {
+            ia_cand cand[4];
+            int nc = ia_watch_candidates(&wt, &ev[0], cand, 4), best = 0;
+            CHECK(nc >= 1);
+            for (i = 1; i < nc; i++)
+                if (ia_prob_cmp(cand[i].like, cand[best].like) > 0) best = i;
+            CHECK(nc >= 1 && !strcmp(cand[best].sym, model.label[s]));
+        }
+    }
+    /* the same shape a third the size: not the action (magnitude channels) */
+    CHECK_EQ_INT(ia_watch_init(&wt, NULL, &model, W, H, 0, 0, 0, 0, work, sizeof work), IA_OK);
+    k = take(0, 2.5, 29, 4, 20, ev, &fm, &lm);
+    CHECK_EQ_INT(k, 0);
+    /* two actions back to back with a short rest: both, in order */
+    CHECK_EQ_INT(ia_watch_init(&wt, NULL, &model, W, H, 0, 0, 0, 0, work, sizeof work), IA_OK);
+    k = take(1, 8.0, 27, 3, 4, ev, &fm, &lm);
+    k += take(2, 8.0, 30, 0, 5, ev + k, &fm, &lm);
+    CHECK_EQ_INT(k, 2);
+    if (k == 2) {
+        CHECK_EQ_INT(ev[0].rec.cls, 1);
+        CHECK_EQ_INT(ev[1].rec.cls, 2);
+    }
+    /* a long quiet stream: no event, nothing kept open */
+    {
+        ia_image im;
+        ia_watch_event e;
+        int quiet_events = 0;
+        im.data = img; im.width = W; im.height = H; im.stride = W;
+        frame_at(img, 0, 0);
+        for (i = 0; i < 400; i++) {
+            CHECK(ia_watch_frame(&wt, &im, &e) == IA_OK);
+            quiet_events += e.kind != IA_WATCH_NONE;
+        }
+        CHECK_EQ_INT(quiet_events, 0);
+        CHECK_EQ_INT(wt.active, 0);
+        CHECK_EQ_INT(ia_watch_flush(&wt, &e), IA_OK);
+        CHECK_EQ_INT(e.kind, IA_WATCH_NONE);
+    }
+    /* a model of another descriptor size is refused */
+    {
+        ia_flow_params q = model.flow;
+        q.cells_x = 2;
+        CHECK_EQ_INT(ia_watch_init(&wt, &q, &model, W, H, 0, 0, 0, 0, work, sizeof work), IA_ERR_ARG);
+    }
+}
+
+static void test_model_text(void)
+{
+    static char buf[1 << 18];
+    static ia_rec_model back;
+    size_t n;
+    int line, i;
+    model.flow.roi[0] = 10; model.flow.roi[1] = 0; model.flow.roi[2] = 100; model.flow.roi[3] = 120;
+    n = ia_rec_model_write(&model, buf, sizeof buf);
+    CHECK(n > 0 && n < sizeof buf);
+    CHECK(strstr(buf, "kind flow\n") != NULL);
+    CHECK(strstr(buf, "\nroi 10 0 100 120\n") != NULL);
+    CHECK_EQ_INT(ia_rec_model_parse(buf, n, &back, &line), IA_OK);
+    CHECK_EQ_INT(back.kind, IA_REC_FLOW);
+    CHECK_EQ_INT(back.flow.grid_x, model.flow.grid_x);
+    CHECK_EQ_INT(back.flow.cells_y, model.flow.cells_y);
+    CHECK_EQ_INT(back.flow.hold, model.flow.hold);
+    CHECK_EQ_INT(back.flow.roi[2], 100);
+    CHECK_NEAR(ia_fix_to_double(back.flow.magnitude), ia_fix_to_double(model.flow.magnitude), 1e-5);
+    CHECK_NEAR(ia_fix_to_double(back.flow.on), ia_fix_to_double(model.flow.on), 1e-5);
+    CHECK_EQ_INT(back.kl.dim, 18);
+    CHECK_EQ_INT(back.ntempl, model.ntempl);
+    for (i = 0; i < 18; i++) CHECK_NEAR(ia_fix_to_double(back.kl.axis[1][i]), ia_fix_to_double(model.kl.axis[1][i]), 1e-5);
+    /* malformed: the flow line with a field missing, cells that do not
+     * match the KL dimension, an off threshold above on: each names its line */
+    {
+        static char bad[1 << 18];
+        char *at;
+        size_t len;
+        memcpy(bad, buf, n + 1);
+        at = strstr(bad, "\nflow ");
+        CHECK(at != NULL);
+        if (at) {
+            char *eol = strchr(at + 1, '\n'), *sp = eol;
+            int want_line = 1;
+            const char *q;
+            for (q = bad; q <= at; q++) want_line += *q == '\n';
+            while (sp > at && *sp != ' ') sp--;  /* drop the last field */
+            memmove(sp, eol, strlen(eol) + 1);
+            len = strlen(bad);
+            CHECK_EQ_INT(ia_rec_model_parse(bad, len, &back, &line), IA_ERR_FORMAT);
+            CHECK_EQ_INT(line, want_line);
+        }
+        memcpy(bad, buf, n + 1);
+        at = strstr(bad, "\nflow 10 8 3 3");
+        CHECK(at != NULL);
+        if (at) {
+            at[10] = '2'; /* cells 2 x 3: 12 values, but the KL axes have 18 */
+            CHECK_EQ_INT(ia_rec_model_parse(bad, n, &back, &line), IA_ERR_FORMAT);
+            CHECK(line > 0);
+        }
+    }
+}
+
+int main(void)
+{
+    TEST_BEGIN("test_watch");
+    test_descriptor();
+    test_spotting();
+    test_model_text();
+    return TEST_END();
+}

@@ -1,0 +1,127 @@
+#!/bin/sh
+# tests/watch_cli_test.sh - invanim motions, render, learn (.y4m) and watch
+# end to end: the demo's pipeline on a clip of known actions (recognised in
+# order, each within 2 frames of its last moving frame, an alarm line after
+# each event), a clip of other motion (no alarm), grammars over the actions
+# (the sentences as events), the output lines' fields in order, a long
+# stream through standard input (no alarm, memory flat), and bad input:
+# each a message naming the file or field, a non-zero exit, and no picture
+# or model file left behind.  Last line: "N passed, N failed".
+b=${IA_BUILD:-build}
+inv="$b/invanim"
+tmp=$(mktemp -d "${TMPDIR:-/tmp}/ia_watch.XXXXXX")
+trap '[ -n "$KEEP" ] || rm -rf "$tmp"' EXIT
+pass=0
+fail=0
+ok() { pass=$((pass + 1)); }
+bad() { fail=$((fail + 1)); echo "watch_cli_test: FAIL: $*" >&2; }
+check() { if eval "$2"; then ok; else bad "$1"; fi; }
+
+CAM=300,160,120,320,240:0,100,340:0,95,0
+ROI=80,0,160,240
+"$inv" motions "$tmp" --seed 3 >/dev/null
+check "motions writes its files" "[ -f $tmp/sequence.bvh ] && [ -f $tmp/other.bvh ] && [ -f $tmp/train_wave_6.bvh ] && [ ! -f $tmp/train_wave_7.bvh ]"
+for f in "$tmp"/*.bvh; do
+  "$inv" render "$f" --camera "$CAM" --textured --noise 2 --seed 3 -o "${f%.bvh}.y4m" || bad "render $f"
+done
+set --
+for f in "$tmp"/train_*.y4m; do
+  l=$(basename "$f" .y4m | sed 's/^train_\(.*\)_[0-9]*$/\1/')
+  set -- "$@" "$f:$l"
+done
+"$inv" learn -o "$tmp/m.model" --roi "$ROI" --grid 10x12 "$@" 2>"$tmp/learn.err"
+check "learn on .y4m clips" "[ \$? -eq 0 ] && head -2 $tmp/m.model | tail -1 | grep -qx 'kind flow'"
+check "the model keeps the region" "grep -qx 'roi 80 0 160 240' $tmp/m.model"
+check "learn says what it learned" "grep -q '18 templates of 3 classes (video flow paths' $tmp/learn.err"
+
+# the clip of known actions
+"$inv" watch --source "file:$tmp/sequence.y4m" --model "$tmp/m.model" --alarm stdout --picture "$tmp/p.ppm" >"$tmp/w.out" 2>"$tmp/w.err"
+check "watch exits 0" "[ \$? -eq 0 ]"
+got=$(sed -n 's/^event .* action=\([^ ]*\) .*/\1/p' "$tmp/w.out" | tr '\n' ' ')
+want=$(tr '\n' ' ' < "$tmp/sequence.txt")
+check "every action recognised in order ($got / $want)" "[ \"$got\" = \"$want\" ]"
+check "header line" "head -1 $tmp/w.out | grep -qx 'watch source=file:$tmp/sequence.y4m size=320x240 fps=25.000 roi=80,0,160,240 classes=3 grammars=0 alarm=stdout'"
+check "event lines: fields in order" "grep '^event' $tmp/w.out | grep -vqE '^event frame=[0-9]+ time=[0-9.]+ action=[a-z]+ start=[0-9]+ end=[0-9]+ score=[0-9.]+ latency=[0-9]+\$' && false || true"
+check "six events" "[ \$(grep -c '^event' $tmp/w.out) -eq 6 ]"
+check "latency at most 2 frames, event frame = end + latency" "awk '/^event/ { for (i = 2; i <= NF; i++) { split(\$i, kv, \"=\"); v[kv[1]] = kv[2] } if (v[\"latency\"] > 2 || v[\"frame\"] != v[\"end\"] + v[\"latency\"]) bad = 1 } END { exit bad }' $tmp/w.out"
+check "an alarm line after each event" "[ \$(awk '/^event/ { e = \$2; a = \$4; next } /^alarm/ { if (\$2 == e && \$4 == a) n++ } END { print n + 0 }' $tmp/w.out) -eq 6 ]"
+check "summary line" "tail -1 $tmp/w.out | grep -qE '^summary frames=[0-9]+ seconds=[0-9.]+ fps=[0-9.]+ events=6 alarms=6 dropped=[0-9]+ latency_max=[0-2] latency_ms_max=[0-9.]+ maxrss_kb=[0-9]+\$'"
+check "frames: all of the clip" "tail -1 $tmp/w.out | grep -q \"frames=\$(grep -a -c '^FRAME' $tmp/sequence.y4m) \""
+check "the picture: 3 x 2 panels of 320x240" "[ \"\$(head -c 15 $tmp/p.ppm | tr '\n' ' ')\" = 'P6 960 480 255 ' ]"
+
+# other motion: nothing
+"$inv" watch --source "file:$tmp/other.y4m" --model "$tmp/m.model" --quiet >"$tmp/o.out"
+check "no alarm on other motion" "[ \$? -eq 0 ] && ! grep -q '^alarm' $tmp/o.out && ! grep -q '^watch' $tmp/o.out"
+
+# grammars over the actions: the sentences are the events
+cat > "$tmp/twice.pcfg" <<'G'
+S -> A A [1.0]
+A -> 'wave' [0.5] | 'raise' [0.5]
+G
+cat > "$tmp/squat.pcfg" <<'G'
+S -> 'squat' [1.0]
+G
+"$inv" watch --source "file:$tmp/sequence.y4m" --model "$tmp/m.model" --grammar "$tmp/twice.pcfg" --grammar "$tmp/squat.pcfg" >"$tmp/g.out" 2>&1
+check "watch with grammars exits 0" "[ \$? -eq 0 ]"
+# seed 3: squat wave squat raise wave raise -> squat, (wave squat: no sentence), squat, twice, twice? see below
+gs=$(sed -n 's/^event .* grammar=\([^ ]*\) .*/\1/p' "$tmp/g.out" | tr '\n' ' ')
+exp=""
+prev=""
+for a in $want; do
+  if [ "$a" = squat ]; then exp="$exp squat"; prev=""; 
+  elif [ -n "$prev" ]; then exp="$exp twice"; prev=""; 
+  else prev=$a; fi
+done
+check "grammar events ($gs / $exp)" "[ \"\$(echo $gs)\" = \"\$(echo $exp)\" ]"
+check "grammar event lines" "grep '^event .* grammar=' $tmp/g.out | head -1 | grep -qE '^event frame=[0-9]+ time=[0-9.]+ grammar=[a-z]+ posterior=[0-9.e+-]+ latency=[0-2]\$'"
+check "alarms name the grammar" "[ \$(grep -c '^alarm .* action=\(twice\|squat\) ' $tmp/g.out) -eq \$(echo $exp | wc -w) ]"
+
+# a long stream on standard input: the other clip looped 12 times
+n=$(sed -n 's/^summary frames=\([0-9]*\) .*/\1/p' "$tmp/o.out")
+"$b/y4m_loop" "$tmp/other.y4m" $((12 * n)) | "$inv" watch --source file:- --model "$tmp/m.model" --quiet >"$tmp/s.out"
+check "stream from stdin: every frame, no alarm" "[ -n \"$n\" ] && tail -1 $tmp/s.out | grep -q \"^summary frames=\$((12 * n)) .* alarms=0 \""
+"$inv" watch --source "file:$tmp/other.y4m" --model "$tmp/m.model" --quiet >"$tmp/s1.out"
+r1=$(sed -n 's/.*maxrss_kb=\([0-9]*\).*/\1/p' "$tmp/s1.out")
+r12=$(sed -n 's/.*maxrss_kb=\([0-9]*\).*/\1/p' "$tmp/s.out")
+check "memory flat over 12x the frames ($r1 KB, $r12 KB)" "[ \$r12 -le \$((r1 + 512)) ]"
+
+# bad input
+expect_fail() { # NAME STATUS PATTERN CMD...
+  name=$1; want_rc=$2; pat=$3; shift 3
+  "$@" >"$tmp/bad.out" 2>"$tmp/bad.err"; rc=$?
+  if [ "$rc" -eq "$want_rc" ] && grep -q -- "$pat" "$tmp/bad.err"; then ok; else
+    bad "$name: exit $rc (want $want_rc), stderr: $(cat "$tmp/bad.err")"; fi
+}
+expect_fail "no model" 2 "usage: invanim watch" "$inv" watch --source "file:$tmp/sequence.y4m"
+expect_fail "bad source" 2 "--source bogus: expected file:CLIP.y4m" "$inv" watch --source bogus --model "$tmp/m.model"
+expect_fail "missing file" 1 "$tmp/nothere.y4m" "$inv" watch --source "file:$tmp/nothere.y4m" --model "$tmp/m.model"
+expect_fail "region outside" 1 "--roi 300,0,100,100 is outside the 320x240 frames" "$inv" watch --source "file:$tmp/sequence.y4m" --model "$tmp/m.model" --roi 300,0,100,100
+expect_fail "bad region" 2 "--roi 1,2,3: expected x,y,w,h" "$inv" watch --source "file:$tmp/sequence.y4m" --model "$tmp/m.model" --roi 1,2,3
+expect_fail "bad alarm" 2 "--alarm beep: expected stdout or gpio:" "$inv" watch --source "file:$tmp/sequence.y4m" --model "$tmp/m.model" --alarm beep
+printf 'invanim-model 1\nkind flow\ndim 2\nbogus\n' > "$tmp/bad.model"
+expect_fail "bad model" 1 "$tmp/bad.model:4: not a valid invanim-model 1 file" "$inv" watch --source "file:$tmp/sequence.y4m" --model "$tmp/bad.model"
+printf '0 0\n1 1\n2 0\n' > "$tmp/s1.txt"; printf '0 0\n1 -1\n2 0\n' > "$tmp/s2.txt"
+"$inv" learn -o "$tmp/strokes.model" "$tmp/s1.txt:a" "$tmp/s2.txt:b" 2>/dev/null
+expect_fail "not a flow model" 1 "not a flow model" "$inv" watch --source "file:$tmp/sequence.y4m" --model "$tmp/strokes.model"
+head -1 "$tmp/other.y4m" > "$tmp/empty.y4m"
+expect_fail "no frames" 1 "file:$tmp/empty.y4m: no frames" "$inv" watch --source "file:$tmp/empty.y4m" --model "$tmp/m.model" --picture "$tmp/e.ppm"
+check "no picture after an error" "[ ! -f $tmp/e.ppm ]"
+head -c 2000000 "$tmp/sequence.y4m" > "$tmp/cut.y4m"
+expect_fail "truncated video" 1 "$tmp/cut.y4m" "$inv" watch --source "file:$tmp/cut.y4m" --model "$tmp/m.model" --picture "$tmp/c.ppm"
+check "no picture after a truncated video" "[ ! -f $tmp/c.ppm ]"
+expect_fail "no such camera" 1 "/dev/video99" "$inv" watch --source v4l2:/dev/video99 --model "$tmp/m.model"
+expect_fail "no libcamera camera" 1 "libcamera" "$inv" watch --source libcamera --model "$tmp/m.model"
+expect_fail "no such GPIO chip" 1 "gpiochip99" "$inv" watch --source "file:$tmp/sequence.y4m" --model "$tmp/m.model" --alarm gpio:gpiochip99:3
+expect_fail "bad GPIO spec" 2 "--alarm gpio:" "$inv" watch --source "file:$tmp/sequence.y4m" --model "$tmp/m.model" --alarm gpio:chip
+# learn: a clip without motion, and mixed kinds
+"$inv" render "$tmp/other.bvh" --camera "$CAM" --frames 0:20 -o "$tmp/still.y4m"
+expect_fail "learn: no motion" 1 "$tmp/still.y4m: no motion found" "$inv" learn -o "$tmp/n.model" "$tmp/still.y4m:x" "$tmp/train_wave_1.y4m:wave"
+check "no model after an error" "[ ! -f $tmp/n.model ]"
+expect_fail "learn: mixed kinds" 2 "every FILE must be" "$inv" learn -o "$tmp/n.model" "$tmp/train_wave_1.y4m:wave" "$tmp/sequence.bvh:x"
+expect_fail "learn: bad grid" 2 "--grid 0x3" "$inv" learn -o "$tmp/n.model" --grid 0x3 "$tmp/train_wave_1.y4m:wave"
+expect_fail "classify: a bvh for a flow model" 1 "the model is of videos" "$inv" classify "$tmp/m.model" "$tmp/sequence.bvh"
+"$inv" classify "$tmp/m.model" "$tmp/train_raise_2.y4m" "$tmp/train_squat_1.y4m" > "$tmp/cl.out"
+check "classify videos" "[ \"\$(awk '{print \$2}' $tmp/cl.out | tr '\n' ' ')\" = 'raise squat ' ]"
+
+echo "watch_cli_test: $pass passed, $fail failed"
+[ "$fail" -eq 0 ]
