@@ -304,7 +304,7 @@ bench-watch: $(B)/invanim $(B)/y4m_loop
 
 $(B)/y4m_loop: tests/y4m_loop.c
 	@mkdir -p $(dir $@)
-	$(CC) $(CFLAGS_ALL) -o $@ $< $(LDLIBS_ALL)
+	$(CC) $(CFLAGS_ALL) -o $@ $< $(SANFL)
 
 # ---- cross builds -------------------------------------------------------
 ARM_CC    ?= arm-none-eabi-gcc

@@ -46,7 +46,7 @@ check "six events" "[ \$(grep -c '^event' $tmp/w.out) -eq 6 ]"
 check "latency at most 2 frames, event frame = end + latency" "awk '/^event/ { for (i = 2; i <= NF; i++) { split(\$i, kv, \"=\"); v[kv[1]] = kv[2] } if (v[\"latency\"] > 2 || v[\"frame\"] != v[\"end\"] + v[\"latency\"]) bad = 1 } END { exit bad }' $tmp/w.out"
 check "an alarm line after each event" "[ \$(awk '/^event/ { e = \$2; a = \$4; next } /^alarm/ { if (\$2 == e && \$4 == a) n++ } END { print n + 0 }' $tmp/w.out) -eq 6 ]"
 check "summary line" "tail -1 $tmp/w.out | grep -qE '^summary frames=[0-9]+ seconds=[0-9.]+ fps=[0-9.]+ events=6 alarms=6 dropped=[0-9]+ latency_max=[0-2] latency_ms_max=[0-9.]+ maxrss_kb=[0-9]+\$'"
-check "frames: all of the clip" "tail -1 $tmp/w.out | grep -q \"frames=\$(grep -a -c '^FRAME' $tmp/sequence.y4m) \""
+check "frames: all of the clip" "tail -1 $tmp/w.out | grep -q \"frames=\$($b/y4m_loop $tmp/sequence.y4m count) \""
 check "the picture: 3 x 2 panels of 320x240" "[ \"\$(head -c 15 $tmp/p.ppm | tr '\n' ' ')\" = 'P6 960 480 255 ' ]"
 
 # other motion: nothing
@@ -63,7 +63,8 @@ S -> 'squat' [1.0]
 G
 "$inv" watch --source "file:$tmp/sequence.y4m" --model "$tmp/m.model" --grammar "$tmp/twice.pcfg" --grammar "$tmp/squat.pcfg" >"$tmp/g.out" 2>&1
 check "watch with grammars exits 0" "[ \$? -eq 0 ]"
-# seed 3: squat wave squat raise wave raise -> squat, (wave squat: no sentence), squat, twice, twice? see below
+# a squat is a sentence of its own; two of wave/raise in a row are one of
+# twice; a squat cuts a pending wave/raise (sentences restart at any action)
 gs=$(sed -n 's/^event .* grammar=\([^ ]*\) .*/\1/p' "$tmp/g.out" | tr '\n' ' ')
 exp=""
 prev=""

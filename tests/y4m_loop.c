@@ -1,7 +1,8 @@
 /*
  * tests/y4m_loop.c - a long Y4M stream from a short clip, for soak tests:
  * `y4m_loop CLIP.y4m N` writes CLIP's header, then its frames over and
- * over until N frames, to standard output (the clip is read once).  Frames
+ * over until N frames, to standard output (the clip is read once);
+ * `y4m_loop CLIP.y4m count` prints how many frames CLIP has.  Frames
  * are copied whole, FRAME lines included, so any header the clip has is
  * kept as it is.
  */
@@ -15,8 +16,8 @@ int main(int argc, char **argv)
     char *buf;
     long len, n, k, hdr, w = 0, h = 0, fsz;
     const char *p;
-    if (argc != 3 || (n = atol(argv[2])) < 1) {
-        fprintf(stderr, "usage: y4m_loop CLIP.y4m N\n");
+    if (argc != 3 || ((n = atol(argv[2])) < 1 && strcmp(argv[2], "count"))) {
+        fprintf(stderr, "usage: y4m_loop CLIP.y4m N|count\n");
         return 2;
     }
     if (!(f = fopen(argv[1], "rb")) || fseek(f, 0, SEEK_END) || (len = ftell(f)) <= 0 || fseek(f, 0, SEEK_SET)) {
@@ -40,6 +41,10 @@ int main(int argc, char **argv)
     /* a frame: "FRAME\n" and the planes (mono or 4:2:0, from the header's C tag) */
     fsz = 6 + w * h + (strstr(buf, " Cmono") && strstr(buf, " Cmono") < p ? 0 : 2 * ((w + 1) / 2) * ((h + 1) / 2));
     if (w < 1 || h < 1 || (len - hdr) % fsz || len == hdr) { fprintf(stderr, "y4m_loop: %s: frames of an unexpected size\n", argv[1]); return 1; }
+    if (!strcmp(argv[2], "count")) {
+        printf("%ld\n", (len - hdr) / fsz);
+        return 0;
+    }
     fwrite(buf, 1, (size_t)hdr, stdout);
     for (k = 0; k < n; k++) {
         long i = k % ((len - hdr) / fsz);

@@ -585,8 +585,16 @@ int ia_cmd_watch(int argc, char **argv)
                 ia_prob inside[MAX_GRAMMARS], post[MAX_GRAMMARS];
                 int nc = ia_watch_candidates(&watcher, &ev, cand, INVANIM_REC_MAX_CLASSES), alive = 0, best = 0;
                 for (k = 0; k < ng; k++) {
-                    if (ia_earley_step(&parser[k], cand, nc) != IA_OK) {
-                        fprintf(stderr, "invanim watch: %s: the chart is full; the sentence starts again\n", gpath[k]);
+                    /* a parser this segment cannot continue starts a new
+                     * sentence with it (a sentence may begin at any action) */
+                    int again;
+                    for (again = 0; again < 2; again++) {
+                        if (ia_earley_step(&parser[k], cand, nc) != IA_OK) {
+                            fprintf(stderr, "invanim watch: %s: the chart is full; the sentence starts again\n", gpath[k]);
+                            ia_earley_init_online(&parser[k], &grammars[k], chart[k], chart_bytes);
+                            continue;
+                        }
+                        if (ia_prob_cmp(parser[k].prefix, ia_prob_from_ratio(0, 1)) > 0 || parser[k].k == 1) break;
                         ia_earley_init_online(&parser[k], &grammars[k], chart[k], chart_bytes);
                     }
                     inside[k] = parser[k].inside;
