@@ -49,6 +49,11 @@ check "summary line" "tail -1 $tmp/w.out | grep -qE '^summary frames=[0-9]+ seco
 check "frames: all of the clip" "tail -1 $tmp/w.out | grep -q \"frames=\$($b/y4m_loop $tmp/sequence.y4m count) \""
 check "the picture: 3 x 2 panels of 320x240" "[ \"\$(head -c 15 $tmp/p.ppm | tr '\n' ' ')\" = 'P6 960 480 255 ' ]"
 
+# --record: the frames read, as they were (luma)
+"$inv" watch --source "file:$tmp/other.y4m" --model "$tmp/m.model" --quiet --frames 30 --record "$tmp/rec.y4m" >/dev/null
+check "record: 30 frames" "[ \"\$($b/y4m_loop $tmp/rec.y4m count)\" = 30 ]"
+check "record: the same luma" "[ \"\$(tail -c +\$((\$(head -1 $tmp/rec.y4m | wc -c) + 7)) $tmp/rec.y4m | head -c 76800 | cksum)\" = \"\$(tail -c +\$((\$(head -1 $tmp/other.y4m | wc -c) + 7)) $tmp/other.y4m | head -c 76800 | cksum)\" ]"
+
 # other motion: nothing
 "$inv" watch --source "file:$tmp/other.y4m" --model "$tmp/m.model" --quiet >"$tmp/o.out"
 check "no alarm on other motion" "[ \$? -eq 0 ] && ! grep -q '^alarm' $tmp/o.out && ! grep -q '^watch' $tmp/o.out"

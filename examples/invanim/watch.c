@@ -32,7 +32,7 @@ static const char watch_help[] =
     "                     --model MODEL [--grammar G.pcfg ...]\n"
     "                     [--alarm stdout|gpio:CHIP:LINE[:pulse=MS|:latch][:active-low]]\n"
     "                     [--roi x,y,w,h] [--picture OUT.ppm] [--frames N] [--timeout MS]\n"
-    "                     [--size WxH] [--quiet] [--verbose]\n"
+    "                     [--size WxH] [--record OUT.y4m] [--quiet] [--verbose]\n"
     "\n"
     "Watch a video for the actions of a flow model (invanim learn on .y4m clips).\n"
     "Per frame: sparse LK on a grid in the region of interest, a motion\n"
@@ -55,6 +55,8 @@ static const char watch_help[] =
     "  --frames N      stop after N frames\n"
     "  --timeout MS    cameras: give up when no frame comes within MS (2000)\n"
     "  --size WxH      cameras: the frame size asked for (default 320x240)\n"
+    "  --record OUT    also write the frames read to OUT.y4m (mono; renamed into\n"
+    "                  place at the end): footage of your camera to learn from\n"
     "  --quiet         no header line\n"
     "  --verbose       a `try` line for every recognition tried (matched or not):\n"
     "                  try frame=F start=S end=E nearest=LABEL score=X relative=R\n"
@@ -387,7 +389,9 @@ static snapshot peak;
 
 int ia_cmd_watch(int argc, char **argv)
 {
-    const char *src = NULL, *mpath = NULL, *alarm = "stdout", *pic = NULL, *v;
+    const char *src = NULL, *mpath = NULL, *alarm = "stdout", *pic = NULL, *v, *rec_path = NULL;
+    ia_y4m_writer rec;
+    int recording = 0;
     const char *gpath[MAX_GRAMMARS];
     int ng = 0, i, rc = 1, roi[4] = {0, 0, 0, 0}, have_roi = 0, max_frames = -1, timeout = 2000, quiet = 0;
     int want_w = 320, want_h = 240, frames = 0, events = 0, lat_max = 0, got, k, verbose = 0, tries = 0;
@@ -438,6 +442,8 @@ int ia_cmd_watch(int argc, char **argv)
             quiet = 1;
         } else if (!strcmp(a, "--verbose")) {
             verbose = 1;
+        } else if (!strcmp(a, "--record")) {
+            if (!(rec_path = cli_value("watch", argc, argv, &i))) return 2;
         } else {
             fprintf(stderr, "invanim watch: unknown argument %s (see invanim watch --help)\n", a);
             return 2;
@@ -514,6 +520,15 @@ int ia_cmd_watch(int argc, char **argv)
         peak.luma = (uint8_t *)malloc((size_t)s.width * (size_t)s.height);
         if (!pc.rgb || !peak.luma) { fprintf(stderr, "invanim watch: out of memory\n"); goto out; }
     }
+    if (rec_path) {
+        char err[IA_ERRMSG];
+        int fn = s.fps > 0 ? (int)lround(s.fps * 1000) : 25000;
+        if (ia_y4m_create(&rec, rec_path, s.width, s.height, IA_Y4M_MONO, fn, 1000, err, sizeof err) != IA_OK) {
+            fprintf(stderr, "invanim watch: %s\n", err);
+            goto out;
+        }
+        recording = 1;
+    }
     if (!quiet)
         printf("watch source=%s size=%dx%d fps=%.3f roi=%d,%d,%d,%d classes=%d grammars=%d alarm=%s\n", src, s.width,
                s.height, s.fps, roi[0], roi[1], roi[2], roi[3], model.nclass, ng, alarm);
@@ -529,6 +544,13 @@ int ia_cmd_watch(int argc, char **argv)
         else r = source_read(&s, luma);
         if (r < 0) goto out;
         stamps[frames % STAMPS] = now_ms();
+        if (recording && r > 0) {
+            char err[IA_ERRMSG];
+            if (ia_y4m_write_frame(&rec, luma, s.width, NULL, err, sizeof err) != IA_OK) {
+                fprintf(stderr, "invanim watch: %s\n", err);
+                goto out;
+            }
+        }
         img.data = luma;
         img.width = s.width;
         img.height = s.height;
@@ -634,6 +656,14 @@ int ia_cmd_watch(int argc, char **argv)
            "maxrss_kb=%ld\n",
            frames, secs, secs > 0 ? frames / secs : 0.0, events, ao.alarms, watcher.dropped, lat_max, lat_ms_max,
            (long)ru.ru_maxrss);
+    if (recording) {
+        char err[IA_ERRMSG];
+        recording = 0;
+        if (ia_y4m_commit(&rec, err, sizeof err) != IA_OK) {
+            fprintf(stderr, "invanim watch: %s\n", err);
+            goto out;
+        }
+    }
     if (pic) {
         char err[IA_ERRMSG];
         if (pc.n == 0) { /* the last frame, its points */
@@ -653,6 +683,7 @@ int ia_cmd_watch(int argc, char **argv)
     }
     rc = 0;
 out:
+    if (recording) ia_y4m_abort(&rec);
     if (src_open) source_close(&s);
     if (ao.gpio) ia_gpio_close(&ao.line);
     for (k = 0; k < ng; k++) free(chart[k]);
