@@ -53,23 +53,26 @@ for s in $seeds; do
 done
 echo "   actions named right: $right/$total; sequences exactly right: $inorder/$nseq; false alarms: $falses over $nseq other-motion clips; worst latency $latmax frames (target 2)"
 
-echo "== bench-watch 2: speed at 320x240 (region 160x240, grid 10x12)"
+echo "== bench-watch 2: speed at 320x240 (the demo's region 160x240 with a 10x12 grid; the whole frame with it)"
 d="$tmp/s$(echo $seeds | cut -d' ' -f1)"
-best=0
-for k in 1 2 3; do
-  fps=$("$I" watch --source "file:$d/sequence.y4m" --model "$d/m.model" --quiet | sed -n 's/.* fps=\([0-9.]*\) .*/\1/p')
-  best=$(awk -v a="$best" -v b="$fps" 'BEGIN { print (b > a) ? b : a }')
-done
 nf=$(sed -n 's/^summary frames=\([0-9]*\) .*/\1/p' "$d/w.out")
-echo "   $nf frames: $best frames per second on one core (best of 3; reading the file included; target 200)"
-if command -v valgrind >/dev/null 2>&1; then
-  ir() { valgrind --tool=callgrind --callgrind-out-file="$tmp/cg.out" "$I" watch --source "file:$d/sequence.y4m" --model "$d/m.model" --quiet --frames "$1" >/dev/null 2>"$tmp/cg.err"
-         sed -n 's/.*Collected : \([0-9]*\).*/\1/p' "$tmp/cg.err"; }
-  a=$(ir 20); z=$(ir "$nf")
-  echo "   instructions per frame (callgrind, frames 20..$nf): $(( (z - a) / (nf - 20) ))"
-else
-  echo "   instructions per frame: skipped (no valgrind)"
-fi
+for roi in 80,0,160,240 0,0,320,240; do
+  best=0
+  for k in 1 2 3; do
+    fps=$("$I" watch --source "file:$d/sequence.y4m" --model "$d/m.model" --roi "$roi" --quiet | sed -n 's/.* fps=\([0-9.]*\) .*/\1/p')
+    best=$(awk -v a="$best" -v b="$fps" 'BEGIN { print (b > a) ? b : a }')
+  done
+  line="   region $roi, $nf frames: $best frames per second on one core (best of 3; reading the file included; target 200)"
+  if command -v valgrind >/dev/null 2>&1; then
+    ir() { valgrind --tool=callgrind --callgrind-out-file="$tmp/cg.out" "$I" watch --source "file:$d/sequence.y4m" --model "$d/m.model" --roi "$roi" --quiet --frames "$1" >/dev/null 2>"$tmp/cg.err"
+           sed -n 's/.*Collected : \([0-9]*\).*/\1/p' "$tmp/cg.err"; }
+    a=$(ir 20); z=$(ir "$nf")
+    line="$line; $(( (z - a) / (nf - 20) )) instructions per frame (callgrind, frames 20..$nf)"
+  else
+    line="$line; instructions per frame: skipped (no valgrind)"
+  fi
+  echo "$line"
+done
 
 echo "== bench-watch 3: soak, $soak frames through standard input (the other-motion clip looped)"
 o="$d/other.y4m"
