@@ -89,7 +89,8 @@ check "stream from stdin: every frame, no alarm" "[ -n \"$n\" ] && tail -1 $tmp/
 "$inv" watch --source "file:$tmp/other.y4m" --model "$tmp/m.model" --quiet >"$tmp/s1.out"
 r1=$(sed -n 's/.*maxrss_kb=\([0-9]*\).*/\1/p' "$tmp/s1.out")
 r12=$(sed -n 's/.*maxrss_kb=\([0-9]*\).*/\1/p' "$tmp/s.out")
-check "memory flat over 12x the frames ($r1 KB, $r12 KB)" "[ \$r12 -le \$((r1 + 512)) ]"
+# (a margin of 512 KB or 5%: sanitizer builds touch shadow pages late)
+check "memory flat over 12x the frames ($r1 KB, $r12 KB)" "[ \$r12 -le \$((r1 + (r1 / 20 > 512 ? r1 / 20 : 512))) ]"
 
 # bad input
 expect_fail() { # NAME STATUS PATTERN CMD...
