@@ -9706,6 +9706,7 @@ void ia_flow_default_params(ia_flow_params *p)
     p->max_rest = 15;
     p->magnitude = 0;
     p->roi[0] = p->roi[1] = p->roi[2] = p->roi[3] = 0;
+    p->lean = 0;
 }
 
 static int ia__flow_params_ok(const ia_flow_params *p)
@@ -9718,12 +9719,20 @@ static int ia__flow_params_ok(const ia_flow_params *p)
            p->min_frames < INVANIM_WATCH_MAX_FRAMES && p->max_rest >= p->hold && p->magnitude >= 0;
 }
 
+/* The lean path (section 18): INVANIM_WATCH_LEAN, ia_flow_params.lean. */
+static int ia__watch_lean_mode(const ia_flow_params *p);
+static size_t ia__watch_lean_bytes(int rw, int rh, const ia_flow_params *p);
+static ia_status ia__watch_lean_setup(ia_watch *w, void *work, size_t bytes);
+static ia_status ia__watch_lean_build(ia_watch *w, const ia_image *roi, int nxt);
+static ia_status ia__watch_lean_track(ia_watch *w, int nxt);
+
 size_t ia_watch_work_bytes(int rw, int rh, const ia_flow_params *p)
 {
     ia_flow_params d;
     size_t one;
     if (!p) { ia_flow_default_params(&d); p = &d; }
     if (rw < 1 || rh < 1) return 0;
+    if (ia__watch_lean_mode(p)) return ia__watch_lean_bytes(rw, rh, p); /* section 18 */
     one = ia_pyramid_bytes(rw, rh, p->levels, p->win, IA_PYR_DERIVS);
     one = (one + 15) & ~(size_t)15;
     return 2 * one + 16;
@@ -9754,6 +9763,7 @@ ia_status ia_watch_init(ia_watch *w, const ia_flow_params *p, const ia_rec_model
     }
     if (p) w->p = *p;
     else ia_flow_default_params(&w->p);
+    w->p.lean = ia__watch_lean_mode(&w->p); /* section 18 */
     if (!ia__flow_params_ok(&w->p)) return IA_ERR_ARG;
     if (m && (m->kl.dim != 2 * w->p.cells_x * w->p.cells_y ||
               (m->flow.magnitude > 0 ? (m->dim & 1) || m->dim / 2 > m->kl.k : m->dim > m->kl.k)))
@@ -9766,6 +9776,10 @@ ia_status ia_watch_init(ia_watch *w, const ia_flow_params *p, const ia_rec_model
     w->width = width;
     w->height = height;
     w->rx = rx; w->ry = ry; w->rw = rw; w->rh = rh;
+    if (w->p.lean) { /* section 18 */
+        ia_status ls = ia__watch_lean_setup(w, work, bytes);
+        if (ls != IA_OK) return ls;
+    } else {
     one = ia_pyramid_bytes(rw, rh, w->p.levels, w->p.win, IA_PYR_DERIVS);
     one = (one + 15) & ~(size_t)15;
     need = ia_watch_work_bytes(rw, rh, &w->p);
@@ -9775,6 +9789,7 @@ ia_status ia_watch_init(ia_watch *w, const ia_flow_params *p, const ia_rec_model
     w->mem[0] = base;
     w->mem[1] = base + one;
     w->pyr_bytes = one;
+    }
     ia_lk_default_params(&w->lk);
     w->lk.win = w->p.win;
     w->lk.max_level = w->p.levels - 1;
@@ -9943,7 +9958,8 @@ ia_status ia_watch_frame(ia_watch *w, const ia_image *img, ia_watch_event *ev)
     roi.height = w->rh;
     roi.stride = img->stride;
     nxt = w->cur < 0 ? 0 : 1 - w->cur;
-    st = ia_pyramid_build(&w->pyr[nxt], &roi, w->p.levels, w->p.win, IA_PYR_DERIVS, w->mem[nxt], w->pyr_bytes);
+    st = w->p.lean ? ia__watch_lean_build(w, &roi, nxt) /* section 18 */
+                   : ia_pyramid_build(&w->pyr[nxt], &roi, w->p.levels, w->p.win, IA_PYR_DERIVS, w->mem[nxt], w->pyr_bytes);
     if (st != IA_OK) return st;
     if (w->cur < 0) {
         w->cur = nxt;
@@ -9952,7 +9968,8 @@ ia_status ia_watch_frame(ia_watch *w, const ia_image *img, ia_watch_event *ev)
         w->frame++;
         return IA_OK;
     }
-    st = ia_lk_track(&w->pyr[w->cur], &w->pyr[nxt], w->grid, w->next, w->status, NULL, w->npts, &w->lk);
+    st = w->p.lean ? ia__watch_lean_track(w, nxt) /* section 18 */
+                   : ia_lk_track(&w->pyr[w->cur], &w->pyr[nxt], w->grid, w->next, w->status, NULL, w->npts, &w->lk);
     if (st != IA_OK) return st;
     w->cur = nxt;
     ia__watch_describe(w);
@@ -10043,4 +10060,397 @@ int ia_watch_candidates(const ia_watch *w, const ia_watch_event *ev, ia_cand *ca
         k++;
     }
     return k;
+}
+
+/* ========================================================================
+ * 18. Lean sparse LK for small boards
+ *
+ * Bouguet's pyramidal LK exactly as section 7, for memory that cannot hold
+ * padded int16 pyramids with derivatives: levels are plain uint8 (level 0
+ * the caller's image, the others pyrDown's integer output as section 6
+ * makes it), and each window's int16 intensities (times 2^IBITS) and
+ * Scharr derivatives are made from a small patch of the level, reflected
+ * (101) at its edges with zero derivatives outside the image: the values
+ * section 6's padded planes hold at the same places.  The patches go
+ * through section 7's kernels (ia__lk_prepare, ia__lk_mismatch,
+ * ia__lk_sad) and its 2x2 solve, so the result is ia_lk_track's, bit for
+ * bit; ia__lk8_point repeats ia__lk_point step for step on patches
+ * (tests/test_lean.c holds the two to equality).
+ * ====================================================================== */
+
+size_t ia_pyramid_u8_bytes(int width, int height, int levels, int win)
+{
+    int lw[INVANIM_MAX_LEVELS], lh[INVANIM_MAX_LEVELS], n, l;
+    size_t total = 0;
+    if (width < 1 || height < 1 || width > INVANIM_MAX_IMAGE_DIM || height > INVANIM_MAX_IMAGE_DIM ||
+        levels < 1 || levels > INVANIM_MAX_LEVELS || win < 3 || win > INVANIM_LK_MAX_WIN)
+        return 0;
+    n = ia__pyr_plan(width, height, levels, win, lw, lh);
+    for (l = 1; l < n; l++) total += (size_t)lw[l] * (size_t)lh[l];
+    return total;
+}
+
+/* pyrDown of s into d ((s->width + 1) / 2 x (s->height + 1) / 2), reading
+ * s reflected at its edges: ia__pyr_down_row's sums on the pixels a padded
+ * level holds there. */
+static void ia__pyr_down_u8(const ia_image *s, const ia_image *d)
+{
+    uint16_t col[2 * IA__PYR_CHUNK + 4];
+    int x0, x, y, k;
+    for (y = 0; y < d->height; y++) {
+        const uint8_t *r[5];
+        for (k = 0; k < 5; k++) r[k] = s->data + (ptrdiff_t)ia__reflect101(2 * y - 2 + k, s->height) * s->stride;
+        for (x0 = 0; x0 < d->width; x0 += IA__PYR_CHUNK) {
+            int n = IA__MIN(IA__PYR_CHUNK, d->width - x0), st = 2 * x0 - 2, m = 2 * n + 3;
+            for (x = 0; x < m; x++) {
+                int c = st + x;
+                if (c < 0 || c >= s->width) c = ia__reflect101(c, s->width);
+                col[x] = (uint16_t)(r[0][c] + r[4][c] + 4 * (r[1][c] + r[3][c]) + 6 * r[2][c]);
+            }
+            for (x = 0; x < n; x++) {
+                const uint16_t *q = col + 2 * x + 2;
+                int v = q[-2] + q[2] + 4 * (q[-1] + q[1]) + 6 * q[0]; /* <= 256 * 255 */
+                d->data[(ptrdiff_t)y * d->stride + x0 + x] = (uint8_t)((v + 128) >> 8);
+            }
+        }
+    }
+}
+
+ia_status ia_pyramid_u8_build(ia_pyramid_u8 *pyr, const ia_image *src, int levels, int win, void *mem,
+                              size_t mem_bytes)
+{
+    int lw[INVANIM_MAX_LEVELS], lh[INVANIM_MAX_LEVELS], n, l;
+    size_t need;
+    uint8_t *m = (uint8_t *)mem;
+    if (!pyr || !src || !src->data || src->stride < src->width || (win & 1) == 0) return IA_ERR_ARG;
+    if (src->width < 1 || src->height < 1 || src->width > INVANIM_MAX_IMAGE_DIM ||
+        src->height > INVANIM_MAX_IMAGE_DIM || levels < 1 || levels > INVANIM_MAX_LEVELS || win < 3 ||
+        win > INVANIM_LK_MAX_WIN)
+        return IA_ERR_ARG;
+    need = ia_pyramid_u8_bytes(src->width, src->height, levels, win);
+    if (need > 0 && (!mem || mem_bytes < need)) return IA_ERR_NOMEM;
+    n = ia__pyr_plan(src->width, src->height, levels, win, lw, lh);
+    memset(pyr, 0, sizeof *pyr);
+    pyr->levels = n;
+    pyr->img[0] = *src;
+    for (l = 1; l < n; l++) {
+        ia_image *im = &pyr->img[l];
+        im->data = m;
+        im->width = lw[l];
+        im->height = lh[l];
+        im->stride = lw[l];
+        m += (size_t)lw[l] * (size_t)lh[l];
+        ia__pyr_down_u8(&pyr->img[l - 1], im);
+    }
+    return IA_OK;
+}
+
+/* A window's patch: rows 0..win and columns 0..pitch from its top-left
+ * (what section 7's kernels read), int16. */
+#define IA__LK8_PS (IA__LK_PITCH_MAX + 1)          /* patch stride */
+#define IA__LK8_ROWS (IA__LK_WIN_MAX + 1)
+#define IA__LK8_GS (IA__LK_PITCH_MAX + 3)          /* gathered bytes per row */
+
+/* rows x cols pixels of im from (x0, y0), reflected (101) at the edges. */
+static void ia__lk8_gather(const ia_image *im, int x0, int y0, int cols, int rows, uint8_t *dst, int dstride)
+{
+    int x, y;
+    for (y = 0; y < rows; y++) {
+        const uint8_t *r = im->data + (ptrdiff_t)ia__reflect101(y0 + y, im->height) * im->stride;
+        uint8_t *d = dst + (ptrdiff_t)y * dstride;
+        if (x0 >= 0 && x0 + cols <= im->width) memcpy(d, r + x0, (size_t)cols);
+        else for (x = 0; x < cols; x++) d[x] = r[ia__reflect101(x0 + x, im->width)];
+    }
+}
+
+/* The previous image's window from top-left (x0, y0): intensities times
+ * 2^IBITS and Scharr derivatives (zero outside the image), each
+ * (win + 1) x (pitch + 1) with stride IA__LK8_PS. */
+static void ia__lk8_prev_patch(const ia_image *im, int x0, int y0, int win, int16_t *pi, int16_t *px,
+                               int16_t *py)
+{
+    uint8_t g[(IA__LK8_ROWS + 2) * IA__LK8_GS];
+    const int cols = IA__LK_PITCH(win) + 1, gs = IA__LK8_GS;
+    int x, y;
+    ia__lk8_gather(im, x0 - 1, y0 - 1, cols + 2, win + 3, g, gs);
+    for (y = 0; y <= win; y++) {
+        const uint8_t *s0 = g + (ptrdiff_t)y * gs + 1, *s1 = s0 + gs, *s2 = s1 + gs;
+        int16_t *di = pi + y * IA__LK8_PS, *dx = px + y * IA__LK8_PS, *dy = py + y * IA__LK8_PS;
+        int yin = y0 + y >= 0 && y0 + y < im->height;
+        for (x = 0; x < cols; x++) {
+            di[x] = (int16_t)(s1[x] << IA__LK_IBITS);
+            if (yin && x0 + x >= 0 && x0 + x < im->width) {
+                dx[x] = (int16_t)(3 * (s0[x + 1] + s2[x + 1] - s0[x - 1] - s2[x - 1]) + 10 * (s1[x + 1] - s1[x - 1]));
+                dy[x] = (int16_t)(3 * (s2[x - 1] + s2[x + 1] - s0[x - 1] - s0[x + 1]) + 10 * (s2[x] - s0[x]));
+            } else {
+                dx[x] = 0;
+                dy[x] = 0;
+            }
+        }
+    }
+}
+
+/* The next image's window from top-left (x0, y0): intensities only. */
+static void ia__lk8_next_patch(const ia_image *im, int x0, int y0, int win, int16_t *pj)
+{
+    uint8_t g[IA__LK8_ROWS * IA__LK8_PS];
+    const int cols = IA__LK_PITCH(win) + 1;
+    int x, y;
+    ia__lk8_gather(im, x0, y0, cols, win + 1, g, IA__LK8_PS);
+    for (y = 0; y <= win; y++)
+        for (x = 0; x < cols; x++)
+            pj[y * IA__LK8_PS + x] = (int16_t)(g[y * IA__LK8_PS + x] << IA__LK_IBITS);
+}
+
+typedef struct ia__lk8_ctx {
+    const ia_pyramid_u8 *prev, *next;
+    const ia_lk_params *p;
+    int levels, win;
+    ia_fix half;
+#ifdef INVANIM_FLOAT
+    double eps2;
+#else
+    int64_t eps2;
+#endif
+    int16_t pi[IA__LK8_ROWS * IA__LK8_PS], px[IA__LK8_ROWS * IA__LK8_PS], py[IA__LK8_ROWS * IA__LK8_PS];
+    int16_t pj[IA__LK8_ROWS * IA__LK8_PS];
+} ia__lk8_ctx;
+
+/* ia__lk_point on lean pyramids (keep the two in step). */
+static int ia__lk8_point(ia__lk8_ctx *c, ia_point p0, ia_point guess, const int16_t *wr, ia__lk_win *wd,
+                         ia_point *out, ia_point *top)
+{
+    static const ia_fix half_osc = IA_FIX(0.01);
+    ia_fix nx = 0, ny = 0;
+    int ok = 1, l;
+    for (l = c->levels - 1; l >= 0; l--) {
+        const ia_image *im = &c->prev->img[l], *jm = &c->next->img[l];
+        ia_fix px = ia_fix_sub(ia__fix_scale_pow2(p0.x, -l), c->half);
+        ia_fix py = ia_fix_sub(ia__fix_scale_pow2(p0.y, -l), c->half);
+        ia__bilin bl, lb;
+        ia__lk_sys sys;
+        int64_t g[6];
+        ia_fix pdx = 0, pdy = 0;
+        int j;
+        if (l == c->levels - 1) {
+            if (c->p->flags & IA_LK_USE_INITIAL) {
+                nx = ia_fix_sub(ia__fix_scale_pow2(guess.x, -l), c->half);
+                ny = ia_fix_sub(ia__fix_scale_pow2(guess.y, -l), c->half);
+            } else {
+                nx = px;
+                ny = py;
+            }
+        } else {
+            nx = ia_fix_sub(ia__fix_scale_pow2(ia_fix_add(nx, c->half), 1), c->half);
+            ny = ia_fix_sub(ia__fix_scale_pow2(ia_fix_add(ny, c->half), 1), c->half);
+        }
+        ia__bilin_make(&bl, px, py);
+        if (!ia__lk_inside(im, bl.ix, bl.iy, c->win)) {
+            if (l == 0) ok = 0;
+            continue;
+        }
+        ia__lk8_prev_patch(im, bl.ix, bl.iy, c->win, c->pi, c->px, c->py);
+        lb = bl;
+        lb.ix = 0;
+        lb.iy = 0;
+        ia__lk_prepare(c->pi, c->px, c->py, IA__LK8_PS, &lb, c->win, l > 1 ? NULL : wr, wd, g);
+        if (!ia__lk_system(g, c->win, c->p->min_eig, &sys)) {
+            if (l == 0) ok = 0;
+            continue;
+        }
+        for (j = 0; j < c->p->max_iters; j++) {
+            int64_t b[2];
+            ia_fix dx, dy;
+            ia__bilin_make(&bl, nx, ny);
+            if (!ia__lk_inside(jm, bl.ix, bl.iy, c->win)) {
+                if (l == 0) ok = 0;
+                break;
+            }
+            ia__lk8_next_patch(jm, bl.ix, bl.iy, c->win, c->pj);
+            lb = bl;
+            lb.ix = 0;
+            lb.iy = 0;
+            ia__lk_mismatch(c->pj, IA__LK8_PS, &lb, c->win, wd, b);
+            ia__lk_step(&sys, b, &dx, &dy);
+            nx = ia_fix_add(nx, dx);
+            ny = ia_fix_add(ny, dy);
+#ifdef INVANIM_FLOAT
+            if ((double)dx * dx + (double)dy * dy <= (l ? 16 * c->eps2 : c->eps2)) break;
+#else
+            if ((int64_t)dx * dx + (int64_t)dy * dy <= (l ? 16 * c->eps2 : c->eps2)) break;
+#endif
+            if (j > 0 && ia__fix_abs(ia_fix_add(dx, pdx)) < half_osc &&
+                ia__fix_abs(ia_fix_add(dy, pdy)) < half_osc) {
+                nx = ia_fix_sub(nx, ia__fix_scale_pow2(dx, -1));
+                ny = ia_fix_sub(ny, ia__fix_scale_pow2(dy, -1));
+                break;
+            }
+            pdx = dx;
+            pdy = dy;
+        }
+        if (!ok) break;
+    }
+    out->x = ia_fix_add(nx, c->half);
+    out->y = ia_fix_add(ny, c->half);
+    if (ok) {
+        const ia_image *im0 = &c->next->img[0];
+#ifdef INVANIM_FLOAT
+        if (out->x < -0.5f || out->y < -0.5f ||
+            out->x >= (ia_fix)im0->width - 0.5f || out->y >= (ia_fix)im0->height - 0.5f)
+            ok = 0;
+#else
+        if (out->x < -IA_FIX_ONE / 2 || out->y < -IA_FIX_ONE / 2 ||
+            out->x >= ia_fix_from_int(im0->width) - IA_FIX_ONE / 2 ||
+            out->y >= ia_fix_from_int(im0->height) - IA_FIX_ONE / 2)
+            ok = 0;
+#endif
+    }
+    top->x = nx;
+    top->y = ny;
+    return ok;
+}
+
+ia_status ia_lk_track_u8(const ia_pyramid_u8 *prev, const ia_pyramid_u8 *next, const ia_point *prev_pts,
+                         ia_point *next_pts, uint8_t *status, ia_fix *err, int n, const ia_lk_params *p)
+{
+    ia__lk8_ctx c;
+    ia__lk_win wd;
+    int16_t wr[IA__LK_WIN_MAX * IA__LK_PITCH_MAX];
+    int levels, i, l, win, uniform;
+    if (!prev || !next || !p || (n > 0 && (!prev_pts || !next_pts || !status)) || n < 0) return IA_ERR_ARG;
+    win = p->win;
+    if (win < 3 || win > INVANIM_LK_MAX_WIN || (win & 1) == 0 || p->max_level < 0 ||
+        p->max_level >= INVANIM_MAX_LEVELS || p->max_iters < 1 || p->eps < 0)
+        return IA_ERR_ARG;
+    levels = IA__MIN(IA__MIN(prev->levels, next->levels), p->max_level + 1);
+    if (levels < 1) return IA_ERR_ARG;
+    for (l = 0; l < levels; l++)
+        if (!prev->img[l].data || !next->img[l].data || prev->img[l].width != next->img[l].width ||
+            prev->img[l].height != next->img[l].height)
+            return IA_ERR_ARG;
+    uniform = (p->flags & IA_LK_UNIFORM) != 0;
+    if (!uniform) { /* ia_lk_track's weights */
+        const int cc = (win - 1) / 2, r2 = (cc + 1) * (cc + 1), pitch = IA__LK_PITCH(win);
+        int16_t w1[IA__LK_PITCH_MAX];
+        int x, y;
+        for (x = 0; x < pitch; x++)
+            w1[x] = (int16_t)(x < win ? ((int32_t)(r2 - (x - cc) * (x - cc)) * 32767 + r2 / 2) / r2 : 0);
+        for (y = 0; y < win; y++)
+            for (x = 0; x < pitch; x++) wr[y * pitch + x] = (int16_t)((w1[x] * w1[y]) >> 15);
+    }
+    c.prev = prev;
+    c.next = next;
+    c.p = p;
+    c.levels = levels;
+    c.win = win;
+#ifdef INVANIM_FLOAT
+    c.half = (ia_fix)(win - 1) * 0.5f;
+    c.eps2 = (double)p->eps * (double)p->eps;
+#else
+    c.half = (ia_fix)((win - 1) << 15);
+    c.eps2 = (int64_t)p->eps * p->eps;
+#endif
+    for (i = 0; i < n; i++) {
+        ia_point top, guess = next_pts[i];
+        int ok = ia__lk8_point(&c, prev_pts[i], guess, uniform ? NULL : wr, &wd, &next_pts[i], &top);
+        if (!ok && !uniform) {
+            ia_point out;
+            ok = ia__lk8_point(&c, prev_pts[i], guess, NULL, &wd, &out, &top);
+            if (ok) next_pts[i] = out;
+        }
+        if (ok && err) {
+            ia__bilin bl;
+            int64_t sad;
+            ia__bilin_make(&bl, top.x, top.y);
+            ia__lk8_next_patch(&next->img[0], bl.ix, bl.iy, win, c.pj);
+            bl.ix = 0;
+            bl.iy = 0;
+            sad = ia__lk_sad(c.pj, IA__LK8_PS, &bl, win, &wd);
+#ifdef INVANIM_FLOAT
+            err[i] = (ia_fix)((double)sad / (double)((1 << IA__LK_IBITS) * win * win));
+#else
+            err[i] = ia__div64_q16(sad, (int64_t)(1 << IA__LK_IBITS) * win * win);
+#endif
+        } else if (err) {
+            err[i] = 0;
+        }
+        status[i] = (uint8_t)ok;
+    }
+    return IA_OK;
+}
+
+/* ia_watch on lean pyramids: its work area holds this header, the coarser
+ * levels of two frames (alternating as the fast path's two pyramids) and,
+ * for IA_WATCH_LEAN, the previous frame's region. */
+typedef struct ia__watch_lean {
+    ia_pyramid_u8 pyr[2];
+    uint8_t *levels[2];
+    size_t level_bytes;
+    uint8_t *copy;          /* NULL for IA_WATCH_LEAN_KEEP */
+} ia__watch_lean;
+
+static int ia__watch_lean_mode(const ia_flow_params *p)
+{
+    return p->lean ? p->lean : INVANIM_WATCH_LEAN;
+}
+
+static size_t ia__watch_lean_bytes(int rw, int rh, const ia_flow_params *p)
+{
+    int mode = ia__watch_lean_mode(p);
+    size_t lv = (ia_pyramid_u8_bytes(rw, rh, p->levels, p->win) + 15) & ~(size_t)15;
+    size_t total = ((sizeof(ia__watch_lean) + 15) & ~(size_t)15) + 2 * lv + 16;
+    if (mode == IA_WATCH_LEAN) total += (size_t)rw * (size_t)rh;
+    return total;
+}
+
+static ia_status ia__watch_lean_setup(ia_watch *w, void *work, size_t bytes)
+{
+    unsigned char *base;
+    ia__watch_lean *L;
+    size_t lv;
+    if (w->p.lean != IA_WATCH_LEAN && w->p.lean != IA_WATCH_LEAN_KEEP) return IA_ERR_ARG;
+    if (!work || bytes < ia__watch_lean_bytes(w->rw, w->rh, &w->p)) return IA_ERR_NOMEM;
+    base = (unsigned char *)work;
+    base += (16 - ((uintptr_t)base & 15)) & 15;
+    L = (ia__watch_lean *)(void *)base;
+    memset(L, 0, sizeof *L);
+    lv = (ia_pyramid_u8_bytes(w->rw, w->rh, w->p.levels, w->p.win) + 15) & ~(size_t)15;
+    base += (sizeof(ia__watch_lean) + 15) & ~(size_t)15;
+    L->levels[0] = base;
+    L->levels[1] = base + lv;
+    L->level_bytes = lv;
+    L->copy = w->p.lean == IA_WATCH_LEAN ? base + 2 * lv : NULL;
+    w->mem[0] = (unsigned char *)L;
+    w->mem[1] = NULL;
+    w->pyr_bytes = ia__watch_lean_bytes(w->rw, w->rh, &w->p);
+    return IA_OK;
+}
+
+/* IA_WATCH_LEAN: the newest frame's region into the copy, which becomes
+ * that pyramid's level 0 (its coarser levels are built already). */
+static void ia__watch_lean_keep(ia_watch *w, ia__watch_lean *L, int slot)
+{
+    ia_image *im = &L->pyr[slot].img[0];
+    int y;
+    if (!L->copy) return;
+    for (y = 0; y < w->rh; y++)
+        memcpy(L->copy + (size_t)y * (size_t)w->rw, im->data + (ptrdiff_t)y * im->stride, (size_t)w->rw);
+    im->data = L->copy;
+    im->stride = w->rw;
+}
+
+static ia_status ia__watch_lean_build(ia_watch *w, const ia_image *roi, int nxt)
+{
+    ia__watch_lean *L = (ia__watch_lean *)(void *)w->mem[0];
+    ia_status st = ia_pyramid_u8_build(&L->pyr[nxt], roi, w->p.levels, w->p.win, L->levels[nxt], L->level_bytes);
+    if (st == IA_OK && w->cur < 0) ia__watch_lean_keep(w, L, nxt);
+    return st;
+}
+
+static ia_status ia__watch_lean_track(ia_watch *w, int nxt)
+{
+    ia__watch_lean *L = (ia__watch_lean *)(void *)w->mem[0];
+    ia_status st = ia_lk_track_u8(&L->pyr[w->cur], &L->pyr[nxt], w->grid, w->next, w->status, NULL, w->npts, &w->lk);
+    if (st == IA_OK) ia__watch_lean_keep(w, L, nxt);
+    return st;
 }

@@ -1607,6 +1607,13 @@ typedef struct ia_flow_params {
     int roi[4];             /* the region learned on (x, y, w, h; w = 0: the
                                whole frame): a default for callers, which
                                ia_watch_init does not read */
+    int lean;               /* 0: the fast path (two pyramids with
+                               derivatives); IA_WATCH_LEAN or
+                               IA_WATCH_LEAN_KEEP: plain 8-bit levels and
+                               ia_lk_track_u8, same results, a fraction of
+                               the memory (see "Lean sparse LK" at the end;
+                               0 also takes INVANIM_WATCH_LEAN).  Not kept
+                               in models. */
 } ia_flow_params;
 void ia_flow_default_params(ia_flow_params *p);
 
@@ -1830,6 +1837,61 @@ const ia_fix *ia_watch_path(const ia_watch *w, int *n, int *stride);
  * exp(-(score / spread)^2 / 2) (the relative score; the plain score when
  * spreads are unknown).  Returns how many (at most max). */
 int ia_watch_candidates(const ia_watch *w, const ia_watch_event *ev, ia_cand *cand, int max);
+
+/* ------------------------------------------------------------------------
+ * Lean sparse LK for small boards
+ *
+ * The same pyramidal Lucas-Kanade as ia_lk_track, on plain 8-bit levels:
+ * level 0 is the caller's image itself (a view: it may sit in flash),
+ * the coarser levels small uint8 images in caller memory, built by the
+ * same [1 4 6 4 1] pyrDown as ia_pyramid_build (identical pixels).  Each
+ * window's intensities and Scharr derivatives are made on the fly from a
+ * (win + 3)-square patch, reflected at the image edges and with zero
+ * derivatives outside it exactly as the padded pyramid holds them, and fed
+ * to the same integer kernels: ia_lk_track_u8 returns bit for bit what
+ * ia_lk_track returns on pyramids of the same images, for
+ * (w/2 * h/2 + w/4 * h/4 + ...) bytes per pyramid instead of about
+ * 7 (w + 2 border)(h + 2 border) per level, at the cost of recomputing
+ * derivatives per window (a few percent more time for sparse grids).
+ * ---------------------------------------------------------------------- */
+typedef struct ia_pyramid_u8 {
+    int levels;
+    ia_image img[INVANIM_MAX_LEVELS];   /* img[0]: the caller's image (a view) */
+} ia_pyramid_u8;
+
+/* Bytes ia_pyramid_u8_build needs for levels 1.. of a width x height image
+ * (0 when one level is all it makes, or for arguments it refuses). */
+size_t ia_pyramid_u8_bytes(int width, int height, int levels, int win);
+/* Level sizes as ia_pyramid_build (a level only while it stays larger
+ * than the window).  src's pixels must stay valid and unchanged while the
+ * pyramid is used.  IA_ERR_ARG for bad arguments (the same rules as
+ * ia_pyramid_build), IA_ERR_NOMEM for a short area (mem may be NULL when
+ * 0 bytes are needed). */
+ia_status ia_pyramid_u8_build(ia_pyramid_u8 *pyr, const ia_image *src, int levels, int win, void *mem,
+                              size_t mem_bytes);
+/* ia_lk_track on lean pyramids: the same parameters, statuses and errors
+ * (IA_ERR_ARG for mismatched level sizes or bad parameters); no border
+ * requirement.  Stack: about 8 (win + 1)(pitch + 1) + 6 win pitch bytes,
+ * pitch = win rounded up to 8. */
+ia_status ia_lk_track_u8(const ia_pyramid_u8 *prev, const ia_pyramid_u8 *next, const ia_point *prev_pts,
+                         ia_point *next_pts, uint8_t *status, ia_fix *err, int n, const ia_lk_params *p);
+
+/* ia_watch on lean pyramids (ia_flow_params.lean, or INVANIM_WATCH_LEAN
+ * for every watcher whose parameters leave it 0):
+ *   IA_WATCH_LEAN       the previous frame's region is copied (rw * rh
+ *                       bytes), so the caller may reuse its frame buffer;
+ *   IA_WATCH_LEAN_KEEP  no copy: the caller keeps the previous frame's
+ *                       pixels unchanged until the next ia_watch_frame
+ *                       returns (frames in flash, a ring of buffers).
+ * Descriptors, energies and events are those of the fast path, bit for
+ * bit; ia_watch_work_bytes gives the small size (160 x 120 frame, 80 x 120
+ * region, 3 levels: about 6 KB with KEEP, 16 KB without, against about
+ * 250 KB). */
+#define IA_WATCH_LEAN 1
+#define IA_WATCH_LEAN_KEEP 2
+#ifndef INVANIM_WATCH_LEAN
+#define INVANIM_WATCH_LEAN 0
+#endif
 
 #ifdef __cplusplus
 }
