@@ -227,6 +227,23 @@ $(B)/bench_dollar $(B)/dtw_baseline $(B)/bench_classify: $(B)/%: tests/%.c tests
 test-devices: $(B)/tests/test_v4l2
 	@sh tests/devices.sh $(B)
 
+# ---- firmware (examples/firmware) ---------------------------------------
+# make firmware: the bare-metal Cortex-M4 pipeline (flow, recogniser,
+# grammar, alarm pin) on the demo's sequence at 160x120 held in flash;
+# prints arm-none-eabi-size and the pipeline's own flash and RAM.
+# make firmware-check: the same pipeline on the host, on 32-bit ARM under
+# qemu-arm and with the fast watcher, compared byte for byte.  The data
+# (rendered clips, a learned model) is made once by FW_INVANIM.  Skipped,
+# exit 0, without arm-none-eabi-gcc (check: or qemu-arm).
+FW_OUT     ?= $(B)/firmware
+FW_INVANIM ?= $(B)/invanim
+.PHONY: firmware firmware-check
+firmware: $(B)/invanim $(B)/libinvanim.a
+	@sh examples/firmware/fw.sh build "$(FW_OUT)" "$(FW_INVANIM)" "$(CC)" "$(ARM_CC)" "$(ARM_SIZE)" "$(QEMU_ARM)" "$(B)/libinvanim.a"
+
+firmware-check: $(B)/invanim $(B)/libinvanim.a
+	@sh examples/firmware/fw.sh check "$(FW_OUT)" "$(FW_INVANIM)" "$(CC)" "$(ARM_CC)" "$(ARM_SIZE)" "$(QEMU_ARM)" "$(B)/libinvanim.a"
+
 # ---- cross builds -------------------------------------------------------
 ARM_CC    ?= arm-none-eabi-gcc
 ARM_SIZE  ?= arm-none-eabi-size
