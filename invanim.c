@@ -9725,6 +9725,8 @@ static size_t ia__watch_lean_bytes(int rw, int rh, const ia_flow_params *p);
 static ia_status ia__watch_lean_setup(ia_watch *w, void *work, size_t bytes);
 static ia_status ia__watch_lean_build(ia_watch *w, const ia_image *roi, int nxt);
 static ia_status ia__watch_lean_track(ia_watch *w, int nxt);
+/* Constant in a lean build (INVANIM_WATCH_LEAN), so the fast path drops out. */
+#define IA__WATCH_IS_LEAN(w) (INVANIM_WATCH_LEAN || (w)->p.lean)
 
 size_t ia_watch_work_bytes(int rw, int rh, const ia_flow_params *p)
 {
@@ -9776,7 +9778,7 @@ ia_status ia_watch_init(ia_watch *w, const ia_flow_params *p, const ia_rec_model
     w->width = width;
     w->height = height;
     w->rx = rx; w->ry = ry; w->rw = rw; w->rh = rh;
-    if (w->p.lean) { /* section 18 */
+    if (IA__WATCH_IS_LEAN(w)) { /* section 18 */
         ia_status ls = ia__watch_lean_setup(w, work, bytes);
         if (ls != IA_OK) return ls;
     } else {
@@ -9958,7 +9960,7 @@ ia_status ia_watch_frame(ia_watch *w, const ia_image *img, ia_watch_event *ev)
     roi.height = w->rh;
     roi.stride = img->stride;
     nxt = w->cur < 0 ? 0 : 1 - w->cur;
-    st = w->p.lean ? ia__watch_lean_build(w, &roi, nxt) /* section 18 */
+    st = IA__WATCH_IS_LEAN(w) ? ia__watch_lean_build(w, &roi, nxt) /* section 18 */
                    : ia_pyramid_build(&w->pyr[nxt], &roi, w->p.levels, w->p.win, IA_PYR_DERIVS, w->mem[nxt], w->pyr_bytes);
     if (st != IA_OK) return st;
     if (w->cur < 0) {
@@ -9968,7 +9970,7 @@ ia_status ia_watch_frame(ia_watch *w, const ia_image *img, ia_watch_event *ev)
         w->frame++;
         return IA_OK;
     }
-    st = w->p.lean ? ia__watch_lean_track(w, nxt) /* section 18 */
+    st = IA__WATCH_IS_LEAN(w) ? ia__watch_lean_track(w, nxt) /* section 18 */
                    : ia_lk_track(&w->pyr[w->cur], &w->pyr[nxt], w->grid, w->next, w->status, NULL, w->npts, &w->lk);
     if (st != IA_OK) return st;
     w->cur = nxt;
