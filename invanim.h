@@ -1884,9 +1884,9 @@ ia_status ia_lk_track_u8(const ia_pyramid_u8 *prev, const ia_pyramid_u8 *next, c
  *                       pixels unchanged until the next ia_watch_frame
  *                       returns (frames in flash, a ring of buffers).
  * Descriptors, energies and events are those of the fast path, bit for
- * bit; ia_watch_work_bytes gives the small size (160 x 120 frame, 80 x 120
- * region, 3 levels: about 6 KB with KEEP, 16 KB without, against about
- * 250 KB). */
+ * bit; ia_watch_work_bytes gives the small size (an 80 x 120 region, 3
+ * levels, window 9: about 6 KB with KEEP, 16 KB without, against 383 KB
+ * for the fast path). */
 #define IA_WATCH_LEAN 1
 #define IA_WATCH_LEAN_KEEP 2
 #ifndef INVANIM_WATCH_LEAN
