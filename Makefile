@@ -4,11 +4,14 @@
 #   make test            unit and end-to-end tests (float oracle first, then fixed)
 #   make test SAN=1      the same under ASan + UBSan (objects in build/san)
 #   make demo            the README's first command
-#   make bench           LK against OpenCV on the Middlebury pairs, then bench-parse
+#   make bench           LK against OpenCV on the Middlebury pairs, bench-parse,
+#                        bench-watch
 #   make bench-parse     30 tea-ceremony grammars on a 200-segment lattice
 #                        (callgrind instructions, chart bytes) and NLTK speed
+#   make bench-watch     the live pipeline: recognition, speed, a 100,000-frame soak
 #   make bench-recognise   gestures and motion on the eigenplane against baselines
 #   make bench-recognize-routines  recognising routines of real motion
+#   make test-devices    checks on real devices when there are any (GPIO chips)
 #   make cross           Cortex-M0/M4 builds of the core, and the unit tests on
 #                        32-bit ARM under qemu-arm
 #   make install PREFIX=/usr/local
@@ -32,8 +35,27 @@ B       := build
 SANFL   :=
 endif
 
+# libgpiod for the GPIO alarm (port/ia_gpio.c only): pkg-config's libgpiod
+# 1.x -> -DIA_GPIO_LIBGPIOD=1, 2.x or later -> =2, absent (or GPIOD=0) ->
+# none, the kernel's GPIO character device interface directly.
+PKG_CONFIG ?= pkg-config
+GPIOD   ?= auto
+ifeq ($(GPIOD),0)
+GPIOD_API :=
+else
+GPIOD_API := $(shell v=$$($(PKG_CONFIG) --modversion libgpiod 2>/dev/null) && m=$${v%%.*} && \
+               if [ "$$m" = 1 ]; then echo 1; elif [ "$$m" -ge 2 ] 2>/dev/null; then echo 2; fi)
+endif
+ifneq ($(GPIOD_API),)
+GPIOD_CFLAGS := $(strip -DIA_GPIO_LIBGPIOD=$(GPIOD_API) $(shell $(PKG_CONFIG) --cflags libgpiod))
+GPIOD_LIBS   := $(strip $(shell $(PKG_CONFIG) --libs libgpiod))
+else
+GPIOD_CFLAGS :=
+GPIOD_LIBS   :=
+endif
+
 CFLAGS_ALL = $(WARN) $(OPT) $(SANFL) -I. -Iport $(CFLAGS)
-LDLIBS_ALL = $(SANFL) -lm $(LDFLAGS)
+LDLIBS_ALL = $(SANFL) $(GPIOD_LIBS) -lm $(LDFLAGS)
 
 CORE_DEPS := invanim.h invanim.c $(wildcard *.inc)
 PORT_SRC  := $(wildcard port/*.c)
@@ -49,7 +71,7 @@ CLI_OBJ    := $(patsubst examples/invanim/%.c,$(B)/obj/cli/%.o,$(CLI_SRC))
 TEST_BIN   := $(addprefix $(B)/tests/,$(TEST_NAMES))
 TEST_BIN_F := $(addsuffix _float,$(TEST_BIN))
 
-.PHONY: all lib cli test test-config demo bench bench-fk bench-fit bench-track bench-parse bench-recognise bench-recognize-routines fuzz cross install clean check-cxx test-float
+.PHONY: all lib cli test test-config test-devices test-devices-gpio FORCE demo bench bench-watch bench-fk bench-fit bench-track bench-parse bench-recognise bench-recognize-routines fuzz cross install clean check-cxx test-float
 
 all: $(B)/libinvanim.a $(B)/invanim $(B)/examples/tea check-cxx
 
@@ -65,11 +87,19 @@ $(B)/objf/invanim.o: $(CORE_DEPS)
 
 $(B)/obj/port/%.o: port/%.c $(PORT_HDR) invanim.h
 	@mkdir -p $(dir $@)
-	$(CC) $(CFLAGS_ALL) -c $< -o $@
+	$(CC) $(CFLAGS_ALL) $(PORT_CFLAGS) -c $< -o $@
 
 $(B)/objf/port/%.o: port/%.c $(PORT_HDR) invanim.h
 	@mkdir -p $(dir $@)
-	$(CC) $(CFLAGS_ALL) -DINVANIM_FLOAT -c $< -o $@
+	$(CC) $(CFLAGS_ALL) $(PORT_CFLAGS) -DINVANIM_FLOAT -c $< -o $@
+
+# Only the GPIO port sees libgpiod; it is rebuilt when the choice changes.
+$(B)/obj/port/ia_gpio.o $(B)/objf/port/ia_gpio.o: PORT_CFLAGS = $(GPIOD_CFLAGS)
+$(B)/obj/port/ia_gpio.o $(B)/objf/port/ia_gpio.o: $(B)/gpiod.flags
+$(B)/gpiod.flags: FORCE
+	@mkdir -p $(dir $@)
+	@echo '$(GPIOD_CFLAGS) $(GPIOD_LIBS)' | cmp -s - $@ || echo '$(GPIOD_CFLAGS) $(GPIOD_LIBS)' > $@
+FORCE:
 
 $(B)/libinvanim.a: $(B)/obj/invanim.o $(PORT_OBJ)
 	@rm -f $@
@@ -117,6 +147,69 @@ $(B)/cxx.ok: invanim.h $(PORT_HDR)
 
 check-cxx: $(B)/cxx.ok
 
+# ---- libcamera (port/ia_libcamera.cpp, C++17 behind port/ia_libcamera.h) --
+# When `pkg-config --exists libcamera` and the C++ compiler (IA_CXX, default
+# c++; clang++ when CC is clang) are both there: port/ia_libcamera.cpp goes
+# into build/libinvanim.a and the float library, every C file is compiled
+# with -DIA_HAVE_LIBCAMERA (port/ia_libcamera_stub.c then compiles to
+# nothing), and every link (CLI, tests, tools) gets libcamera, libstdc++ and
+# pthread; invanim.pc gets them in Requires.private / Libs.private.
+# Otherwise port/ia_libcamera_stub.c provides the API (open says the build
+# has no libcamera support).  SAN=1 compiles the .cpp with the sanitizers too.
+# tests/test_libcamera_queue.cpp (hand-off queue, camera choice, format
+# order; no libcamera needed) builds and runs under `make test` whenever the
+# C++ compiler exists.  `make test-libcamera-devices` grabs 5 frames from the
+# first camera (skipped with a message when libcamera lists none).
+IA_CXX    ?= $(if $(findstring clang,$(CC)),clang++,c++)
+CXXWARN   := -Wall -Wextra -Wpedantic -Werror
+HAVE_CXX  := $(shell command -v $(IA_CXX) >/dev/null 2>&1 && echo 1)
+HAVE_LIBCAMERA := $(if $(HAVE_CXX),$(shell pkg-config --exists libcamera 2>/dev/null && echo 1))
+ifeq ($(HAVE_LIBCAMERA),1)
+LIBCAMERA_CFLAGS := $(shell pkg-config --cflags libcamera)
+LIBCAMERA_LIBS   := $(shell pkg-config --libs libcamera)
+CFLAGS_ALL += -DIA_HAVE_LIBCAMERA=1
+LDLIBS_ALL += $(LIBCAMERA_LIBS) -lstdc++ -lpthread
+PC_REQUIRES_PRIVATE := libcamera
+PC_LIBS_PRIVATE     := $(GPIOD_LIBS) -lm -lstdc++ -lpthread
+# C++17, or C++20 when libcamera's headers need it (newer ones use std::span);
+# probed only when the .cpp is compiled.
+LC_STD = $(shell printf '\043include <libcamera/camera.h>\n\043include <libcamera/framebuffer.h>\n' | \
+  $(IA_CXX) -std=c++17 $(LIBCAMERA_CFLAGS) -fsyntax-only -x c++ - >/dev/null 2>&1 && echo -std=c++17 || echo -std=c++20)
+LC_DEPS := port/ia_libcamera.cpp port/ia_libcamera_impl.hpp $(PORT_HDR) invanim.h
+# The C driver links the programs; clang's then lacks UBSan's C++ (vptr) runtime.
+LC_SANFL := $(SANFL) $(if $(SANFL),-fno-sanitize=vptr $(if $(findstring clang,$(IA_CXX)),-fno-sanitize=function))
+
+$(B)/obj/port/ia_libcamera.o: $(LC_DEPS)
+	@mkdir -p $(dir $@)
+	$(IA_CXX) $(CXXWARN) $(LC_STD) $(OPT) $(LC_SANFL) -I. -Iport $(LIBCAMERA_CFLAGS) -DIA_HAVE_LIBCAMERA=1 $(CXXFLAGS) -c $< -o $@
+
+$(B)/objf/port/ia_libcamera.o: $(LC_DEPS)
+	@mkdir -p $(dir $@)
+	$(IA_CXX) $(CXXWARN) $(LC_STD) $(OPT) $(LC_SANFL) -I. -Iport $(LIBCAMERA_CFLAGS) -DIA_HAVE_LIBCAMERA=1 -DINVANIM_FLOAT $(CXXFLAGS) -c $< -o $@
+
+$(B)/libinvanim.a: $(B)/obj/port/ia_libcamera.o
+$(B)/libinvanim_float.a: $(B)/objf/port/ia_libcamera.o
+else
+PC_REQUIRES_PRIVATE :=
+PC_LIBS_PRIVATE     := $(GPIOD_LIBS) -lm
+endif
+
+ifeq ($(HAVE_CXX),1)
+LC_TEST_BIN  := $(B)/tests/test_libcamera_queue
+LC_TEST_NOTE := :
+$(B)/tests/test_libcamera_queue: tests/test_libcamera_queue.cpp port/ia_libcamera_impl.hpp port/ia_libcamera.h
+	@mkdir -p $(dir $@)
+	$(IA_CXX) -std=c++17 $(CXXWARN) $(OPT) $(SANFL) -I. -Iport $(if $(HAVE_LIBCAMERA),$(LIBCAMERA_CFLAGS) -DIA_HAVE_LIBCAMERA=1) $(CXXFLAGS) -o $@ $< -lpthread $(SANFL) $(LDFLAGS)
+else
+LC_TEST_BIN  :=
+LC_TEST_NOTE := echo "test_libcamera_queue: skipped (no C++ compiler $(IA_CXX))"
+endif
+
+.PHONY: test-libcamera-devices
+test-libcamera-devices: $(B)/tests/test_libcamera
+	@$(B)/tests/test_libcamera --device
+# ---- end of libcamera ---------------------------------------------------
+
 $(B)/tests/%: tests/%.c tests/test.h $(wildcard tests/*.h) $(B)/libinvanim.a
 	@mkdir -p $(dir $@)
 	$(CC) $(CFLAGS_ALL) -D_POSIX_C_SOURCE=200809L -o $@ $< $(B)/libinvanim.a $(LDLIBS_ALL)
@@ -129,9 +222,38 @@ $(B)/tests/%_float: tests/%.c tests/test.h $(wildcard tests/*.h) $(B)/libinvanim
 # expands a rule's prerequisites where it reads the rule).
 REC_TOOLS := $(B)/bench_dollar $(B)/dtw_baseline $(B)/bench_classify
 
+# The GPIO port's libgpiod backends against fake libraries, whatever is
+# installed: port/ia_gpio.c built with IA_GPIO_LIBGPIOD=1 (2) and
+# tests/fake_gpiod1/gpiod.h (fake_gpiod2/gpiod.h), linked with
+# tests/fake_gpiod1.c (2), running tests/test_gpio.c with IA_GPIO_TEST_FAKE.
+# Where a real libgpiod header is installed, the fake of that version is
+# also compiled against it (a declaration that drifted fails the build).
+GPIO_FAKES := $(B)/tests/test_gpio_fake1 $(B)/tests/test_gpio_fake2
+GPIO_FAKE_CHECK := $(if $(GPIOD_API),$(B)/obj/gpio_fake$(GPIOD_API)/fake_gpiod_real_header.o)
+
+.PRECIOUS: $(B)/obj/gpio_fake%/ia_gpio.o $(B)/obj/gpio_fake%/fake_gpiod.o
+
+$(B)/obj/gpio_fake%/ia_gpio.o: port/ia_gpio.c $(PORT_HDR) invanim.h tests/fake_gpiod%/gpiod.h
+	@mkdir -p $(dir $@)
+	$(CC) $(CFLAGS_ALL) -Itests/fake_gpiod$* -DIA_GPIO_LIBGPIOD=$* -c $< -o $@
+
+$(B)/obj/gpio_fake%/fake_gpiod.o: tests/fake_gpiod%.c tests/fake_gpiod.h tests/fake_gpiod%/gpiod.h
+	@mkdir -p $(dir $@)
+	$(CC) $(CFLAGS_ALL) -D_POSIX_C_SOURCE=200809L -Itests -Itests/fake_gpiod$* -c $< -o $@
+
+$(B)/obj/gpio_fake%/fake_gpiod_real_header.o: tests/fake_gpiod%.c tests/fake_gpiod.h
+	@mkdir -p $(dir $@)
+	$(CC) $(CFLAGS_ALL) -D_POSIX_C_SOURCE=200809L -Itests $(shell $(PKG_CONFIG) --cflags libgpiod) -c $< -o $@
+
+$(B)/tests/test_gpio_fake%: tests/test_gpio.c tests/test.h tests/fake_gpiod.h $(B)/obj/gpio_fake%/ia_gpio.o $(B)/obj/gpio_fake%/fake_gpiod.o $(B)/libinvanim.a
+	@mkdir -p $(dir $@)
+	$(CC) $(CFLAGS_ALL) -D_POSIX_C_SOURCE=200809L -DIA_GPIO_TEST_FAKE=$* -Itests -o $@ $< \
+	  $(B)/obj/gpio_fake$*/ia_gpio.o $(B)/obj/gpio_fake$*/fake_gpiod.o $(B)/libinvanim.a $(SANFL) -lm $(LDFLAGS)
+
 # Float builds first: they write the oracle the fixed builds compare with.
-test: $(TEST_BIN_F) $(TEST_BIN) $(B)/invanim $(B)/invanim_float $(B)/eval_track $(B)/examples/tea $(B)/make_routine $(REC_TOOLS) check-cxx
-	@IA_BUILD=$(B) PYTHON=$(PYTHON) sh tests/run.sh $(B) $(TEST_BIN_F) $(TEST_BIN) tests/cli_test.sh tests/prim_cli_test.sh tests/track_small.sh tests/routines_small.sh tests/recognise_small.sh tests/pcfg_ref.sh
+test: $(TEST_BIN_F) $(TEST_BIN) $(LC_TEST_BIN) $(GPIO_FAKES) $(GPIO_FAKE_CHECK) $(B)/invanim $(B)/invanim_float $(B)/y4m_loop $(B)/eval_track $(B)/examples/tea $(B)/make_routine $(REC_TOOLS) check-cxx
+	@$(LC_TEST_NOTE)
+	@IA_BUILD=$(B) PYTHON=$(PYTHON) sh tests/run.sh $(B) $(TEST_BIN_F) $(TEST_BIN) $(LC_TEST_BIN) $(GPIO_FAKES) tests/cli_test.sh tests/prim_cli_test.sh tests/track_small.sh tests/routines_small.sh tests/recognise_small.sh tests/pcfg_ref.sh tests/watch_cli_test.sh
 
 # A small-board option set through INVANIM_CONFIG_FILE (tests/config_small.h):
 # the core, ports, CLI and tests all build with it, and the tests that do not
@@ -150,6 +272,7 @@ demo: $(B)/invanim
 bench: $(B)/invanim $(B)/bench_parse $(B)/bench_parse_float
 	@sh tests/bench.sh $(B) $(PYTHON)
 	@sh tests/bench_parse.sh $(B) $(PYTHON)
+	@$(MAKE) --no-print-directory bench-watch
 
 # Keyframe fitting against the issue's target (mean 3-D joint error <= 2%
 # of body height, 1-pixel noise): the real-clip fits of test_fit.
@@ -221,11 +344,32 @@ bench-recognise: $(B)/invanim $(REC_TOOLS)
 $(B)/bench_dollar $(B)/dtw_baseline $(B)/bench_classify: $(B)/%: tests/%.c tests/slurp.h $(B)/libinvanim.a
 	$(CC) $(CFLAGS_ALL) -g -D_POSIX_C_SOURCE=200809L -o $@ $< $(B)/libinvanim.a $(LDLIBS_ALL)
 
-# Real-device checks: capture a few frames from each /dev/video* through
-# the V4L2 port (tests/devices.sh; skipped cleanly when there is none).
-.PHONY: test-devices
-test-devices: $(B)/tests/test_v4l2
+# Real-device checks (each skipped cleanly without its device): a few
+# frames from each /dev/video* through the V4L2 port (tests/devices.sh);
+# every /dev/gpiochip* listed read-only, a line driven only when
+# IA_TEST_GPIO=CHIP:LINE names one (tests/gpio_devices.sh); 5 frames from
+# the first camera libcamera lists.
+.PHONY: test-devices test-devices-v4l2 test-devices-gpio
+test-devices: test-devices-v4l2 test-devices-gpio test-libcamera-devices
+test-devices-v4l2: $(B)/tests/test_v4l2
 	@sh tests/devices.sh $(B)
+test-devices-gpio: $(B)/gpio_probe
+	@sh tests/gpio_devices.sh $(B)
+
+$(B)/gpio_probe: tests/gpio_probe.c $(B)/libinvanim.a
+	$(CC) $(CFLAGS_ALL) -D_POSIX_C_SOURCE=200809L -o $@ $< $(B)/libinvanim.a $(LDLIBS_ALL)
+
+# The live pipeline (issue 7): recognition over 12 seeds of the built-in
+# motions (actions right and in order, false alarms on other motion,
+# latency), frames per second and callgrind instructions per frame at
+# 320x240, and a 100,000-frame soak through standard input (no alarm,
+# constant memory).
+bench-watch: $(B)/invanim $(B)/y4m_loop
+	@sh tests/bench_watch.sh $(B)
+
+$(B)/y4m_loop: tests/y4m_loop.c
+	@mkdir -p $(dir $@)
+	$(CC) $(CFLAGS_ALL) -o $@ $< $(SANFL)
 
 # ---- firmware (examples/firmware) ---------------------------------------
 # make firmware: the bare-metal Cortex-M4 pipeline (flow, recogniser,
@@ -271,7 +415,8 @@ install: $(B)/libinvanim.a $(B)/invanim
 	for h in $(PORT_HDR); do install -m 644 $$h '$(DESTDIR)$(PREFIX)/include/invanim/' || exit 1; done
 	install -m 644 $(B)/libinvanim.a '$(DESTDIR)$(PREFIX)/lib/'
 	install -m 755 $(B)/invanim '$(DESTDIR)$(PREFIX)/bin/'
-	sed -e 's|@PREFIX@|$(PREFIX)|g' -e 's|@VERSION@|$(VERSION)|g' invanim.pc.in > $(B)/invanim.pc
+	sed -e 's|@PREFIX@|$(PREFIX)|g' -e 's|@VERSION@|$(VERSION)|g' \
+	  -e 's|@REQUIRES_PRIVATE@|$(PC_REQUIRES_PRIVATE)|g' -e 's|@LIBS_PRIVATE@|$(PC_LIBS_PRIVATE)|g' invanim.pc.in > $(B)/invanim.pc
 	install -m 644 $(B)/invanim.pc '$(DESTDIR)$(PREFIX)/lib/pkgconfig/'
 
 clean:
