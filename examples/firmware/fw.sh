@@ -9,8 +9,8 @@
 #          (region 40,0,80,120, grid 10x12), and OUT/fw_data.c from the
 #          sequence clip's first 180 frames (raise, wave, squat; mkdata: frames cropped to the region, the model
 #          the model as a flash image of the parsed struct, the grammars as text).
-#   build  the bare-metal Cortex-M4 ELF (startup.c, fw.ld, no C library
-#          but memcpy/memset and libgcc), arm-none-eabi-size, and the
+#   build  the bare-metal Cortex-M4 ELF (startup.c, fw.ld, -nostdlib: of
+#          newlib only memcpy, memset, memmove, memcmp, strlen; libgcc), arm-none-eabi-size, and the
 #          pipeline's own flash and RAM apart from the frames.
 #   check  the same pipeline on the host, on 32-bit ARM (newlib rdimon
 #          semihosting, cortex-a9) under qemu-arm, and on the host with the
@@ -57,7 +57,7 @@ if [ "$mode" = build ]; then
   M4="-mcpu=cortex-m4 -mthumb -mfloat-abi=soft -Os -ffunction-sections -fdata-sections"
   $ARM_CC $WARN $M4 -DFW_BARE_METAL $CFG $INC -nostartfiles -nostdlib -T "$S/fw.ld" \
     -Wl,--gc-sections -Wl,-Map,"$OUT/fw.map" -o "$OUT/fw.elf" "$S/startup.c" $SRC -lc -lgcc || exit 1
-  echo "== firmware: $OUT/fw.elf (Cortex-M4, -Os, --gc-sections, no C library but memcpy/memset)"
+  echo "== firmware: $OUT/fw.elf (Cortex-M4, -Os, --gc-sections, no C library but memcpy, memset, memmove, memcmp, strlen and libgcc)"
   $ARM_SIZE "$OUT/fw.elf"
   $ARM_SIZE -A "$OUT/fw.elf" | awk '
     $1 == ".isr_vector" || $1 == ".text" || $1 == ".ARM.exidx" { code += $2 }
