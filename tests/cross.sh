@@ -141,7 +141,12 @@ if [ -f "$o4" ]; then
   sort -u > "$X/lk_flow_names"
   [ -s "$X/lk_flow_names" ] || echo "   (no section 6-7 banners found in invanim.c: names by pattern only)"
   $ARM_NM --size-sort -S "$o4" | awk '$3 ~ /^[Tt]$/ {print $4, $2}' | sort > "$X/m4_funcs"
+  is_lean() { # NAME: section 18's lean tracker, counted on its own
+    case "$1" in ia_lk_track_u8|ia_pyramid_u8_*|ia__lk8_*|ia__pyr_down_u8) return 0 ;; esac
+    return 1
+  }
   is_flow() { # NAME
+    is_lean "$1" && return 1
     grep -qx "$1" "$X/lk_flow_names" && return 0
     case "$1" in
       ia_pyramid_*|ia_scharr|ia_image_sample|ia_lk_*|ia__lk_*|ia__pyr_*|ia__bilin_*|ia__fill_border|ia__reflect101|ia__scharr_padded|ia__mulhi) return 0 ;;
@@ -181,10 +186,12 @@ EOF
     : > "$X/lk_elf_funcs"
   fi
 
-  flow=0; helpers=0; flist=""; hlist=""
+  flow=0; helpers=0; lean=0; flist=""; hlist=""; llist8=""
   while read -r name hex; do
     sz=$(printf '%d' "0x$hex")
-    if is_flow "${name%%.*}"; then
+    if is_lean "${name%%.*}"; then
+      lean=$((lean + sz)); llist8="$llist8 $name($sz)"
+    elif is_flow "${name%%.*}"; then
       flow=$((flow + sz)); flist="$flist $name($sz)"
     elif grep -q "^$name " "$X/lk_elf_funcs"; then
       helpers=$((helpers + sz)); hlist="$hlist $name($sz)"
@@ -196,6 +203,7 @@ EOF
   echo "     = $helpers bytes"
   objfig=$((flow + helpers))
   echo "   LK code, object level: $objfig bytes (budget $LK_BUDGET)"
+  echo "   the lean tracker for small boards (section 18, not in the figure above):$llist8 = $lean bytes"
   [ "$objfig" -le "$LK_BUDGET" ] || fail "LK object code $objfig > $LK_BUDGET bytes"
 
   if [ -s "$X/lk_elf_funcs" ]; then
