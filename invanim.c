@@ -2226,6 +2226,85 @@ typedef struct ia__lk_ctx {
 #endif
 } ia__lk_ctx;
 
+/* The estimate's window top-left as level l starts: at the coarsest level
+ * the guess (IA_LK_USE_INITIAL) or the point itself, below it the coarser
+ * level's estimate carried down, (n + half) * 2 - half.  Shared by
+ * ia__lk_point and the lean tracker's ia__lk8_point. */
+static void ia__lk_level_start(int l, int levels, unsigned flags, ia_point guess, ia_fix px, ia_fix py,
+                               ia_fix half, ia_fix *nx, ia_fix *ny)
+{
+    if (l == levels - 1) {
+        if (flags & IA_LK_USE_INITIAL) {
+            *nx = ia_fix_sub(ia__fix_scale_pow2(guess.x, -l), half);
+            *ny = ia_fix_sub(ia__fix_scale_pow2(guess.y, -l), half);
+        } else {
+            *nx = px;
+            *ny = py;
+        }
+    } else {
+        *nx = ia_fix_sub(ia__fix_scale_pow2(ia_fix_add(*nx, half), 1), half);
+        *ny = ia_fix_sub(ia__fix_scale_pow2(ia_fix_add(*ny, half), 1), half);
+    }
+}
+
+/* One iteration's step (dx, dy) applied to the estimate; 1 when the level
+ * is done: the step is below eps (above level 0, whose estimate only
+ * starts the finer level, 4 eps is precise enough: 16 eps^2), or it undoes
+ * the one before (oscillating around the optimum: OpenCV's test; settle
+ * halfway).  (pdx, pdy) is the step before, updated. */
+#ifdef INVANIM_FLOAT
+static int ia__lk_advance(ia_fix *nx, ia_fix *ny, ia_fix dx, ia_fix dy, ia_fix *pdx, ia_fix *pdy, int j, int l,
+                          double eps2)
+#else
+static int ia__lk_advance(ia_fix *nx, ia_fix *ny, ia_fix dx, ia_fix dy, ia_fix *pdx, ia_fix *pdy, int j, int l,
+                          int64_t eps2)
+#endif
+{
+    static const ia_fix half_osc = IA_FIX(0.01);
+    *nx = ia_fix_add(*nx, dx);
+    *ny = ia_fix_add(*ny, dy);
+#ifdef INVANIM_FLOAT
+    if ((double)dx * dx + (double)dy * dy <= (l ? 16 * eps2 : eps2)) return 1;
+#else
+    if ((int64_t)dx * dx + (int64_t)dy * dy <= (l ? 16 * eps2 : eps2)) return 1;
+#endif
+    if (j > 0 && ia__fix_abs(ia_fix_add(dx, *pdx)) < half_osc && ia__fix_abs(ia_fix_add(dy, *pdy)) < half_osc) {
+        *nx = ia_fix_sub(*nx, ia__fix_scale_pow2(dx, -1));
+        *ny = ia_fix_sub(*ny, ia__fix_scale_pow2(dy, -1));
+        return 1;
+    }
+    *pdx = dx;
+    *pdy = dy;
+    return 0;
+}
+
+/* The tracked point from the level-0 window top-left (nx, ny): out its
+ * centre, top the top-left; still tracked (ok) only when the centre lies in
+ * the image, whose pixels (centres at integers) cover [-0.5, w - 0.5) x
+ * [-0.5, h - 0.5) (OpenCV would return points up to a window outside it as
+ * tracked). */
+static int ia__lk_finish(const ia_image *im0, ia_fix nx, ia_fix ny, ia_fix half, int ok, ia_point *out,
+                         ia_point *top)
+{
+    out->x = ia_fix_add(nx, half);
+    out->y = ia_fix_add(ny, half);
+    if (ok) {
+#ifdef INVANIM_FLOAT
+        if (out->x < -0.5f || out->y < -0.5f ||
+            out->x >= (ia_fix)im0->width - 0.5f || out->y >= (ia_fix)im0->height - 0.5f)
+            ok = 0;
+#else
+        if (out->x < -IA_FIX_ONE / 2 || out->y < -IA_FIX_ONE / 2 ||
+            out->x >= ia_fix_from_int(im0->width) - IA_FIX_ONE / 2 ||
+            out->y >= ia_fix_from_int(im0->height) - IA_FIX_ONE / 2)
+            ok = 0;
+#endif
+    }
+    top->x = nx;
+    top->y = ny;
+    return ok;
+}
+
 /* Track one point through the levels, coarse to fine, with the window
  * weights wr at the two finest levels (NULL: uniform).  Returns 1 when
  * tracked; wd then holds the level-0 window and *top the final window
@@ -2233,7 +2312,6 @@ typedef struct ia__lk_ctx {
 static int ia__lk_point(const ia__lk_ctx *c, ia_point p0, ia_point guess, const int16_t *wr,
                         ia__lk_win *wd, ia_point *out, ia_point *top)
 {
-    static const ia_fix half_osc = IA_FIX(0.01); /* OpenCV's oscillation test */
     ia_fix nx = 0, ny = 0; /* estimate at the current level, window top-left */
     int ok = 1, l;
         for (l = c->levels - 1; l >= 0; l--) {
@@ -2245,19 +2323,7 @@ static int ia__lk_point(const ia__lk_ctx *c, ia_point p0, ia_point guess, const 
         int64_t g[6];
         ia_fix pdx = 0, pdy = 0;
         int j;
-        if (l == c->levels - 1) {
-            if (c->p->flags & IA_LK_USE_INITIAL) {
-                nx = ia_fix_sub(ia__fix_scale_pow2(guess.x, -l), c->half);
-                ny = ia_fix_sub(ia__fix_scale_pow2(guess.y, -l), c->half);
-            } else {
-                nx = px;
-                ny = py;
-            }
-        } else {
-            /* (n + half) * 2 - half: the c->window top-left at the finer level. */
-            nx = ia_fix_sub(ia__fix_scale_pow2(ia_fix_add(nx, c->half), 1), c->half);
-            ny = ia_fix_sub(ia__fix_scale_pow2(ia_fix_add(ny, c->half), 1), c->half);
-        }
+        ia__lk_level_start(l, c->levels, c->p->flags, guess, px, py, c->half, &nx, &ny);
         ia__bilin_make(&bl, px, py);
         if (!ia__lk_inside(im, bl.ix, bl.iy, c->win)) {
             if (l == 0) ok = 0;
@@ -2279,48 +2345,11 @@ static int ia__lk_point(const ia__lk_ctx *c, ia_point p0, ia_point guess, const 
             }
             ia__lk_mismatch(c->next->wide[l], c->next->stride16[l], &bl, c->win, wd, b);
             ia__lk_step(&sys, b, &dx, &dy);
-            nx = ia_fix_add(nx, dx);
-            ny = ia_fix_add(ny, dy);
-            /* Above level 0 the estimate is only a start for the finer
-             * level, so 4 eps is precise enough there (16 eps^2). */
-#ifdef INVANIM_FLOAT
-            if ((double)dx * dx + (double)dy * dy <= (l ? 16 * c->eps2 : c->eps2)) break;
-#else
-            if ((int64_t)dx * dx + (int64_t)dy * dy <= (l ? 16 * c->eps2 : c->eps2)) break;
-#endif
-            if (j > 0 && ia__fix_abs(ia_fix_add(dx, pdx)) < half_osc &&
-                ia__fix_abs(ia_fix_add(dy, pdy)) < half_osc) {
-                /* Oscillating around the optimum: settle halfway. */
-                nx = ia_fix_sub(nx, ia__fix_scale_pow2(dx, -1));
-                ny = ia_fix_sub(ny, ia__fix_scale_pow2(dy, -1));
-                break;
-            }
-            pdx = dx;
-            pdy = dy;
+            if (ia__lk_advance(&nx, &ny, dx, dy, &pdx, &pdy, j, l, c->eps2)) break;
         }
         if (!ok) break;
     }
-    out->x = ia_fix_add(nx, c->half);
-    out->y = ia_fix_add(ny, c->half);
-    if (ok) {
-        /* The result must lie in the image, whose pixels (centres at
-         * integers) cover [-0.5, w - 0.5) x [-0.5, h - 0.5); OpenCV would
-         * return points up to a window outside it as tracked. */
-        const ia_image *im0 = &c->next->img[0];
-#ifdef INVANIM_FLOAT
-        if (out->x < -0.5f || out->y < -0.5f ||
-            out->x >= (ia_fix)im0->width - 0.5f || out->y >= (ia_fix)im0->height - 0.5f)
-            ok = 0;
-#else
-        if (out->x < -IA_FIX_ONE / 2 || out->y < -IA_FIX_ONE / 2 ||
-            out->x >= ia_fix_from_int(im0->width) - IA_FIX_ONE / 2 ||
-            out->y >= ia_fix_from_int(im0->height) - IA_FIX_ONE / 2)
-            ok = 0;
-#endif
-    }
-    top->x = nx;
-    top->y = ny;
-    return ok;
+    return ia__lk_finish(&c->next->img[0], nx, ny, c->half, ok, out, top);
 }
 
 ia_status ia_lk_track(const ia_pyramid *prev, const ia_pyramid *next, const ia_point *prev_pts,
@@ -10222,7 +10251,6 @@ typedef struct ia__lk8_ctx {
 static int ia__lk8_point(ia__lk8_ctx *c, ia_point p0, ia_point guess, const int16_t *wr, ia__lk_win *wd,
                          ia_point *out, ia_point *top)
 {
-    static const ia_fix half_osc = IA_FIX(0.01);
     ia_fix nx = 0, ny = 0;
     int ok = 1, l;
     for (l = c->levels - 1; l >= 0; l--) {
@@ -10234,18 +10262,7 @@ static int ia__lk8_point(ia__lk8_ctx *c, ia_point p0, ia_point guess, const int1
         int64_t g[6];
         ia_fix pdx = 0, pdy = 0;
         int j;
-        if (l == c->levels - 1) {
-            if (c->p->flags & IA_LK_USE_INITIAL) {
-                nx = ia_fix_sub(ia__fix_scale_pow2(guess.x, -l), c->half);
-                ny = ia_fix_sub(ia__fix_scale_pow2(guess.y, -l), c->half);
-            } else {
-                nx = px;
-                ny = py;
-            }
-        } else {
-            nx = ia_fix_sub(ia__fix_scale_pow2(ia_fix_add(nx, c->half), 1), c->half);
-            ny = ia_fix_sub(ia__fix_scale_pow2(ia_fix_add(ny, c->half), 1), c->half);
-        }
+        ia__lk_level_start(l, c->levels, c->p->flags, guess, px, py, c->half, &nx, &ny);
         ia__bilin_make(&bl, px, py);
         if (!ia__lk_inside(im, bl.ix, bl.iy, c->win)) {
             if (l == 0) ok = 0;
@@ -10274,42 +10291,11 @@ static int ia__lk8_point(ia__lk8_ctx *c, ia_point p0, ia_point guess, const int1
             lb.iy = 0;
             ia__lk_mismatch(c->pj, IA__LK8_PS, &lb, c->win, wd, b);
             ia__lk_step(&sys, b, &dx, &dy);
-            nx = ia_fix_add(nx, dx);
-            ny = ia_fix_add(ny, dy);
-#ifdef INVANIM_FLOAT
-            if ((double)dx * dx + (double)dy * dy <= (l ? 16 * c->eps2 : c->eps2)) break;
-#else
-            if ((int64_t)dx * dx + (int64_t)dy * dy <= (l ? 16 * c->eps2 : c->eps2)) break;
-#endif
-            if (j > 0 && ia__fix_abs(ia_fix_add(dx, pdx)) < half_osc &&
-                ia__fix_abs(ia_fix_add(dy, pdy)) < half_osc) {
-                nx = ia_fix_sub(nx, ia__fix_scale_pow2(dx, -1));
-                ny = ia_fix_sub(ny, ia__fix_scale_pow2(dy, -1));
-                break;
-            }
-            pdx = dx;
-            pdy = dy;
+            if (ia__lk_advance(&nx, &ny, dx, dy, &pdx, &pdy, j, l, c->eps2)) break;
         }
         if (!ok) break;
     }
-    out->x = ia_fix_add(nx, c->half);
-    out->y = ia_fix_add(ny, c->half);
-    if (ok) {
-        const ia_image *im0 = &c->next->img[0];
-#ifdef INVANIM_FLOAT
-        if (out->x < -0.5f || out->y < -0.5f ||
-            out->x >= (ia_fix)im0->width - 0.5f || out->y >= (ia_fix)im0->height - 0.5f)
-            ok = 0;
-#else
-        if (out->x < -IA_FIX_ONE / 2 || out->y < -IA_FIX_ONE / 2 ||
-            out->x >= ia_fix_from_int(im0->width) - IA_FIX_ONE / 2 ||
-            out->y >= ia_fix_from_int(im0->height) - IA_FIX_ONE / 2)
-            ok = 0;
-#endif
-    }
-    top->x = nx;
-    top->y = ny;
-    return ok;
+    return ia__lk_finish(&c->next->img[0], nx, ny, c->half, ok, out, top);
 }
 
 ia_status ia_lk_track_u8(const ia_pyramid_u8 *prev, const ia_pyramid_u8 *next, const ia_point *prev_pts,
