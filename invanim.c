@@ -2213,17 +2213,65 @@ static ia_fix ia__fix_scale_pow2(ia_fix v, int e) /* v * 2^e, e in -8..8 */
 
 static ia_fix ia__fix_abs(ia_fix v) { return v < 0 ? -v : v; }
 
+#ifdef INVANIM_FLOAT
+typedef double ia__lk_eps2_t;
+#else
+typedef int64_t ia__lk_eps2_t; /* Q32.32 */
+#endif
+
+/* The parameters both trackers (ia_lk_track, ia_lk_track_u8) accept. */
+static int ia__lk_params_ok(const ia_lk_params *p)
+{
+    return p->win >= 3 && p->win <= INVANIM_LK_MAX_WIN && (p->win & 1) && p->max_level >= 0 &&
+           p->max_level < INVANIM_MAX_LEVELS && p->max_iters >= 1 && p->eps >= 0;
+}
+
+/* What both trackers derive from the parameters: the window weights wr
+ * unless IA_LK_UNIFORM (returns 1 then), the window's half side and eps^2.
+ * Weights: separable parabolic (Epanechnikov) 1 - u^2, u the distance from
+ * the centre over (win + 1) / 2, exact in Q0.15.  They favour the pixels
+ * nearest the point, so windows straddling a motion boundary or a change of
+ * flow are less biased than with OpenCV's uniform window. */
+static int ia__lk_setup(const ia_lk_params *p, int16_t *wr, ia_fix *half, ia__lk_eps2_t *eps2)
+{
+    const int win = p->win, uniform = (p->flags & IA_LK_UNIFORM) != 0;
+    if (!uniform) {
+        const int c = (win - 1) / 2, r2 = (c + 1) * (c + 1), pitch = IA__LK_PITCH(win);
+        int16_t w1[IA__LK_PITCH_MAX];
+        int x, y;
+        for (x = 0; x < pitch; x++)
+            w1[x] = (int16_t)(x < win ? ((int32_t)(r2 - (x - c) * (x - c)) * 32767 + r2 / 2) / r2 : 0);
+        for (y = 0; y < win; y++)
+            for (x = 0; x < pitch; x++) wr[y * pitch + x] = (int16_t)((w1[x] * w1[y]) >> 15);
+    }
+#ifdef INVANIM_FLOAT
+    *half = (ia_fix)(win - 1) * 0.5f;
+    *eps2 = (double)p->eps * (double)p->eps;
+#else
+    *half = (ia_fix)((win - 1) << 15);
+    *eps2 = (int64_t)p->eps * p->eps;
+#endif
+    return uniform;
+}
+
+/* The error both trackers report: the window's mean |d| in gray levels,
+ * sad / (2^IBITS win^2). */
+static ia_fix ia__lk_err_of(int64_t sad, int win)
+{
+#ifdef INVANIM_FLOAT
+    return (ia_fix)((double)sad / (double)((1 << IA__LK_IBITS) * win * win));
+#else
+    return ia__div64_q16(sad, (int64_t)(1 << IA__LK_IBITS) * win * win);
+#endif
+}
+
 /* What every point of one ia_lk_track call shares. */
 typedef struct ia__lk_ctx {
     const ia_pyramid *prev, *next;
     const ia_lk_params *p;
     int levels, win;
     ia_fix half;
-#ifdef INVANIM_FLOAT
-    double eps2;
-#else
-    int64_t eps2;
-#endif
+    ia__lk_eps2_t eps2;
 } ia__lk_ctx;
 
 /* The estimate's window top-left as level l starts: at the coarsest level
@@ -2252,13 +2300,8 @@ static void ia__lk_level_start(int l, int levels, unsigned flags, ia_point guess
  * starts the finer level, 4 eps is precise enough: 16 eps^2), or it undoes
  * the one before (oscillating around the optimum: OpenCV's test; settle
  * halfway).  (pdx, pdy) is the step before, updated. */
-#ifdef INVANIM_FLOAT
 static int ia__lk_advance(ia_fix *nx, ia_fix *ny, ia_fix dx, ia_fix dy, ia_fix *pdx, ia_fix *pdy, int j, int l,
-                          double eps2)
-#else
-static int ia__lk_advance(ia_fix *nx, ia_fix *ny, ia_fix dx, ia_fix dy, ia_fix *pdx, ia_fix *pdy, int j, int l,
-                          int64_t eps2)
-#endif
+                          ia__lk_eps2_t eps2)
 {
     static const ia_fix half_osc = IA_FIX(0.01);
     *nx = ia_fix_add(*nx, dx);
@@ -2360,18 +2403,10 @@ ia_status ia_lk_track(const ia_pyramid *prev, const ia_pyramid *next, const ia_p
     ia__lk_win wd;
     int16_t wr[IA__LK_WIN_MAX * IA__LK_PITCH_MAX];
     int levels, i, l, win, uniform;
-    ia_fix half;
-#ifdef INVANIM_FLOAT
-    double eps2;
-#else
-    int64_t eps2;
-#endif
     if (!prev || !next || !p || (n > 0 && (!prev_pts || !next_pts || !status)) || n < 0)
         return IA_ERR_ARG;
+    if (!ia__lk_params_ok(p)) return IA_ERR_ARG;
     win = p->win;
-    if (win < 3 || win > INVANIM_LK_MAX_WIN || (win & 1) == 0 || p->max_level < 0 ||
-        p->max_level >= INVANIM_MAX_LEVELS || p->max_iters < 1 || p->eps < 0)
-        return IA_ERR_ARG;
     if (prev->border < IA_PYR_BORDER(win) || next->border < IA_PYR_BORDER(win)) return IA_ERR_ARG;
     levels = IA__MIN(IA__MIN(prev->levels, next->levels), p->max_level + 1);
     if (levels < 1) return IA_ERR_ARG;
@@ -2380,36 +2415,12 @@ ia_status ia_lk_track(const ia_pyramid *prev, const ia_pyramid *next, const ia_p
         if (prev->img[l].width != next->img[l].width || prev->img[l].height != next->img[l].height)
             return IA_ERR_ARG;
     }
-    /* Window weights: separable parabolic (Epanechnikov) 1 - u^2, u the
-     * distance from the centre over (win + 1) / 2, exact in Q0.15.  They
-     * favour the pixels nearest the point, so windows straddling a motion
-     * boundary or a change of flow are less biased than with OpenCV's uniform
-     * window (IA_LK_UNIFORM keeps that). */
-    uniform = (p->flags & IA_LK_UNIFORM) != 0;
-    if (!uniform) {
-        const int c = (win - 1) / 2, r2 = (c + 1) * (c + 1), pitch = IA__LK_PITCH(win);
-        int16_t w1[IA__LK_PITCH_MAX];
-        int x, y;
-        for (x = 0; x < pitch; x++)
-            w1[x] = (int16_t)(x < win ? ((int32_t)(r2 - (x - c) * (x - c)) * 32767 + r2 / 2) / r2 : 0);
-        for (y = 0; y < win; y++)
-            for (x = 0; x < pitch; x++) wr[y * pitch + x] = (int16_t)((w1[x] * w1[y]) >> 15);
-    }
-#ifdef INVANIM_FLOAT
-    half = (ia_fix)(win - 1) * 0.5f;
-    eps2 = (double)p->eps * (double)p->eps;
-#else
-    half = (ia_fix)((win - 1) << 15);
-    eps2 = (int64_t)p->eps * p->eps; /* Q32.32 */
-#endif
-
+    uniform = ia__lk_setup(p, wr, &c.half, &c.eps2); /* IA_LK_UNIFORM: OpenCV's window */
     c.prev = prev;
     c.next = next;
     c.p = p;
     c.levels = levels;
     c.win = win;
-    c.half = half;
-    c.eps2 = eps2;
     for (i = 0; i < n; i++) {
         ia_point top, guess = next_pts[i]; /* read before it is overwritten */
         int ok = ia__lk_point(&c, prev_pts[i], guess, uniform ? NULL : wr, &wd, &next_pts[i], &top);
@@ -2426,12 +2437,7 @@ ia_status ia_lk_track(const ia_pyramid *prev, const ia_pyramid *next, const ia_p
             int64_t sad;
             ia__bilin_make(&bl, top.x, top.y);
             sad = ia__lk_sad(next->wide[0], next->stride16[0], &bl, win, &wd);
-            /* Mean |d| in gray levels: sad / (2^IBITS win^2). */
-#ifdef INVANIM_FLOAT
-            err[i] = (ia_fix)((double)sad / (double)((1 << IA__LK_IBITS) * win * win));
-#else
-            err[i] = ia__div64_q16(sad, (int64_t)(1 << IA__LK_IBITS) * win * win);
-#endif
+            err[i] = ia__lk_err_of(sad, win);
         } else if (err) {
             err[i] = 0;
         }
@@ -10238,11 +10244,7 @@ typedef struct ia__lk8_ctx {
     const ia_lk_params *p;
     int levels, win;
     ia_fix half;
-#ifdef INVANIM_FLOAT
-    double eps2;
-#else
-    int64_t eps2;
-#endif
+    ia__lk_eps2_t eps2;
     int16_t pi[IA__LK8_ROWS * IA__LK8_PS], px[IA__LK8_ROWS * IA__LK8_PS], py[IA__LK8_ROWS * IA__LK8_PS];
     int16_t pj[IA__LK8_ROWS * IA__LK8_PS];
 } ia__lk8_ctx;
@@ -10306,38 +10308,20 @@ ia_status ia_lk_track_u8(const ia_pyramid_u8 *prev, const ia_pyramid_u8 *next, c
     int16_t wr[IA__LK_WIN_MAX * IA__LK_PITCH_MAX];
     int levels, i, l, win, uniform;
     if (!prev || !next || !p || (n > 0 && (!prev_pts || !next_pts || !status)) || n < 0) return IA_ERR_ARG;
+    if (!ia__lk_params_ok(p)) return IA_ERR_ARG;
     win = p->win;
-    if (win < 3 || win > INVANIM_LK_MAX_WIN || (win & 1) == 0 || p->max_level < 0 ||
-        p->max_level >= INVANIM_MAX_LEVELS || p->max_iters < 1 || p->eps < 0)
-        return IA_ERR_ARG;
     levels = IA__MIN(IA__MIN(prev->levels, next->levels), p->max_level + 1);
     if (levels < 1) return IA_ERR_ARG;
     for (l = 0; l < levels; l++)
         if (!prev->img[l].data || !next->img[l].data || prev->img[l].width != next->img[l].width ||
             prev->img[l].height != next->img[l].height)
             return IA_ERR_ARG;
-    uniform = (p->flags & IA_LK_UNIFORM) != 0;
-    if (!uniform) { /* ia_lk_track's weights */
-        const int cc = (win - 1) / 2, r2 = (cc + 1) * (cc + 1), pitch = IA__LK_PITCH(win);
-        int16_t w1[IA__LK_PITCH_MAX];
-        int x, y;
-        for (x = 0; x < pitch; x++)
-            w1[x] = (int16_t)(x < win ? ((int32_t)(r2 - (x - cc) * (x - cc)) * 32767 + r2 / 2) / r2 : 0);
-        for (y = 0; y < win; y++)
-            for (x = 0; x < pitch; x++) wr[y * pitch + x] = (int16_t)((w1[x] * w1[y]) >> 15);
-    }
+    uniform = ia__lk_setup(p, wr, &c.half, &c.eps2);
     c.prev = prev;
     c.next = next;
     c.p = p;
     c.levels = levels;
     c.win = win;
-#ifdef INVANIM_FLOAT
-    c.half = (ia_fix)(win - 1) * 0.5f;
-    c.eps2 = (double)p->eps * (double)p->eps;
-#else
-    c.half = (ia_fix)((win - 1) << 15);
-    c.eps2 = (int64_t)p->eps * p->eps;
-#endif
     for (i = 0; i < n; i++) {
         ia_point top, guess = next_pts[i];
         int ok = ia__lk8_point(&c, prev_pts[i], guess, uniform ? NULL : wr, &wd, &next_pts[i], &top);
@@ -10354,11 +10338,7 @@ ia_status ia_lk_track_u8(const ia_pyramid_u8 *prev, const ia_pyramid_u8 *next, c
             bl.ix = 0;
             bl.iy = 0;
             sad = ia__lk_sad(c.pj, IA__LK8_PS, &bl, win, &wd);
-#ifdef INVANIM_FLOAT
-            err[i] = (ia_fix)((double)sad / (double)((1 << IA__LK_IBITS) * win * win));
-#else
-            err[i] = ia__div64_q16(sad, (int64_t)(1 << IA__LK_IBITS) * win * win);
-#endif
+            err[i] = ia__lk_err_of(sad, win);
         } else if (err) {
             err[i] = 0;
         }

@@ -29,8 +29,15 @@
 #endif
 #define TOLS(fx, fl) (FIXB ? (fx) : (fl))
 
+/* Not every test uses every helper below (the port tests use no oracle). */
+#if defined(__GNUC__) || defined(__clang__)
+#define IA_T_UNUSED __attribute__((unused))
+#else
+#define IA_T_UNUSED
+#endif
+
 static int ia_t_pass, ia_t_fail, ia_t_skip;
-static const char *ia_t_name = "test";
+IA_T_UNUSED static const char *ia_t_name = "test";
 
 #define CHECK(cond)                                                                  \
     do {                                                                             \
@@ -89,15 +96,15 @@ static const char *ia_t_name = "test";
 
 /* ---- fixed-against-float oracle ---- */
 #define IA_T_ORACLE_MAX 200000
-static FILE *ia_t_ofile;
+IA_T_UNUSED static FILE *ia_t_ofile;
 #ifndef INVANIM_FLOAT
-static char *ia_t_okeys[IA_T_ORACLE_MAX];
-static double ia_t_ovals[IA_T_ORACLE_MAX];
-static int ia_t_on;
-static int ia_t_oracle_missing;
+IA_T_UNUSED static char *ia_t_okeys[IA_T_ORACLE_MAX];
+IA_T_UNUSED static double ia_t_ovals[IA_T_ORACLE_MAX];
+IA_T_UNUSED static int ia_t_on;
+IA_T_UNUSED static int ia_t_oracle_missing;
 #endif
 
-static void ia_t_oracle_open(void)
+IA_T_UNUSED static void ia_t_oracle_open(void)
 {
     char path[512];
     const char *dir = getenv("IA_ORACLE_DIR");
@@ -131,7 +138,7 @@ static void ia_t_oracle_open(void)
 
 /* Record (float build) or compare (fixed build) one value under a key.  Keys
  * must be unique per test file and free of spaces. */
-static void ia_t_oracle(const char *key, double got, double tol, const char *file, int line)
+IA_T_UNUSED static void ia_t_oracle(const char *key, double got, double tol, const char *file, int line)
 {
 #ifdef INVANIM_FLOAT
     (void)tol; (void)file; (void)line;
@@ -187,7 +194,7 @@ static int ia_t_end(void)
 #include "slurp.h"
 
 /* Where ../shared/data is (IA_DATA overrides); NULL when absent. */
-static inline const char *ia_t_data_dir(void)
+IA_T_UNUSED static inline const char *ia_t_data_dir(void)
 {
     static char buf[512];
     const char *env = getenv("IA_DATA");

@@ -33,17 +33,7 @@
 #include <unistd.h>
 #endif
 
-/* test.h's oracle machinery is unused here (ports do no numerics), and some
- * of its statics are unused in one build or the other. */
-#if defined(__GNUC__) || defined(__clang__)
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wunused-variable"
-#pragma GCC diagnostic ignored "-Wunused-function"
-#endif
 #include "test.h"
-#if defined(__GNUC__) || defined(__clang__)
-#pragma GCC diagnostic pop
-#endif
 
 #include "ia_gpio.h"
 

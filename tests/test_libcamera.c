@@ -25,17 +25,7 @@
 #define IA_T_PROC 0
 #endif
 
-/* test.h's oracle machinery is unused here (no numerics to compare with the
- * float build); silence its unused statics. */
-#if defined(__GNUC__) || defined(__clang__)
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wunused-variable"
-#pragma GCC diagnostic ignored "-Wunused-function"
-#endif
 #include "test.h"
-#if defined(__GNUC__) || defined(__clang__)
-#pragma GCC diagnostic pop
-#endif
 
 #include "ia_libcamera.h"
 

@@ -17,18 +17,7 @@
 #include <sys/types.h>
 #include <unistd.h>
 
-/* test.h's oracle machinery is unused here (ports do no numerics, there is
- * nothing to compare with the float build), and some of its statics are
- * unused in one build or the other. */
-#if defined(__GNUC__) || defined(__clang__)
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wunused-variable"
-#pragma GCC diagnostic ignored "-Wunused-function"
-#endif
 #include "test.h"
-#if defined(__GNUC__) || defined(__clang__)
-#pragma GCC diagnostic pop
-#endif
 
 #include "ia_pnm.h"
 #include "ia_y4m.h"

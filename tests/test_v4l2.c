@@ -23,15 +23,7 @@
  *                                  device and report; exit 0 ok, 1 failed,
  *                                  77 not a usable capture device (a skip)
  */
-#if defined(__GNUC__) || defined(__clang__)
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wunused-variable"
-#pragma GCC diagnostic ignored "-Wunused-function"
-#endif
 #include "test.h"
-#if defined(__GNUC__) || defined(__clang__)
-#pragma GCC diagnostic pop
-#endif
 
 #include <errno.h>
 #include <stdint.h>
