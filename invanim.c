@@ -4197,6 +4197,16 @@ ia_status ia_render_body(const ia_skeleton *s, const ia_body_shape *b, const ia_
  * test's real clips this removes the legs LM had left bent the wrong way in
  * depth (a 25%-of-height foot error), and every fit then ends within 1% of
  * the cost the same priors reach when LM starts at the true pose.
+ * Depth search (ia__fit_depth_score): the lowest cost is not the likeliest
+ * distance.  Moving the body toward the camera lets every bone near the
+ * image plane tilt out of it, which shortens its image whichever way it
+ * turns, so noise and the init's perturbation that shorten a bone are
+ * absorbed while those that lengthen one are not: the solve ends closer
+ * than the truth (on the test clips by up to 7% of the height).  Scoring
+ * each distance by the likelihood with the other parameters integrated out
+ * (Laplace: cost / 2 sigma^2 + log det(A) / 2) counts that at the closer
+ * distance those tilts are pinned by the data, where nearer the truth
+ * they are free.  sigma is noise_px, or the solve's RMS residual.
  * Every block of 3 columns (root translation, then each rotation) thus
  * adds wd^2 I + q q^T to the normal matrix: wd the prior weight, q the
  * rank-one limit or depth direction.
@@ -4243,6 +4253,11 @@ typedef struct ia__fit {
     int16_t rcol[INVANIM_MAX_JOINTS]; /* first rotation column of node j, -1 if none */
     ia_vec3 zaxis;                    /* the camera's viewing axis in world coordinates */
     ia_fix wz;                        /* depth_weight / z_init, px per unit */
+    int pin;                          /* depth search: root depth held at dz_pin */
+    ia_fix dz_pin, wz_pin;            /* target offset along zaxis; its weight */
+    ia__fcost weak;                   /* the depth prior's cost, when pinned */
+    ia_fix sig;                       /* the noise the search assumes, px */
+    ia_fix z0;                        /* the prior root's camera depth (0: none) */
     ia_xform *world;
     ia_pose *prior, *trial, *cand;
     ia__fit_blk *blk, *tblk;
@@ -4261,6 +4276,9 @@ void ia_fit_default_params(ia_fit_params *p)
     p->max_step = IA_FIX(0.5);
     p->step_tol = IA_FIX(1.0 / 256.0);
     p->flip_iters = 40;
+    p->depth_evals = 12;
+    p->depth_step = IA_FIX(1.0 / 128.0);
+    p->noise_px = 0;
 }
 
 size_t ia_fit_work_bytes(const ia_skeleton *s, int nobs)
@@ -4303,12 +4321,15 @@ static int ia__fit_eval(ia__fit *f, const ia_pose *q, ia__fit_blk *blk, ia__fcos
         k->q[0] = k->q[1] = k->q[2] = 0;
         k->rq = 0;
     }
+    f->weak = 0;
     if (f->fit_trans) {
         ia_fix dz = ia_vec3_dot(f->zaxis, ia_vec3_sub(q->pos[0], f->prior->pos[0]));
-        blk[0].q[0] = ia_fix_mul(f->wz, f->zaxis.x);
-        blk[0].q[1] = ia_fix_mul(f->wz, f->zaxis.y);
-        blk[0].q[2] = ia_fix_mul(f->wz, f->zaxis.z);
-        blk[0].rq = -ia_fix_mul(f->wz, dz);
+        ia_fix wz = f->pin ? f->wz_pin : f->wz;
+        blk[0].q[0] = ia_fix_mul(wz, f->zaxis.x);
+        blk[0].q[1] = ia_fix_mul(wz, f->zaxis.y);
+        blk[0].q[2] = ia_fix_mul(wz, f->zaxis.z);
+        blk[0].rq = -ia_fix_mul(wz, f->pin ? ia_fix_sub(dz, f->dz_pin) : dz);
+        if (f->pin) f->weak = ia__fit_sq(ia_fix_mul(f->wz, dz));
     }
     for (j = 0; j < f->s->njoints; j++) {
         ia__fit_blk *k;
@@ -4439,6 +4460,7 @@ static ia_fix ia__fit_rms(ia__fcost dc, int nobs)
 #define IA__FIT_LAMBDA_MIN IA_FIX(1.0 / 512.0)
 #define IA__FIT_LAMBDA_MAX IA_FIX(64.0) /* times 2^SL stays in Q16 */
 #define IA__FIT_FLIP_MIN IA_FIX(0.25) /* sine of the least tilt worth a flip */
+#define IA__FIT_PIN IA_FIX(2048.0)    /* px per relative depth: the search's pin */
 
 /* Levenberg-Marquardt from pose x (updated in place to the best pose
  * reached) for at most max_iters trials; dc and tc receive its data and
@@ -4560,6 +4582,64 @@ static int ia__fit_flip(const ia__fit *f, const ia_pose *x, int j, int ch, ia_ve
     return 1;
 }
 
+/* The depth search's score of pose x, refined by LM with the root's depth
+ * held at f->dz_pin: minus the log of the marginal likelihood of that
+ * depth in Laplace's approximation, cost / (2 noise^2) + log det(A) / 2,
+ * A the Gauss-Newton normal matrix of every other parameter (the pin's own
+ * stiff row is the same at every depth).  A depth where the bones must
+ * tilt out of the image plane to fit pins those tilts (a large det); one
+ * where they lie in it leaves them free: the cost alone cannot see that,
+ * and so drifts toward the camera.  In Q16 nats (fixed) or nats. */
+static ia_status ia__fit_depth_score(ia__fit *f, ia_pose *x, ia__fcost *score, int *trials)
+{
+    ia__fcost dc, tc, pinc, ld = 0;
+    int it = 0, conv, k;
+    ia_status st = ia__fit_lm(f, x, f->p.flip_iters > 0 ? f->p.flip_iters : 40, &dc, &tc, &it, &conv);
+    *trials += it;
+    if (st) return st;
+    if (!ia__fit_eval(f, x, f->blk, &dc, &tc)) return IA_ERR_ARG;
+    pinc = ia__fit_sq(f->blk[0].rq);
+    st = ia__fit_linearise(f);
+    if (st) return st;
+    for (k = 0; k < f->n; k++) {
+        int l;
+        for (l = 0; l <= k; l++) f->m[(size_t)k * f->n + l] = f->a[(size_t)k * f->n + l];
+        f->m[(size_t)k * f->n + k] = ia_fix_add(f->m[(size_t)k * f->n + k], IA__FIT_LAMBDA_MIN * (1 << IA__FIT_SL));
+    }
+    st = ia_chol_factor(f->m, f->n);
+    if (st) return st;
+    /* log det A = 2 sum log L''_kk - n SL log 2 + 2 sum log D_k; the
+     * constant drops out of every comparison. */
+    for (k = 0; k < f->n; k++) {
+#ifdef INVANIM_FLOAT
+        ld += log((double)f->m[(size_t)k * f->n + k]) + log((double)f->d[k]);
+#else
+        ld += (ia__fcost)ia_fix_log(f->m[(size_t)k * f->n + k]) + ia_fix_log(f->d[k]);
+#endif
+    }
+    tc = tc - pinc + f->weak;
+    {
+        ia_fix sg = f->sig;
+#ifdef INVANIM_FLOAT
+        *score = tc / (2.0 * (double)sg * (double)sg) + ld;
+#else
+        int64_t s2 = (int64_t)sg * sg >> 16; /* Q16 px^2 */
+        if (s2 < 1) s2 = 1;
+        *score = tc * 32768 / s2 + ld;
+#endif
+    }
+    return IA_OK;
+}
+
+/* x moved along the ray from eye through its root by the relative
+ * distance sh (the image of the root stays; every node's image scales). */
+static void ia__fit_depth_move(const ia_pose *from, ia_vec3 eye, ia_fix sh, ia_pose *x)
+{
+    ia_vec3 d = ia_vec3_sub(from->pos[0], eye);
+    *x = *from;
+    x->pos[0] = ia_vec3_add(from->pos[0], ia_vec3_scale(d, sh));
+}
+
 ia_status ia_fit_pose(const ia_skeleton *s, const ia_camera *c, const ia_fit_obs *obs, int nobs,
                       const ia_pose *init, const ia_fit_params *p, void *work, size_t work_bytes,
                       ia_pose *out, ia_fit_report *rep)
@@ -4567,11 +4647,12 @@ ia_status ia_fit_pose(const ia_skeleton *s, const ia_camera *c, const ia_fit_obs
     ia__fit f;
     ia__fcost dc, tc;
     ia_status st = IA_OK;
-    int i, j, iter = 0, converged = 0, nflip = 0, ftrials = 0;
+    int i, j, iter = 0, converged = 0, nflip = 0, ftrials = 0, dtrials = 0;
+    ia_fix dshift = 0;
     unsigned char *w;
     size_t need, nn;
 
-    if (rep) { rep->iters = 0; rep->converged = 0; rep->rms_init_px = 0; rep->rms_px = 0; rep->flips = 0; rep->flip_trials = 0; }
+    if (rep) { rep->iters = 0; rep->converged = 0; rep->rms_init_px = 0; rep->rms_px = 0; rep->flips = 0; rep->flip_trials = 0; rep->depth_trials = 0; rep->depth_shift = 0; }
     if (!s || !c || !obs || !init || !work || !out || nobs < 1 || s->njoints < 1 ||
         s->njoints > INVANIM_MAX_JOINTS)
         return IA_ERR_ARG;
@@ -4611,6 +4692,7 @@ ia_status ia_fit_pose(const ia_skeleton *s, const ia_camera *c, const ia_fit_obs
     f.fit_trans = s->j[0].has_pos;
     f.zaxis = ia_vec3_make(0, 0, 0);
     f.wz = 0;
+    f.pin = 0; f.dz_pin = 0; f.wz_pin = 0; f.weak = 0;
     {
         ia_fix z0;
         const ia_rot3 *r = &c->world_to_cam.r;
@@ -4621,8 +4703,11 @@ ia_status ia_fit_pose(const ia_skeleton *s, const ia_camera *c, const ia_fit_obs
                                (ia_fix)ia__rshift_round(r->m[2][1], 14),
                                (ia_fix)ia__rshift_round(r->m[2][2], 14));
 #endif
-        if (ia_camera_project(c, f.prior->pos[0], NULL, NULL, &z0) && z0 > 0)
+        f.z0 = 0;
+        if (ia_camera_project(c, f.prior->pos[0], NULL, NULL, &z0) && z0 > 0) {
             f.wz = ia_fix_div(f.p.depth_weight, z0);
+            f.z0 = z0;
+        }
     }
 
     if (!ia__fit_eval(&f, out, f.blk, &dc, &tc)) return IA_ERR_ARG;
@@ -4667,11 +4752,76 @@ ia_status ia_fit_pose(const ia_skeleton *s, const ia_camera *c, const ia_fit_obs
         }
     }
 
+    /* Depth search: the body's distance by its marginal likelihood (see
+     * ia__fit_depth_score), from the solve's own distance outward in
+     * steps of depth_step while the score drops, then at the vertex of
+     * the parabola through the best three; each distance refined from the
+     * best pose so far.  The best score's pose is kept. */
+    if (st == IA_OK && f.p.depth_evals > 0 && f.fit_trans && f.z0 > 0 && f.p.depth_step > 0) {
+        ia_xform inv;
+        ia_vec3 eye;
+        ia_fix h = f.p.depth_step, bsh = 0;
+        ia__fcost bsc = 0, sl = 0, sr = 0, tsc;
+        int ev = 0, dir = 1, kl = 0, kr = 0, ok;
+        ia_xform_inverse(&c->world_to_cam, &inv);
+        eye = inv.t;
+        f.pin = 1;
+        f.wz_pin = ia_fix_div(IA__FIT_PIN, f.z0);
+        f.sig = f.p.noise_px > 0 ? f.p.noise_px : ia__fit_rms(dc, nobs);
+        if (f.sig < IA_FIX(1.0 / 64.0)) f.sig = IA_FIX(1.0 / 64.0);
+        /* The solve's own distance, then a step at a time (farther first:
+         * the drift is toward the camera) while the score drops, until the
+         * best has a worse neighbour on either side. */
+        f.dz_pin = ia_vec3_dot(f.zaxis, ia_vec3_sub(out->pos[0], f.prior->pos[0]));
+        *f.cand = *out;
+        ok = ia__fit_depth_score(&f, f.cand, &bsc, &dtrials) == IA_OK;
+        if (ok) *out = *f.cand;
+        ev = 1;
+        while (ok && ev < f.p.depth_evals && !(kl && kr)) {
+            int side = kr ? -1 : kl ? 1 : dir;
+            ia__fit_depth_move(out, eye, side > 0 ? h : -h, f.cand);
+            f.dz_pin = ia_vec3_dot(f.zaxis, ia_vec3_sub(f.cand->pos[0], f.prior->pos[0]));
+            if (ia__fit_depth_score(&f, f.cand, &tsc, &dtrials) != IA_OK) break;
+            ev++;
+            if (tsc < bsc) {
+                if (side > 0) { sl = bsc; kl = 1; kr = 0; } else { sr = bsc; kr = 1; kl = 0; }
+                bsh = side > 0 ? ia_fix_add(bsh, h) : ia_fix_sub(bsh, h);
+                bsc = tsc;
+                *out = *f.cand;
+                dir = side;
+            } else if (side > 0) { sr = tsc; kr = 1; }
+            else { sl = tsc; kl = 1; }
+        }
+        /* The vertex of the parabola through the best and its neighbours. */
+        if (ok && kl && kr && ev < f.p.depth_evals && sl - 2 * bsc + sr > 0) {
+            ia__fcost den = 2 * (sl - 2 * bsc + sr);
+#ifdef INVANIM_FLOAT
+            ia_fix t = (ia_fix)((double)h * (double)(sl - sr) / (double)den);
+#else
+            ia_fix t = (ia_fix)(((int64_t)h * (sl - sr)) / den);
+#endif
+            if (t != 0) {
+                ia__fit_depth_move(out, eye, t, f.cand);
+                f.dz_pin = ia_vec3_dot(f.zaxis, ia_vec3_sub(f.cand->pos[0], f.prior->pos[0]));
+                if (ia__fit_depth_score(&f, f.cand, &tsc, &dtrials) == IA_OK && tsc < bsc) {
+                    bsh = ia_fix_add(bsh, t);
+                    *out = *f.cand;
+                }
+            }
+        }
+        f.pin = 0;
+        dshift = bsh;
+        /* The chosen pose's own costs (the pin is off again). */
+        if (!ia__fit_eval(&f, out, f.blk, &dc, &tc)) return IA_ERR_ARG;
+    }
+
     if (rep) {
         rep->iters = iter;
         rep->converged = converged;
         rep->flips = nflip;
         rep->flip_trials = ftrials;
+        rep->depth_trials = dtrials;
+        rep->depth_shift = dshift;
         rep->rms_px = ia__fit_rms(dc, nobs);
     }
     if (st) return st;

@@ -674,6 +674,12 @@ typedef struct ia_fit_params {
     ia_fix step_tol;      /* converged when a step moves no parameter by more
                              than this, in px of its scaled effect (1/256) */
     int flip_iters;       /* LM trials of each depth-flip restart; 0: none (40) */
+    int depth_evals;      /* distances tried by the depth search; 0: none (12) */
+    ia_fix depth_step;    /* its step, relative to the root's distance (1/128) */
+    ia_fix noise_px;      /* the observations' noise in px, which weighs the
+                             data against the search's volume term; 0 (the
+                             default): the RMS residual of the solve, so
+                             exact observations leave the solve's depth */
 } ia_fit_params;
 void ia_fit_default_params(ia_fit_params *p);
 
@@ -684,6 +690,9 @@ typedef struct ia_fit_report {
     ia_fix rms_px;      /* ... at the result */
     int flips;          /* depth-flip restarts kept (a lower cost) */
     int flip_trials;    /* LM trials spent on depth-flip restarts */
+    int depth_trials;   /* LM trials spent by the depth search */
+    ia_fix depth_shift; /* the distance it chose, relative to the solve's
+                           (0.02: the root 2% farther from the camera) */
 } ia_fit_report;
 
 /* Work area of ia_fit_pose (bytes) for nobs observations and ndof
@@ -704,12 +713,24 @@ size_t ia_fit_work_bytes(const ia_skeleton *s, int nobs);
  * channels keeps its translation.  Accuracy (tests/test_fit.c, 1-px noise,
  * 20% of the nodes unseen, init 10-15 degrees off per joint and its root
  * 5% of the height away, camera 3 heights away, body about 270 px tall):
- * mean 3-D joint error 2.3-4.1% of the body height, almost all of it along
- * the viewing axis; with the centroids aligned (the root-relative error)
- * 1.4-2.3%.  The rest is the body's distance, which one view fixes only
- * through its image size: the root's depth is off by 1.4-2.7% of the
- * height.  Fitted from the true pose itself the same data give 1.6-2.0%
- * (centroid-aligned 1.0%): the issue's 2% target is not met.
+ * mean 3-D joint error 2.3-2.8% of the body height (2.3-4.1% without the
+ * depth search), almost all of it along the viewing axis.  The solve alone
+ * leans toward the camera: a bone it may tilt out of the image plane
+ * absorbs noise and the init's perturbation by shortening, never by
+ * lengthening, so the body comes closer.  The depth search (below) takes
+ * the distance back by its marginal likelihood; it lowers the mean over
+ * the four test clips from 2.95% to 2.52% (cmu_131_03 4.1 -> 2.4%) but
+ * raises cmu_01_01 from 2.57% to 2.76%.  Fitted from the true pose itself
+ * the same data give 1.5-1.9%: the issue's 2% target is not met.
+ * The depth search (depth_evals > 0, a root with position channels): the
+ * body is moved along the ray through its root in steps of depth_step of
+ * its distance, from the solve's distance outward while the score drops,
+ * then to the vertex of the parabola through the best and its two
+ * neighbours; at each distance the pose is refined (flip_iters LM trials)
+ * with the depth held, and scored by cost / (2 noise_px^2) + log det(A) / 2
+ * (A the Gauss-Newton normal matrix: Laplace's approximation of the
+ * likelihood with every other parameter integrated out).  The pose of the
+ * best score is returned; exact observations leave the solve's distance.
  * p may be NULL (defaults).  Returns IA_OK when converged; IA_ERR_NOCONV
  * when max_iters ran out first (out still holds the best pose);
  * IA_ERR_ARG for NULL pointers, nobs < 1, a node index out of range, or an

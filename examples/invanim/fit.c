@@ -336,6 +336,10 @@ int ia_cmd_fit(int argc, char **argv)
                     "(initial %.3f px)%s\n",
             nobs, rep.iters, ia_fix_to_double(rep.rms_px), ia_fix_to_double(rep.rms_init_px),
             st == IA_ERR_NOCONV ? "; warning: iteration limit reached before convergence" : "");
+    if (rep.depth_trials > 0)
+        fprintf(stderr, "invanim fit: depth search: the body moved %.2f%% %s the camera (%d trials)\n",
+                100 * fabs(ia_fix_to_double(rep.depth_shift)),
+                rep.depth_shift < 0 ? "toward" : "away from", rep.depth_trials);
     ia_pose_to_channels(&s, &out, prev, values);
 
     /* The line, then a temporary file renamed into place. */
