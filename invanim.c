@@ -4276,7 +4276,7 @@ void ia_fit_default_params(ia_fit_params *p)
     p->max_step = IA_FIX(0.5);
     p->step_tol = IA_FIX(1.0 / 256.0);
     p->flip_iters = 40;
-    p->depth_evals = 12;
+    p->depth_evals = 0;
     p->depth_step = IA_FIX(1.0 / 128.0);
     p->noise_px = 0;
 }

@@ -674,7 +674,8 @@ typedef struct ia_fit_params {
     ia_fix step_tol;      /* converged when a step moves no parameter by more
                              than this, in px of its scaled effect (1/256) */
     int flip_iters;       /* LM trials of each depth-flip restart; 0: none (40) */
-    int depth_evals;      /* distances tried by the depth search; 0: none (12) */
+    int depth_evals;      /* distances tried by the depth search; 0 (the
+                             default): none; 12 is the tested setting */
     ia_fix depth_step;    /* its step, relative to the root's distance (1/128) */
     ia_fix noise_px;      /* the observations' noise in px, which weighs the
                              data against the search's volume term; 0 (the
@@ -713,15 +714,19 @@ size_t ia_fit_work_bytes(const ia_skeleton *s, int nobs);
  * channels keeps its translation.  Accuracy (tests/test_fit.c, 1-px noise,
  * 20% of the nodes unseen, init 10-15 degrees off per joint and its root
  * 5% of the height away, camera 3 heights away, body about 270 px tall):
- * mean 3-D joint error 2.3-2.8% of the body height (2.3-4.1% without the
- * depth search), almost all of it along the viewing axis.  The solve alone
- * leans toward the camera: a bone it may tilt out of the image plane
- * absorbs noise and the init's perturbation by shortening, never by
- * lengthening, so the body comes closer.  The depth search (below) takes
- * the distance back by its marginal likelihood; it lowers the mean over
- * the four test clips from 2.95% to 2.52% (cmu_131_03 4.1 -> 2.4%) but
- * raises cmu_01_01 from 2.57% to 2.76%.  Fitted from the true pose itself
- * the same data give 1.5-1.9%: the issue's 2% target is not met.
+ * mean 3-D joint error 2.3-4.1% of the body height, almost all of it along
+ * the viewing axis.  The solve leans toward the camera: a bone it may tilt
+ * out of the image plane absorbs noise and the init's perturbation by
+ * shortening, never by lengthening, so the body comes closer.  Fitted from
+ * the true pose itself the same data give 1.6-2.0%: the issue's 2% target
+ * is not met.  The depth search (off by default) takes the distance back
+ * by its marginal likelihood: from those randomly perturbed inits it
+ * lowers the mean over the four test clips from 2.95% to 2.52%
+ * (cmu_131_03 4.1 -> 2.4%, cmu_01_01 2.57 -> 2.76%); from an init that is
+ * the pose 12 frames earlier it was worse on 3 of 6 fits (e.g. 0.9 ->
+ * 1.25%), better on 3, hence off by default.  From a far init (a pose 100
+ * frames away, the solve stopped by max_iters) it took a fit from 41% to
+ * 19%.
  * The depth search (depth_evals > 0, a root with position channels): the
  * body is moved along the ray through its root in steps of depth_step of
  * its distance, from the solve's distance outward while the score drops,

@@ -100,6 +100,8 @@ awk '{ n = $1; for (i = 2; i < NF - 2; i++) n = n " " $i;
 "$inv" fit --skeleton "$tmp/arm.bvh" --camera "$cam" --points "$tmp/clicks.txt" -o "$tmp/kf.txt" 2> "$tmp/err"
 check "fit exit 0" '[ $? -eq 0 ]'
 check "fit writes index + 9 channels" '[ "$(awk "{print NF}" "$tmp/kf.txt")" -eq 10 ]'
+"$inv" fit --skeleton "$tmp/arm.bvh" --camera "$cam" --points "$tmp/clicks.txt" -o "$tmp/kf3.txt" --depth-search 2> "$tmp/err"
+check "fit --depth-search: exit 0, its line on stderr" '[ $? -eq 0 ] && grep -q "^invanim fit: depth search: the body moved" "$tmp/err" && [ "$(awk "{print NF}" "$tmp/kf3.txt")" -eq 10 ]'
 printf 'Nobody 1 2\n' > "$tmp/badclicks.txt"
 "$inv" fit --skeleton "$tmp/arm.bvh" --camera "$cam" --points "$tmp/badclicks.txt" -o "$tmp/kf2.txt" 2> "$tmp/err"
 check "fit unknown joint: exit 1 naming file:line, no output" '[ $? -eq 1 ] && grep -q "badclicks.txt:1" "$tmp/err" && [ ! -e "$tmp/kf2.txt" ]'

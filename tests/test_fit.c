@@ -23,10 +23,11 @@
  *    and the error of a fit started at the true pose itself (what the noise
  *    alone costs: monocular depth, since a bone tilted out of the image
  *    plane by phi shortens only by 1 - cos phi).  Measured when written:
- *    2.3-2.8% of height from the perturbed pose (initial 10-24%; 2.3-4.1%
- *    without the depth search, which is also run and must lower the mean
- *    over the clips), 1.5-1.9% from the true one, the error almost all
- *    along the viewing axis; the target is NOT met and this test says so.
+ *    2.3-4.1% of height from the perturbed pose (initial 10-24%; 2.3-2.8%
+ *    with the depth search, off by default, which is also run and must
+ *    lower the mean over the clips), 1.6-2.0% from the true one, the error
+ *    almost all along the viewing axis; the target is NOT met and this test
+ *    says so.
  *    Exact observations fitted from the true pose must stay there (the
  *    depth search must not move them).
  *  - argument and capacity errors.
@@ -255,7 +256,7 @@ static void test_errors(void)
 
 /* ---- real clips ---- */
 
-static double all_search, all_nosearch; /* per-clip means, summed */
+static double all_search, all_default; /* per-clip means, summed */
 
 #define NFRAMES 4
 #define NVIEWS 2
@@ -273,7 +274,7 @@ static void fit_clip(const char *name, const char *path)
     int line, fi, frame, k, j, i, nfit = 0, drop[INVANIM_MAX_JOINTS];
     ia_bvh_error err;
     ia_bvh_reader rd;
-    double height = 0, sum_init = 0, sum_from_truth = 0, sum_nosearch = 0, sum_mean = 0, worst_mean = 0, worst_max = 0, sum_rms = 0;
+    double height = 0, sum_init = 0, sum_from_truth = 0, sum_search = 0, sum_mean = 0, worst_mean = 0, worst_max = 0, sum_rms = 0;
     int worst_iters = 0, nnoconv = 0;
     char key[128];
 
@@ -391,19 +392,19 @@ static void fit_clip(const char *name, const char *path)
                 for (j = 0; j < s.njoints; j++) e2 += dist3(wf[j].t, wt[j].t) / height;
                 sum_from_truth += e2 / s.njoints;
             }
-            /* The same fit without the depth search (what it changes). */
+            /* The same fit with the depth search (off by default). */
             {
                 static ia_pose o3;
                 ia_fit_params p0;
                 double e3 = 0;
                 ia_status st3;
                 ia_fit_default_params(&p0);
-                p0.depth_evals = 0;
+                p0.depth_evals = 12;
                 st3 = ia_fit_pose(&s, &cam, obs, nobs, &init, &p0, work, work_cap, &o3, NULL);
                 CHECK(st3 == IA_OK || st3 == IA_ERR_NOCONV);
                 ia_fk(&s, &o3, wf);
                 for (j = 0; j < s.njoints; j++) e3 += dist3(wf[j].t, wt[j].t) / height;
-                sum_nosearch += e3 / s.njoints;
+                sum_search += e3 / s.njoints;
             }
             /* Exact observations from the true pose: nothing to correct, so
              * the search (its noise taken from the residual) stays put. */
@@ -418,7 +419,10 @@ static void fit_clip(const char *name, const char *path)
                     if (!ia_camera_project(&cam, wt[obs[i].joint].t, &ex[ne].u, &ex[ne].v, NULL)) continue;
                     ne++;
                 }
-                CHECK(ia_fit_pose(&s, &cam, ex, ne, &truth, NULL, work, work_cap, &o4, &r4) == IA_OK);
+                ia_fit_params p4;
+                ia_fit_default_params(&p4);
+                p4.depth_evals = 12;
+                CHECK(ia_fit_pose(&s, &cam, ex, ne, &truth, &p4, work, work_cap, &o4, &r4) == IA_OK);
                 ia_fk(&s, &o4, wf);
                 for (j = 0; j < s.njoints; j++) e4 += dist3(wf[j].t, wt[j].t) / height;
                 CHECK_MSG(e4 / s.njoints < 0.0005, "%s: exact observations from the truth: %.4f%% of height",
@@ -448,16 +452,16 @@ static void fit_clip(const char *name, const char *path)
         printf("%s (%d nodes, %d dofs, height %.2f): %d fits; mean 3-D joint error %.3f%% of "
                "height (initial pose %.3f%%), worst fit %.3f%%, worst joint %.3f%%; mean rms "
                "%.3f px; <= %d iterations; %d hit the iteration limit; from the true pose "
-               "(noise alone) %.3f%%; without the depth search %.3f%%\n",
+               "(noise alone) %.3f%%; with the depth search %.3f%%\n",
                name, s.njoints, ia_pose_dofs(&s, NULL), height, nfit, 100 * sum_mean / nfit,
                100 * sum_init / nfit, 100 * worst_mean, 100 * worst_max, sum_rms / nfit,
-               worst_iters, nnoconv, 100 * sum_from_truth / nfit, 100 * sum_nosearch / nfit);
-        all_search += sum_mean / nfit;
-        all_nosearch += sum_nosearch / nfit;
+               worst_iters, nnoconv, 100 * sum_from_truth / nfit, 100 * sum_search / nfit);
+        all_default += sum_mean / nfit;
+        all_search += sum_search / nfit;
         /* Regression bounds a working fitter meets with margin and a broken
          * one does not: the fit removes at least half of the initial pose's
          * error, and the mean stays within 5% of the height (measured
-         * 2.3-2.8%).  The issue's target, 2%, is NOT met: `make bench-fit`
+         * 2.3-4.1%).  The issue's target, 2%, is NOT met: `make bench-fit`
          * reports it against these same fits. */
         CHECK_MSG(sum_mean <= 0.5 * sum_init, "%s: fit %.3f%% did not halve the initial %.3f%%", name,
                   100 * sum_mean / nfit, 100 * sum_init / nfit);
@@ -486,13 +490,14 @@ static void test_clips(void)
         snprintf(path, sizeof path, "%s/%s", data, clips[i][1]);
         fit_clip(clips[i][0], path);
     }
-    /* Over the clips the depth search must lower the mean error (measured
-     * when written: 2.52% against 2.95% without; cmu_01_01 alone rises). */
-    if (all_nosearch > 0) {
+    /* From these randomly perturbed inits the depth search must lower the
+     * mean error over the clips (measured when written: 2.52% against 2.95%
+     * without; cmu_01_01 alone rises). */
+    if (all_default > 0) {
         printf("all clips: mean 3-D joint error %.3f%% with the depth search, %.3f%% without\n",
-               100 * all_search / 4, 100 * all_nosearch / 4);
-        CHECK_MSG(all_search < all_nosearch, "depth search: %.3f%% not below %.3f%%", 100 * all_search / 4,
-                  100 * all_nosearch / 4);
+               100 * all_search / 4, 100 * all_default / 4);
+        CHECK_MSG(all_search < all_default, "depth search: %.3f%% not below %.3f%%", 100 * all_search / 4,
+                  100 * all_default / 4);
     }
 }
 

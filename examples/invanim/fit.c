@@ -1,5 +1,6 @@
 /*
  * invanim fit --skeleton S.bvh --camera C --points P.txt [--init KF.txt] -o KF.txt
+ *             [--depth-search]
  *
  * The paper's keyframe fit, scriptable: the pose whose projection matches
  * the clicked joints (damped least squares on the reprojection error, bone
@@ -16,6 +17,7 @@
 
 static const char fit_help[] =
     "usage: invanim fit --skeleton S.bvh --camera C --points P.txt [--init KF.txt] -o KF.txt\n"
+    "                   [--depth-search]\n"
     "\n"
     "Fit the body model to 2-D joint positions (the paper's keyframe fit): the\n"
     "pose whose projection through the camera matches the given joints, by\n"
@@ -35,6 +37,9 @@ static const char fit_help[] =
     "  --init KF.txt     the initial pose: the first keyframe line of KF.txt\n"
     "                    (default: the BVH's first frame, else its rest pose\n"
     "                    placed in front of the camera over the clicked joints)\n"
+    "  --depth-search    then choose the body's distance by its marginal\n"
+    "                    likelihood (helps a rough init, whose fit leans toward\n"
+    "                    the camera; slightly worse from a close one)\n"
     "  -o KF.txt         the result\n"
     "\n"
     "Keyframe files: one keyframe a line, the frame index followed by every\n"
@@ -275,16 +280,20 @@ int ia_cmd_fit(int argc, char **argv)
     ia_fit_obs *obs = NULL;
     ia_camera cam;
     ia_fit_report rep;
+    ia_fit_params fp;
     ia_status st;
     void *work = NULL;
     FILE *f;
+    int depth_search = 0;
 
     if (cli_wants_help(argc, argv)) {
         fputs(fit_help, stdout);
         return 0;
     }
     for (i = 1; i < argc; i++) {
-        const char **dst = !strcmp(argv[i], "--skeleton") ? &skel
+        const char **dst;
+        if (!strcmp(argv[i], "--depth-search")) { depth_search = 1; continue; }
+        dst = !strcmp(argv[i], "--skeleton") ? &skel
                            : !strcmp(argv[i], "--camera") ? &camarg
                            : !strcmp(argv[i], "--points") ? &pts
                            : !strcmp(argv[i], "--init")   ? &initp
@@ -326,7 +335,9 @@ int ia_cmd_fit(int argc, char **argv)
     need = ia_fit_work_bytes(&s, nobs);
     work = malloc(need ? need : 1);
     if (!work) { fprintf(stderr, "invanim fit: out of memory\n"); goto done; }
-    st = ia_fit_pose(&s, &cam, obs, nobs, &init, NULL, work, need, &out, &rep);
+    ia_fit_default_params(&fp);
+    if (depth_search) fp.depth_evals = 12;
+    st = ia_fit_pose(&s, &cam, obs, nobs, &init, &fp, work, need, &out, &rep);
     if (st != IA_OK && st != IA_ERR_NOCONV) {
         fprintf(stderr, "invanim fit: %s%s\n", ia_strerror(st),
                 st == IA_ERR_ARG ? " (is every clicked joint in front of the camera?)" : "");
