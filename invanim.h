@@ -726,7 +726,11 @@ size_t ia_fit_work_bytes(const ia_skeleton *s, int nobs);
  * the pose 12 frames earlier it was worse on 3 of 6 fits (e.g. 0.9 ->
  * 1.25%), better on 3, hence off by default.  From a far init (a pose 100
  * frames away, the solve stopped by max_iters) it took a fit from 41% to
- * 19%.
+ * 19%.  The evidence it acts on is thin: on the test clips the chosen
+ * distance scores 0.05-0.5 nats better than the solve's own (requiring a
+ * gain of 1 nat leaves every fit where the solve put it), so it follows a
+ * weak preference for the farther, less foreshortened body rather than a
+ * measurement.
  * The depth search (depth_evals > 0, a root with position channels): the
  * body is moved along the ray through its root in steps of depth_step of
  * its distance, from the solve's distance outward while the score drops,
