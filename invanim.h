@@ -941,9 +941,11 @@ size_t ia_track_interval_work_bytes(const ia_skeleton *s, int width, int height,
  * hidden in a frame are interpolated (ia_pose_fill_hidden).  With
  * use_ground, feet (the lowest 12% of the body at either keyframe, at least
  * three rotating parts below the root) low and slow are held during
- * tracking, and after the last correction each contact run is held at one
- * place (the keyframe's if it reaches one) and feet below the plane are
- * raised onto it, each frame moved as little as the tracker's prior allows.
+ * tracking, and after the last correction each contact run (a foot near
+ * the lowest it comes in the interval, moving little across the viewing
+ * ray) is held at one place (the keyframe's if it reaches one) and feet
+ * below the plane are raised onto it, each frame solved for them with the
+ * legs alone moving (every other node held where it is).
  * poses[0..n-1] receive the result (poses[0] = key0; with correction
  * poses[n-1] = key1).  Frames come through the callback, in order, once per
  * round; errors from it are returned as they are. */
