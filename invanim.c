@@ -6309,14 +6309,16 @@ ia_status ia_track_interval(const ia_skeleton *s, const ia_body_shape *b, const 
      * never below the plane: an ankle stands its own height above it) and
      * slow (moving less than contact_speed across the viewing ray; the
      * motion along it is the monocular depth, the least sure part of the
-     * track).  A run is held at one place: the keyframe's if it reaches
-     * one (so it meets the keyframe without a jump), else its mean (never
-     * below the plane); a foot below the plane elsewhere is lifted onto it.
+     * track), grown over the low frames beside it that move less than
+     * twice that (hysteresis).  A run is held at one place: the keyframe's
+     * if it reaches one (so it meets the keyframe without a jump), else its
+     * mean (never below the plane); a foot below the plane elsewhere is
+     * lifted onto it.
      * Each frame is then solved for them with every node outside the legs
      * held where it is (the keyframes stay as given).  On make bench-track
-     * this took the ground runs' sliding from 4.1-10.2 cm to 2.8-6.9 cm and
+     * this took the ground runs' sliding from 4.1-10.2 cm to 1.3-4.1 cm and
      * their mean error down on all five clips (e.g. bandai_walk 2.70% ->
-     * 2.37%): with the body free, holding a foot shifted the trunk. */
+     * 2.25%): with the body free, holding a foot shifted the trunk. */
     if (p->use_ground && nfeet) {
         int last = correct ? n - 1 : n, f2, hold_body = 0;
         uint8_t legfree[INVANIM_MAX_JOINTS]; /* nodes the ground pass may move */
@@ -6339,6 +6341,19 @@ ia_status ia_track_interval(const ia_skeleton *s, const ia_body_shape *b, const 
                 IA__HOLD(t, f2).contact = (uint8_t)(ia_fix_sub(at.y, low) <= p->contact_height &&
                                                    ia__trk_slow(eye, at, nb, p->contact_speed));
             }
+            /* Hysteresis: a run grows over the low frames beside it that
+             * move less than twice contact_speed (a tracked foot settles a
+             * few frames after the true one, and leaves a little early). */
+            for (t = 1; t < n; t++)
+                if (!IA__HOLD(t, f2).contact && IA__HOLD(t - 1, f2).contact == 1 &&
+                    ia_fix_sub(IA__HOLD(t, f2).at.y, low) <= p->contact_height &&
+                    ia__trk_slow(eye, IA__HOLD(t, f2).at, IA__HOLD(t - 1, f2).at, 2 * p->contact_speed))
+                    IA__HOLD(t, f2).contact = 1;
+            for (t = n - 2; t >= 0; t--)
+                if (!IA__HOLD(t, f2).contact && IA__HOLD(t + 1, f2).contact == 1 &&
+                    ia_fix_sub(IA__HOLD(t, f2).at.y, low) <= p->contact_height &&
+                    ia__trk_slow(eye, IA__HOLD(t, f2).at, IA__HOLD(t + 1, f2).at, 2 * p->contact_speed))
+                    IA__HOLD(t, f2).contact = 1;
             for (t0 = 0; t0 < n;) {
                 int t1 = t0, k2;
                 ia_vec3 tgt;
