@@ -219,6 +219,7 @@ static ia_status clip_frames(void *user, int k, ia_image *img)
     return IA_OK;
 }
 
+#define K_MAX 32 /* frames of test_intervals, at most */
 static void test_intervals(void)
 {
     const char *data = ia_t_data_dir();
@@ -234,6 +235,7 @@ static void test_intervals(void)
     void *work;
     double height, lo = 1e30, hi = -1e30, cx = 0, cy = 0, cz = 0;
     double mean[3] = {0, 0, 0}, endd[3] = {0, 0, 0}, base_mean = 0, ground = 1e30, pen = 0;
+    static ia_vec3 trk[2][K_MAX][INVANIM_MAX_JOINTS]; /* tracked nodes: corrected, ground */
     if (!data) { SKIP("../shared/data absent: tracking real motion"); return; }
     snprintf(path, sizeof path, "%s/mocap/cmu/01_01.bvh", data);
     text = ia_t_slurp(path, NULL);
@@ -281,6 +283,11 @@ static void test_intervals(void)
             CHECK_MSG(st == IA_OK, "interval at %d: %s", cbase, ia_strerror(st));
             if (st) break;
             endd[mode] += err3d(&cs, &out[K - 1], &clip[cbase + K - 1], NULL) / height;
+            for (k = 0; k <= K; k++) {
+                ia_fk(&cs, &out[k], w0);
+                if (mode != 1)
+                    for (j = 0; j < cs.njoints; j++) trk[mode / 2][cbase + k][j] = w0[j].t;
+            }
             if (mode == 2)
                 for (k = 1; k < K; k++) {
                     ia_fk(&cs, &out[k], w0);
@@ -320,13 +327,62 @@ static void test_intervals(void)
     CHECK_MSG(endd[0] < 0.5 * endd[1], "interval-end error %.3f%% corrected vs %.3f%% accumulated",
               100 * endd[0], 100 * endd[1]);
     /* The ground plane: no foot below it by more than 1 cm (CMU units are
-     * 5.644 cm; measured 0.0 here, 0.3-0.8 cm on the bench clips), and the
+     * 5.644 cm; measured 0.0 here, 0.2-0.5 cm on the bench clips), and the
      * motion still better than the keyframes alone. */
     printf("with the ground plane at %.3f: mean %.3f%%, deepest foot %.3f units below it\n", ground,
            100 * mean[2], pen);
     CHECK_MSG(pen <= 1.0 / 5.644, "a foot %.3f units below the ground", pen);
     CHECK_MSG(mean[2] < base_mean, "with the ground %.3f%% is no better than the keyframes alone %.3f%%",
               100 * mean[2], 100 * base_mean);
+    /* Foot sliding, the bench's rule: for every run of at least 2 frames in
+     * which a foot node of the truth is in contact (within 2% of the height
+     * above its own lowest, moving under 0.15 heights a second), the
+     * tracked node's largest horizontal distance from its place at the
+     * run's first frame, averaged over runs.  The ground pass must hold
+     * those runs: measured 0.33 cm here (float build 0.29) against 7.44 cm
+     * corrected without the plane; 6.12 cm before the ground pass found
+     * contact from each foot's own lowest height and its motion across the
+     * ray, and bent the legs alone. */
+    {
+        double sl[2] = {0, 0}, low;
+        int runs = 0, m2, a, g;
+        static ia_xform tw[2][INVANIM_MAX_JOINTS];
+        static unsigned char con[K_MAX][INVANIM_MAX_JOINTS];
+        for (j = 0; j < cs.njoints; j++) {
+            if (!strstr(cs.j[j].name, "Foot") && !strstr(cs.j[j].name, "Toe")) continue;
+            low = 1e30;
+            for (f = 0; f < n; f++) { ia_fk(&cs, &clip[f], tw[0]); low = fmin(low, F(tw[0][j].t.y)); }
+            for (f = 0; f < n; f++) {
+                int fa = f ? f - 1 : 0, fb = f + 1 < n ? f + 1 : n - 1;
+                double d;
+                ia_fk(&cs, &clip[fa], tw[0]);
+                ia_fk(&cs, &clip[fb], tw[1]);
+                d = sqrt(pow(F(tw[1][j].t.x) - F(tw[0][j].t.x), 2) + pow(F(tw[1][j].t.y) - F(tw[0][j].t.y), 2) +
+                         pow(F(tw[1][j].t.z) - F(tw[0][j].t.z), 2)) / ((fb - fa) / 30.0);
+                ia_fk(&cs, &clip[f], tw[0]);
+                con[f][j] = F(tw[0][j].t.y) - low < 0.02 * height && d < 0.15 * height;
+            }
+            for (f = 0; f < n;) {
+                if (!con[f][j]) { f++; continue; }
+                for (a = f; f < n && con[f][j]; f++) {}
+                if (f - a < 2) continue;
+                for (m2 = 0; m2 < 2; m2++) {
+                    double mx = 0;
+                    for (g = a + 1; g < f; g++)
+                        mx = fmax(mx, hypot(F(trk[m2][g][j].x) - F(trk[m2][a][j].x), F(trk[m2][g][j].z) - F(trk[m2][a][j].z)));
+                    sl[m2] += mx;
+                }
+                runs++;
+            }
+        }
+        if (runs) { sl[0] /= runs; sl[1] /= runs; }
+        printf("foot sliding over %d contact runs: %.2f cm with the ground plane, %.2f cm corrected without it\n",
+               runs, 5.644 * sl[1], 5.644 * sl[0]);
+        CHECK(runs > 0);
+        CHECK_MSG(5.644 * sl[1] <= 2.0, "foot sliding %.2f cm with the ground plane (target 2 cm)", 5.644 * sl[1]);
+        CHECK_MSG(sl[1] < 0.6 * sl[0], "the ground plane cut sliding only from %.2f to %.2f cm", 5.644 * sl[0],
+                  5.644 * sl[1]);
+    }
     ORACLE("interval_mean", mean[0], 0.01);
     free(work);
 }
