@@ -4594,7 +4594,9 @@ static ia_status ia__fit_depth_score(ia__fit *f, ia_pose *x, ia__fcost *score, i
 {
     ia__fcost dc, tc, pinc, ld = 0;
     int it = 0, conv, k;
-    ia_status st = ia__fit_lm(f, x, f->p.flip_iters > 0 ? f->p.flip_iters : 40, &dc, &tc, &it, &conv);
+    ia_status st;
+    f->dz_pin = ia_vec3_dot(f->zaxis, ia_vec3_sub(x->pos[0], f->prior->pos[0])); /* x's own depth */
+    st = ia__fit_lm(f, x, f->p.flip_iters > 0 ? f->p.flip_iters : 40, &dc, &tc, &it, &conv);
     *trials += it;
     if (st) return st;
     if (!ia__fit_eval(f, x, f->blk, &dc, &tc)) return IA_ERR_ARG;
@@ -4772,7 +4774,6 @@ ia_status ia_fit_pose(const ia_skeleton *s, const ia_camera *c, const ia_fit_obs
         /* The solve's own distance, then a step at a time (farther first:
          * the drift is toward the camera) while the score drops, until the
          * best has a worse neighbour on either side. */
-        f.dz_pin = ia_vec3_dot(f.zaxis, ia_vec3_sub(out->pos[0], f.prior->pos[0]));
         *f.cand = *out;
         ok = ia__fit_depth_score(&f, f.cand, &bsc, &dtrials) == IA_OK;
         if (ok) *out = *f.cand;
@@ -4780,7 +4781,6 @@ ia_status ia_fit_pose(const ia_skeleton *s, const ia_camera *c, const ia_fit_obs
         while (ok && ev < f.p.depth_evals && !(kl && kr)) {
             int side = kr ? -1 : kl ? 1 : dir;
             ia__fit_depth_move(out, eye, side > 0 ? h : -h, f.cand);
-            f.dz_pin = ia_vec3_dot(f.zaxis, ia_vec3_sub(f.cand->pos[0], f.prior->pos[0]));
             if (ia__fit_depth_score(&f, f.cand, &tsc, &dtrials) != IA_OK) break;
             ev++;
             if (tsc < bsc) {
@@ -4802,7 +4802,6 @@ ia_status ia_fit_pose(const ia_skeleton *s, const ia_camera *c, const ia_fit_obs
 #endif
             if (t != 0) {
                 ia__fit_depth_move(out, eye, t, f.cand);
-                f.dz_pin = ia_vec3_dot(f.zaxis, ia_vec3_sub(f.cand->pos[0], f.prior->pos[0]));
                 if (ia__fit_depth_score(&f, f.cand, &tsc, &dtrials) == IA_OK && tsc < bsc) {
                     bsh = ia_fix_add(bsh, t);
                     *out = *f.cand;
