@@ -6311,8 +6311,9 @@ ia_status ia_track_interval(const ia_skeleton *s, const ia_body_shape *b, const 
      * track), grown over the low frames beside it that move less than
      * twice that (hysteresis).  A run is held at one place: the keyframe's
      * if it reaches one (so it meets the keyframe without a jump), else its
-     * mean (never below the plane); a foot below the plane elsewhere is
-     * lifted onto it.
+     * mean (never below the plane); a foot low at both keyframes at one
+     * place is held there through the interval (below); a foot below the
+     * plane elsewhere is lifted onto it.
      * Each frame is then solved for them with every node outside the legs
      * held where it is (the keyframes stay as given).  On make bench-track
      * this took the ground runs' sliding from 4.1-10.2 cm to 1.3-4.1 cm and
@@ -6353,6 +6354,30 @@ ia_status ia_track_interval(const ia_skeleton *s, const ia_body_shape *b, const 
                     ia_fix_sub(IA__HOLD(t, f2).at.y, low) <= p->contact_height &&
                     ia__trk_slow(eye, IA__HOLD(t, f2).at, IA__HOLD(t + 1, f2).at, 2 * p->contact_speed))
                     IA__HOLD(t, f2).contact = 1;
+            /* Planted throughout: low at both keyframes, at the same place
+             * there (within twice contact_speed across the floor), and never
+             * more than twice contact_height up in between: held on the
+             * line between the keyframes' places in every frame, whatever
+             * the track says (it is the keyframes that are sure). */
+            if (correct && n > 2) {
+                ia_vec3 a = IA__HOLD(0, f2).at, z = IA__HOLD(n - 1, f2).at;
+                ia_fix dx = ia_fix_sub(z.x, a.x), dz = ia_fix_sub(z.z, a.z);
+                int up = 0;
+                for (t = 0; t < n; t++)
+                    up |= ia_fix_sub(IA__HOLD(t, f2).at.y, low) > 2 * p->contact_height;
+                if (!up && ia_fix_sub(a.y, low) <= p->contact_height &&
+                    ia_fix_sub(z.y, low) <= p->contact_height &&
+                    ia_vec3_norm(ia_vec3_make(dx, 0, dz)) <= 2 * p->contact_speed) {
+                    for (t = 0; t < n; t++) {
+                        ia_fix u = ia_fix_div(ia_fix_from_int(t), ia_fix_from_int(n - 1));
+                        ia_vec3 tg = ia_vec3_add(a, ia_vec3_scale(ia_vec3_sub(z, a), u));
+                        if (tg.y < p->ground_y) tg.y = p->ground_y;
+                        IA__HOLD(t, f2).contact = 2;
+                        IA__HOLD(t, f2).target = tg;
+                    }
+                    continue;
+                }
+            }
             for (t0 = 0; t0 < n;) {
                 int t1 = t0, k2;
                 ia_vec3 tgt;

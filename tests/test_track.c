@@ -13,6 +13,8 @@
  *    the truth; tracked and drift-corrected, the mean joint error must be
  *    below the keyframes-alone baseline (rotations slerped) and below plain
  *    accumulation, and the correction must cut the interval-end error.
+ *  - A foot planted through an interval (Bandai Namco kick): with the
+ *    ground plane it stays within 2 cm of its place.
  *  - Errors: NULL arguments, a pyramid of the wrong size, a short work
  *    area, n < 2.
  */
@@ -387,11 +389,89 @@ static void test_intervals(void)
     free(work);
 }
 
+/* ---- a foot planted through a whole interval ---- */
+/* Bandai Namco's kick (30 fps), frames 180-192: the left foot stands on one
+ * spot at both keyframes (its toe 0.14 cm apart there) while the right leg
+ * swings up for the kick.  With the ground plane, the ground pass must hold
+ * that foot in every frame between (the keyframes are what is sure): its
+ * toe may stray at most 2 cm across the floor from where it stood at the
+ * first keyframe.  Measured when written: 0.18 cm (float build 0.21); the
+ * ground pass before it, which held only the runs the track itself showed
+ * low and slow, let the toe stray 2.49 cm here. */
+static void test_planted(void)
+{
+    const char *data = ia_t_data_dir();
+    char path[700];
+    char *text;
+    size_t at, wb;
+    int line, f, n = 0, j, toe = -1, k;
+    ia_bvh_error err;
+    ia_bvh_reader rd;
+    static ia_fix vals[INVANIM_MAX_JOINTS * 6];
+    static ia_pose out[16];
+    static ia_xform w0[INVANIM_MAX_JOINTS];
+    ia_track_interval_params ip;
+    ia_track_interval_report rep;
+    ia_status st;
+    void *work;
+    double lo = 1e30, hi = -1e30, cx = 0, cy = 0, cz = 0, height, ground = 1e30, x0 = 0, z0 = 0, mx = 0;
+    if (!data) { SKIP("../shared/data absent: a planted foot"); return; }
+    snprintf(path, sizeof path, "%s/mocap/bandai/dataset-1/dataset-1_kick_normal_001.bvh", data);
+    text = ia_t_slurp(path, NULL);
+    if (!text) { SKIP("%s absent", path); return; }
+    CHECK(ia_bvh_parse(text, strlen(text), &cs, &at, &line, &err) == IA_OK);
+    ia_bvh_reader_init(&rd, text, strlen(text), at, line);
+    for (f = 0; n < 13; f++) {
+        if (ia_bvh_next_frame(&rd, &cs, vals, &err) != IA_OK) break;
+        if (f >= 180) ia_pose_from_channels(&cs, vals, &clip[n++]);
+    }
+    free(text);
+    CHECK_EQ_INT(n, 13);
+    if (n != 13) return;
+    for (j = 0; j < cs.njoints; j++)
+        if (!strcmp(cs.j[j].name, "Toes_L")) toe = j;
+    CHECK(toe >= 0);
+    if (toe < 0) return;
+    ia_body_shape_default(&cs, &cb);
+    ia_fk(&cs, &clip[0], w0);
+    for (j = 0; j < cs.njoints; j++) {
+        cx += F(w0[j].t.x); cy += F(w0[j].t.y); cz += F(w0[j].t.z);
+        lo = fmin(lo, F(w0[j].t.y)); hi = fmax(hi, F(w0[j].t.y));
+    }
+    cx /= cs.njoints; cy /= cs.njoints; cz /= cs.njoints;
+    height = hi - lo;
+    CHECK(ia_camera_look_at(&ccam, X(400), X(160), X(120), W, H,
+                            V(cx + 2.26 * height, cy + 0.2 * height, cz + 2.26 * height), V(cx, cy, cz)) == IA_OK);
+    for (f = 0; f < n; f++) {
+        ia_fk(&cs, &clip[f], w0);
+        for (j = 0; j < cs.njoints; j++)
+            if (strstr(cs.j[j].name, "Foot") || strstr(cs.j[j].name, "Toe")) ground = fmin(ground, F(w0[j].t.y));
+    }
+    wb = ia_track_interval_work_bytes(&cs, W, H, n);
+    work = malloc(wb);
+    ia_track_interval_default_params(&cs, &ip);
+    ip.use_ground = 1;
+    ip.ground_y = X(ground);
+    cbase = 0;
+    st = ia_track_interval(&cs, &cb, &ccam, clip_frames, NULL, n, &clip[0], &clip[n - 1], &ip, out, work, wb, &rep);
+    CHECK_MSG(st == IA_OK, "planted interval: %s", ia_strerror(st));
+    free(work);
+    if (st) return;
+    for (k = 0; k < n; k++) {
+        ia_fk(&cs, &out[k], w0);
+        if (!k) { x0 = F(w0[toe].t.x); z0 = F(w0[toe].t.z); }
+        mx = fmax(mx, hypot(F(w0[toe].t.x) - x0, F(w0[toe].t.z) - z0));
+    }
+    printf("bandai kick 180-192, the planted left toe with the ground plane: strays %.2f cm\n", mx);
+    CHECK_MSG(mx <= 2.0, "the planted toe strays %.2f cm (at most 2)", mx);
+}
+
 int main(void)
 {
     TEST_BEGIN("test_track");
     (void)FIXB;
     test_known_motion();
     test_intervals();
+    test_planted();
     return TEST_END();
 }
