@@ -221,6 +221,34 @@ static ia_status clip_frames(void *user, int k, ia_image *img)
     return IA_OK;
 }
 
+/* The clip's body shape, a camera 2.26 heights away seeing the whole body
+ * at frame 0 (cs, clip[0..n-1] loaded), and the floor: the truth's lowest
+ * foot node over the n frames.  Returns the body height (frame 0's
+ * vertical extent). */
+static double clip_setup(int n, double *ground)
+{
+    static ia_xform w0[INVANIM_MAX_JOINTS];
+    double lo = 1e30, hi = -1e30, cx = 0, cy = 0, cz = 0, height;
+    int f, j;
+    ia_body_shape_default(&cs, &cb);
+    ia_fk(&cs, &clip[0], w0);
+    for (j = 0; j < cs.njoints; j++) {
+        cx += F(w0[j].t.x); cy += F(w0[j].t.y); cz += F(w0[j].t.z);
+        lo = fmin(lo, F(w0[j].t.y)); hi = fmax(hi, F(w0[j].t.y));
+    }
+    cx /= cs.njoints; cy /= cs.njoints; cz /= cs.njoints;
+    height = hi - lo;
+    CHECK(ia_camera_look_at(&ccam, X(400), X(160), X(120), W, H,
+                            V(cx + 2.26 * height, cy + 0.2 * height, cz + 2.26 * height), V(cx, cy, cz)) == IA_OK);
+    *ground = 1e30;
+    for (f = 0; f < n; f++) {
+        ia_fk(&cs, &clip[f], w0);
+        for (j = 0; j < cs.njoints; j++)
+            if (strstr(cs.j[j].name, "Foot") || strstr(cs.j[j].name, "Toe")) *ground = fmin(*ground, F(w0[j].t.y));
+    }
+    return height;
+}
+
 #define K_MAX 32 /* frames of test_intervals, at most */
 static void test_intervals(void)
 {
@@ -235,8 +263,8 @@ static void test_intervals(void)
     static ia_pose out[16];
     static ia_xform w0[INVANIM_MAX_JOINTS];
     void *work;
-    double height, lo = 1e30, hi = -1e30, cx = 0, cy = 0, cz = 0;
-    double mean[3] = {0, 0, 0}, endd[3] = {0, 0, 0}, base_mean = 0, ground = 1e30, pen = 0;
+    double height;
+    double mean[3] = {0, 0, 0}, endd[3] = {0, 0, 0}, base_mean = 0, ground, pen = 0;
     static ia_vec3 trk[2][K_MAX][INVANIM_MAX_JOINTS]; /* tracked nodes: corrected, ground */
     if (!data) { SKIP("../shared/data absent: tracking real motion"); return; }
     snprintf(path, sizeof path, "%s/mocap/cmu/01_01.bvh", data);
@@ -252,24 +280,9 @@ static void test_intervals(void)
     free(text);
     CHECK_EQ_INT(n, K * NI + 1);
     if (n != K * NI + 1) return;
-    ia_body_shape_default(&cs, &cb);
-    ia_fk(&cs, &clip[0], w0);
-    for (j = 0; j < cs.njoints; j++) {
-        cx += F(w0[j].t.x); cy += F(w0[j].t.y); cz += F(w0[j].t.z);
-        lo = fmin(lo, F(w0[j].t.y)); hi = fmax(hi, F(w0[j].t.y));
-    }
-    cx /= cs.njoints; cy /= cs.njoints; cz /= cs.njoints;
-    height = hi - lo;
-    CHECK(ia_camera_look_at(&ccam, X(400), X(160), X(120), W, H,
-                            V(cx + 2.26 * height, cy + 0.2 * height, cz + 2.26 * height), V(cx, cy, cz)) == IA_OK);
+    height = clip_setup(n, &ground);
     wb = ia_track_interval_work_bytes(&cs, W, H, K + 1);
     work = malloc(wb);
-    /* The floor: the truth's lowest foot node over the frames used. */
-    for (f = 0; f < n; f++) {
-        ia_fk(&cs, &clip[f], w0);
-        for (j = 0; j < cs.njoints; j++)
-            if (strstr(cs.j[j].name, "Foot") || strstr(cs.j[j].name, "Toe")) ground = fmin(ground, F(w0[j].t.y));
-    }
     /* mode 0: corrected (default rounds); 1: plain accumulation; 2:
      * corrected with the ground plane. */
     for (mode = 0; mode < 3; mode++) {
@@ -414,7 +427,7 @@ static void test_planted(void)
     ia_track_interval_report rep;
     ia_status st;
     void *work;
-    double lo = 1e30, hi = -1e30, cx = 0, cy = 0, cz = 0, height, ground = 1e30, x0 = 0, z0 = 0, mx = 0;
+    double ground, x0 = 0, z0 = 0, mx = 0;
     if (!data) { SKIP("../shared/data absent: a planted foot"); return; }
     snprintf(path, sizeof path, "%s/mocap/bandai/dataset-1/dataset-1_kick_normal_001.bvh", data);
     text = ia_t_slurp(path, NULL);
@@ -432,21 +445,7 @@ static void test_planted(void)
         if (!strcmp(cs.j[j].name, "Toes_L")) toe = j;
     CHECK(toe >= 0);
     if (toe < 0) return;
-    ia_body_shape_default(&cs, &cb);
-    ia_fk(&cs, &clip[0], w0);
-    for (j = 0; j < cs.njoints; j++) {
-        cx += F(w0[j].t.x); cy += F(w0[j].t.y); cz += F(w0[j].t.z);
-        lo = fmin(lo, F(w0[j].t.y)); hi = fmax(hi, F(w0[j].t.y));
-    }
-    cx /= cs.njoints; cy /= cs.njoints; cz /= cs.njoints;
-    height = hi - lo;
-    CHECK(ia_camera_look_at(&ccam, X(400), X(160), X(120), W, H,
-                            V(cx + 2.26 * height, cy + 0.2 * height, cz + 2.26 * height), V(cx, cy, cz)) == IA_OK);
-    for (f = 0; f < n; f++) {
-        ia_fk(&cs, &clip[f], w0);
-        for (j = 0; j < cs.njoints; j++)
-            if (strstr(cs.j[j].name, "Foot") || strstr(cs.j[j].name, "Toe")) ground = fmin(ground, F(w0[j].t.y));
-    }
+    (void)clip_setup(n, &ground);
     wb = ia_track_interval_work_bytes(&cs, W, H, n);
     work = malloc(wb);
     ia_track_interval_default_params(&cs, &ip);
