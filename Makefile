@@ -277,7 +277,7 @@ bench: $(B)/invanim $(B)/bench_parse $(B)/bench_parse_float
 # Keyframe fitting against the issue's target (mean 3-D joint error <= 2%
 # of body height, 1-pixel noise): the real-clip fits of test_fit.
 bench-fit: $(B)/tests/test_fit
-	@$(B)/tests/test_fit 2>/dev/null | grep -E "fits;|centroid-aligned|target|all clips"
+	@$(B)/tests/test_fit 2>/dev/null | grep -E "fits;|centroid-aligned|target|all clips|0.4 s earlier"
 
 # Fuzz every parser of untrusted input (BVH, body shape, PGM/PPM) with
 # libFuzzer under ASan + UBSan (clang; FUZZ_SECONDS, default 60).

@@ -30,6 +30,11 @@
  *    says so.
  *    Exact observations fitted from the true pose must stay there (the
  *    depth search must not move them).
+ *    The same observations fitted from the pose 0.4 s earlier (`fit
+ *    --init` with the previous keyframe): the image must be fitted (mean
+ *    RMS at most 1.5 px); the 3-D error is printed (4.9-15% of height when
+ *    written: one view leaves the limbs' depth to priors centred on the
+ *    wrong pose).
  *  - argument and capacity errors.
  * The float build's mean errors are the oracle of the fixed build's
  * (tolerant: the two take different rounding paths through the LM).
@@ -260,6 +265,8 @@ static double all_search, all_default; /* per-clip means, summed */
 
 #define NFRAMES 4
 #define NVIEWS 2
+#define RING 64 /* poses kept: the one 0.4 s back (48 frames at 120 fps) */
+static ia_pose ring[RING];
 
 static void fit_clip(const char *name, const char *path)
 {
@@ -275,7 +282,9 @@ static void fit_clip(const char *name, const char *path)
     ia_bvh_error err;
     ia_bvh_reader rd;
     double height = 0, sum_init = 0, sum_from_truth = 0, sum_search = 0, sum_mean = 0, worst_mean = 0, worst_max = 0, sum_rms = 0;
-    int worst_iters = 0, nnoconv = 0;
+    int worst_iters = 0, nnoconv = 0, nprev = 0;
+    double sum_prev = 0, sum_prev_init = 0, sum_prev_rms = 0;
+    int back = 12; /* frames in 0.4 s: 12 at 30 fps, 48 at 120 (set below) */
     char key[128];
 
     if (!text) { SKIP("%s absent", path); return; }
@@ -285,6 +294,7 @@ static void fit_clip(const char *name, const char *path)
         return;
     }
     for (fi = 0; fi < NFRAMES; fi++) frames_wanted[fi] = (int)((s.nframes - 1) * (fi + 0.5) / NFRAMES);
+    if (s.frame_ns > 0 && s.frame_ns < 20000000) back = 48;
     ia_bvh_reader_init(&rd, text, strlen(text), at, line);
     for (frame = 0, fi = 0; fi < NFRAMES; frame++) {
         ia_status st = ia_bvh_next_frame(&rd, &s, vals, &err);
@@ -299,6 +309,7 @@ static void fit_clip(const char *name, const char *path)
             }
             height = hi - lo;
         }
+        ia_pose_from_channels(&s, vals, &ring[frame % RING]);
         if (frame != frames_wanted[fi]) continue;
         for (k = 0; k < NVIEWS; k++, nfit++) {
             ia_camera cam;
@@ -406,6 +417,28 @@ static void fit_clip(const char *name, const char *path)
                 for (j = 0; j < s.njoints; j++) e3 += dist3(wf[j].t, wt[j].t) / height;
                 sum_search += e3 / s.njoints;
             }
+            /* From the pose 0.4 s earlier, as `fit --init` with the previous
+             * keyframe (keyframes every 12 frames at 30 fps): the same
+             * observations. */
+            if (frame >= back) {
+                static ia_pose o5;
+                static ia_xform wi5[INVANIM_MAX_JOINTS];
+                ia_fit_report r5;
+                double e5 = 0, e5i = 0;
+                ia_status st5 = ia_fit_pose(&s, &cam, obs, nobs, &ring[(frame - back) % RING], NULL, work,
+                                            work_cap, &o5, &r5);
+                CHECK(st5 == IA_OK || st5 == IA_ERR_NOCONV);
+                ia_fk(&s, &o5, wf);
+                ia_fk(&s, &ring[(frame - back) % RING], wi5);
+                for (j = 0; j < s.njoints; j++) {
+                    e5 += dist3(wf[j].t, wt[j].t) / height;
+                    e5i += dist3(wi5[j].t, wt[j].t) / height;
+                }
+                sum_prev += e5 / s.njoints;
+                sum_prev_init += e5i / s.njoints;
+                sum_prev_rms += F(r5.rms_px);
+                nprev++;
+            }
             /* Exact observations from the true pose: nothing to correct, so
              * the search (its noise taken from the residual) stays put. */
             if (k == 0 && fi == 0) {
@@ -468,6 +501,17 @@ static void fit_clip(const char *name, const char *path)
         CHECK_MSG(sum_mean / nfit <= 0.05, "%s: mean 3-D joint error %.3f%% of height > 5%%", name,
                   100 * sum_mean / nfit);
         printf("%s: target (mean <= 2%% of height): %s\n", name, sum_mean / nfit <= 0.02 ? "PASS" : "FAIL");
+        /* From the pose 0.4 s earlier the image is fitted as well (the mean
+         * RMS near the 1-pixel noise, from inits 10-120 px away), but one
+         * view leaves the 3-D pose to the priors, centred on the wrong pose:
+         * measured when written 4.9-15% of height (that pose 7-35%). */
+        if (nprev) {
+            printf("%s: from the pose 0.4 s earlier (%d fits): mean 3-D joint error %.3f%% of height "
+                   "(that pose %.3f%%), mean rms %.3f px\n",
+                   name, nprev, 100 * sum_prev / nprev, 100 * sum_prev_init / nprev, sum_prev_rms / nprev);
+            CHECK_MSG(sum_prev_rms / nprev <= 1.5, "%s: from the pose 0.4 s earlier, mean rms %.3f px", name,
+                      sum_prev_rms / nprev);
+        }
         snprintf(key, sizeof key, "%s_mean", name);
         ORACLE(key, sum_mean / nfit, 0.003);
     }
