@@ -4762,11 +4762,12 @@ ia_status ia_fit_pose(const ia_skeleton *s, const ia_camera *c, const ia_fit_obs
     if (st == IA_OK && f.p.depth_evals > 0 && f.fit_trans && f.z0 > 0 && f.p.depth_step > 0) {
         ia_xform inv;
         ia_vec3 eye;
-        ia_fix h = f.p.depth_step, bsh = 0;
+        ia_fix h = f.p.depth_step, d0;
         ia__fcost bsc = 0, sl = 0, sr = 0, tsc;
         int ev = 0, dir = 1, kl = 0, kr = 0, ok;
         ia_xform_inverse(&c->world_to_cam, &inv);
         eye = inv.t;
+        d0 = ia_vec3_norm(ia_vec3_sub(out->pos[0], eye)); /* the solve's distance */
         f.pin = 1;
         f.wz_pin = ia_fix_div(IA__FIT_PIN, f.z0);
         f.sig = f.p.noise_px > 0 ? f.p.noise_px : ia__fit_rms(dc, nobs);
@@ -4785,7 +4786,6 @@ ia_status ia_fit_pose(const ia_skeleton *s, const ia_camera *c, const ia_fit_obs
             ev++;
             if (tsc < bsc) {
                 if (side > 0) { sl = bsc; kl = 1; kr = 0; } else { sr = bsc; kr = 1; kl = 0; }
-                bsh = side > 0 ? ia_fix_add(bsh, h) : ia_fix_sub(bsh, h);
                 bsc = tsc;
                 *out = *f.cand;
                 dir = side;
@@ -4802,14 +4802,14 @@ ia_status ia_fit_pose(const ia_skeleton *s, const ia_camera *c, const ia_fit_obs
 #endif
             if (t != 0) {
                 ia__fit_depth_move(out, eye, t, f.cand);
-                if (ia__fit_depth_score(&f, f.cand, &tsc, &dtrials) == IA_OK && tsc < bsc) {
-                    bsh = ia_fix_add(bsh, t);
-                    *out = *f.cand;
-                }
+                if (ia__fit_depth_score(&f, f.cand, &tsc, &dtrials) == IA_OK && tsc < bsc) *out = *f.cand;
             }
         }
         f.pin = 0;
-        dshift = bsh;
+        /* The distance chosen relative to the solve's, measured (the steps
+         * were each relative to the best distance so far, and the refined
+         * pose may settle a little off its pin). */
+        if (d0 > 0) dshift = ia_fix_div(ia_fix_sub(ia_vec3_norm(ia_vec3_sub(out->pos[0], eye)), d0), d0);
         /* The chosen pose's own costs (the pin is off again). */
         if (!ia__fit_eval(&f, out, f.blk, &dc, &tc)) return IA_ERR_ARG;
     }
