@@ -723,16 +723,17 @@ size_t ia_fit_work_bytes(const ia_skeleton *s, int nobs);
  * by its marginal likelihood: from those randomly perturbed inits it
  * lowers the mean over the four test clips from 2.95% to 2.52%
  * (cmu_131_03 4.1 -> 2.4%, cmu_01_01 2.57 -> 2.76%); from the pose 0.4 s
- * earlier (the previous keyframe at 12 frames a keyframe, 30 fps) it is
- * worse on two clips of four (cmu_01_01 8.7 -> 10.0%, bandai_kick 4.9 ->
- * 5.1%) and better on two, hence off by default.  From that init the solve
- * itself fits the image to the noise (mean RMS 1.0-1.3 px) but ends 4.9-15%
- * of the height from the truth (the init 7-35%): one view leaves the depth
- * of every limb to the priors, and they are centred on the wrong pose.  The evidence it acts on is thin: on the test clips the chosen
- * distance scores 0.05-0.5 nats better than the solve's own (requiring a
- * gain of 1 nat leaves every fit where the solve put it), so it follows a
- * weak preference for the farther, less foreshortened body rather than a
- * measurement.
+ * earlier (the previous keyframe, keyframes every 12 frames at 30 fps) it
+ * is worse on two clips of four (cmu_01_01 8.7 -> 10.0%, bandai_kick 4.9
+ * -> 5.1%) and better on two, hence off by default.  From that init the
+ * solve itself fits the image to the noise (mean RMS 1.0-1.3 px) but ends
+ * 4.9-15% of the height from the truth (the init 7-35%): one view leaves
+ * the depth of every limb to the priors, and they are centred on the wrong
+ * pose.  The evidence the search acts on is thin: on the test clips the
+ * chosen distance scores 0.05-0.5 nats better than the solve's own
+ * (requiring a gain of 1 nat leaves every fit where the solve put it), so
+ * it follows a weak preference for the farther, less foreshortened body
+ * rather than a measurement.
  * The depth search (depth_evals > 0, a root with position channels): the
  * body is moved along the ray through its root in steps of depth_step of
  * its distance, from the solve's distance outward while the score drops,
