@@ -221,6 +221,39 @@ static ia_status clip_frames(void *user, int k, ia_image *img)
     return IA_OK;
 }
 
+/* Loads count poses of ../shared/data/REL into cs and clip[], every step-th
+ * frame from frame first: count when read, 0 when the data is absent
+ * (skipped, with `what`), -1 on an error (reported). */
+static int clip_load(const char *rel, int first, int step, int count, const char *what)
+{
+    const char *data = ia_t_data_dir();
+    static ia_fix vals[INVANIM_MAX_JOINTS * 6];
+    char path[700], *text;
+    size_t at;
+    int line, f, n = 0;
+    ia_bvh_error err;
+    ia_bvh_reader rd;
+    ia_status st;
+    if (!data) { SKIP("../shared/data absent: %s", what); return 0; }
+    snprintf(path, sizeof path, "%s/%s", data, rel);
+    text = ia_t_slurp(path, NULL);
+    if (!text) { SKIP("%s absent", path); return 0; }
+    st = ia_bvh_parse(text, strlen(text), &cs, &at, &line, &err);
+    CHECK_MSG(st == IA_OK, "%s:%d: %s", path, err.line, err.msg);
+    if (st != IA_OK) {
+        free(text);
+        return -1;
+    }
+    ia_bvh_reader_init(&rd, text, strlen(text), at, line);
+    for (f = 0; n < count; f++) {
+        if (ia_bvh_next_frame(&rd, &cs, vals, &err) != IA_OK) break;
+        if (f >= first && (f - first) % step == 0) ia_pose_from_channels(&cs, vals, &clip[n++]);
+    }
+    free(text);
+    CHECK_EQ_INT(n, count);
+    return n == count ? n : -1;
+}
+
 /* The clip's body shape, a camera 2.26 heights away seeing the whole body
  * at frame 0 (cs, clip[0..n-1] loaded), and the floor: the truth's lowest
  * foot node over the n frames.  Returns the body height (frame 0's
@@ -252,34 +285,17 @@ static double clip_setup(int n, double *ground)
 #define K_MAX 32 /* frames of test_intervals, at most */
 static void test_intervals(void)
 {
-    const char *data = ia_t_data_dir();
-    char path[700];
-    char *text;
-    size_t at, wb;
-    int line, f, n = 0, j, mode, K = 12, NI = 2;
-    ia_bvh_error err;
-    ia_bvh_reader rd;
-    static ia_fix vals[INVANIM_MAX_JOINTS * 6];
+    size_t wb;
+    int f, n, j, mode, K = 12, NI = 2;
     static ia_pose out[16];
     static ia_xform w0[INVANIM_MAX_JOINTS];
     void *work;
     double height;
     double mean[3] = {0, 0, 0}, endd[3] = {0, 0, 0}, base_mean = 0, ground, pen = 0;
     static ia_vec3 trk[2][K_MAX][INVANIM_MAX_JOINTS]; /* tracked nodes: corrected, ground */
-    if (!data) { SKIP("../shared/data absent: tracking real motion"); return; }
-    snprintf(path, sizeof path, "%s/mocap/cmu/01_01.bvh", data);
-    text = ia_t_slurp(path, NULL);
-    if (!text) { SKIP("%s absent", path); return; }
-    CHECK(ia_bvh_parse(text, strlen(text), &cs, &at, &line, &err) == IA_OK);
-    ia_bvh_reader_init(&rd, text, strlen(text), at, line);
     /* 120 frames per second taken every 4th: 30 per second, as video. */
-    for (f = 0; n < K * NI + 1; f++) {
-        if (ia_bvh_next_frame(&rd, &cs, vals, &err) != IA_OK) break;
-        if (f % 4 == 0) ia_pose_from_channels(&cs, vals, &clip[n++]);
-    }
-    free(text);
-    CHECK_EQ_INT(n, K * NI + 1);
-    if (n != K * NI + 1) return;
+    n = clip_load("mocap/cmu/01_01.bvh", 0, 4, K * NI + 1, "tracking real motion");
+    if (n <= 0) return;
     height = clip_setup(n, &ground);
     wb = ia_track_interval_work_bytes(&cs, W, H, K + 1);
     work = malloc(wb);
@@ -413,14 +429,8 @@ static void test_intervals(void)
  * low and slow, let the toe stray 2.49 cm here. */
 static void test_planted(void)
 {
-    const char *data = ia_t_data_dir();
-    char path[700];
-    char *text;
-    size_t at, wb;
-    int line, f, n = 0, j, toe = -1, k;
-    ia_bvh_error err;
-    ia_bvh_reader rd;
-    static ia_fix vals[INVANIM_MAX_JOINTS * 6];
+    size_t wb;
+    int n, j, toe = -1, k;
     static ia_pose out[16];
     static ia_xform w0[INVANIM_MAX_JOINTS];
     ia_track_interval_params ip;
@@ -428,19 +438,8 @@ static void test_planted(void)
     ia_status st;
     void *work;
     double ground, x0 = 0, z0 = 0, mx = 0;
-    if (!data) { SKIP("../shared/data absent: a planted foot"); return; }
-    snprintf(path, sizeof path, "%s/mocap/bandai/dataset-1/dataset-1_kick_normal_001.bvh", data);
-    text = ia_t_slurp(path, NULL);
-    if (!text) { SKIP("%s absent", path); return; }
-    CHECK(ia_bvh_parse(text, strlen(text), &cs, &at, &line, &err) == IA_OK);
-    ia_bvh_reader_init(&rd, text, strlen(text), at, line);
-    for (f = 0; n < 13; f++) {
-        if (ia_bvh_next_frame(&rd, &cs, vals, &err) != IA_OK) break;
-        if (f >= 180) ia_pose_from_channels(&cs, vals, &clip[n++]);
-    }
-    free(text);
-    CHECK_EQ_INT(n, 13);
-    if (n != 13) return;
+    n = clip_load("mocap/bandai/dataset-1/dataset-1_kick_normal_001.bvh", 180, 1, 13, "a planted foot");
+    if (n <= 0) return;
     for (j = 0; j < cs.njoints; j++)
         if (!strcmp(cs.j[j].name, "Toes_L")) toe = j;
     CHECK(toe >= 0);
