@@ -275,7 +275,8 @@ bench: $(B)/invanim $(B)/bench_parse $(B)/bench_parse_float
 	@$(MAKE) --no-print-directory bench-watch
 
 # Keyframe fitting against the issue's target (mean 3-D joint error <= 2%
-# of body height, 1-pixel noise): the real-clip fits of test_fit.
+# of body height, 1-pixel noise): the real-clip fits of test_fit, from
+# perturbed poses and from the pose 0.4 s earlier (the previous keyframe).
 bench-fit: $(B)/tests/test_fit
 	@$(B)/tests/test_fit 2>/dev/null | grep -E "fits;|centroid-aligned|target|all clips|0.4 s earlier"
 
