@@ -6356,15 +6356,16 @@ ia_status ia_track_interval(const ia_skeleton *s, const ia_body_shape *b, const 
                     IA__HOLD(t, f2).contact = 1;
             /* Planted throughout: low at both keyframes, at the same place
              * there (within twice contact_speed across the floor), and never
-             * more than twice contact_height up in between: held on the
-             * line between the keyframes' places in every frame, whatever
-             * the track says (it is the keyframes that are sure). */
+             * more than contact_height up in between (twice that measured
+             * the same on the bench; a heel raised higher is let go): held on
+             * the line between the keyframes' places in every frame,
+             * whatever the track says (it is the keyframes that are sure). */
             if (correct && n > 2) {
                 ia_vec3 a = IA__HOLD(0, f2).at, z = IA__HOLD(n - 1, f2).at;
                 ia_fix dx = ia_fix_sub(z.x, a.x), dz = ia_fix_sub(z.z, a.z);
                 int up = 0;
                 for (t = 0; t < n; t++)
-                    up |= ia_fix_sub(IA__HOLD(t, f2).at.y, low) > 2 * p->contact_height;
+                    up |= ia_fix_sub(IA__HOLD(t, f2).at.y, low) > p->contact_height;
                 if (!up && ia_fix_sub(a.y, low) <= p->contact_height &&
                     ia_fix_sub(z.y, low) <= p->contact_height &&
                     ia_vec3_norm(ia_vec3_make(dx, 0, dz)) <= 2 * p->contact_speed) {
