@@ -6366,9 +6366,8 @@ ia_status ia_track_interval(const ia_skeleton *s, const ia_body_shape *b, const 
                 int up = 0;
                 for (t = 0; t < n; t++)
                     up |= ia_fix_sub(IA__HOLD(t, f2).at.y, low) > p->contact_height;
-                if (!up && ia_fix_sub(a.y, low) <= p->contact_height &&
-                    ia_fix_sub(z.y, low) <= p->contact_height &&
-                    ia_vec3_norm(ia_vec3_make(dx, 0, dz)) <= 2 * p->contact_speed) {
+                /* (up covers the keyframes' own heights too) */
+                if (!up && ia_vec3_norm(ia_vec3_make(dx, 0, dz)) <= 2 * p->contact_speed) {
                     for (t = 0; t < n; t++) {
                         ia_fix u = ia_fix_div(ia_fix_from_int(t), ia_fix_from_int(n - 1));
                         ia_vec3 tg = ia_vec3_add(a, ia_vec3_scale(ia_vec3_sub(z, a), u));
