@@ -23,6 +23,9 @@
 # figures only.  Skipped (exit 0) when the data is absent (IA_DATA, default
 # ../shared/data).  Work files: IA_BENCH_DIR (default BUILD/bench_track).
 # IA_BENCH_CLIPS: a space-separated subset of the clip names below.
+# IA_BENCH_EVERY: the keyframe spacing in frames (default 12, the issue's).
+# The table's depth and across columns split each node's error along the
+# camera's viewing ray and across it (eval_track --camera).
 b=build
 small=0
 base_only=0
@@ -53,7 +56,11 @@ mkdir -p "$w" || exit 1
 
 W=320 H=240
 NOISE=2
-EVERY=12
+EVERY=${IA_BENCH_EVERY:-12}
+case "$EVERY" in
+  ''|*[!0-9]*) echo "$tag: IA_BENCH_EVERY='$EVERY': not a whole number of frames" >&2; exit 2 ;;
+esac
+if [ "$EVERY" -lt 2 ]; then echo "$tag: IA_BENCH_EVERY=$EVERY: at least 2 (a frame to track between keyframes)" >&2; exit 2; fi
 CMU_UPC=0.177165   # CMU (cgspeed) BVH unit: 1/0.45 inch = 5.644 cm (CMU's FAQ)
 
 # name  file (under mocap/)  first source frame  frames  source step  units per cm
@@ -176,13 +183,14 @@ printf '%s\n' "$clips" | while read -r name file start nfr step upc; do
   nk=$(grep -c . "$c.kf.txt")
   echo "$tag: $name: $file frames $start.. every $step -> $nfr frames at 30 fps, $nk keyframes; camera $cam (azimuth $2, body >= $3 px tall); ground y = $g"
   "$inv" render "$c.truth.bvh" --camera "$cam" -o "$c.y4m" --textured --noise "$NOISE" || { echo "$tag: $name: render failed"; exit 1; }
-  common="--keyframes $c.kf.txt --label $name --units-per-cm $upc"
+  common="--keyframes $c.kf.txt --label $name --units-per-cm $upc --camera $cam"
   if [ $base_only = 1 ]; then
     line=$("$ev" "$c.truth.bvh" "$c.truth.bvh" $common --targets none --write-baseline "$c.baseline.bvh") || exit 1
     echo "  $line"
-    printf '%-18s %-9s %7s %6s %6s %7s %6s %6s %6s %6s\n' "$name" baseline "$(field mean "$line" 2)" \
+    printf '%-18s %-9s %7s %6s %6s %7s %6s %6s %6s %6s %6s %6s\n' "$name" baseline "$(field mean "$line" 2)" \
       "$(field max "$line" 2)" "$(field angle "$line" 2)" "$(field end "$line" 2)" "$(field pen "$line" 2)" \
-      "$(field slide "$line" 2)" "$(field slidemax "$line" 2)" - >> "$w/.table"
+      "$(field slide "$line" 2)" "$(field slidemax "$line" 2)" - "$(field depth "$line" 2)" \
+      "$(field across "$line" 2)" >> "$w/.table"
     continue
   fi
   ran=
@@ -239,9 +247,10 @@ printf '%s\n' "$clips" | while read -r name file start nfr step upc; do
     esac
     [ -n "$l" ] || continue
     fps=-; [ $p = 1 ] && fps=$(field fps "$l")
-    printf '%-18s %-9s %7s %6s %6s %7s %6s %6s %6s %6s\n' "$name" "$r" "$(field mean "$l" $p)" \
+    printf '%-18s %-9s %7s %6s %6s %7s %6s %6s %6s %6s %6s %6s\n' "$name" "$r" "$(field mean "$l" $p)" \
       "$(field max "$l" $p)" "$(field angle "$l" $p)" "$(field end "$l" $p)" "$(field pen "$l" $p)" \
-      "$(field slide "$l" $p)" "$(field slidemax "$l" $p)" "$fps" >> "$w/.table"
+      "$(field slide "$l" $p)" "$(field slidemax "$l" $p)" "$fps" "$(field depth "$l" $p)" \
+      "$(field across "$l" $p)" >> "$w/.table"
   done
   if [ $small = 1 ] && [ -n "$lc" ] && [ -n "$lp" ]; then
     bm=$(field mean "$lc" 2); tm=$(field mean "$lc" 1); ce=$(field end "$lc" 1); pe=$(field plain_end "$lc" 1)
@@ -259,8 +268,9 @@ printf '%s\n' "$clips" | while read -r name file start nfr step upc; do
 done
 [ $? = 0 ] || status=1
 if [ -f "$w/.table" ]; then
-  echo "$tag: table (position errors % of body height; angle deg; pen, slide, slidemax cm; fps wall clock)"
-  printf '%-18s %-9s %7s %6s %6s %7s %6s %6s %6s %6s\n' clip run mean max angle end pen slide slidemax fps
+  echo "$tag: table (position errors % of body height; angle deg; pen, slide, slidemax cm; fps wall clock;"
+  echo "$tag:        depth, across: the mean error along the viewing ray and across it, % of body height)"
+  printf '%-18s %-9s %7s %6s %6s %7s %6s %6s %6s %6s %6s %6s\n' clip run mean max angle end pen slide slidemax fps depth across
   cat "$w/.table"
   rm -f "$w/.table"
 fi

@@ -5,7 +5,7 @@
  *   eval_track TRUTH.bvh TRACKED.bvh --keyframes KF.txt [--label NAME]
  *              [--ground Y] [--units-per-cm U] [--plain PLAIN.bvh]
  *              [--fps F] [--targets LIST] [--per-frame]
- *              [--write-baseline OUT.bvh]
+ *              [--write-baseline OUT.bvh] [--camera C]
  *
  * Prints one line of key=value fields for TRACKED against TRUTH over the
  * frames both files have, the keyframe-only baseline beside every figure,
@@ -28,6 +28,7 @@ static const char help[] =
     "usage: eval_track TRUTH.bvh TRACKED.bvh --keyframes KF.txt [--label NAME]\n"
     "                  [--ground Y] [--units-per-cm U] [--plain PLAIN.bvh] [--fps F]\n"
     "                  [--targets LIST] [--per-frame] [--write-baseline OUT.bvh]\n"
+    "                  [--camera C]\n"
     "\n"
     "Compares TRACKED with TRUTH (same hierarchy, node for node) over frames\n"
     "0..N-1, N the frames both files have; every frame counts, keyframes included.\n"
@@ -62,7 +63,13 @@ static const char help[] =
     "           keyframes of KF.txt (held before the first and after the last),\n"
     "           with the same figures\n"
     "  truth    TRUTH's own pen and slide (what the contact rule lets through)\n"
-    "\n"
+    "  depth    (with --camera) the mean of each node error's part along the\n"
+    "           viewing ray (the line from the camera's eye to the true node),\n"
+    "           % of H; across: the mean of the part across it (what the image\n"
+    "           shows), % of H.  Each is at most mean, and their squares sum to\n"
+    "           each error's square\n"
+    "\n";
+static const char help_options[] =
     "  --keyframes KF.txt  keyframes: one per line, the frame index then every\n"
     "                      channel value in the BVH's channel order (a MOTION\n"
     "                      row); ascending frames; `#` comments\n"
@@ -83,6 +90,9 @@ static const char help[] =
     "                      with --plain, plus ground with --ground)\n"
     "  --per-frame         also print one line per frame\n"
     "  --write-baseline F  write the baseline motion as a BVH file\n"
+    "  --camera C          the camera the video was rendered with, as invanim's\n"
+    "                      --camera f,cx,cy,W,H:ex,ey,ez:tx,ty,tz: adds depth=\n"
+    "                      and across= after slidemax= (tracked and baseline)\n"
     "\n"
     "Targets (issue 4): accuracy: mean <= baseline mean / 2, mean <= 2%, max <=\n"
     "6%; drift: end <= plain_end / 5; ground: pen <= 1 cm, slide <= 2 cm.\n"
@@ -104,7 +114,8 @@ typedef struct motion {
 
 typedef struct metrics {
     double mean, max, angle, end, endmax, pen, slide, slidemax;
-    int max_node, max_frame, contacts;
+    double depth, across; /* with an eye: along and across the viewing ray */
+    int max_node, max_frame, contacts, have_eye;
 } metrics;
 
 static void die_oom(void)
@@ -487,10 +498,10 @@ typedef struct contact_setup {
 } contact_setup;
 
 static void metrics_of(const motion *tr, const motion *est, int n, const keyframes *k, double H,
-                       double ucm, const contact_setup *cs, metrics *m)
+                       double ucm, const contact_setup *cs, const double *eye, metrics *m)
 {
     int nj = tr->s.njoints, f, j, i, nint = 0, nrot = 0, runs = 0;
-    double sum = 0, asum = 0, esum = 0;
+    double sum = 0, asum = 0, esum = 0, dsum = 0, csum = 0;
     memset(m, 0, sizeof *m);
     m->max_node = m->max_frame = -1;
     for (f = 0; f < n; f++) {
@@ -499,6 +510,17 @@ static void metrics_of(const motion *tr, const motion *est, int n, const keyfram
         for (j = 0; j < nj; j++) {
             double d = dist3(a + 3 * j, b + 3 * j);
             sum += d;
+            if (eye) {
+                /* e = b - a split along the unit ray from the eye to a. */
+                double r[3], e[3], rl, along, c2;
+                int q;
+                for (q = 0; q < 3; q++) { r[q] = a[3 * j + q] - eye[q]; e[q] = b[3 * j + q] - a[3 * j + q]; }
+                rl = sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
+                along = rl > 0 ? (e[0] * r[0] + e[1] * r[1] + e[2] * r[2]) / rl : 0;
+                c2 = d * d - along * along;
+                dsum += fabs(along);
+                csum += c2 > 0 ? sqrt(c2) : 0;
+            }
             if (d > m->max || m->max_node < 0) {
                 m->max = d;
                 m->max_node = j;
@@ -511,6 +533,9 @@ static void metrics_of(const motion *tr, const motion *est, int n, const keyfram
         }
     }
     m->mean = 100 * sum / ((double)n * nj) / H;
+    m->have_eye = eye != NULL;
+    m->depth = 100 * dsum / ((double)n * nj) / H;
+    m->across = 100 * csum / ((double)n * nj) / H;
     m->max = 100 * m->max / H;
     m->angle = nrot ? asum / nrot * 180 / 3.14159265358979323846 : 0;
     for (i = 0; i + 1 < k->n; i++) {
@@ -606,6 +631,7 @@ static void print_fields(const metrics *m, const motion *tr)
            "slide=%.2fcm slidemax=%.2fcm",
            m->mean, m->max, m->max_node >= 0 ? tr->s.j[m->max_node].name : "-", m->max_frame,
            m->angle, m->end, m->endmax, m->pen, m->slide, m->slidemax);
+    if (m->have_eye) printf(" depth=%.3f%% across=%.3f%%", m->depth, m->across);
 }
 
 static void target(const char *label, const char *what, int pass, const char *fmt, double a, double b)
@@ -634,7 +660,8 @@ int main(int argc, char **argv)
     metrics mt, mb, mp, mtruth;
     const char *truth_path = NULL, *est_path = NULL, *kf_path = NULL, *label = NULL;
     const char *ground_arg = NULL, *ucm_arg = NULL, *plain_path = NULL, *fps_arg = NULL;
-    const char *targets = NULL, *wb_path = NULL;
+    const char *targets = NULL, *wb_path = NULL, *cam_arg = NULL;
+    double eye[3], *eyep = NULL;
     char tdef[64];
     int i, n, j, per_frame = 0, assumed = 0;
     double H, ucm = 1, ground = 0, ymin = 0, ymax = 0;
@@ -644,6 +671,7 @@ int main(int argc, char **argv)
         const char **dst = NULL;
         if (!strcmp(a, "-h") || !strcmp(a, "--help")) {
             fputs(help, stdout);
+            fputs(help_options, stdout);
             return 0;
         }
         if (!strcmp(a, "--keyframes")) dst = &kf_path;
@@ -654,6 +682,7 @@ int main(int argc, char **argv)
         else if (!strcmp(a, "--fps")) dst = &fps_arg;
         else if (!strcmp(a, "--targets")) dst = &targets;
         else if (!strcmp(a, "--write-baseline")) dst = &wb_path;
+        else if (!strcmp(a, "--camera")) dst = &cam_arg;
         else if (!strcmp(a, "--per-frame")) {
             per_frame = 1;
             continue;
@@ -687,6 +716,26 @@ int main(int argc, char **argv)
             fprintf(stderr, "eval_track: --ground: '%s' is not a number\n", ground_arg);
             return 2;
         }
+    }
+    if (cam_arg) {
+        /* f,cx,cy,W,H:ex,ey,ez:tx,ty,tz; only the eye is used. */
+        double v[11];
+        int k2 = 0, ok = 1;
+        const char *p = cam_arg;
+        for (k2 = 0; k2 < 11 && ok; k2++) {
+            char *e;
+            v[k2] = strtod(p, &e);
+            if (e == p || !isfinite(v[k2])) ok = 0;
+            else if (k2 < 10 && *e != (k2 == 4 || k2 == 7 ? ':' : ',')) ok = 0;
+            else if (k2 == 10 && *e) ok = 0;
+            p = e + (k2 < 10);
+        }
+        if (!ok) {
+            fprintf(stderr, "eval_track: --camera: '%s' is not f,cx,cy,W,H:ex,ey,ez:tx,ty,tz\n", cam_arg);
+            return 2;
+        }
+        eye[0] = v[5]; eye[1] = v[6]; eye[2] = v[7];
+        eyep = eye;
     }
     if (ucm_arg) {
         char *e;
@@ -758,10 +807,10 @@ int main(int argc, char **argv)
     if (wb_path && !write_bvh(wb_path, &base)) return 1;
     setup_contacts(&tr, n, H, ground_arg, ground, &cs);
     if (!cs.nfeet) fprintf(stderr, "eval_track: no foot nodes (names with foot, toe, ankle): no pen/slide\n");
-    metrics_of(&tr, &est, n, &kf, H, ucm, &cs, &mt);
-    metrics_of(&tr, &base, n, &kf, H, ucm, &cs, &mb);
-    metrics_of(&tr, &tr, n, &kf, H, ucm, &cs, &mtruth);
-    if (plain_path) metrics_of(&tr, &plain, n, &kf, H, ucm, &cs, &mp);
+    metrics_of(&tr, &est, n, &kf, H, ucm, &cs, eyep, &mt);
+    metrics_of(&tr, &base, n, &kf, H, ucm, &cs, eyep, &mb);
+    metrics_of(&tr, &tr, n, &kf, H, ucm, &cs, NULL, &mtruth);
+    if (plain_path) metrics_of(&tr, &plain, n, &kf, H, ucm, &cs, NULL, &mp);
 
     if (per_frame) {
         int nj = tr.s.njoints, f;
