@@ -6057,6 +6057,9 @@ void ia_track_interval_default_params(const ia_skeleton *s, ia_track_interval_pa
     p->contact_height = ia_fix_mul(h, IA_FIX(0.03));
     p->contact_speed = ia_fix_mul(h, IA_FIX(0.004));
     p->ground_weight = ia_fix_div(IA_FIX(64.0), IA__MAX(ia_fix_mul(h, IA_FIX(0.01)), IA_FIX_EPS));
+    p->depth_from_keys = 1;
+    p->key_before = p->key_after = NULL;
+    p->gap_before = p->gap_after = 0;
 }
 
 #define IA__TRK_WIN 3 /* pyramid border for bilinear samples only */
@@ -6126,6 +6129,77 @@ static int ia__trk_slow(ia_vec3 eye, ia_vec3 at, ia_vec3 prev, ia_fix speed)
     if (ia_vec3_normalize(ia_vec3_sub(at, eye), &ray) == IA_OK)
         d = ia_vec3_sub(d, ia_vec3_scale(ray, ia_vec3_dot(d, ray)));
     return ia_vec3_norm(d) <= speed;
+}
+
+/* The mean distance of a pose's nodes from the eye (wa: its world frames),
+ * and the unit vector from the eye toward their centroid in *ray. */
+static ia_fix ia__trk_eye_dist(const ia_skeleton *s, const ia_xform *wa, ia_vec3 eye, ia_vec3 *ray)
+{
+    ia__acc sd = IA__ACC_ZERO, sx = IA__ACC_ZERO, sy = IA__ACC_ZERO, sz = IA__ACC_ZERO;
+    ia_fix cnt = ia_fix_from_int(s->njoints);
+    int j, ovf = 0;
+    for (j = 0; j < s->njoints; j++) {
+        ia_vec3 d = ia_vec3_sub(wa[j].t, eye);
+        sd = ia__acc_add(sd, ia__acc_of(ia_vec3_norm(d)), &ovf);
+        sx = ia__acc_add(sx, ia__acc_of(d.x), &ovf);
+        sy = ia__acc_add(sy, ia__acc_of(d.y), &ovf);
+        sz = ia__acc_add(sz, ia__acc_of(d.z), &ovf);
+    }
+    if (ray) {
+        ia_vec3 m = ia_vec3_make(ia__acc_div(sx, cnt, &ovf), ia__acc_div(sy, cnt, &ovf), ia__acc_div(sz, cnt, &ovf));
+        if (ia_vec3_normalize(m, ray) != IA_OK) *ray = ia_vec3_make(0, 0, 0);
+    }
+    return ia__acc_div(sd, cnt, &ovf);
+}
+
+/* The body's distance from the camera through the interval taken from the
+ * keyframes (see ia_track_interval_params.depth_from_keys): d, the mean
+ * distance of the nodes from the eye, follows the cubic Hermite curve
+ * from key0's d0 to key1's d1 with Catmull-Rom slopes (d1 - d_before) /
+ * (gap_before + n - 1) and (d_after - d0) / (gap_after + n - 1) per frame,
+ * d1 - d0 over the interval where a neighbour is missing; every frame
+ * in between is moved (its root) along the ray from the eye to its
+ * centroid to meet it.  A move along that ray changes little in the image
+ * but the body's size there, which is what a single camera measures
+ * least: on make bench-track the common part of the depth error (the
+ * whole body too near or too far) was 0.8-1.8% of the height after drift
+ * correction, and this cut the five clips' summed mean error from 11.93%
+ * to 10.89%. */
+static void ia__trk_depth_from_keys(const ia_skeleton *s, const ia_track_interval_params *p, ia_vec3 eye,
+                                    const ia_pose *key0, const ia_pose *key1, ia_pose *poses, int n,
+                                    ia_xform *wa)
+{
+    ia_fix d0, d1, m0, m1, span = ia_fix_from_int(n - 1);
+    int t;
+    if (n < 3) return;
+    ia_fk(s, key0, wa);
+    d0 = ia__trk_eye_dist(s, wa, eye, NULL);
+    ia_fk(s, key1, wa);
+    d1 = ia__trk_eye_dist(s, wa, eye, NULL);
+    /* Slopes per interval (the change over n - 1 frames). */
+    m0 = m1 = ia_fix_sub(d1, d0);
+    if (p->key_before && p->gap_before > 0) {
+        ia_fk(s, p->key_before, wa);
+        m0 = ia_fix_mul(ia_fix_div(ia_fix_sub(d1, ia__trk_eye_dist(s, wa, eye, NULL)),
+                                   ia_fix_from_int(p->gap_before + n - 1)), span);
+    }
+    if (p->key_after && p->gap_after > 0) {
+        ia_fk(s, p->key_after, wa);
+        m1 = ia_fix_mul(ia_fix_div(ia_fix_sub(ia__trk_eye_dist(s, wa, eye, NULL), d0),
+                                   ia_fix_from_int(p->gap_after + n - 1)), span);
+    }
+    for (t = 1; t + 1 < n; t++) {
+        ia_fix u = ia_fix_div(ia_fix_from_int(t), span), u2 = ia_fix_mul(u, u), u3 = ia_fix_mul(u2, u);
+        ia_fix h00 = ia_fix_add(ia_fix_sub(2 * u3, 3 * u2), IA_FIX_ONE), h10 = ia_fix_add(ia_fix_sub(u3, 2 * u2), u);
+        ia_fix h01 = ia_fix_sub(3 * u2, 2 * u3), h11 = ia_fix_sub(u3, u2);
+        ia_fix want = ia_fix_add(ia_fix_add(ia_fix_mul(h00, d0), ia_fix_mul(h10, m0)),
+                                 ia_fix_add(ia_fix_mul(h01, d1), ia_fix_mul(h11, m1)));
+        ia_vec3 ray;
+        ia_fix have;
+        ia_fk(s, &poses[t], wa);
+        have = ia__trk_eye_dist(s, wa, eye, &ray);
+        poses[t].pos[0] = ia_vec3_add(poses[t].pos[0], ia_vec3_scale(ray, ia_fix_sub(want, have)));
+    }
 }
 
 ia_status ia_track_interval(const ia_skeleton *s, const ia_body_shape *b, const ia_camera *c,
@@ -6319,6 +6393,10 @@ ia_status ia_track_interval(const ia_skeleton *s, const ia_body_shape *b, const 
      * this took the ground runs' sliding from 4.1-10.2 cm to 1.3-4.1 cm and
      * their mean error down on all five clips (e.g. bandai_walk 2.70% ->
      * 2.25%): with the body free, holding a foot shifted the trunk. */
+    /* The body's distance from the camera from the keyframes (before the
+     * ground pass, which then holds the feet where this put them). */
+    if (correct && p->depth_from_keys && (p->key_before || p->key_after))
+        ia__trk_depth_from_keys(s, p, eye, key0, key1, poses, n, wa);
     if (p->use_ground && nfeet) {
         int last = correct ? n - 1 : n, f2, hold_body = 0;
         uint8_t legfree[INVANIM_MAX_JOINTS]; /* nodes the ground pass may move */

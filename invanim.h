@@ -917,6 +917,17 @@ typedef struct ia_track_interval_params {
                                is in contact */
     ia_fix ground_weight;   /* gray levels per file unit of a constraint's miss
                                (default 64 / (1% of S)) */
+    int depth_from_keys;    /* 1 (default): with correction and a neighbouring
+                               keyframe (below), the body's distance from the camera
+                               (its nodes' mean) follows a cubic through the
+                               keyframes' distances, the track's frames moved along
+                               the ray to meet it; 0: the track's own distance */
+    const ia_pose *key_before; /* the keyframe before key0, gap_before frames before
+                                  it (NULL: none; default) */
+    int gap_before;
+    const ia_pose *key_after;  /* the keyframe after key1, gap_after frames after it
+                                  (NULL: none; default) */
+    int gap_after;
 } ia_track_interval_params;
 /* Defaults for skeleton s.  S, the body's size: the longest path between two
  * ends of the tree in bone lengths (hand to hand or head to foot; about the

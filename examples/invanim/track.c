@@ -478,8 +478,25 @@ static int run_interval(track_run *r, int n, int reverse, int k0, int k1, int fi
         r->work = nw;
         r->work_cap = need;
     }
+    static ia_pose kbefore, kafter;
     ia_pose_from_channels(&r->s, kf_values(r, k0), &key0);
     if (k1 >= 0) ia_pose_from_channels(&r->s, kf_values(r, k1), &key1);
+    /* The keyframes either side of a forward interval: the slopes of the
+     * body's distance from the camera at its ends (depth_from_keys). */
+    r->ip.key_before = r->ip.key_after = NULL;
+    r->ip.gap_before = r->ip.gap_after = 0;
+    if (!reverse && k1 >= 0) {
+        if (k0 > 0) {
+            ia_pose_from_channels(&r->s, kf_values(r, k0 - 1), &kbefore);
+            r->ip.key_before = &kbefore;
+            r->ip.gap_before = (int)(r->kf.frame[k0] - r->kf.frame[k0 - 1]);
+        }
+        if (k1 + 1 < r->kf.n) {
+            ia_pose_from_channels(&r->s, kf_values(r, k1 + 1), &kafter);
+            r->ip.key_after = &kafter;
+            r->ip.gap_after = (int)(r->kf.frame[k1 + 1] - r->kf.frame[k1]);
+        }
+    }
     fc.fs = &r->fs;
     fc.n = n;
     fc.reverse = reverse;
