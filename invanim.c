@@ -6158,8 +6158,8 @@ static ia_fix ia__trk_eye_dist(const ia_skeleton *s, const ia_xform *wa, ia_vec3
  * from key0's d0 to key1's d1 with Catmull-Rom slopes (d1 - d_before) /
  * (gap_before + n - 1) and (d_after - d0) / (gap_after + n - 1) per frame,
  * d1 - d0 over the interval where a neighbour is missing; every frame
- * in between is moved (its root) along the ray from the eye to its
- * centroid to meet it.  A move along that ray changes little in the image
+ * in between is moved (its root, when it has position channels) along
+ * the ray from the eye to its centroid to meet it.  A move along that ray changes little in the image
  * but the body's size there, which is what a single camera measures
  * least: on make bench-track the common part of the depth error (the
  * whole body too near or too far) was 0.8-1.8% of the height after drift
@@ -6395,7 +6395,7 @@ ia_status ia_track_interval(const ia_skeleton *s, const ia_body_shape *b, const 
      * 2.25%): with the body free, holding a foot shifted the trunk. */
     /* The body's distance from the camera from the keyframes (before the
      * ground pass, which then holds the feet where this put them). */
-    if (correct && p->depth_from_keys && (p->key_before || p->key_after))
+    if (correct && p->depth_from_keys && (p->key_before || p->key_after) && s->j[0].has_pos)
         ia__trk_depth_from_keys(s, p, eye, key0, key1, poses, n, wa);
     if (p->use_ground && nfeet) {
         int last = correct ? n - 1 : n, f2, hold_body = 0;
