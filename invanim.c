@@ -6159,12 +6159,12 @@ static ia_fix ia__trk_eye_dist(const ia_skeleton *s, const ia_xform *wa, ia_vec3
  * (gap_before + n - 1) and (d_after - d0) / (gap_after + n - 1) per frame,
  * d1 - d0 over the interval where a neighbour is missing; every frame
  * in between is moved (its root, when it has position channels) along
- * the ray from the eye to its centroid to meet it.  A move along that ray changes little in the image
- * but the body's size there, which is what a single camera measures
- * least: on make bench-track the common part of the depth error (the
- * whole body too near or too far) was 0.8-1.8% of the height after drift
- * correction, and this cut the five clips' summed mean error from 11.93%
- * to 10.89%. */
+ * the ray from the eye to its centroid to meet it.  A move along that ray
+ * changes little in the image but the body's size there, which is what a
+ * single camera measures least: on make bench-track the common part of
+ * the depth error (the whole body too near or too far) was 0.8-1.8% of
+ * the height after drift correction, and this cut the five clips' summed
+ * mean error from 11.93% to 10.89%. */
 static void ia__trk_depth_from_keys(const ia_skeleton *s, const ia_track_interval_params *p, ia_vec3 eye,
                                     const ia_pose *key0, const ia_pose *key1, ia_pose *poses, int n,
                                     ia_xform *wa)
@@ -6376,6 +6376,10 @@ ia_status ia_track_interval(const ia_skeleton *s, const ia_body_shape *b, const 
             if (ch <= p->round_tol) break;
         }
     }
+    /* The body's distance from the camera from the keyframes (before the
+     * ground pass, which then holds the feet where this put them). */
+    if (correct && p->depth_from_keys && (p->key_before || p->key_after) && s->j[0].has_pos)
+        ia__trk_depth_from_keys(s, p, eye, key0, key1, poses, n, wa);
     /* The ground plane on the final poses (the correction moves feet too).
      * Per foot, its runs of contact are found over the interval: low
      * (within contact_height of the lowest the node comes in the interval,
@@ -6393,10 +6397,6 @@ ia_status ia_track_interval(const ia_skeleton *s, const ia_body_shape *b, const 
      * this took the ground runs' sliding from 4.1-10.2 cm to 1.3-4.1 cm and
      * their mean error down on all five clips (e.g. bandai_walk 2.70% ->
      * 2.25%): with the body free, holding a foot shifted the trunk. */
-    /* The body's distance from the camera from the keyframes (before the
-     * ground pass, which then holds the feet where this put them). */
-    if (correct && p->depth_from_keys && (p->key_before || p->key_after) && s->j[0].has_pos)
-        ia__trk_depth_from_keys(s, p, eye, key0, key1, poses, n, wa);
     if (p->use_ground && nfeet) {
         int last = correct ? n - 1 : n, f2, hold_body = 0;
         uint8_t legfree[INVANIM_MAX_JOINTS]; /* nodes the ground pass may move */

@@ -451,7 +451,7 @@ static const ia_fix *kf_values(const track_run *r, int i)
  * (slot n-1 for a forward interval with an end keyframe), in file order. */
 static int run_interval(track_run *r, int n, int reverse, int k0, int k1, int first_frame)
 {
-    static ia_pose key0, key1;
+    static ia_pose key0, key1, kbefore, kafter;
     ia_track_interval_report rep;
     frames_ctx fc;
     ia_status st;
@@ -478,7 +478,6 @@ static int run_interval(track_run *r, int n, int reverse, int k0, int k1, int fi
         r->work = nw;
         r->work_cap = need;
     }
-    static ia_pose kbefore, kafter;
     ia_pose_from_channels(&r->s, kf_values(r, k0), &key0);
     if (k1 >= 0) ia_pose_from_channels(&r->s, kf_values(r, k1), &key1);
     /* The keyframes either side of a forward interval: the slopes of the
