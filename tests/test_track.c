@@ -464,7 +464,6 @@ static void test_planted(void)
     CHECK_MSG(mx <= 2.0, "the planted toe strays %.2f cm (at most 2)", mx);
 }
 
-
 /* ---- the body's distance from the camera from the keyframes ---- */
 /* CMU 01_01 at 30 fps, keyframes every 12 frames (0, 12, 24, 36); the
  * interval 12-24 tracked with its neighbours given.  With depth_from_keys
