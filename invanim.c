@@ -6048,9 +6048,13 @@ void ia_track_interval_default_params(const ia_skeleton *s, ia_track_interval_pa
     if (!p) return;
     if (s && s->njoints > 0 && s->njoints <= INVANIM_MAX_JOINTS) h = ia__trk_rest_height(s);
     ia_track_default_params(&p->frame);
+    /* Measured on make bench-track (five clips' corrected means summed):
+     * predict 0 and damping 16, 10.89%; predict 2, 10.04%; with damping
+     * 24 too, 9.86% (32: 9.89%, 48: 10.67%, 8: 11.88%). */
+    p->frame.damping = IA_FIX(24.0);
     p->rounds = 3;
     p->correct = 1;
-    p->predict = 0;
+    p->predict = 2;
     p->round_tol = ia_fix_mul(h, IA_FIX(0.001));
     p->use_ground = 0;
     p->ground_y = 0;

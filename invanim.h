@@ -898,17 +898,19 @@ ia_status ia_track_frame(const ia_skeleton *s, const ia_body_shape *b, const ia_
 typedef ia_status (*ia_track_frames_fn)(void *user, int k, ia_image *img);
 
 typedef struct ia_track_interval_params {
-    ia_track_params frame;  /* per-frame tracking */
+    ia_track_params frame;  /* per-frame tracking (ia_track_default_params's, but
+                               damping 24) */
     int rounds;             /* rounds of tracking + correction, at most (3); the
                                loop stops earlier once no node moves by more than
                                round_tol between rounds */
     int correct;            /* 1: drift correction against the end keyframe (default);
                                0: plain accumulation (--no-correction) */
-    int predict;            /* where each frame's solve starts: 0 (default) the last
-                               frame's pose; bit 0: the last frame's motion
-                               continued (first round); bit 1: the previous
-                               round's corrected pose (later rounds).  Measured no
-                               better on the bench clips, so off by default */
+    int predict;            /* where each frame's solve starts (and what its prior
+                               pulls toward): 0 the last frame's pose; bit 0: the
+                               last frame's motion continued (first round); bit 1:
+                               the previous round's corrected pose (later rounds).
+                               Default 2 (bit 1): a fast foot the first round lost
+                               starts near where the correction put it */
     ia_fix round_tol;       /* file units (default: 0.1% of the body's size S) */
     int use_ground;         /* 1: the ground plane y = ground_y holds feet in contact */
     ia_fix ground_y;
