@@ -6050,11 +6050,13 @@ void ia_track_interval_default_params(const ia_skeleton *s, ia_track_interval_pa
     ia_track_default_params(&p->frame);
     /* Measured on make bench-track (five clips' corrected means summed):
      * predict 0 and damping 16, 10.89%; predict 2, 10.04%; with damping
-     * 24 too, 9.86% (32: 9.89%, 48: 10.67%, 8: 11.88%). */
+     * 24 too, 9.86% (32: 9.89%, 48: 10.67%, 8: 11.88%); predict 6, 9.34%
+     * (damping 16: 9.73%, 32: 9.55%); predict 3, 9.83% but 10.18% with
+     * the ground plane (6: 9.49%). */
     p->frame.damping = IA_FIX(24.0);
     p->rounds = 3;
     p->correct = 1;
-    p->predict = 2;
+    p->predict = 6;
     p->round_tol = ia_fix_mul(h, IA_FIX(0.001));
     p->use_ground = 0;
     p->ground_y = 0;
@@ -6109,6 +6111,27 @@ static void ia__trk_extrapolate(const ia_skeleton *s, const ia_pose *a, const ia
         ia_rot3_mul(&b->rot[j], &d, &out->rot[j]);
         ia_rot3_orthonormalize(&out->rot[j]);
         out->pos[j] = ia_vec3_add(b->pos[j], ia_vec3_sub(b->pos[j], a->pos[j]));
+    }
+}
+
+/* from moved on by the keyframes' own motion from frame t to t + 1 of an
+ * interval of n frames (ia_pose_interpolate's, key0 to key1): each local
+ * rotation by the slerp's increment in its moving frame, each translation
+ * by the interpolation's step. */
+static void ia__trk_key_motion(const ia_skeleton *s, const ia_pose *key0, const ia_pose *key1, int n, int t,
+                               const ia_pose *from, ia_pose *out)
+{
+    ia_pose ba, bb;
+    int j;
+    ia_pose_interpolate(s, key0, key1, ia_fix_div(ia_fix_from_int(t), ia_fix_from_int(n - 1)), &ba);
+    ia_pose_interpolate(s, key0, key1, ia_fix_div(ia_fix_from_int(t + 1), ia_fix_from_int(n - 1)), &bb);
+    for (j = 0; j < s->njoints; j++) {
+        ia_rot3 at, d;
+        ia_rot3_transpose(&ba.rot[j], &at);
+        ia_rot3_mul(&at, &bb.rot[j], &d);
+        ia_rot3_mul(&from->rot[j], &d, &out->rot[j]);
+        ia_rot3_orthonormalize(&out->rot[j]);
+        out->pos[j] = ia_vec3_add(from->pos[j], ia_vec3_sub(bb.pos[j], ba.pos[j]));
     }
 }
 
@@ -6315,11 +6338,15 @@ ia_status ia_track_interval(const ia_skeleton *s, const ia_body_shape *b, const 
                 }
                 if (rep) rep->contacts += na;
             }
-            /* The initial guess: the previous round's corrected pose of
-             * frame t+1 (re-tracking from the corrected poses), or in the
-             * first round the motion of the last frame continued. */
+            /* The initial guess (and what the prior pulls toward): the
+             * previous round's corrected pose of frame t+1 (re-tracking
+             * from the corrected poses); in the first round the last
+             * frame's motion continued, or the keyframes' (only with an
+             * end keyframe to correct against: plain accumulation knows
+             * none). */
             if (round && (p->predict & 2)) guess = old[t + 1];
             else if (!round && t && (p->predict & 1)) ia__trk_extrapolate(s, &poses[t - 1], &poses[t], &guess);
+            else if (!round && correct && (p->predict & 4)) ia__trk_key_motion(s, key0, key1, n, t, &start, &guess);
             else guess = start;
             for (pass = 0; pass < 2; pass++) {
                 int lifted = 0;

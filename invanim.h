@@ -908,9 +908,12 @@ typedef struct ia_track_interval_params {
     int predict;            /* where each frame's solve starts (and what its prior
                                pulls toward): 0 the last frame's pose; bit 0: the
                                last frame's motion continued (first round); bit 1:
-                               the previous round's corrected pose (later rounds).
-                               Default 2 (bit 1): a fast foot the first round lost
-                               starts near where the correction put it */
+                               the previous round's corrected pose (later rounds);
+                               bit 2: the last frame's pose moved on by the
+                               keyframes' own motion, ia_pose_interpolate's from
+                               key0 to key1 (first round, with correction; bit 0
+                               takes precedence).  Default 6 (bits 1 and 2): a
+                               fast foot starts near where it goes */
     ia_fix round_tol;       /* file units (default: 0.1% of the body's size S) */
     int use_ground;         /* 1: the ground plane y = ground_y holds feet in contact */
     ia_fix ground_y;

@@ -202,6 +202,81 @@ static void test_known_motion(void)
     free(work);
 }
 
+/* ---- the keyframes' motion as the first round's guess (predict bit 2) ---- */
+/* The synthetic body crossing the image fast (about 20 px a frame) while
+ * its left shin swings: an interval of 9 frames, one round (so the first
+ * round's track itself is measured).  From the last frame's pose the
+ * tracker starts too far from where the body went; moved on by the
+ * keyframes' own motion (which here is the true one) it starts on it.
+ * Both the drift at the end keyframe before correction and the corrected
+ * mean error must come out smaller with it. */
+static ia_skeleton ks;
+static ia_pose kpose[9];
+static ia_body_shape kb;
+static ia_camera kcam;
+static uint8_t kpx[W * H];
+
+static ia_status key_frames(void *user, int k, ia_image *img)
+{
+    (void)user;
+    render(&ks, &kb, &kcam, &kpose[k], kpx, 2, (uint32_t)k + 7);
+    img->data = kpx;
+    img->width = W;
+    img->height = H;
+    img->stride = W;
+    return IA_OK;
+}
+
+static void test_key_motion(void)
+{
+    enum { N = 9 };
+    static ia_fix vals[INVANIM_MAX_JOINTS * 6];
+    static ia_pose out[N];
+    ia_bvh_reader rd;
+    ia_bvh_error err;
+    size_t at, wb;
+    int line, mode, k;
+    void *work;
+    double drift[2], mean[2];
+    CHECK(ia_bvh_parse(body_bvh, strlen(body_bvh), &ks, &at, &line, &err) == IA_OK);
+    ia_bvh_reader_init(&rd, body_bvh, strlen(body_bvh), at, line);
+    CHECK(ia_bvh_next_frame(&rd, &ks, vals, &err) == IA_OK);
+    ia_pose_from_channels(&ks, vals, &kpose[0]);
+    ia_body_shape_default(&ks, &kb);
+    CHECK(ia_camera_look_at(&kcam, X(420), X(160), X(120), W, H, V(0, 12, 60), V(0, 8.5, 0)) == IA_OK);
+    /* 2.4 units a frame across the view (about 17 px), the shin 0.15 rad. */
+    for (k = 1; k < N; k++) {
+        kpose[k] = kpose[k - 1];
+        ia_pose_apply_increment(&kpose[k], 0, V(0, 0, 0), V(2.4, 0, 0));
+        ia_pose_apply_increment(&kpose[k], 11, V(0.15, 0, 0), V(0, 0, 0));
+    }
+    for (k = 0; k < N; k++) kpose[k].pos[0] = ia_vec3_sub(kpose[k].pos[0], V(9.6, 0, 0));
+    wb = ia_track_interval_work_bytes(&ks, W, H, N);
+    work = malloc(wb);
+    for (mode = 0; mode < 2; mode++) {
+        ia_track_interval_params ip;
+        ia_track_interval_report rep;
+        ia_status st;
+        ia_track_interval_default_params(&ks, &ip);
+        CHECK(ip.predict == 6);
+        ip.predict = mode ? 4 : 0;
+        ip.rounds = 1;
+        st = ia_track_interval(&ks, &kb, &kcam, key_frames, NULL, N, &kpose[0], &kpose[N - 1], &ip, out, work, wb, &rep);
+        CHECK_MSG(st == IA_OK, "predict %d: %s", ip.predict, ia_strerror(st));
+        drift[mode] = F(rep.end_drift);
+        mean[mode] = 0;
+        for (k = 1; k + 1 < N; k++) mean[mode] += err3d(&ks, &out[k], &kpose[k], NULL) / (N - 2);
+    }
+    free(work);
+    printf("a fast crossing, one round: drift at the end keyframe %.2f units from the last frame's pose, %.2f "
+           "moved on by the keyframes' motion; corrected mean error %.3f and %.3f units\n",
+           drift[0], drift[1], mean[0], mean[1]);
+    CHECK_MSG(drift[1] < 0.5 * drift[0], "the keyframes' motion as the guess: drift %.2f against %.2f", drift[1],
+              drift[0]);
+    CHECK_MSG(mean[1] < mean[0], "the keyframes' motion as the guess: mean error %.3f against %.3f", mean[1],
+              mean[0]);
+}
+
 /* ---- intervals on real motion ---- */
 static ia_skeleton cs;
 static ia_pose clip[128];
@@ -471,7 +546,7 @@ static void test_planted(void)
  * the eye must follow the cubic Hermite curve through the keyframes'
  * distances with Catmull-Rom slopes, here in double.  The error with and
  * without it is printed, not asserted: over these three intervals the
- * track's own distance does better (0.58% against 0.67%), over make
+ * track's own distance did better when written (0.51% against 0.60%), over make
  * bench-track's five clips the keyframes' does (the README's numbers), and
  * a few intervals cannot decide which is right. */
 static double mean_eye_dist(const ia_pose *p, const double eye[3])
@@ -549,6 +624,7 @@ int main(void)
     TEST_BEGIN("test_track");
     (void)FIXB;
     test_known_motion();
+    test_key_motion();
     test_intervals();
     test_planted();
     test_depth_keys();
