@@ -1283,6 +1283,7 @@ static ia__acc ia__dot_sub_bounded(ia__acc acc, const ia_fix *a, const ia_fix *b
 
 ia_status ia_chol_factor(ia_fix *a, int n)
 {
+    int16_t lo[INVANIM_MAX_DOF];
     int j, k, ovf = 0, bounded = 1;
     ia_status st = ia__dense_args(a, n);
     if (st) return st;
@@ -1301,18 +1302,28 @@ ia_status ia_chol_factor(ia_fix *a, int n)
     for (j = 0; j < n; j++) {
         ia_fix *lj = a + (size_t)j * n;
         ia__acc s, ajj;
+        int i0;
+        /* Row j's envelope: its first nonzero lo[j].  L's row j is zero
+         * before it too (l_jk = (0 - sum of l_ki l_ji, each l_ji already 0)
+         * / l_kk), so every product skipped below is an exact zero: the
+         * same factor as the dense loops, and a matrix ordered so its rows
+         * start late (the tracker's, its tree's leaves first) costs far
+         * less. */
+        for (lo[j] = 0; lo[j] < j && lj[lo[j]] == 0; lo[j]++) {}
         /* l_jk = (a_jk - sum_{i<k} l_ki l_ji) / l_kk; rows < j of L are done
          * and a_jk is read just before l_jk replaces it. */
-        for (k = 0; k < j; k++) {
-            ia__acc v = bounded ? ia__dot_sub_bounded(ia__acc_of(lj[k]), a + (size_t)k * n, lj, k)
-                                : ia__dot_sub(ia__acc_of(lj[k]), a + (size_t)k * n, 1, lj, 1, k, &ovf);
+        for (k = lo[j]; k < j; k++) {
+            ia__acc v;
+            i0 = IA__MAX(lo[j], lo[k]);
+            v = bounded ? ia__dot_sub_bounded(ia__acc_of(lj[k]), a + (size_t)k * n + i0, lj + i0, k - i0)
+                        : ia__dot_sub(ia__acc_of(lj[k]), a + (size_t)k * n + i0, 1, lj + i0, 1, k - i0, &ovf);
             lj[k] = ia__acc_div(v, a[(size_t)k * n + k], &ovf);
             /* Past the definite bound: not positive definite; the checked
              * sums take over (they report what the matrix is). */
             if (lj[k] >= (1 << 26) || lj[k] <= -(1 << 26)) bounded = 0;
         }
         ajj = ia__acc_of(lj[j]);
-        s = ia__dot_sub(ajj, lj, 1, lj, 1, j, &ovf);
+        s = ia__dot_sub(ajj, lj + lo[j], 1, lj + lo[j], 1, j - lo[j], &ovf);
         if (ovf) return IA_ERR_OVERFLOW;
         if (s <= 0) return IA_ERR_SINGULAR;
         if (ia__piv_small(s, ajj, j)) return IA_ERR_ILLCOND;
@@ -5757,15 +5768,21 @@ static ia_status ia__trk_step(ia__trk *f, const ia_pyramid *next, int l, const i
         /* Only the columns something observes are solved for (a hidden
          * hand's have the prior alone, so their step is 0): the Cholesky
          * is the cost, cubic in the columns. */
-        for (k = 0; k < n; k++)
+        /* Last column first: the skeleton's parts come parents before
+         * children, so reversed every subtree's columns are consecutive and
+         * end at its root's, a row couples only its own subtree (a sample
+         * moves a part and its ancestors alone), and the factor's rows
+         * start late (ia_chol_factor skips the zeros before them: its cost
+         * falls from cubic to about the sum of the subtrees' squares). */
+        for (k = n - 1; k >= 0; k--)
             if (f->active[k]) act[na++] = (int16_t)k;
         for (attempt = 0; attempt < 5; attempt++) {
             ia_fix extra = attempt ? ia_fix_mul(IA_FIX(1.0 / 16), ia_fix_from_int(1 << (2 * (attempt - 1)))) : 0;
             for (ka = 0; ka < na; ka++) {
                 k = act[ka];
                 for (ia = 0; ia <= ka; ia++) {
-                    i = act[ia];
-                    f->m[(size_t)ka * na + ia] = ia__fit_ratio(f->nrm[(size_t)k * n + i], f->d[k], f->d[i]);
+                    i = act[ia]; /* i >= k: nrm holds its lower triangle */
+                    f->m[(size_t)ka * na + ia] = ia__fit_ratio(f->nrm[(size_t)i * n + k], f->d[k], f->d[i]);
                 }
                 f->m[(size_t)ka * na + ka] = ia_fix_add(f->m[(size_t)ka * na + ka], extra * (1 << IA__FIT_SL));
                 yc[ka] = ia__acc_div(f->rhs[k], f->d[k], &ovf) * (1 << IA__FIT_SL);
