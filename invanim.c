@@ -5229,6 +5229,7 @@ typedef struct ia__trk {
     ia_image gray;
     ia__trk_sample *smp;
     ia__acc *h;       /* 27 per node: the 21 of H_a (upper, row-major), 6 of b_a */
+    ia_fix *cm;       /* 27 per node: its subtree's mean H and b at its origin */
     ia__acc *nrm, *rhs;
     ia_fix *m, *y, *d, *tot, *dk;
     uint32_t sub[INVANIM_MAX_JOINTS];   /* samples used per node, then per subtree */
@@ -5254,6 +5255,7 @@ void ia_track_default_params(ia_track_params *p)
 #define IA__TRK_WORK(w, h, ndof)                                                                  \
     ((size_t)(w) * (size_t)(h) * 9 + sizeof(ia__trk_sample) * INVANIM_TRACK_MAX_SAMPLES +           \
      sizeof(ia_xform) * INVANIM_MAX_JOINTS + sizeof(ia__acc) * 27 * INVANIM_MAX_JOINTS +            \
+     sizeof(ia_fix) * 27 * INVANIM_MAX_JOINTS +                                                      \
      sizeof(ia__acc) * ((size_t)(ndof) * (ndof) + (ndof)) + sizeof(ia_fix) * ((size_t)(ndof) * (ndof) + 4 * (ndof)) + 64)
 
 size_t ia_track_work_bytes(const ia_skeleton *s, int width, int height)
@@ -5612,80 +5614,187 @@ static ia_status ia__trk_step(ia__trk *f, const ia_pyramid *next, int l, const i
     for (i = 0; i < n * n; i++) f->nrm[i] = IA__ACC_ZERO;
     for (i = 0; i < n; i++) f->rhs[i] = IA__ACC_ZERO;
     if (cnt) {
-        int a;
-        for (a = 0; a < s->njoints; a++) {
-            ia__acc *h = f->h + 27 * a;
-            ia_fix hm[6][6], bm[6], mk[INVANIM_MAX_JOINTS][3][6], gk[3][6];
-            int chain[INVANIM_MAX_JOINTS + 1], col[INVANIM_MAX_JOINTS + 1], nc = 0, ci, cl, rr, cc;
-            ia_fix nown;
-            if (!f->own[a]) continue;
-            /* H_a and b_a as means over the node's own samples (well inside
-             * Q16.16 whatever their number); the node's share of all the
-             * samples multiplies its blocks below, in 64 bits. */
-            nown = ia_fix_from_int((int32_t)f->own[a]);
-            for (j = 0, q = 0; j < 6; j++) {
-                for (k = j; k < 6; k++, q++) hm[j][k] = hm[k][j] = ia__acc_div(h[q], nown, &ovf);
-                bm[j] = ia__acc_div(h[21 + j], nown, &ovf);
+        /* The normal equations through the tree (as the composite-body
+         * algorithms of robot dynamics do).  Node a's samples give the
+         * 6x6 H_a and b_a of its twist (v, w) at its origin o_a (v in L
+         * per unit, world axes).  Moved to another point p, the twist at
+         * o_a is X (v_p, w) with X = [I -[e]x; 0 I], e = (o_a - p) / L, so
+         * H becomes X^T H X and b X^T b.  C_j, the mean over node j's
+         * subtree of its nodes' H and b moved to o_j, is built leaves
+         * first from each node's own and its children's C moved up one
+         * bone.  Part k's rotation (about o_k, its frame's axes R_k) moves
+         * the twist at o_l, for l in k's subtree, by S_k = [[g]x R_k; R_k]
+         * (g = (o_k - o_l) / L), the root's translation by [I; 0]; so the
+         * block of columns k and l is share_l S_k^T C_l [0; R_l] and the
+         * right-hand side of k share_k R_k^T (C_k's b)_w, share_j the
+         * subtree's part of all the samples.  The same sums as every
+         * sample's chain taken one by one, in about the tree's size times
+         * its depth instead of its size times its depth squared. */
+        int j2, c2, r2, k2;
+        for (j2 = s->njoints - 1; j2 >= 0; j2--) {
+            ia__acc sum[27];
+            ia_fix *cm = f->cm + 27 * j2;
+            ia_fix nsub;
+            if (!f->sub[j2]) continue;
+            for (q = 0; q < 27; q++) sum[q] = f->h[27 * j2 + q];
+            for (c2 = j2 + 1; c2 < s->njoints; c2++) {
+                const ia_fix *cc = f->cm + 27 * c2;
+                ia_fix hv[3][3], hw[3][3], hd[3][3], ae[3][3], t[6][6], e[3], tb[6];
+                ia_vec3 ev;
+                if (s->j[c2].parent != j2 || !f->sub[c2]) continue;
+                ev = ia_vec3_scale(ia_vec3_sub(f->world[c2].t, f->world[j2].t), f->inv_len);
+                e[0] = ev.x; e[1] = ev.y; e[2] = ev.z;
+                /* The child's C in blocks (upper triangle, row-major). */
+                for (r2 = 0, q = 0; r2 < 6; r2++)
+                    for (k2 = r2; k2 < 6; k2++, q++) {
+                        t[r2][k2] = t[k2][r2] = cc[q];
+                    }
+                for (r2 = 0; r2 < 3; r2++)
+                    for (k2 = 0; k2 < 3; k2++) {
+                        hv[r2][k2] = t[r2][k2];
+                        hw[r2][k2] = t[r2][3 + k2];
+                        hd[r2][k2] = t[3 + r2][3 + k2];
+                    }
+                /* With E = [e]x (E^T = -E): X^T H X has vv A, vw B - A E,
+                 * ww D - B^T E + E B - E A E; X^T b is (b_v, E b_v + b_w). */
+                for (r2 = 0; r2 < 3; r2++)
+                    for (k2 = 0; k2 < 3; k2++) {
+                        /* (A E)_rk = sum_i A_ri E_ik; E's column k is e x e_k. */
+                        int k1 = (k2 + 1) % 3, k3 = (k2 + 2) % 3;
+                        /* E_ik: E = [[0,-e2,e1],[e2,0,-e0],[-e1,e0,0]]; column k
+                         * has E_{k1,k} = e_{k3}, E_{k3,k} = -e_{k1}. */
+                        ae[r2][k2] = ia__acc_round(ia__acc_add(ia__prod(hv[r2][k1], e[k3]),
+                                                              -ia__prod(hv[r2][k3], e[k1]), &ovf), &ovf);
+                    }
+                for (r2 = 0; r2 < 3; r2++)
+                    for (k2 = 0; k2 < 3; k2++) {
+                        int r1 = (r2 + 1) % 3, r3 = (r2 + 2) % 3, k1 = (k2 + 1) % 3, k3 = (k2 + 2) % 3;
+                        ia__acc v;
+                        /* vw: B - A E */
+                        t[r2][3 + k2] = ia_fix_sub(hw[r2][k2], ae[r2][k2]);
+                        /* ww: D - B^T E + E B - E (A E); (E M)_rk = e_{r1}... :
+                         * row r of E is e x applied: (E M)_rk = -e_{r3}... use
+                         * (E M)_rk = sum_i E_ri M_ik, E_{r,r1} = -e_{r3}, E_{r,r3} = e_{r1}. */
+                        v = ia__acc_of(hd[r2][k2]);
+                        /* - (B^T E)_rk = - sum_i B_ir E_ik */
+                        v = ia__acc_add(v, -ia__prod(hw[k1][r2], e[k3]), &ovf);
+                        v = ia__acc_add(v, ia__prod(hw[k3][r2], e[k1]), &ovf);
+                        /* + (E B)_rk */
+                        v = ia__acc_add(v, -ia__prod(e[r3], hw[r1][k2]), &ovf);
+                        v = ia__acc_add(v, ia__prod(e[r1], hw[r3][k2]), &ovf);
+                        /* - (E (A E))_rk */
+                        v = ia__acc_add(v, ia__prod(e[r3], ae[r1][k2]), &ovf);
+                        v = ia__acc_add(v, -ia__prod(e[r1], ae[r3][k2]), &ovf);
+                        t[3 + r2][3 + k2] = ia__acc_round(v, &ovf);
+                    }
+                for (r2 = 0; r2 < 3; r2++) {
+                    int r1 = (r2 + 1) % 3, r3 = (r2 + 2) % 3;
+                    tb[r2] = cc[21 + r2];
+                    /* (E b_v)_r = e_{r1} b_{r3} - e_{r3} b_{r1} */
+                    tb[3 + r2] = ia_fix_add(cc[24 + r2], ia__acc_round(ia__acc_add(ia__prod(e[r1], cc[21 + r3]),
+                                                                                  -ia__prod(e[r3], cc[21 + r1]), &ovf), &ovf));
+                }
+                {
+                    ia_fix ns = ia_fix_from_int((int32_t)f->sub[c2]);
+                    for (r2 = 0, q = 0; r2 < 6; r2++)
+                        for (k2 = r2; k2 < 6; k2++, q++) sum[q] = ia__acc_add(sum[q], ia__prod(t[r2][k2], ns), &ovf);
+                    for (r2 = 0; r2 < 6; r2++) sum[21 + r2] = ia__acc_add(sum[21 + r2], ia__prod(tb[r2], ns), &ovf);
+                }
             }
-            /* The chain's blocks M_k: translation [I 0], then per rotating
-             * ancestor R_k^T [[d_k]x I], d_k = (o_a - o_k) / L. */
-            {
-                for (rr = 0; rr < 3; rr++)
-                    for (cc = 0; cc < 6; cc++) mk[nc][rr][cc] = (cc == rr) ? IA_FIX_ONE : 0;
-                chain[nc] = -1;
-                col[nc++] = 0;
+            nsub = ia_fix_from_int((int32_t)f->sub[j2]);
+            for (q = 0; q < 27; q++) cm[q] = ia__acc_div(sum[q], nsub, &ovf);
+        }
+        /* The blocks. */
+        for (j2 = 0; j2 < s->njoints; j2++) {
+            const ia_fix *cm = f->cm + 27 * j2;
+            ia_fix fv[3][3], fw[3][3], cvw[3][3], cww[3][3];
+            const ia_rot3 *rl = &f->world[j2].r;
+            int cl = f->rcol[j2];
+            if (!f->sub[j2]) continue;
+            for (r2 = 0; r2 < 3; r2++)
+                for (k2 = 0; k2 < 3; k2++) {
+                    static const uint8_t up[6][6] = {{0, 1, 2, 3, 4, 5},       {1, 6, 7, 8, 9, 10},
+                                                     {2, 7, 11, 12, 13, 14},   {3, 8, 12, 15, 16, 17},
+                                                     {4, 9, 13, 16, 18, 19},   {5, 10, 14, 17, 19, 20}};
+                    cvw[r2][k2] = cm[up[r2][3 + k2]];
+                    cww[r2][k2] = cm[up[3 + r2][3 + k2]];
+                }
+            if (j2 == 0) {
+                /* The translation: its own block (C_0's vv) and right-hand side. */
+                static const uint8_t vv[3][3] = {{0, 1, 2}, {1, 6, 7}, {2, 7, 11}};
+                for (r2 = 0; r2 < 3; r2++) {
+                    for (k2 = 0; k2 < 3; k2++)
+                        f->nrm[(size_t)r2 * n + k2] = ia__trk_share(ia__acc_of(cm[vv[r2][k2]]), f->sub[0], cnt);
+                    f->rhs[r2] = ia__trk_share(ia__acc_of(cm[21 + r2]), f->sub[0], cnt);
+                }
             }
-            for (k = a; k >= 0; k = s->j[k].parent) {
-                ia_vec3 d, ex, ey, ez;
-                ia_rot3 rt;
-                if (f->rcol[k] < 0) continue;
-                d = ia_vec3_scale(ia_vec3_sub(f->world[a].t, f->world[k].t), f->inv_len);
-                ia_rot3_transpose(&f->world[k].r, &rt);
-                /* Column c of [d]x is d x e_c. */
-                ex = ia_rot3_apply(&rt, ia_vec3_make(0, d.z, -d.y));
-                ey = ia_rot3_apply(&rt, ia_vec3_make(-d.z, 0, d.x));
-                ez = ia_rot3_apply(&rt, ia_vec3_make(d.y, -d.x, 0));
-                for (rr = 0; rr < 3; rr++) {
-                    mk[nc][rr][0] = rr == 0 ? ex.x : rr == 1 ? ex.y : ex.z;
-                    mk[nc][rr][1] = rr == 0 ? ey.x : rr == 1 ? ey.y : ey.z;
-                    mk[nc][rr][2] = rr == 0 ? ez.x : rr == 1 ? ez.y : ez.z;
+            if (cl < 0) continue;
+            /* F = C_l [0; R_l]: F_v = B R_l, F_w = D R_l. */
+            for (r2 = 0; r2 < 3; r2++)
+                for (k2 = 0; k2 < 3; k2++) {
+                    ia__acc av = IA__ACC_ZERO, aw = IA__ACC_ZERO;
+                    for (q = 0; q < 3; q++) {
 #ifndef INVANIM_FLOAT
-                    mk[nc][rr][3] = rt.m[rr][0] >> 14;
-                    mk[nc][rr][4] = rt.m[rr][1] >> 14;
-                    mk[nc][rr][5] = rt.m[rr][2] >> 14;
+                        ia_fix rq = rl->m[q][k2] >> 14;
 #else
-                    mk[nc][rr][3] = rt.m[rr][0];
-                    mk[nc][rr][4] = rt.m[rr][1];
-                    mk[nc][rr][5] = rt.m[rr][2];
+                        ia_fix rq = rl->m[q][k2];
+#endif
+                        av = ia__acc_add(av, ia__prod(cvw[r2][q], rq), &ovf);
+                        aw = ia__acc_add(aw, ia__prod(cww[r2][q], rq), &ovf);
+                    }
+                    fv[r2][k2] = ia__acc_round(av, &ovf);
+                    fw[r2][k2] = ia__acc_round(aw, &ovf);
+                }
+            /* Its right-hand side: share_l R_l^T (C_l's b)_w. */
+            for (r2 = 0; r2 < 3; r2++) {
+                ia__acc v = IA__ACC_ZERO;
+                for (q = 0; q < 3; q++) {
+#ifndef INVANIM_FLOAT
+                    v = ia__acc_add(v, ia__prod(rl->m[q][r2] >> 14, cm[24 + q]), &ovf);
+#else
+                    v = ia__acc_add(v, ia__prod(rl->m[q][r2], cm[24 + q]), &ovf);
 #endif
                 }
-                chain[nc] = k;
-                col[nc++] = f->rcol[k];
+                f->rhs[cl + r2] = ia__trk_share(v, f->sub[j2], cnt);
             }
-            (void)chain;
-            for (ci = 0; ci < nc; ci++) {
-                /* G = M_ci H, then N(ci, cl) += G M_cl^T and rhs += M_ci b. */
-                for (rr = 0; rr < 3; rr++) {
-                    ia__acc bacc = IA__ACC_ZERO;
-                    for (cc = 0; cc < 6; cc++) {
-                        ia__acc g = IA__ACC_ZERO;
-                        for (k = 0; k < 6; k++) g = ia__acc_add(g, ia__prod(mk[ci][rr][k], hm[k][cc]), &ovf);
-                        gk[rr][cc] = ia__acc_round(g, &ovf);
-                        bacc = ia__acc_add(bacc, ia__prod(mk[ci][rr][cc], bm[cc]), &ovf);
-                    }
-                    f->rhs[col[ci] + rr] = ia__acc_add(f->rhs[col[ci] + rr], ia__trk_share(bacc, f->own[a], cnt), &ovf);
-                }
-                for (cl = 0; cl < nc; cl++) {
-                    int r0 = col[ci], c0 = col[cl];
-                    if (c0 > r0) continue; /* the lower triangle only */
-                    for (rr = 0; rr < 3; rr++)
-                        for (cc = 0; cc < 3; cc++) {
-                            ia__acc v2 = IA__ACC_ZERO;
-                            for (k = 0; k < 6; k++) v2 = ia__acc_add(v2, ia__prod(gk[rr][k], mk[cl][cc][k]), &ovf);
-                            f->nrm[(size_t)(r0 + rr) * n + c0 + cc] =
-                                ia__acc_add(f->nrm[(size_t)(r0 + rr) * n + c0 + cc], ia__trk_share(v2, f->own[a], cnt), &ovf);
+            /* With the translation: F_v. */
+            for (r2 = 0; r2 < 3; r2++)
+                for (k2 = 0; k2 < 3; k2++)
+                    f->nrm[(size_t)(cl + k2) * n + r2] = ia__trk_share(ia__acc_of(fv[r2][k2]), f->sub[j2], cnt);
+            /* With each rotating ancestor k (and itself): R_k^T (F_w - [g]x F_v). */
+            for (k = j2; k >= 0; k = s->j[k].parent) {
+                ia_vec3 g;
+                ia_fix gm[3][3], gg[3];
+                const ia_rot3 *rk = &f->world[k].r;
+                int ck = f->rcol[k];
+                if (ck < 0) continue;
+                g = ia_vec3_scale(ia_vec3_sub(f->world[k].t, f->world[j2].t), f->inv_len);
+                gg[0] = g.x; gg[1] = g.y; gg[2] = g.z;
+                for (r2 = 0; r2 < 3; r2++) {
+                    int r1 = (r2 + 1) % 3, r3 = (r2 + 2) % 3;
+                    for (k2 = 0; k2 < 3; k2++) {
+                        /* (g x F_v[:,k])_r = g_{r1} F_{r3,k} - g_{r3} F_{r1,k} */
+                        ia__acc v = ia__acc_of(fw[r2][k2]);
+                        if (k != j2) {
+                            v = ia__acc_add(v, -ia__prod(gg[r1], fv[r3][k2]), &ovf);
+                            v = ia__acc_add(v, ia__prod(gg[r3], fv[r1][k2]), &ovf);
                         }
+                        gm[r2][k2] = ia__acc_round(v, &ovf);
+                    }
                 }
+                for (r2 = 0; r2 < 3; r2++)
+                    for (k2 = 0; k2 < 3; k2++) {
+                        ia__acc v = IA__ACC_ZERO;
+                        for (q = 0; q < 3; q++) {
+#ifndef INVANIM_FLOAT
+                            v = ia__acc_add(v, ia__prod(rk->m[q][r2] >> 14, gm[q][k2]), &ovf);
+#else
+                            v = ia__acc_add(v, ia__prod(rk->m[q][r2], gm[q][k2]), &ovf);
+#endif
+                        }
+                        /* N(k, l)[r][c] at row l's column c, column k's r. */
+                        f->nrm[(size_t)(cl + k2) * n + ck + r2] = ia__trk_share(v, f->sub[j2], cnt);
+                    }
             }
         }
     }
@@ -5817,6 +5926,7 @@ static void ia__trk_setup(ia__trk *fp, const ia_skeleton *s, const ia_body_shape
     w = (unsigned char *)work;
     w += (8 - ((uintptr_t)w & 7)) & 7;
     f.h = (ia__acc *)(void *)w; w += sizeof(ia__acc) * 27 * INVANIM_MAX_JOINTS;
+    f.cm = (ia_fix *)(void *)w; w += sizeof(ia_fix) * 27 * INVANIM_MAX_JOINTS;
     f.nrm = (ia__acc *)(void *)w; w += sizeof(ia__acc) * (size_t)f.n * f.n;
     f.rhs = (ia__acc *)(void *)w; w += sizeof(ia__acc) * (size_t)f.n;
     f.world = (ia_xform *)(void *)w; w += sizeof(ia_xform) * INVANIM_MAX_JOINTS;
