@@ -6179,8 +6179,14 @@ void ia_track_interval_default_params(const ia_skeleton *s, ia_track_interval_pa
      * predict 0 and damping 16, 10.89%; predict 2, 10.04%; with damping
      * 24 too, 9.86% (32: 9.89%, 48: 10.67%, 8: 11.88%); predict 6, 9.34%
      * (damping 16: 9.73%, 32: 9.55%); predict 3, 9.83% but 10.18% with
-     * the ground plane (6: 9.49%). */
+     * the ground plane (6: 9.49%).  Then denser samples (1.75 px apart
+     * instead of 2) with parts hidden below 6 samples (not 12) and
+     * Tukey's cut at 24 gray levels (robust 6, not 8): 8.70%, 9.08%
+     * with the ground plane (1.5 px: 8.52% for about 1.2x the time). */
     p->frame.damping = IA_FIX(24.0);
+    p->frame.sample_step = IA_FIX(1.75);
+    p->frame.min_samples = 6;
+    p->frame.robust = IA_FIX(6.0);
     p->rounds = 3;
     p->correct = 1;
     p->predict = 6;

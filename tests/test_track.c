@@ -424,9 +424,11 @@ static void test_intervals(void)
            "corrected, %.3f%% accumulated only, %.3f%% keyframes alone; error before the next "
            "keyframe %.3f%% corrected, %.3f%% accumulated\n",
            K, 100 * mean[0], 100 * mean[1], 100 * base_mean, 100 * endd[0], 100 * endd[1]);
-    /* Measured 4.7% against 5.1% for the keyframes alone and 9.4%
-     * accumulated on these 24 frames (make bench-track's 188-frame clip:
-     * 1.8% against 4.1%); the issue's targets are reported there. */
+    /* Measured 3.8% against 5.1% for the keyframes alone and 9.3%
+     * accumulated on these 24 frames (4.7% and 9.4% before the tracker's
+     * guesses came from the keyframes and the previous round; make
+     * bench-track's 188-frame clip: 1.5% against 4.1%); the issue's
+     * targets are reported there. */
     CHECK_MSG(mean[0] < base_mean, "tracked %.3f%% is no better than the keyframes alone %.3f%%",
               100 * mean[0], 100 * base_mean);
     CHECK_MSG(mean[0] < mean[1], "correction did not help: %.3f%% vs %.3f%%", 100 * mean[0], 100 * mean[1]);
@@ -445,8 +447,9 @@ static void test_intervals(void)
      * above its own lowest, moving under 0.15 heights a second), the
      * tracked node's largest horizontal distance from its place at the
      * run's first frame, averaged over runs.  The ground pass must hold
-     * those runs: measured 0.33 cm here (float build 0.29) against 7.44 cm
-     * corrected without the plane; 6.12 cm before the ground pass found
+     * those runs: measured 0.30 cm here (float build 0.29) against 1.44 cm
+     * corrected without the plane (7.44 cm before the tracker's guesses
+     * came from the keyframes and the previous round); 6.12 cm before the ground pass found
      * contact from each foot's own lowest height and its motion across the
      * ray, and bent the legs alone. */
     {
