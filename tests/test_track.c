@@ -203,13 +203,13 @@ static void test_known_motion(void)
 }
 
 /* ---- the keyframes' motion as the first round's guess (predict bit 2) ---- */
-/* The synthetic body crossing the image fast (about 20 px a frame) while
+/* The synthetic body crossing the image fast (about 17 px a frame) while
  * its left shin swings: an interval of 9 frames, one round (so the first
  * round's track itself is measured).  From the last frame's pose the
  * tracker starts too far from where the body went; moved on by the
  * keyframes' own motion (which here is the true one) it starts on it.
- * Both the drift at the end keyframe before correction and the corrected
- * mean error must come out smaller with it. */
+ * With it the drift at the end keyframe before correction must come out
+ * under half, and the corrected mean error smaller. */
 static ia_skeleton ks;
 static ia_pose kpose[9];
 static ia_body_shape kb;
@@ -549,7 +549,7 @@ static void test_planted(void)
  * the eye must follow the cubic Hermite curve through the keyframes'
  * distances with Catmull-Rom slopes, here in double.  The error with and
  * without it is printed, not asserted: over these three intervals the
- * track's own distance did better when written (0.51% against 0.60%), over make
+ * track's own distance did better when written (0.42% against 0.47%), over make
  * bench-track's five clips the keyframes' does (the README's numbers), and
  * a few intervals cannot decide which is right. */
 static double mean_eye_dist(const ia_pose *p, const double eye[3])
