@@ -5630,79 +5630,69 @@ static ia_status ia__trk_step(ia__trk *f, const ia_pyramid *next, int l, const i
          * subtree's part of all the samples.  The same sums as every
          * sample's chain taken one by one, in about the tree's size times
          * its depth instead of its size times its depth squared. */
-        int j2, c2, r2, k2;
+        static const uint8_t up[6][6] = {{0, 1, 2, 3, 4, 5},     {1, 6, 7, 8, 9, 10},    {2, 7, 11, 12, 13, 14},
+                                         {3, 8, 12, 15, 16, 17}, {4, 9, 13, 16, 18, 19}, {5, 10, 14, 17, 19, 20}};
+        int j2, r2, k2;
+        /* Leaves first: node j2's sums (its own samples', then its
+         * children's added below) become its mean C, which is moved to its
+         * parent's origin and added there weighted by its samples. */
         for (j2 = s->njoints - 1; j2 >= 0; j2--) {
-            ia__acc sum[27];
-            ia_fix *cm = f->cm + 27 * j2;
-            ia_fix nsub;
+            ia_fix *cm = f->cm + 27 * j2, hv[3][3], hw[3][3], hd[3][3], ae[3][3], t[6][6], e[3], tb[6], nsub;
+            ia__acc *hp;
+            ia_vec3 ev;
+            int par = s->j[j2].parent;
             if (!f->sub[j2]) continue;
-            for (q = 0; q < 27; q++) sum[q] = f->h[27 * j2 + q];
-            for (c2 = j2 + 1; c2 < s->njoints; c2++) {
-                const ia_fix *cc = f->cm + 27 * c2;
-                ia_fix hv[3][3], hw[3][3], hd[3][3], ae[3][3], t[6][6], e[3], tb[6];
-                ia_vec3 ev;
-                if (s->j[c2].parent != j2 || !f->sub[c2]) continue;
-                ev = ia_vec3_scale(ia_vec3_sub(f->world[c2].t, f->world[j2].t), f->inv_len);
-                e[0] = ev.x; e[1] = ev.y; e[2] = ev.z;
-                /* The child's C in blocks (upper triangle, row-major). */
-                for (r2 = 0, q = 0; r2 < 6; r2++)
-                    for (k2 = r2; k2 < 6; k2++, q++) {
-                        t[r2][k2] = t[k2][r2] = cc[q];
-                    }
-                for (r2 = 0; r2 < 3; r2++)
-                    for (k2 = 0; k2 < 3; k2++) {
-                        hv[r2][k2] = t[r2][k2];
-                        hw[r2][k2] = t[r2][3 + k2];
-                        hd[r2][k2] = t[3 + r2][3 + k2];
-                    }
-                /* With E = [e]x (E^T = -E): X^T H X has vv A, vw B - A E,
-                 * ww D - B^T E + E B - E A E; X^T b is (b_v, E b_v + b_w). */
-                for (r2 = 0; r2 < 3; r2++)
-                    for (k2 = 0; k2 < 3; k2++) {
-                        /* (A E)_rk = sum_i A_ri E_ik; E's column k is e x e_k. */
-                        int k1 = (k2 + 1) % 3, k3 = (k2 + 2) % 3;
-                        /* E_ik: E = [[0,-e2,e1],[e2,0,-e0],[-e1,e0,0]]; column k
-                         * has E_{k1,k} = e_{k3}, E_{k3,k} = -e_{k1}. */
-                        ae[r2][k2] = ia__acc_round(ia__acc_add(ia__prod(hv[r2][k1], e[k3]),
-                                                              -ia__prod(hv[r2][k3], e[k1]), &ovf), &ovf);
-                    }
-                for (r2 = 0; r2 < 3; r2++)
-                    for (k2 = 0; k2 < 3; k2++) {
-                        int r1 = (r2 + 1) % 3, r3 = (r2 + 2) % 3, k1 = (k2 + 1) % 3, k3 = (k2 + 2) % 3;
-                        ia__acc v;
-                        /* vw: B - A E */
-                        t[r2][3 + k2] = ia_fix_sub(hw[r2][k2], ae[r2][k2]);
-                        /* ww: D - B^T E + E B - E (A E); (E M)_rk = e_{r1}... :
-                         * row r of E is e x applied: (E M)_rk = -e_{r3}... use
-                         * (E M)_rk = sum_i E_ri M_ik, E_{r,r1} = -e_{r3}, E_{r,r3} = e_{r1}. */
-                        v = ia__acc_of(hd[r2][k2]);
-                        /* - (B^T E)_rk = - sum_i B_ir E_ik */
-                        v = ia__acc_add(v, -ia__prod(hw[k1][r2], e[k3]), &ovf);
-                        v = ia__acc_add(v, ia__prod(hw[k3][r2], e[k1]), &ovf);
-                        /* + (E B)_rk */
-                        v = ia__acc_add(v, -ia__prod(e[r3], hw[r1][k2]), &ovf);
-                        v = ia__acc_add(v, ia__prod(e[r1], hw[r3][k2]), &ovf);
-                        /* - (E (A E))_rk */
-                        v = ia__acc_add(v, ia__prod(e[r3], ae[r1][k2]), &ovf);
-                        v = ia__acc_add(v, -ia__prod(e[r1], ae[r3][k2]), &ovf);
-                        t[3 + r2][3 + k2] = ia__acc_round(v, &ovf);
-                    }
-                for (r2 = 0; r2 < 3; r2++) {
-                    int r1 = (r2 + 1) % 3, r3 = (r2 + 2) % 3;
-                    tb[r2] = cc[21 + r2];
-                    /* (E b_v)_r = e_{r1} b_{r3} - e_{r3} b_{r1} */
-                    tb[3 + r2] = ia_fix_add(cc[24 + r2], ia__acc_round(ia__acc_add(ia__prod(e[r1], cc[21 + r3]),
-                                                                                  -ia__prod(e[r3], cc[21 + r1]), &ovf), &ovf));
-                }
-                {
-                    ia_fix ns = ia_fix_from_int((int32_t)f->sub[c2]);
-                    for (r2 = 0, q = 0; r2 < 6; r2++)
-                        for (k2 = r2; k2 < 6; k2++, q++) sum[q] = ia__acc_add(sum[q], ia__prod(t[r2][k2], ns), &ovf);
-                    for (r2 = 0; r2 < 6; r2++) sum[21 + r2] = ia__acc_add(sum[21 + r2], ia__prod(tb[r2], ns), &ovf);
-                }
-            }
             nsub = ia_fix_from_int((int32_t)f->sub[j2]);
-            for (q = 0; q < 27; q++) cm[q] = ia__acc_div(sum[q], nsub, &ovf);
+            for (q = 0; q < 27; q++) cm[q] = ia__acc_div(f->h[27 * j2 + q], nsub, &ovf);
+            if (par < 0) continue;
+            ev = ia_vec3_scale(ia_vec3_sub(f->world[j2].t, f->world[par].t), f->inv_len);
+            e[0] = ev.x; e[1] = ev.y; e[2] = ev.z;
+            /* C's blocks A (vv), B (vw), D (ww). */
+            for (r2 = 0; r2 < 3; r2++)
+                for (k2 = 0; k2 < 3; k2++) {
+                    hv[r2][k2] = cm[up[r2][k2]];
+                    hw[r2][k2] = cm[up[r2][3 + k2]];
+                    hd[r2][k2] = cm[up[3 + r2][3 + k2]];
+                }
+            /* With E = [e]x = [[0,-e2,e1],[e2,0,-e0],[-e1,e0,0]] (E^T = -E;
+             * with r1 = r+1, r3 = r+2 mod 3, E_{r,r1} = -e_{r3}, E_{r,r3} =
+             * e_{r1}): X^T H X has vv A, vw B - A E and ww D - B^T E + E B
+             * - E (A E); X^T b is (b_v, E b_v + b_w). */
+            for (r2 = 0; r2 < 3; r2++)
+                for (k2 = 0; k2 < 3; k2++) {
+                    int k1 = (k2 + 1) % 3, k3 = (k2 + 2) % 3;
+                    /* (A E)_rk = A_{r,k1} e_{k3} - A_{r,k3} e_{k1} */
+                    ae[r2][k2] = ia__acc_round(ia__acc_add(ia__prod(hv[r2][k1], e[k3]),
+                                                          -ia__prod(hv[r2][k3], e[k1]), &ovf), &ovf);
+                }
+            for (r2 = 0; r2 < 3; r2++)
+                for (k2 = 0; k2 < 3; k2++) {
+                    int r1 = (r2 + 1) % 3, r3 = (r2 + 2) % 3, k1 = (k2 + 1) % 3, k3 = (k2 + 2) % 3;
+                    ia__acc v = ia__acc_of(hd[r2][k2]);
+                    t[r2][k2] = hv[r2][k2];
+                    t[r2][3 + k2] = ia_fix_sub(hw[r2][k2], ae[r2][k2]);
+                    /* - (B^T E)_rk = - B_{k1,r} e_{k3} + B_{k3,r} e_{k1} */
+                    v = ia__acc_add(v, -ia__prod(hw[k1][r2], e[k3]), &ovf);
+                    v = ia__acc_add(v, ia__prod(hw[k3][r2], e[k1]), &ovf);
+                    /* + (E B)_rk = - e_{r3} B_{r1,k} + e_{r1} B_{r3,k} */
+                    v = ia__acc_add(v, -ia__prod(e[r3], hw[r1][k2]), &ovf);
+                    v = ia__acc_add(v, ia__prod(e[r1], hw[r3][k2]), &ovf);
+                    /* - (E (A E))_rk */
+                    v = ia__acc_add(v, ia__prod(e[r3], ae[r1][k2]), &ovf);
+                    v = ia__acc_add(v, -ia__prod(e[r1], ae[r3][k2]), &ovf);
+                    t[3 + r2][3 + k2] = ia__acc_round(v, &ovf);
+                }
+            for (r2 = 0; r2 < 3; r2++) {
+                int r1 = (r2 + 1) % 3, r3 = (r2 + 2) % 3;
+                tb[r2] = cm[21 + r2];
+                /* (E b_v)_r = e_{r1} b_{r3} - e_{r3} b_{r1} */
+                tb[3 + r2] = ia_fix_add(cm[24 + r2], ia__acc_round(ia__acc_add(ia__prod(e[r1], cm[21 + r3]),
+                                                                              -ia__prod(e[r3], cm[21 + r1]), &ovf), &ovf));
+            }
+            hp = f->h + 27 * par;
+            for (r2 = 0, q = 0; r2 < 6; r2++)
+                for (k2 = r2; k2 < 6; k2++, q++) hp[q] = ia__acc_add(hp[q], ia__prod(t[r2][k2], nsub), &ovf);
+            for (r2 = 0; r2 < 6; r2++) hp[21 + r2] = ia__acc_add(hp[21 + r2], ia__prod(tb[r2], nsub), &ovf);
         }
         /* The blocks. */
         for (j2 = 0; j2 < s->njoints; j2++) {
@@ -5713,18 +5703,14 @@ static ia_status ia__trk_step(ia__trk *f, const ia_pyramid *next, int l, const i
             if (!f->sub[j2]) continue;
             for (r2 = 0; r2 < 3; r2++)
                 for (k2 = 0; k2 < 3; k2++) {
-                    static const uint8_t up[6][6] = {{0, 1, 2, 3, 4, 5},       {1, 6, 7, 8, 9, 10},
-                                                     {2, 7, 11, 12, 13, 14},   {3, 8, 12, 15, 16, 17},
-                                                     {4, 9, 13, 16, 18, 19},   {5, 10, 14, 17, 19, 20}};
                     cvw[r2][k2] = cm[up[r2][3 + k2]];
                     cww[r2][k2] = cm[up[3 + r2][3 + k2]];
                 }
             if (j2 == 0) {
                 /* The translation: its own block (C_0's vv) and right-hand side. */
-                static const uint8_t vv[3][3] = {{0, 1, 2}, {1, 6, 7}, {2, 7, 11}};
                 for (r2 = 0; r2 < 3; r2++) {
                     for (k2 = 0; k2 < 3; k2++)
-                        f->nrm[(size_t)r2 * n + k2] = ia__trk_share(ia__acc_of(cm[vv[r2][k2]]), f->sub[0], cnt);
+                        f->nrm[(size_t)r2 * n + k2] = ia__trk_share(ia__acc_of(cm[up[r2][k2]]), f->sub[0], cnt);
                     f->rhs[r2] = ia__trk_share(ia__acc_of(cm[21 + r2]), f->sub[0], cnt);
                 }
             }
