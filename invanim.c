@@ -6628,6 +6628,18 @@ ia_status ia_track_interval(const ia_skeleton *s, const ia_body_shape *b, const 
                 for (k2 = t0; k2 <= t1; k2++) {
                     IA__HOLD(k2, f2).contact = 2;
                     IA__HOLD(k2, f2).target = tgt;
+                    if (t0 == 0 && t1 == n - 1 && correct) {
+                        /* Low and slow from keyframe to keyframe, but at two
+                         * places there (else it was planted, above): a foot
+                         * dragged or turned on the floor, held on the line
+                         * between the keyframes' places.  On make
+                         * bench-track: bandai_kick's sliding 2.32 -> 1.68
+                         * cm, the five ground means summed 9.08 -> 8.87%. */
+                        ia_vec3 a = IA__HOLD(0, f2).at, z = IA__HOLD(n - 1, f2).at, tg;
+                        tg = ia_vec3_add(a, ia_vec3_scale(ia_vec3_sub(z, a), ia_fix_div(ia_fix_from_int(k2), ia_fix_from_int(n - 1))));
+                        if (tg.y < p->ground_y) tg.y = p->ground_y;
+                        IA__HOLD(k2, f2).target = tg;
+                    }
                 }
                 t0 = t1 + 1;
             }

@@ -211,7 +211,7 @@ static void test_known_motion(void)
  * With it the drift at the end keyframe before correction must come out
  * under half, and the corrected mean error smaller. */
 static ia_skeleton ks;
-static ia_pose kpose[9];
+static ia_pose kpose[13];
 static ia_body_shape kb;
 static ia_camera kcam;
 static uint8_t kpx[W * H];
@@ -542,6 +542,70 @@ static void test_planted(void)
     CHECK_MSG(mx <= 2.0, "the planted toe strays %.2f cm (at most 2)", mx);
 }
 
+/* ---- feet dragged on the floor through a whole interval ---- */
+/* The synthetic body sliding along the floor 0.05 units a frame (slower
+ * than contact_speed, 0.07 here) for 12 frames: the foot on the floor is
+ * low and slow in every frame but 0.6 units apart at the two keyframes, so
+ * the planted rule (the same place at both) does not hold it.  With the
+ * ground plane the ground pass must hold it on the line between its
+ * keyframes' places: within 0.02 units across the floor in every frame
+ * (the truth here is that line).  Measured when written: 0.000 units;
+ * 0.55 before such runs were held on the line (the run was held at the
+ * first keyframe's place). */
+static void test_dragged(void)
+{
+    enum { N = 13 };
+    static ia_fix vals[INVANIM_MAX_JOINTS * 6];
+    static ia_pose out[N];
+    static ia_xform w0[INVANIM_MAX_JOINTS], wt[INVANIM_MAX_JOINTS];
+    ia_bvh_reader rd;
+    ia_bvh_error err;
+    ia_track_interval_params ip;
+    ia_track_interval_report rep;
+    size_t at, wb;
+    int line, k, j, nfeet = 0;
+    void *work;
+    double ground = 1e9, off = 0;
+    ia_status st;
+    CHECK(ia_bvh_parse(body_bvh, strlen(body_bvh), &ks, &at, &line, &err) == IA_OK);
+    ia_bvh_reader_init(&rd, body_bvh, strlen(body_bvh), at, line);
+    CHECK(ia_bvh_next_frame(&rd, &ks, vals, &err) == IA_OK);
+    ia_pose_from_channels(&ks, vals, &kpose[0]);
+    ia_body_shape_default(&ks, &kb);
+    CHECK(ia_camera_look_at(&kcam, X(420), X(160), X(120), W, H, V(30, 12, 50), V(0, 8.5, 0)) == IA_OK);
+    for (k = 1; k < N; k++) {
+        kpose[k] = kpose[k - 1];
+        ia_pose_apply_increment(&kpose[k], 0, V(0, 0, 0), V(0.05, 0, 0));
+    }
+    ia_fk(&ks, &kpose[0], w0);
+    for (j = 0; j < ks.njoints; j++) ground = fmin(ground, F(w0[j].t.y));
+    wb = ia_track_interval_work_bytes(&ks, W, H, N);
+    work = malloc(wb);
+    ia_track_interval_default_params(&ks, &ip);
+    ip.use_ground = 1;
+    ip.ground_y = X(ground);
+    st = ia_track_interval(&ks, &kb, &kcam, key_frames, NULL, N, &kpose[0], &kpose[N - 1], &ip, out, work, wb, &rep);
+    free(work);
+    CHECK_MSG(st == IA_OK, "dragged interval: %s", ia_strerror(st));
+    if (st) return;
+    /* The nodes within 0.1 units of the floor at the first keyframe (the
+     * stance's straight leg's end). */
+    for (j = 0; j < ks.njoints; j++) {
+        ia_fk(&ks, &kpose[0], w0);
+        if (F(w0[j].t.y) > ground + 0.1) continue;
+        nfeet++;
+        for (k = 0; k < N; k++) {
+            ia_fk(&ks, &kpose[k], wt);
+            ia_fk(&ks, &out[k], w0);
+            off = fmax(off, hypot(F(w0[j].t.x) - F(wt[j].t.x), F(w0[j].t.z) - F(wt[j].t.z)));
+        }
+    }
+    printf("a foot dragged 0.6 units on the floor (%d node), with the ground plane: at most %.3f units off the line "
+           "between the keyframes' places (%d contacts)\n", nfeet, off, rep.contacts);
+    CHECK(nfeet >= 1);
+    CHECK_MSG(off <= 0.02, "a dragged foot is %.3f units off the line between the keyframes' places", off);
+}
+
 /* ---- the body's distance from the camera from the keyframes ---- */
 /* CMU 01_01 at 30 fps, keyframes every 12 frames (0, 12, ..., 60); the
  * intervals 12-24, 24-36 and 36-48 tracked with their neighbours given.
@@ -630,6 +694,7 @@ int main(void)
     test_key_motion();
     test_intervals();
     test_planted();
+    test_dragged();
     test_depth_keys();
     return TEST_END();
 }
