@@ -227,23 +227,32 @@ static ia_status key_frames(void *user, int k, ia_image *img)
     return IA_OK;
 }
 
-static void test_key_motion(void)
+/* The built-in body at its stance in kpose[0], its shape, and the camera
+ * looking at it from eye. */
+static void key_body(ia_vec3 eye)
 {
-    enum { N = 9 };
     static ia_fix vals[INVANIM_MAX_JOINTS * 6];
-    static ia_pose out[N];
     ia_bvh_reader rd;
     ia_bvh_error err;
-    size_t at, wb;
-    int line, mode, k;
-    void *work;
-    double drift[2], mean[2];
+    size_t at;
+    int line;
     CHECK(ia_bvh_parse(body_bvh, strlen(body_bvh), &ks, &at, &line, &err) == IA_OK);
     ia_bvh_reader_init(&rd, body_bvh, strlen(body_bvh), at, line);
     CHECK(ia_bvh_next_frame(&rd, &ks, vals, &err) == IA_OK);
     ia_pose_from_channels(&ks, vals, &kpose[0]);
     ia_body_shape_default(&ks, &kb);
-    CHECK(ia_camera_look_at(&kcam, X(420), X(160), X(120), W, H, V(0, 12, 60), V(0, 8.5, 0)) == IA_OK);
+    CHECK(ia_camera_look_at(&kcam, X(420), X(160), X(120), W, H, eye, V(0, 8.5, 0)) == IA_OK);
+}
+
+static void test_key_motion(void)
+{
+    enum { N = 9 };
+    static ia_pose out[N];
+    size_t wb;
+    int mode, k;
+    void *work;
+    double drift[2], mean[2];
+    key_body(V(0, 12, 60));
     /* 2.4 units a frame across the view (about 17 px), the shin 0.15 rad. */
     for (k = 1; k < N; k++) {
         kpose[k] = kpose[k - 1];
@@ -555,24 +564,16 @@ static void test_planted(void)
 static void test_dragged(void)
 {
     enum { N = 13 };
-    static ia_fix vals[INVANIM_MAX_JOINTS * 6];
     static ia_pose out[N];
     static ia_xform w0[INVANIM_MAX_JOINTS], wt[INVANIM_MAX_JOINTS];
-    ia_bvh_reader rd;
-    ia_bvh_error err;
     ia_track_interval_params ip;
     ia_track_interval_report rep;
-    size_t at, wb;
-    int line, k, j, nfeet = 0;
+    size_t wb;
+    int k, j, nfeet = 0;
     void *work;
     double ground = 1e9, off = 0;
     ia_status st;
-    CHECK(ia_bvh_parse(body_bvh, strlen(body_bvh), &ks, &at, &line, &err) == IA_OK);
-    ia_bvh_reader_init(&rd, body_bvh, strlen(body_bvh), at, line);
-    CHECK(ia_bvh_next_frame(&rd, &ks, vals, &err) == IA_OK);
-    ia_pose_from_channels(&ks, vals, &kpose[0]);
-    ia_body_shape_default(&ks, &kb);
-    CHECK(ia_camera_look_at(&kcam, X(420), X(160), X(120), W, H, V(30, 12, 50), V(0, 8.5, 0)) == IA_OK);
+    key_body(V(30, 12, 50));
     for (k = 1; k < N; k++) {
         kpose[k] = kpose[k - 1];
         ia_pose_apply_increment(&kpose[k], 0, V(0, 0, 0), V(0.05, 0, 0));
