@@ -6587,15 +6587,22 @@ ia_status ia_track_interval(const ia_skeleton *s, const ia_body_shape *b, const 
              * more than contact_height up in between (twice that measured
              * the same on the bench; a heel raised higher is let go): held on
              * the line between the keyframes' places in every frame,
-             * whatever the track says (it is the keyframes that are sure). */
+             * whatever the track says (it is the keyframes that are sure).
+             * Likewise a foot the track shows low and slow in every frame
+             * but at two places at the keyframes: dragged or turned on the
+             * floor (on make bench-track: bandai_kick's sliding 2.32 -> 1.68
+             * cm, the five ground means summed 9.08 -> 8.87%; such a run was
+             * held at the first keyframe's place). */
             if (correct && n > 2) {
                 ia_vec3 a = IA__HOLD(0, f2).at, z = IA__HOLD(n - 1, f2).at;
                 ia_fix dx = ia_fix_sub(z.x, a.x), dz = ia_fix_sub(z.z, a.z);
-                int up = 0;
-                for (t = 0; t < n; t++)
+                int up = 0, all = 1;
+                for (t = 0; t < n; t++) {
                     up |= ia_fix_sub(IA__HOLD(t, f2).at.y, low) > p->contact_height;
+                    all &= IA__HOLD(t, f2).contact != 0;
+                }
                 /* (up covers the keyframes' own heights too) */
-                if (!up && ia_vec3_norm(ia_vec3_make(dx, 0, dz)) <= 2 * p->contact_speed) {
+                if (all || (!up && ia_vec3_norm(ia_vec3_make(dx, 0, dz)) <= 2 * p->contact_speed)) {
                     for (t = 0; t < n; t++) {
                         ia_fix u = ia_fix_div(ia_fix_from_int(t), ia_fix_from_int(n - 1));
                         ia_vec3 tg = ia_vec3_add(a, ia_vec3_scale(ia_vec3_sub(z, a), u));
@@ -6628,18 +6635,6 @@ ia_status ia_track_interval(const ia_skeleton *s, const ia_body_shape *b, const 
                 for (k2 = t0; k2 <= t1; k2++) {
                     IA__HOLD(k2, f2).contact = 2;
                     IA__HOLD(k2, f2).target = tgt;
-                    if (t0 == 0 && t1 == n - 1 && correct) {
-                        /* Low and slow from keyframe to keyframe, but at two
-                         * places there (else it was planted, above): a foot
-                         * dragged or turned on the floor, held on the line
-                         * between the keyframes' places.  On make
-                         * bench-track: bandai_kick's sliding 2.32 -> 1.68
-                         * cm, the five ground means summed 9.08 -> 8.87%. */
-                        ia_vec3 a = IA__HOLD(0, f2).at, z = IA__HOLD(n - 1, f2).at, tg;
-                        tg = ia_vec3_add(a, ia_vec3_scale(ia_vec3_sub(z, a), ia_fix_div(ia_fix_from_int(k2), ia_fix_from_int(n - 1))));
-                        if (tg.y < p->ground_y) tg.y = p->ground_y;
-                        IA__HOLD(k2, f2).target = tg;
-                    }
                 }
                 t0 = t1 + 1;
             }
