@@ -585,6 +585,17 @@ static void ia__mul33(const ia_fix a[3][3], const ia_fix b[3][3], ia_fix out[3][
 }
 static ia_vec3 ia__apply33(const ia_fix m[3][3], ia_vec3 v, int sh)
 {
+#ifndef INVANIM_FLOAT
+    /* v's entries below 2^29 (every point within 8192 units): each product
+     * is below 2^60 and each row's sum below 2^62, so the plain sums round
+     * exactly as ia__dot3's (the same values, without its sign split). */
+    if (v.x < (1 << 29) && v.x > -(1 << 29) && v.y < (1 << 29) && v.y > -(1 << 29) && v.z < (1 << 29) &&
+        v.z > -(1 << 29))
+        return ia_vec3_make(
+            ia__sat32(ia__rshift_round((int64_t)m[0][0] * v.x + (int64_t)m[0][1] * v.y + (int64_t)m[0][2] * v.z, sh)),
+            ia__sat32(ia__rshift_round((int64_t)m[1][0] * v.x + (int64_t)m[1][1] * v.y + (int64_t)m[1][2] * v.z, sh)),
+            ia__sat32(ia__rshift_round((int64_t)m[2][0] * v.x + (int64_t)m[2][1] * v.y + (int64_t)m[2][2] * v.z, sh)));
+#endif
     (void)sh;
     return ia_vec3_make(IA__DOT3(m[0][0], v.x, m[0][1], v.y, m[0][2], v.z, sh),
                         IA__DOT3(m[1][0], v.x, m[1][1], v.y, m[1][2], v.z, sh),
@@ -5236,7 +5247,7 @@ typedef struct ia__trk {
     uint32_t own[INVANIM_MAX_JOINTS];   /* samples used per node */
     ia_vec3 eye;                        /* the camera's centre, world frame */
     uint8_t active[INVANIM_MAX_DOF];    /* columns with data or anchors */
-    ia_vec3 vdir[INVANIM_MAX_JOINTS];   /* unit vector from each node to it */
+    ia_vec3 lview[INVANIM_MAX_JOINTS];  /* unit vector from each node to the eye, in its frame */
     ia_fix share[INVANIM_MAX_JOINTS];   /* sqrt of the subtree's share */
 } ia__trk;
 
@@ -5325,35 +5336,92 @@ static ia_fix ia__trk_level(ia_fix u, int l)
 #endif
 }
 
-/* d(u, v)/dX for a world point X in front of the camera: the two rows of
- * the image Jacobian (px per file unit, world frame). */
-static void ia__trk_img_jac(const ia_camera *c, ia_vec3 x, ia_vec3 *ju, ia_vec3 *jv)
+/* ia_camera_project for the tracker's samples, with bx = Px / Pz and by =
+ * Py / Pz of the camera-frame point P: 0 when behind the camera.  The
+ * fixed build divides once (2^60 / Pz) instead of twice with
+ * normalisation: u and v within 2^-28 f of the exact quotient (7e-6 px at
+ * f = 2000), off by at most an ulp or two from ia_camera_project. */
+static int ia__trk_project(const ia_camera *c, ia_vec3 x, ia_fix *u, ia_fix *v, ia_fix *z, ia_fix *bx,
+                           ia_fix *by)
 {
-    const ia_rot3 *r = &c->world_to_cam.r;
-    ia_vec3 pc = ia_xform_apply(&c->world_to_cam, x), r0, r1, r2;
-    ia_fix fz = ia_fix_div(c->f, pc.z), bx = ia_fix_div(pc.x, pc.z), by = ia_fix_div(pc.y, pc.z);
 #ifndef INVANIM_FLOAT
-    r0 = ia_vec3_make(r->m[0][0] >> 14, r->m[0][1] >> 14, r->m[0][2] >> 14);
-    r1 = ia_vec3_make(r->m[1][0] >> 14, r->m[1][1] >> 14, r->m[1][2] >> 14);
-    r2 = ia_vec3_make(r->m[2][0] >> 14, r->m[2][1] >> 14, r->m[2][2] >> 14);
+    int64_t pc[3], iz, b0, b1;
+    ia__cam_point(c, x, pc);
+    if (pc[2] <= IA__CAM_ZMIN) return 0;
+    if (pc[2] > INT32_MAX || pc[0] >= 4 * pc[2] || pc[0] <= -4 * pc[2] || pc[1] >= 4 * pc[2] ||
+        pc[1] <= -4 * pc[2]) {
+        /* Far off the axis (a camera under 40 px of focal length): exact. */
+        if (!ia_camera_project(c, x, u, v, z)) return 0;
+        *bx = ia__divsh(pc[0], pc[2], 16);
+        *by = ia__divsh(pc[1], pc[2], 16);
+        return 1;
+    }
+    iz = ((int64_t)1 << 60) / pc[2];
+    b0 = ia__rshift_round(pc[0] * iz, 32); /* Q28, |b0| < 2^30; the product below 2^62 */
+    b1 = ia__rshift_round(pc[1] * iz, 32);
+    *u = ia__sat32((int64_t)c->cx + ia__rshift_round((int64_t)c->f * b0, 28));
+    *v = ia__sat32((int64_t)c->cy + ia__rshift_round((int64_t)c->f * b1, 28));
+    *z = (ia_fix)pc[2];
+    *bx = (ia_fix)ia__rshift_round(b0, 12);
+    *by = (ia_fix)ia__rshift_round(b1, 12);
+    return 1;
 #else
-    r0 = ia_vec3_make(r->m[0][0], r->m[0][1], r->m[0][2]);
-    r1 = ia_vec3_make(r->m[1][0], r->m[1][1], r->m[1][2]);
-    r2 = ia_vec3_make(r->m[2][0], r->m[2][1], r->m[2][2]);
+    ia_vec3 q = ia_xform_apply(&c->world_to_cam, x);
+    if (!(q.z > IA__CAM_ZMIN)) return 0;
+    *bx = q.x / q.z;
+    *by = q.y / q.z;
+    *u = c->cx + c->f * *bx;
+    *v = c->cy + c->f * *by;
+    *z = q.z;
+    return 1;
 #endif
-    *ju = ia_vec3_scale(ia_vec3_sub(r0, ia_vec3_scale(r2, bx)), fz);
-    *jv = ia_vec3_scale(ia_vec3_sub(r1, ia_vec3_scale(r2, by)), fz);
 }
 
+/* gx du/dX + gy dv/dX for a world point X in front of the camera at depth
+ * z, (bx, by) as ia__trk_project gives them: the world direction (per file
+ * unit) in which the image point moves along the gradient (gx, gy).  With
+ * P = R X + t in the camera frame, u = cx + f bx and v = cy + f by, it is
+ * R^T (f / z) (gx, gy, -(gx bx + gy by)). */
+static ia_vec3 ia__trk_img_grad(const ia_camera *c, ia_fix z, ia_fix bx, ia_fix by, ia_fix gx, ia_fix gy)
+{
+    const ia_fix(*m)[3] = c->world_to_cam.r.m;
+    ia_fix fz = ia_fix_div(c->f, z), a = ia_fix_mul(gx, fz), b = ia_fix_mul(gy, fz);
+    ia_fix cz = IA__DOT3(IA__NEG(a), bx, IA__NEG(b), by, 0, 0, 16);
+#ifndef INVANIM_FLOAT
+    return ia_vec3_make(IA__DOT3(m[0][0], a, m[1][0], b, m[2][0], cz, 30),
+                        IA__DOT3(m[0][1], a, m[1][1], b, m[2][1], cz, 30),
+                        IA__DOT3(m[0][2], a, m[1][2], b, m[2][2], cz, 30));
+#else
+    return ia_vec3_make(m[0][0] * a + m[1][0] * b + m[2][0] * cz, m[0][1] * a + m[1][1] * b + m[2][1] * cz,
+                        m[0][2] * a + m[1][2] * b + m[2][2] * cz);
+#endif
+}
+
+#ifdef INVANIM_FLOAT
 /* Depth of the z-buffer's surface at pixel (x, y), file units; huge when
- * nothing was drawn there. */
+ * nothing was drawn there.  (The fixed build compares 2^44 / zb with z
+ * without dividing: ia__trk_zoff.) */
 static ia_fix ia__trk_zdepth(int32_t zb)
 {
     if (zb <= 0) return IA_FIX_MAX;
-#ifndef INVANIM_FLOAT
-    return ia__sat32(((int64_t)1 << 44) / zb);
-#else
     return (ia_fix)(IA_RENDER_ZSCALE / (double)zb);
+}
+#endif
+
+/* |z - the z-buffer's depth at a pixel holding zb| > h (h >= 0): exactly
+ * ia_fix_abs(ia_fix_sub(z, ia__trk_zdepth(zb))) > h, without its division
+ * (z > 0; for integer Z, Z > floor(q) when and only when Z > q).  behind:
+ * only z - depth > h. */
+static int ia__trk_zoff(ia_fix z, ia_fix h, int32_t zb, int behind)
+{
+#ifndef INVANIM_FLOAT
+    const int64_t one = (int64_t)1 << 44;
+    if (zb <= 8192) return behind ? (int64_t)z - h > INT32_MAX : INT32_MAX - (int64_t)z > h; /* depth saturated */
+    if (((int64_t)z - h) * zb > one) return 1;                         /* z - depth > h */
+    return !behind && ((int64_t)z + h + 1) * zb <= one;               /* depth - z > h */
+#else
+    ia_fix dz = ia_fix_sub(z, ia__trk_zdepth(zb));
+    return behind ? dz > h : ia_fix_abs(dz) > h;
 #endif
 }
 
@@ -5373,13 +5441,13 @@ static int ia__trk_samples(ia__trk *f, const ia_pyramid *prev, int l, ia_fix spa
         for (j = 0; j < s->njoints; j++) counts[j] = 0;
     for (j = 1; j < s->njoints; j++) {
         int a = s->j[j].parent, it, ip, nt, np;
-        ia_fix r = f->b->radius[j], ua, va, za, ub, vb, zb, plen, prad, zmid;
+        ia_fix r = f->b->radius[j], ua, va, za, ub, vb, zb, plen, prad, zmid, bxa, bya;
         ia_vec3 pa, pb, ax, e, v, n1, n2;
         ia_rot3 ra_t;
         if (a < 0 || r <= 0) continue;
         pa = f->world[a].t;
         pb = f->world[j].t;
-        if (!ia_camera_project(c, pa, &ua, &va, &za) || !ia_camera_project(c, pb, &ub, &vb, &zb))
+        if (!ia__trk_project(c, pa, &ua, &va, &za, &bxa, &bya) || !ia__trk_project(c, pb, &ub, &vb, &zb, &bxa, &bya))
             continue;
         ax = ia_vec3_sub(pb, pa);
         if (ia_vec3_normalize(ax, &e) != IA_OK) continue;
@@ -5405,10 +5473,10 @@ static int ia__trk_samples(ia__trk *f, const ia_pyramid *prev, int l, ia_fix spa
                 ia_fix phi = ia_fix_mul(l ? IA__TRK_PHI_COARSE : IA__TRK_PHI, ia_fix_from_ratio(2 * (2 * ip + 1) - 2 * np, 2 * np));
                 ia_vec3 dir = ia_vec3_add(ia_vec3_scale(n1, ia_fix_cos(phi)), ia_vec3_scale(n2, ia_fix_sin(phi)));
                 ia_vec3 x = ia_vec3_add(onax, ia_vec3_scale(dir, r));
-                ia_fix u, vv, z, ul, vl;
+                ia_fix u, vv, z, ul, vl, bxs, bys;
                 int px, py;
                 if (ns >= f->cap) return ns;
-                if (!ia_camera_project(c, x, &u, &vv, &z)) continue;
+                if (!ia__trk_project(c, x, &u, &vv, &z, &bxs, &bys)) continue;
                 px = ia_fix_to_int(u);
                 py = ia_fix_to_int(vv);
                 if (px < 1 || py < 1 || px >= c->width - 1 || py >= c->height - 1) continue;
@@ -5421,16 +5489,13 @@ static int ia__trk_samples(ia__trk *f, const ia_pyramid *prev, int l, ia_fix spa
                     /* Coarser levels keep the samples by the silhouettes:
                      * blurred, its edge is smooth, and it is what holds a
                      * fast part whose texture the blur has averaged out. */
-                    if (ia_fix_abs(ia_fix_sub(z, ia__trk_zdepth(f->zbuf[(size_t)py * c->width + px]))) > r / 2)
-                        continue;
+                    if (ia__trk_zoff(z, r / 2, f->zbuf[(size_t)py * c->width + px], 0)) continue;
                 } else {
                     const int32_t *zr = f->zbuf + (size_t)py * c->width + px;
                     const int cw = c->width;
-                    if (ia_fix_abs(ia_fix_sub(z, ia__trk_zdepth(zr[0]))) > r / 2 ||
-                        ia_fix_abs(ia_fix_sub(z, ia__trk_zdepth(zr[-cw - 1]))) > r / 2 ||
-                        ia_fix_abs(ia_fix_sub(z, ia__trk_zdepth(zr[-cw + 1]))) > r / 2 ||
-                        ia_fix_abs(ia_fix_sub(z, ia__trk_zdepth(zr[cw - 1]))) > r / 2 ||
-                        ia_fix_abs(ia_fix_sub(z, ia__trk_zdepth(zr[cw + 1]))) > r / 2)
+                    if (ia__trk_zoff(z, r / 2, zr[0], 0) || ia__trk_zoff(z, r / 2, zr[-cw - 1], 0) ||
+                        ia__trk_zoff(z, r / 2, zr[-cw + 1], 0) || ia__trk_zoff(z, r / 2, zr[cw - 1], 0) ||
+                        ia__trk_zoff(z, r / 2, zr[cw + 1], 0))
                         continue;
                 }
                 ul = ia__trk_level(u, l);
@@ -5486,24 +5551,28 @@ static ia_status ia__trk_step(ia__trk *f, const ia_pyramid *next, int l, const i
     for (i = 0; i < 27 * s->njoints; i++) f->h[i] = IA__ACC_ZERO;
     for (i = 0; i < s->njoints; i++) {
         f->sub[i] = f->own[i] = 0;
-        if (ia_vec3_normalize(ia_vec3_sub(f->eye, f->world[i].t), &f->vdir[i]) != IA_OK)
-            f->vdir[i] = ia_vec3_make(0, 0, 0);
+        ia_vec3 vd;
+        ia_rot3 rt;
+        if (ia_vec3_normalize(ia_vec3_sub(f->eye, f->world[i].t), &vd) != IA_OK) vd = ia_vec3_make(0, 0, 0);
+        ia_rot3_transpose(&f->world[i].r, &rt);
+        f->lview[i] = ia_rot3_apply(&rt, vd);
     }
     for (i = 0; i < f->nsamp; i++) {
         const ia__trk_sample *sm = &f->smp[i];
         const ia_xform *wa = &f->world[sm->node];
-        ia_vec3 x = ia_xform_apply(wa, sm->local), ju, jv, qv, mv;
-        ia_fix u, v, z, ul, vl, val, gx, gy, r, ar, w, sv[6];
+        ia_vec3 d, x, qv, mv;
+        ia_fix u, v, z, bx, by, ul, vl, val, gx, gy, r, ar, w, sv[6];
         ia__acc *h;
         /* A sample the part has turned away from the camera (its normal
          * more than 75 degrees off the view of its node) shows no more. */
-        if (ia_vec3_dot(ia_rot3_apply(&wa->r, sm->normal), f->vdir[sm->node]) < IA_FIX(0.26)) continue;
-        if (!ia_camera_project(f->c, x, &u, &v, &z)) continue;
+        if (ia_vec3_dot(sm->normal, f->lview[sm->node]) < IA_FIX(0.26)) continue;
+        d = ia_rot3_apply(&wa->r, sm->local);
+        x = ia_vec3_add(wa->t, d);
+        if (!ia__trk_project(f->c, x, &u, &v, &z, &bx, &by)) continue;
         if (f->zcur) {
             int px = ia_fix_to_int(u), py = ia_fix_to_int(v);
             if (px < 0 || py < 0 || px >= f->c->width || py >= f->c->height) continue;
-            if (ia_fix_sub(z, ia__trk_zdepth(f->zcur[(size_t)py * f->c->width + px])) > f->b->radius[sm->bone] / 2)
-                continue;
+            if (ia__trk_zoff(z, f->b->radius[sm->bone] / 2, f->zcur[(size_t)py * f->c->width + px], 1)) continue;
         }
         ul = ia__trk_level(u, l);
         vl = ia__trk_level(v, l);
@@ -5543,11 +5612,10 @@ static ia_status ia__trk_step(ia__trk *f, const ia_pyramid *next, int l, const i
             csum = ia__acc_add(csum, ia__prod(ar, ar / 2), &ovf);
         }
         if (!solve) continue;
-        ia__trk_img_jac(f->c, x, &ju, &jv);
         gx = ia_fix_mul(gx, lscale);
         gy = ia_fix_mul(gy, lscale);
-        qv = ia_vec3_add(ia_vec3_scale(ju, gx), ia_vec3_scale(jv, gy));
-        mv = ia_vec3_cross(ia_vec3_scale(ia_vec3_sub(x, wa->t), f->inv_len), qv);
+        qv = ia__trk_img_grad(f->c, z, bx, by, gx, gy);
+        mv = ia_vec3_cross(ia_vec3_scale(d, f->inv_len), qv);
         sv[0] = qv.x; sv[1] = qv.y; sv[2] = qv.z;
         sv[3] = mv.x; sv[4] = mv.y; sv[5] = mv.z;
         r = ia_fix_div(r, gs);
