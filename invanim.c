@@ -6236,9 +6236,12 @@ void ia_track_interval_default_params(const ia_skeleton *s, ia_track_interval_pa
      * the ground plane (6: 9.49%).  Then denser samples (1.75 px apart
      * instead of 2) with parts hidden below 6 samples (not 12) and
      * Tukey's cut at 24 gray levels (robust 6, not 8): 8.70%, 9.08%
-     * with the ground plane (1.5 px: 8.52% for about 1.2x the time). */
+     * with the ground plane.  With the samples' projection made cheaper
+     * (one division each), 1.5 px apart: 8.51%, 8.76% with the plane,
+     * bandai_walk 1.755 -> 1.644%, for 1.36x the samples at about the
+     * time 1.75 px took before. */
     p->frame.damping = IA_FIX(24.0);
-    p->frame.sample_step = IA_FIX(1.75);
+    p->frame.sample_step = IA_FIX(1.5);
     p->frame.min_samples = 6;
     p->frame.robust = IA_FIX(6.0);
     p->rounds = 3;
@@ -6727,7 +6730,9 @@ ia_status ia_track_interval(const ia_skeleton *s, const ia_body_shape *b, const 
         }
         for (t = 1; t < last; t++) {
             ia_track_anchor anc[INVANIM_MAX_JOINTS];
+            uint8_t low[INVANIM_MAX_JOINTS];
             int na = 0, pass, below = 1;
+            memset(low, 0, sizeof low);
             /* Up to six passes: lifting one foot node can lower another
              * (a toe raised by turning the foot drops the heel). */
             for (pass = 0; pass < 6 && below; pass++) {
@@ -6736,7 +6741,7 @@ ia_status ia_track_interval(const ia_skeleton *s, const ia_body_shape *b, const 
                     below = 0;
                     for (f2 = 0; f2 < nfeet; f2++) {
                         IA__HOLD(t, f2).at = wa[feet[f2]].t;
-                        if (wa[feet[f2]].t.y < ia_fix_sub(p->ground_y, ia_fix_mul(p->contact_height, IA_FIX(0.05)))) below = 1;
+                        if (wa[feet[f2]].t.y < ia_fix_sub(p->ground_y, ia_fix_mul(p->contact_height, IA_FIX(0.05)))) below = low[f2] = 1;
                     }
                     if (!below) break;
                     na = 0;
@@ -6744,7 +6749,10 @@ ia_status ia_track_interval(const ia_skeleton *s, const ia_body_shape *b, const 
                 for (f2 = 0; f2 < nfeet; f2++) {
                     int jf = feet[f2];
                     if (IA__HOLD(t, f2).contact == 2) {
-                        ia__trk_anchor(anc, &na, jf, 7, IA__HOLD(t, f2).target, p->ground_weight);
+                        /* Still below after a pass (its hold at odds with
+                         * its parent's): its own hold first. */
+                        ia__trk_anchor(anc, &na, jf, 7, IA__HOLD(t, f2).target,
+                                       low[f2] ? ia_fix_mul(p->ground_weight, IA_FIX(8.0)) : p->ground_weight);
                     } else if (IA__HOLD(t, f2).at.y < p->ground_y) {
                         /* Lifted straight up (a vertical anchor alone would let
                          * the solve flip a toe up rather than raise the foot),

@@ -899,7 +899,7 @@ typedef ia_status (*ia_track_frames_fn)(void *user, int k, ia_image *img);
 
 typedef struct ia_track_interval_params {
     ia_track_params frame;  /* per-frame tracking (ia_track_default_params's, but
-                               damping 24, sample_step 1.75, min_samples 6,
+                               damping 24, sample_step 1.5, min_samples 6,
                                robust 6) */
     int rounds;             /* rounds of tracking + correction, at most (3); the
                                loop stops earlier once no node moves by more than
