@@ -5579,8 +5579,6 @@ static ia_status ia__trk_step(ia__trk *f, const ia_pyramid *next, int l, const i
         if (ul < IA_FIX_ONE || vl < IA_FIX_ONE || ul > ia_fix_from_int(lw - 2) || vl > ia_fix_from_int(lh - 2))
             continue;
         val = ia__trk_bilin(next->wide[l], next->stride16[l], ul, vl, 6);
-        gx = ia__trk_bilin(next->ix[l], next->stride16[l], ul, vl, 5);
-        gy = ia__trk_bilin(next->iy[l], next->stride16[l], ul, vl, 5);
         r = ia_fix_sub(sm->tmpl, val);
         ar = ia_fix_abs(r);
         sum_abs = ia__acc_add(sum_abs, ia__acc_of(ar), &ovf);
@@ -5611,9 +5609,9 @@ static ia_status ia__trk_step(ia__trk *f, const ia_pyramid *next, int l, const i
             w = IA_FIX_ONE;
             csum = ia__acc_add(csum, ia__prod(ar, ar / 2), &ovf);
         }
-        if (!solve) continue;
-        gx = ia_fix_mul(gx, lscale);
-        gy = ia_fix_mul(gy, lscale);
+        if (!solve) continue; /* a trial: the cost alone */
+        gx = ia_fix_mul(ia__trk_bilin(next->ix[l], next->stride16[l], ul, vl, 5), lscale);
+        gy = ia_fix_mul(ia__trk_bilin(next->iy[l], next->stride16[l], ul, vl, 5), lscale);
         qv = ia__trk_img_grad(f->c, z, bx, by, gx, gy);
         mv = ia_vec3_cross(ia_vec3_scale(d, f->inv_len), qv);
         sv[0] = qv.x; sv[1] = qv.y; sv[2] = qv.z;
