@@ -5350,7 +5350,8 @@ static int ia__trk_project(const ia_camera *c, ia_vec3 x, ia_fix *u, ia_fix *v, 
     if (pc[2] <= IA__CAM_ZMIN) return 0;
     if (pc[2] > INT32_MAX || pc[0] >= 4 * pc[2] || pc[0] <= -4 * pc[2] || pc[1] >= 4 * pc[2] ||
         pc[1] <= -4 * pc[2]) {
-        /* Far off the axis (a camera under 40 px of focal length): exact. */
+        /* More than 4 focal lengths off the axis (in the image only when
+         * the focal length is under a quarter of its width): exact. */
         if (!ia_camera_project(c, x, u, v, z)) return 0;
         *bx = ia__divsh(pc[0], pc[2], 16);
         *by = ia__divsh(pc[1], pc[2], 16);
@@ -5550,9 +5551,9 @@ static ia_status ia__trk_step(ia__trk *f, const ia_pyramid *next, int l, const i
     if (gs <= 0) gs = IA_FIX_EPS;
     for (i = 0; i < 27 * s->njoints; i++) f->h[i] = IA__ACC_ZERO;
     for (i = 0; i < s->njoints; i++) {
-        f->sub[i] = f->own[i] = 0;
         ia_vec3 vd;
         ia_rot3 rt;
+        f->sub[i] = f->own[i] = 0;
         if (ia_vec3_normalize(ia_vec3_sub(f->eye, f->world[i].t), &vd) != IA_OK) vd = ia_vec3_make(0, 0, 0);
         ia_rot3_transpose(&f->world[i].r, &rt);
         f->lview[i] = ia_rot3_apply(&rt, vd);
