@@ -6652,6 +6652,26 @@ ia_status ia_track_interval(const ia_skeleton *s, const ia_body_shape *b, const 
                     ia_fix_sub(IA__HOLD(t, f2).at.y, low) <= p->contact_height &&
                     ia__trk_slow(eye, IA__HOLD(t, f2).at, IA__HOLD(t + 1, f2).at, 2 * p->contact_speed))
                     IA__HOLD(t, f2).contact = 1;
+            /* Landing late: a run that reaches the end keyframe (held at
+             * its exact place there) grows back over the low frames before
+             * it whose foot lies within 20 contact_speeds (8% of the body)
+             * of that place across the floor, fast or not, up to any other
+             * run.  A foot that moves along the viewing ray lands in the
+             * track a few frames after the true one, catching up in depth;
+             * on make bench-track this took bandai_walk's sliding from 2.97
+             * to 1.72 cm, the other clips' unchanged, the five ground means
+             * summed 8.76 -> 8.80% (10 contact_speeds: 2.56 cm; 30: 1.74
+             * cm; a limit of 4 or 9 frames: the same). */
+            if (correct && IA__HOLD(n - 1, f2).contact) {
+                ia_vec3 kp = IA__HOLD(n - 1, f2).at;
+                ia_fix reach = ia_fix_mul(p->contact_speed, IA_FIX(20.0));
+                for (t = n - 1; t > 0 && IA__HOLD(t - 1, f2).contact; t--) {}
+                while (t > 1 && !IA__HOLD(t - 2, f2).contact &&
+                       ia_fix_sub(IA__HOLD(t - 1, f2).at.y, low) <= p->contact_height &&
+                       ia_vec3_norm(ia_vec3_make(ia_fix_sub(IA__HOLD(t - 1, f2).at.x, kp.x), 0,
+                                                 ia_fix_sub(IA__HOLD(t - 1, f2).at.z, kp.z))) <= reach)
+                    IA__HOLD(--t, f2).contact = 1;
+            }
             /* Planted throughout: low at both keyframes, at the same place
              * there (within twice contact_speed across the floor), and never
              * more than contact_height up in between (twice that measured
