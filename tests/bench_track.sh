@@ -24,6 +24,9 @@
 # ../shared/data).  Work files: IA_BENCH_DIR (default BUILD/bench_track).
 # IA_BENCH_CLIPS: a space-separated subset of the clip names below.
 # IA_BENCH_EVERY: the keyframe spacing in frames (default 12, the issue's).
+# IA_BENCH_CMU_STEP: 1, 2 or 4 (default): the CMU clips' source step, so 1
+# tracks the same stretch of motion at CMU's own 120 fps (749 frames; give
+# IA_BENCH_EVERY=48 for keyframes at the same moments).
 # The table's depth and across columns split each node's error along the
 # camera's viewing ray and across it (eval_track --camera).
 b=build
@@ -61,15 +64,21 @@ case "$EVERY" in
   ''|*[!0-9]*) echo "$tag: IA_BENCH_EVERY='$EVERY': not a whole number of frames" >&2; exit 2 ;;
 esac
 if [ "$EVERY" -lt 2 ]; then echo "$tag: IA_BENCH_EVERY=$EVERY: at least 2 (a frame to track between keyframes)" >&2; exit 2; fi
+CMU_STEP=${IA_BENCH_CMU_STEP:-4}
+case "$CMU_STEP" in
+  1|2|4) ;;
+  *) echo "$tag: IA_BENCH_CMU_STEP='$CMU_STEP': 1, 2 or 4 (CMU's 120 fps frames taken every 1, 2 or 4)" >&2; exit 2 ;;
+esac
+CMU_N=$((187 * 4 / CMU_STEP + 1))
 CMU_UPC=0.177165   # CMU (cgspeed) BVH unit: 1/0.45 inch = 5.644 cm (CMU's FAQ)
 
 # name  file (under mocap/)  first source frame  frames  source step  units per cm
 if [ $small = 1 ]; then
   clips="bandai_walk_small bandai/dataset-2/dataset-2_walk_normal_001.bvh 64 25 1 1"
 else
-  clips="cmu_01_01 cmu/01_01.bvh 144 188 4 $CMU_UPC
-cmu_131_03 cmu/131_03.bvh 272 188 4 $CMU_UPC
-cmu_131_01 cmu/131_01.bvh 80 188 4 $CMU_UPC
+  clips="cmu_01_01 cmu/01_01.bvh 144 $CMU_N $CMU_STEP $CMU_UPC
+cmu_131_03 cmu/131_03.bvh 272 $CMU_N $CMU_STEP $CMU_UPC
+cmu_131_01 cmu/131_01.bvh 80 $CMU_N $CMU_STEP $CMU_UPC
 bandai_kick bandai/dataset-1/dataset-1_kick_normal_001.bvh 168 188 1 1
 bandai_walk bandai/dataset-2/dataset-2_walk_normal_001.bvh 64 188 1 1"
 fi
@@ -181,16 +190,17 @@ printf '%s\n' "$clips" | while read -r name file start nfr step upc; do
   keyframes "$c.truth.bvh" "$c.kf.txt"
   g=$(ground_of "$c.fk.txt")
   nk=$(grep -c . "$c.kf.txt")
-  echo "$tag: $name: $file frames $start.. every $step -> $nfr frames at 30 fps, $nk keyframes; camera $cam (azimuth $2, body >= $3 px tall); ground y = $g"
+  rate=$(awk '/^Frame Time:/ { printf "%.0f", 1 / $3; exit }' "$c.truth.bvh")
+  echo "$tag: $name: $file frames $start.. every $step -> $nfr frames at $rate fps, $nk keyframes; camera $cam (azimuth $2, body >= $3 px tall); ground y = $g"
   "$inv" render "$c.truth.bvh" --camera "$cam" -o "$c.y4m" --textured --noise "$NOISE" || { echo "$tag: $name: render failed"; exit 1; }
   common="--keyframes $c.kf.txt --label $name --units-per-cm $upc --camera $cam"
   if [ $base_only = 1 ]; then
     line=$("$ev" "$c.truth.bvh" "$c.truth.bvh" $common --targets none --write-baseline "$c.baseline.bvh") || exit 1
     echo "  $line"
-    printf '%-18s %-9s %7s %6s %6s %7s %6s %6s %6s %6s %6s %6s\n' "$name" baseline "$(field mean "$line" 2)" \
+    printf '%-18s %-9s %7s %6s %6s %7s %6s %6s %6s %6s %6s %6s %6s %6s\n' "$name" baseline "$(field mean "$line" 2)" \
       "$(field max "$line" 2)" "$(field angle "$line" 2)" "$(field end "$line" 2)" "$(field pen "$line" 2)" \
       "$(field slide "$line" 2)" "$(field slidemax "$line" 2)" - "$(field depth "$line" 2)" \
-      "$(field across "$line" 2)" >> "$w/.table"
+      "$(field across "$line" 2)" "$(field max_depth "$line" 2)" "$(field max_across "$line" 2)" >> "$w/.table"
     continue
   fi
   ran=
@@ -247,10 +257,10 @@ printf '%s\n' "$clips" | while read -r name file start nfr step upc; do
     esac
     [ -n "$l" ] || continue
     fps=-; [ $p = 1 ] && fps=$(field fps "$l")
-    printf '%-18s %-9s %7s %6s %6s %7s %6s %6s %6s %6s %6s %6s\n' "$name" "$r" "$(field mean "$l" $p)" \
+    printf '%-18s %-9s %7s %6s %6s %7s %6s %6s %6s %6s %6s %6s %6s %6s\n' "$name" "$r" "$(field mean "$l" $p)" \
       "$(field max "$l" $p)" "$(field angle "$l" $p)" "$(field end "$l" $p)" "$(field pen "$l" $p)" \
       "$(field slide "$l" $p)" "$(field slidemax "$l" $p)" "$fps" "$(field depth "$l" $p)" \
-      "$(field across "$l" $p)" >> "$w/.table"
+      "$(field across "$l" $p)" "$(field max_depth "$l" $p)" "$(field max_across "$l" $p)" >> "$w/.table"
   done
   if [ $small = 1 ] && [ -n "$lc" ] && [ -n "$lp" ]; then
     bm=$(field mean "$lc" 2); tm=$(field mean "$lc" 1); ce=$(field end "$lc" 1); pe=$(field plain_end "$lc" 1)
@@ -269,8 +279,9 @@ done
 [ $? = 0 ] || status=1
 if [ -f "$w/.table" ]; then
   echo "$tag: table (position errors % of body height; angle deg; pen, slide, slidemax cm; fps wall clock;"
-  echo "$tag:        depth, across: the mean error along the viewing ray and across it, % of body height)"
-  printf '%-18s %-9s %7s %6s %6s %7s %6s %6s %6s %6s %6s %6s\n' clip run mean max angle end pen slide slidemax fps depth across
+  echo "$tag:        depth, across: the mean error along the viewing ray and across it, % of body height;"
+  echo "$tag:        maxdep, maxacr: the max's own error split the same way)"
+  printf '%-18s %-9s %7s %6s %6s %7s %6s %6s %6s %6s %6s %6s %6s %6s\n' clip run mean max angle end pen slide slidemax fps depth across maxdep maxacr
   cat "$w/.table"
   rm -f "$w/.table"
 fi

@@ -92,7 +92,9 @@ static const char help_options[] =
     "  --write-baseline F  write the baseline motion as a BVH file\n"
     "  --camera C          the camera the video was rendered with, as invanim's\n"
     "                      --camera f,cx,cy,W,H:ex,ey,ez:tx,ty,tz: adds depth=\n"
-    "                      and across= after slidemax= (tracked and baseline)\n"
+    "                      and across= after slidemax= (tracked and baseline),\n"
+    "                      then max_depth= and max_across=: the max's own error\n"
+    "                      split the same way\n"
     "\n"
     "Targets (issue 4): accuracy: mean <= baseline mean / 2, mean <= 2%, max <=\n"
     "6%; drift: end <= plain_end / 5; ground: pen <= 1 cm, slide <= 2 cm.\n"
@@ -115,6 +117,7 @@ typedef struct motion {
 typedef struct metrics {
     double mean, max, angle, end, endmax, pen, slide, slidemax;
     double depth, across; /* with an eye: along and across the viewing ray */
+    double max_depth, max_across; /* the max's own error split the same way */
     int max_node, max_frame, contacts, have_eye;
 } metrics;
 
@@ -520,6 +523,10 @@ static void metrics_of(const motion *tr, const motion *est, int n, const keyfram
                 c2 = d * d - along * along;
                 dsum += fabs(along);
                 csum += c2 > 0 ? sqrt(c2) : 0;
+                if (d > m->max || m->max_node < 0) {
+                    m->max_depth = fabs(along);
+                    m->max_across = c2 > 0 ? sqrt(c2) : 0;
+                }
             }
             if (d > m->max || m->max_node < 0) {
                 m->max = d;
@@ -537,6 +544,8 @@ static void metrics_of(const motion *tr, const motion *est, int n, const keyfram
     m->depth = 100 * dsum / ((double)n * nj) / H;
     m->across = 100 * csum / ((double)n * nj) / H;
     m->max = 100 * m->max / H;
+    m->max_depth = 100 * m->max_depth / H;
+    m->max_across = 100 * m->max_across / H;
     m->angle = nrot ? asum / nrot * 180 / 3.14159265358979323846 : 0;
     for (i = 0; i + 1 < k->n; i++) {
         int fe = k->frame[i + 1] - 1;
@@ -631,7 +640,9 @@ static void print_fields(const metrics *m, const motion *tr)
            "slide=%.2fcm slidemax=%.2fcm",
            m->mean, m->max, m->max_node >= 0 ? tr->s.j[m->max_node].name : "-", m->max_frame,
            m->angle, m->end, m->endmax, m->pen, m->slide, m->slidemax);
-    if (m->have_eye) printf(" depth=%.3f%% across=%.3f%%", m->depth, m->across);
+    if (m->have_eye)
+        printf(" depth=%.3f%% across=%.3f%% max_depth=%.2f%% max_across=%.2f%%", m->depth, m->across,
+               m->max_depth, m->max_across);
 }
 
 static void target(const char *label, const char *what, int pass, const char *fmt, double a, double b)

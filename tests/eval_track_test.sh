@@ -1,9 +1,9 @@
 #!/bin/sh
 # tests/eval_track_test.sh - eval_track's split of each node's error along
-# the camera's viewing ray (depth=) and across it (across=) on a closed
-# form: a two-bone body 20 units tall seen from 10^6 units up +Z, moved by
-# known amounts.  Run by `make test` (tests/run.sh); last line "N passed,
-# N failed".
+# the camera's viewing ray (depth=) and across it (across=), and of the
+# largest one (max_depth=, max_across=), on a closed form: a two-bone body
+# 20 units tall seen from 10^6 units up +Z, moved by known amounts.  Run
+# by `make test` (tests/run.sh); last line "N passed, N failed".
 b=${IA_BUILD:-build}
 ev="$b/eval_track"
 tmp=$(mktemp -d "${TMPDIR:-/tmp}/ia_evt.XXXXXX")
@@ -48,6 +48,7 @@ EOF
 body "0 0 0" > "$tmp/truth.bvh"
 body "2 0 0" > "$tmp/x2.bvh"
 body "0 0 3" > "$tmp/z3.bvh"
+body "2 0 3" > "$tmp/xz.bvh"
 printf '0 0 0 0 0 0 0 0 0 0\n2 0 0 0 0 0 0 20 0 0\n' > "$tmp/kf.txt"
 cam="100,160,120,320,240:0,10,1000000:0,10,0"
 
@@ -67,6 +68,13 @@ check "z move: across 0" 'near "$(field across 1 "$tmp/o")" 0'
 # An eye off to the side (+X): the same two moves swap their parts.
 "$ev" "$tmp/truth.bvh" "$tmp/x2.bvh" --keyframes "$tmp/kf.txt" --targets none --camera "100,160,120,320,240:1000000,10,0:0,10,0" > "$tmp/o" 2> "$tmp/err"
 check "eye on +X, x move: depth 10%, across 0" 'near "$(field depth 1 "$tmp/o")" 10 && near "$(field across 1 "$tmp/o")" 0'
+# The max's own split (max_depth=, max_across=): both moves at once, every
+# node 15% along the ray and 10% across it, the max sqrt(15^2 + 10^2).
+"$ev" "$tmp/truth.bvh" "$tmp/xz.bvh" --keyframes "$tmp/kf.txt" --targets none --camera "$cam" > "$tmp/o" 2> "$tmp/err"
+check "x and z move: max 18.03%" '[ "$(field max 1 "$tmp/o")" = "18.03" ]'
+check "x and z move: max_depth 15%, max_across 10%" '[ "$(field max_depth 1 "$tmp/o")" = "15.00" ] && [ "$(field max_across 1 "$tmp/o")" = "10.00" ]'
+"$ev" "$tmp/truth.bvh" "$tmp/x2.bvh" --keyframes "$tmp/kf.txt" --targets none --camera "$cam" > "$tmp/o" 2> "$tmp/err"
+check "x move: max_depth 0, max_across 10%" '[ "$(field max_depth 1 "$tmp/o")" = "0.00" ] && [ "$(field max_across 1 "$tmp/o")" = "10.00" ]'
 # Without --camera the line has neither field (its other fields unchanged).
 "$ev" "$tmp/truth.bvh" "$tmp/x2.bvh" --keyframes "$tmp/kf.txt" --targets none > "$tmp/o2" 2> "$tmp/err"
 check "no --camera: no depth or across" '! grep -q "depth=\|across=" "$tmp/o2"'
