@@ -511,27 +511,26 @@ static void metrics_of(const motion *tr, const motion *est, int n, const keyfram
         const double *a = tr->world + (size_t)f * 3 * (size_t)nj, *b = est->world + (size_t)f * 3 * (size_t)nj;
         const node_pose *pa = tr->pose + (size_t)f * (size_t)nj, *pb = est->pose + (size_t)f * (size_t)nj;
         for (j = 0; j < nj; j++) {
-            double d = dist3(a + 3 * j, b + 3 * j);
+            double d = dist3(a + 3 * j, b + 3 * j), along = 0, across = 0;
             sum += d;
             if (eye) {
                 /* e = b - a split along the unit ray from the eye to a. */
-                double r[3], e[3], rl, along, c2;
+                double r[3], e[3], rl, c2;
                 int q;
                 for (q = 0; q < 3; q++) { r[q] = a[3 * j + q] - eye[q]; e[q] = b[3 * j + q] - a[3 * j + q]; }
                 rl = sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
-                along = rl > 0 ? (e[0] * r[0] + e[1] * r[1] + e[2] * r[2]) / rl : 0;
+                along = rl > 0 ? fabs(e[0] * r[0] + e[1] * r[1] + e[2] * r[2]) / rl : 0;
                 c2 = d * d - along * along;
-                dsum += fabs(along);
-                csum += c2 > 0 ? sqrt(c2) : 0;
-                if (d > m->max || m->max_node < 0) {
-                    m->max_depth = fabs(along);
-                    m->max_across = c2 > 0 ? sqrt(c2) : 0;
-                }
+                across = c2 > 0 ? sqrt(c2) : 0;
+                dsum += along;
+                csum += across;
             }
             if (d > m->max || m->max_node < 0) {
                 m->max = d;
                 m->max_node = j;
                 m->max_frame = f;
+                m->max_depth = along;
+                m->max_across = across;
             }
             if (!tr->s.j[j].end_site && tr->s.j[j].has_rot) {
                 asum += rot_angle(pa[j].r, pb[j].r);
