@@ -93,12 +93,19 @@ $(B)/objf/port/%.o: port/%.c $(PORT_HDR) invanim.h
 	@mkdir -p $(dir $@)
 	$(CC) $(CFLAGS_ALL) $(PORT_CFLAGS) -DINVANIM_FLOAT -c $< -o $@
 
-# Only the GPIO port sees libgpiod; it is rebuilt when the choice changes.
+# Only the GPIO port sees libgpiod.
 $(B)/obj/port/ia_gpio.o $(B)/objf/port/ia_gpio.o: PORT_CFLAGS = $(GPIOD_CFLAGS)
-$(B)/obj/port/ia_gpio.o $(B)/objf/port/ia_gpio.o: $(B)/gpiod.flags
-$(B)/gpiod.flags: FORCE
+
+# The build's configuration: the compilers, the flags and which optional
+# packages were found (libgpiod's API, libcamera).  Every object depends on
+# it, so installing libcamera-dev or libgpiod-dev, or building with other
+# CFLAGS, rebuilds what that changes instead of linking objects built
+# without it.  Rewritten only when it differs (expanded when the recipe
+# runs, after the libcamera section has added its flags).
+CONFIG_Q = '$(subst ','\'',$(CC) | $(IA_CXX) | $(CFLAGS_ALL) | $(LDLIBS_ALL) | $(GPIOD_CFLAGS) | $(HAVE_LIBCAMERA) $(LIBCAMERA_CFLAGS))'
+$(B)/config.flags: FORCE
 	@mkdir -p $(dir $@)
-	@echo '$(GPIOD_CFLAGS) $(GPIOD_LIBS)' | cmp -s - $@ || echo '$(GPIOD_CFLAGS) $(GPIOD_LIBS)' > $@
+	@printf '%s\n' $(CONFIG_Q) | cmp -s - $@ || printf '%s\n' $(CONFIG_Q) > $@
 FORCE:
 
 $(B)/libinvanim.a: $(B)/obj/invanim.o $(PORT_OBJ)
@@ -205,6 +212,9 @@ LC_TEST_BIN  :=
 LC_TEST_NOTE := echo "test_libcamera_queue: skipped (no C++ compiler $(IA_CXX))"
 endif
 
+$(B)/obj/invanim.o $(B)/objf/invanim.o $(PORT_OBJ) $(PORT_OBJ_F) $(CLI_OBJ) $(CLI_OBJ_F): $(B)/config.flags
+$(B)/obj/port/ia_libcamera.o $(B)/objf/port/ia_libcamera.o $(LC_TEST_BIN) $(B)/cxx.ok: $(B)/config.flags
+
 .PHONY: test-libcamera-devices
 test-libcamera-devices: $(B)/tests/test_libcamera
 	@$(B)/tests/test_libcamera --device
@@ -233,15 +243,15 @@ GPIO_FAKE_CHECK := $(if $(GPIOD_API),$(B)/obj/gpio_fake$(GPIOD_API)/fake_gpiod_r
 
 .PRECIOUS: $(B)/obj/gpio_fake%/ia_gpio.o $(B)/obj/gpio_fake%/fake_gpiod.o
 
-$(B)/obj/gpio_fake%/ia_gpio.o: port/ia_gpio.c $(PORT_HDR) invanim.h tests/fake_gpiod%/gpiod.h
+$(B)/obj/gpio_fake%/ia_gpio.o: port/ia_gpio.c $(PORT_HDR) invanim.h tests/fake_gpiod%/gpiod.h $(B)/config.flags
 	@mkdir -p $(dir $@)
 	$(CC) $(CFLAGS_ALL) -Itests/fake_gpiod$* -DIA_GPIO_LIBGPIOD=$* -c $< -o $@
 
-$(B)/obj/gpio_fake%/fake_gpiod.o: tests/fake_gpiod%.c tests/fake_gpiod.h tests/fake_gpiod%/gpiod.h
+$(B)/obj/gpio_fake%/fake_gpiod.o: tests/fake_gpiod%.c tests/fake_gpiod.h tests/fake_gpiod%/gpiod.h $(B)/config.flags
 	@mkdir -p $(dir $@)
 	$(CC) $(CFLAGS_ALL) -D_POSIX_C_SOURCE=200809L -Itests -Itests/fake_gpiod$* -c $< -o $@
 
-$(B)/obj/gpio_fake%/fake_gpiod_real_header.o: tests/fake_gpiod%.c tests/fake_gpiod.h
+$(B)/obj/gpio_fake%/fake_gpiod_real_header.o: tests/fake_gpiod%.c tests/fake_gpiod.h $(B)/config.flags
 	@mkdir -p $(dir $@)
 	$(CC) $(CFLAGS_ALL) -D_POSIX_C_SOURCE=200809L -Itests $(shell $(PKG_CONFIG) --cflags libgpiod) -c $< -o $@
 
@@ -368,7 +378,7 @@ $(B)/gpio_probe: tests/gpio_probe.c $(B)/libinvanim.a
 bench-watch: $(B)/invanim $(B)/y4m_loop
 	@sh tests/bench_watch.sh $(B)
 
-$(B)/y4m_loop: tests/y4m_loop.c
+$(B)/y4m_loop: tests/y4m_loop.c $(B)/config.flags
 	@mkdir -p $(dir $@)
 	$(CC) $(CFLAGS_ALL) -o $@ $< $(SANFL)
 
