@@ -9,7 +9,8 @@
  *      /dev/media* node (where libcamera can have no camera) open gives
  *      "libcamera: no camera found", three times (the shared camera manager
  *      is started and stopped each time), leaving the process with the
- *      threads it had before and no file descriptor more per call; list
+ *      threads it had before (within 2 s: a joined thread can be listed a
+ *      moment longer) and no file descriptor more per call; list
  *      gives 0 cameras; argument errors.  Built without: every function
  *      exists and says "this build has no libcamera support ...".
  *
@@ -19,6 +20,7 @@
  */
 #if defined(IA_HAVE_LIBCAMERA) && defined(__linux__)
 #include <dirent.h>
+#include <time.h>
 #include <unistd.h>
 #define IA_T_PROC 1
 #else
@@ -185,6 +187,21 @@ static int thread_count(void)
     return n;
 }
 
+/* The thread count once it has come down to want, or what it is after 2 s.
+ * A thread libcamera joins can still be listed for a moment after the join
+ * returns (the kernel wakes the joiner before it removes the thread), so a
+ * count taken at once sees it on a busy machine; one that stays is a leak. */
+static int thread_count_settled(int want)
+{
+    int n = thread_count(), i;
+    for (i = 0; i < 2000 && n > want; i++) {
+        struct timespec ts = { 0, 1000000 };
+        nanosleep(&ts, NULL);
+        n = thread_count();
+    }
+    return n;
+}
+
 /* Open file descriptors of this process. */
 static int fd_count(void)
 {
@@ -243,8 +260,10 @@ static void test_open(void)
             CHECK_EQ_INT(st, IA_ERR_IO);
             CHECK(c == NULL);
             CHECK_MSG(strcmp(err, "libcamera: no camera found") == 0, "open %d: \"%s\"", i, err);
-            CHECK_MSG(thread_count() == threads0, "open %d: %d threads after, %d before", i,
-                      thread_count(), threads0);
+            {
+                int t = thread_count_settled(threads0);
+                CHECK_MSG(t == threads0, "open %d: %d threads after, %d before", i, t, threads0);
+            }
             fds[i] = fd_count();
             ia_libcamera_close(c);
         }
@@ -257,7 +276,7 @@ static void test_open(void)
         CHECK(count == 0);
         CHECK(ids[0] == '\0');
         CHECK(err[0] == '\0');
-        CHECK(thread_count() == threads0);
+        CHECK(thread_count_settled(threads0) == threads0);
         CHECK(fd_count() == fds[0]);
     }
 #endif
