@@ -324,6 +324,13 @@ test-config:
 demo: $(B)/invanim
 	@sh examples/demo.sh $(B)
 
+# make test-readme: every sh block of README.md run as written, in order,
+# in a fresh copy of the tree with ../shared beside it (tests/readme_test.sh;
+# the block's `make test` line is left to make test itself).
+.PHONY: test-readme
+test-readme:
+	@sh tests/readme_test.sh
+
 bench: $(B)/invanim $(B)/bench_parse $(B)/bench_parse_float
 	@sh tests/bench.sh $(B) $(PYTHON)
 	@sh tests/bench_parse.sh $(B) $(PYTHON)
