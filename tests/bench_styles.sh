@@ -20,7 +20,7 @@
 # and for the encoding as it was (joint rotations, pure arc length, the
 # per-class spreads, F = 3 times the worst leave-one-out, `--reject loo`).
 # The encoding and the time weight were themselves chosen by looking at
-# these folds (see the README): the table says so.
+# these folds (see tests/RESULTS.md): the table says so.
 #
 # --small (make test): the normal -> active fold only, asserting 95%.
 # Skips (exit 0) without ../shared/data.

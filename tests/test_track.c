@@ -615,7 +615,7 @@ static void test_dragged(void)
  * distances with Catmull-Rom slopes, here in double.  The error with and
  * without it is printed, not asserted: over these three intervals the
  * track's own distance did better when written (0.42% against 0.47%), over make
- * bench-track's five clips the keyframes' does (the README's numbers), and
+ * bench-track's five clips the keyframes' does (tests/RESULTS.md's numbers), and
  * a few intervals cannot decide which is right. */
 static double mean_eye_dist(const ia_pose *p, const double eye[3])
 {
