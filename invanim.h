@@ -1824,6 +1824,13 @@ void ia_rec_gate_result(const ia_rec_model *m, ia_rec_result *r, int frames, ia_
 /* Each class's spread from its templates (leave-one-out); classes with
  * fewer than two templates get 0. */
 void ia_rec_compute_spreads(ia_rec_model *m);
+/* Each class's margin into spread[]: the mean over its templates of the
+ * distance to the nearest template of any other class (0 for a class
+ * alone).  With reject_relative, a score over its class's margin above
+ * reject is rejected: how far a clip may lie from its class is measured
+ * against how far that class lies from the others, which a class's own
+ * takes (often one performer's, alike) do not tell. */
+void ia_rec_compute_margins(ia_rec_model *m);
 /* A pose model's layout for skeleton s: its joints found by name, their
  * references set.  IA_ERR_FORMAT when one is missing. */
 ia_status ia_rec_pose_layout(const ia_rec_model *m, const ia_skeleton *s, ia_posevec_layout *l);

@@ -16,8 +16,10 @@
 # The rule for F: the smallest value accepting all but 5% of the known clips
 # of every inner fold.  The test style never informs its F.
 #
-# Rows for the defaults (joint positions, time weight 0.5, pooled spreads)
-# and for the encoding as it was (joint rotations, pure arc length, the
+# Rows for the defaults (joint positions, time weight 0.5, pooled spreads),
+# for `--reject margin` (each class's score over its margin, its templates'
+# mean distance to the nearest template of another class; F nested by the
+# same rule) and for the encoding as it was (joint rotations, pure arc length, the
 # per-class spreads, F = 3 times the worst leave-one-out, `--reject loo`).
 # The encoding and the time weight were themselves chosen by looking at
 # these folds (see tests/RESULTS.md): the table says so.
@@ -57,7 +59,7 @@ unknowns() { for u in $UNK; do echo "$D/dataset-1/dataset-1_${u}_normal_001.bvh"
 scores() {
   s_tag=$1; s_opts=$2; s_te=$3; shift 3
   # shellcheck disable=SC2046,SC2086
-  "$inv" learn -o "$tmp/$s_tag.model" $s_opts --reject auto:30000 $(args "$@") 2>/dev/null || { echo "bench_styles: learn $s_tag failed" >&2; return 1; }
+  "$inv" learn -o "$tmp/$s_tag.model" $s_opts --reject "$mode:30000" $(args "$@") 2>/dev/null || { echo "bench_styles: learn $s_tag failed" >&2; return 1; }
   # shellcheck disable=SC2046
   "$inv" classify "$tmp/$s_tag.model" $(files "$s_te") --detail |
     while read -r f l s n r rest; do echo "K $(label "$f") ${n#nearest=} ${r#relative=}"; done > "$tmp/$s_tag.k"
@@ -75,6 +77,7 @@ maxF() { awk 'BEGIN { m = 0 } { if ($1 == "inf") m = "inf"; else if (m != "inf" 
 
 run_table() {
   name=$1; opts=$2; fixed=$3  # fixed: a --reject value used as it is instead of the nested F
+  mode=${4:-auto}             # the nested F's rule: auto (pooled spreads) or margin
   echo "== $name (learn $opts${fixed:+ --reject $fixed})"
   printf '   %-36s %-14s %-40s %5s %5s %5s %9s\n' "trained on -> tested on" "--reject" "F tuned on (inner folds)" right wrong rej "unk acc"
   folds=""
@@ -104,7 +107,7 @@ run_table() {
       done > "$tmp/needs"
       F=$(maxF < "$tmp/needs")
       [ "$F" = inf ] && F=30000
-      F="auto:$F"
+      F="$mode:$F"
     fi
     # the fold itself, learned with that threshold
     otag=$(echo "$name-$fold-o" | tr ',:' '__' | tr -d ' ')
@@ -128,6 +131,7 @@ run_table() {
 }
 
 run_table defaults "" || exit 1
+[ $small -eq 0 ] && { run_table "class margins" "" "" margin || exit 1; }
 [ $small -eq 0 ] && { run_table "as before" "--encoding rotations --time-weight 0" loo || exit 1; }
 echo "bench_styles: $pass passed, $fail failed"
 [ "$fail" -eq 0 ]

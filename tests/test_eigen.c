@@ -525,6 +525,39 @@ static void test_recogniser(void)
         rm.reject = ia_fix_from_double(3 * worst);
         printf("rejection threshold %.4f (3 x the worst leave-one-out distance)\n", 3 * worst);
     }
+    /* each class's margin: its templates' mean distance to the nearest
+     * template of another class, against the matcher on the prepared
+     * trajectories */
+    {
+        double worst_err = 0;
+        ia_rec_compute_margins(&rm);
+        for (c = 0; c < 5; c++) {
+            double sum = 0, want;
+            for (i = 0; i < 3; i++) {
+                double best = 1e30;
+                int j;
+                for (j = 0; j < 15; j++)
+                    if (j / 3 != c) best = fmin(best, ia_fix_to_double(ia_rec_match(&tmpl[c * 3 + i], &tmpl[j], &mp)));
+                sum += best;
+            }
+            want = sum / 3;
+            CHECK(want > 0);
+            CHECK_NEAR(ia_fix_to_double(rm.spread[c]), want, 2e-4 + 1e-6 * want);
+            worst_err = fmax(worst_err, fabs(ia_fix_to_double(rm.spread[c]) - want));
+        }
+        printf("class margins: within %.2e of the matcher's nearest other-class distances\n", worst_err);
+        /* a class alone has no margin */
+        {
+            static ia_rec_model one;
+            ia_rec_model_init(&one, IA_REC_STROKES, 2, &mp);
+            CHECK_EQ_INT(ia_rec_class(&one, "circle"), 0);
+            CHECK(ia_rec_add_template(&one, 0, &tmpl[0]) == IA_OK);
+            CHECK(ia_rec_add_template(&one, 0, &tmpl[1]) == IA_OK);
+            ia_rec_compute_margins(&one);
+            CHECK(one.spread[0] == 0);
+        }
+        rm.spread[0] = rm.spread[1] = rm.spread[2] = rm.spread[3] = rm.spread[4] = 0;
+    }
     for (c = 0; c < 5; c++)
         for (i = 0; i < 40; i++) {
             CHECK(prep_stroke(c, &t, &mp));

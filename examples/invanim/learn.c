@@ -24,6 +24,7 @@
  * (over the classes' pooled spread) still accepted. */
 #define LEARN_REJECT_POSES 5.0
 #define LEARN_REJECT_FLOW 10.0
+#define LEARN_REJECT_MARGIN 2.5
 /* Videos: the cells over the action's motion box (ia_flow_params.box),
  * and motion that matched nothing kept open for 60 quiet frames (two
  * seconds: arms held overhead for a moment are one action). */
@@ -44,7 +45,7 @@
 
 static const char learn_help[] =
     "usage: invanim learn -o MODEL FILE:LABEL ... [--axes K] [--points N] [--band B]\n"
-    "                     [--dir-weight W] [--no-motion] [--reject T|rel:T|auto[:F]|loo[:F]|none]\n"
+    "                     [--dir-weight W] [--no-motion] [--reject T|rel:T|auto[:F]|loo[:F]|margin[:F]|none]\n"
     "                     [--roi x,y,w,h] [--grid NxM] [--cells NxM] [--magnitude W]\n"
     "                     [--encoding positions|rotations] [--time-weight W]\n"
     "                     [--box] [--gate G] [--smooth N]\n"
@@ -111,7 +112,10 @@ static const char learn_help2[] =
     "                  3 times (auto:F: F times) the worst leave-one-out\n"
     "                  template; both when every class has two or more\n"
     "                  templates, else never; loo[:F]: that last rule for any\n"
-    "                  kind; `none`: never\n"
+    "                  kind; margin[:F]: a score over its class's margin (its\n"
+    "                  templates' mean distance to the nearest template of\n"
+    "                  another class) above F (default 2.5) is rejected;\n"
+    "                  `none`: never\n"
     "\n"
     "Exit status: 0 ok, 1 bad input (the message names FILE:LINE), 2 bad usage.\n";
 
@@ -418,7 +422,7 @@ int ia_cmd_learn(int argc, char **argv)
     const char *out = NULL, *v, *reject = "auto";
     int axes = -1, i, n = 0, rc = 1, kind = -1, total = 0, f, motion = 1, vdim = 0, encoding = IA_REC_POSITIONS;
     double time_weight = -1;
-    int loo = 0;
+    int loo = 0, margin = 0;
     int box = LEARN_BOX;
     double gate = LEARN_GATE;
     int smooth = LEARN_SMOOTH;
@@ -462,9 +466,10 @@ int ia_cmd_learn(int argc, char **argv)
         } else if (!strcmp(a, "--reject")) {
             if (!(reject = cli_value("learn", argc, argv, &i))) { rc = 2; goto out; }
             loo = !strncmp(reject, "loo", 3) && (!reject[3] || reject[3] == ':');
-            if (!strncmp(reject, "auto:", 5) || !strncmp(reject, "loo:", 4)) {
-                if (!cli_double("learn", a, reject + (reject[0] == 'a' ? 5 : 4), 0.1, 30000, &auto_factor)) { rc = 2; goto out; }
-            } else if (loo) { /* 3 (videos 1.5) times the worst leave-one-out */
+            margin = !strncmp(reject, "margin", 6) && (!reject[6] || reject[6] == ':');
+            if (!strncmp(reject, "auto:", 5) || !strncmp(reject, "loo:", 4) || !strncmp(reject, "margin:", 7)) {
+                if (!cli_double("learn", a, strchr(reject, ':') + 1, 0.1, 30000, &auto_factor)) { rc = 2; goto out; }
+            } else if (loo || margin) { /* 3 (videos 1.5) times the worst leave-one-out */
             } else if (strcmp(reject, "auto") && strcmp(reject, "none") &&
                 !cli_double("learn", a, strncmp(reject, "rel:", 4) ? reject : reject + 4, 0, 30000, &rej)) { rc = 2; goto out; }
         } else if (!strcmp(a, "--no-motion")) {
@@ -716,7 +721,14 @@ int ia_cmd_learn(int argc, char **argv)
             goto out;
         }
     }
-    if (!strncmp(reject, "auto", 4) && (kind == IA_REC_POSES || (kind == IA_REC_FLOW && box)) && !loo) {
+    if (margin) {
+        /* relative to each class's margin: its templates' mean distance to
+         * the nearest template of another class */
+        ia_rec_compute_margins(&model);
+        model.reject_relative = 1;
+        if (auto_factor <= 0) auto_factor = LEARN_REJECT_MARGIN;
+        model.reject = ia_fix_from_double(auto_factor);
+    } else if (!strncmp(reject, "auto", 4) && (kind == IA_REC_POSES || (kind == IA_REC_FLOW && box)) && !loo) {
         /* pose clips and videos: relative to the classes' pooled spread
          * (the mean over the classes of a template's distance to its
          * class's nearest other), F times it; F from cross-validation */
