@@ -48,11 +48,12 @@ learnp() { # learnp P TAG OPTS: a model from person P's clips
 }
 OPTS_NEW="--box"
 OPTS_OLD=""
+OPTS_MARGIN="--box --reject margin"
 
 if [ "$mode" = classify ]; then
   echo "== real footage, leave one person out: invanim classify (9 clips a direction)"
   printf '   %-26s %-28s %7s %6s %9s\n' "learn" "trained on -> tested on" right wrong rejected
-  for opts in "$OPTS_NEW" "$OPTS_OLD"; do
+  for opts in "$OPTS_NEW" "$OPTS_MARGIN" "$OPTS_OLD"; do
     tr=0; tw=0; tj=0
     for p in 1 2; do
       q=$((3 - p))
@@ -75,7 +76,7 @@ ffmpeg -loglevel error -y -i "$data/video/vtest/vtest.avi" -vf scale=320:240 -pi
 "$Y" -o "$tmp/still.y4m" --frames 1800 --noise 2 --seed 3 "$tmp/PS7A1P1T1.y4m" || exit 1
 echo "== real footage, streams: invanim watch on the other person's 9 clips in a random order, 15-40 still frames after each"
 printf '   %-26s %-22s %-5s %6s %6s %7s %6s %10s %9s\n' "learn" "model -> stream" seed right wrong missed extra latest "vtest+still"
-for opts in "$OPTS_NEW" "$OPTS_OLD"; do
+for opts in "$OPTS_NEW" "$OPTS_MARGIN" "$OPTS_OLD"; do
   sr=0; sw=0; sm=0; se=0; fa=0
   for p in 1 2; do
     q=$((3 - p))

@@ -49,7 +49,7 @@ for u in bow call guide kick punch slash walk-back; do f="$D/dataset-1/dataset-1
 for f in $(files normal | grep -E '_walk|_run'); do render "$f" "$tmp/w/$(basename "$f" .bvh).y4m"; done
 echo "== renders of the styles through invanim watch (trained on the 18 normal-style renders of the hand actions)"
 printf '   %-32s %-22s %7s %6s %9s %12s\n' "learn" "tested on" right wrong rejected "negatives"
-for opts in "--box" "--box --negatives" ""; do
+for opts in "--box" "--box --reject margin" "--box --negatives" ""; do
   neg=""
   case $opts in *--negatives*) neg=$(for f in "$tmp"/w/*.y4m; do echo "$f:none"; done); opts=--box;; esac
   # shellcheck disable=SC2046,SC2086
