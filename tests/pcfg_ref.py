@@ -67,6 +67,7 @@ import random
 import subprocess
 import sys
 import tempfile
+import time
 from decimal import Decimal
 from fractions import Fraction
 
@@ -801,7 +802,11 @@ def main():
     os.makedirs(tmp, exist_ok=True)
     stats = {"nltk_inside": 0, "nltk_viterbi": 0, "search": 0, "strings": 0, "lattices": 0,
              "zero": 0, "search_tight": 0, "lattice_brute": 0, "unit_cycle": 0, "epsilon": 0, "invanim_runs": 0}
+    t_start = time.time()
     for fam in range(a.families):
+        if fam and fam % 5 == 0:    # a word every few families: the run takes about a minute
+            print("pcfg_ref: %d of %d families checked (%d s)" % (fam, a.families, time.time() - t_start),
+                  flush=True)
         cache = {}                  # (id(grammar), string) -> Exact, this family's grammars only
         terms, gs = make_family(rng, fam, a.big)
         files = []

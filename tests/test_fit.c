@@ -18,7 +18,7 @@
  *    fits (4 frames x 2 views, the camera 3 heights away, 640x480,
  *    f = 800); a single fit past 10% fails.  Asserted: the fit halves the
  *    initial error and stays within 5%; the issue's 2% target is reported
- *    (PASS/FAIL lines, `make bench-fit`), not met yet.
+ *    (`target ...: met` / `not met` lines, `make bench-fit`), not met yet.
  *    Printed: the mean, the worst fit and joint, the initial pose's error,
  *    and the error of a fit started at the true pose itself (what the noise
  *    alone costs: monocular depth, since a bone tilted out of the image
@@ -500,7 +500,9 @@ static void fit_clip(const char *name, const char *path)
                   100 * sum_mean / nfit, 100 * sum_init / nfit);
         CHECK_MSG(sum_mean / nfit <= 0.05, "%s: mean 3-D joint error %.3f%% of height > 5%%", name,
                   100 * sum_mean / nfit);
-        printf("%s: target (mean <= 2%% of height): %s\n", name, sum_mean / nfit <= 0.02 ? "PASS" : "FAIL");
+        /* a measurement against the issue's target, not a check: "not met"
+         * rather than a FAIL that reads as a failing test in a passing run */
+        printf("%s: target (mean <= 2%% of height): %s\n", name, sum_mean / nfit <= 0.02 ? "met" : "not met");
         /* From the pose 0.4 s earlier the image is fitted as well (the mean
          * RMS near the 1-pixel noise, from inits 10-120 px away), but one
          * view leaves the 3-D pose to the priors, centred on the wrong pose:

@@ -126,3 +126,19 @@ int cli_camera(const char *sub, const char *arg, ia_camera *c)
     }
     return 1;
 }
+
+int cli_nodes_in_view(const ia_skeleton *s, const ia_fix *values, const ia_camera *c)
+{
+    static ia_pose p;
+    static ia_xform w[INVANIM_MAX_JOINTS];
+    int j, n = 0;
+    ia_pose_from_channels(s, values, &p);
+    ia_fk(s, &p, w);
+    for (j = 0; j < s->njoints; j++) {
+        ia_fix u, v, d;
+        if (ia_camera_project(c, w[j].t, &u, &v, &d) && u >= 0 && v >= 0 &&
+            u <= ia_fix_from_int(c->width) && v <= ia_fix_from_int(c->height))
+            n++;
+    }
+    return n;
+}

@@ -35,6 +35,10 @@ int cli_read_bvh(const char *sub, const char *path, ia_skeleton *s, char **text,
  * in pixels, image size; eye and target in world coordinates, up +Y).  On
  * failure prints "invanim SUB: --camera: what is wrong" and returns 0. */
 int cli_camera(const char *sub, const char *arg, ia_camera *c);
+/* How many nodes of the pose of a MOTION row (values) the camera sees: in
+ * front of it and projected within its image (camera_arg.c).  0: the
+ * camera does not see the body, an error for render, fit and track. */
+int cli_nodes_in_view(const ia_skeleton *s, const ia_fix *values, const ia_camera *c);
 
 /* The keyframes of a keyframe file, in file order.  The format (what
  * invanim fit writes): one keyframe a line, the frame index (0..INT_MAX)
@@ -160,4 +164,6 @@ int cli_flow_segments(const char *sub, const char *path, const ia_flow_params *f
 int cli_parse_roi(const char *sub, const char *v, int *roi);
 int ia_cmd_watch(int argc, char **argv);
 int ia_cmd_motions(int argc, char **argv);
+int ia_cmd_project(int argc, char **argv);
+int ia_cmd_keyframes(int argc, char **argv);
 #endif

@@ -1,6 +1,6 @@
 /*
  * invanim fit --skeleton S.bvh --camera C --points P.txt [--init KF.txt] -o KF.txt
- *             [--depth-search]
+ *             [--depth-search] [--frame N]
  *
  * The paper's keyframe fit, scriptable: the pose whose projection matches
  * the clicked joints (damped least squares on the reprojection error, bone
@@ -17,7 +17,7 @@
 
 static const char fit_help[] =
     "usage: invanim fit --skeleton S.bvh --camera C --points P.txt [--init KF.txt] -o KF.txt\n"
-    "                   [--depth-search]\n"
+    "                   [--depth-search] [--frame N]\n"
     "\n"
     "Fit the body model to 2-D joint positions (the paper's keyframe fit): the\n"
     "pose whose projection through the camera matches the given joints, by\n"
@@ -40,12 +40,21 @@ static const char fit_help[] =
     "  --depth-search    then choose the body's distance by its marginal\n"
     "                    likelihood (helps a rough init, whose fit leans toward\n"
     "                    the camera; slightly worse from a close one)\n"
+    "  --frame N         the result's frame index (0..2147483647; the video frame\n"
+    "                    the clicks are from), as track's --keyframes expects it\n"
     "  -o KF.txt         the result\n"
     "\n"
     "Keyframe files: one keyframe a line, the frame index followed by every\n"
     "channel value in the BVH's channel order (the numbers of a MOTION row);\n"
-    "`#` comments.  The result keeps --init's frame index (else 0), 6 decimals.\n"
-    "A summary (iterations, RMS reprojection error) goes to stderr.\n"
+    "`#` comments.  The result keeps --init's frame index (else 0) unless --frame\n"
+    "gives it, 6 decimals.  A summary (iterations, RMS reprojection error) goes to\n"
+    "stderr.  Each clicked joint gives two coordinates; the pose parameters they\n"
+    "move are the body's position (3) and orientation (up to 3) and, for each joint\n"
+    "with clicked joints below it, 2 per bone of non-zero length leading to them\n"
+    "(its direction; 3 at most per joint).  When the clicked joints give fewer\n"
+    "coordinates than that, a\n"
+    "warning names how many joints it needed: the rest of the pose came from the\n"
+    "initial pose, not from the clicks.\n"
     "\n"
     "Exit status: 0 ok (also when the iteration limit was reached first: a\n"
     "warning says so), 1 bad input or a failed fit (messages name FILE:LINE;\n"
@@ -150,6 +159,39 @@ fail:
     return 0;
 }
 
+/* The pose parameters the clicked nodes move (see fit_help): the root's
+ * position (3), and for every node with rotation channels 2 per child
+ * branch holding a clicked node (the direction of the bone toward it), 3 at
+ * most; *distinct the clicked nodes, each counted once. */
+static int determined_params(const ia_skeleton *s, const ia_fit_obs *obs, int nobs, int *distinct)
+{
+    static unsigned char seen[INVANIM_MAX_JOINTS], below[INVANIM_MAX_JOINTS];
+    static int branches[INVANIM_MAX_JOINTS];
+    int i, j, params = 3;
+    memset(seen, 0, sizeof seen);
+    memset(below, 0, sizeof below);
+    memset(branches, 0, sizeof branches);
+    *distinct = 0;
+    for (i = 0; i < nobs; i++)
+        if (!seen[obs[i].joint]) {
+            seen[obs[i].joint] = 1;
+            (*distinct)++;
+        }
+    /* children come after their parents: one pass from the leaves */
+    for (j = s->njoints - 1; j >= 0; j--) {
+        if (seen[j]) below[j] = 1;
+        if (below[j] && s->j[j].parent >= 0) {
+            const ia_joint *c = &s->j[j];
+            below[c->parent] = 1;
+            /* a zero-length bone moves nothing its own rotation does not */
+            if (c->has_pos || c->offset.x || c->offset.y || c->offset.z) branches[c->parent]++;
+        }
+    }
+    for (j = 0; j < s->njoints; j++)
+        if (s->j[j].has_rot) params += 2 * branches[j] < 3 ? 2 * branches[j] : 3;
+    return params;
+}
+
 /* The first keyframe of path (cli_read_keyframes) into index and values. */
 static int read_keyframe(const char *path, const ia_skeleton *s, long *index, ia_fix *values)
 {
@@ -238,7 +280,7 @@ int ia_cmd_fit(int argc, char **argv)
     ia_status st;
     void *work = NULL;
     FILE *f;
-    int depth_search = 0;
+    int depth_search = 0, frame_arg = -1;
 
     if (cli_wants_help(argc, argv)) {
         fputs(fit_help, stdout);
@@ -247,6 +289,13 @@ int ia_cmd_fit(int argc, char **argv)
     for (i = 1; i < argc; i++) {
         const char **dst;
         if (!strcmp(argv[i], "--depth-search")) { depth_search = 1; continue; }
+        if (!strcmp(argv[i], "--frame")) {
+            const char *fv = cli_value("fit", argc, argv, &i);
+            int fr;
+            if (!fv || !cli_int("fit", "--frame", fv, 0, 2147483647L, &fr)) return 2;
+            frame_arg = fr;
+            continue;
+        }
         dst = !strcmp(argv[i], "--skeleton") ? &skel
                            : !strcmp(argv[i], "--camera") ? &camarg
                            : !strcmp(argv[i], "--points") ? &pts
@@ -288,6 +337,24 @@ int ia_cmd_fit(int argc, char **argv)
     } else {
         rest_init(&s, &cam, obs, nobs, values);
     }
+    {
+        int inside = 0;
+        for (i = 0; i < nobs; i++)
+            inside += obs[i].u >= 0 && obs[i].v >= 0 && obs[i].u <= ia_fix_from_int(cam.width) &&
+                      obs[i].v <= ia_fix_from_int(cam.height);
+        if (!inside) {
+            fprintf(stderr, "invanim fit: %s: none of the %d clicked points is inside the camera's %dx%d "
+                            "image (--camera)\n", pts, nobs, cam.width, cam.height);
+            goto done;
+        }
+        if (!cli_nodes_in_view(&s, values, &cam)) {
+            fprintf(stderr, "invanim fit: --camera: the camera sees no joint of the initial pose (%s): all "
+                            "behind it or outside its %dx%d image; give a camera that sees the body or "
+                            "an --init pose in its view\n",
+                    initp ? initp : skel, cam.width, cam.height);
+            goto done;
+        }
+    }
     memcpy(prev, values, (size_t)s.nchannels * sizeof *values);
     ia_pose_from_channels(&s, values, &init);
 
@@ -310,7 +377,17 @@ int ia_cmd_fit(int argc, char **argv)
         fprintf(stderr, "invanim fit: depth search: the body moved %.2f%% %s the camera (%d trials)\n",
                 100 * fabs(ia_fix_to_double(rep.depth_shift)),
                 rep.depth_shift < 0 ? "toward" : "away from", rep.depth_trials);
+    {
+        int distinct = 0, params = determined_params(&s, obs, nobs, &distinct);
+        if (2 * distinct < params)
+            fprintf(stderr, "invanim fit: warning: %d clicked joint%s give%s %d coordinates for the %d pose "
+                            "parameters %s move%s; at least %d clicked joints are needed to determine "
+                            "them (the rest of this pose is the initial pose's, not measured)\n",
+                    distinct, distinct == 1 ? "" : "s", distinct == 1 ? "s" : "", 2 * distinct, params,
+                    distinct == 1 ? "it" : "they", distinct == 1 ? "s" : "", (params + 1) / 2);
+    }
     ia_pose_to_channels(&s, &out, prev, values);
+    if (frame_arg >= 0) index = frame_arg;
 
     /* The line, then the output (a temporary renamed into place). */
     ll = ia_bvh_write_frame(&s, values, NULL, 0) + 1;

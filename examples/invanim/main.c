@@ -26,6 +26,8 @@ static const struct {
     {"motions", ia_cmd_motions, "write the built-in demo motions (three actions and others) as BVH"},
     {"watch", ia_cmd_watch, "watch a video or camera for learned actions and raise alarms"},
     {"recognize", ia_cmd_recognize, "segment a BVH motion and parse it: which grammar it is"},
+    {"project", ia_cmd_project, "project a BVH frame's joints through a camera: fit's clicks"},
+    {"keyframes", ia_cmd_keyframes, "turn a keyframe file into a BVH motion to look at"},
 };
 
 static void usage(FILE *f)

@@ -19,9 +19,11 @@
  * Every take varies duration, amplitude, where the body stands and a slow
  * idle sway, from a seeded generator: the same seed gives the same files.
  */
+#include <errno.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 
 #include "cli.h"
 
@@ -33,7 +35,11 @@ static const char motions_help[] =
     "Write the built-in demo motions as BVH files into DIR (which must exist):\n"
     "train_{wave,raise,squat}_{1..K}.bvh, sequence.bvh with sequence.txt (its\n"
     "actions in order), and other.bvh (motion that is none of them).  Default\n"
-    "seed 1, 25 frames per second, K = 6 takes of each action.\n";
+    "seed 1, 25 frames per second, K = 6 takes of each action.\n"
+    "\n"
+    "Exit status: 0 ok, 1 when DIR is not an existing directory or a file cannot be\n"
+    "written (each file is a temporary renamed into place: none is left half\n"
+    "written), 2 bad usage.\n";
 
 #define NJ 15
 static const char skeleton_bvh[] =
@@ -245,6 +251,14 @@ int ia_cmd_motions(int argc, char **argv)
         }
     }
     if (!dir) { fprintf(stderr, "usage: invanim motions DIR [--seed N] [--fps F] [--takes K]\n"); return 2; }
+    {
+        struct stat sb;
+        if (stat(dir, &sb) != 0 || !S_ISDIR(sb.st_mode)) {
+            fprintf(stderr, "invanim motions: %s: %s (DIR must be an existing directory: mkdir -p %s)\n", dir,
+                    stat(dir, &sb) != 0 ? strerror(errno) : "not a directory", dir);
+            return 1;
+        }
+    }
     rng_state = 2654435761u * (unsigned)(seed + 1);
     clock_t0 = (int)between(0, SWAY_PERIOD);
     for (i = 0; i < 3; i++)
@@ -296,7 +310,7 @@ int ia_cmd_motions(int argc, char **argv)
             goto out;
         if (!write_bvh(dir, "other.bvh", &t, fps)) goto out;
     }
-    printf("motions: %s: train_{wave,raise,squat}_{1..4}.bvh, sequence.bvh (%s), other.bvh\n", dir, "see sequence.txt");
+    printf("motions: %s: train_{wave,raise,squat}_{1..%d}.bvh, sequence.bvh (%s), other.bvh\n", dir, takes, "see sequence.txt");
     rc = 0;
 out:
     free(t.f);

@@ -60,7 +60,12 @@ static const char render_help[] =
     "                      from an xorshift64* generator seeded by --seed, one\n"
     "                      stream over the output frames in order, so the same\n"
     "                      command always writes the same video on every platform\n"
-    "  --seed N            the noise generator's seed, 0..2147483647 (default 1)\n";
+    "  --seed N            the noise generator's seed, 0..2147483647 (default 1)\n"
+    "\n"
+    "A camera that sees no part of the body in any rendered frame is an error.\n"
+    "\n"
+    "Exit status: 0 ok, 1 bad input (messages name FILE:LINE; no output file is\n"
+    "left) or a camera that does not see the body, 2 bad usage.\n";
 
 /* fps = 1e9 / frame_ns / step as a small ratio: an integer rate when the
  * frame time is one to 0.1%, else the exact ratio. */
@@ -136,7 +141,7 @@ int ia_cmd_render(int argc, char **argv)
     const char *path = NULL, *cam_arg = NULL, *out = NULL, *bg_path = NULL, *shape_path = NULL;
     const char *frames_arg = NULL, *v;
     unsigned flags = 0;
-    int i, step = 1, a, b, motion_line, fnum, fden, frame, rc = 1, bg_open = 0, seed = 1;
+    int i, step = 1, a, b, motion_line, fnum, fden, frame, rc = 1, bg_open = 0, seed = 1, seen = 0, nout = 0;
     double noise = 0;
     noise_rng rng;
     char *text = NULL, err[IA_ERRMSG];
@@ -296,6 +301,12 @@ int ia_cmd_render(int argc, char **argv)
             fprintf(stderr, "invanim render: frame %d: %s\n", frame, ia_strerror(st));
             goto done;
         }
+        nout++;
+        if (!seen) { /* anything drawn: depth written, or a pixel changed */
+            size_t p;
+            for (p = 0; p < npix && !seen; p++)
+                seen = zbuf[p] != 0 || luma[p] != (bg_path ? bgl[p] : 64);
+        }
         if (bg_path) {
             /* Neutral colour under the body: a chroma sample whose 2x2
              * luma block was drawn on. */
@@ -316,6 +327,12 @@ int ia_cmd_render(int argc, char **argv)
             fprintf(stderr, "invanim render: %s\n", err);
             goto done;
         }
+    }
+    if (!seen) {
+        fprintf(stderr, "invanim render: --camera: the camera sees no part of the body in any of the %d "
+                        "frame%s rendered (%d..%d of %s): behind it or outside its %dx%d image; "
+                        "nothing written\n", nout, nout == 1 ? "" : "s", a, b - 1, path, cam.width, cam.height);
+        goto done;
     }
     if (ia_y4m_commit(&wr, err, sizeof err) != IA_OK) {
         fprintf(stderr, "invanim render: %s\n", err);

@@ -45,7 +45,8 @@ static const char track_help[] =
     "                     frame index (from 0) followed by every channel value in the\n"
     "                     BVH's channel order (the numbers of a MOTION row); `#`\n"
     "                     comments.  At least one; indices strictly increasing (no\n"
-    "                     repeats) and below the video's frame count\n"
+    "                     repeats) and below the video's frame count; the camera\n"
+    "                     must see some joint of every keyframe's pose\n"
     "  -o OUT.bvh         the result: the skeleton's HIERARCHY and one MOTION row per\n"
     "                     video frame.  A keyframe's row is its values as given; the\n"
     "                     other rows' Euler angles continue the previous row's (the\n"
@@ -570,6 +571,13 @@ static int check_keyframes(const track_run *r)
                             "(%s has %d frame%s, 0..%d)\n",
                     r->kf_path, r->kf.line[i], r->kf.frame[i], r->video, r->nframes,
                     r->nframes == 1 ? "" : "s", r->nframes - 1);
+            return 0;
+        }
+    for (i = 0; i < r->kf.n; i++)
+        if (!cli_nodes_in_view(&r->s, r->kf.values + (size_t)i * (size_t)r->s.nchannels, &r->cam)) {
+            fprintf(stderr, "invanim track: %s:%d: --camera: the camera sees no joint of keyframe %ld "
+                            "(all behind it or outside its %dx%d image)\n",
+                    r->kf_path, r->kf.line[i], r->kf.frame[i], r->cam.width, r->cam.height);
             return 0;
         }
     return 1;
