@@ -10470,6 +10470,8 @@ size_t ia_rec_model_write(const ia_rec_model *m, char *buf, size_t cap)
         if (f->roi[2] > 0) {
             ia__sb_puts(&b, "roi");
             for (q = 0; q < 4; q++) { ia__sb_putc(&b, ' '); ia__sb_int(&b, f->roi[q]); }
+            if (f->roi_frame[0] > 0 && f->roi_frame[1] > 0) /* the frames it was given in */
+                for (q = 0; q < 2; q++) { ia__sb_putc(&b, ' '); ia__sb_int(&b, f->roi_frame[q]); }
             ia__sb_putc(&b, '\n');
         }
     }
@@ -10728,10 +10730,13 @@ ia_status ia_rec_model_parse_ex(const char *text, size_t len, ia_rec_model *m, i
                 (nw >= 14 && !ia__word_int(w[13], wl[13], 0, 1, &f->box)) ||
                 (nw == 15 && !ia__word_int(w[14], wl[14], 0, IA_WATCH_MAX_SMOOTH, &f->smooth)) || !ia__flow_params_ok(f))
                 IA__MFAILM(IA_ERR_FORMAT, "bad flow parameters (see ia_flow_params for their ranges)", NULL, 0, NULL);
-        } else if (ia__eqi(w[0], wl[0], "roi") && nw == 5 && kind == IA_REC_FLOW && stage == 1) {
+        } else if (ia__eqi(w[0], wl[0], "roi") && (nw == 5 || nw == 7) && kind == IA_REC_FLOW && stage == 1) {
             for (i = 0; i < 4; i++)
                 if (!ia__word_int(w[1 + i], wl[1 + i], i < 2 ? 0 : 16, 65535, &m->flow.roi[i]))
                     IA__MFAILM(IA_ERR_FORMAT, "roi value ", w[1 + i], wl[1 + i], " is not a whole number in 0..65535 (w, h >= 16)");
+            for (i = 0; nw == 7 && i < 2; i++) /* the frame size it was given in */
+                if (!ia__word_int(w[5 + i], wl[5 + i], 16, 65535, &m->flow.roi_frame[i]))
+                    IA__MFAILM(IA_ERR_FORMAT, "roi frame size ", w[5 + i], wl[5 + i], " is not a whole number in 16..65535");
         } else if (ia__eqi(w[0], wl[0], "dim") && nw == 2 && stage == 1) {
             if (!ia__word_int(w[1], wl[1], 1, INVANIM_TRAJ_MAX_DIM, &dim))
                 IA__MFAILM(IA_ERR_FORMAT, "dim ", w[1], wl[1], " is not 1..INVANIM_TRAJ_MAX_DIM");
@@ -10869,6 +10874,7 @@ void ia_flow_default_params(ia_flow_params *p)
     p->box = 0;
     p->smooth = 0;
     p->lean = 0;
+    p->roi_frame[0] = p->roi_frame[1] = 0;
 }
 
 static int ia__flow_params_ok(const ia_flow_params *p)

@@ -1704,6 +1704,10 @@ typedef struct ia_flow_params {
                                the memory (see "Lean sparse LK" at the end;
                                0 also takes INVANIM_WATCH_LEAN).  Not kept
                                in models. */
+    int roi_frame[2];       /* the frame size (W, H) roi was given in (0:
+                               unknown; a model keeps it on its roi line), so
+                               a caller can tell a region learned on other
+                               frames; ia_watch_init does not read it */
 } ia_flow_params;
 void ia_flow_default_params(ia_flow_params *p);
 
@@ -1846,7 +1850,8 @@ void ia_rec_motion_channels(const ia_rec_model *m, const ia_fix *heading, const 
  *   motion SCALE_H SCALE_U MEAN_SPEED   (poses with motion channels)
  *   flow GX GY CX CY WIN LEVELS ON OFF HOLD MIN REST MAGNITUDE [BOX [SMOOTH]]
  *                             (flow: ia_flow_params; BOX, SMOOTH when not 0)
- *   roi X Y W H               (flow, optional: the region learned on)
+ *   roi X Y W H [FW FH]       (flow, optional: the region learned on, and the
+ *                             size of the frames it was given in)
  *   kl DIM K TOTAL_VAR        (poses, flow) then `mean` DIM numbers, K lines
  *                             `axis VAR` + DIM numbers
  *   class LABEL               (once per class, in order)

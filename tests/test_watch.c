@@ -290,6 +290,25 @@ static void test_model_text(void)
     CHECK_EQ_INT(back.kl.dim, 18);
     CHECK_EQ_INT(back.ntempl, model.ntempl);
     for (i = 0; i < 18; i++) CHECK_NEAR(ia_fix_to_double(back.kl.axis[1][i]), ia_fix_to_double(model.kl.axis[1][i]), 1e-5);
+    CHECK_EQ_INT(back.flow.roi_frame[0], 0); /* not given: none written, none read */
+    /* the frame size the region was given in: written on the roi line, read back */
+    {
+        static char b2[1 << 18];
+        size_t n2;
+        model.flow.roi_frame[0] = 320; model.flow.roi_frame[1] = 240;
+        n2 = ia_rec_model_write(&model, b2, sizeof b2);
+        model.flow.roi_frame[0] = model.flow.roi_frame[1] = 0;
+        CHECK(strstr(b2, "\nroi 10 0 100 120 320 240\n") != NULL);
+        CHECK_EQ_INT(ia_rec_model_parse(b2, n2, &back, &line), IA_OK);
+        CHECK_EQ_INT(back.flow.roi_frame[0], 320);
+        CHECK_EQ_INT(back.flow.roi_frame[1], 240);
+        CHECK_EQ_INT(back.flow.roi[2], 100);
+        {
+            char *at = strstr(b2, "320 240\n");
+            at[0] = '9'; at[1] = ' '; at[2] = ' '; /* "9   240": below 16 */
+            CHECK_EQ_INT(ia_rec_model_parse(b2, n2, &back, &line), IA_ERR_FORMAT);
+        }
+    }
     /* malformed: the flow line with a field missing, cells that do not
      * match the KL dimension, an off threshold above on: each names its line */
     {

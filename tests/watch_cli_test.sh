@@ -31,7 +31,7 @@ for f in "$tmp"/train_*.y4m; do
 done
 "$inv" learn -o "$tmp/m.model" --roi "$ROI" --grid 10x12 "$@" 2>"$tmp/learn.err"
 check "learn on .y4m clips" "[ \$? -eq 0 ] && head -2 $tmp/m.model | tail -1 | grep -qx 'kind flow'"
-check "the model keeps the region" "grep -qx 'roi 80 0 160 240' $tmp/m.model"
+check "the model keeps the region and the frame size it was given in" "grep -qx 'roi 80 0 160 240 320 240' $tmp/m.model"
 check "learn says what it learned" "grep -q '18 templates of 3 classes (video flow paths' $tmp/learn.err"
 
 # the clip of known actions
@@ -45,7 +45,7 @@ check "event lines: fields in order" "grep '^event' $tmp/w.out | grep -vqE '^eve
 check "six events" "[ \$(grep -c '^event' $tmp/w.out) -eq 6 ]"
 check "latency at most 2 frames, event frame = end + latency" "awk '/^event/ { for (i = 2; i <= NF; i++) { split(\$i, kv, \"=\"); v[kv[1]] = kv[2] } if (v[\"latency\"] > 2 || v[\"frame\"] != v[\"end\"] + v[\"latency\"]) bad = 1 } END { exit bad }' $tmp/w.out"
 check "an alarm line after each event" "[ \$(awk '/^event/ { e = \$2; a = \$4; next } /^alarm/ { if (\$2 == e && \$4 == a) n++ } END { print n + 0 }' $tmp/w.out) -eq 6 ]"
-check "summary line" "tail -1 $tmp/w.out | grep -qE '^summary frames=[0-9]+ seconds=[0-9.]+ fps=[0-9.]+ events=6 alarms=6 dropped=[0-9]+ latency_max=[0-2] latency_ms_max=[0-9.]+ maxrss_kb=[0-9]+\$'"
+check "summary line" "tail -1 $tmp/w.out | grep -qE '^summary frames=[0-9]+ seconds=[0-9.]+ fps=[0-9.]+ events=6 alarms=6 dropped=[0-9]+ latency_max=[0-2] latency_ms_max=[0-9.]+ maxrss_kb=[0-9]+ actions=6 grammar_events=0\$'"
 check "frames: all of the clip" "tail -1 $tmp/w.out | grep -q \"frames=\$($b/y4m_loop $tmp/sequence.y4m count) \""
 check "the picture: 3 x 2 panels of 320x240" "[ \"\$(head -c 15 $tmp/p.ppm | tr '\n' ' ')\" = 'P6 960 480 255 ' ]"
 
@@ -110,6 +110,40 @@ done
 check "grammar events ($gs / $exp)" "[ \"\$(echo $gs)\" = \"\$(echo $exp)\" ]"
 check "grammar event lines" "grep '^event .* grammar=' $tmp/g.out | head -1 | grep -qE '^event frame=[0-9]+ time=[0-9.]+ grammar=[a-z]+ posterior=[0-9.e+-]+ latency=[0-2]\$'"
 check "alarms name the grammar" "[ \$(grep -c '^alarm .* action=\(twice\|squat\) ' $tmp/g.out) -eq \$(echo $exp | wc -w) ]"
+check "summary: events= counts the action and the grammar events, actions= and grammar_events= each" \
+  "tail -1 $tmp/g.out | grep -q \" events=\$(grep -c '^event' $tmp/g.out) .* actions=\$(grep -c '^event .* action=' $tmp/g.out) grammar_events=\$(echo $exp | wc -w)\\$\""
+# a grammar over words that are none of the model's labels can never fire
+cat > "$tmp/nowords.pcfg" <<'G'
+S -> 'jump' 'kick' [1.0]
+G
+"$inv" watch --source "file:$tmp/other.y4m" --model "$tmp/m.model" --grammar "$tmp/nowords.pcfg" --frames 5 >"$tmp/n.out" 2>"$tmp/n.err"
+check "a grammar with none of the model's labels: an error naming it and the labels" \
+  "[ \$? -eq 1 ] && grep -q 'nowords.pcfg: none of its words (jump kick) is a label of .*m.model (raise squat wave)' $tmp/n.err && ! grep -q '^summary' $tmp/n.out"
+cat > "$tmp/some.pcfg" <<'G'
+S -> 'wave' [0.5] | 'jump' [0.5]
+G
+"$inv" watch --source "file:$tmp/other.y4m" --model "$tmp/m.model" --grammar "$tmp/some.pcfg" --frames 5 >/dev/null 2>"$tmp/n.err"
+check "a grammar with some words not labels: a warning naming them" "[ \$? -eq 0 ] && grep -q 'warning: .*some.pcfg: the words jump are not labels' $tmp/n.err"
+# a model whose region was learned on 320x240 frames, on 640x480 and 320x320 video
+"$inv" render "$tmp/sequence.bvh" --camera 600,320,240,640,480:0,100,340:0,95,0 --textured --noise 2 --seed 3 -o "$tmp/big.y4m" 2>/dev/null
+"$inv" watch --source "file:$tmp/big.y4m" --model "$tmp/m.model" --quiet >"$tmp/big.out" 2>"$tmp/big.err"
+gotb=$(sed -n 's/^event .* action=\([^ ]*\) .*/\1/p' "$tmp/big.out" | tr '\n' ' ')
+check "a region learned on 320x240 scaled to 640x480 video, said so" "grep -q 'region 80,0,160,240 was learned on 320x240 frames; scaled to 160,0,320,480' $tmp/big.err"
+# what the scaled region gives, against the region as learned (the top-left
+# quarter of these frames); measured when written: 5 of the 6 (the first
+# raise is rejected: 12.8 of its spread away, at twice the resolution) and 0
+"$inv" watch --source "file:$tmp/big.y4m" --model "$tmp/m.model" --roi "$ROI" --quiet >"$tmp/big0.out" 2>/dev/null
+n0=$(grep -c '^event' "$tmp/big0.out")
+# the events are the clip's actions in order with at most one left out
+subseq() { echo "$1 | $2" | awk -F'|' '{ n = split($1, g, " "); m = split($2, w, " "); j = 1
+  for (i = 1; i <= m && j <= n; i++) if (w[i] == g[j]) j++; exit !(j == n + 1 && n >= m - 1) }'; }
+check "the actions at twice the size: all but at most one, in order ($gotb / $want), against $n0 with the region as learned" \
+  "subseq \"$gotb\" \"$want\" && [ $n0 -eq 0 ]"
+"$inv" render "$tmp/sequence.bvh" --camera 300,160,160,320,320:0,100,340:0,95,0 --frames 0:5 -o "$tmp/sq.y4m" 2>/dev/null
+"$inv" watch --source "file:$tmp/sq.y4m" --model "$tmp/m.model" --quiet >"$tmp/sq.out" 2>"$tmp/sq.err"
+check "another frame shape: an error asking for --roi" "[ \$? -eq 1 ] && grep -q 'learned on 320x240 frames; .* are 320x320, another shape: give --roi' $tmp/sq.err"
+"$inv" watch --source "file:$tmp/sq.y4m" --model "$tmp/m.model" --roi 80,0,160,240 --quiet >/dev/null 2>"$tmp/sq.err"
+check "... and --roi given: it runs" "[ \$? -eq 0 ]"
 
 # a long stream on standard input: the other clip looped 12 times
 n=$(sed -n 's/^summary frames=\([0-9]*\) .*/\1/p' "$tmp/o.out")
@@ -149,6 +183,10 @@ expect_fail "no such camera" 1 "/dev/video99" "$inv" watch --source v4l2:/dev/vi
 expect_fail "no libcamera camera" 1 "libcamera" "$inv" watch --source libcamera --model "$tmp/m.model"
 expect_fail "no such GPIO chip" 1 "gpiochip99" "$inv" watch --source "file:$tmp/sequence.y4m" --model "$tmp/m.model" --alarm gpio:gpiochip99:3
 expect_fail "bad GPIO spec" 2 "--alarm gpio:" "$inv" watch --source "file:$tmp/sequence.y4m" --model "$tmp/m.model" --alarm gpio:chip
+"$inv" watch --source "file:$tmp/sequence.y4m" --model "$tmp/m.model" --alarm gpio:gpiochip0: 2>"$tmp/spec.err" >/dev/null
+check "a bad GPIO spec named once (no repeated prefix)" "[ \$? -eq 2 ] && [ \$(grep -o 'gpio:gpiochip0:' $tmp/spec.err | wc -l) -eq 1 ]"
+"$inv" watch --help > "$tmp/help.txt"
+check "watch --help documents :uapi" "grep -q ':uapi' $tmp/help.txt"
 # learn: a clip without motion, and mixed kinds
 "$inv" render "$tmp/other.bvh" --camera "$CAM" --frames 0:20 -o "$tmp/still.y4m"
 expect_fail "learn: no motion" 1 "$tmp/still.y4m: no motion found" "$inv" learn -o "$tmp/n.model" "$tmp/still.y4m:x" "$tmp/train_wave_1.y4m:wave"

@@ -14,6 +14,7 @@
 #include <unistd.h>
 
 #include "cli.h"
+#include "ia_y4m.h"
 
 /* The default time weight of pose clips and videos (ia_match_params):
  * 0.5, from leave-one-style-out folds on Bandai Namco's four styles (any
@@ -66,7 +67,8 @@ static const char learn_help[] =
     "  --band B        elastic matching band (default 4; -1: none)\n"
     "  --dir-weight W  weight of the directions in the match (default 0.05)\n"
     "  --roi x,y,w,h   videos: the region watched (kept in the model as watch's\n"
-    "                  default; default the whole frame)\n"
+    "                  default, with the first clip's frame size, so watch scales\n"
+    "                  it to other frames; default the whole frame)\n"
     "  --grid NxM      videos: LK points across and down the region (10x8;\n"
     "                  --box: 24x18)\n"
     "  --cells NxM     videos: descriptor cells (3x3; 2 values each)\n"
@@ -556,6 +558,17 @@ int ia_cmd_learn(int argc, char **argv)
         ia_fix *rows[1];
         ia_flow_default_params(&model.flow);
         memcpy(model.flow.roi, flow_roi, sizeof flow_roi);
+        if (flow_roi[2] > 0) { /* the frame size the region is given in: watch tells other frames */
+            ia_y4m_reader yr;
+            char yerr[IA_ERRMSG];
+            if (ia_y4m_open(&yr, file[0], yerr, sizeof yerr) != IA_OK) {
+                fprintf(stderr, "invanim learn: %s\n", yerr);
+                goto out;
+            }
+            model.flow.roi_frame[0] = yr.width;
+            model.flow.roi_frame[1] = yr.height;
+            ia_y4m_close(&yr);
+        }
         if (grid[0]) { model.flow.grid_x = grid[0]; model.flow.grid_y = grid[1]; }
         if (cells[0]) { model.flow.cells_x = cells[0]; model.flow.cells_y = cells[1]; }
         if (box) {

@@ -30,7 +30,7 @@
 static const char watch_help[] =
     "usage: invanim watch --source file:CLIP.y4m|v4l2:/dev/videoN|libcamera[:ID]\n"
     "                     --model MODEL [--grammar G.pcfg ...]\n"
-    "                     [--alarm stdout|gpio:CHIP:LINE[:pulse=MS|:latch][:active-low]]\n"
+    "                     [--alarm stdout|gpio:CHIP:LINE[:pulse=MS|:latch][:active-low][:uapi]]\n"
     "                     [--roi x,y,w,h] [--picture OUT.ppm] [--frames N] [--timeout MS]\n"
     "                     [--size WxH] [--record OUT.y4m] [--quiet] [--verbose]\n"
     "\n"
@@ -47,7 +47,8 @@ static const char watch_help[] =
     "  --grammar G     a PCFG (NLTK syntax) over the model's labels; repeatable\n"
     "  --alarm A       stdout (default): an `alarm` line; gpio:CHIP:LINE: drive the\n"
     "                  line (pulse of 100 ms by default, :pulse=MS, :latch until\n"
-    "                  exit, :active-low)\n"
+    "                  exit, :active-low; :uapi the kernel's GPIO character device\n"
+    "                  directly even in a build with libgpiod)\n"
     "  --roi x,y,w,h   the region watched (default: the whole frame)\n"
     "  --picture P     write a PPM of the first six events: each one's fastest\n"
     "                  frame, its tracked points (green), their flow (red, 4x),\n"
@@ -68,10 +69,17 @@ static const char watch_help[] =
     "  event frame=F time=T grammar=NAME posterior=P latency=L   (with grammars)\n"
     "  alarm frame=F time=T action=LABEL output=stdout|gpio\n"
     "  summary frames=N seconds=S fps=F events=E alarms=A dropped=D latency_max=L\n"
-    "          latency_ms_max=M maxrss_kb=K\n"
+    "          latency_ms_max=M maxrss_kb=K actions=C grammar_events=G\n"
     "F: the frame (0-based); T: its time in seconds (frame / fps); L: frames from\n"
     "the frame that completed the action to the alarm; M: the same in wall-clock\n"
-    "milliseconds.  SIGINT, SIGTERM, SIGHUP and SIGQUIT stop the watch cleanly,\n"
+    "milliseconds.  E: every event line (C action events plus G grammar events).\n"
+    "D: stretches of motion that matched no action and were let go (after the\n"
+    "model's rest of quiet frames, or longer than the watch holds); not frames\n"
+    "lost (a file loses none; a camera's driver drops frames of its own).  A\n"
+    "grammar whose words are none of the model's labels is an error (it could\n"
+    "never fire); some words that are not labels, a warning.  A model's region\n"
+    "learned on frames of another size is scaled to the source's (a note says\n"
+    "so); of another shape, an error asking for --roi.  SIGINT, SIGTERM, SIGHUP and SIGQUIT stop the watch cleanly,\n"
     "from any source (a pipe too): the summary line, exit 0, --record commits\n"
     "what it has, the GPIO line is left inactive and released.  When the source\n"
     "ends, a GPIO pulse still running is finished first.\n"
@@ -439,6 +447,39 @@ static int raise_alarm(alarm_out *a, int frame, double t, const char *label)
     return 1;
 }
 
+/* A grammar's words (terminals) against the model's labels: none of them
+ * a label is an error (the grammar could never complete a sentence); some
+ * not labels is a warning naming them. */
+static int grammar_words_ok(const char *gpath, const ia_pcfg *g, const char *mpath, const ia_rec_model *m)
+{
+    char missing[512], labels[512];
+    size_t ml = 0, ll = 0;
+    int sym, c, nterm = 0, nknown = 0;
+    missing[0] = labels[0] = 0;
+    for (c = 0; c < m->nclass; c++)
+        if (ll < sizeof labels - 1)
+            ll += (size_t)snprintf(labels + ll, sizeof labels - ll, "%s%s", c ? " " : "", m->label[c]);
+    for (sym = 0; sym < g->nsym; sym++) {
+        const char *name;
+        if (!g->is_term[sym]) continue;
+        name = ia_pcfg_symbol_name(g, sym);
+        nterm++;
+        for (c = 0; c < m->nclass && strcmp(m->label[c], name); c++) continue;
+        if (c < m->nclass) nknown++;
+        else if (ml < sizeof missing - 1)
+            ml += (size_t)snprintf(missing + ml, sizeof missing - ml, "%s%s", nterm - nknown > 1 ? " " : "", name);
+    }
+    if (nterm > 0 && nknown == 0) {
+        fprintf(stderr, "invanim watch: %s: none of its words (%s) is a label of %s (%s): it could never fire\n", gpath,
+                missing, mpath, labels);
+        return 0;
+    }
+    if (nknown < nterm)
+        fprintf(stderr, "invanim watch: warning: %s: the words %s are not labels of %s (%s): rules using them never "
+                        "apply\n", gpath, missing, mpath, labels);
+    return 1;
+}
+
 static ia_rec_model model;
 static ia_pcfg grammars[MAX_GRAMMARS];
 static ia_watch watcher;
@@ -452,6 +493,7 @@ int ia_cmd_watch(int argc, char **argv)
     const char *gpath[MAX_GRAMMARS];
     int ng = 0, i, rc = 1, roi[4] = {0, 0, 0, 0}, have_roi = 0, max_frames = -1, timeout = 2000, quiet = 0;
     int want_w = 320, want_h = 240, frames = 0, events = 0, lat_max = 0, got, k, verbose = 0, tries = 0;
+    int actions = 0, gevents = 0;
     double lat_ms_max = 0, t0, secs, stamps[STAMPS];
     source s;
     int src_open = 0;
@@ -518,11 +560,13 @@ int ia_cmd_watch(int argc, char **argv)
         ia_gpio_spec gs;
         char err[IA_ERRMSG];
         if (strncmp(alarm, "gpio:", 5)) {
-            fprintf(stderr, "invanim watch: --alarm %s: expected stdout or gpio:CHIP:LINE[:pulse=MS|:latch][:active-low]\n", alarm);
+            fprintf(stderr, "invanim watch: --alarm %s: expected stdout or gpio:CHIP:LINE[:pulse=MS|:latch][:active-low][:uapi]\n", alarm);
             return 2;
         }
         if (ia_gpio_spec_parse(alarm + 5, &gs, err, sizeof err) != IA_OK) {
-            fprintf(stderr, "invanim watch: --alarm %s: %s\n", alarm, err);
+            /* the port's message names the spec itself ("gpio:SPEC: ...") */
+            if (!strncmp(err, "gpio:", 5)) fprintf(stderr, "invanim watch: --alarm %s\n", err);
+            else fprintf(stderr, "invanim watch: --alarm %s: %s\n", alarm, err);
             return 2;
         }
         if (!cli_read_rec_model("watch", mpath, &model)) return 1;
@@ -541,6 +585,7 @@ int ia_cmd_watch(int argc, char **argv)
     }
     for (k = 0; k < ng; k++) {
         if (!cli_read_pcfg("watch", gpath[k], &grammars[k])) goto out;
+        if (!grammar_words_ok(gpath[k], &grammars[k], mpath, &model)) goto out;
         chart[k] = malloc(chart_bytes);
         if (!chart[k]) { fprintf(stderr, "invanim watch: out of memory\n"); goto out; }
         if (ia_earley_init_online(&parser[k], &grammars[k], chart[k], chart_bytes) != IA_OK) {
@@ -553,8 +598,36 @@ int ia_cmd_watch(int argc, char **argv)
     if (got <= 0) { rc = got < 0 ? 2 : 1; goto out; }
     src_open = 1;
     if (!have_roi) {
+        const int *rf = model.flow.roi_frame;
         if (model.flow.roi[2] > 0) memcpy(roi, model.flow.roi, sizeof roi);
         else { roi[2] = s.width; roi[3] = s.height; }
+        if (model.flow.roi[2] > 0 && rf[0] > 0 && (rf[0] != s.width || rf[1] != s.height)) {
+            /* a region learned on other frames: the same part of the frame */
+            if ((long)rf[0] * s.height != (long)rf[1] * s.width) {
+                fprintf(stderr, "invanim watch: %s: the model's region %d,%d,%d,%d was learned on %dx%d frames; %s's "
+                                "are %dx%d, another shape: give --roi x,y,w,h for them\n",
+                        mpath, roi[0], roi[1], roi[2], roi[3], rf[0], rf[1], src, s.width, s.height);
+                goto out;
+            }
+            for (k = 0; k < 4; k++) {
+                long full = k % 2 ? s.height : s.width, was = k % 2 ? rf[1] : rf[0];
+                roi[k] = (int)(((long)model.flow.roi[k] * full + was / 2) / was);
+            }
+            if (roi[2] < 16) roi[2] = 16;
+            if (roi[3] < 16) roi[3] = 16;
+            if (roi[0] + roi[2] > s.width) roi[0] = s.width - roi[2];
+            if (roi[1] + roi[3] > s.height) roi[1] = s.height - roi[3];
+            fprintf(stderr, "invanim watch: note: the model's region %d,%d,%d,%d was learned on %dx%d frames; scaled "
+                            "to %d,%d,%d,%d for %s's %dx%d\n",
+                    model.flow.roi[0], model.flow.roi[1], model.flow.roi[2], model.flow.roi[3], rf[0], rf[1], roi[0],
+                    roi[1], roi[2], roi[3], src, s.width, s.height);
+        } else if (model.flow.roi[2] > 0 && rf[0] == 0 &&
+                   (model.flow.roi[0] + model.flow.roi[2] < s.width / 2 || model.flow.roi[1] + model.flow.roi[3] < s.height / 2)) {
+            fprintf(stderr, "invanim watch: warning: %s has no frame size for its region %d,%d,%d,%d (an older model), "
+                            "which covers only the top-left part of %s's %dx%d frames: give --roi if it was learned "
+                            "on smaller frames\n",
+                    mpath, roi[0], roi[1], roi[2], roi[3], src, s.width, s.height);
+        }
     }
     if (roi[0] + roi[2] > s.width || roi[1] + roi[3] > s.height) {
         fprintf(stderr, "invanim watch: --roi %d,%d,%d,%d is outside the %dx%d frames of %s\n", roi[0], roi[1], roi[2],
@@ -661,6 +734,7 @@ int ia_cmd_watch(int argc, char **argv)
             double lms = now_ms() - stamps[ev.end % STAMPS];
             ft = s.fps > 0 ? ev.frame / s.fps : (stamps[ev.frame % STAMPS] - t0) / 1e3;
             events++;
+            actions++;
             printf("event frame=%d time=%.3f action=%s start=%d end=%d score=%.6f latency=%d\n", ev.frame, ft, label,
                    ev.start, ev.end, ia_fix_to_double(ev.rec.score), lat);
             if (ng == 0) {
@@ -701,6 +775,8 @@ int ia_cmd_watch(int argc, char **argv)
                     if (nl > 5 && !strcmp(name + nl - 5, ".pcfg")) name[nl - 5] = 0;
                     cli_prob_str(post[best], pb, sizeof pb);
                     printf("event frame=%d time=%.3f grammar=%s posterior=%s latency=%d\n", ev.frame, ft, name, pb, lat);
+                    events++;
+                    gevents++;
                     if (!raise_alarm(&ao, ev.frame, ft, name)) goto out;
                     if (lat > lat_max) lat_max = lat;
                     if (lms > lat_ms_max) lat_ms_max = lms;
@@ -733,9 +809,9 @@ int ia_cmd_watch(int argc, char **argv)
     }
     getrusage(RUSAGE_SELF, &ru);
     printf("summary frames=%d seconds=%.3f fps=%.1f events=%d alarms=%d dropped=%d latency_max=%d latency_ms_max=%.3f "
-           "maxrss_kb=%ld\n",
+           "maxrss_kb=%ld actions=%d grammar_events=%d\n",
            frames, secs, secs > 0 ? frames / secs : 0.0, events, ao.alarms, watcher.dropped, lat_max, lat_ms_max,
-           (long)ru.ru_maxrss);
+           (long)ru.ru_maxrss, actions, gevents);
     if (recording) {
         char err[IA_ERRMSG];
         recording = 0;
