@@ -4161,12 +4161,18 @@ ia_status ia_render_body(const ia_skeleton *s, const ia_body_shape *b, const ia_
     if (flags & IA_RENDER_STICK) {
         int64_t u[INVANIM_MAX_JOINTS], v[INVANIM_MAX_JOINTS];
         uint8_t ok[INVANIM_MAX_JOINTS];
-        int pass;
+        int pass, rootkids = 0;
         for (j = 0; j < n; j++) {
             int64_t p[3];
             ia__r_to_cam(c, world[j].t, p);
             ok[j] = (uint8_t)(p[2] >= IA__R_NEAR16 && ia__r_project(&k, p, &u[j], &v[j]));
+            rootkids += s->j[j].parent == 0;
         }
+        /* A placement root (a root with a single child above a body that
+         * branches, as ia_body_shape_default has it: Bandai Namco's
+         * joint_Root left on the floor while the hips move) is no body
+         * part: neither its dot nor the line to its child. */
+        if (n > 1 && s->j[0].parent < 0 && rootkids == 1 && ia__skeleton_branches(s)) ok[0] = 0;
         /* A black outline first, then the white lines and dots over it. */
         for (pass = 0; pass < 2; pass++) {
             for (j = 0; j < n; j++) {

@@ -610,7 +610,10 @@ void ia_render_clear(ia_image *target, int gray, int32_t *zbuf);
  *
  * IA_RENDER_STICK: lines from every node to its parent and a dot at every
  * node, white (255) with a black outline, over target; zbuf is neither
- * read nor written (may be NULL).  Nodes behind the camera are skipped.
+ * read nor written (may be NULL).  Nodes behind the camera are skipped,
+ * and so is a placement root (a root with a single child above a body that
+ * branches, such as the Bandai Namco files' joint_Root on the floor while
+ * the hips move): no false bone from it to the hips.
  *
  * IA_RENDER_STICK takes precedence over the capsule flags.  Limits:
  * image sides up to 4096 (else IA_ERR_ARG), f >= 8 pixels; capsules whose

@@ -287,6 +287,48 @@ static void test_stick(void)
     CHECK_EQ_INT(ia_render_body(&s, NULL, world, &c, IA_RENDER_STICK, &im, NULL), IA_ERR_ARG);
 }
 
+/* A placement root (one child, the body below it branching), left at the
+ * world origin while the hips move, as in the Bandai Namco files: the stick
+ * figure draws no line to it and no dot on it; the body's bones stay. */
+static void test_stick_placement_root(void)
+{
+    static const double pos[5][3] = {{0, 40, 100}, {30, -20, 100}, {20, 10, 100}, {40, 10, 100}, {30, -40, 100}};
+    ia_skeleton s;
+    ia_xform world[5];
+    ia_camera c;
+    ia_image im = {img, W, H, W};
+    int j, t, drawn = 0;
+    memset(&s, 0, sizeof s);
+    s.njoints = 5;
+    for (j = 0; j < 5; j++) {
+        snprintf(s.j[j].name, sizeof s.j[j].name, "n%d", j);
+        s.j[j].parent = (int16_t)(j == 0 ? -1 : j == 1 ? 0 : 1); /* root -> hips -> 3 limbs */
+        ia_xform_identity(&world[j]);
+        world[j].t = ia_vec3_make(fx(pos[j][0]), fx(pos[j][1]), fx(pos[j][2]));
+        if (j) s.j[j].offset = ia_vec3_sub(world[j].t, world[s.j[j].parent].t);
+    }
+    camera(&c, 200);
+    ia_render_clear(&im, 128, NULL);
+    CHECK_EQ_INT(ia_render_body(&s, NULL, world, &c, IA_RENDER_STICK, &im, NULL), IA_OK);
+    /* the segment from the root (160, 200) to the hips (220, 80): its inner
+     * 80% untouched, and the root's pixel too */
+    for (t = 10; t <= 90; t++) {
+        int u = (int)floor(160 + 60 * t / 100.0 + 0.5), v = (int)floor(200 - 120 * t / 100.0 + 0.5);
+        drawn += img[v * W + u] != 128;
+    }
+    CHECK_EQ_INT(drawn, 0);
+    CHECK_EQ_INT(img[200 * W + 160], 128);
+    /* the hips' dot and a limb's midpoint are drawn */
+    CHECK_EQ_INT(img[80 * W + 220], 255);
+    CHECK_EQ_INT(img[110 * W + 210], 255); /* hips (220, 80) to n2 (200, 140) */
+    /* a root with two children is a body part: its bones are drawn */
+    s.j[4].parent = 0;
+    s.j[4].offset = ia_vec3_sub(world[4].t, world[0].t);
+    ia_render_clear(&im, 128, NULL);
+    CHECK_EQ_INT(ia_render_body(&s, NULL, world, &c, IA_RENDER_STICK, &im, NULL), IA_OK);
+    CHECK_EQ_INT(img[(int)floor(200 - 120 * 0.5 + 0.5) * W + (int)floor(160 + 60 * 0.5 + 0.5)], 255);
+}
+
 static void test_shape(void)
 {
     static const double pos[4][3] = {{0, 0, 0}, {0, 0, 0}, {0, -10, 0}, {0, -20, 0}};
@@ -345,6 +387,7 @@ int main(void)
     test_occlusion();
     test_rigid_texture();
     test_stick();
+    test_stick_placement_root();
     test_shape();
     return TEST_END();
 }
