@@ -252,11 +252,20 @@ check "track bad --camera: usage error naming --camera" '[ $? -eq 2 ] && grep -q
 tea=examples/tea
 "$inv" parse $tea/usucha.pcfg $tea/koicha.pcfg --string "h r k" --tree > "$tmp/p.txt" 2> "$tmp/err"
 check "parse exit 0" '[ $? -eq 0 ]'
-check "parse usucha line" 'grep -qx "examples/tea/usucha.pcfg inside=0 viterbi=0 prefix=0" "$tmp/p.txt"'
-check "parse koicha line" 'grep -qx "examples/tea/koicha.pcfg inside=1.000000000e+00 viterbi=1.000000000e+00 prefix=1.000000000e+00" "$tmp/p.txt"'
+check "parse usucha line" 'grep -qx "examples/tea/usucha.pcfg inside=0 viterbi=0 prefix=0 log10_inside=-inf log10_viterbi=-inf log10_prefix=-inf" "$tmp/p.txt"'
+check "parse koicha line" 'grep -qx "examples/tea/koicha.pcfg inside=1.000000000e+00 viterbi=1.000000000e+00 prefix=1.000000000e+00 log10_inside=0.000000 log10_viterbi=0.000000 log10_prefix=0.000000" "$tmp/p.txt"'
 check "parse koicha tree" 'grep -qx "(S (A h r) k)" "$tmp/p.txt"'
 check "parse no tree for usucha" 'grep -qx "no parse" "$tmp/p.txt"'
 check "parse best line last" '[ "$(tail -n 1 "$tmp/p.txt")" = "best=examples/tea/koicha.pcfg posterior=1.000000000e+00" ]'
+check "parse: no warning on known symbols" '[ ! -s "$tmp/err" ]'
+"$inv" parse $tea/usucha.pcfg $tea/koicha.pcfg --string "h x k" > "$tmp/p.txt" 2> "$tmp/err"
+check "parse: nothing matches: best=none, said on stderr, exit 0" '[ $? -eq 0 ] && [ "$(tail -n 1 "$tmp/p.txt")" = "best=none posterior=0" ] && grep -q "no grammar parses the input" "$tmp/err"'
+check "parse: an unknown symbol warned, by position" 'grep -q "warning: --string: symbol 2 .x. is a word of none of the grammars" "$tmp/err" && [ "$(grep -c warning "$tmp/err")" -eq 1 ]'
+printf "h:0.9 zz:0.1\nr:1\nk:1 zz:0.5\n" > "$tmp/zz.lat"
+"$inv" parse $tea/usucha.pcfg $tea/koicha.pcfg --lattice "$tmp/zz.lat" > "$tmp/p.txt" 2> "$tmp/err"
+check "parse lattice: an unknown symbol warned once, its first line named" 'grep -q "zz.lat:1: .zz. is a word of none" "$tmp/err" && [ "$(grep -c warning "$tmp/err")" -eq 1 ] && grep -q "^best=examples/tea/koicha.pcfg " "$tmp/p.txt"'
+# log10 fields against the printed values: 0.9 * 1 * 1 of koicha's h r k
+check "parse lattice: log10_inside is the inside's log" 'awk "/koicha.pcfg inside=/ { split(\$2, a, \"=\"); split(\$5, b, \"=\"); d = log(a[2]) / log(10) - b[2]; exit !(d * d < 1e-12) }" "$tmp/p.txt"'
 "$inv" parse $tea/usucha.pcfg $tea/koicha.pcfg --lattice $tea/usucha_noisy.lat --online > "$tmp/p.txt" 2> "$tmp/err"
 check "parse --online lines" '[ "$(grep -c "^k=" "$tmp/p.txt")" -eq 4 ]'
 check "parse --online k=2 koicha ahead" 'grep -qx "k=2 examples/tea/koicha.pcfg prefix=4.200000000e-01 posterior=5.999999999e-01" "$tmp/p.txt" || grep -qx "k=2 examples/tea/koicha.pcfg prefix=4.200000000e-01 posterior=6.000000000e-01" "$tmp/p.txt"'

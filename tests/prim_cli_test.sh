@@ -143,7 +143,13 @@ printf "S -> H [1.0]\nH -> 'hold' H [0.8] | 'hold' [0.2]\n" > "$tmp/holds.pcfg"
 check "recognize exit 0" '[ $? -eq 0 ]'
 check "recognize: the segment lines" '[ "$(grep -c "^# segment [0-9]* frames " "$tmp/rec.txt")" -eq 7 ]'
 check "recognize: a result line per grammar, parse's format" \
-  '[ "$(grep -Ec "^$tmp/(holds|swings).pcfg inside=[0-9.e+-]+ viterbi=[0-9.e+-]+ prefix=[0-9.e+-]+$" "$tmp/rec.txt")" -eq 2 ]'
+  '[ "$(grep -Ec "^$tmp/(holds|swings).pcfg inside=[0-9.e+-]+ viterbi=[0-9.e+-]+ prefix=[0-9.e+-]+ log10_inside=[0-9.inf-]+ log10_viterbi=[0-9.inf-]+ log10_prefix=[0-9.inf-]+$" "$tmp/rec.txt")" -eq 2 ]'
+check "recognize: the likelihoods' logs: log10_inside of swings above 0 (a density past 1) matches inside=" \
+  'awk "\$1 ~ /swings.pcfg\$/ { split(\$2, a, \"=\"); split(\$5, b, \"=\"); d = log(a[2]) / log(10) - b[2]; exit !(d * d < 1e-10) }" "$tmp/rec.txt"'
+printf "S -> 'jump' [1.0]\n" > "$tmp/jump.pcfg"
+"$inv" recognize "$tmp/swing2.bvh" --primitives "$tmp/m.prim" "$tmp/jump.pcfg" > "$tmp/recj.txt" 2> "$tmp/recj.err"
+check "recognize: a grammar of no primitive warned; nothing parses: best=none" \
+  '[ $? -eq 0 ] && grep -q "warning: .*jump.pcfg: none of its words is a primitive" "$tmp/recj.err" && grep -qx "best=none posterior=0" "$tmp/recj.txt" && grep -q "no grammar parses the motion" "$tmp/recj.err"'
 check "recognize: best=swings" 'grep -q "^best=$tmp/swings.pcfg posterior=" "$tmp/rec.txt"'
 "$inv" segment "$tmp/swing2.bvh" --primitives "$tmp/m.prim" -o "$tmp/lat5.txt" && \
   "$inv" parse "$tmp/holds.pcfg" "$tmp/swings.pcfg" --lattice "$tmp/lat5.txt" > "$tmp/parse.txt" 2>&1

@@ -140,10 +140,20 @@ int cli_parse_run(const char *sub, const char *gpath, const ia_pcfg *g, const cl
                   ia_prob *prefix, ia_earley *p, void **work);
 /* parse's lines: `k=K FILE prefix=<p> posterior=<p>` for segment k (pre[i]:
  * grammar i's prefix after each segment), and the results: per grammar
- * `FILE inside=<p> viterbi=<p> prefix=<p>` (with tree, the Viterbi tree or
- * `no parse` after it), then `best=FILE posterior=<p>`. */
+ * `FILE inside=<p> viterbi=<p> prefix=<p> log10_inside=<l> log10_viterbi=<l>
+ * log10_prefix=<l>` (with tree, the Viterbi tree or `no parse` after it),
+ * then `best=FILE posterior=<p>` (`best=none posterior=0` when every
+ * inside is 0). */
 void cli_print_online(const char *const *gpath, int ng, ia_prob *const *pre, int k);
 void cli_print_results(const char *const *gpath, int ng, const ia_earley *p, int tree);
+/* p's base-10 logarithm with 6 decimals ("-inf" for 0). */
+void cli_log10_str(ia_prob p, char *buf, size_t cap);
+/* 1 when no grammar parses the input (every inside probability 0). */
+int cli_parses_none(const ia_earley *p, int ng);
+/* A warning per symbol of l that is a terminal of none of the grammars
+ * (src: the lattice file, its line named; NULL: --string, its position);
+ * returns how many. */
+int cli_unknown_symbols(const char *sub, const char *src, const cli_lattice *l, const ia_pcfg *g, int ng);
 
 /* A recogniser model (invanim-model 1); on failure prints "invanim SUB: PATH:LINE: ...". */
 int cli_read_rec_model(const char *sub, const char *path, ia_rec_model *m);

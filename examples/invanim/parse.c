@@ -35,13 +35,19 @@ static const char parse_help[] =
     "  --tree            each grammar's Viterbi tree (NLTK bracket form) on the\n"
     "                    line after its result (`no parse` when there is none)\n"
     "\n"
-    "Output, per grammar: FILE inside=<p> viterbi=<p> prefix=<p>\n"
+    "Output, per grammar: FILE inside=<p> viterbi=<p> prefix=<p> log10_inside=<l>\n"
+    "                     log10_viterbi=<l> log10_prefix=<l>\n"
     "  inside   the probability of the whole input (every parse; for a lattice\n"
     "           every candidate sequence, weighted by its likelihoods)\n"
     "  viterbi  the best single parse (for a lattice: times its likelihoods)\n"
     "  prefix   the probability that a sentence begins with the input\n"
-    "then best=FILE posterior=<p> (uniform priors).  Numbers have 10 significant\n"
-    "digits and never underflow (exponents past double's range print as such).\n"
+    "then best=FILE posterior=<p> (uniform priors), or best=none posterior=0 when\n"
+    "no grammar parses the input (a note on stderr says so).  Numbers have 10\n"
+    "significant digits and never underflow (exponents past double's range print\n"
+    "as such); the log10_ fields are the same values' base-10 logarithms (-inf for\n"
+    "0): with a lattice's likelihoods (densities, not probabilities) inside and\n"
+    "viterbi may exceed 1, and the logs are the values to compare.  A symbol of\n"
+    "the input that is a word of none of the grammars is warned about on stderr.\n"
     "\n"
     "Exit status: 0 ok, 1 bad input (the message names FILE:LINE), 2 bad usage.\n";
 
@@ -259,10 +265,50 @@ void cli_print_online(const char *const *gpath, int ng, ia_prob *const *pre, int
     }
 }
 
+void cli_log10_str(ia_prob p, char *buf, size_t cap)
+{
+    long e2;
+    double d = ia_prob_split(p, &e2);
+    if (d == 0) snprintf(buf, cap, "-inf");
+    else snprintf(buf, cap, "%.6f", log10(d) + (double)e2 * 0.30102999566398119521);
+}
+
+int cli_parses_none(const ia_earley *p, int ng)
+{
+    int i;
+    for (i = 0; i < ng; i++)
+        if (ia_prob_cmp(p[i].inside, ia_prob_from_ratio(0, 1)) > 0) return 0;
+    return 1;
+}
+
+int cli_unknown_symbols(const char *sub, const char *src, const cli_lattice *l, const ia_pcfg *g, int ng)
+{
+    int k, c, i, warned = 0;
+    for (k = 0; k < l->nseg; k++)
+        for (c = 0; c < l->ncand[k]; c++) {
+            const char *sym = l->cand[k][c].sym;
+            int kk, cc, seen = 0;
+            for (i = 0; i < ng && ia_pcfg_terminal(&g[i], sym, strlen(sym)) < 0; i++) continue;
+            if (i < ng) continue;
+            /* once per symbol: its first place */
+            for (kk = 0; kk <= k && !seen; kk++)
+                for (cc = 0; cc < (kk == k ? c : l->ncand[kk]) && !seen; cc++) seen = !strcmp(l->cand[kk][cc].sym, sym);
+            if (seen) continue;
+            if (src)
+                fprintf(stderr, "invanim %s: warning: %s:%d: '%s' is a word of none of the grammars (its likelihood counts as 0)\n",
+                        sub, src, l->line[k], sym);
+            else
+                fprintf(stderr, "invanim %s: warning: --string: symbol %d '%s' is a word of none of the grammars (it "
+                                "matches nothing)\n", sub, k + 1, sym);
+            warned++;
+        }
+    return warned;
+}
+
 void cli_print_results(const char *const *gpath, int ng, const ia_earley *p, int tree)
 {
     ia_prob like[INVANIM_MAX_INTERPRETATIONS], post[INVANIM_MAX_INTERPRETATIONS];
-    char b1[40], b2[40], b3[40];
+    char b1[40], b2[40], b3[40], l1[40], l2[40], l3[40];
     int i, best = 0;
     if (ng < 1 || ng > INVANIM_MAX_INTERPRETATIONS) return;
     memset(like, 0, sizeof like);
@@ -270,7 +316,11 @@ void cli_print_results(const char *const *gpath, int ng, const ia_earley *p, int
         cli_prob_str(p[i].inside, b1, sizeof b1);
         cli_prob_str(p[i].viterbi, b2, sizeof b2);
         cli_prob_str(p[i].prefix, b3, sizeof b3);
-        printf("%s inside=%s viterbi=%s prefix=%s\n", gpath[i], b1, b2, b3);
+        cli_log10_str(p[i].inside, l1, sizeof l1);
+        cli_log10_str(p[i].viterbi, l2, sizeof l2);
+        cli_log10_str(p[i].prefix, l3, sizeof l3);
+        printf("%s inside=%s viterbi=%s prefix=%s log10_inside=%s log10_viterbi=%s log10_prefix=%s\n", gpath[i], b1, b2,
+               b3, l1, l2, l3);
         if (tree) {
             size_t n = ia_earley_tree(&p[i], NULL, 0);
             char *t = n ? (char *)malloc(n + 1) : NULL;
@@ -283,6 +333,10 @@ void cli_print_results(const char *const *gpath, int ng, const ia_earley *p, int
             free(t);
         }
         like[i] = p[i].inside;
+    }
+    if (cli_parses_none(p, ng)) { /* nothing matches: no grammar is best */
+        printf("best=none posterior=0\n");
+        return;
     }
     ia_posteriors(like, NULL, ng, post);
     for (i = 1; i < ng; i++)
@@ -345,6 +399,7 @@ int ia_cmd_parse(int argc, char **argv)
     for (i = 0; i < ng; i++)
         if (!cli_read_pcfg("parse", gpath[i], &g[i])) goto out;
     if (str ? !cli_lattice_from_string("parse", str, &l) : !cli_read_lattice("parse", lat, &l)) goto out;
+    cli_unknown_symbols("parse", str ? NULL : lat, &l, g, ng);
     for (i = 0; i < ng; i++) {
         pre[i] = (ia_prob *)calloc((size_t)l.nseg + 1, sizeof **pre);
         if (!pre[i]) goto out;
@@ -353,6 +408,8 @@ int ia_cmd_parse(int argc, char **argv)
     if (online)
         for (k = 1; k <= l.nseg; k++) cli_print_online(gpath, ng, pre, k);
     cli_print_results(gpath, ng, p, tree);
+    if (cli_parses_none(p, ng))
+        fprintf(stderr, "invanim parse: no grammar parses the input (every inside probability is 0): best=none\n");
     rc = 0;
 out:
     if (rc && !(g && p && work && pre)) fprintf(stderr, "invanim parse: out of memory\n");

@@ -91,8 +91,13 @@ static const char recognize_help[] =
     "posterior=<p>` for every grammar (the posterior over prefix probabilities\n"
     "after K segments, uniform priors: what a board running the parser online\n"
     "would know then).  Then, as `invanim parse` prints them, per grammar\n"
-    "`FILE inside=<p> viterbi=<p> prefix=<p>` (--tree: its Viterbi tree on the\n"
-    "next line), and `best=FILE posterior=<p>` (uniform priors over inside).\n"
+    "`FILE inside=<p> viterbi=<p> prefix=<p> log10_inside=<l> log10_viterbi=<l>\n"
+    "log10_prefix=<l>` (--tree: its Viterbi tree on the next line), and\n"
+    "`best=FILE posterior=<p>` (uniform priors over inside; best=none posterior=0\n"
+    "when no grammar parses the motion).  The lattice's likelihoods are densities:\n"
+    "inside and viterbi are likelihoods, not probabilities (they may pass 1), and\n"
+    "the log10_ fields are the values to compare.  A grammar none of whose words\n"
+    "is a primitive of the model is warned about.\n"
     "The cuts are those of the whole motion; a cut at frame t depends on frames\n"
     "up to t + MIN_FRAMES + SMOOTH + 1 only, and the core's online segmenter\n"
     "(ia_prim_segmenter) makes the same cuts that many frames later.\n"
@@ -766,6 +771,16 @@ int ia_cmd_recognize(int argc, char **argv)
         }
         l.line[k] = k + 1;
     }
+    /* a grammar none of whose words is one of the model's primitives can
+     * never parse a motion */
+    for (i = 0; i < ng; i++) {
+        int known = 0;
+        for (s = 0; s < l.ncand[0] && !known; s++)
+            known = ia_pcfg_terminal(&g[i], l.cand[0][s].sym, strlen(l.cand[0][s].sym)) >= 0;
+        if (!known)
+            fprintf(stderr, "invanim %s: warning: %s: none of its words is a primitive of %s: it parses no motion\n", sub,
+                    gpath[i], ppath);
+    }
     for (i = 0; i < ng; i++) {
         pre[i] = (ia_prob *)calloc((size_t)nseg + 1, sizeof **pre);
         if (!pre[i]) goto oom;
@@ -776,6 +791,8 @@ int ia_cmd_recognize(int argc, char **argv)
         if (online) cli_print_online((const char *const *)gpath, ng, pre, k);
     }
     cli_print_results((const char *const *)gpath, ng, p, tree);
+    if (cli_parses_none(p, ng))
+        fprintf(stderr, "invanim %s: no grammar parses the motion (every inside is 0): best=none\n", sub);
     if (fflush(stdout) != 0) {
         fprintf(stderr, "invanim %s: write error\n", sub);
         goto out;
