@@ -146,6 +146,28 @@ bvh_row "$tmp/train_wave_1.bvh" 0 > "$tmp/k0.kf"
 check "track: a camera that does not see a keyframe is an error naming its line" \
   '[ $? -eq 1 ] && grep -q "k0.kf:1: --camera: the camera sees no joint of keyframe 0" "$tmp/err" && [ ! -e "$tmp/away.bvh" ]'
 
+# ---- render --background: BVH frame f over video frame f (looping) ----
+# a 5-frame mono background, frame i all gray 20 i + 10; tests/arm.bvh's
+# motion repeated to 12 frames; the output's first luma byte is background
+bgv() { printf 'YUV4MPEG2 W32 H24 F25:1 Cmono\n'; i=0
+  while [ $i -lt 5 ]; do printf 'FRAME\n'; head -c 768 /dev/zero | tr '\0' "\\$(printf %o $((i * 20 + 10)))"; i=$((i + 1)); done; }
+bgv > "$tmp/bg.y4m"
+awk '/^Frames:/ { print "Frames: 12"; next } m && NF { row[n++] = $0; next } { print } /^Frame Time/ { m = 1 }
+  END { for (i = 0; i < 12; i++) print row[i % n] }' tests/arm.bvh > "$tmp/arm12.bvh"
+first_luma() { od -An -tu1 -j $(( $(head -1 "$1" | wc -c) + 6 )) -N1 "$1" | tr -d ' '; }
+all_luma() { # the first luma byte of every frame
+  hl=$(head -1 "$1" | wc -c); n=$(( ($(wc -c < "$1") - hl) / (6 + 32 * 24 * 3 / 2) )); k=0
+  while [ $k -lt $n ]; do od -An -tu1 -j $(( hl + k * (6 + 1152) + 6 )) -N1 "$1" | tr -d ' \n'; printf ' '; k=$((k + 1)); done; }
+BGCAM=40,16,12,32,24:0,5,60:0,5,0
+"$inv" render "$tmp/arm12.bvh" --camera "$BGCAM" --background "$tmp/bg.y4m" --frames 3:4 -o "$tmp/bg3.y4m" 2> "$tmp/err"
+check "render --background --frames 3:4: over video frame 3" '[ $? -eq 0 ] && [ "$(first_luma "$tmp/bg3.y4m")" = 70 ]'
+"$inv" render "$tmp/arm12.bvh" --camera "$BGCAM" --background "$tmp/bg.y4m" --frames 7:8 -o "$tmp/bg7.y4m" 2> "$tmp/err"
+check "render --background --frames 7:8: over video frame 2 (7 mod its 5)" '[ $? -eq 0 ] && [ "$(first_luma "$tmp/bg7.y4m")" = 50 ]'
+"$inv" render "$tmp/arm12.bvh" --camera "$BGCAM" --background "$tmp/bg.y4m" --frames 1:12 --step 4 -o "$tmp/bgs.y4m" 2> "$tmp/err"
+check "render --background --step 4 from 1: video frames 1, 0, 4 (1, 5, 9 mod 5)" '[ "$(all_luma "$tmp/bgs.y4m")" = "30 10 90 " ]'
+"$inv" render "$tmp/arm12.bvh" --camera "$BGCAM" --background "$tmp/bg.y4m" -o "$tmp/bga.y4m" 2> "$tmp/err"
+check "render --background, every frame: 0..4 then looping" '[ "$(all_luma "$tmp/bga.y4m")" = "10 30 50 70 90 10 30 50 70 90 10 30 " ]'
+
 # ---- motions: a missing directory is named ----
 "$inv" motions "$tmp/nosuchdir" > /dev/null 2> "$tmp/err"
 check "motions: a missing directory named (not a temporary file)" \

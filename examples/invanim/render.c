@@ -40,8 +40,9 @@ static const char render_help[] =
     "  --step K            every K-th frame of that range (default 1); the output's\n"
     "                      frame rate is the BVH's divided by K\n"
     "  --background V.y4m  draw over the frames of a Y4M video of the camera's size\n"
-    "                      (mono or 4:2:0); output frame i takes video frame i, the\n"
-    "                      video looping from its start when it is shorter.  The\n"
+    "                      (mono or 4:2:0); BVH frame f is drawn over video frame f\n"
+    "                      (so --frames 80:81 shows video frame 80), the video\n"
+    "                      looping from its start when it is shorter.  The\n"
     "                      output is then 4:2:0 with the video's colour, neutral\n"
     "                      where the body is drawn.  Default: a plain gray (64)\n"
     "                      background and monochrome output\n"
@@ -142,6 +143,7 @@ int ia_cmd_render(int argc, char **argv)
     const char *frames_arg = NULL, *v;
     unsigned flags = 0;
     int i, step = 1, a, b, motion_line, fnum, fden, frame, rc = 1, bg_open = 0, seed = 1, seen = 0, nout = 0;
+    long bg_count = 0; /* the background's frames, once read to its end */
     double noise = 0;
     noise_rng rng;
     char *text = NULL, err[IA_ERRMSG];
@@ -274,20 +276,32 @@ int ia_cmd_render(int argc, char **argv)
         }
         if (frame < a || (frame - a) % step) continue;
         if (bg_path) {
-            st = ia_y4m_read_frame(&bg, bgl, cam.width, chroma, err, sizeof err);
-            if (st == IA_ERR_EOF && bg.frame > 0) { /* loop */
-                ia_y4m_close(&bg);
-                bg_open = 0;
-                if (ia_y4m_open(&bg, bg_path, err, sizeof err) != IA_OK) {
-                    fprintf(stderr, "invanim render: %s\n", err);
+            /* BVH frame `frame` over video frame `frame` (modulo the
+             * video's length once it is known): read on, or from the start
+             * again, to it */
+            long want = bg_count > 0 ? frame % bg_count : frame;
+            for (;;) {
+                if (bg.frame > want) { /* behind us: from the start */
+                    ia_y4m_close(&bg);
+                    bg_open = 0;
+                    if (ia_y4m_open(&bg, bg_path, err, sizeof err) != IA_OK) {
+                        fprintf(stderr, "invanim render: %s\n", err);
+                        goto done;
+                    }
+                    bg_open = 1;
+                }
+                st = ia_y4m_read_frame(&bg, bgl, cam.width, chroma, err, sizeof err);
+                if (st == IA_ERR_EOF && bg.frame > 0 && bg_count == 0) { /* its length: now known */
+                    bg_count = bg.frame;
+                    want = frame % bg_count;
+                    bg.frame = want + 1; /* force the reopen above */
+                    continue;
+                }
+                if (st != IA_OK) {
+                    fprintf(stderr, "invanim render: %s\n", st == IA_ERR_EOF ? "background: no frames" : err);
                     goto done;
                 }
-                bg_open = 1;
-                st = ia_y4m_read_frame(&bg, bgl, cam.width, chroma, err, sizeof err);
-            }
-            if (st != IA_OK) {
-                fprintf(stderr, "invanim render: %s\n", st == IA_ERR_EOF ? "background: no frames" : err);
-                goto done;
+                if (bg.frame - 1 == want) break;
             }
             memcpy(luma, bgl, npix);
             memset(zbuf, 0, IA_ZBUF_BYTES(cam.width, cam.height));
