@@ -173,5 +173,16 @@ check "render --background, every frame: 0..4 then looping" '[ "$(all_luma "$tmp
 check "motions: a missing directory named (not a temporary file)" \
   '[ $? -eq 1 ] && grep -q "motions: $tmp/nosuchdir: No such file or directory (DIR must be an existing directory" "$tmp/err" && ! grep -q "temporary" "$tmp/err"'
 
+# ---- help: what each command says about itself ----
+for c in flow demo motions render project keyframes fit track watch parse recognize learn classify; do
+  "$inv" "$c" --help > "$tmp/h" 2>&1
+  check "$c --help: exit 0, usage and an exit-status section" '[ $? -eq 0 ] && grep -q "usage: invanim $c" "$tmp/h" && grep -q "^Exit status:" "$tmp/h"'
+done
+"$inv" --help > "$tmp/h"
+check "invanim --help lists project and keyframes" 'grep -q "^  project " "$tmp/h" && grep -q "^  keyframes " "$tmp/h"'
+check "invanim --help: flow takes PPM, learn and classify take .y4m" 'grep -q "^  flow .*PGM/PPM" "$tmp/h" && grep -q "^  learn .*\.y4m" "$tmp/h" && grep -q "^  classify .*\.y4m" "$tmp/h"'
+"$inv" demo --help > "$tmp/h"
+check "invanim demo --help says it is not make demo" 'grep -q "not .make demo." "$tmp/h"'
+
 echo "newcomer_test: $pass passed, $fail failed"
 [ "$fail" -eq 0 ]

@@ -25,7 +25,14 @@ static const char demo_help[] =
     "Track a grid of points through a generated sequence (a texture rotating and\n"
     "drifting along a known path) with the fixed-point pyramidal Lucas-Kanade\n"
     "tracker, print the error against the known truth, and draw the tracks over\n"
-    "the last frame (default OUT: demo_tracks.ppm; N: 24 frames).\n";
+    "the last frame (default OUT: demo_tracks.ppm; N: 24 frames).\n"
+    "\n"
+    "This is the LK tracker's own demo, not `make demo`: that one runs\n"
+    "examples/demo.sh (invanim motions, render, learn and watch: three actions\n"
+    "recognised in a rendered clip, alarms on stdout).\n"
+    "\n"
+    "Exit status: 0 ok, 1 a failure (out of memory, OUT not written: nothing is\n"
+    "left half written), 2 bad usage.\n";
 
 /* A smooth deterministic texture: a sum of sinusoids (any point, any scale). */
 typedef struct {

@@ -43,7 +43,10 @@ static const char flow_help[] =
     "Output, one line per input point, in input order:\n"
     "  x y status err     position in NEXT; status 1 tracked, 0 lost (left the\n"
     "                     image, or too little texture); err: mean absolute\n"
-    "                     gray-level difference over the window (0 when lost)\n";
+    "                     gray-level difference over the window (0 when lost)\n"
+    "\n"
+    "Exit status: 0 ok, 1 bad input (the message names the file and the problem),\n"
+    "2 bad usage.\n";
 
 /* Read `x y` lines; returns the count or -1 after printing an error. */
 static int read_points(const char *path, ia_point **out)

@@ -120,6 +120,9 @@ static const char learn_help2[] =
 static const char classify_help[] =
     "usage: invanim classify MODEL FILE ... [--detail]\n"
     "\n"
+    "FILE: what the model was learned from: a .bvh pose clip, a .txt 2-D\n"
+    "trajectory (`x y` a line) or a .y4m video (a flow model).\n"
+    "\n"
     "Prints `FILE LABEL score` per file, in order: the best class and its\n"
     "elastic distance (6 decimals); LABEL is `none` when the score passes the\n"
     "model's rejection threshold.  --detail adds `nearest=LABEL` (the best class\n"

@@ -11,15 +11,15 @@ static const struct {
     int (*run)(int argc, char **argv);
     const char *summary;
 } commands[] = {
-    {"flow", ia_cmd_flow, "sparse pyramidal Lucas-Kanade flow between two PGM images"},
-    {"demo", ia_cmd_demo, "track points through a generated sequence and draw the tracks"},
+    {"flow", ia_cmd_flow, "sparse pyramidal Lucas-Kanade flow between two PGM/PPM images"},
+    {"demo", ia_cmd_demo, "the LK tracker on a generated sequence (not make demo, which watches)"},
     {"fk", ia_cmd_fk, "forward kinematics of a BVH file: frame joint x y z"},
     {"fit", ia_cmd_fit, "fit a keyframe pose to clicked 2-D joints through a camera"},
     {"render", ia_cmd_render, "render a BVH motion through a camera into a Y4M video"},
     {"track", ia_cmd_track, "track a body through a Y4M video from keyframes into a BVH"},
     {"parse", ia_cmd_parse, "parse strings or lattices of actions with probabilistic grammars"},
-    {"learn", ia_cmd_learn, "learn KL axes and trajectory templates from pose clips or 2-D strokes"},
-    {"classify", ia_cmd_classify, "classify pose clips or 2-D strokes with a learned model"},
+    {"learn", ia_cmd_learn, "learn KL axes and trajectory templates from pose clips, strokes or .y4m videos"},
+    {"classify", ia_cmd_classify, "classify pose clips, 2-D strokes or .y4m videos with a learned model"},
     {"plot", ia_cmd_plot, "draw trajectories on a model's eigenplane as SVG"},
     {"learn-primitives", ia_cmd_learn_primitives, "learn primitive actions from example BVH clips"},
     {"segment", ia_cmd_segment, "cut a BVH motion and score its segments: a lattice file"},
