@@ -7,23 +7,41 @@
  * algorithms on float (and libm's float functions), the oracle the tests
  * compare the fixed build against.
  *
- * Sections:
+ * Sections (in brackets what of Yamamoto's "inverse animation", IPSJ
+ * Journal 2006, each implements; "support": not in the paper, what the
+ * rest stands on):
  *   1. private helpers (wide multiply, integer square root, saturation)
- *   2. status strings
+ *      [support]
+ *   2. status strings [support]
  *   3. Q16.16 scalars: saturating arithmetic, sqrt, trigonometry, exp/log
+ *      [support]
  *   4. 3-D linear algebra: vec3, mat3, rotations, Euler angles, exp/log map
+ *      [support: the exp map of eq. (2)]
  *   5. dense linear algebra: Cholesky, LDL^T, damped least squares, Jacobi
+ *      [support: the solves of chapter 3 and the KL expansion of 4.1]
  *   6. images: Gaussian pyramid, Scharr derivatives, bilinear sampling
- *   7. sparse pyramidal Lucas-Kanade
- *   8. body model: skeleton, BVH, forward kinematics
- *   9. cameras: pinhole projection and the pose Jacobian
- *  10. rendering: capsules, z-buffer, texture, stick figure
- *  11. keyframe fitting from 2-D joints
- *  12. pose interpolation and drift correction
+ *      [support: chapter 3's image measurements]
+ *   7. sparse pyramidal Lucas-Kanade [the optical flow of chapter 3 and
+ *      Fig. 3]
+ *   8. body model: skeleton, BVH, forward kinematics [eq. (1) and (2)]
+ *   9. cameras: pinhole projection and the pose Jacobian [chapter 3's
+ *      projection of the model]
+ *  10. rendering: capsules, z-buffer, texture, stick figure [chapter 3's
+ *      model surface; Fig. 4's overlay]
+ *  11. keyframe fitting from 2-D joints [chapter 3's keyframes, fitted by
+ *      hand in the paper]
+ *  12. pose interpolation and drift correction [chapter 3; Fig. 3]
  *  13. motion capture from video: model-based tracking between keyframes
+ *      [chapter 3, eq. (2); Fig. 4]
  *  14. probabilities, PCFGs, Earley-Stolcke parsing over lattices, alarms
+ *      [chapter 4.2; Tables 1 and 2]
  *  15. motion primitives: pose features, segmentation, likelihoods
+ *      [chapter 4.1, the lattices of 4.2]
  *  16. the eigenplane: pose vectors, KL expansion, trajectories
+ *      [chapter 4.1; Fig. 7]
+ *  17. watching video: flow descriptors and action spotting [chapter 4.1
+ *      on a camera]
+ *  18. lean sparse LK for small boards [section 7 in less memory]
  */
 #include "invanim.h"
 
@@ -46,7 +64,8 @@
 /* ========================================================================
  * 1. Private helpers
  *
- * Everything here is integer-only and used by both builds.
+ * Support, not from the paper.  Everything here is integer-only and used
+ * by both builds.
  * ====================================================================== */
 #if defined(__GNUC__) || defined(__clang__)
 #define IA__MAYBE_UNUSED __attribute__((unused))
@@ -128,6 +147,8 @@ IA__MAYBE_UNUSED static int32_t ia__div64_q16(int64_t num, int64_t den)
 
 /* ========================================================================
  * 2. Status strings
+ *
+ * Support, not from the paper.
  * ====================================================================== */
 const char *ia_strerror(ia_status s)
 {
@@ -153,7 +174,8 @@ const char *ia_strerror(ia_status s)
 /* ========================================================================
  * 3. Scalars
  *
- * Q16.16 with saturation to [-IA_FIX_MAX, IA_FIX_MAX] (libfixmath's
+ * Support, not from the paper: the number type every other section
+ * computes in.  Q16.16 with saturation to [-IA_FIX_MAX, IA_FIX_MAX] (libfixmath's
  * discipline, but symmetric so negation is safe).  Products and quotients
  * are formed in 64 bits and rounded to nearest once.
  * ====================================================================== */
@@ -416,6 +438,10 @@ ia_fix ia_fix_log(ia_fix x) { return x <= 0 ? -IA_FIX_MAX : logf(x); }
 /* ========================================================================
  * 4. 3-D linear algebra: vectors, 3x3 matrices, rotations, Euler angles,
  *    exponential and logarithm maps, rigid transforms
+ *
+ * Support for the paper's eq. (1) and (2): the rigid transforms that chain
+ * a part's frame to its parent's, and the exponential map of a rotation
+ * increment in a part's moving frame.
  *
  * Fixed build: a dot product of three terms is summed exactly in 64 bits
  * (positive and negative parts apart, so no intermediate can wrap) and
@@ -1131,6 +1157,8 @@ void ia_xform_from_mat4(ia_xform *x, const ia_fix m[16])
 /* ========================================================================
  * 5. Dense linear algebra
  *
+ * Support: the damped least-squares solves of chapter 3's fitting and
+ * tracking, and the symmetric eigenproblem of chapter 4.1's KL expansion.
  * Cholesky (row-oriented Cholesky-Crout), LDL^T without pivoting (row-
  * oriented Crout with the row's L D products in a stack temporary), their
  * triangular solves, damped least squares through the normal equations,
@@ -1627,7 +1655,8 @@ ia_status ia_sym_eigen(ia_fix *a, int n, ia_fix *evals, ia_fix *evecs, int max_s
 /* ========================================================================
  * 6. Images: Gaussian pyramid, Scharr derivatives, bilinear sampling
  *
- * The pyramid is Burt and Adelson's: each level is the 5x5 binomial low-pass
+ * Support: the image measurements of chapter 3 (optical flow and the
+ * brightness constancy of model-based tracking).  The pyramid is Burt and Adelson's: each level is the 5x5 binomial low-pass
  * ([1 4 6 4 1] / 16 in each direction) of the one below, subsampled by two,
  * exactly as OpenCV's pyrDown (integer, rounded once, borders by
  * reflect-101).  Levels are stored with a reflected border wide enough for a
@@ -1873,7 +1902,9 @@ ia_fix ia_image_sample(const ia_image *img, ia_fix x, ia_fix y)
 /* ========================================================================
  * 7. Sparse pyramidal Lucas-Kanade
  *
- * Bouguet's pyramidal implementation of the Lucas-Kanade feature tracker
+ * The optical flow of the paper's chapter 3 (Fig. 3: a textured image
+ * followed by accumulated flow, whose drift section 12 corrects), also the
+ * motion descriptors of section 17.  Bouguet's pyramidal implementation of the Lucas-Kanade feature tracker
  * (Intel, 2000), in the form of OpenCV's calcOpticalFlowPyrLK: per level,
  * from coarse to fine, the window around the point in the previous image
  * (intensities and Scharr gradients, bilinearly interpolated) gives the
@@ -3323,6 +3354,10 @@ int ia_pose_dofs(const ia_skeleton *s, int16_t *index)
 /* ========================================================================
  * 9. Cameras: pinhole projection and the pose Jacobian
  *
+ * Chapter 3's projection of the body model into the image, and its
+ * derivative with respect to the eq. (2) increments, which the keyframe
+ * fit (section 11) and the tracker (section 13) linearise.
+ *
  * The camera frame is OpenCV's: x to the right, y down, z forward (the
  * viewing direction), right-handed.  From eye looking at target with world
  * up +Y: forward = (target - eye) / |target - eye|, right = forward x up
@@ -3571,7 +3606,10 @@ ia_status ia_camera_point_jacobian(const ia_camera *c, const ia_skeleton *s, con
 /* ========================================================================
  * 10. Rendering: capsules, z-buffer, texture, stick figure
  *
- * The body is one capsule per bone (issue 3, items 5-6), drawn as its
+ * The body model's surface that chapter 3's tracking samples (and the test
+ * renders it is measured on), and the stick figure of the tracked result
+ * over the video (the paper's Fig. 4).
+ * The body is one capsule per bone, drawn as its
  * perspective impostor: along the projected segment a'b' the inverse depth
  * w = 1/z and the projected radius rho = f r w are affine in the screen
  * parameter t (perspective-correct interpolation), so a pixel at distance
@@ -4237,7 +4275,7 @@ ia_status ia_render_body(const ia_skeleton *s, const ia_body_shape *b, const ia_
 /* ========================================================================
  * 11. Keyframe fitting from 2-D joints
  *
- * The paper fits its model by hand at keyframes; here the same fit is a
+ * The keyframes of the paper's chapter 3, which it fits by hand; here the same fit is a
  * damped least-squares solve (Levenberg-Marquardt) of the reprojection
  * error of the observed nodes, over the ia_pose_dofs parameters: the
  * root's translation and, per part with rotation channels, an increment w
@@ -10855,6 +10893,7 @@ ia_status ia_rec_model_parse_ex(const char *text, size_t len, ia_rec_model *m, i
 /* ========================================================================
  * 17. Watching video: flow descriptors and action spotting
  *
+ * The paper's chapter 4.1 on a camera (and 4.2's parsers fed by it).
  * The front end the paper's recognition (chapter 4.1) needs on a camera: a
  * sparse LK grid over the region of interest gives each frame's motion per
  * cell (the motion descriptor) and its energy; energy cuts the stream into
@@ -11528,6 +11567,7 @@ int ia_watch_candidates(const ia_watch *w, const ia_watch_event *ev, ia_cand *ca
 /* ========================================================================
  * 18. Lean sparse LK for small boards
  *
+ * Section 7 (chapter 3's optical flow) in less memory; not in the paper.
  * Bouguet's pyramidal LK exactly as section 7, for memory that cannot hold
  * padded int16 pyramids with derivatives: levels are plain uint8 (level 0
  * the caller's image, the others pyrDown's integer output as section 6

@@ -184,5 +184,12 @@ check "invanim --help: flow takes PPM, learn and classify take .y4m" 'grep -q "^
 "$inv" demo --help > "$tmp/h"
 check "invanim demo --help says it is not make demo" 'grep -q "not .make demo." "$tmp/h"'
 
+# ---- invanim.c: its table of contents lists every section, in order ----
+toc=$(awk '/^ \* Sections/ { t = 1; next } t && /^ \*\// { exit } t && /^ \* +[0-9]+\. / { sub(/^ \* +/, ""); sub(/\..*/, ""); printf "%s ", $0 }' invanim.c)
+secs=$(awk 'prev ~ /^\/\* =+$/ && /^ \* [0-9]+\. / { sub(/^ \* /, ""); sub(/\..*/, ""); printf "%s ", $0 } { prev = $0 }' invanim.c)
+check "invanim.c: the table of contents ($toc) lists the sections ($secs)" '[ -n "$secs" ] && [ "$toc" = "$secs" ]'
+nomark=$(awk 'prev ~ /^\/\* =+$/ && /^ \* [0-9]+\. / { n = $2; h = ""; inh = 1 } inh { h = h $0 } inh && /=+ \*\/$/ { if (h !~ /paper|chapter|eq\.|Fig\.|Table/) printf "%s", n; inh = 0 } { prev = $0 }' invanim.c)
+check "invanim.c: every section's header says what of the paper it implements (or that it is not from it)${nomark:+; not: $nomark}" '[ -z "$nomark" ]'
+
 echo "newcomer_test: $pass passed, $fail failed"
 [ "$fail" -eq 0 ]
