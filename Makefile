@@ -9,6 +9,8 @@
 #   make bench-parse     30 tea-ceremony grammars on a 200-segment lattice
 #                        (callgrind instructions, chart bytes) and NLTK speed
 #   make bench-watch     the live pipeline: recognition, speed, a 100,000-frame soak
+#   make bench-keyframes from clicks to keyframes on real motion (project, fit,
+#                        keyframes against the truth)
 #   make bench-recognise   gestures and motion on the eigenplane against baselines
 #   make bench-recognize-routines  recognising routines of real motion
 #   make test-devices    checks on real devices when there are any (GPIO chips)
@@ -328,6 +330,15 @@ bench: $(B)/invanim $(B)/bench_parse $(B)/bench_parse_float
 	@sh tests/bench.sh $(B) $(PYTHON)
 	@sh tests/bench_parse.sh $(B) $(PYTHON)
 	@$(MAKE) --no-print-directory bench-watch
+	@$(MAKE) --no-print-directory bench-keyframes
+
+# From clicks to keyframes on real motion: frames of the bench-track clips
+# projected (invanim project), fitted from the pose 0.2 s earlier (fit),
+# turned into BVH (keyframes) and compared with the truth; all joints and 6
+# clicked (tests/bench_keyframes.sh; skipped without ../shared/data).
+.PHONY: bench-keyframes
+bench-keyframes: $(B)/invanim
+	@sh tests/bench_keyframes.sh $(B)
 
 # Keyframe fitting against the issue's target (mean 3-D joint error <= 2%
 # of body height, 1-pixel noise): the real-clip fits of test_fit, from
