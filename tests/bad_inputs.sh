@@ -23,6 +23,7 @@ cam=200,80,60,160,120:0,5,60:0,5,0
 "$inv" render "$d/arm.bvh" --camera "$cam" --textured -o "$d/clip.y4m" 2>/dev/null || bad "fixture: render clip.y4m"
 printf '0 1 2 3 0 0 0 0 0 0\n' > "$d/kf.txt"
 printf 'Base 80 60\nUpper Arm_end 130 60\n' > "$d/clicks.txt"
+printf '0 1 2 3\n' > "$d/kf_short.txt"
 for f in clip.y4m arm.bvh kf.txt; do cp "$d/$f" "$d/$f.orig"; done
 ln -s clip.y4m "$d/clip_link.y4m"
 mkdir "$d/sub"
