@@ -139,6 +139,12 @@ subseq() { echo "$1 | $2" | awk -F'|' '{ n = split($1, g, " "); m = split($2, w,
   for (i = 1; i <= m && j <= n; i++) if (w[i] == g[j]) j++; exit !(j == n + 1 && n >= m - 1) }'; }
 check "the actions at twice the size: all but at most one, in order ($gotb / $want), against $n0 with the region as learned" \
   "subseq \"$gotb\" \"$want\" && [ $n0 -eq 0 ]"
+for c in raise_2 squat_1; do
+  "$inv" render "$tmp/train_$c.bvh" --camera 600,320,240,640,480:0,100,340:0,95,0 --textured --noise 2 --seed 3 -o "$tmp/big_$c.y4m" 2>/dev/null
+done
+"$inv" classify "$tmp/m.model" "$tmp/big_raise_2.y4m" "$tmp/big_squat_1.y4m" > "$tmp/clb.out" 2> "$tmp/clb.err"
+check "classify at twice the size: the region scaled, said so, the actions named" \
+  "[ \"\$(awk '{print \$2}' $tmp/clb.out | tr '\n' ' ')\" = 'raise squat ' ] && [ \$(grep -c 'scaled to 160,0,320,480' $tmp/clb.err) -eq 2 ]"
 "$inv" render "$tmp/sequence.bvh" --camera 300,160,160,320,320:0,100,340:0,95,0 --frames 0:5 -o "$tmp/sq.y4m" 2>/dev/null
 "$inv" watch --source "file:$tmp/sq.y4m" --model "$tmp/m.model" --quiet >"$tmp/sq.out" 2>"$tmp/sq.err"
 check "another frame shape: an error asking for --roi" "[ \$? -eq 1 ] && grep -q 'learned on 320x240 frames; .* are 320x320, another shape: give --roi' $tmp/sq.err"

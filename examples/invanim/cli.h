@@ -172,6 +172,11 @@ int cli_flow_segments(const char *sub, const char *path, const ia_flow_params *f
 /* --roi x,y,w,h (x, y 0..INVANIM_MAX_IMAGE_DIM - 16, w, h 16..INVANIM_MAX_IMAGE_DIM);
  * prints the problem (cliutil.c). */
 int cli_parse_roi(const char *sub, const char *v, int *roi);
+/* The region of a flow model f (from mpath) on a source's w x h frames
+ * (src names it): the whole frame when the model has none; scaled when the
+ * model learned it on frames of another size of the same shape (a note on
+ * stderr); another shape: "invanim SUB: ... give --roi" and 0 (watch.c). */
+int cli_model_roi(const char *sub, const char *mpath, const ia_flow_params *f, const char *src, int w, int h, int *roi);
 int ia_cmd_watch(int argc, char **argv);
 int ia_cmd_motions(int argc, char **argv);
 int ia_cmd_project(int argc, char **argv);

@@ -67,8 +67,8 @@ static const char learn_help[] =
     "  --band B        elastic matching band (default 4; -1: none)\n"
     "  --dir-weight W  weight of the directions in the match (default 0.05)\n"
     "  --roi x,y,w,h   videos: the region watched (kept in the model as watch's\n"
-    "                  default, with the first clip's frame size, so watch scales\n"
-    "                  it to other frames; default the whole frame)\n"
+    "                  default, with the first clip's frame size, so watch and\n"
+    "                  classify scale it to other frames; default the whole frame)\n"
     "  --grid NxM      videos: LK points across and down the region (10x8;\n"
     "                  --box: 24x18)\n"
     "  --cells NxM     videos: descriptor cells (3x3; 2 values each)\n"
@@ -361,7 +361,8 @@ static ia_fix *flow_trajectory(const ia_rec_model *m, const ia_fix *rows, int n,
 }
 
 /* A file's trajectory in the model's space: n rows of m->dim (malloc'd). */
-static int file_trajectory(const char *sub, const char *path, ia_rec_model *m, ia_fix **traj, int *n, ia_fix *box)
+static int file_trajectory(const char *sub, const char *mpath, const char *path, ia_rec_model *m, ia_fix **traj, int *n,
+                           ia_fix *box)
 {
     if (m->kind == IA_REC_FLOW) {
         ia_fix *rows;
@@ -370,7 +371,23 @@ static int file_trajectory(const char *sub, const char *path, ia_rec_model *m, i
             fprintf(stderr, "invanim %s: %s: the model is of videos (.y4m files)\n", sub, path);
             return 0;
         }
-        if (!cli_flow_path(sub, path, &m->flow, m->flow.roi, &rows, n, &dim, box)) return 0;
+        {
+            /* the model's region on this clip's frames (scaled when it was
+             * learned on frames of another size) */
+            ia_y4m_reader yr;
+            char yerr[IA_ERRMSG];
+            int roi[4], w, h;
+            if (ia_y4m_open(&yr, path, yerr, sizeof yerr) != IA_OK) {
+                fprintf(stderr, "invanim %s: %s\n", sub, yerr);
+                return 0;
+            }
+            w = yr.width;
+            h = yr.height;
+            ia_y4m_close(&yr);
+            if (!cli_model_roi(sub, mpath, &m->flow, path, w, h, roi)) return 0;
+            if (m->flow.roi[2] <= 0) roi[0] = roi[1] = roi[2] = roi[3] = 0; /* none: the whole frame, as before */
+            if (!cli_flow_path(sub, path, &m->flow, roi, &rows, n, &dim, box)) return 0;
+        }
         *traj = flow_trajectory(m, rows, *n, dim);
         if (!*traj) { free(rows); fprintf(stderr, "invanim %s: out of memory\n", sub); return 0; }
         free(rows);
@@ -858,7 +875,7 @@ int ia_cmd_classify(int argc, char **argv)
         ia_fix *pts;
         int n;
         ia_rec_result r;
-        if (!file_trajectory("classify", argv[i], &model, &pts, &n, box)) return 1;
+        if (!file_trajectory("classify", argv[1], argv[i], &model, &pts, &n, box)) return 1;
         if (ia_rec_prepare(pts, n, model.dim, &model.match, &tr) != IA_OK || ia_rec_classify(&model, &tr, &r) != IA_OK) {
             fprintf(stderr, "invanim classify: %s: cannot classify\n", argv[i]);
             free(pts);
@@ -936,7 +953,7 @@ int ia_cmd_plot(int argc, char **argv)
     }
     for (i = 0; i < nfile; i++) {
         int p;
-        if (!file_trajectory("plot", fl[i], &model, &pts[i], &np[i], NULL)) goto out;
+        if (!file_trajectory("plot", mpath, fl[i], &model, &pts[i], &np[i], NULL)) goto out;
         if (!lab[i]) {
             ia_rec_result r;
             if (ia_rec_prepare(pts[i], np[i], model.dim, &model.match, &tr) == IA_OK &&

@@ -169,6 +169,46 @@ static void source_close(source *s)
     s->cam = NULL;
 }
 
+/* ---- the model's region on the source's frames (cli.h) ---------------- */
+int cli_model_roi(const char *sub, const char *mpath, const ia_flow_params *f, const char *src, int w, int h, int *roi)
+{
+    const int *rf = f->roi_frame;
+    int k;
+    if (f->roi[2] <= 0) { /* none: the whole frame */
+        roi[0] = roi[1] = 0;
+        roi[2] = w;
+        roi[3] = h;
+        return 1;
+    }
+    memcpy(roi, f->roi, 4 * sizeof *roi);
+    if (rf[0] > 0 && (rf[0] != w || rf[1] != h)) {
+        /* a region learned on other frames: the same part of the frame */
+        if ((long)rf[0] * h != (long)rf[1] * w) {
+            fprintf(stderr, "invanim %s: %s: the model's region %d,%d,%d,%d was learned on %dx%d frames; %s's "
+                            "are %dx%d, another shape: give --roi x,y,w,h for them\n",
+                    sub, mpath, roi[0], roi[1], roi[2], roi[3], rf[0], rf[1], src, w, h);
+            return 0;
+        }
+        for (k = 0; k < 4; k++) {
+            long full = k % 2 ? h : w, was = k % 2 ? rf[1] : rf[0];
+            roi[k] = (int)(((long)f->roi[k] * full + was / 2) / was);
+        }
+        if (roi[2] < 16) roi[2] = 16;
+        if (roi[3] < 16) roi[3] = 16;
+        if (roi[0] + roi[2] > w) roi[0] = w - roi[2];
+        if (roi[1] + roi[3] > h) roi[1] = h - roi[3];
+        fprintf(stderr, "invanim %s: note: the model's region %d,%d,%d,%d was learned on %dx%d frames; scaled to "
+                        "%d,%d,%d,%d for %s's %dx%d\n",
+                sub, f->roi[0], f->roi[1], f->roi[2], f->roi[3], rf[0], rf[1], roi[0], roi[1], roi[2], roi[3], src, w, h);
+    } else if (rf[0] == 0 && (f->roi[0] + f->roi[2] < w / 2 || f->roi[1] + f->roi[3] < h / 2)) {
+        fprintf(stderr, "invanim %s: warning: %s has no frame size for its region %d,%d,%d,%d (an older model), "
+                        "which covers only the top-left part of %s's %dx%d frames: give --roi if it was learned "
+                        "on smaller frames\n",
+                sub, mpath, roi[0], roi[1], roi[2], roi[3], src, w, h);
+    }
+    return 1;
+}
+
 /* ---- the descriptor path of a training clip (invanim learn) ------------ */
 /* The clip's segments (ia_watch without a model): all of them (*nseg rows
  * counts in *lens, the rows one after another), cut where watch tries
@@ -597,38 +637,7 @@ int ia_cmd_watch(int argc, char **argv)
     got = source_open(src, want_w, want_h, timeout, &s);
     if (got <= 0) { rc = got < 0 ? 2 : 1; goto out; }
     src_open = 1;
-    if (!have_roi) {
-        const int *rf = model.flow.roi_frame;
-        if (model.flow.roi[2] > 0) memcpy(roi, model.flow.roi, sizeof roi);
-        else { roi[2] = s.width; roi[3] = s.height; }
-        if (model.flow.roi[2] > 0 && rf[0] > 0 && (rf[0] != s.width || rf[1] != s.height)) {
-            /* a region learned on other frames: the same part of the frame */
-            if ((long)rf[0] * s.height != (long)rf[1] * s.width) {
-                fprintf(stderr, "invanim watch: %s: the model's region %d,%d,%d,%d was learned on %dx%d frames; %s's "
-                                "are %dx%d, another shape: give --roi x,y,w,h for them\n",
-                        mpath, roi[0], roi[1], roi[2], roi[3], rf[0], rf[1], src, s.width, s.height);
-                goto out;
-            }
-            for (k = 0; k < 4; k++) {
-                long full = k % 2 ? s.height : s.width, was = k % 2 ? rf[1] : rf[0];
-                roi[k] = (int)(((long)model.flow.roi[k] * full + was / 2) / was);
-            }
-            if (roi[2] < 16) roi[2] = 16;
-            if (roi[3] < 16) roi[3] = 16;
-            if (roi[0] + roi[2] > s.width) roi[0] = s.width - roi[2];
-            if (roi[1] + roi[3] > s.height) roi[1] = s.height - roi[3];
-            fprintf(stderr, "invanim watch: note: the model's region %d,%d,%d,%d was learned on %dx%d frames; scaled "
-                            "to %d,%d,%d,%d for %s's %dx%d\n",
-                    model.flow.roi[0], model.flow.roi[1], model.flow.roi[2], model.flow.roi[3], rf[0], rf[1], roi[0],
-                    roi[1], roi[2], roi[3], src, s.width, s.height);
-        } else if (model.flow.roi[2] > 0 && rf[0] == 0 &&
-                   (model.flow.roi[0] + model.flow.roi[2] < s.width / 2 || model.flow.roi[1] + model.flow.roi[3] < s.height / 2)) {
-            fprintf(stderr, "invanim watch: warning: %s has no frame size for its region %d,%d,%d,%d (an older model), "
-                            "which covers only the top-left part of %s's %dx%d frames: give --roi if it was learned "
-                            "on smaller frames\n",
-                    mpath, roi[0], roi[1], roi[2], roi[3], src, s.width, s.height);
-        }
-    }
+    if (!have_roi && !cli_model_roi("watch", mpath, &model.flow, src, s.width, s.height, roi)) goto out;
     if (roi[0] + roi[2] > s.width || roi[1] + roi[3] > s.height) {
         fprintf(stderr, "invanim watch: --roi %d,%d,%d,%d is outside the %dx%d frames of %s\n", roi[0], roi[1], roi[2],
                 roi[3], s.width, s.height, src);
