@@ -610,7 +610,10 @@ void ia_render_clear(ia_image *target, int gray, int32_t *zbuf);
  *
  * IA_RENDER_STICK: lines from every node to its parent and a dot at every
  * node, white (255) with a black outline, over target; zbuf is neither
- * read nor written (may be NULL).  Nodes behind the camera are skipped.
+ * read nor written (may be NULL).  Nodes behind the camera are skipped,
+ * and so is a placement root (a root with a single child above a body that
+ * branches, such as the Bandai Namco files' joint_Root on the floor while
+ * the hips move): no false bone from it to the hips.
  *
  * IA_RENDER_STICK takes precedence over the capsule flags.  Limits:
  * image sides up to 4096 (else IA_ERR_ARG), f >= 8 pixels; capsules whose
@@ -1704,6 +1707,10 @@ typedef struct ia_flow_params {
                                the memory (see "Lean sparse LK" at the end;
                                0 also takes INVANIM_WATCH_LEAN).  Not kept
                                in models. */
+    int roi_frame[2];       /* the frame size (W, H) roi was given in (0:
+                               unknown; a model keeps it on its roi line), so
+                               a caller can tell a region learned on other
+                               frames; ia_watch_init does not read it */
 } ia_flow_params;
 void ia_flow_default_params(ia_flow_params *p);
 
@@ -1853,7 +1860,8 @@ void ia_rec_motion_channels(const ia_rec_model *m, const ia_fix *heading, const 
  *   motion SCALE_H SCALE_U MEAN_SPEED   (poses with motion channels)
  *   flow GX GY CX CY WIN LEVELS ON OFF HOLD MIN REST MAGNITUDE [BOX [SMOOTH]]
  *                             (flow: ia_flow_params; BOX, SMOOTH when not 0)
- *   roi X Y W H               (flow, optional: the region learned on)
+ *   roi X Y W H [FW FH]       (flow, optional: the region learned on, and the
+ *                             size of the frames it was given in)
  *   kl DIM K TOTAL_VAR        (poses, flow) then `mean` DIM numbers, K lines
  *                             `axis VAR` + DIM numbers
  *   class LABEL               (once per class, in order)

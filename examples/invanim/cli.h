@@ -35,6 +35,10 @@ int cli_read_bvh(const char *sub, const char *path, ia_skeleton *s, char **text,
  * in pixels, image size; eye and target in world coordinates, up +Y).  On
  * failure prints "invanim SUB: --camera: what is wrong" and returns 0. */
 int cli_camera(const char *sub, const char *arg, ia_camera *c);
+/* How many nodes of the pose of a MOTION row (values) the camera sees: in
+ * front of it and projected within its image (camera_arg.c).  0: the
+ * camera does not see the body, an error for render, fit and track. */
+int cli_nodes_in_view(const ia_skeleton *s, const ia_fix *values, const ia_camera *c);
 
 /* The keyframes of a keyframe file, in file order.  The format (what
  * invanim fit writes): one keyframe a line, the frame index (0..INT_MAX)
@@ -136,10 +140,20 @@ int cli_parse_run(const char *sub, const char *gpath, const ia_pcfg *g, const cl
                   ia_prob *prefix, ia_earley *p, void **work);
 /* parse's lines: `k=K FILE prefix=<p> posterior=<p>` for segment k (pre[i]:
  * grammar i's prefix after each segment), and the results: per grammar
- * `FILE inside=<p> viterbi=<p> prefix=<p>` (with tree, the Viterbi tree or
- * `no parse` after it), then `best=FILE posterior=<p>`. */
+ * `FILE inside=<p> viterbi=<p> prefix=<p> log10_inside=<l> log10_viterbi=<l>
+ * log10_prefix=<l>` (with tree, the Viterbi tree or `no parse` after it),
+ * then `best=FILE posterior=<p>` (`best=none posterior=0` when every
+ * inside is 0). */
 void cli_print_online(const char *const *gpath, int ng, ia_prob *const *pre, int k);
 void cli_print_results(const char *const *gpath, int ng, const ia_earley *p, int tree);
+/* p's base-10 logarithm with 6 decimals ("-inf" for 0). */
+void cli_log10_str(ia_prob p, char *buf, size_t cap);
+/* 1 when no grammar parses the input (every inside probability 0). */
+int cli_parses_none(const ia_earley *p, int ng);
+/* A warning per symbol of l that is a terminal of none of the grammars
+ * (src: the lattice file, its line named; NULL: --string, its position);
+ * returns how many. */
+int cli_unknown_symbols(const char *sub, const char *src, const cli_lattice *l, const ia_pcfg *g, int ng);
 
 /* A recogniser model (invanim-model 1); on failure prints "invanim SUB: PATH:LINE: ...". */
 int cli_read_rec_model(const char *sub, const char *path, ia_rec_model *m);
@@ -158,6 +172,13 @@ int cli_flow_segments(const char *sub, const char *path, const ia_flow_params *f
 /* --roi x,y,w,h (x, y 0..INVANIM_MAX_IMAGE_DIM - 16, w, h 16..INVANIM_MAX_IMAGE_DIM);
  * prints the problem (cliutil.c). */
 int cli_parse_roi(const char *sub, const char *v, int *roi);
+/* The region of a flow model f (from mpath) on a source's w x h frames
+ * (src names it): the whole frame when the model has none; scaled when the
+ * model learned it on frames of another size of the same shape (a note on
+ * stderr); another shape: "invanim SUB: ... give --roi" and 0 (watch.c). */
+int cli_model_roi(const char *sub, const char *mpath, const ia_flow_params *f, const char *src, int w, int h, int *roi);
 int ia_cmd_watch(int argc, char **argv);
 int ia_cmd_motions(int argc, char **argv);
+int ia_cmd_project(int argc, char **argv);
+int ia_cmd_keyframes(int argc, char **argv);
 #endif
