@@ -11,6 +11,7 @@
 #   make bench-watch     the live pipeline: recognition, speed, a 100,000-frame soak
 #   make bench-recognise   gestures and motion on the eigenplane against baselines
 #   make bench-recognize-routines  recognising routines of real motion
+#   make bench-recover   hidden legs and arms recovered from a motion database
 #   make test-devices    checks on real devices when there are any (GPIO chips)
 #   make test-ports-new  make test against libcamera 0.7.1 and libgpiod 2.2.4,
 #                        built once from ../shared/vendor (make vendor-ports)
@@ -73,7 +74,7 @@ CLI_OBJ    := $(patsubst examples/invanim/%.c,$(B)/obj/cli/%.o,$(CLI_SRC))
 TEST_BIN   := $(addprefix $(B)/tests/,$(TEST_NAMES))
 TEST_BIN_F := $(addsuffix _float,$(TEST_BIN))
 
-.PHONY: all lib cli test test-config test-devices test-devices-gpio FORCE demo bench bench-watch bench-fk bench-fit bench-track bench-parse bench-recognise bench-recognize-routines fuzz cross install clean check-cxx test-float
+.PHONY: all lib cli test test-config test-devices test-devices-gpio FORCE demo bench bench-watch bench-fk bench-fit bench-track bench-recover bench-parse bench-recognise bench-recognize-routines fuzz cross install clean check-cxx test-float
 
 all: $(B)/libinvanim.a $(B)/invanim $(B)/examples/tea check-cxx
 
@@ -263,9 +264,9 @@ $(B)/tests/test_gpio_fake%: tests/test_gpio.c tests/test.h tests/fake_gpiod.h $(
 	  $(B)/obj/gpio_fake$*/ia_gpio.o $(B)/obj/gpio_fake$*/fake_gpiod.o $(B)/libinvanim.a $(SANFL) -lm $(LDFLAGS)
 
 # Float builds first: they write the oracle the fixed builds compare with.
-test: $(TEST_BIN_F) $(TEST_BIN) $(LC_TEST_BIN) $(GPIO_FAKES) $(GPIO_FAKE_CHECK) $(B)/invanim $(B)/invanim_float $(B)/y4m_loop $(B)/eval_track $(B)/examples/tea $(B)/make_routine $(REC_TOOLS) check-cxx
+test: $(TEST_BIN_F) $(TEST_BIN) $(LC_TEST_BIN) $(GPIO_FAKES) $(GPIO_FAKE_CHECK) $(B)/invanim $(B)/invanim_float $(B)/y4m_loop $(B)/eval_track $(B)/eval_recover $(B)/examples/tea $(B)/make_routine $(REC_TOOLS) check-cxx
 	@$(LC_TEST_NOTE)
-	@IA_BUILD=$(B) PYTHON=$(PYTHON) sh tests/run.sh $(B) $(TEST_BIN_F) $(TEST_BIN) $(LC_TEST_BIN) $(GPIO_FAKES) tests/cli_test.sh tests/prim_cli_test.sh tests/eval_track_test.sh tests/track_small.sh tests/routines_small.sh tests/recognise_small.sh tests/pcfg_ref.sh tests/watch_cli_test.sh tests/bad_inputs.sh $(PORT_E2E)
+	@IA_BUILD=$(B) PYTHON=$(PYTHON) sh tests/run.sh $(B) $(TEST_BIN_F) $(TEST_BIN) $(LC_TEST_BIN) $(GPIO_FAKES) tests/cli_test.sh tests/prim_cli_test.sh tests/eval_track_test.sh tests/track_small.sh tests/routines_small.sh tests/recognise_small.sh tests/pcfg_ref.sh tests/watch_cli_test.sh tests/bad_inputs.sh tests/recover_test.sh $(PORT_E2E)
 
 # ---- the ports end to end, and against what boards ship ----------------
 # tests/gpio_emul_test.sh: the GPIO alarm through every backend this build
@@ -372,6 +373,15 @@ bench-recognize-routines: $(B)/invanim $(B)/make_routine
 $(B)/make_routine: tests/make_routine.c tests/slurp.h $(B)/libinvanim.a
 	$(CC) $(CFLAGS_ALL) -D_POSIX_C_SOURCE=200809L -o $@ $< $(B)/libinvanim.a $(LDLIBS_ALL)
 
+# Hidden limbs recovered from a motion database (the paper's 5.1): Bandai
+# clips with the legs (and, on walks and runs, the arms) hidden, recovered
+# by invanim recover from the same action's takes in the other styles
+# (leave one style out), scored by eval_recover against the truth and the
+# database's mean pose; --tune prints the grid the defaults were chosen on.
+bench-recover: $(B)/invanim $(B)/eval_recover
+	@sh tests/bench_recover.sh $(B)
+$(B)/eval_recover: tests/eval_recover.c tests/slurp.h $(B)/libinvanim.a
+	$(CC) $(CFLAGS_ALL) -D_POSIX_C_SOURCE=200809L -o $@ $< $(B)/libinvanim.a $(LDLIBS_ALL)
 $(B)/eval_track: tests/eval_track.c $(B)/libinvanim.a
 	$(CC) $(CFLAGS_ALL) -D_POSIX_C_SOURCE=200809L -o $@ $< $(B)/libinvanim.a $(LDLIBS_ALL)
 

@@ -24,6 +24,7 @@
  *  14. probabilities, PCFGs, Earley-Stolcke parsing over lattices, alarms
  *  15. motion primitives: pose features, segmentation, likelihoods
  *  16. the eigenplane: pose vectors, KL expansion, trajectories
+ *  19. the motion database: eigenspace recovery, partial matching, priors
  */
 #include "invanim.h"
 
@@ -11835,4 +11836,392 @@ static ia_status ia__watch_lean_track(ia_watch *w, int nxt)
     ia_status st = ia_lk_track_u8(&L->pyr[w->cur], &L->pyr[nxt], w->grid, w->next, w->status, NULL, w->npts, &w->lk);
     if (st == IA_OK) ia__watch_lean_keep(w, L, nxt);
     return st;
+}
+
+/* ========================================================================
+ * 19. The motion database: eigenspace recovery, partial matching, priors
+ *
+ * The paper's chapter 5.1: what a shot never shows (the legs below the
+ * frame) is completed from a database of other motions, by the
+ * eigenspace (the observed part fixes the coordinates, eqs. 4-7) or by
+ * the nearest sample on the observed part (eq. 8), smoothed so frames
+ * the database matches well move least.
+ * ====================================================================== */
+int ia_skeleton_mismatch(const ia_skeleton *a, const ia_skeleton *b)
+{
+    int j, k, n;
+    if (!a || !b) return 0;
+    n = IA__MIN(a->njoints, b->njoints);
+    for (j = 0; j < n; j++) {
+        const ia_joint *x = &a->j[j], *y = &b->j[j];
+        if (x->parent != y->parent || x->end_site != y->end_site || x->nchannels != y->nchannels) return j;
+        for (k = 0; k < INVANIM_MAX_NAME; k++) {
+            if (x->name[k] != y->name[k]) return j;
+            if (!x->name[k]) break;
+        }
+        for (k = 0; k < x->nchannels; k++)
+            if (x->channel[k] != y->channel[k]) return j;
+    }
+    return a->njoints == b->njoints ? -1 : n;
+}
+
+size_t ia_db_bytes(int max_samples, int dim)
+{
+    if (max_samples < 1 || max_samples > INVANIM_DB_MAX_SAMPLES || dim < 3 || dim > INVANIM_KL_MAX_DIM) return 0;
+    return IA_DB_BYTES(max_samples, dim);
+}
+
+ia_status ia_db_init(ia_db *db, const ia_skeleton *s, const ia_posevec_layout *l, int max, void *mem,
+                     size_t bytes)
+{
+    ia_status st;
+    if (!db || !s || !mem || max < 1 || max > INVANIM_DB_MAX_SAMPLES) return IA_ERR_ARG;
+    memset(db, 0, sizeof *db);
+    if (l) {
+        if (l->njoints < 1 || l->njoints > INVANIM_MAX_JOINTS || l->dim != 3 * l->njoints || l->dim > INVANIM_KL_MAX_DIM)
+            return IA_ERR_ARG;
+        db->layout = *l;
+    } else {
+        st = ia_posevec_layout_default(s, INVANIM_KL_MAX_DIM, &db->layout);
+        if (st) return st;
+    }
+    db->layout.has_ref = 0;
+    db->dim = db->layout.dim;
+    if (bytes < IA_DB_BYTES(max, db->dim)) return IA_ERR_NOMEM;
+    db->max = max;
+    db->x = (ia_fix *)mem;
+    return IA_OK;
+}
+
+void ia_db_ref_add(ia_db *db, const ia_skeleton *s, const ia_pose *p)
+{
+    ia_rot3 rot[INVANIM_MAX_JOINTS];
+    int j, e;
+    if (!db || !s || !p || db->n || db->layout.has_ref) return;
+    ia_posevec_rotations(s, &db->layout, p, rot, NULL);
+    for (j = 0; j < db->layout.njoints; j++)
+        for (e = 0; e < 9; e++) {
+#ifdef INVANIM_FLOAT
+            float u = rot[j].m[e / 3][e % 3] * 1073741824.0f;
+            db->refsum[j][e] += (int64_t)(u >= 0 ? u + 0.5f : u - 0.5f);
+#else
+            db->refsum[j][e] += rot[j].m[e / 3][e % 3];
+#endif
+        }
+    db->nref++;
+}
+
+ia_status ia_db_ref_done(ia_db *db)
+{
+    int j, e;
+    if (!db || db->n || !db->nref || db->layout.has_ref) return IA_ERR_ARG;
+    for (j = 0; j < db->layout.njoints; j++) {
+        ia_rot3 *r = &db->layout.ref[j];
+        for (e = 0; e < 9; e++) {
+            int64_t m = db->refsum[j][e] >= 0 ? (db->refsum[j][e] + db->nref / 2) / db->nref
+                                               : -((-db->refsum[j][e] + db->nref / 2) / db->nref);
+#ifdef INVANIM_FLOAT
+            r->m[e / 3][e % 3] = (float)m / 1073741824.0f;
+#else
+            r->m[e / 3][e % 3] = (ia_unit)m;
+#endif
+        }
+        ia_rot3_orthonormalize(r);
+    }
+    db->layout.has_ref = 1;
+    return IA_OK;
+}
+
+ia_status ia_db_add(ia_db *db, const ia_skeleton *s, const ia_pose *p)
+{
+    if (!db || !s || !p || !db->x) return IA_ERR_ARG;
+    if (db->n >= db->max) return IA_ERR_CAPACITY;
+    ia_posevec(s, &db->layout, p, db->x + (size_t)db->n * db->dim);
+    db->n++;
+    return IA_OK;
+}
+
+ia_status ia_db_train(ia_db *db, int k, void *work, size_t bytes)
+{
+    ia_status st;
+    ia_fix left;
+    int i;
+    if (!db || db->n < 2 || k < 1 || k > db->dim || k > INVANIM_KL_MAX_AXES) return IA_ERR_ARG;
+    st = ia_kl_train(db->x, db->n, db->dim, k, &db->kl, work, bytes);
+    if (st) { db->kl.k = 0; return st; }
+    left = db->kl.total_var;
+    for (i = 0; i < k; i++) left = ia_fix_sub(left, db->kl.var[i]);
+    db->noise = db->dim > k ? left / (db->dim - k) : 0;
+    if (db->noise < IA_FIX(1.0 / 4096)) db->noise = IA_FIX(1.0 / 4096);
+    return IA_OK;
+}
+
+ia_fix ia_db_explained(const ia_db *db, int i)
+{
+    if (!db || i < 0 || i >= db->kl.k || db->kl.total_var <= 0) return 0;
+    return ia_fix_div(db->kl.var[i], db->kl.total_var);
+}
+
+int ia_db_observed(const ia_db *db, const uint8_t *hidden, uint8_t *obs)
+{
+    int i, c, n = 0;
+    if (!db || !obs) return 0;
+    for (i = 0; i < db->layout.njoints; i++) {
+        int h = hidden && hidden[db->layout.joint[i]];
+        for (c = 0; c < 3; c++) obs[3 * i + c] = (uint8_t)!h;
+        n += h ? 0 : 3;
+    }
+    return n;
+}
+
+ia_status ia_db_recover(const ia_db *db, const ia_fix *x, const uint8_t *obs, int k, ia_fix ridge,
+                        ia_fix *out, ia_fix *y)
+{
+    ia_fix a[INVANIM_KL_MAX_AXES * INVANIM_KL_MAX_AXES], b[INVANIM_KL_MAX_AXES], c[INVANIM_KL_MAX_AXES];
+    ia_fix d[INVANIM_KL_MAX_DIM];
+    const ia_kl *kl;
+    int i, j, l, dim;
+    ia_status st;
+    if (!db || !x || !obs || !out || db->kl.k < 1 || k < 1 || k > db->kl.k || ridge < 0) return IA_ERR_ARG;
+    kl = &db->kl;
+    dim = kl->dim;
+    for (i = 0; i < dim; i++) d[i] = obs[i] ? ia_fix_sub(x[i], kl->mean[i]) : 0;
+    for (j = 0; j < k; j++) {
+#ifdef INVANIM_FLOAT
+        double acc = 0;
+        for (i = 0; i < dim; i++) if (obs[i]) acc += (double)kl->axis[j][i] * d[i];
+        b[j] = (ia_fix)acc;
+        for (l = 0; l <= j; l++) {
+            double s = 0;
+            for (i = 0; i < dim; i++) if (obs[i]) s += (double)kl->axis[j][i] * kl->axis[l][i];
+            a[j * k + l] = a[l * k + j] = (ia_fix)s;
+        }
+#else
+        int64_t acc = 0;
+        for (i = 0; i < dim; i++) if (obs[i]) acc += (int64_t)kl->axis[j][i] * d[i];
+        b[j] = ia__sat32(ia__rshift_round(acc, 16));
+        for (l = 0; l <= j; l++) {
+            int64_t s = 0;
+            for (i = 0; i < dim; i++) if (obs[i]) s += (int64_t)kl->axis[j][i] * kl->axis[l][i];
+            a[j * k + l] = a[l * k + j] = ia__sat32(ia__rshift_round(s, 16));
+        }
+#endif
+        if (ridge > 0) {
+            ia_fix v = kl->var[j] > IA_FIX(1.0 / 16384) ? kl->var[j] : IA_FIX(1.0 / 16384);
+            a[j * k + j] = ia_fix_add(a[j * k + j], ia_fix_div(ia_fix_mul(ridge, db->noise), v));
+        }
+    }
+    st = ia_chol_factor(a, k);
+    if (st) return st;
+    st = ia_chol_solve(a, k, b, c);
+    if (st) return st;
+    for (i = 0; i < dim; i++) {
+        if (obs[i]) { out[i] = x[i]; continue; }
+#ifdef INVANIM_FLOAT
+        {
+            double acc = kl->mean[i];
+            for (j = 0; j < k; j++) acc += (double)kl->axis[j][i] * c[j];
+            out[i] = (ia_fix)acc;
+        }
+#else
+        {
+            int64_t acc = (int64_t)kl->mean[i] << 16;
+            for (j = 0; j < k; j++) acc += (int64_t)kl->axis[j][i] * c[j];
+            out[i] = ia__sat32(ia__rshift_round(acc, 16));
+        }
+#endif
+    }
+    if (y) for (j = 0; j < k; j++) y[j] = c[j];
+    return IA_OK;
+}
+
+int ia_db_match(const ia_db *db, const ia_fix *x, const uint8_t *obs, ia_fix *dist)
+{
+    int r, i, best = -1;
+#ifdef INVANIM_FLOAT
+    double bd = 0;
+#else
+    uint64_t bd = 0;
+#endif
+    if (dist) *dist = IA_FIX_MAX;
+    if (!db || !x || !obs || db->n < 1) return -1;
+    for (r = 0; r < db->n; r++) {
+        const ia_fix *s = db->x + (size_t)r * db->dim;
+#ifdef INVANIM_FLOAT
+        double acc = 0;
+        for (i = 0; i < db->dim; i++)
+            if (obs[i]) { double e = (double)x[i] - s[i]; acc += e * e; }
+#else
+        uint64_t acc = 0;
+        for (i = 0; i < db->dim; i++)
+            if (obs[i]) { int64_t e = (int64_t)x[i] - s[i]; acc += (uint64_t)(e * e); }
+#endif
+        if (best < 0 || acc < bd) { best = r; bd = acc; }
+    }
+    if (dist) {
+#ifdef INVANIM_FLOAT
+        *dist = (ia_fix)sqrt(bd);
+#else
+        uint64_t q = ia__isqrt64(bd); /* Q32 -> Q16 */
+        *dist = q > (uint64_t)INT32_MAX ? IA_FIX_MAX : (ia_fix)q;
+#endif
+    }
+    return best;
+}
+
+ia_fix ia_db_confidence(ia_fix dist)
+{
+    if (dist < IA_FIX(1.0 / 1024)) dist = IA_FIX(1.0 / 1024);
+    return ia_fix_div(IA_FIX_ONE, dist);
+}
+
+void ia_posevec_joint_rotation(const ia_posevec_layout *l, const ia_fix *v, int i, ia_rot3 *rot)
+{
+    ia_rot3 e;
+    if (!l || !v || !rot || i < 0 || i >= l->njoints) return;
+    ia_rot3_from_rotvec(&e, ia_vec3_make(v[3 * i], v[3 * i + 1], v[3 * i + 2]));
+    if (l->has_ref) {
+        ia_rot3_mul(&l->ref[i], &e, rot);
+        ia_rot3_orthonormalize(rot);
+    } else {
+        *rot = e;
+    }
+}
+
+void ia_posevec_recentre(ia_fix *x, int n, int dim, const ia_fix *to, ia_fix *mean)
+{
+    int t, c;
+    if (!x || n < 1 || dim < 1) return;
+    for (c = 0; c < dim; c++) {
+        ia_fix m, shift;
+#ifdef INVANIM_FLOAT
+        double acc = 0;
+        for (t = 0; t < n; t++) acc += x[(size_t)t * dim + c];
+        m = (ia_fix)(acc / n);
+#else
+        int64_t acc = 0;
+        for (t = 0; t < n; t++) acc += x[(size_t)t * dim + c];
+        m = (ia_fix)(acc >= 0 ? (acc + n / 2) / n : -((-acc + n / 2) / n));
+#endif
+        if (mean) mean[c] = m;
+        shift = ia_fix_sub(to ? to[c] : 0, m);
+        for (t = 0; t < n; t++) x[(size_t)t * dim + c] = ia_fix_add(x[(size_t)t * dim + c], shift);
+    }
+}
+
+/* (D^T D)(t, t + off) for the second-difference operator D of n points
+ * (rows r = 1..n-2: z_{r-1} - 2 z_r + z_{r+1}), off 0..2. */
+static int ia__dd(int n, int t, int off)
+{
+    int r, s = 0;
+    for (r = t - 1; r <= t + 1; r++) {
+        int u = t + off;
+        if (r < 1 || r > n - 2 || u > r + 1) continue;
+        s += (t == r ? -2 : 1) * (u == r ? -2 : 1);
+    }
+    return s;
+}
+
+#ifndef INVANIM_FLOAT
+/* round(num / den) for den > 0. */
+static int64_t ia__div64_round(int64_t num, ia_fix den)
+{
+    return num >= 0 ? (num + den / 2) / den : -((-num + den / 2) / den);
+}
+#endif
+
+ia_status ia_db_smooth(ia_fix *v, int n, int dim, int stride, const ia_fix *conf, ia_fix lambda, void *work,
+                       size_t bytes)
+{
+    ia_fix *l0, *l1, *l2, *w;
+    int t, c;
+#ifdef INVANIM_FLOAT
+    double *y, mean = 0;
+#else
+    int64_t *y, mean = 0;
+#endif
+    if (!v || !conf || n < 1 || dim < 1 || stride < dim || lambda < 0 || lambda > IA_FIX(4096)) return IA_ERR_ARG;
+    if (lambda == 0 || n < 3) return IA_OK;
+    if (!work || bytes < IA_DB_SMOOTH_WORK_BYTES(n)) return IA_ERR_NOMEM;
+#ifdef INVANIM_FLOAT
+    y = (double *)work;
+#else
+    y = (int64_t *)work;
+#endif
+    l0 = (ia_fix *)(void *)(y + n);
+    l1 = l0 + n;
+    l2 = l1 + n;
+    w = l2 + n;
+    for (t = 0; t < n; t++) mean += conf[t] > 0 ? conf[t] : 0;
+#ifdef INVANIM_FLOAT
+    mean /= n;
+#else
+    mean = (mean + n / 2) / n;
+#endif
+    if (mean <= 0) mean = 1;
+    for (t = 0; t < n; t++) {
+        ia_fix q = ia_fix_div(conf[t] > 0 ? conf[t] : 0, (ia_fix)mean);
+        if (q < IA_FIX(1.0 / 256)) q = IA_FIX(1.0 / 256);
+        if (q > IA_FIX(64)) q = IA_FIX(64);
+        w[t] = q;
+    }
+    /* banded Cholesky of W + lambda D^T D: L(t,t) = l0, L(t,t-1) = l1,
+     * L(t,t-2) = l2 */
+    for (t = 0; t < n; t++) {
+        ia_fix a0 = ia_fix_add(w[t], lambda * ia__dd(n, t, 0)), d;
+        ia_fix m2 = t >= 2 ? ia_fix_div(lambda * ia__dd(n, t - 2, 2), l0[t - 2]) : 0;
+        ia_fix m1 = 0;
+        if (t >= 1) {
+            ia_fix a1 = lambda * ia__dd(n, t - 1, 1);
+            if (t >= 2) a1 = ia_fix_sub(a1, ia_fix_mul(m2, l1[t - 1]));
+            m1 = ia_fix_div(a1, l0[t - 1]);
+        }
+        d = ia_fix_sub(ia_fix_sub(a0, ia_fix_mul(m1, m1)), ia_fix_mul(m2, m2));
+        if (d <= 0) return IA_ERR_SINGULAR;
+        l0[t] = ia_fix_sqrt(d);
+        l1[t] = m1;
+        l2[t] = m2;
+    }
+    for (c = 0; c < dim; c++) {
+        /* the column's mean taken out first (the smoother keeps constants),
+         * so the 64-bit solve works on small numbers */
+#ifdef INVANIM_FLOAT
+        double cm = 0;
+        for (t = 0; t < n; t++) cm += v[(size_t)t * stride + c];
+        cm /= n;
+        for (t = 0; t < n; t++) {
+            double b = (double)w[t] * (v[(size_t)t * stride + c] - cm);
+            if (t >= 1) b -= (double)l1[t] * y[t - 1];
+            if (t >= 2) b -= (double)l2[t] * y[t - 2];
+            y[t] = b / l0[t];
+        }
+        for (t = n - 1; t >= 0; t--) {
+            double b = y[t];
+            if (t + 1 < n) b -= (double)l1[t + 1] * y[t + 1];
+            if (t + 2 < n) b -= (double)l2[t + 2] * y[t + 2];
+            y[t] = b / l0[t];
+        }
+        for (t = 0; t < n; t++) v[(size_t)t * stride + c] = (ia_fix)(y[t] + cm);
+#else
+        int64_t cs = 0;
+        ia_fix cm;
+        for (t = 0; t < n; t++) cs += v[(size_t)t * stride + c];
+        cm = (ia_fix)(cs >= 0 ? (cs + n / 2) / n : -((-cs + n / 2) / n));
+        /* y and z in Q32: l (Q16) times y (Q32) >> 16 */
+        for (t = 0; t < n; t++) {
+            int64_t b = (int64_t)w[t] * ((int64_t)v[(size_t)t * stride + c] - cm);
+            if (t >= 1) b -= ia__rshift_round((int64_t)l1[t] * y[t - 1], 16);
+            if (t >= 2) b -= ia__rshift_round((int64_t)l2[t] * y[t - 2], 16);
+            y[t] = ia__div64_round(b * 65536, l0[t]);
+        }
+        for (t = n - 1; t >= 0; t--) {
+            int64_t b = y[t];
+            if (t + 1 < n) b -= ia__rshift_round((int64_t)l1[t + 1] * y[t + 1], 16);
+            if (t + 2 < n) b -= ia__rshift_round((int64_t)l2[t + 2] * y[t + 2], 16);
+            y[t] = ia__div64_round(b * 65536, l0[t]);
+        }
+        for (t = 0; t < n; t++) v[(size_t)t * stride + c] = ia__sat32(ia__rshift_round(y[t], 16) + cm);
+#endif
+    }
+    return IA_OK;
 }

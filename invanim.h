@@ -2071,6 +2071,118 @@ ia_status ia_lk_track_u8(const ia_pyramid_u8 *prev, const ia_pyramid_u8 *next, c
 #define INVANIM_WATCH_LEAN 0
 #endif
 
+/* ------------------------------------------------------------------------
+ * The motion database (the paper's chapter 5.1): eigenspace recovery,
+ * partial matching, priors
+ *
+ * Sample poses from clips that share one skeleton, as pose vectors (the
+ * eigenplane's rotation encoding: ia_posevec with each joint's mean
+ * rotation as its reference), and their KL expansion x = mean + E y.  A
+ * pose seen only in part (the observed dims of x) is completed two ways:
+ *   eigen  (eqs. 4-7) y from the observed rows by least squares, the
+ *          hidden part mean' + E' y.  Few observed rows amplify the
+ *          error (the paper's warning), so the solve is regularised by
+ *          the expansion's own Gaussian: minimise
+ *            |x~ - mean~ - E~ y|^2 + ridge * sum_k (noise / var_k) y_k^2
+ *          (noise: the mean variance per dim the k axes leave out; ridge
+ *          1 is the MAP estimate of probabilistic PCA, 0 plain least
+ *          squares);
+ *   match  (eq. 8) the sample whose observed part is nearest, its
+ *          inverse distance the frame's confidence; the sequence then
+ *          smoothed by ia_db_smooth.
+ * Samples live in caller memory (ia_db_bytes); the KL axes in the struct
+ * (INVANIM_KL_MAX_AXES of them at most).
+ * ---------------------------------------------------------------------- */
+#ifndef INVANIM_DB_MAX_SAMPLES
+#define INVANIM_DB_MAX_SAMPLES 65536
+#endif
+#if INVANIM_DB_MAX_SAMPLES >= (1 << 21)
+#error "INVANIM_DB_MAX_SAMPLES must be below 2^21 (the KL expansion's exact sums)"
+#endif
+
+/* -1 when a and b have the same joints (names, parents, End Sites) and
+ * the same channels in the same order, else the index of the first joint
+ * that differs (the smaller joint count when one skeleton ends early).
+ * OFFSETs, frame counts and frame times may differ. */
+int ia_skeleton_mismatch(const ia_skeleton *a, const ia_skeleton *b);
+
+typedef struct ia_db {
+    ia_posevec_layout layout;   /* has_ref once ia_db_ref_done ran */
+    int dim, n, max;            /* vector size, samples held, capacity */
+    ia_fix *x;                  /* n rows of dim values (caller memory) */
+    int nref;                   /* poses ia_db_ref_add summed */
+    int64_t refsum[INVANIM_MAX_JOINTS][9]; /* rotation sums, Q2.30 */
+    ia_kl kl;                   /* after ia_db_train (kl.k == 0 before) */
+    ia_fix noise;               /* mean variance per dim outside the axes */
+} ia_db;
+
+/* Bytes of caller memory max samples of dim values need. */
+#define IA_DB_BYTES(max_samples, dim) ((size_t)(max_samples) * (size_t)(dim) * sizeof(ia_fix))
+size_t ia_db_bytes(int max_samples, int dim);
+/* An empty database for skeleton s: layout l (NULL: ia_posevec_layout_
+ * default with INVANIM_KL_MAX_DIM; its references are replaced by
+ * ia_db_ref_done), room for max samples (1..INVANIM_DB_MAX_SAMPLES) in
+ * mem.  IA_ERR_ARG, IA_ERR_NOMEM for a short area. */
+ia_status ia_db_init(ia_db *db, const ia_skeleton *s, const ia_posevec_layout *l, int max, void *mem,
+                     size_t bytes);
+/* The references (optional, before any ia_db_add): each layout joint's
+ * rotation as the pose vector sees it (the pelvis's without its heading)
+ * summed over every pose given to ia_db_ref_add, then ia_db_ref_done sets
+ * each reference to the sum orthonormalised (the mean rotation), so no
+ * joint sits near the logarithm's jump at 180 degrees.  IA_ERR_ARG after
+ * samples were added or with no pose summed. */
+void ia_db_ref_add(ia_db *db, const ia_skeleton *s, const ia_pose *p);
+ia_status ia_db_ref_done(ia_db *db);
+/* Append p's pose vector.  IA_ERR_CAPACITY when full. */
+ia_status ia_db_add(ia_db *db, const ia_skeleton *s, const ia_pose *p);
+/* The KL expansion of the samples (k axes, 1..min(dim, INVANIM_KL_MAX_
+ * AXES); work: IA_KL_WORK_BYTES(db->dim)) and the noise level.  Needs at
+ * least 2 samples (IA_ERR_ARG). */
+ia_status ia_db_train(ia_db *db, int k, void *work, size_t bytes);
+/* The share of the total variance axis i explains, 0..1 (Q16.16). */
+ia_fix ia_db_explained(const ia_db *db, int i);
+/* obs[d] (db->dim values): 0 for the dims of the layout joints hidden[j]
+ * marks (hidden: one flag per skeleton node), 1 for the rest.  Returns
+ * how many are observed. */
+int ia_db_observed(const ia_db *db, const uint8_t *hidden, uint8_t *obs);
+/* Eigenspace recovery of x (db->dim values; only its observed dims are
+ * read) with the first k axes (1..kl.k): out gets x's observed dims and
+ * the hidden ones mean + E y; y (k values, may be NULL) the coordinates.
+ * ridge >= 0 as above.  IA_ERR_SINGULAR or IA_ERR_ILLCOND when the
+ * observed rows do not fix y (plain least squares with too few or
+ * degenerate rows); IA_ERR_ARG before ia_db_train. */
+ia_status ia_db_recover(const ia_db *db, const ia_fix *x, const uint8_t *obs, int k, ia_fix ridge,
+                        ia_fix *out, ia_fix *y);
+/* Partial matching: the index of the sample nearest x over the observed
+ * dims (Euclidean), its distance in *dist (may be NULL); -1 for an empty
+ * database. */
+int ia_db_match(const ia_db *db, const ia_fix *x, const uint8_t *obs, ia_fix *dist);
+/* A match's confidence: 1 / max(dist, 2^-10). */
+ia_fix ia_db_confidence(ia_fix dist);
+/* The rotation of layout joint i that pose vector v encodes (the inverse
+ * of ia_posevec for that joint: ref_i exp(v_i); the pelvis's without its
+ * heading). */
+void ia_posevec_joint_rotation(const ia_posevec_layout *l, const ia_fix *v, int i, ia_rot3 *rot);
+
+/* Style taken out: each of the dim columns of n rows (row t at x + t *
+ * dim) shifted so its mean is to[c] (to NULL: 0); mean (may be NULL)
+ * gets the means before.  invanim recover centres each database clip and
+ * the input this way (a performer's posture, a style's offset, leaving
+ * the motion about it) and puts the database's overall mean back. */
+void ia_posevec_recentre(ia_fix *x, int n, int dim, const ia_fix *to, ia_fix *mean);
+
+/* Confidence-weighted smoothing: the dim columns of n rows (row t at
+ * v + t * stride) replaced, each column z, by the minimiser of
+ *   sum_t w_t (z_t - v_t)^2 + lambda sum_t (z_{t-1} - 2 z_t + z_{t+1})^2
+ * with w_t = conf_t over the mean confidence, clamped to [1/256, 64]: a
+ * frame moves less the higher its confidence, and the sequence keeps
+ * little second difference (jitter).  A pentadiagonal system, factored
+ * once (banded Cholesky) and solved per column in 64 bits.  lambda in
+ * 0..4096 (0 leaves v as it is).  work: IA_DB_SMOOTH_WORK_BYTES(n). */
+#define IA_DB_SMOOTH_WORK_BYTES(n) ((size_t)(n) * (4 * sizeof(ia_fix) + sizeof(int64_t)))
+ia_status ia_db_smooth(ia_fix *v, int n, int dim, int stride, const ia_fix *conf, ia_fix lambda, void *work,
+                       size_t bytes);
+
 #ifdef __cplusplus
 }
 #endif

@@ -1,0 +1,145 @@
+#!/bin/sh
+# make bench-recover: hidden limbs recovered from a motion database (the
+# paper's chapter 5.1) on the Bandai Namco clips.
+#
+#   sh tests/bench_recover.sh [BUILD] [--tune] [--small]
+#
+# Held out, leave one style out: each take of each action in each of the
+# four styles (normal: dataset-2, active: dataset-2-active, feminine and
+# youthful: dataset-2-styles) has its legs hidden (UpperLeg_L,UpperLeg_R
+# and everything below) for the whole clip, and is recovered by `invanim
+# recover` from a database of the same action's takes in the three other
+# styles (never the clip itself, nor its style); the same with the arms
+# hidden (UpperArm_L,UpperArm_R) on the walks and runs.  Methods: eigen,
+# match (smoothed), the per-frame nearest pose without smoothing (match
+# --smooth 0) and the database's mean pose; each scored by eval_recover
+# (the hidden joints' mean error relative to the root, % of body height,
+# and the jitter against the truth's).  Ends with the issue's targets as
+# PASS/FAIL lines (error at most half the mean pose's; jitter within 1.5x
+# the truth's).
+#
+# --tune: the grid the defaults were chosen on, on other clips: dataset-1's
+# walk and run (another session, one take each), legs hidden, database
+# every dataset-2 take of that action in all four styles.
+# --small: the make-test case (one walk, legs hidden, the match against the
+# mean pose).  Skipped (exit 0) when the data is absent (IA_DATA, default
+# ../shared/data).  Work files: BUILD/bench_recover.
+b=build
+tune=0
+small=0
+for a in "$@"; do
+  case "$a" in
+    --tune) tune=1 ;;
+    --small) small=1 ;;
+    -*) echo "bench-recover: unknown option $a" >&2; exit 2 ;;
+    *) b=$a ;;
+  esac
+done
+data=${IA_DATA:-../shared/data}
+bd=$data/mocap/bandai
+if [ ! -d "$bd/dataset-2" ] || [ ! -d "$bd/dataset-2-styles" ] || [ ! -d "$bd/dataset-2-active" ]; then
+  echo "bench-recover: skipped (no Bandai Namco clips under $bd)"
+  exit 0
+fi
+inv=$b/invanim
+ev=$b/eval_recover
+w=$b/bench_recover
+mkdir -p "$w" || exit 1
+LEGS=UpperLeg_L,UpperLeg_R
+ARMS=UpperArm_L,UpperArm_R
+
+clipdir() { # style -> directory
+  case $1 in
+    normal) echo "$bd/dataset-2" ;;
+    active) echo "$bd/dataset-2-active" ;;
+    *) echo "$bd/dataset-2-styles" ;;
+  esac
+}
+takes() { # action style -> its files
+  ls "$(clipdir "$2")"/dataset-2_"$1"_"$2"_0*.bvh 2>/dev/null
+}
+others() { # action style -> the other styles' takes
+  for o in normal active feminine youthful; do [ "$o" = "$2" ] || takes "$1" "$o"; done
+}
+# one recovery: truth hidden method-args... -> "error ratio" (or "fail")
+score() {
+  t=$1; h=$2; shift 2
+  if "$inv" recover "$t" --database $DB --hidden "$h" -o "$w/rec.bvh" "$@" 2>"$w/err.txt"; then
+    "$ev" "$t" "$w/rec.bvh" "$h" | awk '{print $2, $10}'
+  else
+    echo "fail"
+    sed 's/^/  /' "$w/err.txt" >&2
+  fi
+}
+
+if [ $small = 1 ]; then
+  t=$(takes walk normal | head -n 1)
+  DB=$(others walk normal)
+  m=$(score "$t" $LEGS --method match)
+  z=$(score "$t" $LEGS --method mean)
+  echo "recover small: walk normal legs: match $m, mean pose $z (error %height, jitter ratio)"
+  echo "$m $z" | awk '{ exit !($1 < $3 && $2 < 2.0) }' || { echo "recover small: FAIL (match not better than the mean pose)"; exit 1; }
+  exit 0
+fi
+
+if [ $tune = 1 ]; then
+  d1=$bd/dataset-1
+  echo "tuning on dataset-1 walk and run, legs hidden, database: dataset-2 all styles of the action"
+  printf '%-28s %14s %14s\n' "setting" "walk err/jit" "run err/jit"
+  run_grid() { # label args...
+    label=$1; shift
+    line=$(printf '%-28s' "$label")
+    for a in walk run; do
+      DB=$(for o in normal active feminine youthful; do takes $a $o; done)
+      r=$(score "$d1/dataset-1_${a}_normal_001.bvh" $LEGS "$@")
+      line="$line $(printf '%14s' "$(echo $r | tr ' ' '/')")"
+    done
+    echo "$line"
+  }
+  run_grid "mean" --method mean
+  for s in 0 2 8 32 128; do run_grid "match smooth $s" --method match --smooth $s; done
+  for k in 2 4 6 8 12; do for r in 0 1 4 16; do run_grid "eigen dims $k ridge $r" --method eigen --dims $k --ridge $r; done; done
+  for s in 2 8 32; do run_grid "eigen dims 12 ridge 1 sm $s" --method eigen --smooth $s; done
+  exit 0
+fi
+
+res=$w/results.txt
+: > "$res"
+echo "leave one style out: each take recovered from the same action's takes in the other three styles"
+for a in walk run walk-turn-left walk-turn-right raise-up-both-hands raise-up-left-hand raise-up-right-hand wave-both-hands wave-left-hand wave-right-hand; do
+  for part in legs arms; do
+    case $part in legs) h=$LEGS ;; arms) h=$ARMS; case $a in walk|run|walk-turn-*) ;; *) continue ;; esac ;; esac
+    for s in normal active feminine youthful; do
+      DB=$(others $a $s)
+      for t in $(takes $a $s); do
+        e=$(score "$t" $h --method eigen)
+        m=$(score "$t" $h --method match)
+        n=$(score "$t" $h --method match --smooth 0)
+        z=$(score "$t" $h --method mean)
+        echo "$a $part $s $(basename "$t" .bvh) $e $m $n $z" >> "$res"
+      done
+    done
+  done
+done
+awk '
+  { key = $1 " " $2; if (!(key in seen)) { seen[key] = 1; order[++no] = key }
+    c[key]++; for (i = 5; i <= 12; i++) s[key, i] += $i
+    g = $2; gc[g]++; for (i = 5; i <= 12; i++) gs[g, i] += $i }
+  END {
+    printf "%-26s %5s | %-13s | %-13s | %-13s | %-13s\n", "action hidden", "takes", "eigen", "match", "nearest", "mean pose"
+    printf "%-26s %5s | %-13s | %-13s | %-13s | %-13s\n", "", "", "err%  jitter", "err%  jitter", "err%  jitter", "err%  jitter"
+    for (k = 1; k <= no; k++) { key = order[k]; n = c[key]
+      printf "%-26s %5d |", key, n
+      for (i = 5; i <= 12; i += 2) printf " %5.2f %5.2fx |", s[key, i] / n, s[key, i + 1] / n
+      printf "\n" }
+    for (g in gc) { n = gc[g]
+      printf "%-26s %5d |", "all, " g " hidden", n
+      for (i = 5; i <= 12; i += 2) printf " %5.2f %5.2fx |", gs[g, i] / n, gs[g, i + 1] / n
+      printf "\n"
+      for (m = 5; m <= 7; m += 2) {
+        nm = m == 5 ? "eigen" : "match"
+        e = gs[g, m] / n; z = gs[g, 11] / n; j = gs[g, m + 1] / n
+        printf "%s: %s, %s hidden: error %.2f%% against the mean pose %.2f%% (target <= %.2f%%), jitter %.2fx the truth (target <= 1.5x)\n",
+          (e <= z / 2 && j <= 1.5) ? "PASS" : "FAIL", nm, g, e, z, z / 2, j }
+    }
+  }' "$res"
