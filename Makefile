@@ -378,9 +378,9 @@ $(B)/make_routine: tests/make_routine.c tests/slurp.h $(B)/libinvanim.a
 # by invanim recover from the same action's takes in the other styles
 # (leave one style out), scored by eval_recover against the truth and the
 # database's mean pose; --tune prints the grid the defaults were chosen on.
-bench-recover: $(B)/invanim $(B)/eval_recover
+bench-recover: $(B)/invanim $(B)/eval_recover $(B)/bench_db
 	@sh tests/bench_recover.sh $(B)
-$(B)/eval_recover: tests/eval_recover.c tests/slurp.h $(B)/libinvanim.a
+$(B)/eval_recover $(B)/bench_db: $(B)/%: tests/%.c tests/slurp.h $(B)/libinvanim.a
 	$(CC) $(CFLAGS_ALL) -D_POSIX_C_SOURCE=200809L -o $@ $< $(B)/libinvanim.a $(LDLIBS_ALL)
 $(B)/eval_track: tests/eval_track.c $(B)/libinvanim.a
 	$(CC) $(CFLAGS_ALL) -D_POSIX_C_SOURCE=200809L -o $@ $< $(B)/libinvanim.a $(LDLIBS_ALL)

@@ -11890,6 +11890,8 @@ ia_status ia_db_init(ia_db *db, const ia_skeleton *s, const ia_posevec_layout *l
     if (bytes < IA_DB_BYTES(max, db->dim)) return IA_ERR_NOMEM;
     db->max = max;
     db->x = (ia_fix *)mem;
+    db->start = (int32_t *)(void *)(db->x + (size_t)max * db->dim);
+    db->clip = 0;
     return IA_OK;
 }
 
@@ -11932,11 +11934,17 @@ ia_status ia_db_ref_done(ia_db *db)
     return IA_OK;
 }
 
+void ia_db_new_clip(ia_db *db)
+{
+    if (db) db->clip = db->n;
+}
+
 ia_status ia_db_add(ia_db *db, const ia_skeleton *s, const ia_pose *p)
 {
     if (!db || !s || !p || !db->x) return IA_ERR_ARG;
     if (db->n >= db->max) return IA_ERR_CAPACITY;
     ia_posevec(s, &db->layout, p, db->x + (size_t)db->n * db->dim);
+    db->start[db->n] = db->clip;
     db->n++;
     return IA_OK;
 }
@@ -12063,6 +12071,52 @@ int ia_db_match(const ia_db *db, const ia_fix *x, const uint8_t *obs, ia_fix *di
         *dist = (ia_fix)sqrt(bd);
 #else
         uint64_t q = ia__isqrt64(bd); /* Q32 -> Q16 */
+        *dist = q > (uint64_t)INT32_MAX ? IA_FIX_MAX : (ia_fix)q;
+#endif
+    }
+    return best;
+}
+
+int ia_db_match_seq(const ia_db *db, const ia_fix *xs, int n, int t, int half, const uint8_t *obs, ia_fix *dist)
+{
+    int r, i, o, best = -1;
+#ifdef INVANIM_FLOAT
+    double bd = 0;
+#else
+    uint64_t bd = 0;
+#endif
+    if (dist) *dist = IA_FIX_MAX;
+    if (!db || !xs || !obs || db->n < 1 || n < 1 || t < 0 || t >= n || half < 0) return -1;
+    for (r = 0; r < db->n; r++) {
+#ifdef INVANIM_FLOAT
+        double acc = 0;
+#else
+        uint64_t acc = 0;
+#endif
+        for (o = -half; o <= half; o++) {
+            int tt = t + o, rr = r + o;
+            const ia_fix *x, *s;
+            if (tt < 0) tt = 0;
+            if (tt >= n) tt = n - 1;
+            if (rr < db->start[r]) rr = db->start[r];
+            while (rr > r && (rr >= db->n || db->start[rr] != db->start[r])) rr--;
+            x = xs + (size_t)tt * db->dim;
+            s = db->x + (size_t)rr * db->dim;
+#ifdef INVANIM_FLOAT
+            for (i = 0; i < db->dim; i++)
+                if (obs[i]) { double e = (double)x[i] - s[i]; acc += e * e; }
+#else
+            for (i = 0; i < db->dim; i++)
+                if (obs[i]) { int64_t e = (int64_t)x[i] - s[i]; acc += (uint64_t)(e * e); }
+#endif
+        }
+        if (best < 0 || acc < bd) { best = r; bd = acc; }
+    }
+    if (dist) {
+#ifdef INVANIM_FLOAT
+        *dist = (ia_fix)sqrt(bd / (2 * half + 1));
+#else
+        uint64_t q = ia__isqrt64(bd / (uint64_t)(2 * half + 1));
         *dist = q > (uint64_t)INT32_MAX ? IA_FIX_MAX : (ia_fix)q;
 #endif
     }

@@ -2110,6 +2110,8 @@ typedef struct ia_db {
     ia_posevec_layout layout;   /* has_ref once ia_db_ref_done ran */
     int dim, n, max;            /* vector size, samples held, capacity */
     ia_fix *x;                  /* n rows of dim values (caller memory) */
+    int32_t *start;             /* each sample's clip's first sample */
+    int32_t clip;               /* the current clip's first sample */
     int nref;                   /* poses ia_db_ref_add summed */
     int64_t refsum[INVANIM_MAX_JOINTS][9]; /* rotation sums, Q2.30 */
     ia_kl kl;                   /* after ia_db_train (kl.k == 0 before) */
@@ -2117,7 +2119,7 @@ typedef struct ia_db {
 } ia_db;
 
 /* Bytes of caller memory max samples of dim values need. */
-#define IA_DB_BYTES(max_samples, dim) ((size_t)(max_samples) * (size_t)(dim) * sizeof(ia_fix))
+#define IA_DB_BYTES(max_samples, dim) ((size_t)(max_samples) * ((size_t)(dim) * sizeof(ia_fix) + sizeof(int32_t)))
 size_t ia_db_bytes(int max_samples, int dim);
 /* An empty database for skeleton s: layout l (NULL: ia_posevec_layout_
  * default with INVANIM_KL_MAX_DIM; its references are replaced by
@@ -2133,6 +2135,9 @@ ia_status ia_db_init(ia_db *db, const ia_skeleton *s, const ia_posevec_layout *l
  * samples were added or with no pose summed. */
 void ia_db_ref_add(ia_db *db, const ia_skeleton *s, const ia_pose *p);
 ia_status ia_db_ref_done(ia_db *db);
+/* The samples added next are another clip (windows of ia_db_match_seq
+ * stop at clip ends). */
+void ia_db_new_clip(ia_db *db);
 /* Append p's pose vector.  IA_ERR_CAPACITY when full. */
 ia_status ia_db_add(ia_db *db, const ia_skeleton *s, const ia_pose *p);
 /* The KL expansion of the samples (k axes, 1..min(dim, INVANIM_KL_MAX_
@@ -2157,6 +2162,13 @@ ia_status ia_db_recover(const ia_db *db, const ia_fix *x, const uint8_t *obs, in
  * dims (Euclidean), its distance in *dist (may be NULL); -1 for an empty
  * database. */
 int ia_db_match(const ia_db *db, const ia_fix *x, const uint8_t *obs, ia_fix *dist);
+/* Partial matching of a sequence's frame t (xs: n rows of db->dim) by
+ * its neighbourhood: the sample r minimising the mean over o = -half..half
+ * of the observed squared distance between frame t + o and sample r + o
+ * (both held at their sequence's or clip's ends), so the direction of
+ * motion counts, not only the pose; *dist its root.  half 0 is
+ * ia_db_match. */
+int ia_db_match_seq(const ia_db *db, const ia_fix *xs, int n, int t, int half, const uint8_t *obs, ia_fix *dist);
 /* A match's confidence: 1 / max(dist, 2^-10). */
 ia_fix ia_db_confidence(ia_fix dist);
 /* The rotation of layout joint i that pose vector v encodes (the inverse

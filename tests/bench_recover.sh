@@ -11,8 +11,8 @@
 # recover` from a database of the same action's takes in the three other
 # styles (never the clip itself, nor its style); the same with the arms
 # hidden (UpperArm_L,UpperArm_R) on the walks and runs.  Methods: eigen,
-# match (smoothed), the per-frame nearest pose without smoothing (match
-# --smooth 0) and the database's mean pose; each scored by eval_recover
+# match (windowed, smoothed), the per-frame nearest pose without smoothing
+# (match --window 0 --smooth 0) and the database's mean pose; each scored by eval_recover
 # (the hidden joints' mean error relative to the root, % of body height,
 # and the jitter against the truth's).  Ends with the issue's targets as
 # PASS/FAIL lines (error at most half the mean pose's; jitter within 1.5x
@@ -41,10 +41,12 @@ if [ ! -d "$bd/dataset-2" ] || [ ! -d "$bd/dataset-2-styles" ] || [ ! -d "$bd/da
   echo "bench-recover: skipped (no Bandai Namco clips under $bd)"
   exit 0
 fi
-inv=$b/invanim
-ev=$b/eval_recover
 w=$b/bench_recover
 mkdir -p "$w" || exit 1
+# copies, so a rebuild during the bench does not pull the tool away
+cp "$b/invanim" "$w/invanim" && cp "$b/eval_recover" "$w/eval_recover" || exit 1
+inv=$w/invanim
+ev=$w/eval_recover
 LEGS=UpperLeg_L,UpperLeg_R
 ARMS=UpperArm_L,UpperArm_R
 
@@ -98,8 +100,9 @@ if [ $tune = 1 ]; then
   }
   run_grid "mean" --method mean
   for s in 0 2 8 32 128; do run_grid "match smooth $s" --method match --smooth $s; done
+  for wn in 0 2 5 8 12; do for s in 2 8 32; do run_grid "match window $wn smooth $s" --method match --window $wn --smooth $s; done; done
   for k in 2 4 6 8 12; do for r in 0 1 4 16; do run_grid "eigen dims $k ridge $r" --method eigen --dims $k --ridge $r; done; done
-  for s in 2 8 32; do run_grid "eigen dims 12 ridge 1 sm $s" --method eigen --smooth $s; done
+  for s in 0 2 8 32; do run_grid "eigen dims 12 ridge 1 sm $s" --method eigen --smooth $s; done
   exit 0
 fi
 
@@ -114,7 +117,7 @@ for a in walk run walk-turn-left walk-turn-right raise-up-both-hands raise-up-le
       for t in $(takes $a $s); do
         e=$(score "$t" $h --method eigen)
         m=$(score "$t" $h --method match)
-        n=$(score "$t" $h --method match --smooth 0)
+        n=$(score "$t" $h --method match --smooth 0 --window 0)
         z=$(score "$t" $h --method mean)
         echo "$a $part $s $(basename "$t" .bvh) $e $m $n $z" >> "$res"
       done
@@ -124,22 +127,46 @@ done
 awk '
   { key = $1 " " $2; if (!(key in seen)) { seen[key] = 1; order[++no] = key }
     c[key]++; for (i = 5; i <= 12; i++) s[key, i] += $i
-    g = $2; gc[g]++; for (i = 5; i <= 12; i++) gs[g, i] += $i }
+    g = $2 " hidden, " ($1 ~ /^(walk|run)/ ? "walks and runs" : "standing (raises, waves)")
+    gc[g]++; for (i = 5; i <= 12; i++) gs[g, i] += $i }
   END {
-    printf "%-26s %5s | %-13s | %-13s | %-13s | %-13s\n", "action hidden", "takes", "eigen", "match", "nearest", "mean pose"
-    printf "%-26s %5s | %-13s | %-13s | %-13s | %-13s\n", "", "", "err%  jitter", "err%  jitter", "err%  jitter", "err%  jitter"
+    printf "%-40s %5s | %-13s | %-13s | %-13s | %-13s\n", "action hidden", "takes", "eigen", "match", "nearest", "mean pose"
+    printf "%-40s %5s | %-13s | %-13s | %-13s | %-13s\n", "", "", "err%  jitter", "err%  jitter", "err%  jitter", "err%  jitter"
     for (k = 1; k <= no; k++) { key = order[k]; n = c[key]
-      printf "%-26s %5d |", key, n
+      printf "%-40s %5d |", key, n
       for (i = 5; i <= 12; i += 2) printf " %5.2f %5.2fx |", s[key, i] / n, s[key, i + 1] / n
       printf "\n" }
     for (g in gc) { n = gc[g]
-      printf "%-26s %5d |", "all, " g " hidden", n
+      printf "%-40s %5d |", g, n
       for (i = 5; i <= 12; i += 2) printf " %5.2f %5.2fx |", gs[g, i] / n, gs[g, i + 1] / n
       printf "\n"
       for (m = 5; m <= 7; m += 2) {
         nm = m == 5 ? "eigen" : "match"
         e = gs[g, m] / n; z = gs[g, 11] / n; j = gs[g, m + 1] / n
-        printf "%s: %s, %s hidden: error %.2f%% against the mean pose %.2f%% (target <= %.2f%%), jitter %.2fx the truth (target <= 1.5x)\n",
+        printf "%s: %s, %s: error %.2f%% against the mean pose %.2f%% (target <= %.2f%%), jitter %.2fx the truth (target <= 1.5x)\n",
           (e <= z / 2 && j <= 1.5) ? "PASS" : "FAIL", nm, g, e, z, z / 2, j }
     }
   }' "$res"
+
+# the cost at 1,000 samples: callgrind instructions per frame of each step
+# (the difference between 100 frames and none, over 100), legs hidden
+if command -v valgrind >/dev/null 2>&1 && command -v callgrind_annotate >/dev/null 2>&1 && [ -x "$b/bench_db" ]; then
+  DB="$(takes walk normal) $(takes walk active) $(takes walk feminine) $(takes walk youthful)"
+  "$b/bench_db" recover 0 $DB | sed 's/^/database: /'
+  for what in recover match match0 smooth; do
+    for n in 0 100; do
+      valgrind --tool=callgrind --callgrind-out-file="$w/cg.$what.$n" --toggle-collect='ia_db_*' "$b/bench_db" $what $n $DB >/dev/null 2>&1
+    done
+    a=$(callgrind_annotate "$w/cg.$what.0" 2>/dev/null | awk '/PROGRAM TOTALS/ { gsub(",", "", $1); print $1; exit }')
+    c=$(callgrind_annotate "$w/cg.$what.100" 2>/dev/null | awk '/PROGRAM TOTALS/ { gsub(",", "", $1); print $1; exit }')
+    case $what in
+      recover) label="eigen recovery (ia_db_recover, 12 axes)" ;;
+      match) label="partial match, window 5 (ia_db_match_seq)" ;;
+      match0) label="partial match, one frame (window 0)" ;;
+      smooth) label="smoothing, 63 columns (ia_db_smooth)" ;;
+    esac
+    echo "cost: $label: $(( (c - a) / 100 )) instructions per frame"
+  done
+else
+  echo "cost: skipped (no valgrind)"
+fi

@@ -208,6 +208,15 @@ static void test_recover(void)
             worst_match = fmax(worst_match, fabs(ia_fix_to_double(d) - sqrt(bd)));
         }
     }
+    { /* windowed matching: rows 50..59 of the database as a sequence find themselves */
+        int t2, okw = 1;
+        ia_fix d;
+        for (t2 = 0; t2 < 10; t2++) okw &= ia_db_match_seq(&db, db.x + 50 * (size_t)dim, 10, t2, 3, obs, &d) == 50 + t2;
+        CHECK(okw);
+        ia_db_match_seq(&db, db.x + 50 * (size_t)dim, 10, 5, 3, obs, &d); /* inside: the window matches exactly */
+        CHECK_NEAR(ia_fix_to_double(d), 0, 1e-6);
+        CHECK_EQ_INT(ia_db_match_seq(&db, db.x, 10, 10, 3, obs, &d), -1);
+    }
     CHECK_NEAR(worst_plain, 0, 0.01); /* the 0.001 noise, amplified */
     CHECK_NEAR(worst_ridge, 0, TOLS(2e-3, 1e-5));
     CHECK_NEAR(worst_match, 0, TOLS(1e-4, 1e-6));
@@ -297,7 +306,7 @@ int main(void)
     test_recover();
     test_smooth();
     test_recentre();
-    CHECK_EQ_INT(ia_db_bytes(1000, 63), 1000 * 63 * sizeof(ia_fix));
+    CHECK_EQ_INT(ia_db_bytes(1000, 63), 1000 * (63 * sizeof(ia_fix) + sizeof(int32_t)));
     CHECK_EQ_INT(ia_db_bytes(0, 63), 0);
     return TEST_END();
 }

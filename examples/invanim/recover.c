@@ -18,11 +18,12 @@
 #define RECOVER_DIMS 12
 #define RECOVER_RIDGE 1.0
 #define RECOVER_SMOOTH 8.0
+#define RECOVER_WINDOW 5
 
 static const char recover_help[] =
     "usage: invanim recover IN.bvh --database DB.bvh [DB.bvh ...] --hidden JOINT[,JOINT...]\n"
     "                       -o OUT.bvh [--method eigen|match|mean] [--dims K] [--ridge R]\n"
-    "                       [--smooth LAMBDA] [--confidence FILE]\n"
+    "                       [--smooth LAMBDA] [--window W] [--no-centre] [--confidence FILE]\n"
     "\n"
     "Recover the joints a shot does not show from a motion database (the paper's\n"
     "chapter 5.1).  The database is every frame of the DB clips (one skeleton:\n"
@@ -36,17 +37,23 @@ static const char recover_help[] =
     "  --method eigen   (default) the eigenspace: y from the observed joints by\n"
     "                   least squares regularised by the expansion's Gaussian\n"
     "                   (--ridge), the hidden part mean + E y\n"
-    "  --method match   the database frame whose observed joints are nearest;\n"
-    "                   its inverse distance is the frame's confidence, and the\n"
-    "                   sequence is smoothed, each frame moved less the higher\n"
-    "                   its confidence (--smooth)\n"
+    "  --method match   the database frame whose observed joints are nearest\n"
+    "                   over W frames either side (--window); its inverse\n"
+    "                   distance is the frame's confidence\n"
     "  --method mean    the database's mean pose (a baseline)\n"
     "  --dims K         KL axes, 1..12 (default 12)\n"
     "  --ridge R        weight of the prior on y (default 1: the MAP estimate;\n"
     "                   0: plain least squares)\n"
-    "  --smooth LAMBDA  weight of the second differences against the\n"
-    "                   confidence-weighted distance to the matches, 0..4096\n"
-    "                   (default 8; 0: the per-frame matches as they are)\n"
+    "  --smooth LAMBDA  eigen and match: the sequence smoothed, each frame moved\n"
+    "                   less the higher its confidence: the weight of the second\n"
+    "                   differences against the confidence-weighted distance to\n"
+    "                   the per-frame result, 0..4096 (default 8; 0: none)\n"
+    "  --window W       match: frames either side compared, 0..100 (default 5;\n"
+    "                   0: the frame alone)\n"
+    "  --no-centre      keep each clip's mean pose: by default each database clip\n"
+    "                   and IN are centred on their own mean pose vector (a\n"
+    "                   performer's posture, a style's offset) and the database's\n"
+    "                   mean is put back, so the motion about it is matched\n"
     "  --confidence FILE  write `frame confidence` lines: the partial match's\n"
     "                   inverse distance (radians over the observed joints)\n"
     "\n"
@@ -142,7 +149,7 @@ int ia_cmd_recover(int argc, char **argv)
     static clip in;
     clip *dbc = NULL;
     const char *inpath = NULL, *outpath = NULL, *confpath = NULL, *hidden_arg = NULL, *method = "eigen", *v;
-    int ndb = 0, i, j, t, k = RECOVER_DIMS, ret = 1, nframes = 0, total = 0, nobs, dim;
+    int ndb = 0, i, j, t, k = RECOVER_DIMS, window = RECOVER_WINDOW, ret = 1, nframes = 0, total = 0, nobs, dim;
     double ridge = RECOVER_RIDGE, smooth = RECOVER_SMOOTH;
     uint8_t hidden[INVANIM_MAX_JOINTS], obs[INVANIM_KL_MAX_DIM];
     ia_fix *values = NULL, *rows = NULL, *rec = NULL, *xs = NULL, *conf = NULL, *outv = NULL, *prev = NULL;
@@ -186,6 +193,8 @@ int ia_cmd_recover(int argc, char **argv)
                 goto usage;
         } else if (!strcmp(argv[i], "--ridge")) {
             if (!(v = cli_value(SUB, argc, argv, &i)) || !cli_double(SUB, "--ridge", v, 0, 4096, &ridge)) goto usage;
+        } else if (!strcmp(argv[i], "--window")) {
+            if (!(v = cli_value(SUB, argc, argv, &i)) || !cli_int(SUB, "--window", v, 0, 100, &window)) goto usage;
         } else if (!strcmp(argv[i], "--no-centre")) {
             centre = 0;
         } else if (!strcmp(argv[i], "--smooth")) {
@@ -312,6 +321,7 @@ int ia_cmd_recover(int argc, char **argv)
         if (ia_db_ref_done(&db) != IA_OK) { fprintf(stderr, "invanim %s: the database's references failed\n", SUB); goto done; }
         for (i = 0; i < ndb; i++) {
             int first = db.n;
+            ia_db_new_clip(&db);
             if (!each_pose(&dbc[i], &in.s, values, &pose, add_sample, &c)) goto done;
             if (centre && db.n > first) {
                 ia_fix m[INVANIM_KL_MAX_DIM];
@@ -356,7 +366,7 @@ int ia_cmd_recover(int argc, char **argv)
     for (t = 0; t < nframes; t++) {
         const ia_fix *x = xs + (size_t)t * dim;
         ia_fix d;
-        int best = ia_db_match(&db, x, obs, &d);
+        int best = ia_db_match_seq(&db, xs, nframes, t, window, obs, &d);
         conf[t] = ia_db_confidence(d);
         if (!strcmp(method, "eigen")) {
             st = ia_db_recover(&db, x, obs, k, ia_fix_from_double(ridge), rec + (size_t)t * dim, NULL);
