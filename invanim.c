@@ -11982,6 +11982,9 @@ int ia_db_observed(const ia_db *db, const uint8_t *hidden, uint8_t *obs)
     return n;
 }
 
+#ifndef IA__DB_SIGMAS
+#define IA__DB_SIGMAS 3.0
+#endif
 ia_status ia_db_recover(const ia_db *db, const ia_fix *x, const uint8_t *obs, int k, ia_fix ridge,
                         ia_fix *out, ia_fix *y)
 {
@@ -12023,6 +12026,12 @@ ia_status ia_db_recover(const ia_db *db, const ia_fix *x, const uint8_t *obs, in
     if (st) return st;
     st = ia_chol_solve(a, k, b, c);
     if (st) return st;
+    if (ridge > 0) /* within IA__DB_SIGMAS standard deviations of each axis: no extrapolation */
+        for (j = 0; j < k; j++) {
+            ia_fix lim = ia_fix_mul(IA_FIX(IA__DB_SIGMAS), ia_fix_sqrt(kl->var[j]));
+            if (c[j] > lim) c[j] = lim;
+            if (c[j] < -lim) c[j] = -lim;
+        }
     for (i = 0; i < dim; i++) {
         if (obs[i]) { out[i] = x[i]; continue; }
 #ifdef INVANIM_FLOAT
@@ -12045,36 +12054,7 @@ ia_status ia_db_recover(const ia_db *db, const ia_fix *x, const uint8_t *obs, in
 
 int ia_db_match(const ia_db *db, const ia_fix *x, const uint8_t *obs, ia_fix *dist)
 {
-    int r, i, best = -1;
-#ifdef INVANIM_FLOAT
-    double bd = 0;
-#else
-    uint64_t bd = 0;
-#endif
-    if (dist) *dist = IA_FIX_MAX;
-    if (!db || !x || !obs || db->n < 1) return -1;
-    for (r = 0; r < db->n; r++) {
-        const ia_fix *s = db->x + (size_t)r * db->dim;
-#ifdef INVANIM_FLOAT
-        double acc = 0;
-        for (i = 0; i < db->dim; i++)
-            if (obs[i]) { double e = (double)x[i] - s[i]; acc += e * e; }
-#else
-        uint64_t acc = 0;
-        for (i = 0; i < db->dim; i++)
-            if (obs[i]) { int64_t e = (int64_t)x[i] - s[i]; acc += (uint64_t)(e * e); }
-#endif
-        if (best < 0 || acc < bd) { best = r; bd = acc; }
-    }
-    if (dist) {
-#ifdef INVANIM_FLOAT
-        *dist = (ia_fix)sqrt(bd);
-#else
-        uint64_t q = ia__isqrt64(bd); /* Q32 -> Q16 */
-        *dist = q > (uint64_t)INT32_MAX ? IA_FIX_MAX : (ia_fix)q;
-#endif
-    }
-    return best;
+    return ia_db_match_seq(db, x, 1, 0, 0, obs, dist);
 }
 
 int ia_db_match_seq(const ia_db *db, const ia_fix *xs, int n, int t, int half, const uint8_t *obs, ia_fix *dist)

@@ -2086,7 +2086,9 @@ ia_status ia_lk_track_u8(const ia_pyramid_u8 *prev, const ia_pyramid_u8 *next, c
  *            |x~ - mean~ - E~ y|^2 + ridge * sum_k (noise / var_k) y_k^2
  *          (noise: the mean variance per dim the k axes leave out; ridge
  *          1 is the MAP estimate of probabilistic PCA, 0 plain least
- *          squares);
+ *          squares), and with ridge > 0 each y_k held within 3 standard
+ *          deviations of its axis (a pose outside the database is not
+ *          extrapolated);
  *   match  (eq. 8) the sample whose observed part is nearest, its
  *          inverse distance the frame's confidence; the sequence then
  *          smoothed by ia_db_smooth.
