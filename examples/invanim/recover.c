@@ -440,9 +440,28 @@ int ia_cmd_recover(int argc, char **argv)
             int n = snprintf(line, sizeof line, "%d %.6f\n", t, ia_fix_to_double(conf[t]));
             if (!rb_put(&cb, line, (size_t)n)) goto nomem;
         }
-        if (!cli_write_atomic(SUB, confpath, cb.p ? cb.p : "", cb.n)) goto done;
     }
-    if (!cli_write_atomic(SUB, outpath, out.p, out.n)) goto done;
+    { /* both written to temporaries first, then committed: an error leaves neither */
+        char *tmp_o = NULL, *tmp_c = NULL;
+        FILE *fo = cli_open_tmp(SUB, outpath, &tmp_o), *fc = NULL;
+        if (!fo) goto done;
+        if (fwrite(out.p, 1, out.n, fo) != out.n) {
+            fprintf(stderr, "invanim %s: %s: write error\n", SUB, outpath);
+            cli_abort_tmp(fo, tmp_o);
+            goto done;
+        }
+        if (confpath) {
+            if (!(fc = cli_open_tmp(SUB, confpath, &tmp_c))) { cli_abort_tmp(fo, tmp_o); goto done; }
+            if (cb.n && fwrite(cb.p, 1, cb.n, fc) != cb.n) {
+                fprintf(stderr, "invanim %s: %s: write error\n", SUB, confpath);
+                cli_abort_tmp(fc, tmp_c);
+                cli_abort_tmp(fo, tmp_o);
+                goto done;
+            }
+            if (!cli_commit_tmp(SUB, confpath, fc, tmp_c)) { cli_abort_tmp(fo, tmp_o); goto done; }
+        }
+        if (!cli_commit_tmp(SUB, outpath, fo, tmp_o)) goto done;
+    }
     ret = 0;
     goto done;
 nomem:
