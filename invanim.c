@@ -12103,6 +12103,76 @@ int ia_db_match_seq(const ia_db *db, const ia_fix *xs, int n, int t, int half, c
     return best;
 }
 
+ia_status ia_db_match_all(const ia_db *db, const ia_fix *xs, int n, int half, const uint8_t *obs, int *best,
+                          ia_fix *dist, void *work, size_t bytes)
+{
+#ifdef INVANIM_FLOAT
+    double *rows;
+#else
+    uint64_t *rows;
+#endif
+    int w = 2 * half + 1, t, u, r, i, o, next = 0;
+    if (!db || !xs || !obs || !best || db->n < 1 || n < 1 || half < 0) return IA_ERR_ARG;
+    if (!work || bytes < IA_DB_MATCH_WORK_BYTES(db->n, half)) return IA_ERR_NOMEM;
+#ifdef INVANIM_FLOAT
+    rows = (double *)work;
+#else
+    rows = (uint64_t *)work;
+#endif
+    for (t = 0; t < n; t++) {
+        int b = -1;
+#ifdef INVANIM_FLOAT
+        double bd = 0;
+#else
+        uint64_t bd = 0;
+#endif
+        /* frame u's squared distances to every sample in ring slot u % w */
+        for (; next < n && next <= t + half; next++) {
+            const ia_fix *x = xs + (size_t)next * db->dim;
+            u = next % w;
+            for (r = 0; r < db->n; r++) {
+                const ia_fix *s = db->x + (size_t)r * db->dim;
+#ifdef INVANIM_FLOAT
+                double acc = 0;
+                for (i = 0; i < db->dim; i++)
+                    if (obs[i]) { double e = (double)x[i] - s[i]; acc += e * e; }
+#else
+                uint64_t acc = 0;
+                for (i = 0; i < db->dim; i++)
+                    if (obs[i]) { int64_t e = (int64_t)x[i] - s[i]; acc += (uint64_t)(e * e); }
+#endif
+                rows[(size_t)u * db->n + r] = acc;
+            }
+        }
+        for (r = 0; r < db->n; r++) {
+#ifdef INVANIM_FLOAT
+            double acc = 0;
+#else
+            uint64_t acc = 0;
+#endif
+            for (o = -half; o <= half; o++) {
+                int tt = t + o, rr = r + o;
+                if (tt < 0) tt = 0;
+                if (tt >= n) tt = n - 1;
+                if (rr < db->start[r]) rr = db->start[r];
+                while (rr > r && (rr >= db->n || db->start[rr] != db->start[r])) rr--;
+                acc += rows[(size_t)(tt % w) * db->n + rr];
+            }
+            if (b < 0 || acc < bd) { b = r; bd = acc; }
+        }
+        best[t] = b;
+        if (dist) {
+#ifdef INVANIM_FLOAT
+            dist[t] = (ia_fix)sqrt(bd / w);
+#else
+            uint64_t q = ia__isqrt64(bd / (uint64_t)w);
+            dist[t] = q > (uint64_t)INT32_MAX ? IA_FIX_MAX : (ia_fix)q;
+#endif
+        }
+    }
+    return IA_OK;
+}
+
 ia_fix ia_db_confidence(ia_fix dist)
 {
     if (dist < IA_FIX(1.0 / 1024)) dist = IA_FIX(1.0 / 1024);

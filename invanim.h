@@ -2171,6 +2171,14 @@ int ia_db_match(const ia_db *db, const ia_fix *x, const uint8_t *obs, ia_fix *di
  * motion counts, not only the pose; *dist its root.  half 0 is
  * ia_db_match. */
 int ia_db_match_seq(const ia_db *db, const ia_fix *xs, int n, int t, int half, const uint8_t *obs, ia_fix *dist);
+/* ia_db_match_seq for every frame of xs at once: best[t] and dist[t] (may
+ * be NULL) as it gives them, each frame's distances to every sample
+ * computed once and kept while a window needs them ((2 half + 1) times
+ * fewer operations).  work: IA_DB_MATCH_WORK_BYTES(db->n, half).
+ * IA_ERR_ARG, IA_ERR_NOMEM. */
+#define IA_DB_MATCH_WORK_BYTES(samples, half) ((size_t)(2 * (half) + 1) * (size_t)(samples) * 8)
+ia_status ia_db_match_all(const ia_db *db, const ia_fix *xs, int n, int half, const uint8_t *obs, int *best,
+                          ia_fix *dist, void *work, size_t bytes);
 /* A match's confidence: 1 / max(dist, 2^-10). */
 ia_fix ia_db_confidence(ia_fix dist);
 /* The rotation of layout joint i that pose vector v encodes (the inverse

@@ -8,7 +8,8 @@
  * centred, 12 KL axes), then runs WHAT on N frames of the first clip with
  * the legs (UpperLeg_L, UpperLeg_R and below) hidden: recover (ia_db_
  * recover, 12 axes, ridge 1), match (ia_db_match_seq, window 5), match0
- * (window 0), smooth (ia_db_smooth over the N frames' vectors, lambda 8).
+ * (window 0), matchall (ia_db_match_all, window 5: what invanim recover
+ * runs), smooth (ia_db_smooth over the N frames' vectors, lambda 8).
  * Under callgrind --toggle-collect=ia_db_* the instruction count of one
  * call over N is the per-frame cost.  Prints the database's bytes.
  */
@@ -81,7 +82,13 @@ int main(int argc, char **argv)
         if (!strcmp(what, "recover")) ia_db_recover(&db, xs + (size_t)i * db.dim, obs, 12, IA_FIX_ONE, out, NULL);
         else if (!strcmp(what, "match")) ia_db_match_seq(&db, xs, nx, i, 5, obs, &d);
         else if (!strcmp(what, "match0")) ia_db_match_seq(&db, xs, nx, i, 0, obs, &d);
+        (void)d;
         conf[i] = IA_FIX_ONE;
+    }
+    if (!strcmp(what, "matchall")) {
+        static uint64_t mw[11 * NS];
+        static int best[4096];
+        ia_db_match_all(&db, xs, nx, 5, obs, best, conf, mw, sizeof mw);
     }
     if (!strcmp(what, "smooth")) {
         static unsigned char sw[IA_DB_SMOOTH_WORK_BYTES(4096)];

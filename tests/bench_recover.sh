@@ -153,7 +153,7 @@ awk '
 if command -v valgrind >/dev/null 2>&1 && command -v callgrind_annotate >/dev/null 2>&1 && [ -x "$b/bench_db" ]; then
   DB="$(takes walk normal) $(takes walk active) $(takes walk feminine) $(takes walk youthful)"
   "$b/bench_db" recover 0 $DB | sed 's/^/database: /'
-  for what in recover match match0 smooth; do
+  for what in recover matchall match match0 smooth; do
     for n in 0 100; do
       valgrind --tool=callgrind --callgrind-out-file="$w/cg.$what.$n" --toggle-collect='ia_db_*' "$b/bench_db" $what $n $DB >/dev/null 2>&1
     done
@@ -161,8 +161,9 @@ if command -v valgrind >/dev/null 2>&1 && command -v callgrind_annotate >/dev/nu
     c=$(callgrind_annotate "$w/cg.$what.100" 2>/dev/null | awk '/PROGRAM TOTALS/ { gsub(",", "", $1); print $1; exit }')
     case $what in
       recover) label="eigen recovery (ia_db_recover, 12 axes)" ;;
-      match) label="partial match, window 5 (ia_db_match_seq)" ;;
-      match0) label="partial match, one frame (window 0)" ;;
+      matchall) label="partial match, window 5, a clip at once (ia_db_match_all)" ;;
+      match) label="partial match, window 5, one frame (ia_db_match_seq)" ;;
+      match0) label="partial match, window 0 (ia_db_match_seq)" ;;
       smooth) label="smoothing, 63 columns (ia_db_smooth)" ;;
     esac
     echo "cost: $label: $(( (c - a) / 100 )) instructions per frame"

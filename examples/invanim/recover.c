@@ -158,6 +158,7 @@ int ia_cmd_recover(int argc, char **argv)
     rbuf out = {NULL, 0, 0}, cb = {NULL, 0, 0};
     ia_status st;
     char **dbpaths;
+    int *bestv = NULL;
     int centre = 1;
     double gsum[INVANIM_KL_MAX_DIM] = {0};
     ia_fix gmean[INVANIM_KL_MAX_DIM];
@@ -363,11 +364,18 @@ int ia_cmd_recover(int argc, char **argv)
         }
     }
     if (centre && nframes > 0) ia_posevec_recentre(xs, nframes, dim, gmean, NULL);
+    if (nframes > 0) {
+        size_t mb = IA_DB_MATCH_WORK_BYTES(db.n, window);
+        void *mw = malloc(mb);
+        if (!mw || !(bestv = (int *)malloc(sizeof *bestv * (size_t)nframes))) { free(mw); goto nomem; }
+        st = ia_db_match_all(&db, xs, nframes, window, obs, bestv, conf, mw, mb);
+        free(mw);
+        if (st) { fprintf(stderr, "invanim %s: the partial match failed: %s\n", SUB, ia_strerror(st)); goto done; }
+    }
     for (t = 0; t < nframes; t++) {
         const ia_fix *x = xs + (size_t)t * dim;
-        ia_fix d;
-        int best = ia_db_match_seq(&db, xs, nframes, t, window, obs, &d);
-        conf[t] = ia_db_confidence(d);
+        int best = bestv[t];
+        conf[t] = ia_db_confidence(conf[t]);
         if (!strcmp(method, "eigen")) {
             st = ia_db_recover(&db, x, obs, k, ia_fix_from_double(ridge), rec + (size_t)t * dim, NULL);
             if (st) {
@@ -480,6 +488,7 @@ done:
     free(rows);
     free(rec);
     free(xs);
+    free(bestv);
     free(conf);
     free(span);
     free(mem);
