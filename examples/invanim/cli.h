@@ -181,4 +181,5 @@ int ia_cmd_watch(int argc, char **argv);
 int ia_cmd_motions(int argc, char **argv);
 int ia_cmd_project(int argc, char **argv);
 int ia_cmd_keyframes(int argc, char **argv);
+int ia_cmd_recover(int argc, char **argv);
 #endif

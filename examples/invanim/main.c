@@ -28,6 +28,7 @@ static const struct {
     {"recognize", ia_cmd_recognize, "segment a BVH motion and parse it: which grammar it is"},
     {"project", ia_cmd_project, "project a BVH frame's joints through a camera: fit's clicks"},
     {"keyframes", ia_cmd_keyframes, "turn a keyframe file into a BVH motion to look at"},
+    {"recover", ia_cmd_recover, "recover the joints a shot hides from a database of BVH clips"},
 };
 
 static void usage(FILE *f)
