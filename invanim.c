@@ -24,6 +24,7 @@
  *  14. probabilities, PCFGs, Earley-Stolcke parsing over lattices, alarms
  *  15. motion primitives: pose features, segmentation, likelihoods
  *  16. the eigenplane: pose vectors, KL expansion, trajectories
+ *  21. virtual cinematography: shot scripts, camera solving, assessment
  */
 #include "invanim.h"
 
@@ -11835,4 +11836,1048 @@ static ia_status ia__watch_lean_track(ia_watch *w, int nxt)
     ia_status st = ia_lk_track_u8(&L->pyr[w->cur], &L->pyr[nxt], w->grid, w->next, w->status, NULL, w->npts, &w->lk);
     if (st == IA_OK) ia__watch_lean_keep(w, L, nxt);
     return st;
+}
+
+/* ========================================================================
+ * 21. Virtual cinematography: shot scripts, camera solving, assessment
+ *
+ * The paper's 5.2: a director lays out actors and their captured motion in
+ * a virtual set, writes the shots, and watches the cut before filming.
+ * A shot's camera is solved per frame from its size, angle, side and lens
+ * by projecting the subject's joints (so the framing follows the body, not
+ * a guess of its size), smoothed over the shot and moved as the shot says;
+ * the shots and cuts are then assessed against the conventions camera
+ * operators use (Katz, Film Directing Shot by Shot): the subject's height
+ * fraction, headroom and the thirds, frames where it leaves the frame or
+ * is hidden, frame edges cutting a limb at a joint; at the cuts the
+ * 180-degree rule, the 30-degree rule and screen direction.  Lengths are in
+ * the motions' file units; the fixed build keeps every product of two
+ * lengths in 64 bits or in units of the body's height.
+ * ====================================================================== */
+#define IA__PV_DEG IA_FIX(0.017453292519943295)
+
+static const char *const ia__pv_size_names[7] = {"extreme-long", "long", "medium-long", "medium",
+                                                  "medium-close", "close-up", "extreme-close-up"};
+static const char *const ia__pv_angle_names[4] = {"eye", "high", "low", "overhead"};
+static const char *const ia__pv_move_names[5] = {"static", "pan", "tilt", "dolly", "track"};
+static const char *const ia__pv_kind_names[5] = {"knee", "ankle", "elbow", "wrist", "neck"};
+
+const char *ia_shot_size_name(ia_shot_size s) { return (unsigned)s < 7 ? ia__pv_size_names[s] : "?"; }
+const char *ia_shot_angle_name(ia_shot_angle a) { return (unsigned)a < 4 ? ia__pv_angle_names[a] : "?"; }
+const char *ia_shot_move_name(ia_shot_move m) { return (unsigned)m < 5 ? ia__pv_move_names[m] : "?"; }
+const char *ia_previs_joint_kind_name(int kind) { return kind >= 0 && kind < 5 ? ia__pv_kind_names[kind] : "none"; }
+
+/* ---- the script ---- */
+static int ia__pv_word_is(const char *w, size_t wl, const char *kw)
+{
+    size_t i;
+    for (i = 0; i < wl; i++)
+        if (!kw[i] || w[i] != kw[i]) return 0;
+    return kw[wl] == 0;
+}
+
+static int ia__pv_pick(const char *w, size_t wl, const char *const *names, int n)
+{
+    int i;
+    for (i = 0; i < n; i++)
+        if (ia__pv_word_is(w, wl, names[i])) return i;
+    return -1;
+}
+
+static ia_status ia__pv_fail(ia_previs_error *err, int line, ia_status st, const char *m1, const char *w, size_t wl,
+                             const char *m2)
+{
+    if (err) {
+        err->line = line;
+        ia__errmsg(err->msg, sizeof err->msg, m1, w, wl, 48, m2);
+    }
+    return st;
+}
+
+/* A number word in lo..hi. */
+static ia_status ia__pv_num(ia_previs_error *err, int line, const char *what, const char *w, size_t wl, ia_fix lo,
+                            ia_fix hi, ia_fix *out)
+{
+    char m[64];
+    ia__sb b;
+    ia_status st = ia__parse_fix(w, wl, out);
+    b.buf = m; b.cap = sizeof m; b.n = 0;
+    ia__sb_puts(&b, what);
+    ia__sb_putc(&b, ' ');
+    ia__sb_end(&b);
+    if (st == IA_ERR_FORMAT) return ia__pv_fail(err, line, IA_ERR_FORMAT, m, w, wl, " is not a number");
+    if (st != IA_OK || *out < lo || *out > hi) {
+        b.n = 0;
+        ia__sb_puts(&b, " is out of range (");
+        ia__sb_fix(&b, lo);
+        ia__sb_puts(&b, "..");
+        ia__sb_fix(&b, hi);
+        ia__sb_putc(&b, ')');
+        ia__sb_end(&b);
+        {
+            char m1[64];
+            size_t i;
+            for (i = 0; i < sizeof m1 - 1 && what[i]; i++) m1[i] = what[i];
+            m1[i++] = ' ';
+            m1[i] = 0;
+            return ia__pv_fail(err, line, IA_ERR_FORMAT, m1, w, wl, m);
+        }
+    }
+    return IA_OK;
+}
+
+static int ia__pv_find_actor(const ia_previs_script *sc, const char *w, size_t wl)
+{
+    int a;
+    for (a = 0; a < sc->nactors; a++)
+        if (ia__pv_word_is(w, wl, sc->actor[a].name)) return a;
+    return -1;
+}
+
+#define IA__PV_MAXW 24
+static ia_status ia__pv_actor_line(ia_previs_script *sc, const char **w, size_t *wl, int nw, int line,
+                                   ia_previs_error *err)
+{
+    ia_previs_actor *a;
+    int i;
+    ia_status st;
+    if (nw < 3) return ia__pv_fail(err, line, IA_ERR_FORMAT, "actor needs a NAME and a MOTION.bvh", 0, 0, 0);
+    if (sc->nactors >= INVANIM_PREVIS_MAX_ACTORS)
+        return ia__pv_fail(err, line, IA_ERR_CAPACITY, "too many actors (INVANIM_PREVIS_MAX_ACTORS)", 0, 0, 0);
+    if (wl[1] >= INVANIM_MAX_NAME) return ia__pv_fail(err, line, IA_ERR_CAPACITY, "actor name ", w[1], wl[1], " is too long");
+    for (i = 0; i < (int)wl[1]; i++)
+        if (w[1][i] == ':') return ia__pv_fail(err, line, IA_ERR_FORMAT, "actor name ", w[1], wl[1], " has a ':'");
+    if (ia__pv_find_actor(sc, w[1], wl[1]) >= 0)
+        return ia__pv_fail(err, line, IA_ERR_FORMAT, "actor ", w[1], wl[1], " is declared twice");
+    if (wl[2] >= IA_PREVIS_PATH) return ia__pv_fail(err, line, IA_ERR_CAPACITY, "motion path ", w[2], wl[2], " is too long");
+    a = &sc->actor[sc->nactors];
+    memset(a, 0, sizeof *a);
+    memcpy(a->name, w[1], wl[1]);
+    memcpy(a->motion, w[2], wl[2]);
+    a->line = line;
+    for (i = 3; i < nw; i += 2) {
+        if (i + 1 >= nw) return ia__pv_fail(err, line, IA_ERR_FORMAT, "", w[i], wl[i], " needs a value");
+        if (ia__pv_word_is(w[i], wl[i], "at")) {
+            size_t c;
+            for (c = 0; c < wl[i + 1] && w[i + 1][c] != ','; c++) continue;
+            if (c == wl[i + 1]) return ia__pv_fail(err, line, IA_ERR_FORMAT, "at ", w[i + 1], wl[i + 1], " is not X,Z");
+            st = ia__pv_num(err, line, "at X", w[i + 1], c, -IA_FIX(30000), IA_FIX(30000), &a->x);
+            if (st != IA_OK) return st;
+            st = ia__pv_num(err, line, "at Z", w[i + 1] + c + 1, wl[i + 1] - c - 1, -IA_FIX(30000), IA_FIX(30000), &a->z);
+            if (st != IA_OK) return st;
+        } else if (ia__pv_word_is(w[i], wl[i], "facing")) {
+            st = ia__pv_num(err, line, "facing", w[i + 1], wl[i + 1], -IA_FIX(360), IA_FIX(360), &a->facing);
+            if (st != IA_OK) return st;
+        } else if (ia__pv_word_is(w[i], wl[i], "start")) {
+            st = ia__pv_num(err, line, "start", w[i + 1], wl[i + 1], -IA_FIX(3600), IA_FIX(3600), &a->start);
+            if (st != IA_OK) return st;
+        } else {
+            return ia__pv_fail(err, line, IA_ERR_FORMAT, "unknown actor option ", w[i], wl[i],
+                               " (at X,Z, facing DEG, start S)");
+        }
+    }
+    sc->nactors++;
+    return IA_OK;
+}
+
+static ia_status ia__pv_shot_line(ia_previs_script *sc, const char **w, size_t *wl, int nw, int line,
+                                  ia_previs_error *err)
+{
+    ia_previs_shot *s;
+    int i, k;
+    size_t c;
+    ia_status st;
+    if (nw < 5) return ia__pv_fail(err, line, IA_ERR_FORMAT, "shot needs START_S END_S SIZE SUBJECT", 0, 0, 0);
+    if (sc->nshots >= INVANIM_PREVIS_MAX_SHOTS)
+        return ia__pv_fail(err, line, IA_ERR_CAPACITY, "too many shots (INVANIM_PREVIS_MAX_SHOTS)", 0, 0, 0);
+    s = &sc->shot[sc->nshots];
+    memset(s, 0, sizeof *s);
+    s->line = line;
+    s->over = -1;
+    s->joint_index = -1;
+    s->move = IA_MOVE_TRACK;
+    if ((st = ia__pv_num(err, line, "START_S", w[1], wl[1], 0, IA_FIX(3600), &s->start)) != IA_OK) return st;
+    if ((st = ia__pv_num(err, line, "END_S", w[2], wl[2], 0, IA_FIX(3600), &s->end)) != IA_OK) return st;
+    if (s->end <= s->start) return ia__pv_fail(err, line, IA_ERR_FORMAT, "END_S ", w[2], wl[2], " is not after START_S");
+    if (sc->nshots > 0 && s->start < sc->shot[sc->nshots - 1].start)
+        return ia__pv_fail(err, line, IA_ERR_FORMAT, "START_S ", w[1], wl[1],
+                           " is before the previous shot's start (shots come in time order)");
+    k = ia__pv_pick(w[3], wl[3], ia__pv_size_names, 7);
+    if (k < 0)
+        return ia__pv_fail(err, line, IA_ERR_FORMAT, "unknown SIZE ", w[3], wl[3],
+                           " (extreme-long, long, medium-long, medium, medium-close, close-up, extreme-close-up)");
+    s->size = (ia_shot_size)k;
+    for (c = 0; c < wl[4] && w[4][c] != ':'; c++) continue;
+    s->actor = ia__pv_find_actor(sc, w[4], c);
+    if (s->actor < 0)
+        return ia__pv_fail(err, line, IA_ERR_FORMAT, "unknown actor ", w[4], c, " (declare it with an actor line above)");
+    if (c < wl[4]) {
+        if (wl[4] - c - 1 == 0 || wl[4] - c - 1 >= INVANIM_MAX_NAME)
+            return ia__pv_fail(err, line, IA_ERR_FORMAT, "bad joint in SUBJECT ", w[4], wl[4], 0);
+        memcpy(s->joint, w[4] + c + 1, wl[4] - c - 1);
+    }
+    for (i = 5; i < nw; i += 2) {
+        if (i + 1 >= nw) return ia__pv_fail(err, line, IA_ERR_FORMAT, "", w[i], wl[i], " needs a value");
+        if (ia__pv_word_is(w[i], wl[i], "angle")) {
+            k = ia__pv_pick(w[i + 1], wl[i + 1], ia__pv_angle_names, 4);
+            if (k < 0) return ia__pv_fail(err, line, IA_ERR_FORMAT, "unknown angle ", w[i + 1], wl[i + 1], " (eye, high, low, overhead)");
+            s->angle = (ia_shot_angle)k;
+        } else if (ia__pv_word_is(w[i], wl[i], "side")) {
+            if ((st = ia__pv_num(err, line, "side", w[i + 1], wl[i + 1], -IA_FIX(360), IA_FIX(360), &s->side)) != IA_OK) return st;
+        } else if (ia__pv_word_is(w[i], wl[i], "move")) {
+            k = ia__pv_pick(w[i + 1], wl[i + 1], ia__pv_move_names, 5);
+            if (k < 0) return ia__pv_fail(err, line, IA_ERR_FORMAT, "unknown move ", w[i + 1], wl[i + 1], " (static, pan, tilt, dolly, track)");
+            s->move = (ia_shot_move)k;
+        } else if (ia__pv_word_is(w[i], wl[i], "lens")) {
+            if ((st = ia__pv_num(err, line, "lens", w[i + 1], wl[i + 1], IA_FIX(8), IA_FIX(600), &s->lens)) != IA_OK) return st;
+        } else if (ia__pv_word_is(w[i], wl[i], "over")) {
+            s->over = ia__pv_find_actor(sc, w[i + 1], wl[i + 1]);
+            if (s->over < 0) return ia__pv_fail(err, line, IA_ERR_FORMAT, "unknown actor ", w[i + 1], wl[i + 1], " after over");
+            if (s->over == s->actor) return ia__pv_fail(err, line, IA_ERR_FORMAT, "over ", w[i + 1], wl[i + 1], " is the subject itself");
+        } else {
+            return ia__pv_fail(err, line, IA_ERR_FORMAT, "unknown shot option ", w[i], wl[i],
+                               " (angle, side, move, lens, over)");
+        }
+    }
+    sc->nshots++;
+    return IA_OK;
+}
+
+ia_status ia_previs_parse(const char *text, size_t len, ia_previs_script *sc, ia_previs_error *err)
+{
+    size_t pos = 0;
+    int line = 0;
+    ia_status st;
+    if (err) { err->line = 0; err->msg[0] = 0; }
+    if (!sc || (!text && len)) return IA_ERR_ARG;
+    sc->nactors = 0;
+    sc->nshots = 0;
+    while (pos < len) {
+        const char *w[IA__PV_MAXW];
+        size_t wl[IA__PV_MAXW], e = pos, n;
+        int nw;
+        line++;
+        while (e < len && text[e] != '\n') e++;
+        n = e - pos;
+        {
+            size_t h;
+            for (h = 0; h < n; h++)
+                if (text[pos + h] == '#') { n = h; break; }
+        }
+        nw = ia__words(text + pos, n, w, wl, IA__PV_MAXW);
+        if (nw > IA__PV_MAXW) { st = ia__pv_fail(err, line, IA_ERR_FORMAT, "too many words on the line", 0, 0, 0); goto fail; }
+        if (nw > 0) {
+            if (ia__pv_word_is(w[0], wl[0], "actor")) st = ia__pv_actor_line(sc, w, wl, nw, line, err);
+            else if (ia__pv_word_is(w[0], wl[0], "shot")) st = ia__pv_shot_line(sc, w, wl, nw, line, err);
+            else st = ia__pv_fail(err, line, IA_ERR_FORMAT, "unknown keyword ", w[0], wl[0], " (actor, shot)");
+            if (st != IA_OK) goto fail;
+        }
+        pos = e < len ? e + 1 : e;
+    }
+    if (sc->nshots == 0) { st = ia__pv_fail(err, line, IA_ERR_FORMAT, "no shot line", 0, 0, 0); goto fail; }
+    return IA_OK;
+fail:
+    sc->nactors = 0;
+    sc->nshots = 0;
+    return st;
+}
+
+ia_status ia_previs_resolve(ia_previs_script *sc, int a, const ia_skeleton *s, ia_previs_error *err)
+{
+    int k, j;
+    if (!sc || !s || a < 0 || a >= sc->nactors) return IA_ERR_ARG;
+    for (k = 0; k < sc->nshots; k++) {
+        ia_previs_shot *sh = &sc->shot[k];
+        if (sh->actor != a || !sh->joint[0]) continue;
+        for (j = 0; j < s->njoints; j++)
+            if (ia__pv_word_is(sh->joint, strlen(sh->joint), s->j[j].name)) break;
+        if (j == s->njoints)
+            return ia__pv_fail(err, sh->line, IA_ERR_FORMAT, "no joint ", sh->joint, strlen(sh->joint),
+                               " in the actor's skeleton");
+        sh->joint_index = j;
+    }
+    return IA_OK;
+}
+
+/* ---- the body ---- */
+static ia_fix ia__pv_u2f(ia_unit u)
+{
+#ifdef INVANIM_FLOAT
+    return u;
+#else
+    return (ia_fix)((u + (1 << 13)) >> 14);
+#endif
+}
+
+/* Walk a chain from node c down through first children. */
+static int ia__pv_chain(const ia_skeleton *s, int c, int *out)
+{
+    int n = 0, j;
+    while (c >= 0 && n < IA_PREVIS_CHAIN) {
+        out[n++] = c;
+        for (j = c + 1; j < s->njoints; j++)
+            if (s->j[j].parent == c) break;
+        c = j < s->njoints ? j : -1;
+    }
+    return n;
+}
+
+/* The ends of the chain's two longest bones (bone i: chain[i-1] or the
+ * chain's parent to chain[i]), in chain order. */
+static void ia__pv_two_longest(const ia_skeleton *s, const ia_xform *w, const int *ch, int n, int *first, int *second)
+{
+    ia_fix best[2] = {-1, -1};
+    int at[2] = {0, 0}, i;
+    for (i = 0; i < n; i++) {
+        int p = i ? ch[i - 1] : s->j[ch[0]].parent;
+        ia_fix l = p >= 0 ? ia_vec3_norm(ia_vec3_sub(w[ch[i]].t, w[p].t)) : 0;
+        if (l > best[0]) { best[1] = best[0]; at[1] = at[0]; best[0] = l; at[0] = i; }
+        else if (l > best[1]) { best[1] = l; at[1] = i; }
+    }
+    if (at[0] > at[1]) { i = at[0]; at[0] = at[1]; at[1] = i; }
+    *first = ch[at[0]];
+    *second = ch[at[1]];
+}
+
+static ia_fix ia__pv_chain_min_y(const ia_xform *w, const int *ch, int n, int top)
+{
+    ia_fix v = w[ch[0]].t.y;
+    int i;
+    for (i = 1; i < n; i++) {
+        ia_fix y = w[ch[i]].t.y;
+        if (top ? y > v : y < v) v = y;
+    }
+    return v;
+}
+
+ia_status ia_previs_body_init(const ia_skeleton *s, const ia_body_shape *shape, const ia_xform *world0,
+                              ia_previs_body *b)
+{
+    int kids[INVANIM_MAX_JOINTS], j, k, n, c, legs[2] = {-1, -1}, spine = -1, headc = -1, arms[2] = {-1, -1};
+    int ch[IA_PREVIS_CHAIN];
+    ia_fix lo, hi, low[2];
+    ia_vec3 lat, fw, foot;
+    ia_rot3 rt;
+    if (!s || !world0 || !b) return IA_ERR_ARG;
+    memset(b, 0, sizeof *b);
+    n = s->njoints;
+    b->njoints = n;
+    for (j = 0; j < n; j++) b->parent[j] = s->j[j].parent;
+    for (j = 0; j < n; j++) kids[j] = 0;
+    for (j = 1; j < n; j++)
+        if (s->j[j].parent >= 0 && !s->j[j].end_site) kids[s->j[j].parent]++;
+    for (j = 0; j < n && kids[j] < 2; j++) continue;
+    if (j == n) return IA_ERR_FORMAT;
+    b->pelvis = j;
+    /* legs: the two children reaching lowest; the spine: the highest */
+    low[0] = low[1] = IA_FIX_MAX;
+    for (c = b->pelvis + 1; c < n; c++) {
+        ia_fix y;
+        if (s->j[c].parent != b->pelvis || s->j[c].end_site) continue;
+        k = ia__pv_chain(s, c, ch);
+        y = ia__pv_chain_min_y(world0, ch, k, 0);
+        if (y < low[0]) { low[1] = low[0]; legs[1] = legs[0]; low[0] = y; legs[0] = c; }
+        else if (y < low[1]) { low[1] = y; legs[1] = c; }
+    }
+    hi = -IA_FIX_MAX;
+    for (c = b->pelvis + 1; c < n; c++) {
+        ia_fix y;
+        if (s->j[c].parent != b->pelvis || s->j[c].end_site || c == legs[0] || c == legs[1]) continue;
+        k = ia__pv_chain(s, c, ch);
+        y = ia__pv_chain_min_y(world0, ch, k, 1);
+        if (y > hi) { hi = y; spine = c; }
+    }
+    if (legs[1] < 0 || spine < 0) return IA_ERR_FORMAT;
+    for (c = spine; c >= 0 && kids[c] < 2;) {
+        for (j = c + 1; j < n; j++)
+            if (s->j[j].parent == c && !s->j[j].end_site) break;
+        c = j < n ? j : -1;
+    }
+    if (c < 0) return IA_ERR_FORMAT;
+    b->chest = c;
+    hi = -IA_FIX_MAX;
+    for (j = c + 1; j < n; j++) {
+        ia_fix y;
+        if (s->j[j].parent != c || s->j[j].end_site) continue;
+        k = ia__pv_chain(s, j, ch);
+        y = ia__pv_chain_min_y(world0, ch, k, 1);
+        if (y > hi) { hi = y; headc = j; }
+    }
+    for (j = c + 1; j < n; j++) {
+        if (s->j[j].parent != c || s->j[j].end_site || j == headc) continue;
+        if (arms[0] < 0) arms[0] = j;
+        else if (arms[1] < 0) arms[1] = j;
+    }
+    if (headc < 0 || arms[1] < 0) return IA_ERR_FORMAT;
+    b->nhead = ia__pv_chain(s, headc, b->hchain);
+    b->neck = headc;
+    b->head = b->hchain[0];
+    for (k = 1; k < b->nhead; k++)
+        if (world0[b->hchain[k]].t.y >= world0[b->head].t.y) b->head = b->hchain[k];
+    for (k = 0; k < 2; k++) {
+        b->nleg[k] = ia__pv_chain(s, legs[k], b->leg[k]);
+        b->narm[k] = ia__pv_chain(s, arms[k], b->arm[k]);
+        if (b->nleg[k] < 2 || b->narm[k] < 2) return IA_ERR_FORMAT;
+        ia__pv_two_longest(s, world0, b->leg[k], b->nleg[k], &b->knee[k], &b->ankle[k]);
+        ia__pv_two_longest(s, world0, b->arm[k], b->narm[k], &b->elbow[k], &b->wrist[k]);
+    }
+    lo = IA_FIX_MAX;
+    hi = -IA_FIX_MAX;
+    for (j = 0; j < n; j++) {
+        if (j < b->pelvis) continue; /* a placement root above the pelvis */
+        if (world0[j].t.y < lo) lo = world0[j].t.y;
+        if (world0[j].t.y > hi) hi = world0[j].t.y;
+    }
+    b->height = ia_fix_sub(hi, lo);
+    b->head_radius = 0;
+    if (shape)
+        for (k = 0; k < b->nhead; k++)
+            if (shape->radius[b->hchain[k]] > b->head_radius) b->head_radius = shape->radius[b->hchain[k]];
+    if (b->head_radius < ia_fix_mul(b->height, IA_FIX(0.05))) b->head_radius = ia_fix_mul(b->height, IA_FIX(0.05));
+    b->height = ia_fix_add(b->height, b->head_radius);
+    if (b->height <= IA_FIX(0.01)) return IA_ERR_FORMAT;
+    /* facing: across the hips (the thighs' starts), toward the toes */
+    {
+        int h0 = s->j[b->knee[0]].parent, h1 = s->j[b->knee[1]].parent;
+        lat = ia_vec3_sub(world0[h0].t, world0[h1].t);
+        lat.y = 0;
+        foot = ia_vec3_add(ia_vec3_sub(world0[b->leg[0][b->nleg[0] - 1]].t, world0[b->ankle[0]].t),
+                           ia_vec3_sub(world0[b->leg[1][b->nleg[1] - 1]].t, world0[b->ankle[1]].t));
+        fw = ia_vec3_make(lat.z, 0, -lat.x); /* up x lat */
+        if (ia_vec3_normalize(fw, &fw) != IA_OK) fw = ia_vec3_make(0, 0, IA_FIX_ONE);
+        if (ia_vec3_dot(fw, foot) < 0) fw = ia_vec3_scale(fw, -IA_FIX_ONE);
+    }
+    ia_rot3_transpose(&world0[b->pelvis].r, &rt);
+    b->forward = ia_rot3_apply(&rt, fw);
+    return IA_OK;
+}
+
+ia_vec3 ia_previs_facing(const ia_previs_body *b, const ia_xform *world)
+{
+    ia_vec3 v = ia_rot3_apply(&world[b->pelvis].r, b->forward);
+    v.y = 0;
+    if (ia_vec3_normalize(v, &v) != IA_OK) v = ia_vec3_make(0, 0, IA_FIX_ONE);
+    return v;
+}
+
+/* Rotation about +Y by a (radians): x' = x cos + z sin, z' = -x sin + z cos. */
+static ia_vec3 ia__pv_turn(ia_vec3 v, ia_fix rad)
+{
+    ia_fix c = ia_fix_cos(rad), s = ia_fix_sin(rad);
+    return ia_vec3_make(ia_fix_add(ia_fix_mul(v.x, c), ia_fix_mul(v.z, s)), v.y,
+                        ia_fix_sub(ia_fix_mul(v.z, c), ia_fix_mul(v.x, s)));
+}
+
+void ia_previs_place(const ia_previs_body *b, const ia_xform *world0, ia_fix x, ia_fix z, ia_fix facing_deg,
+                     ia_xform *place)
+{
+    ia_vec3 p0 = world0[b->pelvis].t, w;
+    w = ia_vec3_make(0, ia_fix_mul(facing_deg, IA__PV_DEG), 0);
+    ia_rot3_from_rotvec(&place->r, w);
+    p0.y = 0;
+    p0 = ia_rot3_apply(&place->r, p0);
+    place->t = ia_vec3_make(ia_fix_sub(x, p0.x), 0, ia_fix_sub(z, p0.z));
+}
+
+/* ---- framing ---- */
+typedef struct ia__pv_frame {
+    ia_fix vt, vb;    /* where the top and bottom points go (fractions) */
+    ia_vec3 top, bot; /* those points */
+} ia__pv_frame;
+
+static ia_vec3 ia__pv_lerp(ia_vec3 a, ia_vec3 b, ia_fix t)
+{
+    return ia_vec3_add(a, ia_vec3_scale(ia_vec3_sub(b, a), t));
+}
+
+static ia_vec3 ia__pv_head_top(const ia_previs_body *b, const ia_xform *w)
+{
+    ia_vec3 t = w[b->head].t;
+    t.y = ia_fix_add(t.y, b->head_radius);
+    return t;
+}
+
+static void ia__pv_framing(ia_shot_size size, const ia_previs_body *b, const ia_xform *w, ia__pv_frame *f)
+{
+    static const ia_fix vt[7] = {IA_FIX(0.35), IA_FIX(0.08), IA_FIX(0.07), IA_FIX(0.07), IA_FIX(0.06), IA_FIX(0.05), 0};
+    static const ia_fix vb[7] = {IA_FIX(0.65), IA_FIX(0.88), IA_FIX(1.0), IA_FIX(1.02), IA_FIX(1.0), IA_FIX(1.0), IA_FIX(1.0)};
+    ia_vec3 ht = ia__pv_head_top(b, w), pel = w[b->pelvis].t, neck = w[b->neck].t;
+    int j;
+    f->vt = vt[size];
+    f->vb = vb[size];
+    f->top = ht;
+    if (size <= IA_SHOT_MEDIUM_LONG) /* whole-body sizes: the highest node too (a raised hand) */
+        for (j = b->pelvis; j < b->njoints; j++)
+            if (w[j].t.y > f->top.y) f->top = w[j].t;
+    switch (size) {
+    case IA_SHOT_EXTREME_LONG:
+    case IA_SHOT_LONG:
+        f->bot = w[b->pelvis].t;
+        for (j = b->pelvis; j < b->njoints; j++)
+            if (w[j].t.y < f->bot.y) f->bot = w[j].t;
+        break;
+    case IA_SHOT_MEDIUM_LONG:
+        f->bot = ia__pv_lerp(ia__pv_lerp(w[b->knee[0]].t, w[b->ankle[0]].t, IA_FIX(0.5)),
+                             ia__pv_lerp(w[b->knee[1]].t, w[b->ankle[1]].t, IA_FIX(0.5)), IA_FIX(0.5));
+        break;
+    case IA_SHOT_MEDIUM: f->bot = pel; break;
+    case IA_SHOT_MEDIUM_CLOSE: f->bot = ia__pv_lerp(pel, neck, IA_FIX(0.5)); break;
+    case IA_SHOT_CLOSE_UP: f->bot = ia__pv_lerp(pel, neck, IA_FIX(0.75)); break;
+    default: f->bot = ia__pv_lerp(neck, ht, IA_FIX(0.4)); break;
+    }
+}
+
+static ia_fix ia__pv_default_lens(ia_shot_size s)
+{
+    return s <= IA_SHOT_MEDIUM_LONG ? IA_FIX(35) : s <= IA_SHOT_MEDIUM_CLOSE ? IA_FIX(50) : IA_FIX(85);
+}
+
+/* The eye's height for the angle, at horizontal distance d from the target. */
+static ia_fix ia__pv_eye_y(ia_shot_angle a, const ia_previs_body *b, const ia_xform *w, ia_fix ty, ia_fix d)
+{
+    ia_fix y;
+    switch (a) {
+    case IA_ANGLE_HIGH: return ia_fix_add(ty, ia_fix_mul(d, IA_FIX(0.57735)));
+    case IA_ANGLE_OVERHEAD: return ia_fix_add(ty, ia_fix_mul(d, IA_FIX(2.7475)));
+    case IA_ANGLE_LOW:
+        y = ia_fix_sub(ty, ia_fix_mul(d, IA_FIX(0.36397)));
+        if (y < ia_fix_mul(b->height, IA_FIX(0.08))) y = ia_fix_mul(b->height, IA_FIX(0.08));
+        return y;
+    default: return w[b->head].t.y;
+    }
+}
+
+/* One frame's raw framing: refine distance (focal length over the
+ * shoulder) and target height by projecting the framing points. */
+static void ia__pv_aim_frame(const ia_previs_shot *sh, const ia_previs_view *v, const ia_previs_view *over, ia_vec3 dir,
+                             int width, int height, ia_previs_aim *a)
+{
+    const ia_previs_body *b = v->body;
+    const ia_xform *w = v->world;
+    ia__pv_frame fr;
+    ia_fix want_span, want_c, f;
+    ia_vec3 anchor = sh->joint_index >= 0 ? w[sh->joint_index].t : w[b->pelvis].t;
+    int it;
+    ia__pv_framing(sh->size, b, w, &fr);
+    want_span = ia_fix_mul(ia_fix_sub(fr.vb, fr.vt), ia_fix_from_int(height));
+    want_c = sh->joint_index >= 0 ? ia_fix_from_int(height / 2)
+                                  : ia_fix_mul(ia_fix_add(fr.vb, fr.vt), ia_fix_from_int(height / 2));
+    f = ia_fix_mul(ia_fix_div(sh->lens ? sh->lens : ia__pv_default_lens(sh->size), IA_FIX(36)), ia_fix_from_int(width));
+    a->anchor = anchor;
+    a->dir = dir;
+    a->f = f;
+    a->ty = sh->joint_index >= 0 ? anchor.y : ia__pv_lerp(fr.top, fr.bot, IA_FIX(0.5)).y;
+    /* distance for the span, f * span / pixels, as a ratio first */
+    a->dist = ia_fix_mul(f, ia_fix_div(ia_fix_abs(ia_fix_sub(fr.top.y, fr.bot.y)), want_span));
+    if (a->dist < ia_fix_mul(b->height, IA_FIX(0.15))) a->dist = ia_fix_mul(b->height, IA_FIX(0.15));
+    if (over) { /* behind the over actor's shoulder, beside the line to the subject */
+        const ia_previs_body *ob = over->body;
+        ia_vec3 o = over->world[ob->neck].t, u = ia_vec3_sub(o, anchor), side;
+        u.y = 0;
+        if (ia_vec3_normalize(u, &u) != IA_OK) u = dir;
+        side = ia_vec3_make(u.z, 0, -u.x);
+        if (sh->side < 0) side = ia_vec3_scale(side, -IA_FIX_ONE);
+        a->head = ia_vec3_add(ia_vec3_add(o, ia_vec3_scale(u, ia_fix_mul(ob->height, IA_FIX(0.3)))),
+                              ia_vec3_scale(side, ia_fix_mul(ob->height, IA_FIX(0.15))));
+        a->head.y = ia_fix_add(a->head.y, ia_fix_mul(ob->height, IA_FIX(0.04)));
+        a->dir = u;
+    }
+    for (it = 0; it < 4; it++) {
+        ia_camera cam;
+        ia_vec3 eye, tgt = ia_vec3_make(anchor.x, a->ty, anchor.z);
+        ia_fix ut, vt, zt, ub, vb, zb, span, vc, depth;
+        if (over) {
+            eye = a->head;
+        } else {
+            eye = ia_vec3_add(tgt, ia_vec3_scale(a->dir, a->dist));
+            eye.y = ia__pv_eye_y(sh->angle, b, w, a->ty, a->dist);
+        }
+        a->eyey = eye.y;
+        if (ia_camera_look_at(&cam, a->f, ia_fix_from_int(width / 2), ia_fix_from_int(height / 2), width, height, eye,
+                              tgt) != IA_OK)
+            break;
+        if (!ia_camera_project(&cam, fr.top, &ut, &vt, &zt) || !ia_camera_project(&cam, fr.bot, &ub, &vb, &zb)) {
+            if (over) a->f = ia_fix_mul(a->f, IA_FIX(0.5));
+            else a->dist = ia_fix_mul(a->dist, IA_FIX(2));
+            continue;
+        }
+        /* the projected extremes: every node for the whole-body sizes (a
+         * foot nearer the camera sits lower in the image than a higher
+         * one farther away), the head's nodes above for the others */
+        {
+            int j, q, lo = sh->size <= IA_SHOT_MEDIUM_LONG ? b->pelvis : 0, hi = sh->size <= IA_SHOT_MEDIUM_LONG ? b->njoints : b->nhead;
+            for (q = lo; q < hi; q++) {
+                ia_fix uq, vq, zq;
+                j = sh->size <= IA_SHOT_MEDIUM_LONG ? q : b->hchain[q];
+                if (!ia_camera_project(&cam, w[j].t, &uq, &vq, &zq)) continue;
+                if (vq < vt) vt = vq;
+                if (sh->size <= IA_SHOT_LONG && vq > vb) vb = vq;
+            }
+        }
+        span = ia_fix_sub(vb, vt);
+        if (span < ia_fix_from_int(2)) span = ia_fix_from_int(2);
+        if (over) {
+            a->f = ia_fix_mul(a->f, ia_fix_div(want_span, span));
+            if (a->f < ia_fix_from_int(IA_RENDER_MIN_F)) a->f = ia_fix_from_int(IA_RENDER_MIN_F);
+            if (a->f > IA_FIX(30000)) a->f = IA_FIX(30000);
+        } else {
+            ia_fix r = ia_fix_div(span, want_span);
+            if (r > IA_FIX(4)) r = IA_FIX(4);
+            if (r < IA_FIX(0.25)) r = IA_FIX(0.25);
+            a->dist = ia_fix_mul(a->dist, r);
+            if (a->dist < ia_fix_mul(b->height, IA_FIX(0.15))) a->dist = ia_fix_mul(b->height, IA_FIX(0.15));
+        }
+        /* the centre (the joint's own row for ACTOR:JOINT) */
+        if (sh->joint_index >= 0) {
+            ia_fix uj, zj;
+            if (!ia_camera_project(&cam, anchor, &uj, &vc, &zj)) vc = want_c;
+        } else {
+            vc = ia_fix_mul(ia_fix_add(vt, vb), IA_FIX(0.5));
+        }
+        depth = ia_vec3_norm(ia_vec3_sub(tgt, eye));
+        a->ty = ia_fix_add(a->ty, ia_fix_mul(ia_fix_sub(want_c, vc), ia_fix_div(depth, a->f)));
+    }
+}
+
+#ifdef INVANIM_FLOAT
+typedef double ia__pv_acc;
+#define IA__PV_MEAN(acc, m) ((ia_fix)((acc) / (m)))
+#else
+typedef int64_t ia__pv_acc;
+#define IA__PV_MEAN(acc, m) ((ia_fix)((acc) >= 0 ? ((acc) + (m) / 2) / (m) : -((-(acc) + (m) / 2) / (m))))
+#endif
+
+ia_status ia_previs_solve_shot(const ia_previs_script *sc, int k, const ia_previs_view *views, int nactors, int n,
+                               ia_fix fps, int width, int height, void *work, size_t bytes, ia_previs_cam *cams)
+{
+    const ia_previs_shot *sh;
+    ia_previs_aim *raw = (ia_previs_aim *)work, *sm;
+    ia_vec3 dir, eye0, tgt0;
+    ia_fix f0;
+    int i, r, subj;
+    if (!sc || k < 0 || k >= sc->nshots || !views || n < 1 || nactors < 1 || !cams || !work || fps <= 0 ||
+        width < 8 || height < 8)
+        return IA_ERR_ARG;
+    if (bytes < IA_PREVIS_SOLVE_BYTES(n)) return IA_ERR_NOMEM;
+    sh = &sc->shot[k];
+    subj = sh->actor;
+    if (subj >= nactors || sh->over >= nactors) return IA_ERR_ARG;
+    sm = raw + n;
+    dir = ia__pv_turn(ia_previs_facing(views[subj].body, views[subj].world), ia_fix_mul(sh->side, IA__PV_DEG));
+    for (i = 0; i < n; i++)
+        ia__pv_aim_frame(sh, &views[(size_t)i * (size_t)nactors + (size_t)subj],
+                         sh->over >= 0 ? &views[(size_t)i * (size_t)nactors + (size_t)sh->over] : NULL, dir, width,
+                         height, &raw[i]);
+    /* centred mean over 0.4 s each side */
+    r = (int)ia_fix_mul(fps, IA_FIX(0.4));
+#ifndef INVANIM_FLOAT
+    r = (r + 0x8000) >> 16;
+#endif
+    if (r < 0) r = 0;
+    for (i = 0; i < n; i++) {
+        ia__pv_acc s[11];
+        /* centred (so never lagging), narrower near the shot's ends */
+        int h = IA__MIN(r, IA__MIN(i, n - 1 - i)), lo = i - h, hi = i + h, m = hi - lo + 1, q, c;
+        for (c = 0; c < 11; c++) s[c] = 0;
+        for (q = lo; q <= hi; q++) {
+            s[0] += raw[q].anchor.x; s[1] += raw[q].anchor.y; s[2] += raw[q].anchor.z;
+            s[3] += raw[q].dist; s[4] += raw[q].ty; s[5] += raw[q].f; s[6] += raw[q].eyey;
+            s[7] += raw[q].head.x; s[8] += raw[q].head.y; s[9] += raw[q].head.z;
+        }
+        sm[i] = raw[i];
+        sm[i].anchor = ia_vec3_make(IA__PV_MEAN(s[0], m), IA__PV_MEAN(s[1], m), IA__PV_MEAN(s[2], m));
+        sm[i].dist = IA__PV_MEAN(s[3], m);
+        sm[i].ty = IA__PV_MEAN(s[4], m);
+        sm[i].f = IA__PV_MEAN(s[5], m);
+        sm[i].eyey = IA__PV_MEAN(s[6], m);
+        sm[i].head = ia_vec3_make(IA__PV_MEAN(s[7], m), IA__PV_MEAN(s[8], m), IA__PV_MEAN(s[9], m));
+    }
+    eye0 = ia_vec3_add(ia_vec3_make(sm[0].anchor.x, 0, sm[0].anchor.z), ia_vec3_scale(sm[0].dir, sm[0].dist));
+    eye0.y = sm[0].eyey;
+    if (sh->over >= 0) eye0 = sm[0].head;
+    tgt0 = ia_vec3_make(sm[0].anchor.x, sm[0].ty, sm[0].anchor.z);
+    f0 = sm[0].f;
+    for (i = 0; i < n; i++) {
+        ia_previs_aim *a = &sm[i];
+        ia_vec3 eye, tgt = ia_vec3_make(a->anchor.x, a->ty, a->anchor.z), vel, rt;
+        ia_fix f = a->f, lead = 0;
+        int follow = 1;
+        switch (sh->move) {
+        case IA_MOVE_STATIC: eye = eye0; tgt = tgt0; f = f0; follow = 0; break;
+        case IA_MOVE_PAN: eye = eye0; f = f0; break;
+        case IA_MOVE_TILT: eye = eye0; tgt.x = tgt0.x; tgt.z = tgt0.z; f = f0; follow = 0; break;
+        case IA_MOVE_DOLLY: {
+            ia_vec3 d = ia_vec3_sub(a->anchor, sm[0].anchor);
+            d.y = 0;
+            eye = ia_vec3_add(ia_vec3_make(sm[0].anchor.x, 0, sm[0].anchor.z),
+                              ia_vec3_scale(sm[0].dir, ia_fix_add(ia_vec3_dot(d, sm[0].dir), a->dist)));
+            eye.y = a->eyey;
+            if (sh->over >= 0) eye = a->head;
+            break;
+        }
+        default:
+            if (sh->over >= 0) {
+                eye = a->head;
+            } else {
+                eye = ia_vec3_add(ia_vec3_make(a->anchor.x, 0, a->anchor.z), ia_vec3_scale(dir, a->dist));
+                eye.y = a->eyey;
+            }
+            break;
+        }
+        if (follow && n > 1) { /* lead room ahead of a moving subject */
+            int i0 = i > 0 ? i - 1 : 0, i1 = i < n - 1 ? i + 1 : n - 1;
+            ia_fix depth, span_w, vr, hgt = views[subj].body->height;
+            vel = ia_vec3_scale(ia_vec3_sub(sm[i1].anchor, sm[i0].anchor), ia_fix_div(fps, ia_fix_from_int(i1 - i0)));
+            rt = ia_vec3_sub(tgt, eye);
+            rt = ia_vec3_make(-rt.z, 0, rt.x);
+            if (ia_vec3_normalize(rt, &rt) == IA_OK) {
+                vr = ia_fix_div(ia_vec3_dot(vel, rt), ia_fix_mul(hgt, IA_FIX(0.5)));
+                if (vr > IA_FIX_ONE) vr = IA_FIX_ONE;
+                if (vr < -IA_FIX_ONE) vr = -IA_FIX_ONE;
+                depth = ia_vec3_norm(ia_vec3_sub(tgt, eye));
+                span_w = ia_fix_mul(ia_fix_div(depth, f), ia_fix_from_int(width)); /* frame width there */
+                lead = ia_fix_mul(vr, ia_fix_div(span_w, IA_FIX(6)));
+                tgt = ia_vec3_add(tgt, ia_vec3_scale(rt, lead));
+            }
+        }
+        cams[i].eye = eye;
+        cams[i].target = tgt;
+        if (ia_camera_look_at(&cams[i].cam, f, ia_fix_from_int(width / 2), ia_fix_from_int(height / 2), width, height,
+                              eye, tgt) != IA_OK) {
+            /* straight down (overhead on the vertical): nudge the target */
+            tgt.x = ia_fix_add(tgt.x, ia_fix_mul(views[subj].body->height, IA_FIX(0.01)));
+            cams[i].target = tgt;
+            if (ia_camera_look_at(&cams[i].cam, f, ia_fix_from_int(width / 2), ia_fix_from_int(height / 2), width,
+                                  height, eye, tgt) != IA_OK)
+                return IA_ERR_ARG;
+        }
+    }
+    return IA_OK;
+}
+
+/* ---- assessment ---- */
+void ia_previs_report_init(ia_previs_shot_report *r)
+{
+    memset(r, 0, sizeof *r);
+    r->out_first = r->occ_first = r->cut_first = r->run_first = -1;
+    r->cut_kind = r->run_kind = IA_PREVIS_CUT_NONE;
+}
+
+/* The nodes the shot keeps in frame, as a mask. */
+static void ia__pv_kept(const ia_previs_shot *sh, const ia_previs_body *b, uint8_t *keep)
+{
+    int j, k, i;
+    memset(keep, 0, (size_t)b->njoints);
+    if (sh->joint_index >= 0) { keep[sh->joint_index] = 1; return; }
+    switch (sh->size) {
+    case IA_SHOT_EXTREME_LONG:
+    case IA_SHOT_LONG:
+    case IA_SHOT_MEDIUM_LONG:
+        for (j = b->pelvis; j < b->njoints; j++) keep[j] = 1;
+        if (sh->size == IA_SHOT_MEDIUM_LONG)
+            for (k = 0; k < 2; k++) {
+                for (i = 0; i < b->nleg[k] && b->leg[k][i] != b->knee[k]; i++) continue;
+                for (; i < b->nleg[k]; i++) keep[b->leg[k][i]] = 0;
+            }
+        break;
+    case IA_SHOT_MEDIUM:
+        for (k = 0; k < 2; k++)
+            for (i = 0; i < b->narm[k] && b->arm[k][i] != b->elbow[k]; i++) keep[b->arm[k][i]] = 1;
+        /* fall through */
+    case IA_SHOT_MEDIUM_CLOSE:
+    case IA_SHOT_CLOSE_UP:
+        for (i = 0; i < b->nhead; i++) keep[b->hchain[i]] = 1;
+        break;
+    default: keep[b->head] = 1; break;
+    }
+}
+
+/* Squared distance between segments p1q1 and p2q2 (Ericson's closest
+ * points), in the units given (body heights: every product small). */
+static ia_fix ia__pv_seg_dist2(ia_vec3 p1, ia_vec3 q1, ia_vec3 p2, ia_vec3 q2)
+{
+    ia_vec3 d1 = ia_vec3_sub(q1, p1), d2 = ia_vec3_sub(q2, p2), r = ia_vec3_sub(p1, p2), c1, c2;
+    ia_fix a = ia_vec3_dot(d1, d1), e = ia_vec3_dot(d2, d2), f = ia_vec3_dot(d2, r), s, t;
+    ia_fix eps = IA_FIX(0.000001);
+    if (a <= eps && e <= eps) return ia_vec3_dot(r, r);
+    if (a <= eps) {
+        s = 0;
+        t = ia_fix_div(f, e);
+    } else {
+        ia_fix c = ia_vec3_dot(d1, r);
+        if (e <= eps) {
+            t = 0;
+            s = ia_fix_div(-c, a);
+        } else {
+            ia_fix bb = ia_vec3_dot(d1, d2), den = ia_fix_sub(ia_fix_mul(a, e), ia_fix_mul(bb, bb));
+            s = den > eps ? ia_fix_div(ia_fix_sub(ia_fix_mul(bb, f), ia_fix_mul(c, e)), den) : 0;
+            if (s < 0) s = 0;
+            if (s > IA_FIX_ONE) s = IA_FIX_ONE;
+            t = ia_fix_div(ia_fix_add(ia_fix_mul(bb, s), f), e);
+            if (t < 0) { t = 0; s = ia_fix_div(-c, a); }
+            else if (t > IA_FIX_ONE) { t = IA_FIX_ONE; s = ia_fix_div(ia_fix_sub(bb, c), a); }
+        }
+        if (s < 0) s = 0;
+        if (s > IA_FIX_ONE) s = IA_FIX_ONE;
+    }
+    if (t < 0) t = 0;
+    if (t > IA_FIX_ONE) t = IA_FIX_ONE;
+    c1 = ia_vec3_add(p1, ia_vec3_scale(d1, s));
+    c2 = ia_vec3_add(p2, ia_vec3_scale(d2, t));
+    r = ia_vec3_sub(c1, c2);
+    return ia_vec3_dot(r, r);
+}
+
+/* Is p hidden from the eye by another actor's capsules or by the floor? */
+static int ia__pv_hidden(ia_vec3 eye, ia_vec3 p, int subj, const ia_previs_view *views, int nactors,
+                         const ia_body_shape *const *shapes, ia_fix inv_h)
+{
+    ia_vec3 o = ia_vec3_make(0, 0, 0), q = ia_vec3_scale(ia_vec3_sub(p, eye), inv_h);
+    int a, j;
+    if ((eye.y > 0 && p.y < 0) || (eye.y < 0 && p.y > 0)) return 1;
+    for (a = 0; a < nactors; a++) {
+        const ia_previs_body *b = views[a].body;
+        const ia_xform *w = views[a].world;
+        if (a == subj || !shapes || !shapes[a]) continue;
+        for (j = b->pelvis + 1; j < b->njoints; j++) {
+            int pj = b->parent[j];
+            ia_fix r = ia_fix_mul(shapes[a]->radius[j], inv_h);
+            if (r <= 0 || pj < 0) continue;
+            if (ia__pv_seg_dist2(o, q, ia_vec3_scale(ia_vec3_sub(w[pj].t, eye), inv_h),
+                                 ia_vec3_scale(ia_vec3_sub(w[j].t, eye), inv_h)) < ia_fix_mul(r, r))
+                return 1;
+        }
+    }
+    return 0;
+}
+
+/* Which side of the edge x = e (or y = e) a value is on. */
+static int ia__pv_sgn(ia_fix v, ia_fix e) { return v < e ? -1 : 1; }
+
+void ia_previs_assess_frame(const ia_previs_script *sc, int k, const ia_previs_view *views, int nactors,
+                            const ia_body_shape *const *shapes, const ia_previs_cam *cam, int frame,
+                            ia_previs_shot_report *r)
+{
+    const ia_previs_shot *sh;
+    const ia_previs_body *b;
+    const ia_xform *w;
+    uint8_t keep[INVANIM_MAX_JOINTS];
+    ia_fix U[INVANIM_MAX_JOINTS], V[INVANIM_MAX_JOINTS], z, W, H, top, bot, hu, hv, th, tol, inv_h;
+    uint8_t in[INVANIM_MAX_JOINTS];
+    int j, out = 0, hidden = 0, nkept = 0, head_hidden = 0, kind = IA_PREVIS_CUT_NONE, subj;
+    if (!sc || k < 0 || k >= sc->nshots || !views || !cam || !r) return;
+    sh = &sc->shot[k];
+    subj = sh->actor;
+    if (subj >= nactors) return;
+    b = views[subj].body;
+    w = views[subj].world;
+    W = ia_fix_from_int(cam->cam.width);
+    H = ia_fix_from_int(cam->cam.height);
+    inv_h = ia_fix_div(IA_FIX_ONE, b->height);
+    ia__pv_kept(sh, b, keep);
+    top = IA_FIX_MAX;
+    bot = -IA_FIX_MAX;
+    for (j = b->pelvis; j < b->njoints; j++) {
+        in[j] = (uint8_t)ia_camera_project(&cam->cam, w[j].t, &U[j], &V[j], &z);
+        if (in[j]) {
+            if (V[j] < top) top = V[j];
+            if (V[j] > bot) bot = V[j];
+        }
+        if (in[j] && (U[j] < 0 || U[j] >= W || V[j] < 0 || V[j] >= H)) in[j] = 2; /* projected, outside */
+        if (keep[j]) {
+            nkept++;
+            if (in[j] != 1) out = 1;
+            if (ia__pv_hidden(cam->eye, w[j].t, subj, views, nactors, shapes, inv_h)) {
+                hidden++;
+                if (j == b->head) head_hidden = 1;
+            }
+        }
+    }
+    {
+        ia_fix ht_u, ht_v;
+        if (ia_camera_project(&cam->cam, ia__pv_head_top(b, w), &ht_u, &ht_v, &z)) {
+            if (ht_v < top) top = ht_v;
+        } else {
+            ht_v = 0;
+        }
+        if (top > bot) top = bot;
+        r->sum_h += ia_fix_div(ia_fix_sub(bot, top), H);
+        r->sum_hr += ia_fix_div(ht_v, H);
+    }
+    hu = U[b->head];
+    hv = V[b->head];
+    {
+        ia_fix d1 = ia_fix_abs(ia_fix_sub(hu, ia_fix_div(W, IA_FIX(3)))), d2 = ia_fix_abs(ia_fix_sub(hu, ia_fix_mul(W, IA_FIX(2.0 / 3))));
+        ia_fix d3 = ia_fix_abs(ia_fix_sub(hv, ia_fix_div(H, IA_FIX(3)))), d4 = ia_fix_abs(ia_fix_sub(hv, ia_fix_mul(H, IA_FIX(2.0 / 3))));
+        d1 = ia_fix_div(IA__MIN(d1, d2), W);
+        d3 = ia_fix_div(IA__MIN(d3, d4), H);
+        th = IA__MIN(d1, d3);
+        r->sum_t += th;
+    }
+    r->frames++;
+    if (out) {
+        if (!r->out_frames) r->out_first = frame;
+        r->out_frames++;
+    }
+    if (head_hidden || 2 * hidden > nkept) {
+        if (!r->occ_frames) r->occ_first = frame;
+        r->occ_frames++;
+    }
+    /* the frame's edges across a limb at a joint */
+    tol = ia_fix_mul(H, IA_FIX(0.03));
+    if (!out) {
+        int kk, sd;
+        for (kk = 0; kk < 5 && kind < 0; kk++)
+            for (sd = 0; sd < 2 && kind < 0; sd++) {
+                int jj = kk == 0 ? b->knee[sd] : kk == 1 ? b->ankle[sd] : kk == 2 ? b->elbow[sd] : kk == 3 ? b->wrist[sd] : b->neck;
+                int pj = b->parent[jj], cj = -1, e;
+                if (kk == 4 && sd) break;
+                /* the limb goes on past the joint: its next node down the
+                 * chain at least 2% of the height away (a wrist with no hand
+                 * is the limb's end, not a joint the edge can cut at) */
+                {
+                    int at = jj, nx;
+                    ia_fix gap = ia_fix_mul(b->height, IA_FIX(0.02));
+                    for (;;) {
+                        for (nx = at + 1; nx < b->njoints && b->parent[nx] != at; nx++) continue;
+                        if (nx >= b->njoints) break;
+                        if (ia_vec3_norm(ia_vec3_sub(w[nx].t, w[jj].t)) >= gap) { cj = nx; break; }
+                        at = nx;
+                    }
+                }
+                if (pj < b->pelvis || cj < 0 || in[jj] == 0 || in[pj] == 0 || in[cj] == 0) continue;
+                for (e = 0; e < 2; e++) { /* the top and bottom edges: the size's lines */
+                    ia_fix edge = e == 0 ? 0 : H;
+                    ia_fix vj = e < 2 ? V[jj] : U[jj], vp = e < 2 ? V[pj] : U[pj], vc = e < 2 ? V[cj] : U[cj];
+                    ia_fix across = e < 2 ? U[jj] : V[jj], lim = e < 2 ? W : H;
+                    if (across < 0 || across >= lim) continue;
+                    if (ia_fix_abs(ia_fix_sub(vj, edge)) < tol && ia__pv_sgn(vp, edge) != ia__pv_sgn(vc, edge)) {
+                        kind = kk;
+                        break;
+                    }
+                }
+            }
+    }
+    if (kind == r->run_kind && kind >= 0) {
+        r->run_len++;
+    } else {
+        r->run_kind = kind;
+        r->run_len = kind >= 0 ? 1 : 0;
+        r->run_first = frame;
+    }
+    if (r->run_len >= 4 && r->cut_kind < 0) {
+        r->cut_kind = r->run_kind;
+        r->cut_first = r->run_first;
+    }
+}
+
+void ia_previs_report_finish(ia_previs_shot_report *r)
+{
+    if (!r || r->frames <= 0) return;
+    r->height = IA__PV_MEAN(r->sum_h, r->frames);
+    r->headroom = IA__PV_MEAN(r->sum_hr, r->frames);
+    r->thirds = IA__PV_MEAN(r->sum_t, r->frames);
+}
+
+/* The eye's side of the line through p along u (unit, horizontal), as the
+ * sine of its bearing from s off the line; 0 when on it. */
+static ia_fix ia__pv_side(ia_vec3 u, ia_vec3 s, ia_vec3 eye)
+{
+    ia_vec3 d = ia_vec3_sub(eye, s);
+    d.y = 0;
+    if (ia_vec3_normalize(d, &d) != IA_OK) return 0;
+    return ia_fix_sub(ia_fix_mul(u.z, d.x), ia_fix_mul(u.x, d.z));
+}
+
+static ia_vec3 ia__pv_anchor(const ia_previs_shot *sh, const ia_previs_view *v)
+{
+    return v->world[sh->joint_index >= 0 ? sh->joint_index : v->body->pelvis].t;
+}
+
+/* The camera's image x axis in world coordinates. */
+static ia_vec3 ia__pv_cam_right(const ia_previs_cam *c)
+{
+    return ia_vec3_make(ia__pv_u2f(c->cam.world_to_cam.r.m[0][0]), ia__pv_u2f(c->cam.world_to_cam.r.m[0][1]),
+                        ia__pv_u2f(c->cam.world_to_cam.r.m[0][2]));
+}
+
+static int ia__pv_visible(const ia_previs_cam *c, ia_vec3 p)
+{
+    ia_fix u, v, z;
+    return ia_camera_project(&c->cam, p, &u, &v, &z) && u >= 0 && v >= 0 && u < ia_fix_from_int(c->cam.width) &&
+           v < ia_fix_from_int(c->cam.height);
+}
+
+void ia_previs_assess_cut(const ia_previs_script *sc, int k, const ia_previs_view *before, const ia_previs_view *after,
+                          const ia_vec3 *vel_before, const ia_vec3 *vel_after, int nactors,
+                          const ia_previs_cam *cam_before, const ia_previs_cam *cam_after, int frame,
+                          ia_previs_cut_report *r)
+{
+    const ia_previs_shot *s0, *s1;
+    int a0, a1, a, other = -1, have_line = 0;
+    ia_vec3 p0, p1, u0, u1;
+    if (!r) return;
+    memset(r, 0, sizeof *r);
+    r->frame = frame;
+    if (!sc || k < 0 || k + 1 >= sc->nshots || !before || !after || !cam_before || !cam_after) return;
+    s0 = &sc->shot[k];
+    s1 = &sc->shot[k + 1];
+    a0 = s0->actor;
+    a1 = s1->actor;
+    if (a0 >= nactors || a1 >= nactors) return;
+    p0 = ia__pv_anchor(s0, &before[a0]);
+    p1 = ia__pv_anchor(s1, &after[a1]);
+    /* the line of action, before and after the cut */
+    if (a0 != a1) {
+        u0 = ia_vec3_sub(before[a1].world[before[a1].body->pelvis].t, p0);
+        u1 = ia_vec3_sub(p1, after[a0].world[after[a0].body->pelvis].t);
+        have_line = 1;
+    } else if (nactors >= 2) {
+        ia_fix best = IA_FIX_MAX;
+        for (a = 0; a < nactors; a++) {
+            ia_fix d;
+            if (a == a1) continue;
+            d = ia_vec3_norm(ia_vec3_sub(after[a].world[after[a].body->pelvis].t, p1));
+            if (d < best) { best = d; other = a; }
+        }
+        u0 = ia_vec3_sub(before[other].world[before[other].body->pelvis].t, p0);
+        u1 = ia_vec3_sub(after[other].world[after[other].body->pelvis].t, p1);
+        have_line = 1;
+    } else if (vel_before && ia_vec3_norm(vel_before[a0]) > ia_fix_mul(before[a0].body->height, IA_FIX(0.1))) {
+        u0 = u1 = vel_before[a0];
+        have_line = 1;
+    }
+    if (have_line) {
+        u0.y = u1.y = 0;
+        if (ia_vec3_normalize(u0, &u0) == IA_OK && ia_vec3_normalize(u1, &u1) == IA_OK) {
+            ia_fix sb = ia__pv_side(u0, p0, cam_before->eye), sa = ia__pv_side(u1, p1, cam_after->eye);
+            ia_fix lim = IA_FIX(0.17365); /* sin 10 degrees */
+            if (ia_fix_abs(sb) > lim && ia_fix_abs(sa) > lim && (sb < 0) != (sa < 0)) r->crossed = 1;
+        }
+    }
+    /* the 30-degree rule */
+    if (a0 == a1 && s0->joint_index == s1->joint_index) {
+        ia_vec3 d0 = ia_vec3_sub(cam_before->target, cam_before->eye), d1 = ia_vec3_sub(cam_after->target, cam_after->eye);
+        int ds = (int)s0->size - (int)s1->size;
+        if (ia_vec3_normalize(d0, &d0) == IA_OK && ia_vec3_normalize(d1, &d1) == IA_OK &&
+            ia_vec3_dot(d0, d1) > IA_FIX(0.86603) && ds <= 1 && ds >= -1)
+            r->jump = 1;
+    }
+    /* screen direction */
+    if (vel_before && vel_after) {
+        ia_vec3 rb = ia__pv_cam_right(cam_before), ra = ia__pv_cam_right(cam_after);
+        for (a = 0; a < nactors; a++) {
+            ia_fix nb = ia_vec3_norm(vel_before[a]), na = ia_vec3_norm(vel_after[a]), hgt = before[a].body->height;
+            ia_fix xb, xa;
+            if (nb <= ia_fix_mul(hgt, IA_FIX(0.1)) || na <= ia_fix_mul(hgt, IA_FIX(0.1))) continue;
+            if (!ia__pv_visible(cam_before, before[a].world[before[a].body->neck].t) ||
+                !ia__pv_visible(cam_after, after[a].world[after[a].body->neck].t))
+                continue;
+            xb = ia_fix_div(ia_vec3_dot(vel_before[a], rb), nb);
+            xa = ia_fix_div(ia_vec3_dot(vel_after[a], ra), na);
+            if (ia_fix_abs(xb) <= IA_FIX(0.25) || ia_fix_abs(xa) <= IA_FIX(0.25)) continue;
+            if ((xb < 0) != (xa < 0)) r->direction = 2;
+            else if (r->direction == 0) r->direction = 1;
+        }
+    }
 }

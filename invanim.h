@@ -2071,6 +2071,254 @@ ia_status ia_lk_track_u8(const ia_pyramid_u8 *prev, const ia_pyramid_u8 *next, c
 #define INVANIM_WATCH_LEAN 0
 #endif
 
+
+/* ------------------------------------------------------------------------
+ * Virtual cinematography (the paper's 5.2): shot scripts over captured
+ * motion, a camera solved per frame for every shot, and the shots and cuts
+ * assessed against the conventions camera operators use (Katz, Film
+ * Directing Shot by Shot: shot sizes, headroom, lead room, the 180- and
+ * 30-degree rules, screen direction, never cutting the frame at a joint).
+ *
+ * The script (text in caller memory; `#` starts a comment, blank lines are
+ * skipped, words separated by blanks, keywords lower case):
+ *
+ *   actor NAME MOTION.bvh [at X,Z] [facing DEG] [start S]
+ *   shot START_S END_S SIZE SUBJECT [angle eye|high|low|overhead] [side DEG]
+ *        [move static|pan|tilt|dolly|track] [lens MM] [over ACTOR]
+ *
+ * An actor's motion is moved so that its first frame's pelvis (the first
+ * node with two or more joint children) stands over (X, Z) (default 0,0),
+ * turned by DEG degrees (default 0) about the vertical through it,
+ * right-handed about +Y; heights are the motion's own (the floor is y = 0).
+ * Its frame 0 plays at script time S seconds (default 0); before it the
+ * actor holds frame 0, after its last frame it holds that one.  Shots come
+ * in time order (START_S not before the previous shot's start, END_S after
+ * START_S) and are numbered from 1; the cut plays them one after another,
+ * cut K being the cut from shot K to shot K + 1.  SUBJECT is an actor or
+ * ACTOR:JOINT.  `side` is the camera's bearing around the subject, degrees
+ * about +Y from the direction the subject faces (0: in front, 90: on its
+ * left, taken at the shot's first frame); `lens` the focal length in mm on
+ * a 36 mm wide frame (default 35 for extreme-long, long and medium-long, 50
+ * for medium and medium-close, 85 for close-ups); `over ACTOR` puts the
+ * camera behind ACTOR's shoulder looking at the subject (over the shoulder:
+ * the distance is then fixed and the lens zooms to frame).  Defaults: angle
+ * eye, side 0, move track.
+ *
+ * SIZE frames (v: image rows from the top, as a fraction of the height;
+ * "top" is the highest joint for the whole-body sizes, the head's top, the
+ * highest head node plus its capsule radius, for the others):
+ *   extreme-long     the whole body, 30% of the frame height (top at 0.35,
+ *                    lowest joint at 0.65)
+ *   long             the whole body with a margin: 80% (top 0.08, lowest
+ *                    joint 0.88)
+ *   medium-long      from the shins up: top 0.07, the bottom edge halfway
+ *                    between the knees and the ankles
+ *   medium           from the waist up: top 0.07, the pelvis at 1.02 (just
+ *                    below the bottom edge)
+ *   medium-close     from the chest up: top 0.06, the bottom edge halfway
+ *                    between the pelvis and the neck
+ *   close-up         head and shoulders: top 0.05, the bottom edge three
+ *                    quarters of the way from the pelvis to the neck
+ *   extreme-close-up the head: its top at the top edge, the bottom edge
+ *                    0.4 of the way from the neck to the head's top
+ * and must keep in frame (the joints whose leaving the frame is a fault):
+ * every node (extreme-long, long), every node but the knees and below
+ * (medium-long), the head and neck nodes and the shoulders (medium), the
+ * head and neck nodes (medium-close, close-up), the head's top node
+ * (extreme-close-up); for ACTOR:JOINT, that joint, held at the frame's
+ * centre with the vertical span the size gives the actor.
+ * ---------------------------------------------------------------------- */
+#ifndef INVANIM_PREVIS_MAX_ACTORS
+#define INVANIM_PREVIS_MAX_ACTORS 8
+#endif
+#ifndef INVANIM_PREVIS_MAX_SHOTS
+#define INVANIM_PREVIS_MAX_SHOTS 64
+#endif
+#define IA_PREVIS_PATH 256 /* longest MOTION path, NUL included */
+
+typedef enum ia_shot_size {
+    IA_SHOT_EXTREME_LONG = 0, IA_SHOT_LONG, IA_SHOT_MEDIUM_LONG, IA_SHOT_MEDIUM,
+    IA_SHOT_MEDIUM_CLOSE, IA_SHOT_CLOSE_UP, IA_SHOT_EXTREME_CLOSE_UP
+} ia_shot_size;
+typedef enum ia_shot_angle { IA_ANGLE_EYE = 0, IA_ANGLE_HIGH, IA_ANGLE_LOW, IA_ANGLE_OVERHEAD } ia_shot_angle;
+typedef enum ia_shot_move { IA_MOVE_STATIC = 0, IA_MOVE_PAN, IA_MOVE_TILT, IA_MOVE_DOLLY, IA_MOVE_TRACK } ia_shot_move;
+/* The script's words for them ("extreme-long", ..., "eye", ..., "static", ...). */
+const char *ia_shot_size_name(ia_shot_size s);
+const char *ia_shot_angle_name(ia_shot_angle a);
+const char *ia_shot_move_name(ia_shot_move m);
+
+typedef struct ia_previs_actor {
+    char name[INVANIM_MAX_NAME];
+    char motion[IA_PREVIS_PATH]; /* the BVH path as written */
+    ia_fix x, z, facing, start;  /* file units, degrees, seconds */
+    int line;
+} ia_previs_actor;
+
+typedef struct ia_previs_shot {
+    ia_fix start, end;          /* seconds of script time */
+    ia_shot_size size;
+    int actor;                  /* the subject */
+    char joint[INVANIM_MAX_NAME]; /* ACTOR:JOINT's joint ("" for the actor) */
+    int joint_index;            /* its node (ia_previs_resolve), -1 for none */
+    ia_shot_angle angle;
+    ia_fix side, lens;          /* degrees; mm (0: the size's default) */
+    ia_shot_move move;
+    int over;                   /* the over-the-shoulder actor, -1 for none */
+    int line;
+} ia_previs_shot;
+
+typedef struct ia_previs_script {
+    int nactors, nshots;
+    ia_previs_actor actor[INVANIM_PREVIS_MAX_ACTORS];
+    ia_previs_shot shot[INVANIM_PREVIS_MAX_SHOTS];
+} ia_previs_script;
+
+typedef struct ia_previs_error {
+    int line;      /* 1-based; 0 when the problem is the whole script */
+    char msg[128];
+} ia_previs_error;
+
+/* Parse a script.  Errors: IA_ERR_FORMAT (an unknown keyword or option, a
+ * missing value, a number that is not one or is out of range, an unknown
+ * size, angle or move, an actor named twice, a shot naming an actor not
+ * declared above it, shots out of time order, no shot), IA_ERR_CAPACITY
+ * (more than INVANIM_PREVIS_MAX_ACTORS actors or _SHOTS shots, a name past
+ * INVANIM_MAX_NAME - 1 bytes or a path past IA_PREVIS_PATH - 1), each with
+ * err->line and a message naming the word. */
+ia_status ia_previs_parse(const char *text, size_t len, ia_previs_script *sc, ia_previs_error *err);
+/* Resolve the shots' ACTOR:JOINT names against actor a's skeleton:
+ * IA_ERR_FORMAT with the shot's line for a joint the skeleton lacks. */
+ia_status ia_previs_resolve(ia_previs_script *sc, int a, const ia_skeleton *s, ia_previs_error *err);
+
+/* What the framing needs of a skeleton, found from its topology and its
+ * first frame: the pelvis, the two legs (the pelvis's children reaching
+ * lowest), the spine to the chest (the first node above the pelvis with
+ * two or more joint children), the head chain (the chest's child reaching
+ * highest) and the two arms; on each limb the ends of its two longest bones
+ * (thigh and shin: knee, ankle; upper arm and forearm: elbow, wrist); the
+ * facing direction (perpendicular to the hips, toward the toes) in the
+ * pelvis's frame; the standing height and the head's radius. */
+#define IA_PREVIS_CHAIN 8
+typedef struct ia_previs_body {
+    int pelvis, chest, neck, head;     /* head: the head chain's top node */
+    int leg[2][IA_PREVIS_CHAIN], nleg[2];
+    int arm[2][IA_PREVIS_CHAIN], narm[2];
+    int hchain[IA_PREVIS_CHAIN], nhead; /* chest's child up to the head */
+    int knee[2], ankle[2], elbow[2], wrist[2];
+    ia_vec3 forward;                   /* unit, in the pelvis's frame */
+    ia_fix height, head_radius;        /* file units */
+    int njoints;
+    int16_t parent[INVANIM_MAX_JOINTS];
+} ia_previs_body;
+/* IA_ERR_FORMAT when the skeleton has no pelvis, two legs, a chest with a
+ * head chain and two arms. */
+ia_status ia_previs_body_init(const ia_skeleton *s, const ia_body_shape *shape, const ia_xform *world0,
+                              ia_previs_body *b);
+/* The placement of an actor: world'[j] = place * world[j] (ia_xform_compose). */
+void ia_previs_place(const ia_previs_body *b, const ia_xform *world0, ia_fix x, ia_fix z, ia_fix facing_deg,
+                     ia_xform *place);
+/* The direction the body faces (unit, horizontal), from its pelvis. */
+ia_vec3 ia_previs_facing(const ia_previs_body *b, const ia_xform *world);
+
+/* One actor's placed pose at one output frame. */
+typedef struct ia_previs_view {
+    const ia_previs_body *body;
+    const ia_xform *world;
+} ia_previs_view;
+
+/* A solved camera, with its eye and target (the --camera string's). */
+typedef struct ia_previs_cam {
+    ia_camera cam;
+    ia_vec3 eye, target;
+} ia_previs_cam;
+
+/* Per-frame work of the solver: IA_PREVIS_SOLVE_BYTES(n) for a shot of n
+ * frames. */
+typedef struct ia_previs_aim {
+    ia_vec3 anchor;   /* the subject's followed point */
+    ia_fix dist, ty;  /* horizontal distance, the target's height */
+    ia_fix f;         /* focal length, pixels */
+    ia_vec3 head, dir; /* over the shoulder: the eye; the bearing (unit) */
+    ia_fix eyey;
+} ia_previs_aim;
+#define IA_PREVIS_SOLVE_BYTES(n) ((size_t)(n) * 2 * sizeof(ia_previs_aim))
+
+/* Cameras for every frame of shot k: views[i * nactors + a] is actor a at
+ * the shot's frame i (n frames at fps frames a second).  Each frame's
+ * framing is solved by projecting the subject's joints (three refinements
+ * of distance, or focal length over the shoulder, and target height, so
+ * the top and bottom land where the size says), then smoothed over the
+ * shot (a centred mean over 0.4 s each side, narrower near the shot's
+ * ends so it never lags), then the move: track (the
+ * camera keeps its bearing and distance, following), dolly (moves along its
+ * first view axis to keep the size, turning to follow), pan (stays at its
+ * first position, turning to follow), tilt (stays, turning only up and
+ * down), static (its first frame's camera throughout).  Following moves
+ * give lead room: the target moves ahead of a walking subject (by up to a
+ * sixth of the frame width at a speed of half its height a second), so the
+ * subject sits on the thirds line behind.  IA_ERR_NOMEM when bytes is below
+ * IA_PREVIS_SOLVE_BYTES(n); IA_ERR_ARG for a bad size, n < 1. */
+ia_status ia_previs_solve_shot(const ia_previs_script *sc, int k, const ia_previs_view *views, int nactors, int n,
+                               ia_fix fps, int width, int height, void *work, size_t bytes, ia_previs_cam *cams);
+
+/* The assessment of a shot, accumulated frame by frame. */
+#define IA_PREVIS_CUT_NONE (-1)
+typedef struct ia_previs_shot_report {
+    int frames;
+    ia_fix height, headroom, thirds; /* means: fractions of the frame (thirds:
+                                        of its width for the vertical lines) */
+    int out_frames, out_first;       /* output frames, first one (-1: none) */
+    int occ_frames, occ_first;
+    int cut_kind, cut_first;         /* IA_PREVIS_CUT_NONE or a kind, below */
+    int run_kind, run_len, run_first; /* the run being counted */
+    int64_t sum_h, sum_hr, sum_t;
+} ia_previs_shot_report;
+/* Joint kinds cut by the frame edge: "knee", "ankle", "elbow", "wrist", "neck". */
+const char *ia_previs_joint_kind_name(int kind);
+void ia_previs_report_init(ia_previs_shot_report *r);
+/* Assess one frame of shot k (frame: its output frame number) seen by cam:
+ * the subject's projected height (highest to lowest node, head top
+ * included), headroom (the top edge to the head's top), distance of the
+ * head from the nearest thirds line; out of frame when a joint the size
+ * keeps is outside the image or behind the camera; occluded when the
+ * head, or more than half of the kept joints, is hidden from the eye by
+ * another actor's capsules or by the floor; a cut at a joint when the
+ * frame's top or bottom edge (the lines the size draws) passes within 3% of the frame height of a knee, ankle,
+ * elbow, wrist or the neck whose limb crosses that edge there (the limb
+ * going on past the joint: its next node down at least 2% of the height
+ * away, so a wrist with no hand is a limb's end), for 4
+ * frames or more in a row (frames the subject is out of frame excepted). */
+void ia_previs_assess_frame(const ia_previs_script *sc, int k, const ia_previs_view *views, int nactors,
+                            const ia_body_shape *const *shapes, const ia_previs_cam *cam, int frame,
+                            ia_previs_shot_report *r);
+/* Finish: the means. */
+void ia_previs_report_finish(ia_previs_shot_report *r);
+
+/* A cut: the last frame of shot k and the first of shot k + 1 (views and
+ * cameras at each; velocities: each actor's pelvis velocity, file units a
+ * second, before and after).  line: the line of action joins the subject
+ * of shot k + 1 (or k) with the other actor nearest it (the two subjects
+ * when they differ); with one actor, the subject's direction of motion;
+ * crossed when the two eyes are on opposite sides of it, both more than 10
+ * degrees off it as seen from the subject.  jump: the same subject, its
+ * view direction turned less than 30 degrees and its size changed by at
+ * most one step.  direction: for each actor moving faster than a tenth of
+ * its height a second on both sides and in both frames (its neck in the
+ * image), the sign of its
+ * velocity along the image's x axis (counted when the velocity is more
+ * than 25% across the view); reversed when one flips, kept when one was
+ * compared, else none. */
+typedef struct ia_previs_cut_report {
+    int frame;      /* the output frame of shot k + 1's first frame */
+    int crossed;    /* 1: the line was crossed */
+    int jump;       /* 1: a jump cut */
+    int direction;  /* 0 none, 1 kept, 2 reversed */
+} ia_previs_cut_report;
+void ia_previs_assess_cut(const ia_previs_script *sc, int k, const ia_previs_view *before, const ia_previs_view *after,
+                          const ia_vec3 *vel_before, const ia_vec3 *vel_after, int nactors,
+                          const ia_previs_cam *cam_before, const ia_previs_cam *cam_after, int frame,
+                          ia_previs_cut_report *r);
+
 #ifdef __cplusplus
 }
 #endif
