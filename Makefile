@@ -5,7 +5,10 @@
 #   make test SAN=1      the same under ASan + UBSan (objects in build/san)
 #   make demo            the README's first command
 #   make bench           LK against OpenCV on the Middlebury pairs, bench-parse,
-#                        bench-watch
+#                        bench-watch, bench-previs
+#   make bench-previs    virtual cinematography: solving and assessment per
+#                        frame (callgrind) beside rendering
+#   make previs          the virtual-cinematography example into build/previs
 #   make bench-parse     30 tea-ceremony grammars on a 200-segment lattice
 #                        (callgrind instructions, chart bytes) and NLTK speed
 #   make bench-watch     the live pipeline: recognition, speed, a 100,000-frame soak
@@ -73,7 +76,7 @@ CLI_OBJ    := $(patsubst examples/invanim/%.c,$(B)/obj/cli/%.o,$(CLI_SRC))
 TEST_BIN   := $(addprefix $(B)/tests/,$(TEST_NAMES))
 TEST_BIN_F := $(addsuffix _float,$(TEST_BIN))
 
-.PHONY: all lib cli test test-config test-devices test-devices-gpio FORCE demo bench bench-watch bench-fk bench-fit bench-track bench-parse bench-recognise bench-recognize-routines fuzz cross install clean check-cxx test-float
+.PHONY: all lib cli test test-config test-devices test-devices-gpio FORCE demo bench bench-watch bench-fk bench-fit bench-track bench-parse bench-recognise bench-recognize-routines bench-previs previs fuzz cross install clean check-cxx test-float
 
 all: $(B)/libinvanim.a $(B)/invanim $(B)/examples/tea check-cxx
 
@@ -324,10 +327,23 @@ test-config:
 demo: $(B)/invanim
 	@sh examples/demo.sh $(B)
 
+# The virtual-cinematography example (examples/previs/run.sh): the cut, its
+# storyboard, cameras and assessment in build/previs (MP4/PNG with ffmpeg).
+previs: $(B)/invanim
+	@sh examples/previs/run.sh $(B)
+
 bench: $(B)/invanim $(B)/bench_parse $(B)/bench_parse_float
 	@sh tests/bench.sh $(B) $(PYTHON)
 	@sh tests/bench_parse.sh $(B) $(PYTHON)
 	@$(MAKE) --no-print-directory bench-watch
+	@$(MAKE) --no-print-directory bench-previs
+
+# Virtual cinematography's cost (tests/bench_previs.sh): callgrind
+# instructions per output frame of camera solving and assessment beside
+# rendering's, on the example scene at 640x360 (skipped without
+# ../shared/data or valgrind).
+bench-previs: $(B)/invanim
+	@sh tests/bench_previs.sh $(B)
 
 # Keyframe fitting against the issue's target (mean 3-D joint error <= 2%
 # of body height, 1-pixel noise): the real-clip fits of test_fit, from

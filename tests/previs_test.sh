@@ -132,7 +132,7 @@ check "fault: a jump cut at cut 5" '[ "$(flags "$here/previs/fault_jump.txt")" =
 check "fault: shot 1 cut at the knees" '[ "$(flags "$here/previs/fault_knee.txt")" = "shot 1 cut_at_joint:knee;" ]'
 check "fault: shot 1 walks out of frame" '[ "$(flags "$here/previs/fault_out.txt")" = "shot 1 out_of_frame;" ]'
 check "fault: the screen direction reversed at cut 1" '[ "$(flags "$here/previs/fault_direction.txt")" = "cut 1 direction;" ]'
-grep "^shot 1" "$tmp/fault.txt" > /dev/null
+check "occlusion: shot 1 hidden behind the other actor, shot 2 not" '[ "$(flags "$here/previs/occluded.txt")" = "shot 1 occluded;" ]'
 "$inv" previs "$here/previs/fault_out.txt" -o "$tmp/fault.y4m" --size 320x180 | grep "^shot 1 " > "$tmp/out1.txt"
 check "fault: walking out of frame starts at frame 58 (the head first outside)" 'grep -q "out_of_frame=[0-9]*@5[0-9] " "$tmp/out1.txt"'
 
