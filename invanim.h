@@ -2271,7 +2271,11 @@ typedef struct ia_previs_shot_report {
     int occ_frames, occ_first;
     int cut_kind, cut_first;         /* IA_PREVIS_CUT_NONE or a kind, below */
     int run_kind, run_len, run_first; /* the run being counted */
+#ifdef INVANIM_FLOAT
+    double sum_h, sum_hr, sum_t;
+#else
     int64_t sum_h, sum_hr, sum_t;
+#endif
 } ia_previs_shot_report;
 /* Joint kinds cut by the frame edge: "knee", "ankle", "elbow", "wrist", "neck". */
 const char *ia_previs_joint_kind_name(int kind);

@@ -18,7 +18,7 @@
 # Without clang's libFuzzer: "fuzz: skipped" and exit 0.
 b=${1:-build}
 shift
-targets=${*:-"bvh posevec shape pcfg prob prim pnm y4m model args lattice keyframes strokes points flowpts"}
+targets=${*:-"bvh posevec shape pcfg prob prim pnm y4m model args lattice keyframes strokes points flowpts previs"}
 secs=${FUZZ_SECONDS:-60}
 par=${FUZZ_PAR:-1}
 cc=${CLANG:-clang}
@@ -62,7 +62,7 @@ without() { # NAME: the CLI objects but cli_NAME.o
 link_target() { # NAME
   t=$1
   case "$t" in
-    bvh|posevec|shape|pcfg|prob|prim|pnm|y4m|model)
+    bvh|posevec|shape|pcfg|prob|prim|pnm|y4m|model|previs)
       "$cc" $SAN -fsanitize=fuzzer -I. -Iport -DFUZZ_FN="fuzz_$t" tests/fuzz_parsers.c $objs_core -lm -o "$F/$t" ;;
     args|lattice|keyframes)
       "$cc" $SAN -fsanitize=fuzzer -I. -Iport -Iexamples/invanim -DFUZZ_FN="fuzz_$t" tests/fuzz_cli.c $objs_cli \
@@ -101,6 +101,7 @@ make_seeds() {
     [ -f "$f" ] && head -c 24576 "$f" | seed posevec "m_$(basename "$f")"
   done
   printf 'b 0.2\nb_end 0.1\n# a comment\nb 0\n' | seed shape one
+  for f in examples/previs/*.txt tests/previs/*.txt; do seed previs "$(basename "$f")" < "$f"; done
   printf 'b\t1e-3\r\n' | seed shape two
   for g in examples/tea/*.pcfg examples/firmware/*.pcfg; do seed pcfg "$(basename "$g")" < "$g"; done
   printf "S -> S [0.999] | 'a' [0.001]\n" | seed pcfg cycle

@@ -122,6 +122,28 @@ static int fuzz_shape(const uint8_t *data, size_t size)
     return 0;
 }
 
+/* ---- shot scripts (previs) ---- */
+static int fuzz_previs(const uint8_t *data, size_t size)
+{
+    static ia_previs_script sc;
+    static const char bvh[] = "HIERARCHY\nROOT a\n{\nOFFSET 0 0 0\nCHANNELS 3 Xrotation Yrotation "
+                              "Zrotation\nJOINT b c\n{\nOFFSET 0 1 0\nEnd Site\n{\nOFFSET 0 1 0\n}\n}\n}\n";
+    ia_previs_error perr;
+    size_t motion_at;
+    int motion_line, a, k;
+    ia_bvh_error err;
+    if (ia_previs_parse((const char *)data, size, &sc, &perr) != IA_OK) {
+        if (perr.line < 0 || !memchr(perr.msg, 0, sizeof perr.msg)) abort();
+        return 0;
+    }
+    if (sc.nshots < 1 || sc.nactors < 1 || sc.nactors > INVANIM_PREVIS_MAX_ACTORS) abort();
+    for (k = 0; k < sc.nshots; k++)
+        if (sc.shot[k].actor < 0 || sc.shot[k].actor >= sc.nactors || sc.shot[k].end <= sc.shot[k].start) abort();
+    if (ia_bvh_parse(bvh, sizeof bvh - 1, &sk, &motion_at, &motion_line, &err) == IA_OK)
+        for (a = 0; a < sc.nactors; a++) (void)ia_previs_resolve(&sc, a, &sk, &perr);
+    return 0;
+}
+
 /* ---- grammars ---- */
 static int fuzz_pcfg(const uint8_t *data, size_t size)
 {

@@ -141,6 +141,11 @@ if [ -x "$invf" ]; then
     "$invf" previs "$scene" -o "$tmp/sf.y4m" --size 320x180 --cameras "$tmp/camsf.txt" > "$tmp/outf.txt" 2>&1
     check "float: exit 0" '[ $? -eq 0 ]'
     check "float: the same findings line by line" '[ "$(sed "s/ height=.* out_of/ out_of/" "$tmp/out.txt")" = "$(sed "s/ height=.* out_of/ out_of/" "$tmp/outf.txt")" ]'
+    grep "^shot" "$tmp/out.txt" > "$tmp/s1.txt"
+    grep "^shot" "$tmp/outf.txt" > "$tmp/s2.txt"
+    paste -d" " "$tmp/s1.txt" "$tmp/s2.txt" | awk '{ for (i = 7; i <= 9; i++) { split($i, a, "="); split($(i + 12), b, "=");
+        d = a[2] - b[2]; if (d < 0) d = -d; if (d > m) m = d } } END { exit !(NR == 6 && m <= 0.02) }'
+    check "float: height, headroom and thirds within 0.02 of the fixed build's" '[ $? -eq 0 ]'
     paste -d" " "$tmp/cams.txt" "$tmp/camsf.txt" | tr ',:' '  ' | awk '{ for (i = 7; i <= 12; i++) { d = $i - $(i + 12); if (d < 0) d = -d; if (d > m) m = d } }
         END { printf "previs float: the largest eye/target difference %.3f cm over %d frames\n", m, NR; exit m > 1.0 }'
     check "float: eyes and targets within 1 cm of the fixed build's" '[ $? -eq 0 ]'
