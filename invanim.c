@@ -11909,9 +11909,9 @@ static ia_status ia__pv_num(ia_previs_error *err, int line, const char *what, co
     if (st != IA_OK || *out < lo || *out > hi) {
         b.n = 0;
         ia__sb_puts(&b, " is out of range (");
-        ia__sb_fix(&b, lo);
+        ia__sb_int(&b, (int64_t)(lo / IA_FIX_ONE)); /* the limits are whole numbers */
         ia__sb_puts(&b, "..");
-        ia__sb_fix(&b, hi);
+        ia__sb_int(&b, (int64_t)(hi / IA_FIX_ONE));
         ia__sb_putc(&b, ')');
         ia__sb_end(&b);
         {

@@ -39,7 +39,9 @@ static const char previs_help[] =
     "(0 in front, 90 its left); lens: mm on a 36 mm frame; over: over ACTOR's\n"
     "shoulder.  Defaults: angle eye, side 0, move track, the size's lens.\n"
     "\n"
-    "  -o OUT.y4m          the cut (mono; ffmpeg -i OUT.y4m OUT.mp4 makes an MP4)\n"
+    "  -o OUT.y4m          the cut (mono; ffmpeg -i OUT.y4m OUT.mp4 makes an MP4);\n"
+    "                      - for standard output (the assessment then goes to\n"
+    "                      standard error)\n"
     "  --sheet SHEET.ppm   the storyboard: the middle frame of every shot at half\n"
     "                      size, three to a row, labelled `K SIZE SUBJECT`, with a\n"
     "                      red border where the shot or the cut into it has a\n"
@@ -546,7 +548,7 @@ int ia_cmd_previs(int argc, char **argv)
         goto done;
     }
     if (report && !cli_write_atomic("previs", report, rep.s, rep.n)) goto done;
-    fwrite(rep.s, 1, rep.n, stdout);
+    fwrite(rep.s, 1, rep.n, strcmp(out, "-") ? stdout : stderr); /* -o - : the video owns stdout */
     rc = 0;
     goto done;
 oom:
