@@ -12881,3 +12881,119 @@ void ia_previs_assess_cut(const ia_previs_script *sc, int k, const ia_previs_vie
         }
     }
 }
+
+/* ---- one still camera for a whole motion ---- */
+ia_status ia_previs_frame_still(const ia_previs_body *b, const ia_xform *worlds, int n, int stride, ia_shot_size size,
+                                ia_fix side_deg, ia_fix lens, int width, int height, ia_previs_cam *out)
+{
+    ia_previs_shot sh;
+    uint8_t keep[INVANIM_MAX_JOINTS];
+    ia__pv_frame fr;
+    ia_vec3 dir, c = ia_vec3_make(0, 0, 0);
+    ia_fix f, dist, ty, eyey, want_span, want_c, maxspan = 0, mind;
+    ia__pv_acc sx = 0, sz = 0, sy = 0, se = 0;
+    int i, j, it;
+    if (!b || !worlds || n < 1 || stride < b->njoints || !out || (unsigned)size > IA_SHOT_EXTREME_CLOSE_UP || width < 8 ||
+        height < 8)
+        return IA_ERR_ARG;
+    memset(&sh, 0, sizeof sh);
+    sh.size = size;
+    sh.joint_index = -1;
+    sh.over = -1;
+    ia__pv_kept(&sh, b, keep);
+    dir = ia__pv_turn(ia_previs_facing(b, worlds), ia_fix_mul(side_deg, IA__PV_DEG));
+    for (i = 0; i < n; i++) {
+        const ia_xform *w = worlds + (size_t)i * (size_t)stride;
+        ia_fix span;
+        ia__pv_framing(size, b, w, &fr);
+        span = ia_fix_abs(ia_fix_sub(fr.top.y, fr.bot.y));
+        if (span > maxspan) maxspan = span;
+        sx += w[b->pelvis].t.x;
+        sz += w[b->pelvis].t.z;
+        sy += ia__pv_lerp(fr.top, fr.bot, IA_FIX(0.5)).y;
+        se += w[b->head].t.y;
+    }
+    c.x = IA__PV_MEAN(sx, n);
+    c.z = IA__PV_MEAN(sz, n);
+    ty = IA__PV_MEAN(sy, n);
+    eyey = IA__PV_MEAN(se, n);
+    want_span = ia_fix_mul(ia_fix_sub(fr.vb, fr.vt), ia_fix_from_int(height));
+    want_c = ia_fix_mul(ia_fix_add(fr.vb, fr.vt), ia_fix_from_int(height / 2));
+    f = ia_fix_mul(ia_fix_div(lens ? lens : ia__pv_default_lens(size), IA_FIX(36)), ia_fix_from_int(width));
+    dist = ia_fix_mul(f, ia_fix_div(maxspan, want_span));
+    /* never inside the motion: every joint of every pose half a height or
+     * more in front of the eye along the bearing */
+    {
+        ia_fix dmin = ia_fix_mul(b->height, IA_FIX(0.15));
+        for (i = 0; i < n; i++)
+            for (j = b->pelvis; j < b->njoints; j++) {
+                ia_vec3 d = ia_vec3_sub(worlds[(size_t)i * (size_t)stride + (size_t)j].t, c);
+                ia_fix reach;
+                d.y = 0;
+                reach = ia_fix_add(ia_vec3_dot(d, dir), ia_fix_mul(b->height, IA_FIX(0.5)));
+                if (reach > dmin) dmin = reach;
+            }
+        if (dist < dmin) dist = dmin;
+        mind = dmin;
+    }
+    for (it = 0; it < 20; it++) {
+        ia_vec3 eye, tgt = ia_vec3_make(c.x, ty, c.z), rt;
+        ia_fix vt = IA_FIX_MAX, vb = -IA_FIX_MAX, umin = IA_FIX_MAX, umax = -IA_FIX_MAX, r, rs, depth;
+        int behind = 0;
+        eye = ia_vec3_add(tgt, ia_vec3_scale(dir, dist));
+        eye.y = eyey;
+        if (ia_camera_look_at(&out->cam, f, ia_fix_from_int(width / 2), ia_fix_from_int(height / 2), width, height, eye,
+                              tgt) != IA_OK)
+            return IA_ERR_ARG;
+        out->eye = eye;
+        out->target = tgt;
+        for (i = 0; i < n && !behind; i++) {
+            const ia_xform *w = worlds + (size_t)i * (size_t)stride;
+            ia_fix u, v, z;
+            ia__pv_framing(size, b, w, &fr);
+            if (!ia_camera_project(&out->cam, fr.top, &u, &v, &z) || !ia_camera_project(&out->cam, fr.bot, &u, &z, &z)) {
+                behind = 1;
+                break;
+            }
+            ia_camera_project(&out->cam, fr.top, &u, &v, &z);
+            if (v < vt) vt = v;
+            ia_camera_project(&out->cam, fr.bot, &u, &v, &z);
+            if (v > vb) vb = v;
+            for (j = b->pelvis; j < b->njoints; j++) {
+                if (!ia_camera_project(&out->cam, w[j].t, &u, &v, &z)) { behind = 1; break; }
+                if (size <= IA_SHOT_MEDIUM_LONG && v < vt) vt = v;
+                if (size <= IA_SHOT_LONG && v > vb) vb = v;
+                if (!keep[j]) continue;
+                if (u < umin) umin = u;
+                if (u > umax) umax = u;
+            }
+        }
+        if (behind) { dist = ia_fix_mul(dist, IA_FIX(2)); continue; }
+        /* the vertical span as the size says, and every kept joint within
+         * 90% of the width: the larger of the two scales */
+        r = ia_fix_div(ia_fix_sub(vb, vt) > ia_fix_from_int(2) ? ia_fix_sub(vb, vt) : ia_fix_from_int(2), want_span);
+        rs = ia_fix_div(ia_fix_sub(umax, umin), ia_fix_mul(ia_fix_from_int(width), IA_FIX(0.9)));
+        if (rs > r) r = rs;
+        if (r > IA_FIX(4)) r = IA_FIX(4);
+        if (r < IA_FIX(0.25)) r = IA_FIX(0.25);
+        depth = ia_vec3_norm(ia_vec3_sub(tgt, eye));
+        ty = ia_fix_add(ty, ia_fix_mul(ia_fix_sub(want_c, ia_fix_mul(ia_fix_add(vt, vb), IA_FIX(0.5))), ia_fix_div(depth, f)));
+        rt = ia_vec3_sub(tgt, eye);
+        rt = ia_vec3_make(-rt.z, 0, rt.x);
+        if (ia_vec3_normalize(rt, &rt) == IA_OK)
+            c = ia_vec3_add(c, ia_vec3_scale(rt, ia_fix_mul(ia_fix_sub(ia_fix_mul(ia_fix_add(umin, umax), IA_FIX(0.5)),
+                                                                           ia_fix_from_int(width / 2)),
+                                                             ia_fix_div(depth, f))));
+        dist = ia_fix_mul(dist, r);
+        if (dist < mind) dist = mind;
+    }
+    {
+        ia_vec3 eye, tgt = ia_vec3_make(c.x, ty, c.z);
+        eye = ia_vec3_add(tgt, ia_vec3_scale(dir, dist));
+        eye.y = eyey;
+        out->eye = eye;
+        out->target = tgt;
+        return ia_camera_look_at(&out->cam, f, ia_fix_from_int(width / 2), ia_fix_from_int(height / 2), width, height,
+                                 eye, tgt);
+    }
+}

@@ -2323,6 +2323,16 @@ void ia_previs_assess_cut(const ia_previs_script *sc, int k, const ia_previs_vie
                           const ia_previs_cam *cam_before, const ia_previs_cam *cam_after, int frame,
                           ia_previs_cut_report *r);
 
+/* One still camera for a whole motion (n poses, worlds[i * stride + j],
+ * the motion's own coordinates): the bearing `side` degrees from the way
+ * the body faces in the first pose, at the head's mean height, the lens
+ * (0: the size's default) on a 36 mm frame, distance and aim refined by
+ * projecting every pose so the size's top and bottom over all of them land
+ * where the size says, every kept joint of every pose within 90% of the
+ * width (the farther of the two wins). */
+ia_status ia_previs_frame_still(const ia_previs_body *b, const ia_xform *worlds, int n, int stride, ia_shot_size size,
+                                ia_fix side_deg, ia_fix lens, int width, int height, ia_previs_cam *out);
+
 #ifdef __cplusplus
 }
 #endif

@@ -1,6 +1,7 @@
 """Framing of a previs cut measured independently of the solver.
 
 Usage: previs_check.py INVANIM SCRIPT.txt CAMS.txt [--dump SHOT JOINT...]
+       previs_check.py INVANIM --camera CAMERA MOTION.bvh  (one camera, every frame)
 
 Reads the script itself (its actor and shot lines), the forward kinematics
 of every motion from `invanim fk` (nothing from the solver), places each
@@ -107,7 +108,42 @@ def project(cam, p):
     return (cx + f * sum(d[i] * rt[i] for i in range(3)) / z, cy + f * sum(d[i] * dn[i] for i in range(3)) / z)
 
 
+def still(invanim, spec, path):
+    """One camera over a whole motion (invanim camera's): the same measures."""
+    g = spec.split(":")
+    f, cx, cy, W, H = (float(v) for v in g[0].split(","))
+    cam = (f, cx, cy, W, H, [float(v) for v in g[1].split(",")], [float(v) for v in g[2].split(",")])
+    names, parents, _ = read_bvh_tree(path)
+    kids = [0] * len(names)
+    for j, p in enumerate(parents):
+        if p >= 0 and not names[j].endswith("_end"):
+            kids[p] += 1
+    pj = next(j for j in range(len(names)) if kids[j] >= 2)
+    below = set(names[pj:])  # the pelvis and what follows it (not a placement root)
+    frames = fk(invanim, path)
+    inside = lambda q: q is not None and 0 <= q[0] < W and 0 <= q[1] < H
+    all_in = head_in = hips_out = 0
+    bmin, bmax, hips_max = 1e9, 0.0, 0.0
+    for joints in frames:
+        proj = {nm: project(cam, p) for nm, p in joints.items() if nm in below}
+        all_in += all(inside(q) for q in proj.values())
+        vs = [q[1] for q in proj.values() if q is not None]
+        ext = (max(vs) - min(vs)) / H
+        bmin, bmax = min(bmin, ext), max(bmax, ext)
+        hp = proj[names[pj]]
+        hips_max = max(hips_max, abs(hp[1] - H) / H if hp else 9)
+        head = next((nm for nm in ("Head", "head") if nm in proj), None)
+        head_in += inside(proj.get(head))
+        hips_out += not inside(hp)
+    n = len(frames)
+    print("still frames=%d all_in=%.3f body_min=%.3f body_max=%.3f hips_from_bottom_max=%.3f head_in=%.3f hips_out=%.3f"
+          % (n, all_in / n, bmin, bmax, hips_max, head_in / n, hips_out / n))
+
+
 def main():
+    if sys.argv[2] == "--camera":
+        still(sys.argv[1], sys.argv[3], sys.argv[4])
+        return
     invanim, script, camfile = sys.argv[1:4]
     dump = sys.argv[5:] if len(sys.argv) > 4 and sys.argv[4] == "--dump" else None
     actors, shots = read_script(script)

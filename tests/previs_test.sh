@@ -136,6 +136,33 @@ check "occlusion: shot 1 hidden behind the other actor, shot 2 not" '[ "$(flags 
 "$inv" previs "$here/previs/fault_out.txt" -o "$tmp/fault.y4m" --size 320x180 | grep "^shot 1 " > "$tmp/out1.txt"
 check "fault: walking out of frame starts at frame 58 (the head first outside)" 'grep -q "out_of_frame=[0-9]*@5[0-9] " "$tmp/out1.txt"'
 
+# ---- invanim camera: one still camera over a whole motion ----
+walk="$data/dataset-2_walk_normal_001.bvh"
+wave="$data/dataset-2_wave-right-hand_normal_001.bvh"
+cmu="$here/../../shared/data/mocap/cmu"
+still() { # NAME MOTION CHECK-AWK ARGS...
+    n=$1; m=$2; want=$3; shift 3
+    c=$("$inv" camera "$m" "$@" 2> "$tmp/err")
+    if [ -z "$c" ]; then bad "camera $n: no camera: $(cat "$tmp/err")"; return; fi
+    "$py" "$here/previs_check.py" "$inv" --camera "$c" "$m" > "$tmp/still.txt"
+    echo "previs camera $n: $(cat "$tmp/still.txt") ($c)"
+    if awk "{ for (i = 2; i <= NF; i++) { split(\$i, a, \"=\"); v[a[1]] = a[2] } } END { exit !($want) }" "$tmp/still.txt"; then ok
+    else bad "camera $n: $want: $(cat "$tmp/still.txt")"; fi
+}
+still "walk long (10 m, seen from its left)" "$walk" 'v["all_in"] == 1'
+still "wave long" "$wave" 'v["all_in"] == 1 && v["body_min"] >= 0.60 && v["body_max"] <= 0.95' --shot long
+still "wave medium" "$wave" 'v["head_in"] == 1 && v["hips_from_bottom_max"] <= 0.10' --shot medium
+still "wave close-up" "$wave" 'v["head_in"] == 1 && v["hips_out"] == 1' --shot close-up
+for f in 01_01 131_01; do
+    [ -f "$cmu/$f.bvh" ] && still "CMU $f long" "$cmu/$f.bvh" 'v["all_in"] == 1 && v["body_max"] <= 0.95' --side 60
+done
+"$inv" camera "$walk" --side 30 > "$tmp/c.txt" 2> "$tmp/err"
+check "camera: a walk toward the camera is an error, not blank frames" '[ $? -eq 1 ] && [ ! -s "$tmp/c.txt" ] && grep -q "no still camera from side 30 holds every frame" "$tmp/err"'
+"$inv" render "$wave" --camera "$("$inv" camera "$wave" --size 160x120)" --frames 0:1 -o "$tmp/w.y4m" 2> "$tmp/err"
+check "camera: render draws the body with it (3% of the frame or more)" '[ $? -eq 0 ] && [ "$(tail -c 19200 "$tmp/w.y4m" | od -An -v -tu1 | tr -s " " "\n" | grep -cv "^64$")" -gt 576 ]'
+"$inv" camera "$wave" --shot wide > /dev/null 2>&1
+check "camera: --shot wide is a usage error" '[ $? -eq 2 ]'
+
 # ---- the float build (the oracle): the same findings, cameras within 1 cm ----
 if [ -x "$invf" ]; then
     "$invf" previs "$scene" -o "$tmp/sf.y4m" --size 320x180 --cameras "$tmp/camsf.txt" > "$tmp/outf.txt" 2>&1

@@ -161,4 +161,5 @@ int cli_parse_roi(const char *sub, const char *v, int *roi);
 int ia_cmd_watch(int argc, char **argv);
 int ia_cmd_motions(int argc, char **argv);
 int ia_cmd_previs(int argc, char **argv);
+int ia_cmd_camera(int argc, char **argv);
 #endif

@@ -27,6 +27,7 @@ static const struct {
     {"watch", ia_cmd_watch, "watch a video or camera for learned actions and raise alarms"},
     {"recognize", ia_cmd_recognize, "segment a BVH motion and parse it: which grammar it is"},
     {"previs", ia_cmd_previs, "lay out actors and shots over captured motion: solve, render, assess"},
+    {"camera", ia_cmd_camera, "print a --camera string framing a BVH motion (long, medium, close-up)"},
 };
 
 static void usage(FILE *f)
