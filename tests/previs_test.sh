@@ -106,7 +106,7 @@ check "framing scene: exit 0" '[ $? -eq 0 ]'
 "$py" "$here/previs_check.py" "$inv" "$here/previs/framing.txt" "$tmp/fc.txt" > "$tmp/frame.txt"
 "$py" "$here/previs_check.py" "$inv" "$scene" "$tmp/cams.txt" >> "$tmp/frame.txt"
 cat "$tmp/frame.txt" | sed 's/^/previs framing: /'
-check "framing: 17 shots measured (7 long, 5 medium, 5 close-up)" '[ "$(grep -c "size=\(long\|medium\|close-up\) " "$tmp/frame.txt")" -eq 17 ]'
+check "framing: 20 shots measured (8 long, 6 medium, 6 close-up)" '[ "$(grep -c "size=\(long\|medium\|close-up\) " "$tmp/frame.txt")" -eq 20 ]'
 awk '$3 == "size=long" { split($5, a, "="); split($6, lo, "="); split($7, hi, "=");
        if (a[2] != 1.000 || lo[2] < 0.60 || hi[2] > 0.95) { print "long: " $0; bad++ } }
      $3 == "size=medium" { split($8, h, "="); split($9, d, "=");
