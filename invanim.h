@@ -2245,7 +2245,7 @@ typedef struct ia_previs_aim {
 
 /* Cameras for every frame of shot k: views[i * nactors + a] is actor a at
  * the shot's frame i (n frames at fps frames a second).  Each frame's
- * framing is solved by projecting the subject's joints (three refinements
+ * framing is solved by projecting the subject's joints (four refinements
  * of distance, or focal length over the shoulder, and target height, so
  * the top and bottom land where the size says), then smoothed over the
  * shot (a centred mean over 0.4 s each side, narrower near the shot's
