@@ -77,7 +77,7 @@ data="$here/../../shared/data/mocap/bandai/dataset-2"
 if [ ! -f "$data/dataset-2_walk_normal_001.bvh" ]; then
     echo "previs_test: the scenes skipped (no ../shared/data/mocap/bandai)"
     skip=$((skip + 1))
-    echo "$pass passed, $fail failed, $skip skipped"
+    echo "previs_test: $pass passed, $fail failed, $skip skipped"
     [ "$fail" -eq 0 ]
     exit
 fi
@@ -178,5 +178,5 @@ if [ -x "$invf" ]; then
     check "float: eyes and targets within 1 cm of the fixed build's" '[ $? -eq 0 ]'
 fi
 
-echo "$pass passed, $fail failed"
+echo "previs_test: $pass passed, $fail failed"
 [ "$fail" -eq 0 ]
