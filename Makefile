@@ -5,7 +5,10 @@
 #   make test SAN=1      the same under ASan + UBSan (objects in build/san)
 #   make demo            the README's first command
 #   make bench           LK against OpenCV on the Middlebury pairs, bench-parse,
-#                        bench-watch
+#                        bench-watch, bench-previs
+#   make bench-previs    virtual cinematography: solving and assessment per
+#                        frame (callgrind) beside rendering
+#   make previs          the virtual-cinematography example into build/previs
 #   make bench-parse     30 tea-ceremony grammars on a 200-segment lattice
 #                        (callgrind instructions, chart bytes) and NLTK speed
 #   make bench-watch     the live pipeline: recognition, speed, a 100,000-frame soak
@@ -76,7 +79,7 @@ CLI_OBJ    := $(patsubst examples/invanim/%.c,$(B)/obj/cli/%.o,$(CLI_SRC))
 TEST_BIN   := $(addprefix $(B)/tests/,$(TEST_NAMES))
 TEST_BIN_F := $(addsuffix _float,$(TEST_BIN))
 
-.PHONY: all lib cli test test-config test-devices test-devices-gpio FORCE demo bench bench-watch bench-fk bench-fit bench-track bench-recover bench-parse bench-recognise bench-recognize-routines fuzz cross install clean check-cxx test-float
+.PHONY: all lib cli test test-config test-devices test-devices-gpio FORCE demo bench bench-watch bench-fk bench-fit bench-track bench-recover bench-parse bench-recognise bench-recognize-routines fuzz cross install clean check-cxx test-float bench-previs previs
 
 all: $(B)/libinvanim.a $(B)/invanim $(B)/examples/tea check-cxx
 
@@ -268,7 +271,7 @@ $(B)/tests/test_gpio_fake%: tests/test_gpio.c tests/test.h tests/fake_gpiod.h $(
 # Float builds first: they write the oracle the fixed builds compare with.
 test: $(TEST_BIN_F) $(TEST_BIN) $(LC_TEST_BIN) $(GPIO_FAKES) $(GPIO_FAKE_CHECK) $(B)/invanim $(B)/invanim_float $(B)/y4m_loop $(B)/eval_track $(B)/eval_recover $(B)/examples/tea $(B)/make_routine $(REC_TOOLS) check-cxx
 	@$(LC_TEST_NOTE)
-	@IA_BUILD=$(B) PYTHON=$(PYTHON) sh tests/run.sh $(B) $(TEST_BIN_F) $(TEST_BIN) $(LC_TEST_BIN) $(GPIO_FAKES) tests/cli_test.sh tests/prim_cli_test.sh tests/eval_track_test.sh tests/track_small.sh tests/routines_small.sh tests/recognise_small.sh tests/pcfg_ref.sh tests/watch_cli_test.sh tests/bad_inputs.sh tests/newcomer_test.sh tests/recover_test.sh $(PORT_E2E)
+	@IA_BUILD=$(B) PYTHON=$(PYTHON) sh tests/run.sh $(B) $(TEST_BIN_F) $(TEST_BIN) $(LC_TEST_BIN) $(GPIO_FAKES) tests/cli_test.sh tests/prim_cli_test.sh tests/eval_track_test.sh tests/track_small.sh tests/routines_small.sh tests/recognise_small.sh tests/pcfg_ref.sh tests/watch_cli_test.sh tests/bad_inputs.sh tests/newcomer_test.sh tests/recover_test.sh tests/previs_test.sh $(PORT_E2E)
 
 # ---- the ports end to end, and against what boards ship ----------------
 # tests/gpio_emul_test.sh: the GPIO alarm through every backend this build
@@ -334,6 +337,11 @@ demo: $(B)/invanim
 test-readme:
 	@sh tests/readme_test.sh
 
+# The virtual-cinematography example (examples/previs/run.sh): the cut, its
+# storyboard, cameras and assessment in build/previs (MP4/PNG with ffmpeg).
+previs: $(B)/invanim
+	@sh examples/previs/run.sh $(B)
+
 bench: $(B)/invanim $(B)/bench_parse $(B)/bench_parse_float
 	@sh tests/bench.sh $(B) $(PYTHON)
 	@sh tests/bench_parse.sh $(B) $(PYTHON)
@@ -347,6 +355,15 @@ bench: $(B)/invanim $(B)/bench_parse $(B)/bench_parse_float
 .PHONY: bench-keyframes
 bench-keyframes: $(B)/invanim
 	@sh tests/bench_keyframes.sh $(B)
+
+	@$(MAKE) --no-print-directory bench-previs
+
+# Virtual cinematography's cost (tests/bench_previs.sh): callgrind
+# instructions per output frame of camera solving and assessment beside
+# rendering's, on the example scene at 640x360 (skipped without
+# ../shared/data or valgrind).
+bench-previs: $(B)/invanim
+	@sh tests/bench_previs.sh $(B)
 
 # Keyframe fitting against the issue's target (mean 3-D joint error <= 2%
 # of body height, 1-pixel noise): the real-clip fits of test_fit, from

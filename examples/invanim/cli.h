@@ -182,4 +182,6 @@ int ia_cmd_motions(int argc, char **argv);
 int ia_cmd_project(int argc, char **argv);
 int ia_cmd_keyframes(int argc, char **argv);
 int ia_cmd_recover(int argc, char **argv);
+int ia_cmd_previs(int argc, char **argv);
+int ia_cmd_camera(int argc, char **argv);
 #endif

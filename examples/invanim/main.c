@@ -29,6 +29,8 @@ static const struct {
     {"project", ia_cmd_project, "project a BVH frame's joints through a camera: fit's clicks"},
     {"keyframes", ia_cmd_keyframes, "turn a keyframe file into a BVH motion to look at"},
     {"recover", ia_cmd_recover, "recover the joints a shot hides from a database of BVH clips"},
+    {"previs", ia_cmd_previs, "lay out actors and shots over captured motion: solve, render, assess"},
+    {"camera", ia_cmd_camera, "print a --camera string framing a BVH motion (long, medium, close-up)"},
 };
 
 static void usage(FILE *f)
