@@ -24,6 +24,7 @@
  *  14. probabilities, PCFGs, Earley-Stolcke parsing over lattices, alarms
  *  15. motion primitives: pose features, segmentation, likelihoods
  *  16. the eigenplane: pose vectors, KL expansion, trajectories
+ *  20. sound: power, onsets, tempo, and the sound-action model (eq. 10)
  */
 #include "invanim.h"
 
@@ -11835,4 +11836,266 @@ static ia_status ia__watch_lean_track(ia_watch *w, int nxt)
     ia_status st = ia_lk_track_u8(&L->pyr[w->cur], &L->pyr[nxt], w->grid, w->next, w->status, NULL, w->npts, &w->lk);
     if (st == IA_OK) ia__watch_lean_keep(w, L, nxt);
     return st;
+}
+
+/* ========================================================================
+ * 20. Sound: power, onsets, tempo, and the sound-action model (eq. (10))
+ *
+ * The features (ia_sound) are integer arithmetic throughout, so the fixed
+ * and float builds give the same numbers; only the conversion of the
+ * outputs to ia_fix differs.  Power is exact (a 64-bit sum of squares);
+ * the onset's logarithms are ia__sound_log2's, exact to 2^-16; the tempo
+ * and phase follow from them by integer sums.  tests/test_sound.c holds
+ * them to an independent double-precision implementation on the dance
+ * music.
+ * ====================================================================== */
+
+/* log2 v in Q16.16 for v >= 1 (0 for v = 0): the integer part from the
+ * bit count, 16 fraction bits by repeated squaring of the mantissa. */
+static int32_t ia__sound_log2(uint64_t v)
+{
+    int b, i;
+    uint64_t m;
+    int32_t r;
+    if (v == 0) return 0;
+    b = ia__bits64(v) - 1;
+    m = b >= 31 ? v >> (b - 31) : v << (31 - b); /* [2^31, 2^32): 1.m in Q31 */
+    r = (int32_t)b << 16;
+    for (i = 15; i >= 0; i--) {
+        m = (m * m) >> 31;
+        if (m >= ((uint64_t)1 << 32)) {
+            m >>= 1;
+            r |= (int32_t)1 << i;
+        }
+    }
+    return r;
+}
+
+static ia_fix ia__sound_fix(int32_t q)
+{
+#ifdef INVANIM_FLOAT
+    return (ia_fix)q / 65536.0f;
+#else
+    return q;
+#endif
+}
+
+void ia_sound_default_params(ia_sound_params *p, int rate)
+{
+    if (!p) return;
+    memset(p, 0, sizeof *p);
+    p->rate = rate;
+    p->fps_num = 25;
+    p->fps_den = 1;
+    p->window_hops = 512;
+    p->bpm_min = 50;
+    p->bpm_max = 220;
+}
+
+/* The plan the parameters give: hop, lags, ring; 0 when they are bad. */
+static int ia__sound_plan(const ia_sound_params *p, int *hop, int *lmin, int *lmax, int *wlen)
+{
+    int h, bmin, bmax, w;
+    int64_t num;
+    if (!p || p->rate < 1 || p->rate > 1000000 || p->fps_num < 1 || p->fps_num > 1000000 ||
+        p->fps_den < 1 || p->fps_den > 1000000)
+        return 0;
+    if ((int64_t)p->rate * p->fps_den < p->fps_num) return 0; /* a frame holds a sample at least */
+    bmin = p->bpm_min ? p->bpm_min : 50;
+    bmax = p->bpm_max ? p->bpm_max : 220;
+    w = p->window_hops ? p->window_hops : 512;
+    if (bmin < 10 || bmax > 1000 || bmin >= bmax || w < 8 || w > 65536) return 0;
+    h = (p->rate + 50) / 100;
+    if (h < 1) h = 1;
+    num = (int64_t)60 * p->rate;
+    *lmin = (int)(num / ((int64_t)h * bmax));
+    *lmax = (int)((num + (int64_t)h * bmin - 1) / ((int64_t)h * bmin));
+    if (*lmin < 2) *lmin = 2;
+    if (*lmax <= *lmin + 1 || 2 * *lmax + 1 > w) return 0;
+    *hop = h;
+    *wlen = w;
+    return 1;
+}
+
+size_t ia_sound_work_bytes(const ia_sound_params *p)
+{
+    int hop, lmin, lmax, wlen;
+    if (!ia__sound_plan(p, &hop, &lmin, &lmax, &wlen)) return 0;
+    return (size_t)wlen * sizeof(int32_t) + (size_t)(lmax + 2) * (sizeof(int64_t) + sizeof(int32_t)) + 8;
+}
+
+int64_t ia_sound_frame_start(const ia_sound_params *p, int64_t t)
+{
+    int64_t q, num;
+    if (!p || p->fps_num < 1 || t < 0) return 0;
+    q = (int64_t)p->rate * p->fps_den;
+    num = p->fps_num;
+    return (t / num) * q + ((t % num) * q) / num;
+}
+
+ia_status ia_sound_init(ia_sound *s, const ia_sound_params *p, void *mem, size_t bytes)
+{
+    int hop, lmin, lmax, wlen, l;
+    size_t need;
+    uint8_t *m;
+    if (!s || !p) return IA_ERR_ARG;
+    if (!ia__sound_plan(p, &hop, &lmin, &lmax, &wlen)) return IA_ERR_ARG;
+    need = ia_sound_work_bytes(p);
+    if (!mem || bytes < need) return IA_ERR_NOMEM;
+    memset(s, 0, sizeof *s);
+    memset(mem, 0, need);
+    s->p = *p;
+    s->hop = hop;
+    s->lag_min = lmin;
+    s->lag_max = lmax;
+    s->wlen = wlen;
+    m = (uint8_t *)mem;
+    m += (8 - ((uintptr_t)m & 7)) & 7;
+    s->ac = (int64_t *)(void *)m;
+    m += (size_t)(lmax + 2) * sizeof(int64_t);
+    s->ring = (int32_t *)(void *)m;
+    m += (size_t)wlen * sizeof(int32_t);
+    s->weight = (int32_t *)(void *)m;
+    /* 1 / (1 + (log2(bpm / 120) / 1.5)^2), bpm = 60 rate / (hop lag) */
+    for (l = 1; l <= lmax + 1; l++) {
+        int64_t d = (int64_t)ia__sound_log2((uint64_t)p->rate) - ia__sound_log2((uint64_t)2 * hop * l);
+        int64_t u = d * 2 / 3;
+        s->weight[l] = (int32_t)(((int64_t)1 << 32) / (65536 + ((u * u) >> 16)));
+    }
+    s->next_frame_end = ia_sound_frame_start(p, 1);
+    return IA_OK;
+}
+
+/* One hop ended: its onset, the autocorrelations, the phase's advance. */
+static void ia__sound_hop(ia_sound *s)
+{
+    int32_t l1 = ia__sound_log2(s->he1 + (uint64_t)64 * s->hop);
+    int32_t l2 = ia__sound_log2(s->he2 + (uint64_t)64 * s->hop);
+    int32_t o = 0, c;
+    int cur, l, k = 0;
+    if (s->have_prev) o = IA__MAX(0, l1 - s->l1) + IA__MAX(0, l2 - s->l2);
+    s->l1 = l1;
+    s->l2 = l2;
+    s->have_prev = 1;
+    s->he1 = s->he2 = 0;
+    s->hn = 0;
+    s->fonset += o;
+    s->fhops++;
+    s->mean += (o - s->mean) / 128;
+    c = o - s->mean;
+    cur = (int)(s->hops % s->wlen);
+    s->ring[cur] = c;
+    while ((2 << k) <= s->wlen) k++;
+    for (l = 0; l <= s->lag_max + 1; l++) {
+        int j = cur - l;
+        if (j < 0) j += s->wlen;
+        s->ac[l] += (int64_t)c * s->ring[j] - (s->ac[l] >> k);
+    }
+    s->hops++;
+    if (s->period > 0) s->phase += (uint32_t)(((uint64_t)1 << 48) / (uint64_t)s->period);
+}
+
+/* At a frame's end: the tempo from the autocorrelations, the phase from
+ * the comb. */
+static void ia__sound_tempo(ia_sound *s)
+{
+    int l, best = -1, phi, bphi = 0, pint;
+    int64_t bscore = 0, bsum = INT64_MIN;
+    if (s->hops < 2 * (int64_t)s->lag_max || s->ac[0] <= 0) return;
+    for (l = s->lag_min; l <= s->lag_max; l++) {
+        int64_t sc;
+        if (s->ac[l] <= 0) continue;
+        sc = (s->ac[l] >> 16) * s->weight[l];
+        if (best < 0 || sc > bscore) {
+            best = l;
+            bscore = sc;
+        }
+    }
+    if (best < 0) {
+        s->period = 0;
+        s->conf = 0;
+        return;
+    }
+    {
+        int64_t a = s->ac[best - 1], b = s->ac[best], cc = s->ac[best + 1];
+        int64_t den = a - 2 * b + cc;
+        int32_t delta = 0;
+        if (den < 0) {
+            delta = ia__div64_q16(a - cc, 2 * den);
+            delta = IA__MAX(-32768, IA__MIN(32768, delta));
+        }
+        s->conf = ia__div64_q16(b, s->ac[0]);
+        {
+            int first = s->period == 0;
+            s->period = (int32_t)best * 65536 + delta;
+            /* the comb: the offset (hops since a beat) whose onsets one
+             * period apart sum highest */
+            pint = (s->period + 32768) >> 16;
+            {
+                int cur = (int)((s->hops - 1) % s->wlen);
+                for (phi = 0; phi < pint; phi++) {
+                    int64_t sum = 0, back;
+                    int kk;
+                    for (kk = 0;; kk++) {
+                        int j;
+                        back = phi + (((int64_t)kk * s->period + 32768) >> 16);
+                        if (back >= s->wlen || back >= s->hops) break;
+                        j = cur - (int)back;
+                        if (j < 0) j += s->wlen;
+                        sum += s->ring[j];
+                    }
+                    if (sum > bsum) {
+                        bsum = sum;
+                        bphi = phi;
+                    }
+                }
+            }
+            {
+                uint32_t meas = (uint32_t)(((uint64_t)bphi << 48) / (uint64_t)s->period);
+                if (first) s->phase = meas;
+                else s->phase += (uint32_t)((int32_t)(meas - s->phase) / 4);
+            }
+        }
+    }
+}
+
+int ia_sound_feed(ia_sound *s, const int16_t *x, size_t n, ia_sound_frame *out, int max_out,
+                  size_t *used)
+{
+    size_t i;
+    int w = 0;
+    if (used) *used = 0;
+    if (!s || (!x && n) || (!out && max_out > 0) || max_out < 0 || !s->ring) return IA_ERR_ARG;
+    for (i = 0; i < n; i++) {
+        int32_t v = x[i], d = v - s->last;
+        if (s->sample_no + 1 == s->next_frame_end && w == max_out) {
+            if (used) *used = i;
+            return IA_ERR_CAPACITY;
+        }
+        s->fpow += (uint64_t)((int64_t)v * v);
+        s->he1 += (uint64_t)((int64_t)v * v);
+        s->he2 += (uint64_t)((int64_t)d * d);
+        s->last = (int16_t)v;
+        s->sample_no++;
+        if (++s->hn == s->hop) ia__sound_hop(s);
+        if (s->sample_no == s->next_frame_end) {
+            ia_sound_frame *f = &out[w++];
+            uint64_t q = (s->fpow + 8192) >> 14;
+            ia__sound_tempo(s);
+            f->power = ia__sound_fix(q > (uint64_t)INT32_MAX ? INT32_MAX : (int32_t)q);
+            f->onset = ia__sound_fix(s->fhops ? (int32_t)(s->fonset / s->fhops) : 0);
+            f->tempo_bpm = s->period > 0 ? ia__sound_fix(ia__div64_q16((int64_t)60 * s->p.rate * 65536,
+                                                                       (int64_t)s->hop * s->period))
+                                         : 0;
+            f->beat_phase = s->period > 0 ? ia__sound_fix((int32_t)(s->phase >> 16)) : 0;
+            f->beat_conf = ia__sound_fix(s->conf);
+            s->fpow = 0;
+            s->fonset = 0;
+            s->fhops = 0;
+            s->frame_no++;
+            s->next_frame_end = ia_sound_frame_start(&s->p, s->frame_no + 1);
+        }
+    }
+    if (used) *used = n;
+    return w;
 }

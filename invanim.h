@@ -2071,6 +2071,93 @@ ia_status ia_lk_track_u8(const ia_pyramid_u8 *prev, const ia_pyramid_u8 *next, c
 #define INVANIM_WATCH_LEAN 0
 #endif
 
+/* ------------------------------------------------------------------------
+ * Sound: power, onsets, tempo, and the sound-action model (eq. (10))
+ *
+ * The paper's 5.3 drives a body with sound.  ia_sound turns a stream of
+ * 16-bit mono samples into one feature row per video frame, in caller
+ * memory, integer arithmetic only (both builds give the same numbers):
+ *  - power: the paper's x_t, the sum of the squared samples of the frame,
+ *    samples taken as fractions of full scale (s / 32768), so a frame of n
+ *    full-scale samples has power n.  Frame t holds samples
+ *    [floor(t rate den / num), floor((t + 1) rate den / num)) for a video
+ *    rate of num / den frames per second.
+ *  - onset: the rise of loudness, what a step lands on.  Hops of
+ *    round(rate / 100) samples; per hop the energies of the samples and of
+ *    their first differences (the latter weighs the high, percussive part),
+ *    each as log2(E + 64 H) (H the hop's samples, about -72 dB of full
+ *    scale as the floor); a hop's onset is the sum of the two logs' rises,
+ *    rises only (half-wave rectified), in log2 units (1 = energy doubled).
+ *    The frame's onset is the mean of the hops that end in it.
+ *  - tempo: the onset minus its running mean (time constant 128 hops) is
+ *    autocorrelated with leaky sums (time constant window_hops); the lag
+ *    with the largest correlation weighted by 1 / (1 + (log2(bpm / 120) /
+ *    1.5)^2) (a broad preference around 120 bpm against octave errors),
+ *    refined by a parabola through its neighbours, gives the beat period;
+ *    tempo_bpm is 0 until 2 * the longest lag hops have been heard or while
+ *    no lag correlates positively.
+ *  - beat phase: the fraction of the beat period since the last beat, in
+ *    [0, 1).  A phase accumulator advances by hop / period per hop; once
+ *    per frame, a comb over the last window_hops onsets at the period (the
+ *    offset whose onsets, one period apart, sum highest) gives the phase
+ *    it measures, and the accumulator moves a quarter of the way to it.
+ * Cost: about 90 instructions per sample plus (lags + window) per frame.
+ * ---------------------------------------------------------------------- */
+typedef struct ia_sound_params {
+    int rate;              /* samples per second (1..1,000,000) */
+    int fps_num, fps_den;  /* video frames per second, num / den (25 / 1) */
+    int window_hops;       /* tempo memory in hops (0: 512, about 5 s) */
+    int bpm_min, bpm_max;  /* tempo range (0: 50 and 220) */
+} ia_sound_params;
+void ia_sound_default_params(ia_sound_params *p, int rate);
+
+typedef struct ia_sound_frame {
+    ia_fix power;       /* sum of (s / 32768)^2 over the frame */
+    ia_fix onset;       /* mean onset strength of its hops (log2 units) */
+    ia_fix tempo_bpm;   /* beats per minute, 0 while unknown */
+    ia_fix beat_phase;  /* [0, 1): fraction of the beat since the last one */
+    ia_fix beat_conf;   /* the chosen lag's correlation over the zero lag's */
+} ia_sound_frame;
+
+typedef struct ia_sound {
+    ia_sound_params p;
+    int hop, lag_min, lag_max, wlen;   /* hop samples, lags, ring length */
+    int64_t frame_no, sample_no;       /* video frames done, samples seen */
+    int64_t next_frame_end;            /* sample index where the frame ends */
+    uint64_t fpow;                     /* the frame's sum of s^2 */
+    int64_t fonset;                    /* the frame's hops' onset sum (Q16) */
+    int fhops;                         /* hops ended in this frame */
+    uint64_t he1, he2;                 /* the hop's energies */
+    int hn, have_prev;                 /* samples in the hop; prev logs valid */
+    int16_t last;                      /* previous sample */
+    int32_t l1, l2;                    /* previous hop's log2 energies (Q16) */
+    int32_t mean;                      /* running mean of the onset (Q16) */
+    int64_t hops;                      /* hops done */
+    int32_t *ring;                     /* wlen centred onsets (Q16) */
+    int64_t *ac;                       /* lag_max + 1 leaky autocorrelations */
+    int32_t *weight;                   /* lag_max + 1 tempo weights (Q16) */
+    int32_t period;                    /* beat period in hops (Q16), 0 unknown */
+    uint32_t phase;                    /* beat phase, 2^32 per beat */
+    int32_t conf;                      /* Q16 */
+} ia_sound;
+
+/* Bytes of caller memory ia_sound_init needs (0 for bad parameters). */
+size_t ia_sound_work_bytes(const ia_sound_params *p);
+/* IA_ERR_ARG for bad parameters (a rate, fps or bpm range out of range, a
+ * window shorter than 2 * the longest lag + 1), IA_ERR_NOMEM for a short
+ * area. */
+ia_status ia_sound_init(ia_sound *s, const ia_sound_params *p, void *mem, size_t bytes);
+/* Feed n samples; every video frame they complete is written to out (at
+ * most max_out; feed fewer samples than max_out frames hold, one frame's
+ * samples is rate den / num).  Returns the frames written, or IA_ERR_ARG
+ * (NULL pointers), IA_ERR_CAPACITY when out would overflow (the samples up
+ * to the frame that did not fit are consumed: *used, may be NULL, says how
+ * many). */
+int ia_sound_feed(ia_sound *s, const int16_t *x, size_t n, ia_sound_frame *out, int max_out,
+                  size_t *used);
+/* The samples frame t (0-based) starts at. */
+int64_t ia_sound_frame_start(const ia_sound_params *p, int64_t t);
+
 #ifdef __cplusplus
 }
 #endif
