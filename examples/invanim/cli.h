@@ -23,6 +23,7 @@ int ia_cmd_plot(int argc, char **argv);
 int ia_cmd_learn_primitives(int argc, char **argv);
 int ia_cmd_segment(int argc, char **argv);
 int ia_cmd_recognize(int argc, char **argv);
+int ia_cmd_ik(int argc, char **argv);
 
 /* Read a whole file into a malloc'd, NUL-terminated buffer (*len excludes
  * the NUL).  On failure prints "invanim SUB: PATH: reason" and returns NULL. */

@@ -26,6 +26,7 @@ static const struct {
     {"motions", ia_cmd_motions, "write the built-in demo motions (three actions and others) as BVH"},
     {"watch", ia_cmd_watch, "watch a video or camera for learned actions and raise alarms"},
     {"recognize", ia_cmd_recognize, "segment a BVH motion and parse it: which grammar it is"},
+    {"ik", ia_cmd_ik, "solve a BVH motion whose joints meet given 3-D positions"},
 };
 
 static void usage(FILE *f)
