@@ -12099,3 +12099,313 @@ int ia_sound_feed(ia_sound *s, const int16_t *x, size_t n, ia_sound_frame *out, 
     if (used) *used = n;
     return w;
 }
+
+/* ---- the sound-action model (eq. (10)) ---- */
+
+/* Sums over frames kept as ia__acc (Q32.32 in the fixed build, double in
+ * the float one): the mean of count values or products. */
+static ia_fix ia__sam_mean(ia__acc sum, int64_t count)
+{
+#ifdef INVANIM_FLOAT
+    return (ia_fix)(sum / (double)count);
+#else
+    return ia__div64_q16(sum, count * ((int64_t)1 << 32));
+#endif
+}
+/* sqrt of a sum of squares, in Q16 of the sum's value (fixed: raw isqrt of
+ * the Q32 sum) */
+static ia__acc ia__sam_sqrt(ia__acc sum)
+{
+#ifdef INVANIM_FLOAT
+    return sum > 0 ? sqrt(sum) : 0;
+#else
+    return sum > 0 ? (ia__acc)ia__isqrt64((uint64_t)sum) : 0;
+#endif
+}
+/* sum / (sa sb) as ia_fix (sa, sb from ia__sam_sqrt) */
+static ia_fix ia__sam_corr(ia__acc sum, ia__acc sa, ia__acc sb)
+{
+#ifdef INVANIM_FLOAT
+    return (ia_fix)(sum / (sa * sb));
+#else
+    return ia__div64_q16(sum, sa * sb);
+#endif
+}
+/* v sa / sb (v ia_fix, sa sb from ia__sam_sqrt) */
+static ia_fix ia__sam_rescale(ia_fix v, ia__acc sa, ia__acc sb)
+{
+#ifdef INVANIM_FLOAT
+    return (ia_fix)((double)v * sa / sb);
+#else
+    int64_t q = (int64_t)v * sa / sb;
+    return ia__sat32(q);
+#endif
+}
+
+int ia_sam_stable(const ia_fix *b, int n, ia_fix r)
+{
+    /* Schur-Cohn step-down on A(q) = 1 - sum b_j / r^j q^-j */
+    ia_fix a[IA_SAM_MAX_N + 1], t[IA_SAM_MAX_N + 1], rp = IA_FIX_ONE;
+    int p, i;
+    if (n <= 0) return 1;
+    if (!b || n > IA_SAM_MAX_N || r <= 0 || r > IA_FIX_ONE) return 0;
+    for (i = 1; i <= n; i++) {
+        rp = ia_fix_mul(rp, r);
+        if (rp <= 0) return 0;
+        a[i] = -ia_fix_div(b[i - 1], rp);
+    }
+    for (p = n; p >= 1; p--) {
+        ia_fix k = a[p], d;
+        if (k >= IA_FIX_ONE || k <= -IA_FIX_ONE) return 0;
+        d = IA_FIX_ONE - ia_fix_mul(k, k);
+        if (d <= 0) return 0;
+        for (i = 1; i < p; i++) {
+#ifdef INVANIM_FLOAT
+            t[i] = (a[i] - k * a[p - i]) / d;
+#else
+            int64_t num = (int64_t)a[i] * 65536 - (int64_t)k * a[p - i];
+            t[i] = ia__div64_q16(num, (int64_t)d * 65536);
+#endif
+        }
+        for (i = 1; i < p; i++) a[i] = t[i];
+    }
+    return 1;
+}
+
+/* x / x_scale, clamped to [0, 8], and its powers 1..m into xp[0..m-1] */
+static void ia__sam_xpowers(ia_fix x, ia_fix scale, int m, ia_fix *xp)
+{
+    ia_fix xn = scale > 0 ? ia_fix_div(x, scale) : 0;
+    int k;
+    if (xn < 0) xn = 0;
+    if (xn > 8 * IA_FIX_ONE) xn = 8 * IA_FIX_ONE;
+    for (k = 0; k < m; k++) xp[k] = k ? ia_fix_mul(xp[k - 1], xn) : xn;
+}
+
+/* The fit's basis for the powers: (xn - 1)^k (xn's mean is 1), nearly
+ * uncorrelated with each other where xn^k are not. */
+static void ia__sam_xbasis(ia_fix x, ia_fix scale, int m, ia_fix *xp)
+{
+    ia_fix xn = scale > 0 ? ia_fix_div(x, scale) : 0, d;
+    int k;
+    if (xn < 0) xn = 0;
+    if (xn > 8 * IA_FIX_ONE) xn = 8 * IA_FIX_ONE;
+    d = ia_fix_sub(xn, IA_FIX_ONE);
+    for (k = 0; k < m; k++) xp[k] = k ? ia_fix_mul(xp[k - 1], d) : d;
+}
+
+/* Frame t's regressors (m powers, nu inputs, n past values as z_{t-1} and
+ * differences) and target, channel c. */
+static void ia__sam_row(const ia_sam_model *md, const ia_sam_clip *cl, int c, int t, ia_fix mean,
+                        ia_fix scale, ia_fix *r, ia_fix *z)
+{
+    int k, p = 0;
+    ia_fix past[IA_SAM_MAX_N + 1];
+    ia__sam_xbasis(cl->x[t], md->x_scale, md->m, r);
+    p = md->m;
+    for (k = 0; k < md->nu; k++) r[p++] = cl->u[(size_t)t * md->nu + k];
+    past[0] = ia_fix_div(ia_fix_sub(cl->y[(size_t)t * md->nch + c], mean), scale);
+    for (k = 1; k <= md->n; k++)
+        past[k] = ia_fix_div(ia_fix_sub(cl->y[(size_t)(t - k) * md->nch + c], mean), scale);
+    *z = past[0];
+    if (md->n >= 1) r[p++] = past[1];
+    for (k = 2; k <= md->n; k++) r[p++] = ia_fix_sub(past[k - 1], past[k]);
+}
+
+ia_status ia_sam_learn(ia_sam_model *md, const ia_sam_clip *clips, int nclips)
+{
+    int c, i, j, k, t, q, np;
+    int64_t nall = 0, nfit = 0;
+    ia__acc sx = 0;
+    if (!md || !md->ch || !clips || nclips < 1 || md->nch < 1 || md->m < 0 || md->m > IA_SAM_MAX_M ||
+        md->n < 0 || md->n > IA_SAM_MAX_N || md->nu < 0 || md->nu > IA_SAM_MAX_U)
+        return IA_ERR_ARG;
+    np = md->m + md->nu + md->n; /* without the constant */
+    for (q = 0; q < nclips; q++) {
+        const ia_sam_clip *cl = &clips[q];
+        if (cl->nframes < 0 || (cl->nframes && (!cl->x || !cl->y || (md->nu && !cl->u)))) return IA_ERR_ARG;
+        nall += cl->nframes;
+        if (cl->nframes > md->n) nfit += cl->nframes - md->n;
+        for (t = 0; t < cl->nframes; t++) {
+            if (cl->x[t] < 0) return IA_ERR_ARG;
+            sx += ia__acc_of(cl->x[t]);
+        }
+    }
+    if (nfit < 2 * (np + 1)) return IA_ERR_ARG;
+    md->x_scale = ia__sam_mean(sx, nall);
+    if (md->x_scale <= 0) md->x_scale = IA_FIX_ONE;
+    md->damped = 0;
+    for (c = 0; c < md->nch; c++) {
+        ia_sam_channel *ch = &md->ch[c];
+        ia__acc sy = 0, syy = 0, sr[IA_SAM_MAX_P], sz = 0, S[IA_SAM_MAX_P][IA_SAM_MAX_P], Sz[IA_SAM_MAX_P],
+                Szz = 0, sq[IA_SAM_MAX_P], sqz, sres = 0;
+        ia_fix mean, sd, rmean[IA_SAM_MAX_P], zmean, G[IA_SAM_MAX_P * IA_SAM_MAX_P], h[IA_SAM_MAX_P],
+            th[IA_SAM_MAX_P], r[IA_SAM_MAX_P], z, beta[IA_SAM_MAX_N + 1];
+        ia_status st;
+        memset(ch, 0, sizeof *ch);
+        ch->damp = IA_FIX_ONE;
+        for (q = 0; q < nclips; q++)
+            for (t = 0; t < clips[q].nframes; t++) sy += ia__acc_of(clips[q].y[(size_t)t * md->nch + c]);
+        mean = ia__sam_mean(sy, nall);
+        for (q = 0; q < nclips; q++)
+            for (t = 0; t < clips[q].nframes; t++) {
+                ia_fix d = ia_fix_sub(clips[q].y[(size_t)t * md->nch + c], mean);
+#ifdef INVANIM_FLOAT
+                syy += ia__prod(d, d);
+#else
+                syy += ia__prod(d, d) >> 16; /* Q16 sums: 32767^2 x 2^28 frames fit */
+#endif
+            }
+#ifdef INVANIM_FLOAT
+        sd = ia_fix_sqrt(ia__sam_mean(syy, nall));
+#else
+        sd = ia__sat32((int64_t)ia__isqrt64((uint64_t)(syy / nall) << 16));
+#endif
+        ch->mean = mean;
+        ch->scale = sd;
+        if (sd < IA_FIX(1.0 / 1024)) { /* a constant channel keeps its mean */
+            ch->scale = IA_FIX_ONE;
+            continue;
+        }
+        /* the regressors' means, then their centred sums */
+        for (i = 0; i < np; i++) sr[i] = 0;
+        for (q = 0; q < nclips; q++)
+            for (t = md->n; t < clips[q].nframes; t++) {
+                ia__sam_row(md, &clips[q], c, t, mean, sd, r, &z);
+                for (i = 0; i < np; i++) sr[i] += ia__acc_of(r[i]);
+                sz += ia__acc_of(z);
+            }
+        for (i = 0; i < np; i++) rmean[i] = ia__sam_mean(sr[i], nfit);
+        zmean = ia__sam_mean(sz, nfit);
+        for (i = 0; i < np; i++) {
+            Sz[i] = 0;
+            for (j = 0; j < np; j++) S[i][j] = 0;
+        }
+        for (q = 0; q < nclips; q++)
+            for (t = md->n; t < clips[q].nframes; t++) {
+                ia_fix dz;
+                ia__sam_row(md, &clips[q], c, t, mean, sd, r, &z);
+                for (i = 0; i < np; i++) r[i] = ia_fix_sub(r[i], rmean[i]);
+                dz = ia_fix_sub(z, zmean);
+                for (i = 0; i < np; i++) {
+                    for (j = 0; j <= i; j++) S[i][j] += ia__prod(r[i], r[j]);
+                    Sz[i] += ia__prod(r[i], dz);
+                }
+                Szz += ia__prod(dz, dz);
+            }
+        /* the correlation form and a ridge: 2^-14, 4 times more until the
+         * factorisation takes it */
+        sqz = ia__sam_sqrt(Szz);
+        for (i = 0; i < np; i++) sq[i] = ia__sam_sqrt(S[i][i]);
+        ch->ridge = IA_FIX(1.0 / 16384);
+        for (;;) {
+            for (i = 0; i < np; i++) {
+                for (j = 0; j <= i; j++) {
+                    ia_fix v;
+                    if (sq[i] <= 0 || sq[j] <= 0) v = (i == j) ? IA_FIX_ONE : 0;
+                    else v = i == j ? IA_FIX_ONE : ia__sam_corr(S[i][j], sq[i], sq[j]);
+                    if (i == j) v = ia_fix_add(v, ch->ridge);
+                    G[i * np + j] = G[j * np + i] = v;
+                }
+                h[i] = (sq[i] <= 0 || sqz <= 0) ? 0 : ia__sam_corr(Sz[i], sq[i], sqz);
+            }
+            if (np == 0) break;
+            st = ia_chol_factor(G, np);
+            if (st == IA_OK) st = ia_chol_solve(G, np, h, th);
+            if (st == IA_OK) break;
+            if (ch->ridge >= IA_FIX(0.25)) return st;
+            ch->ridge = ia_fix_mul(ch->ridge, IA_FIX(4));
+        }
+        for (i = 0; i < np; i++) th[i] = sq[i] > 0 ? ia__sam_rescale(th[i], sqz, sq[i]) : 0;
+        /* back to eq. (10)'s coefficients */
+        {
+            ia_fix a0 = zmean;
+            for (i = 0; i < np; i++) a0 = ia_fix_sub(a0, ia_fix_mul(th[i], rmean[i]));
+            ch->a[0] = a0;
+        }
+        {
+            /* (xn - 1)^k = sum_j C(k, j) (-1)^(k-j) xn^j */
+            static const int16_t binom[IA_SAM_MAX_M + 1][IA_SAM_MAX_M + 1] = {
+                {1}, {1, 1}, {1, 2, 1}, {1, 3, 3, 1}, {1, 4, 6, 4, 1}};
+            for (j = 0; j <= md->m; j++) {
+                ia_fix acc = j == 0 ? ch->a[0] : 0;
+                for (k = IA__MAX(j, 1); k <= md->m; k++) {
+                    ia_fix term = ia_fix_mul(th[k - 1], ia_fix_from_int(binom[k][j]));
+                    acc = ((k - j) & 1) ? ia_fix_sub(acc, term) : ia_fix_add(acc, term);
+                }
+                ch->a[j] = acc;
+            }
+        }
+        for (k = 0; k < md->nu; k++) ch->c[k] = th[md->m + k];
+        for (k = 0; k < md->n; k++) beta[k + 1] = th[md->m + md->nu + k];
+        if (md->n == 1) ch->b[0] = beta[1];
+        for (k = 1; k < md->n; k++) {
+            /* z_{t-1}: beta1 + beta2; z_{t-j}: beta_{j+1} - beta_j; z_{t-n}: -beta_n */
+            if (k == 1) ch->b[0] = ia_fix_add(beta[1], beta[2]);
+            ch->b[k] = k + 1 < md->n ? ia_fix_sub(beta[k + 2], beta[k + 1]) : -beta[md->n];
+        }
+        /* stability: roots within 0.995, or damped */
+        if (md->n > 0 && !ia_sam_stable(ch->b, md->n, IA_FIX(0.995))) {
+            ia_fix lo = 0, hi = IA_FIX_ONE, bb[IA_SAM_MAX_N];
+            int it;
+            for (it = 0; it < 16; it++) {
+                ia_fix mid = (ia_fix)((lo + hi) / 2), rp = IA_FIX_ONE;
+                for (k = 0; k < md->n; k++) {
+                    rp = ia_fix_mul(rp, mid);
+                    bb[k] = ia_fix_mul(ch->b[k], rp);
+                }
+                if (ia_sam_stable(bb, md->n, IA_FIX(0.995))) lo = mid;
+                else hi = mid;
+            }
+            {
+                ia_fix rp = IA_FIX_ONE;
+                for (k = 0; k < md->n; k++) {
+                    rp = ia_fix_mul(rp, lo);
+                    ch->b[k] = ia_fix_mul(ch->b[k], rp);
+                }
+            }
+            ch->damp = lo;
+            md->damped++;
+        }
+        /* the one-step residual */
+        for (q = 0; q < nclips; q++)
+            for (t = md->n; t < clips[q].nframes; t++) {
+                ia_fix pred = ch->a[0], xp[IA_SAM_MAX_M], e;
+                ia__sam_row(md, &clips[q], c, t, mean, sd, r, &z);
+                ia__sam_xpowers(clips[q].x[t], md->x_scale, md->m, xp);
+                for (k = 0; k < md->m; k++) pred = ia_fix_add(pred, ia_fix_mul(ch->a[k + 1], xp[k]));
+                for (k = 0; k < md->nu; k++)
+                    pred = ia_fix_add(pred, ia_fix_mul(ch->c[k], clips[q].u[(size_t)t * md->nu + k]));
+                for (k = 1; k <= md->n; k++)
+                    pred = ia_fix_add(pred, ia_fix_mul(ch->b[k - 1],
+                                                       ia_fix_div(ia_fix_sub(clips[q].y[(size_t)(t - k) * md->nch + c], mean), sd)));
+                e = ia_fix_sub(z, pred);
+                sres += ia__prod(e, e);
+            }
+#ifdef INVANIM_FLOAT
+        ch->resid = (ia_fix)sqrt(sres / (double)nfit);
+#else
+        ch->resid = ia__sat32((int64_t)ia__isqrt64((uint64_t)(sres / nfit)));
+#endif
+    }
+    return IA_OK;
+}
+
+void ia_sam_step(const ia_sam_model *md, ia_fix x, const ia_fix *u, ia_fix *hist, ia_fix *y)
+{
+    ia_fix xp[IA_SAM_MAX_M];
+    int c, k;
+    if (!md || !md->ch || !y || (md->n && !hist) || (md->nu && !u)) return;
+    ia__sam_xpowers(x, md->x_scale, md->m, xp);
+    for (c = 0; c < md->nch; c++) {
+        const ia_sam_channel *ch = &md->ch[c];
+        ia_fix z = ch->a[0];
+        ia_fix *hc = hist + (size_t)c * md->n;
+        for (k = 0; k < md->m; k++) z = ia_fix_add(z, ia_fix_mul(ch->a[k + 1], xp[k]));
+        for (k = 0; k < md->nu; k++) z = ia_fix_add(z, ia_fix_mul(ch->c[k], u[k]));
+        for (k = 0; k < md->n; k++) z = ia_fix_add(z, ia_fix_mul(ch->b[k], hc[k]));
+        for (k = md->n - 1; k > 0; k--) hc[k] = hc[k - 1];
+        if (md->n) hc[0] = z;
+        y[c] = ia_fix_add(ch->mean, ia_fix_mul(ch->scale, z));
+    }
+}

@@ -2158,6 +2158,80 @@ int ia_sound_feed(ia_sound *s, const int16_t *x, size_t n, ia_sound_frame *out, 
 /* The samples frame t (0-based) starts at. */
 int64_t ia_sound_frame_start(const ia_sound_params *p, int64_t t);
 
+/* The sound-action model, the paper's eq. (10) per channel:
+ *
+ *   y_t = a0 + a1 x_t + ... + am x_t^m + b1 y_{t-1} + ... + bn y_{t-n}
+ *         [+ c1 u1_t + ... + ck uk_t]
+ *
+ * x_t the frame's power (divided by the learned clips' mean power, so the
+ * powers of x stay near 1), y a channel (a joint angle, or any coordinate
+ * of the pose), u optional further inputs of the sound (the CLI's full
+ * model: the onset and the beat phase's cosine and sine).  Each channel
+ * is standardised first (z = (y - mean) / scale, scale its standard
+ * deviation over the clips); the coefficients are the least-squares
+ * solution over every frame t >= n of every clip (a clip's first n frames
+ * only feed the history), through the normal equations with a ridge of
+ * on their correlation form (Cholesky), 2^-14 and 4 times more until the
+ * factorisation takes it (ridge records it; in Q16.16 a pivot must stay
+ * clear of the rounding, so strongly collinear inputs get a larger ridge
+ * and a small bias toward 0).  So that the system stays well conditioned
+ * the powers enter as (xn - 1)^k (xn = x / x_scale, mean 1, clamped to
+ * [0, 8]), the past values as z_{t-1} and the differences z_{t-j+1} -
+ * z_{t-j}, every column centred and scaled to unit variance; the
+ * coefficients are converted back to eq. (10)'s.  Stability: the
+ * autoregressive part's roots (of q^n - b1 q^(n-1) - ... - bn) must lie
+ * within radius 0.995, tested by the Schur-Cohn step-down recursion on
+ * b_j / 0.995^j; when they do not, the model is damped: b_j multiplied by
+ * rho^j for the largest rho (bisection, 2^-16) that passes, which shrinks
+ * every root by rho; damp records rho (1: as learned).
+ * ---------------------------------------------------------------------- */
+#define IA_SAM_MAX_M 4   /* highest power of x */
+#define IA_SAM_MAX_N 8   /* most past values */
+#define IA_SAM_MAX_U 4   /* most further inputs */
+#define IA_SAM_MAX_P (1 + IA_SAM_MAX_M + IA_SAM_MAX_N + IA_SAM_MAX_U)
+
+typedef struct ia_sam_channel {
+    ia_fix mean, scale;            /* y = mean + scale z */
+    ia_fix a[IA_SAM_MAX_M + 1];    /* a0..am (z units) */
+    ia_fix b[IA_SAM_MAX_N];        /* b1..bn (after damping) */
+    ia_fix c[IA_SAM_MAX_U];        /* further inputs */
+    ia_fix damp;                   /* rho applied to b (1: none) */
+    ia_fix resid;                  /* RMS one-step residual, z units */
+    ia_fix ridge;                  /* the ridge the solve took */
+} ia_sam_channel;
+
+typedef struct ia_sam_model {
+    int m, n, nu;       /* orders and further inputs */
+    int nch;            /* channels */
+    ia_fix x_scale;     /* the learned clips' mean power (x is divided by it) */
+    int damped;         /* channels that were damped */
+    ia_sam_channel *ch; /* nch channels (caller memory) */
+} ia_sam_model;
+
+/* One clip: nframes rows; x[t] its power, u[t * nu + k] its further
+ * inputs (NULL when nu = 0), y[t * nch + c] its channels. */
+typedef struct ia_sam_clip {
+    int nframes;
+    const ia_fix *x, *u, *y;
+} ia_sam_clip;
+
+/* Learn model->ch[0..nch-1] (the caller sets ch; m, n, nu, nch in model
+ * are the request) from nclips clips.  IA_ERR_ARG for bad orders or
+ * pointers, fewer than 2 p + n frames in all (p = 1 + m + nu + n
+ * coefficients); IA_ERR_OVERFLOW when a channel's values pass the number
+ * range; the factorisation's status when a channel's equations cannot be
+ * solved (a constant channel is not an error: it keeps its mean). */
+ia_status ia_sam_learn(ia_sam_model *model, const ia_sam_clip *clips, int nclips);
+/* Clips' values past about +-32000 overflow nothing: the variance sums are
+ * taken in Q16.16 (fixed build), the others on standardised values. */
+/* The stability test alone: 1 when the roots of q^n - b1 q^(n-1) - ... -
+ * bn lie within radius r (0 < r <= 1), else 0. */
+int ia_sam_stable(const ia_fix *b, int n, ia_fix r);
+/* One generated frame: hist holds each channel's last n values in z units
+ * (hist[c * n + 0] the latest; all 0, the mean pose, to start), updated;
+ * y[c] receives the channel's value. */
+void ia_sam_step(const ia_sam_model *model, ia_fix x, const ia_fix *u, ia_fix *hist, ia_fix *y);
+
 #ifdef __cplusplus
 }
 #endif

@@ -530,6 +530,113 @@ static void test_sound_args(void)
     CHECK_EQ_INT((long)ia_sound_frame_start(&p, 123457), (long)(123457LL * 48000 * 1001 / 30000));
 }
 
+/* ---- the sound-action model ---- */
+static void test_sam(void)
+{
+    enum { T = 3000, NCH = 2 };
+    static ia_fix x[T], y[T * NCH], u[T];
+    ia_sam_channel ch[NCH];
+    ia_sam_model md;
+    ia_sam_clip clip[2];
+    double ys[NCH][3] = {{0}}, xs = 0;
+    unsigned r = 7;
+    int t, c;
+    ia_status st;
+    /* closed forms of the stability test */
+    {
+        ia_fix b1[2] = {IA_FIX(1.4), IA_FIX(-0.45)};   /* roots 0.9, 0.5 */
+        ia_fix b2[2] = {IA_FIX(1.51), IA_FIX(-0.505)}; /* roots 1.01, 0.5 */
+        /* a complex pair of radius 0.99 at 0.3 rad */
+        ia_fix b3[2] = {IA_FIX(2 * 0.99 * 0.955336489), IA_FIX(-0.99 * 0.99)};
+        ia_fix b4[1] = {IA_FIX(-0.999)};
+        CHECK(ia_sam_stable(b1, 2, IA_FIX_ONE));
+        CHECK(!ia_sam_stable(b2, 2, IA_FIX_ONE));
+        CHECK(ia_sam_stable(b3, 2, IA_FIX(0.995)));
+        CHECK(!ia_sam_stable(b3, 2, IA_FIX(0.98)));
+        CHECK(ia_sam_stable(b4, 1, IA_FIX_ONE));
+        CHECK(!ia_sam_stable(b4, 1, IA_FIX(0.99)));
+    }
+    /* two channels from known coefficients, x a positive "power" */
+    for (t = 0; t < T; t++) {
+        double xv, n1, n2, y0, y1;
+        r = r * 1103515245u + 12345u;
+        xv = 2.0 + 1.5 * sin(t * 0.05) + ((r >> 16) % 1000) / 1000.0;
+        r = r * 1103515245u + 12345u;
+        n1 = (((r >> 16) % 2001) / 1000.0 - 1.0) * 0.02;
+        r = r * 1103515245u + 12345u;
+        n2 = (((r >> 16) % 2001) / 1000.0 - 1.0) * 0.02;
+        x[t] = ia_fix_from_double(xv);
+        u[t] = ia_fix_from_double(cos(t * 0.3));
+        /* ch 0: 10 + 3 x - 0.5 x^2 + 1.2 y1 - 0.5 y2 + 2 u (deg-like values) */
+        y0 = 10 + 3 * xv - 0.5 * xv * xv + 2 * cos(t * 0.3) + n1;
+        if (t >= 2) y0 += 1.2 * ys[0][1] - 0.5 * ys[0][2];
+        /* ch 1: an unstable AR: y = 1.001 y1 + 0.2 x (grows to about 9000) */
+        y1 = 0.2 * xv + n2 + (t >= 1 ? 1.001 * ys[1][1] : 0);
+        ys[0][2] = ys[0][1], ys[0][1] = y0;
+        ys[1][2] = ys[1][1], ys[1][1] = y1;
+        y[t * NCH + 0] = ia_fix_from_double(y0);
+        y[t * NCH + 1] = ia_fix_from_double(y1);
+        xs += xv;
+    }
+    xs /= T;
+    clip[0].nframes = 2000, clip[0].x = x, clip[0].u = u, clip[0].y = y;
+    clip[1].nframes = T - 2000, clip[1].x = x + 2000, clip[1].u = u + 2000, clip[1].y = y + 2000 * NCH;
+    memset(&md, 0, sizeof md);
+    md.m = 2, md.n = 2, md.nu = 1, md.nch = NCH, md.ch = ch;
+    st = ia_sam_learn(&md, clip, 2);
+    CHECK_MSG(st == IA_OK, "learn: %s", ia_strerror(st));
+    {
+        double sc = ia_fix_to_double(ch[0].scale), xsc = ia_fix_to_double(md.x_scale);
+        CHECK_NEAR(xsc, xs, TOLS(1e-3, 1e-4));
+        CHECK_NEAR(ia_fix_to_double(ch[0].b[0]), 1.2, 0.01);
+        CHECK_NEAR(ia_fix_to_double(ch[0].b[1]), -0.5, 0.01);
+        CHECK_NEAR(ia_fix_to_double(ch[0].a[1]) * sc / xsc, 3.0, 0.05);
+        CHECK_NEAR(ia_fix_to_double(ch[0].a[2]) * sc / (xsc * xsc), -0.5, 0.01);
+        CHECK_NEAR(ia_fix_to_double(ch[0].c[0]) * sc, 2.0, 0.02);
+        CHECK_NEAR(ia_fix_to_double(ch[0].damp), 1.0, 0);
+        /* the noise's RMS is 0.02 / sqrt(3) */
+        CHECK_NEAR(ia_fix_to_double(ch[0].resid) * sc, 0.02 / sqrt(3.0), 0.002);
+        ORACLE("sam_b1", ia_fix_to_double(ch[0].b[0]), 2e-3);
+        ORACLE("sam_a1", ia_fix_to_double(ch[0].a[1]), 2e-3);
+        printf("eq. (10) on known coefficients: b = %.4f %.4f (1.2 -0.5), a1 %.4f (3), a2 %.4f (-0.5), c %.4f (2)\n",
+               ia_fix_to_double(ch[0].b[0]), ia_fix_to_double(ch[0].b[1]),
+               ia_fix_to_double(ch[0].a[1]) * sc / xsc, ia_fix_to_double(ch[0].a[2]) * sc / (xsc * xsc),
+               ia_fix_to_double(ch[0].c[0]) * sc);
+    }
+    CHECK_EQ_INT(md.damped, 1); /* channel 1, an explosive one, is damped */
+    /* the diverging channel alone, n = 1: damped, and then stable */
+    md.m = 1, md.n = 1, md.nu = 0, md.nch = 1, md.ch = ch + 1;
+    for (t = 0; t < T; t++) y[t] = y[t * NCH + 1];
+    clip[0].nframes = T, clip[0].u = NULL;
+    st = ia_sam_learn(&md, clip, 1);
+    CHECK_MSG(st == IA_OK, "learn: %s", ia_strerror(st));
+    CHECK_EQ_INT(md.damped, 1);
+    CHECK(ch[1].damp < IA_FIX_ONE && ch[1].damp > IA_FIX(0.9));
+    CHECK(ia_sam_stable(ch[1].b, 1, IA_FIX(0.995)));
+    printf("unstable channel (b1 1.001 as generated): damped by %.4f to b1 = %.4f\n", ia_fix_to_double(ch[1].damp),
+           ia_fix_to_double(ch[1].b[0]));
+    /* generation stays bounded on the damped model: within the steady
+     * state a1 x / (1 - b1) of the largest x */
+    {
+        ia_fix hist[1] = {0}, out[1];
+        double mx = 0, bound;
+        for (t = 0; t < 20000; t++) {
+            ia_sam_step(&md, x[t % T], NULL, hist, out);
+            mx = fmax(mx, fabs(ia_fix_to_double(out[0]) - ia_fix_to_double(ch[1].mean)));
+        }
+        bound = ia_fix_to_double(ch[1].scale) * (fabs(ia_fix_to_double(ch[1].a[0])) + 8 * fabs(ia_fix_to_double(ch[1].a[1]))) /
+                (1 - ia_fix_to_double(ch[1].b[0]));
+        printf("damped channel: generated within %.1f of its mean over 20000 frames (bound %.1f)\n", mx, bound);
+        CHECK(mx <= bound * 1.01);
+    }
+    (void)c;
+    /* too few frames, bad orders */
+    clip[0].nframes = 5;
+    CHECK(ia_sam_learn(&md, clip, 1) == IA_ERR_ARG);
+    md.m = IA_SAM_MAX_M + 1;
+    CHECK(ia_sam_learn(&md, clip, 2) == IA_ERR_ARG);
+}
+
 int main(void)
 {
     TEST_BEGIN("test_sound");
@@ -539,5 +646,6 @@ int main(void)
     test_sound_args();
     test_clicks();
     test_dance_music();
+    test_sam();
     return TEST_END();
 }
