@@ -24,6 +24,33 @@ int ia_cmd_learn_primitives(int argc, char **argv);
 int ia_cmd_segment(int argc, char **argv);
 int ia_cmd_recognize(int argc, char **argv);
 int ia_cmd_ik(int argc, char **argv);
+int ia_cmd_learn_sound(int argc, char **argv);
+int ia_cmd_dance(int argc, char **argv);
+
+/* ---- dance.c: what learn-sound and dance share ---- */
+/* The sound's further inputs of a full model, per frame: onset, cos and
+ * sin of 2 pi beat phase. */
+#define CLI_SOUND_NU 3
+/* The WAV's power per video frame at fps (and, with full, the further
+ * inputs, CLI_SOUND_NU a frame), malloc'd; bpm_median (may be NULL) the
+ * median tempo.  Prints the problem and returns 0 on failure. */
+int cli_sound_inputs(const char *sub, const char *wav_path, double fps, int full, ia_fix **x, ia_fix **u,
+                     int *nframes, double *bpm_median);
+/* A model file (invanim-sound-model 1). */
+typedef struct cli_sound_model {
+    ia_sam_model sam;
+    ia_sam_channel *ch;  /* sam.nch */
+    int *hold;           /* channels held at their mean */
+    ia_fix *lo, *hi;     /* each channel's range in the learned clips */
+    double fps;
+    int clips, frames;
+    ia_skeleton skel;
+    char *skel_text;
+    char path[8192];
+} cli_sound_model;
+int cli_write_sound_model(const char *sub, const char *path, const cli_sound_model *m);
+int cli_read_sound_model(const char *sub, const char *path, cli_sound_model *m);
+void cli_sound_model_free(cli_sound_model *m);
 
 /* Read a whole file into a malloc'd, NUL-terminated buffer (*len excludes
  * the NUL).  On failure prints "invanim SUB: PATH: reason" and returns NULL. */

@@ -27,6 +27,8 @@ static const struct {
     {"watch", ia_cmd_watch, "watch a video or camera for learned actions and raise alarms"},
     {"recognize", ia_cmd_recognize, "segment a BVH motion and parse it: which grammar it is"},
     {"ik", ia_cmd_ik, "solve a BVH motion whose joints meet given 3-D positions"},
+    {"learn-sound", ia_cmd_learn_sound, "learn how a body moves with sound (eq. (10)) from BVH clips and WAVs"},
+    {"dance", ia_cmd_dance, "generate a BVH motion for a WAV with learned sound-action models"},
 };
 
 static void usage(FILE *f)
