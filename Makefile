@@ -11,6 +11,8 @@
 #   make bench-watch     the live pipeline: recognition, speed, a 100,000-frame soak
 #   make bench-recognise   gestures and motion on the eigenplane against baselines
 #   make bench-recognize-routines  recognising routines of real motion
+#   make bench-sound     motion from sound: the Tang 2018 dances, leave one out
+#   make dance-demo      learn from 8 dances, dance to the 9th's music, MP4
 #   make test-devices    checks on real devices when there are any (GPIO chips)
 #   make test-ports-new  make test against libcamera 0.7.1 and libgpiod 2.2.4,
 #                        built once from ../shared/vendor (make vendor-ports)
@@ -73,6 +75,7 @@ CLI_OBJ    := $(patsubst examples/invanim/%.c,$(B)/obj/cli/%.o,$(CLI_SRC))
 TEST_BIN   := $(addprefix $(B)/tests/,$(TEST_NAMES))
 TEST_BIN_F := $(addsuffix _float,$(TEST_BIN))
 
+.PHONY: bench-sound dance-demo
 .PHONY: all lib cli test test-config test-devices test-devices-gpio FORCE demo bench bench-watch bench-fk bench-fit bench-track bench-parse bench-recognise bench-recognize-routines fuzz cross install clean check-cxx test-float
 
 all: $(B)/libinvanim.a $(B)/invanim $(B)/examples/tea check-cxx
@@ -265,7 +268,7 @@ $(B)/tests/test_gpio_fake%: tests/test_gpio.c tests/test.h tests/fake_gpiod.h $(
 # Float builds first: they write the oracle the fixed builds compare with.
 test: $(TEST_BIN_F) $(TEST_BIN) $(LC_TEST_BIN) $(GPIO_FAKES) $(GPIO_FAKE_CHECK) $(B)/invanim $(B)/invanim_float $(B)/y4m_loop $(B)/eval_track $(B)/examples/tea $(B)/make_routine $(REC_TOOLS) check-cxx
 	@$(LC_TEST_NOTE)
-	@IA_BUILD=$(B) PYTHON=$(PYTHON) sh tests/run.sh $(B) $(TEST_BIN_F) $(TEST_BIN) $(LC_TEST_BIN) $(GPIO_FAKES) tests/cli_test.sh tests/prim_cli_test.sh tests/eval_track_test.sh tests/track_small.sh tests/routines_small.sh tests/recognise_small.sh tests/pcfg_ref.sh tests/watch_cli_test.sh tests/bad_inputs.sh $(PORT_E2E)
+	@IA_BUILD=$(B) PYTHON=$(PYTHON) sh tests/run.sh $(B) $(TEST_BIN_F) $(TEST_BIN) $(LC_TEST_BIN) $(GPIO_FAKES) tests/cli_test.sh tests/prim_cli_test.sh tests/eval_track_test.sh tests/track_small.sh tests/routines_small.sh tests/recognise_small.sh tests/pcfg_ref.sh tests/watch_cli_test.sh tests/bad_inputs.sh tests/sound_cli_test.sh $(PORT_E2E)
 
 # ---- the ports end to end, and against what boards ship ----------------
 # tests/gpio_emul_test.sh: the GPIO alarm through every backend this build
@@ -328,12 +331,27 @@ bench: $(B)/invanim $(B)/bench_parse $(B)/bench_parse_float
 	@sh tests/bench.sh $(B) $(PYTHON)
 	@sh tests/bench_parse.sh $(B) $(PYTHON)
 	@$(MAKE) --no-print-directory bench-watch
+	@$(MAKE) --no-print-directory bench-sound
 
 # Keyframe fitting against the issue's target (mean 3-D joint error <= 2%
 # of body height, 1-pixel noise): the real-clip fits of test_fit, from
 # perturbed poses and from the pose 0.4 s earlier (the previous keyframe).
 bench-fit: $(B)/tests/test_fit
 	@$(B)/tests/test_fit 2>/dev/null | grep -E "fits;|centroid-aligned|target|all clips|0.4 s earlier"
+
+# Motion from sound (the paper's 5.3) on the Tang 2018 dances: leave one
+# dance out over the 9, the paper's eq. (10) against the models with the
+# beat and motion terms (speed, joint limits, speed-power correlation,
+# tempo, beat alignment; instructions per frame under callgrind).  Skipped
+# without ../shared/data or numpy.
+bench-sound: $(B)/invanim $(B)/sound_features
+	@$(PYTHON) tests/bench_sound.py $(B)
+
+$(B)/sound_features: tests/sound_features.c $(B)/libinvanim.a
+	$(CC) $(CFLAGS_ALL) -D_POSIX_C_SOURCE=200809L -o $@ $< $(B)/libinvanim.a $(LDLIBS_ALL)
+
+dance-demo: $(B)/invanim
+	@sh examples/dance/dance-demo.sh $(B)
 
 # Fuzz every parser of untrusted input and every string the command line
 # parses with libFuzzer under ASan + UBSan (clang; tests/fuzz.sh: one binary

@@ -12391,7 +12391,7 @@ ia_status ia_sam_learn(ia_sam_model *md, const ia_sam_clip *clips, int nclips)
     return IA_OK;
 }
 
-void ia_sam_step(const ia_sam_model *md, ia_fix x, const ia_fix *u, ia_fix *hist, ia_fix *y)
+void ia_sam_step(const ia_sam_model *md, ia_fix x, const ia_fix *u, const ia_fix *e, ia_fix *hist, ia_fix *y)
 {
     ia_fix xp[IA_SAM_MAX_M];
     int c, k;
@@ -12404,6 +12404,7 @@ void ia_sam_step(const ia_sam_model *md, ia_fix x, const ia_fix *u, ia_fix *hist
         for (k = 0; k < md->m; k++) z = ia_fix_add(z, ia_fix_mul(ch->a[k + 1], xp[k]));
         for (k = 0; k < md->nu; k++) z = ia_fix_add(z, ia_fix_mul(ch->c[k], u[k]));
         for (k = 0; k < md->n; k++) z = ia_fix_add(z, ia_fix_mul(ch->b[k], hc[k]));
+        if (e) z = ia_fix_add(z, e[c]);
         for (k = md->n - 1; k > 0; k--) hc[k] = hc[k - 1];
         if (md->n) hc[0] = z;
         y[c] = ia_fix_add(ch->mean, ia_fix_mul(ch->scale, z));

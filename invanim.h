@@ -2229,8 +2229,12 @@ ia_status ia_sam_learn(ia_sam_model *model, const ia_sam_clip *clips, int nclips
 int ia_sam_stable(const ia_fix *b, int n, ia_fix r);
 /* One generated frame: hist holds each channel's last n values in z units
  * (hist[c * n + 0] the latest; all 0, the mean pose, to start), updated;
- * y[c] receives the channel's value. */
-void ia_sam_step(const ia_sam_model *model, ia_fix x, const ia_fix *u, ia_fix *hist, ia_fix *y);
+ * y[c] receives the channel's value.  e (may be NULL) is added to each
+ * channel's z before it enters the history: an innovation (the caller's
+ * noise, e.g. of the channel's resid) that keeps a model with motion terms
+ * moving as the learned motion does, where without it the deterministic
+ * recursion settles to the inputs' slow response. */
+void ia_sam_step(const ia_sam_model *model, ia_fix x, const ia_fix *u, const ia_fix *e, ia_fix *hist, ia_fix *y);
 
 #ifdef __cplusplus
 }

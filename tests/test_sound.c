@@ -621,7 +621,7 @@ static void test_sam(void)
         ia_fix hist[1] = {0}, out[1];
         double mx = 0, bound;
         for (t = 0; t < 20000; t++) {
-            ia_sam_step(&md, x[t % T], NULL, hist, out);
+            ia_sam_step(&md, x[t % T], NULL, NULL, hist, out);
             mx = fmax(mx, fabs(ia_fix_to_double(out[0]) - ia_fix_to_double(ch[1].mean)));
         }
         bound = ia_fix_to_double(ch[1].scale) * (fabs(ia_fix_to_double(ch[1].a[0])) + 8 * fabs(ia_fix_to_double(ch[1].a[1]))) /

@@ -11,6 +11,7 @@
  */
 #include <errno.h>
 #include <math.h>
+#include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -18,7 +19,7 @@
 #include "ia_wav.h"
 
 static const char dance_help[] =
-    "usage: invanim dance MODEL SOUND.wav -o OUT.bvh [--skeleton S.bvh] [--fade S]\n"
+    "usage: invanim dance MODEL SOUND.wav -o OUT.bvh [--skeleton S.bvh] [--fade S] [--innovation K] [--seed N]\n"
     "       invanim dance --scenario SCRIPT.txt SOUND.wav -o OUT.bvh [--skeleton S.bvh] [--fade S]\n"
     "\n"
     "Generate a motion for SOUND.wav (any WAV invanim reads: PCM 8-32 bit or\n"
@@ -39,6 +40,14 @@ static const char dance_help[] =
     "are the last frames' values) and the output fades from the old model's\n"
     "to the new one's over --fade seconds (default 0.5), so it never jumps.\n"
     "Every model must be for the same channels (the same skeleton).\n"
+    "\n"
+    "  --innovation K  add K times each channel's one-step residual (the model's\n"
+    "                  resid) as Gaussian noise to every step: a model with\n"
+    "                  motion terms then moves as the learned motion does, where\n"
+    "                  the bare recursion settles near the mean pose (default 1\n"
+    "                  for models with motion terms, 0, deterministic as the\n"
+    "                  paper's, without)\n"
+    "  --seed N        the noise's seed (default 0; the same output for a seed)\n"
     "\n"
     "Prints `frames=N seconds=S models=K changes=C`.\n"
     "\n"
@@ -414,11 +423,28 @@ static void run_free(dance_run *r)
     r->hist = r->y = NULL;
 }
 
+/* A standard normal draw (xorshift64* and Box-Muller: the same on every
+ * host for a seed). */
+static uint64_t dance_rng = 88172645463325252ull;
+static double dance_gauss(void)
+{
+    double u1, u2;
+    dance_rng ^= dance_rng >> 12, dance_rng ^= dance_rng << 25, dance_rng ^= dance_rng >> 27;
+    u1 = ((double)((dance_rng * 2685821657736338717ull) >> 11) + 0.5) / 9007199254740992.0;
+    dance_rng ^= dance_rng >> 12, dance_rng ^= dance_rng << 25, dance_rng ^= dance_rng >> 27;
+    u2 = ((double)((dance_rng * 2685821657736338717ull) >> 11) + 0.5) / 9007199254740992.0;
+    return sqrt(-2 * log(u1)) * cos(2 * 3.14159265358979323846 * u2);
+}
+static double dance_innov = -1; /* -1: 1 for models with motion terms, else 0 */
+
 static void run_step(dance_run *r, ia_fix x, const ia_fix *u)
 {
     const cli_sound_model *m = r->m;
     int c;
-    ia_sam_step(&m->sam, x, u, r->hist, r->y);
+    ia_fix e[INVANIM_MAX_JOINTS * 6];
+    double k = dance_innov >= 0 ? dance_innov : (m->sam.n > 0 ? 1 : 0);
+    for (c = 0; c < m->sam.nch; c++) e[c] = k > 0 ? ia_fix_from_double(k * ia_fix_to_double(m->ch[c].resid) * dance_gauss()) : 0;
+    ia_sam_step(&m->sam, x, u, k > 0 ? e : NULL, r->hist, r->y);
     for (c = 0; c < m->sam.nch; c++) {
         if (m->hold[c]) r->y[c] = m->ch[c].mean;
         if (r->y[c] < m->lo[c]) r->y[c] = m->lo[c];
@@ -460,6 +486,15 @@ int ia_cmd_dance(int argc, char **argv)
             if (!(spath = cli_value("dance", argc, argv, &i))) return 2;
         } else if (!strcmp(argv[i], "--scenario")) {
             if (!(scpath = cli_value("dance", argc, argv, &i))) return 2;
+        } else if (!strcmp(argv[i], "--innovation")) {
+            if (!(v = cli_value("dance", argc, argv, &i))) return 2;
+            if (!cli_double("dance", "--innovation", v, 0, 100, &dance_innov)) return 2;
+        } else if (!strcmp(argv[i], "--seed")) {
+            int sd;
+            if (!(v = cli_value("dance", argc, argv, &i))) return 2;
+            if (!cli_int("dance", "--seed", v, 0, 2147483647L, &sd)) return 2;
+            dance_rng = 88172645463325252ull ^ ((uint64_t)sd * 0x9E3779B97F4A7C15ull);
+            if (!dance_rng) dance_rng = 1;
         } else if (!strcmp(argv[i], "--fade")) {
             if (!(v = cli_value("dance", argc, argv, &i))) return 2;
             if (!cli_double("dance", "--fade", v, 0, 60, &fade)) return 2;

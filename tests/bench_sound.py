@@ -1,0 +1,254 @@
+#!/usr/bin/python3
+"""tests/bench_sound.py BUILD [--small] - motion from sound on the Tang 2018 dances.
+
+Leave one dance out over the 9: every dance is turned into BVH by
+examples/dance/tang-to-bvh (invanim ik), models are learned from the other 8
+(invanim learn-sound) and a dance is generated for the held-out music
+(invanim dance), for three models:
+
+  paper  eq. (10) as the paper has it: m = 2, no motion terms
+  beat   m = 2, no motion terms, --beat (the onset and beat phase as inputs)
+  ar     m = 2, n = 2 (the motion terms; generated with dance's default
+         innovation, the one-step residual as noise)
+  full   m = 2, n = 2, --beat
+
+and scored against the recorded (held-out) dance on the same music:
+
+  speed    mean joint speed (every node but End Sites, relative to the root,
+           units/s) over the recorded dance's (target >= 0.5: not frozen)
+  limits   frames with a channel outside the range of the learned clips
+  corr     Pearson correlation of joint speed and power, both smoothed over
+           0.5 s (target: above the recorded dance's own)
+  tempo    strongest frequency of joint speed in 0.3-5 Hz within 8% of 1/3,
+           1/2, 1, 2 or 3 times the music's beat (the median of ia_sound's
+           tempo): songs that match, against the recorded dances' count
+  BAS      beat alignment score (Li et al. 2021): mean over kinematic beats
+           (local minima of joint speed) of exp(-d^2 / (2 sigma^2)), d the
+           distance to the nearest music beat (ia_sound's beat phase wrapping),
+           sigma = 3 frames; and the same with the music beats shifted by half
+           a beat (chance)
+
+Then cost: callgrind instructions per frame of learn-sound and dance (when
+valgrind is installed) and a model's bytes.  --small: one fold (W_24 held
+out), the paper's and the full model only, for make test.
+Skipped (exit 0) without ../shared/data or numpy.
+"""
+import os, subprocess, sys, tempfile
+
+try:
+    import numpy as np
+except ImportError:
+    print("bench_sound: skipped (no numpy)")
+    sys.exit(0)
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(HERE)
+B = sys.argv[1] if len(sys.argv) > 1 else "build"
+SMALL = "--small" in sys.argv
+DATA = os.environ.get("IA_DATA", os.path.join(ROOT, "..", "shared", "data"))
+TANG = os.path.join(DATA, "audio-motion", "tang2018")
+INV = os.path.join(B, "invanim")
+FEAT = os.path.join(B, "sound_features")
+FPS = 25.0
+DANCES = ["DANCE_W_1", "DANCE_W_3", "DANCE_W_4", "DANCE_W_5", "DANCE_W_6", "DANCE_W_24", "DANCE_R_2", "DANCE_C_2",
+          "DANCE_T_5"]
+MODELS = {"paper": [], "beat": ["--beat"], "ar": ["--motion-order", "2"], "full": ["--motion-order", "2", "--beat"]}
+if os.environ.get("IA_SOUND_MODELS"):  # NAME=OPTS;... to try others
+    MODELS = {kv.split("=")[0]: kv.split("=")[1].split() for kv in os.environ["IA_SOUND_MODELS"].split(";")}
+
+
+def run(cmd, **kw):
+    r = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kw)
+    if r.returncode != 0:
+        sys.stderr.write(r.stderr)
+        raise SystemExit("bench_sound: failed: %s" % " ".join(cmd))
+    return r
+
+
+def fk(bvh):
+    out = run([INV, "fk", bvh]).stdout.split("\n")
+    names, frames = [], {}
+    for line in out:
+        w = line.split()
+        if len(w) != 5 or w[1].endswith("_end"):
+            continue
+        f = int(w[0])
+        if f == 0:
+            names.append(w[1])
+        frames.setdefault(f, []).append([float(w[2]), float(w[3]), float(w[4])])
+    return np.array([frames[f] for f in sorted(frames)])  # T x J x 3
+
+
+def channels(bvh):
+    rows, on = [], False
+    for line in open(bvh):
+        if line.startswith("Frame Time"):
+            on = True
+            continue
+        if on and line.strip():
+            rows.append([float(v) for v in line.split()])
+    return np.array(rows)
+
+
+def features(wav):
+    a = np.loadtxt(run([FEAT, wav, "%g" % FPS]).stdout.split("\n"), ndmin=2)
+    return a  # frame power onset bpm phase conf
+
+
+def speed(P):
+    rel = P - P[:, :1, :]  # relative to the root
+    v = np.linalg.norm(np.diff(rel, axis=0), axis=2) * FPS  # (T-1) x J
+    return v.mean(axis=1)
+
+
+def smooth(x, n):
+    k = np.ones(n) / n
+    return np.convolve(x, k, mode="same")
+
+
+def pearson(a, b):
+    a, b = a - a.mean(), b - b.mean()
+    d = np.sqrt((a * a).sum() * (b * b).sum())
+    return float((a * b).sum() / d) if d > 0 else 0.0
+
+
+def peak_freq(s):
+    s = s - s.mean()
+    n = len(s)
+    spec = np.abs(np.fft.rfft(s * np.hanning(n)))
+    f = np.fft.rfftfreq(n, 1 / FPS)
+    band = (f >= 0.3) & (f <= 5)
+    return float(f[band][np.argmax(spec[band])])
+
+
+def tempo_match(fpk, fbeat):
+    return any(abs(fpk - k * fbeat) <= 0.08 * k * fbeat for k in (1 / 3, 1 / 2, 1, 2, 3))
+
+
+def music_beats(ph):
+    return np.where(np.diff(ph) < -0.5)[0] + 1
+
+
+def bas(sp, mb, sigma=3.0):
+    s = smooth(sp, 3)
+    kb = [t for t in range(1, len(s) - 1) if s[t] < s[t - 1] and s[t] <= s[t + 1]]
+    if not kb or len(mb) == 0:
+        return 0.0
+    return float(np.mean([np.exp(-np.min((mb - t) ** 2) / (2 * sigma * sigma)) for t in kb]))
+
+
+def main():
+    if not os.path.isdir(TANG):
+        print("bench_sound: skipped (no %s)" % TANG)
+        return 0
+    work = tempfile.mkdtemp(prefix="bench_sound.", dir=B)
+    dances = ["DANCE_W_24"] if SMALL else DANCES
+    models = {k: MODELS[k] for k in (("paper", "full") if SMALL else MODELS)}
+    bvh = {}
+    for d in DANCES:
+        bvh[d] = os.path.join(work, d + ".bvh")
+        run([os.path.join(ROOT, "examples", "dance", "tang-to-bvh"), os.path.join(TANG, d), bvh[d], "--invanim", INV])
+    wav = {d: os.path.join(TANG, d, "dance_mono16k.wav") for d in DANCES}
+    rows = {k: [] for k in models}
+    rec = []
+    for held in dances:
+        train = [d for d in DANCES if d != held]
+        ft = features(wav[held])
+        bpm = np.median(ft[ft[:, 3] > 0, 3])
+        fbeat = bpm / 60
+        mb = music_beats(ft[:, 4])
+        mb_shift = (mb + int(round(FPS / fbeat / 2))).clip(0, len(ft) - 1)
+        P = fk(bvh[held])
+        n = min(len(P), len(ft))
+        sp = speed(P[:n])
+        pw = smooth(ft[1:n, 1], int(FPS / 2))
+        rec.append(dict(d=held, speed=sp.mean(), corr=pearson(smooth(sp, int(FPS / 2)), pw), fpk=peak_freq(sp),
+                        fbeat=fbeat, bas=bas(sp, mb), bas0=bas(sp, mb_shift)))
+        lo = np.min([channels(bvh[d]).min(axis=0) for d in train], axis=0)
+        hi = np.max([channels(bvh[d]).max(axis=0) for d in train], axis=0)
+        for name, opts in models.items():
+            mpath = os.path.join(work, "%s.%s.model" % (held, name))
+            gen = os.path.join(work, "%s.%s.bvh" % (held, name))
+            run([INV, "learn-sound", "-o", mpath] + ["%s:%s" % (bvh[d], wav[d]) for d in train] + opts)
+            run([INV, "dance", mpath, wav[held], "-o", gen])
+            G = fk(gen)
+            C = channels(gen)
+            g = min(len(G), len(ft))
+            sg = speed(G[:g])
+            out = int(((C < lo - 1e-4) | (C > hi + 1e-4)).any(axis=1).sum())
+            rows[name].append(dict(d=held, speed=sg.mean() / rec[-1]["speed"], out=out,
+                                   corr=pearson(smooth(sg, int(FPS / 2)), smooth(ft[1:g, 1], int(FPS / 2))),
+                                   fpk=peak_freq(sg), bas=bas(sg, mb), bas0=bas(sg, mb_shift),
+                                   bytes=os.path.getsize(mpath), core=core_bytes(mpath)))
+    print("bench_sound: leave one dance out over %d (%s), generated for the held-out music" %
+          (len(dances), "W_24 only: --small" if SMALL else "all 9"))
+    print("%-11s %7s %6s | %-28s | %-44s" % ("held out", "bpm", "", "recorded: corr  peak Hz  tempo  BAS",
+                                               "generated (per model): speed-ratio corr peak tempo BAS out"))
+    for i, r in enumerate(rec):
+        line = "%-11s %7.1f %6s | %5.2f %6.2f %5s %5.2f/%4.2f |" % (
+            r["d"], r["fbeat"] * 60, "", r["corr"], r["fpk"], "yes" if tempo_match(r["fpk"], r["fbeat"]) else "no",
+            r["bas"], r["bas0"])
+        for name in models:
+            g = rows[name][i]
+            line += " %s %4.2f %5.2f %4.2f %3s %4.2f/%4.2f %d |" % (
+                name, g["speed"], g["corr"], g["fpk"], "yes" if tempo_match(g["fpk"], r["fbeat"]) else "no", g["bas"],
+                g["bas0"], g["out"])
+        print(line)
+    nrec = sum(tempo_match(r["fpk"], r["fbeat"]) for r in rec)
+    print("summary (mean over the held-out songs; tempo: songs matched of %d; BAS against chance):" % len(rec))
+    print("  recorded    speed 1.00  corr %5.2f  tempo %d/%d  BAS %.3f (chance %.3f)" % (
+        np.mean([r["corr"] for r in rec]), nrec, len(rec), np.mean([r["bas"] for r in rec]),
+        np.mean([r["bas0"] for r in rec])))
+    ok = True
+    for name in models:
+        g = rows[name]
+        nt = sum(tempo_match(x["fpk"], r["fbeat"]) for x, r in zip(g, rec))
+        ms, mc = np.mean([x["speed"] for x in g]), np.mean([x["corr"] for x in g])
+        outs = sum(x["out"] for x in g)
+        print("  %-10s  speed %.2f  corr %5.2f  tempo %d/%d  BAS %.3f (chance %.3f)  frames out of the limits %d  model %d bytes (%d on disk)"
+              % (name, ms, mc, nt, len(g), np.mean([x["bas"] for x in g]), np.mean([x["bas0"] for x in g]), outs,
+                 int(np.mean([x["core"] for x in g])), int(np.mean([x["bytes"] for x in g]))))
+        print("              targets: speed >= 0.5 %s, limits %s, corr above recorded %s, tempo >= recorded %s" % (
+            "met" if ms >= 0.5 else "MISSED", "met" if outs == 0 else "MISSED",
+            "met" if mc > np.mean([r["corr"] for r in rec]) else "MISSED", "met" if nt >= nrec else "MISSED"))
+        if outs:
+            ok = False
+    # cost: callgrind instructions per frame (one fold)
+    if subprocess.run(["sh", "-c", "command -v valgrind >/dev/null"]).returncode == 0 and not SMALL:
+        held = "DANCE_W_24"
+        train = [d for d in DANCES if d != held]
+        frames = sum(len(channels(bvh[d])) for d in train)
+        for name, opts in models.items():
+            mpath = os.path.join(work, "cost.%s.model" % name)
+            cg = os.path.join(work, "cg.out")
+            cmd = [INV, "learn-sound", "-o", mpath] + ["%s:%s" % (bvh[d], wav[d]) for d in train] + opts
+            run(["valgrind", "--tool=callgrind", "--callgrind-out-file=" + cg, "--toggle-collect=ia_sam_learn"] + cmd)
+            il = callgrind_total(cg)
+            cmd = [INV, "dance", mpath, wav[held], "-o", os.path.join(work, "cost.bvh")]
+            run(["valgrind", "--tool=callgrind", "--callgrind-out-file=" + cg, "--toggle-collect=ia_sam_step"] + cmd)
+            ig = callgrind_total(cg)
+            run(["valgrind", "--tool=callgrind", "--callgrind-out-file=" + cg, "--toggle-collect=ia_sound_feed"] + cmd)
+            isnd = callgrind_total(cg)
+            ng = len(channels(os.path.join(work, "cost.bvh")))
+            print("  cost %-6s learn %.0f instructions per learned frame (ia_sam_learn, %d frames, 54 channels); "
+                  "generate %.0f per frame (ia_sam_step) + %.0f (ia_sound_feed, the sound's features)" % (
+                      name, il / frames, frames, ig / ng, isnd / ng))
+    return 0 if ok else 1
+
+
+def core_bytes(mpath):
+    """the model's coefficients in the core: one ia_sam_channel per channel
+    (mean, scale, a0..a4, b1..b8, c1..c4, damp, resid, ridge: 22 ia_fix)"""
+    nch = int([l.split()[1] for l in open(mpath) if l.startswith("channels ")][0])
+    return nch * 22 * 4 + 24
+
+
+def callgrind_total(path):
+    for line in open(path):
+        if line.startswith("totals:") or line.startswith("summary:"):
+            return float(line.split()[1])
+    return 0.0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
