@@ -38,9 +38,8 @@ static void ia__wav_id(const uint8_t *p, char *buf)
     }
 }
 
-/* One sample (the file's encoding) as a 32-bit-scaled double-free integer:
- * the value times 2^16 for the 16-bit result (integer encodings), or a
- * float encoding brought to the same scale. */
+/* One sample (the file's encoding) scaled to 32 bits: the 16-bit result
+ * times 2^16 before rounding (a float sample brought to the same scale). */
 static int64_t ia__wav_sample(const uint8_t *p, int bits, int is_float)
 {
     if (is_float) {
@@ -59,10 +58,15 @@ static int64_t ia__wav_sample(const uint8_t *p, int bits, int is_float)
         if (v < -1.0) v = -1.0;
         return (int64_t)(v * 32768.0 * 65536.0);
     }
+    /* products, not shifts: the values are negative half the time */
     switch (bits) {
-    case 8: return (int64_t)((int)p[0] - 128) << 24;
-    case 16: return (int64_t)(int16_t)ia__wav_u16(p) << 16;
-    case 24: return (int64_t)((int32_t)((uint32_t)p[0] << 8 | (uint32_t)p[1] << 16 | (uint32_t)p[2] << 24) >> 8) << 8;
+    case 8: return (int64_t)((int)p[0] - 128) * 16777216;
+    case 16: return (int64_t)(int16_t)ia__wav_u16(p) * 65536;
+    case 24: {
+        int32_t v = (int32_t)((uint32_t)p[0] | (uint32_t)p[1] << 8 | (uint32_t)p[2] << 16);
+        if (v & 0x800000) v -= 0x1000000;
+        return (int64_t)v * 256;
+    }
     default: return (int64_t)(int32_t)ia__wav_u32(p);
     }
 }

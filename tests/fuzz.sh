@@ -8,7 +8,7 @@
 #   CLANG         the compiler (default clang)
 #
 # Targets (tests/fuzz_parsers.c, tests/fuzz_cli.c): bvh posevec shape pcfg
-# prob prim pnm y4m model args lattice keyframes strokes points flowpts.
+# prob prim pnm y4m wav model args lattice keyframes strokes points flowpts.
 # Seed corpora are made here, at fuzz time, from ../shared/data (IA_DATA)
 # when it is there and from the tool itself (models learned, clips
 # rendered, lattices segmented by BUILD_DIR/invanim), under
@@ -18,7 +18,7 @@
 # Without clang's libFuzzer: "fuzz: skipped" and exit 0.
 b=${1:-build}
 shift
-targets=${*:-"bvh posevec shape pcfg prob prim pnm y4m model args lattice keyframes strokes points flowpts"}
+targets=${*:-"bvh posevec shape pcfg prob prim pnm y4m wav model args lattice keyframes strokes points flowpts"}
 secs=${FUZZ_SECONDS:-60}
 par=${FUZZ_PAR:-1}
 cc=${CLANG:-clang}
@@ -62,7 +62,7 @@ without() { # NAME: the CLI objects but cli_NAME.o
 link_target() { # NAME
   t=$1
   case "$t" in
-    bvh|posevec|shape|pcfg|prob|prim|pnm|y4m|model)
+    bvh|posevec|shape|pcfg|prob|prim|pnm|y4m|wav|model)
       "$cc" $SAN -fsanitize=fuzzer -I. -Iport -DFUZZ_FN="fuzz_$t" tests/fuzz_parsers.c $objs_core -lm -o "$F/$t" ;;
     args|lattice|keyframes)
       "$cc" $SAN -fsanitize=fuzzer -I. -Iport -Iexamples/invanim -DFUZZ_FN="fuzz_$t" tests/fuzz_cli.c $objs_cli \
@@ -153,6 +153,9 @@ make_seeds() {
   [ -d "$data/middlebury" ] && for f in $(find "$data/middlebury" -name '*.pgm' | sort | head -n 3); do
     head -c 8192 "$f" | seed pnm "$(basename "$(dirname "$f")")"
   done
+  # WAV: 16-bit mono with an odd-sized LIST chunk before fmt; 32-bit float stereo
+  printf 'RIFF\102\000\000\000WAVELIST\005\000\000\000INFOx\000fmt \020\000\000\000\001\000\001\000\100\037\000\000\200\076\000\000\002\000\020\000data\020\000\000\000\001\000\377\177\000\200\012\000\366\377\000\100\000\300\123\000' | seed wav pcm16_list
+  printf 'RIFF\054\000\000\000WAVEfmt \020\000\000\000\003\000\002\000\100\037\000\000\000\372\000\000\010\000\040\000data\010\000\000\000\000\000\000\077\000\000\000\277' | seed wav float_stereo
   for l in examples/tea/*.lat; do seed lattice "$(basename "$l")" < "$l"; done
   printf '# c\na:0.5 b:1e-30\n\nb:1e-99999 a:9.9e99999\n' | seed lattice hand
   printf '0 1 2 3 0 0 0 0 0 0\n12 1 2 3 10 0 0 5 0 0 # c\n' | seed keyframes two

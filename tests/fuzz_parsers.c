@@ -15,6 +15,8 @@
  *            likelihoods
  *   pnm      PGM/PPM from memory
  *   y4m      YUV4MPEG2 streams (every frame, luma and chroma)
+ *   wav      WAV files from memory (ia_wav_read_mem), the samples through
+ *            the sound features (ia_sound) at 25 fps
  *   model    invanim-model 1 files (ia_rec_model_parse_ex), written back
  *            and read again (the same model), then what uses them: a
  *            trajectory from the input's tail prepared and classified
@@ -191,6 +193,32 @@ static int fuzz_pnm(const uint8_t *data, size_t size)
     char msg[IA_ERRMSG];
     if (ia_pnm_read_mem(data, size, "fuzz.pnm", &p, msg, sizeof msg) == IA_OK) ia_pnm_free(&p);
     if (ia_pnm_read_gray_mem(data, size, "fuzz.pnm", &p, msg, sizeof msg) == IA_OK) ia_pnm_free(&p);
+    return 0;
+}
+
+/* ---- WAV, and its samples through the sound features ---- */
+#include "ia_wav.h"
+static int fuzz_wav(const uint8_t *data, size_t size)
+{
+    ia_wav w;
+    char msg[IA_ERRMSG];
+    if (ia_wav_read_mem(data, size, "fuzz.wav", &w, msg, sizeof msg) == IA_OK) {
+        ia_sound_params p;
+        ia_sound s;
+        ia_sound_frame fr[8];
+        static uint8_t mem[1 << 16];
+        size_t off = 0;
+        ia_sound_default_params(&p, w.rate);
+        if (ia_sound_work_bytes(&p) <= sizeof mem && ia_sound_init(&s, &p, mem, sizeof mem) == IA_OK)
+            while (off < w.nsamples) {
+                size_t used;
+                int got = ia_sound_feed(&s, w.samples + off, w.nsamples - off, fr, 8, &used);
+                if (got < 0 && got != IA_ERR_CAPACITY) break;
+                if (used == 0 && got != IA_ERR_CAPACITY) break;
+                off += used;
+            }
+        ia_wav_free(&w);
+    }
     return 0;
 }
 
