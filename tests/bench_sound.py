@@ -11,6 +11,10 @@ examples/dance/tang-to-bvh (invanim ik), models are learned from the other 8
   ar     m = 2, n = 2 (the motion terms; generated with dance's default
          innovation, the one-step residual as noise)
   full   m = 2, n = 2, --beat
+  eigen-paper, eigen-full  the same on the pose's 12 KL (eigenspace)
+         coordinates instead of the joint angles: PCA of the learned clips'
+         standardised channels, the coordinates learned and generated as
+         channels, the pose rebuilt from them (not clamped to the ranges)
 
 and scored against the recorded (held-out) dance on the same music:
 
@@ -52,7 +56,8 @@ FEAT = os.path.join(B, "sound_features")
 FPS = 25.0
 DANCES = ["DANCE_W_1", "DANCE_W_3", "DANCE_W_4", "DANCE_W_5", "DANCE_W_6", "DANCE_W_24", "DANCE_R_2", "DANCE_C_2",
           "DANCE_T_5"]
-MODELS = {"paper": [], "beat": ["--beat"], "ar": ["--motion-order", "2"], "full": ["--motion-order", "2", "--beat"]}
+MODELS = {"paper": [], "beat": ["--beat"], "ar": ["--motion-order", "2"], "full": ["--motion-order", "2", "--beat"],
+          "eigen-paper": [], "eigen-full": ["--motion-order", "2", "--beat"]}
 if os.environ.get("IA_SOUND_MODELS"):  # NAME=OPTS;... to try others
     MODELS = {kv.split("=")[0]: kv.split("=")[1].split() for kv in os.environ["IA_SOUND_MODELS"].split(";")}
 
@@ -137,6 +142,76 @@ def bas(sp, mb, sigma=3.0):
     return float(np.mean([np.exp(-np.min((mb - t) ** 2) / (2 * sigma * sigma)) for t in kb]))
 
 
+EIGEN_K = 12  # KL axes of the pose for the eigen models
+
+
+def bvh_split(path):
+    """header text (through Frame Time) and the channel rows"""
+    head, rows, on = [], [], False
+    for line in open(path):
+        if on:
+            if line.strip():
+                rows.append([float(v) for v in line.split()])
+        else:
+            head.append(line)
+            if line.startswith("Frame Time"):
+                on = True
+    return "".join(head), np.array(rows)
+
+
+def write_bvh(path, head, rows):
+    lines = head.split("\n")
+    lines = [("Frames: %d" % len(rows)) if l.startswith("Frames:") else l for l in lines]
+    with open(path, "w") as f:
+        f.write("\n".join(lines))
+        for r in rows:
+            f.write(" ".join("%.6f" % v for v in r) + "\n")
+
+
+def coord_skeleton(k):
+    """a BVH skeleton with k rotation channels (k a multiple of 3): the eigen
+    coordinates as channels learn-sound models (none of them held)"""
+    t = "HIERARCHY\nROOT c0\n{\n OFFSET 0 0 0\n CHANNELS 3 Xrotation Yrotation Zrotation\n"
+    for j in range(1, k // 3):
+        t += " JOINT c%d\n {\n OFFSET 1 0 0\n CHANNELS 3 Xrotation Yrotation Zrotation\n" % j
+    t += " End Site\n {\n OFFSET 1 0 0\n }\n" + " }\n" * (k // 3 - 1) + "}\n"
+    return t + "MOTION\nFrames: 0\nFrame Time: 0.040000\n"
+
+
+def eigen_model(work, held, train, bvh, wav, opts):
+    """PCA of the learned clips' channels (standardised; the root's X and Z
+    position held at the mean as learn-sound does), EIGEN_K axes; the
+    coordinates learned and generated as channels; the pose rebuilt"""
+    head, _ = bvh_split(bvh[train[0]])
+    Y = [bvh_split(bvh[d])[1] for d in train]
+    A = np.concatenate(Y)
+    mean, sd = A.mean(axis=0), A.std(axis=0)
+    sd[sd < 1e-6] = 1
+    act = np.ones(A.shape[1], bool)
+    act[[0, 2]] = False  # the root's X and Z position
+    Z = (A[:, act] - mean[act]) / sd[act]
+    w, V = np.linalg.eigh(np.cov(Z.T))
+    V = V[:, ::-1][:, :EIGEN_K]
+    frac = w[::-1][:EIGEN_K].sum() / w.sum()
+    sk = coord_skeleton(EIGEN_K)
+    clips = []
+    for d, y in zip(train, Y):
+        q = ((y[:, act] - mean[act]) / sd[act]) @ V * 10  # tenths of a standard deviation
+        cp = os.path.join(work, "%s.%s.coords.bvh" % (held, d))
+        write_bvh(cp, sk, q)
+        clips.append("%s:%s" % (cp, wav[d]))
+    mpath = os.path.join(work, "%s.eigen.model" % held)
+    run([INV, "learn-sound", "-o", mpath] + clips + opts)
+    gq = os.path.join(work, "%s.eigen.coords.bvh" % held)
+    run([INV, "dance", mpath, wav[held], "-o", gq])
+    _, q = bvh_split(gq)
+    out = np.tile(mean, (len(q), 1))
+    out[:, act] = mean[act] + sd[act] * (q / 10 @ V.T)
+    gen = os.path.join(work, "%s.eigen.bvh" % held)
+    write_bvh(gen, head, out)
+    return gen, mpath, frac
+
+
 def main():
     if not os.path.isdir(TANG):
         print("bench_sound: skipped (no %s)" % TANG)
@@ -151,6 +226,7 @@ def main():
     wav = {d: os.path.join(TANG, d, "dance_mono16k.wav") for d in DANCES}
     rows = {k: [] for k in models}
     rec = []
+    fracs = []
     for held in dances:
         train = [d for d in DANCES if d != held]
         ft = features(wav[held])
@@ -169,8 +245,12 @@ def main():
         for name, opts in models.items():
             mpath = os.path.join(work, "%s.%s.model" % (held, name))
             gen = os.path.join(work, "%s.%s.bvh" % (held, name))
-            run([INV, "learn-sound", "-o", mpath] + ["%s:%s" % (bvh[d], wav[d]) for d in train] + opts)
-            run([INV, "dance", mpath, wav[held], "-o", gen])
+            if name.startswith("eigen"):
+                gen, mpath, frac = eigen_model(work, held, train, bvh, wav, opts)
+                fracs.append(frac)
+            else:
+                run([INV, "learn-sound", "-o", mpath] + ["%s:%s" % (bvh[d], wav[d]) for d in train] + opts)
+                run([INV, "dance", mpath, wav[held], "-o", gen])
             G = fk(gen)
             C = channels(gen)
             g = min(len(G), len(ft))
@@ -179,7 +259,8 @@ def main():
             rows[name].append(dict(d=held, speed=sg.mean() / rec[-1]["speed"], out=out,
                                    corr=pearson(smooth(sg, int(FPS / 2)), smooth(ft[1:g, 1], int(FPS / 2))),
                                    fpk=peak_freq(sg), bas=bas(sg, mb), bas0=bas(sg, mb_shift),
-                                   bytes=os.path.getsize(mpath), core=core_bytes(mpath)))
+                                   bytes=os.path.getsize(mpath),
+                                   core=core_bytes(mpath) + (4 * 52 * (EIGEN_K + 2) if name.startswith("eigen") else 0)))
     print("bench_sound: leave one dance out over %d (%s), generated for the held-out music" %
           (len(dances), "W_24 only: --small" if SMALL else "all 9"))
     print("%-11s %7s %6s | %-28s | %-44s" % ("held out", "bpm", "", "recorded: corr  peak Hz  tempo  BAS",
@@ -195,6 +276,9 @@ def main():
                 g["bas0"], g["out"])
         print(line)
     nrec = sum(tempo_match(r["fpk"], r["fbeat"]) for r in rec)
+    if fracs:
+        print("eigen models: %d KL axes of the standardised pose, %.0f-%.0f%% of its variance" % (
+            EIGEN_K, 100 * min(fracs), 100 * max(fracs)))
     print("summary (mean over the held-out songs; tempo: songs matched of %d; BAS against chance):" % len(rec))
     print("  recorded    speed 1.00  corr %5.2f  tempo %d/%d  BAS %.3f (chance %.3f)" % (
         np.mean([r["corr"] for r in rec]), nrec, len(rec), np.mean([r["bas"] for r in rec]),
@@ -211,7 +295,7 @@ def main():
         print("              targets: speed >= 0.5 %s, limits %s, corr above recorded %s, tempo >= recorded %s" % (
             "met" if ms >= 0.5 else "MISSED", "met" if outs == 0 else "MISSED",
             "met" if mc > np.mean([r["corr"] for r in rec]) else "MISSED", "met" if nt >= nrec else "MISSED"))
-        if outs:
+        if outs and not name.startswith("eigen"):  # the angle models clamp: a regression
             ok = False
     # cost: callgrind instructions per frame (one fold)
     if subprocess.run(["sh", "-c", "command -v valgrind >/dev/null"]).returncode == 0 and not SMALL:
@@ -219,6 +303,8 @@ def main():
         train = [d for d in DANCES if d != held]
         frames = sum(len(channels(bvh[d])) for d in train)
         for name, opts in models.items():
+            if name.startswith("eigen"):
+                continue
             mpath = os.path.join(work, "cost.%s.model" % name)
             cg = os.path.join(work, "cg.out")
             cmd = [INV, "learn-sound", "-o", mpath] + ["%s:%s" % (bvh[d], wav[d]) for d in train] + opts
@@ -238,7 +324,8 @@ def main():
 
 def core_bytes(mpath):
     """the model's coefficients in the core: one ia_sam_channel per channel
-    (mean, scale, a0..a4, b1..b8, c1..c4, damp, resid, ridge: 22 ia_fix)"""
+    (mean, scale, a0..a4, b1..b8, c1..c4, damp, resid, ridge: 22 ia_fix);
+    an eigen model adds its basis (52 channels x 12 axes, means, spreads)"""
     nch = int([l.split()[1] for l in open(mpath) if l.startswith("channels ")][0])
     return nch * 22 * 4 + 24
 

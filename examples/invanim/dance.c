@@ -596,8 +596,6 @@ int ia_cmd_dance(int argc, char **argv)
     } else {
         sk = models[0].skel;
     }
-    for (i = 0; i < nmodels; i++)
-        if (models[i].sam.nu != models[0].sam.nu) break;
     {
         int full = 0;
         for (i = 0; i < nmodels; i++) full |= models[i].sam.nu > 0;

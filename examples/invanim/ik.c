@@ -245,14 +245,14 @@ static void ik_apply(const ik_model *m, const ik_pose *p, const double *dx, ik_p
 
 /* Levenberg-Marquardt from p (updated in place). */
 static void ik_solve(const ik_model *m, ik_pose *p, const ik_obs *ob, int n, int iters, double *jac,
-                     double *A, double *g, int *anc)
+                     double *A, double *g)
 {
     static double R[INVANIM_MAX_JOINTS][3][3], P[INVANIM_MAX_JOINTS][3];
     int nd = m->ndof, it, i, a, b, k;
     double mu = 1e-3, cost = ik_cost(m, p, ob, n);
     static ik_pose trial;
     for (it = 0; it < iters && cost > 0; it++) {
-        double *dx = g, tc, maxstep = 0;
+        double tc, maxstep = 0;
         ik_fk(m, p, R, P);
         memset(jac, 0, sizeof(double) * (size_t)3 * n * nd);
         memset(g, 0, sizeof(double) * nd);
@@ -274,7 +274,6 @@ static void ik_solve(const ik_model *m, ik_pose *p, const ik_obs *ob, int n, int
                 }
             }
         }
-        (void)anc;
         /* normal equations */
         memset(A, 0, sizeof(double) * (size_t)nd * nd);
         for (i = 0; i < 3 * n; i++) {
@@ -312,7 +311,6 @@ static void ik_solve(const ik_model *m, ik_pose *p, const ik_obs *ob, int n, int
             it++;
             if (it >= iters) return;
         }
-        (void)dx;
         if (maxstep < 1e-7) return;
     }
 }
@@ -532,7 +530,7 @@ int ia_cmd_ik(int argc, char **argv)
         static double R[INVANIM_MAX_JOINTS][3][3], P[INVANIM_MAX_JOINTS][3];
         static char row[1 << 16];
         int k;
-        ik_solve(&m, &pose, ob, n, f == 0 ? 10 * iters : iters, jac, A, g, NULL);
+        ik_solve(&m, &pose, ob, n, f == 0 ? 10 * iters : iters, jac, A, g);
         ik_fk(&m, &pose, R, P);
         /* to channels through the core */
         for (j = 0; j < s.njoints; j++) {
