@@ -12221,6 +12221,7 @@ ia_status ia_sam_learn(ia_sam_model *md, const ia_sam_clip *clips, int nclips)
         md->n < 0 || md->n > IA_SAM_MAX_N || md->nu < 0 || md->nu > IA_SAM_MAX_U)
         return IA_ERR_ARG;
     np = md->m + md->nu + md->n; /* without the constant */
+    if (np > INVANIM_MAX_DOF) return IA_ERR_CAPACITY; /* the dense solve's bound */
     for (q = 0; q < nclips; q++) {
         const ia_sam_clip *cl = &clips[q];
         if (cl->nframes < 0 || (cl->nframes && (!cl->x || !cl->y || (md->nu && !cl->u)))) return IA_ERR_ARG;

@@ -2222,6 +2222,8 @@ typedef struct ia_sam_clip {
  * range; the factorisation's status when a channel's equations cannot be
  * solved (a constant channel is not an error: it keeps its mean). */
 ia_status ia_sam_learn(ia_sam_model *model, const ia_sam_clip *clips, int nclips);
+/* (IA_ERR_CAPACITY when m + nu + n passes INVANIM_MAX_DOF.)  Work: the
+ * stack only, about 3 KB; time: three passes over the frames per channel. */
 /* Clips' values past about +-32000 overflow nothing: the variance sums are
  * taken in Q16.16 (fixed build), the others on standardised values. */
 /* The stability test alone: 1 when the roots of q^n - b1 q^(n-1) - ... -

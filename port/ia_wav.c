@@ -87,7 +87,7 @@ ia_status ia_wav_read_mem(const uint8_t *buf, size_t len, const char *name, ia_w
     if (!buf && len) return ia_port_fail(err, errlen, IA_ERR_ARG, name, "NULL buffer");
     if (len < 12)
         return ia_port_fail(err, errlen, IA_ERR_TRUNCATED, name,
-                            "RIFF header: %zu bytes, shorter than the 12 of a RIFF header", len);
+                            "RIFF header: %lu bytes, shorter than the 12 of a RIFF header", (unsigned long)len);
     if (memcmp(buf, "RIFF", 4)) {
         ia__wav_id(buf, id);
         return ia_port_fail(err, errlen, IA_ERR_FORMAT, name, "RIFF header: id %s is not 'RIFF'", id);
@@ -99,33 +99,33 @@ ia_status ia_wav_read_mem(const uint8_t *buf, size_t len, const char *name, ia_w
     }
     riff_end = (size_t)ia__wav_u32(buf + 4);
     if (riff_end < 4)
-        return ia_port_fail(err, errlen, IA_ERR_FORMAT, name, "RIFF header: size %zu is less than 4",
-                            riff_end);
+        return ia_port_fail(err, errlen, IA_ERR_FORMAT, name, "RIFF header: size %lu is less than 4",
+                            (unsigned long)riff_end);
     if (riff_end > len - 8)
         return ia_port_fail(err, errlen, IA_ERR_TRUNCATED, name,
-                            "RIFF header: size %zu runs past the end of the file (%zu bytes follow it)",
-                            riff_end, len - 8);
+                            "RIFF header: size %lu runs past the end of the file (%lu bytes follow it)",
+                            (unsigned long)riff_end, (unsigned long)(len - 8));
     riff_end += 8;
     pos = 12;
     while (pos < riff_end) {
         size_t csize, left;
         if (riff_end - pos < 8)
             return ia_port_fail(err, errlen, IA_ERR_TRUNCATED, name,
-                                "chunk header at byte %zu: %zu bytes left of the RIFF size, need 8", pos,
-                                riff_end - pos);
+                                "chunk header at byte %lu: %lu bytes left of the RIFF size, need 8", (unsigned long)pos,
+                                (unsigned long)(riff_end - pos));
         ia__wav_id(buf + pos, id);
         csize = (size_t)ia__wav_u32(buf + pos + 4);
         left = riff_end - pos - 8;
         if (csize > left)
             return ia_port_fail(err, errlen, IA_ERR_TRUNCATED, name,
-                                "%s chunk: size %zu runs past the end of the file (%zu bytes left)",
-                                !memcmp(buf + pos, "data", 4) ? "data" : id, csize, left);
+                                "%s chunk: size %lu runs past the end of the file (%lu bytes left)",
+                                !memcmp(buf + pos, "data", 4) ? "data" : id, (unsigned long)csize, (unsigned long)left);
         if (!memcmp(buf + pos, "fmt ", 4)) {
             const uint8_t *f = buf + pos + 8;
             if (have_fmt) return ia_port_fail(err, errlen, IA_ERR_FORMAT, name, "fmt chunk: a second one");
             if (csize < 16)
-                return ia_port_fail(err, errlen, IA_ERR_FORMAT, name, "fmt chunk: size %zu is less than 16",
-                                    csize);
+                return ia_port_fail(err, errlen, IA_ERR_FORMAT, name, "fmt chunk: size %lu is less than 16",
+                                    (unsigned long)csize);
             tag = ia__wav_u16(f);
             channels = ia__wav_u16(f + 2);
             rate = ia__wav_u32(f + 4);
@@ -136,7 +136,7 @@ ia_status ia_wav_read_mem(const uint8_t *buf, size_t len, const char *name, ia_w
                 unsigned cb;
                 if (csize < 40)
                     return ia_port_fail(err, errlen, IA_ERR_FORMAT, name,
-                                        "fmt chunk: size %zu is too short for WAVE_FORMAT_EXTENSIBLE (40)", csize);
+                                        "fmt chunk: size %lu is too short for WAVE_FORMAT_EXTENSIBLE (40)", (unsigned long)csize);
                 cb = ia__wav_u16(f + 16);
                 if (cb < 22)
                     return ia_port_fail(err, errlen, IA_ERR_FORMAT, name,
@@ -180,14 +180,14 @@ ia_status ia_wav_read_mem(const uint8_t *buf, size_t len, const char *name, ia_w
     if (!have_data) return ia_port_fail(err, errlen, IA_ERR_FORMAT, name, "data chunk: missing");
     if (data_len % align)
         return ia_port_fail(err, errlen, IA_ERR_FORMAT, name,
-                            "data chunk: size %zu is not a whole number of %u-byte sample frames", data_len,
+                            "data chunk: size %lu is not a whole number of %u-byte sample frames", (unsigned long)data_len,
                             align);
     frames = data_len / align;
     if (frames > (size_t)INT_MAX)
-        return ia_port_fail(err, errlen, IA_ERR_TOO_BIG, name, "data chunk: %zu sample frames (at most %d)",
-                            frames, INT_MAX);
+        return ia_port_fail(err, errlen, IA_ERR_TOO_BIG, name, "data chunk: %lu sample frames (at most %d)",
+                            (unsigned long)frames, INT_MAX);
     smp = (int16_t *)malloc(frames ? frames * sizeof *smp : 1);
-    if (!smp) return ia_port_fail(err, errlen, IA_ERR_NOMEM, name, "out of memory for %zu samples", frames);
+    if (!smp) return ia_port_fail(err, errlen, IA_ERR_NOMEM, name, "out of memory for %lu samples", (unsigned long)frames);
     for (i = 0; i < frames; i++) {
         const uint8_t *p = buf + data_at + i * align;
         int64_t sum = 0, v, half;

@@ -172,8 +172,8 @@ static void test_wav_formats(void)
                 int16_t e = expect16(fm[f].tag, fm[f].bits, v + k * ch, ch);
                 if (abs(w.samples[k] - e) > 0) bad++;
             }
-            CHECK_MSG(bad == 0, "format %u/%u bits ch %u: %zu samples differ", fm[f].tag, fm[f].bits, ch,
-                      bad);
+            CHECK_MSG(bad == 0, "format %u/%u bits ch %u: %lu samples differ", fm[f].tag, fm[f].bits, ch,
+                      (unsigned long)bad);
             ia_wav_free(&w);
         }
     }
@@ -259,6 +259,9 @@ static void test_wav_bad(void)
     expect_bad("riff size", IA_ERR_FORMAT, "RIFF header: size 2");
 }
 
+#if !defined(__unix__) && !defined(__APPLE__)
+static void test_wav_files(void) { SKIP("no POSIX files here (newlib): the WAV written and read back"); }
+#else
 static void test_wav_files(void)
 {
     const char *build = getenv("IA_BUILD");
@@ -283,6 +286,7 @@ static void test_wav_files(void)
     st = ia_wav_read(path, &w, err, sizeof err);
     CHECK(st == IA_ERR_IO && strstr(err, path) && strstr(err, "cannot open"));
 }
+#endif
 
 /* ---- features: a double-precision implementation of the definitions ---- */
 typedef struct ref_frame {
