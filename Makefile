@@ -5,7 +5,7 @@
 #   make test SAN=1      the same under ASan + UBSan (objects in build/san)
 #   make demo            the README's first command
 #   make bench           LK against OpenCV on the Middlebury pairs, bench-parse,
-#                        bench-watch
+#                        bench-watch, bench-sound
 #   make bench-parse     30 tea-ceremony grammars on a 200-segment lattice
 #                        (callgrind instructions, chart bytes) and NLTK speed
 #   make bench-watch     the live pipeline: recognition, speed, a 100,000-frame soak
