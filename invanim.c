@@ -44,6 +44,8 @@
  *  18. lean sparse LK for small boards [section 7 in less memory]
  *  19. the motion database: eigenspace recovery, partial matching, priors [chapter 5.1;
  *      eqs. 4-8; Fig. 8]
+ *  20. sound: power, onsets, tempo, and the sound-action model (eq. 10)
+ *      [chapter 5.3]
  *  21. virtual cinematography: shot scripts, camera solving, assessment
  *      [chapter 5.2; Fig. 9]
  */
@@ -12415,6 +12417,580 @@ ia_status ia_db_smooth(ia_fix *v, int n, int dim, int stride, const ia_fix *conf
 #endif
     }
     return IA_OK;
+}
+
+/* ========================================================================
+ * 20. Sound: power, onsets, tempo, and the sound-action model (eq. (10))
+ *
+ * The features (ia_sound) are integer arithmetic throughout, so the fixed
+ * and float builds give the same numbers; only the conversion of the
+ * outputs to ia_fix differs.  Power is exact (a 64-bit sum of squares);
+ * the onset's logarithms are ia__sound_log2's, exact to 2^-16; the tempo
+ * and phase follow from them by integer sums.  tests/test_sound.c holds
+ * them to an independent double-precision implementation on the dance
+ * music.
+ * ====================================================================== */
+
+/* log2 v in Q16.16 for v >= 1 (0 for v = 0): the integer part from the
+ * bit count, 16 fraction bits by repeated squaring of the mantissa. */
+static int32_t ia__sound_log2(uint64_t v)
+{
+    int b, i;
+    uint64_t m;
+    int32_t r;
+    if (v == 0) return 0;
+    b = ia__bits64(v) - 1;
+    m = b >= 31 ? v >> (b - 31) : v << (31 - b); /* [2^31, 2^32): 1.m in Q31 */
+    r = (int32_t)b << 16;
+    for (i = 15; i >= 0; i--) {
+        m = (m * m) >> 31;
+        if (m >= ((uint64_t)1 << 32)) {
+            m >>= 1;
+            r |= (int32_t)1 << i;
+        }
+    }
+    return r;
+}
+
+static ia_fix ia__sound_fix(int32_t q)
+{
+#ifdef INVANIM_FLOAT
+    return (ia_fix)q / 65536.0f;
+#else
+    return q;
+#endif
+}
+
+void ia_sound_default_params(ia_sound_params *p, int rate)
+{
+    if (!p) return;
+    memset(p, 0, sizeof *p);
+    p->rate = rate;
+    p->fps_num = 25;
+    p->fps_den = 1;
+    p->window_hops = 512;
+    p->bpm_min = 50;
+    p->bpm_max = 220;
+}
+
+/* The plan the parameters give: hop, lags, ring; 0 when they are bad. */
+static int ia__sound_plan(const ia_sound_params *p, int *hop, int *lmin, int *lmax, int *wlen)
+{
+    int h, bmin, bmax, w;
+    int64_t num;
+    if (!p || p->rate < 1 || p->rate > 1000000 || p->fps_num < 1 || p->fps_num > 1000000 ||
+        p->fps_den < 1 || p->fps_den > 1000000)
+        return 0;
+    if ((int64_t)p->rate * p->fps_den < p->fps_num) return 0; /* a frame holds a sample at least */
+    bmin = p->bpm_min ? p->bpm_min : 50;
+    bmax = p->bpm_max ? p->bpm_max : 220;
+    w = p->window_hops ? p->window_hops : 512;
+    if (bmin < 10 || bmax > 1000 || bmin >= bmax || w < 8 || w > 65536) return 0;
+    h = (p->rate + 50) / 100;
+    if (h < 1) h = 1;
+    num = (int64_t)60 * p->rate;
+    *lmin = (int)(num / ((int64_t)h * bmax));
+    *lmax = (int)((num + (int64_t)h * bmin - 1) / ((int64_t)h * bmin));
+    if (*lmin < 2) *lmin = 2;
+    if (*lmax <= *lmin + 1 || 2 * *lmax + 1 > w) return 0;
+    *hop = h;
+    *wlen = w;
+    return 1;
+}
+
+size_t ia_sound_work_bytes(const ia_sound_params *p)
+{
+    int hop, lmin, lmax, wlen;
+    if (!ia__sound_plan(p, &hop, &lmin, &lmax, &wlen)) return 0;
+    return (size_t)wlen * sizeof(int32_t) + (size_t)(lmax + 2) * (sizeof(int64_t) + sizeof(int32_t)) + 8;
+}
+
+int64_t ia_sound_frame_start(const ia_sound_params *p, int64_t t)
+{
+    int64_t q, num;
+    if (!p || p->fps_num < 1 || t < 0) return 0;
+    q = (int64_t)p->rate * p->fps_den;
+    num = p->fps_num;
+    return (t / num) * q + ((t % num) * q) / num;
+}
+
+ia_status ia_sound_init(ia_sound *s, const ia_sound_params *p, void *mem, size_t bytes)
+{
+    int hop, lmin, lmax, wlen, l;
+    size_t need;
+    uint8_t *m;
+    if (!s || !p) return IA_ERR_ARG;
+    if (!ia__sound_plan(p, &hop, &lmin, &lmax, &wlen)) return IA_ERR_ARG;
+    need = ia_sound_work_bytes(p);
+    if (!mem || bytes < need) return IA_ERR_NOMEM;
+    memset(s, 0, sizeof *s);
+    memset(mem, 0, need);
+    s->p = *p;
+    s->hop = hop;
+    s->lag_min = lmin;
+    s->lag_max = lmax;
+    s->wlen = wlen;
+    m = (uint8_t *)mem;
+    m += (8 - ((uintptr_t)m & 7)) & 7;
+    s->ac = (int64_t *)(void *)m;
+    m += (size_t)(lmax + 2) * sizeof(int64_t);
+    s->ring = (int32_t *)(void *)m;
+    m += (size_t)wlen * sizeof(int32_t);
+    s->weight = (int32_t *)(void *)m;
+    /* 1 / (1 + (log2(bpm / 120) / 1.5)^2), bpm = 60 rate / (hop lag) */
+    for (l = 1; l <= lmax + 1; l++) {
+        int64_t d = (int64_t)ia__sound_log2((uint64_t)p->rate) - ia__sound_log2((uint64_t)2 * hop * l);
+        int64_t u = d * 2 / 3;
+        s->weight[l] = (int32_t)(((int64_t)1 << 32) / (65536 + ((u * u) >> 16)));
+    }
+    s->next_frame_end = ia_sound_frame_start(p, 1);
+    return IA_OK;
+}
+
+/* One hop ended: its onset, the autocorrelations, the phase's advance. */
+static void ia__sound_hop(ia_sound *s)
+{
+    int32_t l1 = ia__sound_log2(s->he1 + (uint64_t)64 * s->hop);
+    int32_t l2 = ia__sound_log2(s->he2 + (uint64_t)64 * s->hop);
+    int32_t o = 0, c;
+    int cur, l, k = 0;
+    if (s->have_prev) o = IA__MAX(0, l1 - s->l1) + IA__MAX(0, l2 - s->l2);
+    s->l1 = l1;
+    s->l2 = l2;
+    s->have_prev = 1;
+    s->he1 = s->he2 = 0;
+    s->hn = 0;
+    s->fonset += o;
+    s->fhops++;
+    s->mean += (o - s->mean) / 128;
+    c = o - s->mean;
+    cur = (int)(s->hops % s->wlen);
+    s->ring[cur] = c;
+    while ((2 << k) <= s->wlen) k++;
+    for (l = 0; l <= s->lag_max + 1; l++) {
+        int j = cur - l;
+        if (j < 0) j += s->wlen;
+        s->ac[l] += (int64_t)c * s->ring[j] - (s->ac[l] >> k);
+    }
+    s->hops++;
+    if (s->period > 0) s->phase += (uint32_t)(((uint64_t)1 << 48) / (uint64_t)s->period);
+}
+
+/* At a frame's end: the tempo from the autocorrelations, the phase from
+ * the comb. */
+static void ia__sound_tempo(ia_sound *s)
+{
+    int l, best = -1, phi, bphi = 0, pint;
+    int64_t bscore = 0, bsum = INT64_MIN;
+    if (s->hops < 2 * (int64_t)s->lag_max || s->ac[0] <= 0) return;
+    for (l = s->lag_min; l <= s->lag_max; l++) {
+        int64_t sc;
+        if (s->ac[l] <= 0) continue;
+        sc = (s->ac[l] >> 16) * s->weight[l];
+        if (best < 0 || sc > bscore) {
+            best = l;
+            bscore = sc;
+        }
+    }
+    if (best < 0) {
+        s->period = 0;
+        s->conf = 0;
+        return;
+    }
+    {
+        int64_t a = s->ac[best - 1], b = s->ac[best], cc = s->ac[best + 1];
+        int64_t den = a - 2 * b + cc;
+        int32_t delta = 0;
+        if (den < 0) {
+            delta = ia__div64_q16(a - cc, 2 * den);
+            delta = IA__MAX(-32768, IA__MIN(32768, delta));
+        }
+        s->conf = ia__div64_q16(b, s->ac[0]);
+        {
+            int first = s->period == 0;
+            s->period = (int32_t)best * 65536 + delta;
+            /* the comb: the offset (hops since a beat) whose onsets one
+             * period apart sum highest */
+            pint = (s->period + 32768) >> 16;
+            {
+                int cur = (int)((s->hops - 1) % s->wlen);
+                for (phi = 0; phi < pint; phi++) {
+                    int64_t sum = 0, back;
+                    int kk;
+                    for (kk = 0;; kk++) {
+                        int j;
+                        back = phi + (((int64_t)kk * s->period + 32768) >> 16);
+                        if (back >= s->wlen || back >= s->hops) break;
+                        j = cur - (int)back;
+                        if (j < 0) j += s->wlen;
+                        sum += s->ring[j];
+                    }
+                    if (sum > bsum) {
+                        bsum = sum;
+                        bphi = phi;
+                    }
+                }
+            }
+            {
+                uint32_t meas = (uint32_t)(((uint64_t)bphi << 48) / (uint64_t)s->period);
+                if (first) s->phase = meas;
+                else s->phase += (uint32_t)((int32_t)(meas - s->phase) / 4);
+            }
+        }
+    }
+}
+
+int ia_sound_feed(ia_sound *s, const int16_t *x, size_t n, ia_sound_frame *out, int max_out,
+                  size_t *used)
+{
+    size_t i;
+    int w = 0;
+    if (used) *used = 0;
+    if (!s || (!x && n) || (!out && max_out > 0) || max_out < 0 || !s->ring) return IA_ERR_ARG;
+    for (i = 0; i < n; i++) {
+        int32_t v = x[i], d = v - s->last;
+        if (s->sample_no + 1 == s->next_frame_end && w == max_out) {
+            if (used) *used = i;
+            return IA_ERR_CAPACITY;
+        }
+        s->fpow += (uint64_t)((int64_t)v * v);
+        s->he1 += (uint64_t)((int64_t)v * v);
+        s->he2 += (uint64_t)((int64_t)d * d);
+        s->last = (int16_t)v;
+        s->sample_no++;
+        if (++s->hn == s->hop) ia__sound_hop(s);
+        if (s->sample_no == s->next_frame_end) {
+            ia_sound_frame *f = &out[w++];
+            uint64_t q = (s->fpow + 8192) >> 14;
+            ia__sound_tempo(s);
+            f->power = ia__sound_fix(q > (uint64_t)INT32_MAX ? INT32_MAX : (int32_t)q);
+            f->onset = ia__sound_fix(s->fhops ? (int32_t)(s->fonset / s->fhops) : 0);
+            f->tempo_bpm = s->period > 0 ? ia__sound_fix(ia__div64_q16((int64_t)60 * s->p.rate * 65536,
+                                                                       (int64_t)s->hop * s->period))
+                                         : 0;
+            f->beat_phase = s->period > 0 ? ia__sound_fix((int32_t)(s->phase >> 16)) : 0;
+            f->beat_conf = ia__sound_fix(s->conf);
+            s->fpow = 0;
+            s->fonset = 0;
+            s->fhops = 0;
+            s->frame_no++;
+            s->next_frame_end = ia_sound_frame_start(&s->p, s->frame_no + 1);
+        }
+    }
+    if (used) *used = n;
+    return w;
+}
+
+/* ---- the sound-action model (eq. (10)) ---- */
+
+/* Sums over frames kept as ia__acc (Q32.32 in the fixed build, double in
+ * the float one): the mean of count values or products. */
+static ia_fix ia__sam_mean(ia__acc sum, int64_t count)
+{
+#ifdef INVANIM_FLOAT
+    return (ia_fix)(sum / (double)count);
+#else
+    return ia__div64_q16(sum, count * ((int64_t)1 << 32));
+#endif
+}
+/* sqrt of a sum of squares, in Q16 of the sum's value (fixed: raw isqrt of
+ * the Q32 sum) */
+static ia__acc ia__sam_sqrt(ia__acc sum)
+{
+#ifdef INVANIM_FLOAT
+    return sum > 0 ? sqrt(sum) : 0;
+#else
+    return sum > 0 ? (ia__acc)ia__isqrt64((uint64_t)sum) : 0;
+#endif
+}
+/* sum / (sa sb) as ia_fix (sa, sb from ia__sam_sqrt) */
+static ia_fix ia__sam_corr(ia__acc sum, ia__acc sa, ia__acc sb)
+{
+#ifdef INVANIM_FLOAT
+    return (ia_fix)(sum / (sa * sb));
+#else
+    return ia__div64_q16(sum, sa * sb);
+#endif
+}
+/* v sa / sb (v ia_fix, sa sb from ia__sam_sqrt) */
+static ia_fix ia__sam_rescale(ia_fix v, ia__acc sa, ia__acc sb)
+{
+#ifdef INVANIM_FLOAT
+    return (ia_fix)((double)v * sa / sb);
+#else
+    int64_t q = (int64_t)v * sa / sb;
+    return ia__sat32(q);
+#endif
+}
+
+int ia_sam_stable(const ia_fix *b, int n, ia_fix r)
+{
+    /* Schur-Cohn step-down on A(q) = 1 - sum b_j / r^j q^-j */
+    ia_fix a[IA_SAM_MAX_N + 1], t[IA_SAM_MAX_N + 1], rp = IA_FIX_ONE;
+    int p, i;
+    if (n <= 0) return 1;
+    if (!b || n > IA_SAM_MAX_N || r <= 0 || r > IA_FIX_ONE) return 0;
+    for (i = 1; i <= n; i++) {
+        rp = ia_fix_mul(rp, r);
+        if (rp <= 0) return 0;
+        a[i] = -ia_fix_div(b[i - 1], rp);
+    }
+    for (p = n; p >= 1; p--) {
+        ia_fix k = a[p], d;
+        if (k >= IA_FIX_ONE || k <= -IA_FIX_ONE) return 0;
+        d = IA_FIX_ONE - ia_fix_mul(k, k);
+        if (d <= 0) return 0;
+        for (i = 1; i < p; i++) {
+#ifdef INVANIM_FLOAT
+            t[i] = (a[i] - k * a[p - i]) / d;
+#else
+            int64_t num = (int64_t)a[i] * 65536 - (int64_t)k * a[p - i];
+            t[i] = ia__div64_q16(num, (int64_t)d * 65536);
+#endif
+        }
+        for (i = 1; i < p; i++) a[i] = t[i];
+    }
+    return 1;
+}
+
+/* x / x_scale, clamped to [0, 8], and its powers 1..m into xp[0..m-1] */
+static void ia__sam_xpowers(ia_fix x, ia_fix scale, int m, ia_fix *xp)
+{
+    ia_fix xn = scale > 0 ? ia_fix_div(x, scale) : 0;
+    int k;
+    if (xn < 0) xn = 0;
+    if (xn > 8 * IA_FIX_ONE) xn = 8 * IA_FIX_ONE;
+    for (k = 0; k < m; k++) xp[k] = k ? ia_fix_mul(xp[k - 1], xn) : xn;
+}
+
+/* The fit's basis for the powers: (xn - 1)^k (xn's mean is 1), nearly
+ * uncorrelated with each other where xn^k are not. */
+static void ia__sam_xbasis(ia_fix x, ia_fix scale, int m, ia_fix *xp)
+{
+    ia_fix xn = scale > 0 ? ia_fix_div(x, scale) : 0, d;
+    int k;
+    if (xn < 0) xn = 0;
+    if (xn > 8 * IA_FIX_ONE) xn = 8 * IA_FIX_ONE;
+    d = ia_fix_sub(xn, IA_FIX_ONE);
+    for (k = 0; k < m; k++) xp[k] = k ? ia_fix_mul(xp[k - 1], d) : d;
+}
+
+/* Frame t's regressors (m powers, nu inputs, n past values as z_{t-1} and
+ * differences) and target, channel c. */
+static void ia__sam_row(const ia_sam_model *md, const ia_sam_clip *cl, int c, int t, ia_fix mean,
+                        ia_fix scale, ia_fix *r, ia_fix *z)
+{
+    int k, p = 0;
+    ia_fix past[IA_SAM_MAX_N + 1];
+    ia__sam_xbasis(cl->x[t], md->x_scale, md->m, r);
+    p = md->m;
+    for (k = 0; k < md->nu; k++) r[p++] = cl->u[(size_t)t * md->nu + k];
+    past[0] = ia_fix_div(ia_fix_sub(cl->y[(size_t)t * md->nch + c], mean), scale);
+    for (k = 1; k <= md->n; k++)
+        past[k] = ia_fix_div(ia_fix_sub(cl->y[(size_t)(t - k) * md->nch + c], mean), scale);
+    *z = past[0];
+    if (md->n >= 1) r[p++] = past[1];
+    for (k = 2; k <= md->n; k++) r[p++] = ia_fix_sub(past[k - 1], past[k]);
+}
+
+ia_status ia_sam_learn(ia_sam_model *md, const ia_sam_clip *clips, int nclips)
+{
+    int c, i, j, k, t, q, np;
+    int64_t nall = 0, nfit = 0;
+    ia__acc sx = 0;
+    if (!md || !md->ch || !clips || nclips < 1 || md->nch < 1 || md->m < 0 || md->m > IA_SAM_MAX_M ||
+        md->n < 0 || md->n > IA_SAM_MAX_N || md->nu < 0 || md->nu > IA_SAM_MAX_U)
+        return IA_ERR_ARG;
+    np = md->m + md->nu + md->n; /* without the constant */
+    if (np > INVANIM_MAX_DOF) return IA_ERR_CAPACITY; /* the dense solve's bound */
+    for (q = 0; q < nclips; q++) {
+        const ia_sam_clip *cl = &clips[q];
+        if (cl->nframes < 0 || (cl->nframes && (!cl->x || !cl->y || (md->nu && !cl->u)))) return IA_ERR_ARG;
+        nall += cl->nframes;
+        if (cl->nframes > md->n) nfit += cl->nframes - md->n;
+        for (t = 0; t < cl->nframes; t++) {
+            if (cl->x[t] < 0) return IA_ERR_ARG;
+            sx += ia__acc_of(cl->x[t]);
+        }
+    }
+    if (nfit < 2 * (np + 1)) return IA_ERR_ARG;
+    md->x_scale = ia__sam_mean(sx, nall);
+    if (md->x_scale <= 0) md->x_scale = IA_FIX_ONE;
+    md->damped = 0;
+    for (c = 0; c < md->nch; c++) {
+        ia_sam_channel *ch = &md->ch[c];
+        ia__acc sy = 0, syy = 0, sr[IA_SAM_MAX_P], sz = 0, S[IA_SAM_MAX_P][IA_SAM_MAX_P], Sz[IA_SAM_MAX_P],
+                Szz = 0, sq[IA_SAM_MAX_P], sqz, sres = 0;
+        ia_fix mean, sd, rmean[IA_SAM_MAX_P], zmean, G[IA_SAM_MAX_P * IA_SAM_MAX_P], h[IA_SAM_MAX_P],
+            th[IA_SAM_MAX_P], r[IA_SAM_MAX_P], z, beta[IA_SAM_MAX_N + 1];
+        ia_status st;
+        memset(ch, 0, sizeof *ch);
+        ch->damp = IA_FIX_ONE;
+        for (q = 0; q < nclips; q++)
+            for (t = 0; t < clips[q].nframes; t++) sy += ia__acc_of(clips[q].y[(size_t)t * md->nch + c]);
+        mean = ia__sam_mean(sy, nall);
+        for (q = 0; q < nclips; q++)
+            for (t = 0; t < clips[q].nframes; t++) {
+                ia_fix d = ia_fix_sub(clips[q].y[(size_t)t * md->nch + c], mean);
+#ifdef INVANIM_FLOAT
+                syy += ia__prod(d, d);
+#else
+                syy += ia__prod(d, d) >> 16; /* Q16 sums: 32767^2 x 2^28 frames fit */
+#endif
+            }
+#ifdef INVANIM_FLOAT
+        sd = ia_fix_sqrt(ia__sam_mean(syy, nall));
+#else
+        sd = ia__sat32((int64_t)ia__isqrt64((uint64_t)(syy / nall) << 16));
+#endif
+        ch->mean = mean;
+        ch->scale = sd;
+        if (sd < IA_FIX(1.0 / 1024)) { /* a constant channel keeps its mean */
+            ch->scale = IA_FIX_ONE;
+            continue;
+        }
+        /* the regressors' means, then their centred sums */
+        for (i = 0; i < np; i++) sr[i] = 0;
+        for (q = 0; q < nclips; q++)
+            for (t = md->n; t < clips[q].nframes; t++) {
+                ia__sam_row(md, &clips[q], c, t, mean, sd, r, &z);
+                for (i = 0; i < np; i++) sr[i] += ia__acc_of(r[i]);
+                sz += ia__acc_of(z);
+            }
+        for (i = 0; i < np; i++) rmean[i] = ia__sam_mean(sr[i], nfit);
+        zmean = ia__sam_mean(sz, nfit);
+        for (i = 0; i < np; i++) {
+            Sz[i] = 0;
+            for (j = 0; j < np; j++) S[i][j] = 0;
+        }
+        for (q = 0; q < nclips; q++)
+            for (t = md->n; t < clips[q].nframes; t++) {
+                ia_fix dz;
+                ia__sam_row(md, &clips[q], c, t, mean, sd, r, &z);
+                for (i = 0; i < np; i++) r[i] = ia_fix_sub(r[i], rmean[i]);
+                dz = ia_fix_sub(z, zmean);
+                for (i = 0; i < np; i++) {
+                    for (j = 0; j <= i; j++) S[i][j] += ia__prod(r[i], r[j]);
+                    Sz[i] += ia__prod(r[i], dz);
+                }
+                Szz += ia__prod(dz, dz);
+            }
+        /* the correlation form and a ridge: 2^-14, 4 times more until the
+         * factorisation takes it */
+        sqz = ia__sam_sqrt(Szz);
+        for (i = 0; i < np; i++) sq[i] = ia__sam_sqrt(S[i][i]);
+        ch->ridge = IA_FIX(1.0 / 16384);
+        for (;;) {
+            for (i = 0; i < np; i++) {
+                for (j = 0; j <= i; j++) {
+                    ia_fix v;
+                    if (sq[i] <= 0 || sq[j] <= 0) v = (i == j) ? IA_FIX_ONE : 0;
+                    else v = i == j ? IA_FIX_ONE : ia__sam_corr(S[i][j], sq[i], sq[j]);
+                    if (i == j) v = ia_fix_add(v, ch->ridge);
+                    G[i * np + j] = G[j * np + i] = v;
+                }
+                h[i] = (sq[i] <= 0 || sqz <= 0) ? 0 : ia__sam_corr(Sz[i], sq[i], sqz);
+            }
+            if (np == 0) break;
+            st = ia_chol_factor(G, np);
+            if (st == IA_OK) st = ia_chol_solve(G, np, h, th);
+            if (st == IA_OK) break;
+            if (ch->ridge >= IA_FIX(0.25)) return st;
+            ch->ridge = ia_fix_mul(ch->ridge, IA_FIX(4));
+        }
+        for (i = 0; i < np; i++) th[i] = sq[i] > 0 ? ia__sam_rescale(th[i], sqz, sq[i]) : 0;
+        /* back to eq. (10)'s coefficients */
+        {
+            ia_fix a0 = zmean;
+            for (i = 0; i < np; i++) a0 = ia_fix_sub(a0, ia_fix_mul(th[i], rmean[i]));
+            ch->a[0] = a0;
+        }
+        {
+            /* (xn - 1)^k = sum_j C(k, j) (-1)^(k-j) xn^j */
+            static const int16_t binom[IA_SAM_MAX_M + 1][IA_SAM_MAX_M + 1] = {
+                {1}, {1, 1}, {1, 2, 1}, {1, 3, 3, 1}, {1, 4, 6, 4, 1}};
+            for (j = 0; j <= md->m; j++) {
+                ia_fix acc = j == 0 ? ch->a[0] : 0;
+                for (k = IA__MAX(j, 1); k <= md->m; k++) {
+                    ia_fix term = ia_fix_mul(th[k - 1], ia_fix_from_int(binom[k][j]));
+                    acc = ((k - j) & 1) ? ia_fix_sub(acc, term) : ia_fix_add(acc, term);
+                }
+                ch->a[j] = acc;
+            }
+        }
+        for (k = 0; k < md->nu; k++) ch->c[k] = th[md->m + k];
+        for (k = 0; k < md->n; k++) beta[k + 1] = th[md->m + md->nu + k];
+        if (md->n == 1) ch->b[0] = beta[1];
+        for (k = 1; k < md->n; k++) {
+            /* z_{t-1}: beta1 + beta2; z_{t-j}: beta_{j+1} - beta_j; z_{t-n}: -beta_n */
+            if (k == 1) ch->b[0] = ia_fix_add(beta[1], beta[2]);
+            ch->b[k] = k + 1 < md->n ? ia_fix_sub(beta[k + 2], beta[k + 1]) : -beta[md->n];
+        }
+        /* stability: roots within 0.995, or damped */
+        if (md->n > 0 && !ia_sam_stable(ch->b, md->n, IA_FIX(0.995))) {
+            ia_fix lo = 0, hi = IA_FIX_ONE, bb[IA_SAM_MAX_N];
+            int it;
+            for (it = 0; it < 16; it++) {
+                ia_fix mid = (ia_fix)((lo + hi) / 2), rp = IA_FIX_ONE;
+                for (k = 0; k < md->n; k++) {
+                    rp = ia_fix_mul(rp, mid);
+                    bb[k] = ia_fix_mul(ch->b[k], rp);
+                }
+                if (ia_sam_stable(bb, md->n, IA_FIX(0.995))) lo = mid;
+                else hi = mid;
+            }
+            {
+                ia_fix rp = IA_FIX_ONE;
+                for (k = 0; k < md->n; k++) {
+                    rp = ia_fix_mul(rp, lo);
+                    ch->b[k] = ia_fix_mul(ch->b[k], rp);
+                }
+            }
+            ch->damp = lo;
+            md->damped++;
+        }
+        /* the one-step residual */
+        for (q = 0; q < nclips; q++)
+            for (t = md->n; t < clips[q].nframes; t++) {
+                ia_fix pred = ch->a[0], xp[IA_SAM_MAX_M], e;
+                ia__sam_row(md, &clips[q], c, t, mean, sd, r, &z);
+                ia__sam_xpowers(clips[q].x[t], md->x_scale, md->m, xp);
+                for (k = 0; k < md->m; k++) pred = ia_fix_add(pred, ia_fix_mul(ch->a[k + 1], xp[k]));
+                for (k = 0; k < md->nu; k++)
+                    pred = ia_fix_add(pred, ia_fix_mul(ch->c[k], clips[q].u[(size_t)t * md->nu + k]));
+                for (k = 1; k <= md->n; k++)
+                    pred = ia_fix_add(pred, ia_fix_mul(ch->b[k - 1],
+                                                       ia_fix_div(ia_fix_sub(clips[q].y[(size_t)(t - k) * md->nch + c], mean), sd)));
+                e = ia_fix_sub(z, pred);
+                sres += ia__prod(e, e);
+            }
+#ifdef INVANIM_FLOAT
+        ch->resid = (ia_fix)sqrt(sres / (double)nfit);
+#else
+        ch->resid = ia__sat32((int64_t)ia__isqrt64((uint64_t)(sres / nfit)));
+#endif
+    }
+    return IA_OK;
+}
+
+void ia_sam_step(const ia_sam_model *md, ia_fix x, const ia_fix *u, const ia_fix *e, ia_fix *hist, ia_fix *y)
+{
+    ia_fix xp[IA_SAM_MAX_M];
+    int c, k;
+    if (!md || !md->ch || !y || (md->n && !hist) || (md->nu && !u)) return;
+    ia__sam_xpowers(x, md->x_scale, md->m, xp);
+    for (c = 0; c < md->nch; c++) {
+        const ia_sam_channel *ch = &md->ch[c];
+        ia_fix z = ch->a[0];
+        ia_fix *hc = hist + (size_t)c * md->n;
+        for (k = 0; k < md->m; k++) z = ia_fix_add(z, ia_fix_mul(ch->a[k + 1], xp[k]));
+        for (k = 0; k < md->nu; k++) z = ia_fix_add(z, ia_fix_mul(ch->c[k], u[k]));
+        for (k = 0; k < md->n; k++) z = ia_fix_add(z, ia_fix_mul(ch->b[k], hc[k]));
+        if (e) z = ia_fix_add(z, e[c]);
+        for (k = md->n - 1; k > 0; k--) hc[k] = hc[k - 1];
+        if (md->n) hc[0] = z;
+        y[c] = ia_fix_add(ch->mean, ia_fix_mul(ch->scale, z));
+    }
 }
 
 /* ========================================================================

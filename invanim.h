@@ -2221,6 +2221,173 @@ ia_status ia_db_smooth(ia_fix *v, int n, int dim, int stride, const ia_fix *conf
                        size_t bytes);
 
 /* ------------------------------------------------------------------------
+ * Sound: power, onsets, tempo, and the sound-action model (eq. (10))
+ *
+ * The paper's 5.3 drives a body with sound.  ia_sound turns a stream of
+ * 16-bit mono samples into one feature row per video frame, in caller
+ * memory, integer arithmetic only (both builds give the same numbers):
+ *  - power: the paper's x_t, the sum of the squared samples of the frame,
+ *    samples taken as fractions of full scale (s / 32768), so a frame of n
+ *    full-scale samples has power n.  Frame t holds samples
+ *    [floor(t rate den / num), floor((t + 1) rate den / num)) for a video
+ *    rate of num / den frames per second.
+ *  - onset: the rise of loudness, what a step lands on.  Hops of
+ *    round(rate / 100) samples; per hop the energies of the samples and of
+ *    their first differences (the latter weighs the high, percussive part),
+ *    each as log2(E + 64 H) (H the hop's samples, about -72 dB of full
+ *    scale as the floor); a hop's onset is the sum of the two logs' rises,
+ *    rises only (half-wave rectified), in log2 units (1 = energy doubled).
+ *    The frame's onset is the mean of the hops that end in it.
+ *  - tempo: the onset minus its running mean (time constant 128 hops) is
+ *    autocorrelated with leaky sums (time constant window_hops); the lag
+ *    with the largest correlation weighted by 1 / (1 + (log2(bpm / 120) /
+ *    1.5)^2) (a broad preference around 120 bpm against octave errors),
+ *    refined by a parabola through its neighbours, gives the beat period;
+ *    tempo_bpm is 0 until 2 * the longest lag hops have been heard or while
+ *    no lag correlates positively.
+ *  - beat phase: the fraction of the beat period since the last beat, in
+ *    [0, 1).  A phase accumulator advances by hop / period per hop; once
+ *    per frame, a comb over the last window_hops onsets at the period (the
+ *    offset whose onsets, one period apart, sum highest) gives the phase
+ *    it measures, and the accumulator moves a quarter of the way to it.
+ * Cost: about 90 instructions per sample plus (lags + window) per frame.
+ * ---------------------------------------------------------------------- */
+typedef struct ia_sound_params {
+    int rate;              /* samples per second (1..1,000,000) */
+    int fps_num, fps_den;  /* video frames per second, num / den (25 / 1) */
+    int window_hops;       /* tempo memory in hops (0: 512, about 5 s) */
+    int bpm_min, bpm_max;  /* tempo range (0: 50 and 220) */
+} ia_sound_params;
+void ia_sound_default_params(ia_sound_params *p, int rate);
+
+typedef struct ia_sound_frame {
+    ia_fix power;       /* sum of (s / 32768)^2 over the frame */
+    ia_fix onset;       /* mean onset strength of its hops (log2 units) */
+    ia_fix tempo_bpm;   /* beats per minute, 0 while unknown */
+    ia_fix beat_phase;  /* [0, 1): fraction of the beat since the last one */
+    ia_fix beat_conf;   /* the chosen lag's correlation over the zero lag's */
+} ia_sound_frame;
+
+typedef struct ia_sound {
+    ia_sound_params p;
+    int hop, lag_min, lag_max, wlen;   /* hop samples, lags, ring length */
+    int64_t frame_no, sample_no;       /* video frames done, samples seen */
+    int64_t next_frame_end;            /* sample index where the frame ends */
+    uint64_t fpow;                     /* the frame's sum of s^2 */
+    int64_t fonset;                    /* the frame's hops' onset sum (Q16) */
+    int fhops;                         /* hops ended in this frame */
+    uint64_t he1, he2;                 /* the hop's energies */
+    int hn, have_prev;                 /* samples in the hop; prev logs valid */
+    int16_t last;                      /* previous sample */
+    int32_t l1, l2;                    /* previous hop's log2 energies (Q16) */
+    int32_t mean;                      /* running mean of the onset (Q16) */
+    int64_t hops;                      /* hops done */
+    int32_t *ring;                     /* wlen centred onsets (Q16) */
+    int64_t *ac;                       /* lag_max + 1 leaky autocorrelations */
+    int32_t *weight;                   /* lag_max + 1 tempo weights (Q16) */
+    int32_t period;                    /* beat period in hops (Q16), 0 unknown */
+    uint32_t phase;                    /* beat phase, 2^32 per beat */
+    int32_t conf;                      /* Q16 */
+} ia_sound;
+
+/* Bytes of caller memory ia_sound_init needs (0 for bad parameters). */
+size_t ia_sound_work_bytes(const ia_sound_params *p);
+/* IA_ERR_ARG for bad parameters (a rate, fps or bpm range out of range, a
+ * window shorter than 2 * the longest lag + 1), IA_ERR_NOMEM for a short
+ * area. */
+ia_status ia_sound_init(ia_sound *s, const ia_sound_params *p, void *mem, size_t bytes);
+/* Feed n samples; every video frame they complete is written to out (at
+ * most max_out; feed fewer samples than max_out frames hold, one frame's
+ * samples is rate den / num).  Returns the frames written, or IA_ERR_ARG
+ * (NULL pointers), IA_ERR_CAPACITY when out would overflow (the samples up
+ * to the frame that did not fit are consumed: *used, may be NULL, says how
+ * many). */
+int ia_sound_feed(ia_sound *s, const int16_t *x, size_t n, ia_sound_frame *out, int max_out,
+                  size_t *used);
+/* The samples frame t (0-based) starts at. */
+int64_t ia_sound_frame_start(const ia_sound_params *p, int64_t t);
+
+/* The sound-action model, the paper's eq. (10) per channel:
+ *
+ *   y_t = a0 + a1 x_t + ... + am x_t^m + b1 y_{t-1} + ... + bn y_{t-n}
+ *         [+ c1 u1_t + ... + ck uk_t]
+ *
+ * x_t the frame's power (divided by the learned clips' mean power, so the
+ * powers of x stay near 1), y a channel (a joint angle, or any coordinate
+ * of the pose), u optional further inputs of the sound (the CLI's full
+ * model: the onset and the beat phase's cosine and sine).  Each channel
+ * is standardised first (z = (y - mean) / scale, scale its standard
+ * deviation over the clips); the coefficients are the least-squares
+ * solution over every frame t >= n of every clip (a clip's first n frames
+ * only feed the history), through the normal equations with a ridge of
+ * on their correlation form (Cholesky), 2^-14 and 4 times more until the
+ * factorisation takes it (ridge records it; in Q16.16 a pivot must stay
+ * clear of the rounding, so strongly collinear inputs get a larger ridge
+ * and a small bias toward 0).  So that the system stays well conditioned
+ * the powers enter as (xn - 1)^k (xn = x / x_scale, mean 1, clamped to
+ * [0, 8]), the past values as z_{t-1} and the differences z_{t-j+1} -
+ * z_{t-j}, every column centred and scaled to unit variance; the
+ * coefficients are converted back to eq. (10)'s.  Stability: the
+ * autoregressive part's roots (of q^n - b1 q^(n-1) - ... - bn) must lie
+ * within radius 0.995, tested by the Schur-Cohn step-down recursion on
+ * b_j / 0.995^j; when they do not, the model is damped: b_j multiplied by
+ * rho^j for the largest rho (bisection, 2^-16) that passes, which shrinks
+ * every root by rho; damp records rho (1: as learned).
+ * ---------------------------------------------------------------------- */
+#define IA_SAM_MAX_M 4   /* highest power of x */
+#define IA_SAM_MAX_N 8   /* most past values */
+#define IA_SAM_MAX_U 4   /* most further inputs */
+#define IA_SAM_MAX_P (1 + IA_SAM_MAX_M + IA_SAM_MAX_N + IA_SAM_MAX_U)
+
+typedef struct ia_sam_channel {
+    ia_fix mean, scale;            /* y = mean + scale z */
+    ia_fix a[IA_SAM_MAX_M + 1];    /* a0..am (z units) */
+    ia_fix b[IA_SAM_MAX_N];        /* b1..bn (after damping) */
+    ia_fix c[IA_SAM_MAX_U];        /* further inputs */
+    ia_fix damp;                   /* rho applied to b (1: none) */
+    ia_fix resid;                  /* RMS one-step residual, z units */
+    ia_fix ridge;                  /* the ridge the solve took */
+} ia_sam_channel;
+
+typedef struct ia_sam_model {
+    int m, n, nu;       /* orders and further inputs */
+    int nch;            /* channels */
+    ia_fix x_scale;     /* the learned clips' mean power (x is divided by it) */
+    int damped;         /* channels that were damped */
+    ia_sam_channel *ch; /* nch channels (caller memory) */
+} ia_sam_model;
+
+/* One clip: nframes rows; x[t] its power, u[t * nu + k] its further
+ * inputs (NULL when nu = 0), y[t * nch + c] its channels. */
+typedef struct ia_sam_clip {
+    int nframes;
+    const ia_fix *x, *u, *y;
+} ia_sam_clip;
+
+/* Learn model->ch[0..nch-1] (the caller sets ch; m, n, nu, nch in model
+ * are the request) from nclips clips.  IA_ERR_ARG for bad orders or
+ * pointers, fewer than 2 p + n frames in all (p = 1 + m + nu + n
+ * coefficients); IA_ERR_OVERFLOW when a channel's values pass the number
+ * range; the factorisation's status when a channel's equations cannot be
+ * solved (a constant channel is not an error: it keeps its mean). */
+ia_status ia_sam_learn(ia_sam_model *model, const ia_sam_clip *clips, int nclips);
+/* (IA_ERR_CAPACITY when m + nu + n passes INVANIM_MAX_DOF.)  Work: the
+ * stack only, about 3 KB; time: three passes over the frames per channel. */
+/* Clips' values past about +-32000 overflow nothing: the variance sums are
+ * taken in Q16.16 (fixed build), the others on standardised values. */
+/* The stability test alone: 1 when the roots of q^n - b1 q^(n-1) - ... -
+ * bn lie within radius r (0 < r <= 1), else 0. */
+int ia_sam_stable(const ia_fix *b, int n, ia_fix r);
+/* One generated frame: hist holds each channel's last n values in z units
+ * (hist[c * n + 0] the latest; all 0, the mean pose, to start), updated;
+ * y[c] receives the channel's value.  e (may be NULL) is added to each
+ * channel's z before it enters the history: an innovation (the caller's
+ * noise, e.g. of the channel's resid) that keeps a model with motion terms
+ * moving as the learned motion does, where without it the deterministic
+ * recursion settles to the inputs' slow response. */
+void ia_sam_step(const ia_sam_model *model, ia_fix x, const ia_fix *u, const ia_fix *e, ia_fix *hist, ia_fix *y);
+
+/* ------------------------------------------------------------------------
  * Virtual cinematography (the paper's 5.2): shot scripts over captured
  * motion, a camera solved per frame for every shot, and the shots and cuts
  * assessed against the conventions camera operators use (Katz, Film

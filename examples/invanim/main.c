@@ -31,6 +31,9 @@ static const struct {
     {"recover", ia_cmd_recover, "recover the joints a shot hides from a database of BVH clips"},
     {"previs", ia_cmd_previs, "lay out actors and shots over captured motion: solve, render, assess"},
     {"camera", ia_cmd_camera, "print a --camera string framing a BVH motion (long, medium, close-up)"},
+    {"ik", ia_cmd_ik, "solve a BVH motion whose joints meet given 3-D positions"},
+    {"learn-sound", ia_cmd_learn_sound, "learn how a body moves with sound (eq. (10)) from BVH clips and WAVs"},
+    {"dance", ia_cmd_dance, "generate a BVH motion for a WAV with learned sound-action models"},
 };
 
 static void usage(FILE *f)
