@@ -184,6 +184,25 @@ check "invanim --help: flow takes PPM, learn and classify take .y4m" 'grep -q "^
 "$inv" demo --help > "$tmp/h"
 check "invanim demo --help says it is not make demo" 'grep -q "not .make demo." "$tmp/h"'
 
+# ---- --camera auto[:SHOT]: the still camera invanim camera gives ----
+mkdir -p "$tmp/am" && "$inv" motions "$tmp/am" > /dev/null 2>&1
+am="$tmp/am/train_wave_1.bvh"
+acam=$("$inv" camera "$am" --shot medium 2> /dev/null)
+"$inv" render "$am" --camera auto:medium -o "$tmp/auto.y4m" 2> "$tmp/auto.err"; arc=$?
+"$inv" render "$am" --camera "$acam" -o "$tmp/auto_explicit.y4m" 2> /dev/null
+check "render --camera auto:medium is invanim camera --shot medium's camera (the same frames, the string on stderr)" \
+  '[ $arc -eq 0 ] && [ -n "$acam" ] && cmp -s "$tmp/auto.y4m" "$tmp/auto_explicit.y4m" && grep -q -- "--camera auto:medium: $acam\$" "$tmp/auto.err"'
+"$inv" render "$am" --camera auto --frames 10:20 -o "$tmp/auto2.y4m" 2> /dev/null; a2=$?
+lcam=$("$inv" camera "$am" --frames 10:20 2> /dev/null)
+"$inv" render "$am" --camera "$lcam" --frames 10:20 -o "$tmp/auto2e.y4m" 2> /dev/null
+check "render --camera auto frames --frames' range (a long shot by default)" '[ $a2 -eq 0 ] && cmp -s "$tmp/auto2.y4m" "$tmp/auto2e.y4m"'
+"$inv" render "$am" --camera auto:wide -o "$tmp/auto3.y4m" 2> "$tmp/auto3.err"; a3=$?
+check "--camera auto:wide: exit 2, the sizes named, nothing written" '[ $a3 -eq 2 ] && grep -q "not a shot size" "$tmp/auto3.err" && [ ! -e "$tmp/auto3.y4m" ]'
+"$inv" project "$am" --camera auto:medium --frame 40 -o "$tmp/auto.clicks" 2> /dev/null
+"$inv" fit --skeleton "$am" --camera auto:medium --points "$tmp/auto.clicks" --frame 40 -o "$tmp/auto.kf" 2> /dev/null; a4=$?
+"$inv" track "$tmp/auto.y4m" --skeleton "$am" --camera auto:medium --keyframes "$tmp/auto.kf" -o "$tmp/auto_t.bvh" --quiet 2> /dev/null; a5=$?
+check "project, fit and track take --camera auto:medium too" '[ $a4 -eq 0 ] && [ -s "$tmp/auto.kf" ] && [ $a5 -eq 0 ] && [ -s "$tmp/auto_t.bvh" ]'
+
 # ---- invanim.c: its table of contents lists every section, in order ----
 toc=$(awk '/^ \* Sections/ { t = 1; next } t && /^ \*\// { exit } t && /^ \* +[0-9]+\. / { sub(/^ \* +/, ""); sub(/\..*/, ""); printf "%s ", $0 }' invanim.c)
 secs=$(awk 'prev ~ /^\/\* =+$/ && /^ \* [0-9]+\. / { sub(/^ \* /, ""); sub(/\..*/, ""); printf "%s ", $0 } { prev = $0 }' invanim.c)

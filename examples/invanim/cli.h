@@ -63,6 +63,11 @@ int cli_read_bvh(const char *sub, const char *path, ia_skeleton *s, char **text,
  * in pixels, image size; eye and target in world coordinates, up +Y).  On
  * failure prints "invanim SUB: --camera: what is wrong" and returns 0. */
 int cli_camera(const char *sub, const char *arg, ia_camera *c);
+/* --camera for a command with a BVH at hand: `auto` or `auto:SHOT` frames
+ * bvh_path's motion over frames_arg (NULL: all) as `invanim camera` does (320x240,
+ * the string printed on stderr); anything else is cli_camera's.  1 ok, 0
+ * bad usage (said), -1 bad input (said). */
+int cli_camera_for(const char *sub, const char *arg, const char *bvh_path, const char *frames_arg, ia_camera *c);
 /* How many nodes of the pose of a MOTION row (values) the camera sees: in
  * front of it and projected within its image (camera_arg.c).  0: the
  * camera does not see the body, an error for render, fit and track. */

@@ -28,7 +28,9 @@ static const char fit_help[] =
     "                    any, is the default initial pose)\n"
     "  --camera C        f,cx,cy,W,H:ex,ey,ez:tx,ty,tz (focal length, principal\n"
     "                    point and image size in pixels; eye and target in the\n"
-    "                    BVH's world coordinates; up is +Y)\n"
+    "                    BVH's world coordinates; up is +Y); auto[:SHOT]: the\n"
+    "                    camera invanim camera gives for the skeleton's motion\n"
+    "                    (as render --camera auto does), printed on stderr\n"
     "  --points P.txt    one clicked joint a line: `joint x y` (pixels, x right,\n"
     "                    y down); the name as in the BVH (spaces allowed: the last\n"
     "                    two fields are the numbers), an End Site as its parent's\n"
@@ -313,7 +315,10 @@ int ia_cmd_fit(int argc, char **argv)
                         "(see invanim fit --help)\n");
         return 2;
     }
-    if (!cli_camera("fit", camarg, &cam)) return 2;
+    {
+        int k = cli_camera_for("fit", camarg, skel, NULL, &cam);
+        if (k <= 0) return k ? 1 : 2;
+    }
     {
         const char *ins[3];
         ins[0] = skel; ins[1] = pts; ins[2] = initp;

@@ -92,7 +92,10 @@ int ia_cmd_project(int argc, char **argv)
         return 2;
     }
     if (!cli_int("project", "--frame", frame_arg, 0, 2147483647L, &frame)) return 2;
-    if (!cli_camera("project", cam_arg, &cam)) return 2;
+    {
+        int k = cli_camera_for("project", cam_arg, path, NULL, &cam);
+        if (k <= 0) return k ? 1 : 2;
+    }
     if (out && strcmp(out, "-")) {
         const char *ins[1];
         ins[0] = path;

@@ -28,7 +28,10 @@ static const char render_help[] =
     "  MOTION.bvh          the motion (every frame is rendered unless --frames)\n"
     "  --camera C          f,cx,cy,W,H:ex,ey,ez:tx,ty,tz  focal length and principal\n"
     "                      point in pixels, image size; eye and target in the BVH's\n"
-    "                      world coordinates, up +Y; image x right, y down\n"
+    "                      world coordinates, up +Y; image x right, y down;\n"
+    "                      auto[:SHOT]: the still camera invanim camera gives for\n"
+    "                      the motion over --frames (320x240, SHOT long by\n"
+    "                      default), printed on stderr\n"
     "  -o OUT.y4m          output; written to a temporary file renamed into place\n"
     "                      when complete (nothing is left on error); - for stdout\n"
     "  --textured          a deterministic texture fixed to every part (moves\n"
@@ -205,7 +208,10 @@ int ia_cmd_render(int argc, char **argv)
                 !path ? "a BVH file is" : !cam_arg ? "--camera is" : "-o OUT.y4m is");
         return 2;
     }
-    if (!cli_camera("render", cam_arg, &cam)) return 2;
+    {
+        int k = cli_camera_for("render", cam_arg, path, frames_arg, &cam);
+        if (k <= 0) return k ? 1 : 2;
+    }
     {
         const char *ins[3];
         ins[0] = path; ins[1] = bg_path; ins[2] = shape_path;

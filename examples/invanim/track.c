@@ -40,7 +40,9 @@ static const char track_help[] =
     "  --skeleton S.bvh   the skeleton (its HIERARCHY; its MOTION rows are not used)\n"
     "  --camera C         f,cx,cy,W,H:ex,ey,ez:tx,ty,tz (focal length, principal\n"
     "                     point and image size in pixels; eye and target in the\n"
-    "                     BVH's world coordinates; up is +Y), as for render and fit\n"
+    "                     BVH's world coordinates; up is +Y), as for render and fit;\n"
+    "                     auto[:SHOT]: the camera invanim camera gives for the\n"
+    "                     skeleton's motion, printed on stderr\n"
     "  --keyframes KF.txt keyframes as invanim fit writes them: one a line, the video\n"
     "                     frame index (from 0) followed by every channel value in the\n"
     "                     BVH's channel order (the numbers of a MOTION row); `#`\n"
@@ -707,7 +709,10 @@ int ia_cmd_track(int argc, char **argv)
         fprintf(stderr, "invanim track: -o and --overlay name the same file\n");
         return 2;
     }
-    if (!cli_camera("track", camarg, &r->cam)) return 2;
+    {
+        int k = cli_camera_for("track", camarg, skel, NULL, &r->cam);
+        if (k <= 0) return k ? 1 : 2;
+    }
     {
         const char *outs[2], *ins[4];
         outs[0] = outp; outs[1] = ovl;
