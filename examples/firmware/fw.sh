@@ -39,8 +39,12 @@ INC="-I. -I$S"
 
 # ---- data ---------------------------------------------------------------
 D="$OUT/data"
+# made again when anything the image's layout or contents come from changed
+# (the model struct is written as bytes: a field added to invanim.h moves it)
 if [ ! -s "$OUT/fw_data.c" ] || [ "$S/mkdata.c" -nt "$OUT/fw_data.c" ] ||
-   [ "$S/alert.pcfg" -nt "$OUT/fw_data.c" ] || [ "$S/routine.pcfg" -nt "$OUT/fw_data.c" ]; then
+   [ "$S/alert.pcfg" -nt "$OUT/fw_data.c" ] || [ "$S/routine.pcfg" -nt "$OUT/fw_data.c" ] ||
+   [ invanim.h -nt "$OUT/fw_data.c" ] || [ invanim.c -nt "$OUT/fw_data.c" ] ||
+   [ "$S/fw_config.h" -nt "$OUT/fw_data.c" ] || [ "$INVANIM" -nt "$OUT/fw_data.c" ]; then
   CAM=150,80,60,160,120:0,100,340:0,95,0
   rm -rf "$D" && mkdir -p "$D" || exit 1
   "$INVANIM" motions "$D" >/dev/null || { echo "firmware: '$INVANIM motions' failed"; exit 1; }
