@@ -10319,7 +10319,10 @@ ia_status ia_rec_classify(const ia_rec_model *m, const ia_rec_traj *t, ia_rec_re
     return IA_OK;
 }
 
-void ia_rec_compute_spreads(ia_rec_model *m)
+/* Each class's mean over its templates of the distance to the nearest
+ * template of the same class (other = 0: leave-one-out) or of any other
+ * class (other = 1: the margin) into spread[]; 0 where there is none. */
+static void ia__rec_nearest_means(ia_rec_model *m, int other)
 {
     size_t sz;
     int c, i, j;
@@ -10339,7 +10342,7 @@ void ia_rec_compute_spreads(ia_rec_model *m)
             for (j = 0; j < m->ntempl; j++) {
                 const ia_fix *tq = m->tval + (size_t)j * sz;
                 ia_fix s;
-                if (j == i || m->tclass[j] != c) continue;
+                if (other ? m->tclass[j] == c : (j == i || m->tclass[j] != c)) continue;
                 s = ia__rec_dp(tp, tp + sz / 2, m->dim, m->match.points, tq, tq + sz / 2, m->dim, m->match.points,
                                m->dim, &m->match);
                 if (s < best) best = s;
@@ -10351,37 +10354,9 @@ void ia_rec_compute_spreads(ia_rec_model *m)
     }
 }
 
-void ia_rec_compute_margins(ia_rec_model *m)
-{
-    size_t sz;
-    int c, i, j;
-    if (!m) return;
-    sz = ia__rec_tsize(m);
-    for (c = 0; c < m->nclass; c++) {
-#ifdef INVANIM_FLOAT
-        double sum = 0;
-#else
-        int64_t sum = 0;
-#endif
-        int cnt = 0;
-        for (i = 0; i < m->ntempl; i++) {
-            ia_fix best = IA_FIX_MAX;
-            const ia_fix *tp = m->tval + (size_t)i * sz;
-            if (m->tclass[i] != c) continue;
-            for (j = 0; j < m->ntempl; j++) {
-                const ia_fix *tq = m->tval + (size_t)j * sz;
-                ia_fix s;
-                if (m->tclass[j] == c) continue;
-                s = ia__rec_dp(tp, tp + sz / 2, m->dim, m->match.points, tq, tq + sz / 2, m->dim, m->match.points,
-                               m->dim, &m->match);
-                if (s < best) best = s;
-            }
-            if (best < IA_FIX_MAX) { sum += best; cnt++; }
-        }
-        m->spread[c] = cnt ? (ia_fix)(sum / cnt) : 0;
-        if (cnt && m->spread[c] <= 0) m->spread[c] = IA_FIX_EPS;
-    }
-}
+void ia_rec_compute_spreads(ia_rec_model *m) { ia__rec_nearest_means(m, 0); }
+
+void ia_rec_compute_margins(ia_rec_model *m) { ia__rec_nearest_means(m, 1); }
 
 /* The pelvis's forward speed at frame f (frame 0 copies frame 1): (R_y(-psi)
  * d).z = sin(psi) dx + cos(psi) dz.  Fixed build: in 64 bits, exact, so a
