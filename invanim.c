@@ -12106,7 +12106,7 @@ ia_status ia_db_recover(const ia_db *db, const ia_fix *x, const uint8_t *obs, in
         }
 #else
         {
-            int64_t acc = (int64_t)kl->mean[i] << 16;
+            int64_t acc = (int64_t)kl->mean[i] * 65536; /* not a shift: the mean may be negative */
             for (j = 0; j < k; j++) acc += (int64_t)kl->axis[j][i] * c[j];
             out[i] = ia__sat32(ia__rshift_round(acc, 16));
         }
