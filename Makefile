@@ -380,6 +380,12 @@ $(B)/bench_fk: tests/bench_fk.c $(B)/libinvanim.a
 bench-track: $(B)/invanim $(B)/eval_track
 	@sh tests/bench_track.sh $(B)
 
+# The tracker against its keyframes on slow motion (waves, raises): the
+# tracked mean at most the slerped keyframes' + 0.5% of body height.
+.PHONY: bench-track-slow
+bench-track-slow: $(B)/invanim $(B)/eval_track
+	@sh tests/bench_track.sh $(B) --slow
+
 # Primitives and grammars on real motion (issue 5, item 6): routines built
 # from Bandai Namco clips (tests/make_routine), primitives learned from the
 # other takes, `invanim recognize` against one grammar per routine; routine

@@ -1,7 +1,7 @@
 #!/bin/sh
 # make bench-track: tracking on real motion (issue 4, item 7).
 #
-#   sh tests/bench_track.sh [BUILD] [--small] [--baseline-only]
+#   sh tests/bench_track.sh [BUILD] [--small] [--slow] [--baseline-only]
 #
 # For each clip (CMU 120 fps files taken every 4th frame, i.e. 30 fps;
 # Bandai files at their 30 fps): cut 188 frames of the part with the most
@@ -20,9 +20,18 @@
 # with and without correction; exits 1 when the tracked result is worse
 # than the baseline (mean joint error) or the correction does not lower
 # the interval-end error.  --baseline-only: no tracking, the baseline's
-# figures only.  Skipped (exit 0) when the data is absent (IA_DATA, default
+# figures only.  --slow (make bench-track-slow): clips with little motion
+# between keyframes (the built-in waves of `invanim motions`, Bandai waves
+# and raises), tracked with correction only; checks that the tracked mean
+# is at most the keyframes-alone (slerped) mean + 0.5% of body height and
+# exits 1 when a clip misses it (IA_BENCH_SLOW_LIMIT: another bound than
+# 0.5, as make test's tighter check).  Its set: tune = the clips the tracker's
+# keyframe rule was chosen on, held = clips used for nothing but this
+# report (the column set=).  Skipped (exit 0) when the data is absent (IA_DATA, default
 # ../shared/data).  Work files: IA_BENCH_DIR (default BUILD/bench_track).
 # IA_BENCH_CLIPS: a space-separated subset of the clip names below.
+# IA_BENCH_TRACK_OPTS: more options for every invanim track run (e.g.
+# --no-key-check, to see the tracker without its keyframe check).
 # IA_BENCH_EVERY: the keyframe spacing in frames (default 12, the issue's).
 # IA_BENCH_CMU_STEP: 1, 2 or 4 (default): the CMU clips' source step, so 1
 # tracks the same stretch of motion at CMU's own 120 fps (749 frames; give
@@ -31,10 +40,12 @@
 # camera's viewing ray and across it (eval_track --camera).
 b=build
 small=0
+slow=0
 base_only=0
 for a in "$@"; do
   case "$a" in
     --small) small=1 ;;
+    --slow) slow=1 ;;
     --baseline-only) base_only=1 ;;
     -*) echo "bench-track: unknown option $a" >&2; exit 2 ;;
     *) b=$a ;;
@@ -44,6 +55,7 @@ d=${IA_DATA:-../shared/data}
 m="$d/mocap"
 tag=bench-track
 [ $small = 1 ] && tag=bench-track-small
+[ $slow = 1 ] && tag=bench-track-slow
 if [ ! -d "$m/cmu" ] || [ ! -d "$m/bandai" ]; then
   echo "$tag: skipped: $m (cmu, bandai) not found (set IA_DATA)"
   exit 0
@@ -55,6 +67,7 @@ for t in "$inv" "$ev"; do
 done
 w=${IA_BENCH_DIR:-$b/bench_track}
 [ $small = 1 ] && w="$w/small"
+[ $slow = 1 ] && w="$w/slow"
 mkdir -p "$w" || exit 1
 
 W=320 H=240
@@ -64,6 +77,7 @@ case "$EVERY" in
   ''|*[!0-9]*) echo "$tag: IA_BENCH_EVERY='$EVERY': not a whole number of frames" >&2; exit 2 ;;
 esac
 if [ "$EVERY" -lt 2 ]; then echo "$tag: IA_BENCH_EVERY=$EVERY: at least 2 (a frame to track between keyframes)" >&2; exit 2; fi
+SLOW_LIMIT=${IA_BENCH_SLOW_LIMIT:-0.5}
 CMU_STEP=${IA_BENCH_CMU_STEP:-4}
 case "$CMU_STEP" in
   1|2|4) ;;
@@ -72,8 +86,27 @@ esac
 CMU_N=$((187 * 4 / CMU_STEP + 1))
 CMU_UPC=0.177165   # CMU (cgspeed) BVH unit: 1/0.45 inch = 5.644 cm (CMU's FAQ)
 
-# name  file (under mocap/)  first source frame  frames  source step  units per cm
-if [ $small = 1 ]; then
+# name  file (under mocap/; motions/: `invanim motions`)  first source frame  frames  source step  units per cm (-: eval_track's own)
+if [ $slow = 1 ]; then
+  mkdir -p "$w/motions" && "$inv" motions "$w/motions" > /dev/null || exit 1
+  # tune: take 001 of each Bandai wave and raise in the feminine, youthful
+  # and active styles (the keyframe check's margin was chosen on these);
+  # held: take 002 of the same, the normal style's waves and raises, the
+  # built-in waves (used for nothing but this report).  The first 188 frames.
+  clips=$(for sd in dataset-2-styles dataset-2-active dataset-2; do
+      for f in "$m/bandai/$sd"/*wave*_00[12].bvh "$m/bandai/$sd"/*raise*_00[12].bvh; do
+        [ -f "$f" ] || continue
+        b=${f##*/}; b=${b#dataset-2_}; b=${b%.bvh}
+        case $b in *_normal_002) continue ;; esac
+        set=held; case $b in *_normal_*) ;; *_001) set=tune ;; esac
+        nf=$(tr -d '\r' < "$f" | awk '/^[ \t]*[Ff][Rr][Aa][Mm][Ee][Ss]:/ { print $2; exit }')
+        [ "$nf" -gt 188 ] && nf=188
+        echo "$b bandai/$sd/${f##*/} 0 $nf 1 1 $set"
+      done
+    done
+    echo "builtin_wave_1 motions/train_wave_1.bvh 0 97 1 - held"
+    echo "builtin_wave_2 motions/train_wave_2.bvh 0 97 1 - held")
+elif [ $small = 1 ]; then
   clips="bandai_walk_small bandai/dataset-2/dataset-2_walk_normal_001.bvh 64 25 1 1"
 else
   clips="cmu_01_01 cmu/01_01.bvh 144 $CMU_N $CMU_STEP $CMU_UPC
@@ -168,21 +201,24 @@ field() {
 }
 
 status=0
-rm -f "$w/.table" "$w/.targets" "$w/.failed" "$w/.callgrind" "$w/.callgrind1"
+rm -f "$w/.table" "$w/.targets" "$w/.failed" "$w/.callgrind" "$w/.callgrind1" "$w/.slow"
 echo "$tag: $W x $H, textured, noise $NOISE gray levels, keyframes every $EVERY frames (and the last);"
 echo "$tag: errors in % of body height (all joints and End Sites), angle: mean local joint rotation error"
-printf '%s\n' "$clips" | while read -r name file start nfr step upc; do
+printf '%s\n' "$clips" | while read -r name file start nfr step upc set; do
   [ -n "$name" ] || continue
   if [ -n "$IA_BENCH_CLIPS" ]; then
     case " $IA_BENCH_CLIPS " in *" $name "*) ;; *) continue ;; esac
   fi
   src="$m/$file"
+  case $file in motions/*) src="$w/$file" ;; esac
   if [ ! -f "$src" ]; then echo "$tag: $name: skipped: $src not found"; continue; fi
   c="$w/$name"
   cut_clip "$src" "$start" "$nfr" "$step" "$c.truth.bvh" || { echo "$tag: $name: cutting failed"; exit 1; }
   "$inv" fk "$c.truth.bvh" > "$c.fk.txt" || exit 1
   set -- $(camera "$c.fk.txt")
   cam=$1
+  # the built-in motions: the demo's camera (invanim demo)
+  case $file in motions/*) set -- 300,160,120,320,240:0,100,340:0,95,0 demo demo; cam=$1 ;; esac
   echo "$cam" > "$c.cam"
   # callgrind measures the first CMU clip (31 joints), else the first clip
   case $name in cmu_*) [ -f "$w/.callgrind" ] || echo "$c" > "$w/.callgrind" ;; esac
@@ -193,7 +229,8 @@ printf '%s\n' "$clips" | while read -r name file start nfr step upc; do
   rate=$(awk '/^Frame Time:/ { printf "%.0f", 1 / $3; exit }' "$c.truth.bvh")
   echo "$tag: $name: $file frames $start.. every $step -> $nfr frames at $rate fps, $nk keyframes; camera $cam (azimuth $2, body >= $3 px tall); ground y = $g"
   "$inv" render "$c.truth.bvh" --camera "$cam" -o "$c.y4m" --textured --noise "$NOISE" || { echo "$tag: $name: render failed"; exit 1; }
-  common="--keyframes $c.kf.txt --label $name --units-per-cm $upc --camera $cam"
+  common="--keyframes $c.kf.txt --label $name --camera $cam"
+  [ "$upc" = - ] || common="$common --units-per-cm $upc"
   if [ $base_only = 1 ]; then
     line=$("$ev" "$c.truth.bvh" "$c.truth.bvh" $common --targets none --write-baseline "$c.baseline.bvh") || exit 1
     echo "  $line"
@@ -206,6 +243,7 @@ printf '%s\n' "$clips" | while read -r name file start nfr step upc; do
   ran=
   for run in corr plain ground; do
     [ $small = 1 ] && [ $run = ground ] && continue
+    [ $slow = 1 ] && [ $run != corr ] && continue
     case $run in
       corr) extra= ;;
       plain) extra=--no-correction ;;
@@ -214,7 +252,7 @@ printf '%s\n' "$clips" | while read -r name file start nfr step upc; do
     rm -f "$c.$run.bvh"
     t0=$(now)
     if "$inv" track "$c.y4m" --skeleton "$c.truth.bvh" --camera "$cam" --keyframes "$c.kf.txt" \
-         -o "$c.$run.bvh" $extra 2> "$c.$run.log"; then
+         -o "$c.$run.bvh" $extra $IA_BENCH_TRACK_OPTS 2> "$c.$run.log"; then
       t1=$(now)
       eval "fps_$run=$(fps_of "$nfr" "$t0" "$t1")"
       echo "  $run: $(tail -1 "$c.$run.log" | sed 's/^invanim track: //')"
@@ -228,6 +266,7 @@ printf '%s\n' "$clips" | while read -r name file start nfr step upc; do
   case "$ran" in *plain*) plain_arg="--plain $c.plain.bvh" ;; *) plain_arg= ;; esac
   case "$ran" in *corr*)
     tsel=; [ $small = 1 ] && tsel="--targets none"   # the small case checks its own two criteria
+    [ $slow = 1 ] && tsel="--targets none"           # the slow case checks its own criterion
     lc=$("$ev" "$c.truth.bvh" "$c.corr.bvh" $common $plain_arg --fps "$fps_corr" $tsel) || exit 1
     echo "$lc" | sed -n '1s/^/  corrected: /p' ;;
   esac
@@ -262,6 +301,16 @@ printf '%s\n' "$clips" | while read -r name file start nfr step upc; do
       "$(field slide "$l" $p)" "$(field slidemax "$l" $p)" "$fps" "$(field depth "$l" $p)" \
       "$(field across "$l" $p)" "$(field max_depth "$l" $p)" "$(field max_across "$l" $p)" >> "$w/.table"
   done
+  if [ $slow = 1 ] && [ -n "$lc" ]; then
+    bm=$(field mean "$lc" 2); tm=$(field mean "$lc" 1)
+    if awk -v t="$tm" -v b="$bm" -v l="$SLOW_LIMIT" 'BEGIN { exit !(t <= b + l) }'; then
+      v=PASS
+    else
+      v=FAIL; echo FAIL >> "$w/.failed"
+    fi
+    echo "$tag: $name ($set): $v: tracked mean $tm% vs keyframes alone $bm% (at most +$SLOW_LIMIT)"
+    echo "$name $set $bm $tm $v" >> "$w/.slow"
+  fi
   if [ $small = 1 ] && [ -n "$lc" ] && [ -n "$lp" ]; then
     bm=$(field mean "$lc" 2); tm=$(field mean "$lc" 1); ce=$(field end "$lc" 1); pe=$(field plain_end "$lc" 1)
     if awk -v t="$tm" -v b="$bm" 'BEGIN { exit !(t < b) }'; then
@@ -285,6 +334,12 @@ if [ -f "$w/.table" ]; then
   cat "$w/.table"
   rm -f "$w/.table"
 fi
+if [ -f "$w/.slow" ]; then
+  echo "$tag: tracked against keyframes alone (mean % of body height; keyframes every $EVERY frames)"
+  printf '%-18s %-5s %9s %8s %6s %s\n' clip set keyframes tracked diff verdict
+  awk '{ printf "%-18s %-5s %9s %8s %+6.2f %s\n", $1, $2, $3, $4, $4 - $3, $5 }' "$w/.slow"
+  rm -f "$w/.slow"
+fi
 if [ -f "$w/.targets" ]; then
   echo "$tag: $(grep -c FAIL "$w/.targets") clip(s) miss a target (see the target lines)"
   rm -f "$w/.targets"
@@ -293,7 +348,7 @@ fi
 # first clip (keyframes 0, 12, 24: 2 corrected intervals); the whole
 # process's count divided by the frames, so reading and writing are in it.
 [ -f "$w/.callgrind" ] || { [ -f "$w/.callgrind1" ] && mv "$w/.callgrind1" "$w/.callgrind"; }
-if [ $small = 0 ] && [ $base_only = 0 ] && [ -f "$w/.callgrind" ]; then
+if [ $small = 0 ] && [ $slow = 0 ] && [ $base_only = 0 ] && [ -f "$w/.callgrind" ]; then
   if command -v valgrind >/dev/null 2>&1; then
     read -r c < "$w/.callgrind"
     cam=$(cat "$c.cam")
