@@ -6343,6 +6343,8 @@ void ia_track_interval_default_params(const ia_skeleton *s, ia_track_interval_pa
     p->depth_from_keys = 1;
     p->key_before = p->key_after = NULL;
     p->gap_before = p->gap_after = 0;
+    p->check_keys = 1;
+    p->keys_margin = IA_FIX(1.35);
 }
 
 #define IA__TRK_WIN 3 /* pyramid border for bilinear samples only */
@@ -6682,6 +6684,66 @@ ia_status ia_track_interval(const ia_skeleton *s, const ia_body_shape *b, const 
             for (t = 1; t < n; t++) ch = IA__MAX(ch, ia__trk_pose_dist(s, &poses[t], &old[t], wa, wb));
             if (rep) rep->last_change = ch;
             if (ch <= p->round_tol) break;
+        }
+    }
+    /* Never worse than the keyframes: the track against the keyframes alone
+     * (every node slerped, est[] holds them), judged by the images.  For
+     * each sequence, each frame pair's brightness residual of the motion
+     * from frame t's pose to frame t+1's (ia_track_frame with no iteration,
+     * level 0 alone: its rms_init), averaged over the interval; the
+     * keyframes alone are kept when theirs is at most keys_margin times
+     * the track's.  The track's residual is optimistic (the track was
+     * solved on these very images, noise and all), hence the margin.  On
+     * make bench-track-slow's tune clips (18 Bandai waves and raises of
+     * the feminine, youthful and active styles, take 001, 190 intervals),
+     * intervals where the keyframes alone were nearer the truth had ratios
+     * 1.12-1.3 (one 2.07); on make bench-track's five clips (80 intervals)
+     * none did, the smallest ratio 1.525.  Margin 1.0 left the worst tune
+     * clip +0.55% of body height above its keyframes, 1.3 +0.23, 1.35
+     * +0.18, 1.5 +0.09 (too near 1.525), estimated from the intervals'
+     * errors; 1.35 it is (the bench then measured +0.20). */
+    if (correct && p->check_keys && n > 2) {
+        ia_image img;
+        ia_track_params fp = p->frame;
+        ia__acc sum[2];
+        int cur = 0, q;
+        unsigned char *fw = w + ((8 - ((uintptr_t)w & 7)) & 7);
+        fp.levels = 1;
+        fp.max_iters = 0;
+        sum[0] = sum[1] = IA__ACC_ZERO;
+        for (t = 0; t < n; t++)
+            ia_pose_interpolate(s, key0, key1, ia_fix_div(ia_fix_from_int(t), ia_fix_from_int(n - 1)), &est[t]);
+        st = frames(user, 0, &img);
+        if (st) return st;
+        if (img.width != c->width || img.height != c->height) return IA_ERR_ARG;
+        st = ia_pyramid_build(&pyr[0], &img, 1, IA__TRK_WIN, IA_PYR_DERIVS, pmem[0], pb);
+        if (st) return st;
+        for (t = 0; t + 1 < n; t++) {
+            st = frames(user, t + 1, &img);
+            if (st) return st;
+            if (img.width != c->width || img.height != c->height) return IA_ERR_ARG;
+            st = ia_pyramid_build(&pyr[cur ^ 1], &img, 1, IA__TRK_WIN, IA_PYR_DERIVS, pmem[cur ^ 1], pb);
+            if (st) return st;
+            for (q = 0; q < 2; q++) {
+                ia_track_report tr;
+                const ia_pose *seq = q ? est : poses;
+                ia_pose e = seq[t + 1];
+                st = ia_track_frame(s, b, c, &pyr[cur], &pyr[cur ^ 1], &seq[t], &e, NULL, 0, &fp, fw, tw, &tr);
+                if (st && st != IA_ERR_NOCONV) return st;
+                st = IA_OK;
+                sum[q] = ia__acc_add(sum[q], ia__acc_of(tr.rms_init), &dummy_ovf);
+            }
+            cur ^= 1;
+        }
+        {
+            ia_fix rt = ia__acc_div(sum[0], ia_fix_from_int(n - 1), &dummy_ovf);
+            ia_fix rk = ia__acc_div(sum[1], ia_fix_from_int(n - 1), &dummy_ovf);
+            if (rep) { rep->rms_track = rt; rep->rms_keys = rk; }
+            q = p->check_keys == 1 && rk <= ia_fix_mul(rt, p->keys_margin);
+        }
+        if (q) {
+            for (t = 1; t + 1 < n; t++) poses[t] = est[t];
+            if (rep) rep->keys_kept = 1;
         }
     }
     /* The body's distance from the camera from the keyframes (before the

@@ -939,6 +939,17 @@ typedef struct ia_track_interval_params {
     const ia_pose *key_after;  /* the keyframe after key1, gap_after frames after it
                                   (NULL: none; default) */
     int gap_after;
+    int check_keys;         /* 1 (default): with correction, after the last round the
+                               interval's track is compared with the keyframes alone
+                               (ia_pose_interpolate's) by the images: each sequence's
+                               brightness residual summed over the interval's frame
+                               pairs (from frame t's pose to frame t+1's, no solve);
+                               the keyframes alone are kept when theirs is at most
+                               keys_margin times the track's (the track, solved on
+                               these images, fits their noise too)
+                               (ia_track_interval_report.keys_kept); 0: never;
+                               2: the residuals measured and reported, the track kept */
+    ia_fix keys_margin;     /* 1.35 (chosen on make bench-track-slow's tune clips) */
 } ia_track_interval_params;
 /* Defaults for skeleton s.  S, the body's size: the longest path between two
  * ends of the tree in bone lengths (hand to hand or head to foot; about the
@@ -953,6 +964,8 @@ typedef struct ia_track_interval_report {
     ia_fix rms;             /* mean brightness residual of the last round (gray levels) */
     int hidden;             /* (frame, node) rotations filled in by interpolation */
     int contacts;           /* (frame, foot) ground contacts enforced */
+    int keys_kept;          /* 1: check_keys kept the keyframes alone */
+    ia_fix rms_track, rms_keys; /* check_keys's mean residuals (gray levels) */
 } ia_track_interval_report;
 
 /* Bytes of work ia_track_interval needs for an interval of n frames. */
@@ -973,7 +986,8 @@ size_t ia_track_interval_work_bytes(const ia_skeleton *s, int width, int height,
  * legs alone moving (every other node held where it is).
  * poses[0..n-1] receive the result (poses[0] = key0; with correction
  * poses[n-1] = key1).  Frames come through the callback, in order, once per
- * round; errors from it are returned as they are. */
+ * round (and once more for check_keys); errors from it are returned as
+ * they are. */
 ia_status ia_track_interval(const ia_skeleton *s, const ia_body_shape *b, const ia_camera *c,
                             ia_track_frames_fn frames, void *user, int n, const ia_pose *key0,
                             const ia_pose *key1, const ia_track_interval_params *p,

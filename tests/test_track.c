@@ -270,11 +270,32 @@ static void test_key_motion(void)
         CHECK(ip.predict == 6);
         ip.predict = mode ? 4 : 0;
         ip.rounds = 1;
+        ip.check_keys = 0; /* the track itself (here the keyframes alone are the truth) */
         st = ia_track_interval(&ks, &kb, &kcam, key_frames, NULL, N, &kpose[0], &kpose[N - 1], &ip, out, work, wb, &rep);
         CHECK_MSG(st == IA_OK, "predict %d: %s", ip.predict, ia_strerror(st));
         drift[mode] = F(rep.end_drift);
         mean[mode] = 0;
         for (k = 1; k + 1 < N; k++) mean[mode] += err3d(&ks, &out[k], &kpose[k], NULL) / (N - 2);
+    }
+    {
+        /* The keyframe check: the motion is the keyframes' own (each frame
+         * the slerp of the two), so the images support the keyframes alone
+         * and the interval keeps them: every frame within Q16.16 rounding
+         * of the truth, below the track's own error. */
+        ia_track_interval_params ip;
+        ia_track_interval_report rep;
+        double m = 0;
+        ia_track_interval_default_params(&ks, &ip);
+        CHECK(ip.check_keys == 1 && ip.keys_margin == IA_FIX(1.35));
+        CHECK(ia_track_interval(&ks, &kb, &kcam, key_frames, NULL, N, &kpose[0], &kpose[N - 1], &ip, out, work, wb,
+                                &rep) == IA_OK);
+        for (k = 1; k + 1 < N; k++) m += err3d(&ks, &out[k], &kpose[k], NULL) / (N - 2);
+        printf("the keyframe check: residuals %.3f (track) and %.3f (keyframes alone) gray levels, kept %d, mean error "
+               "%.4f units (the track's %.3f)\n", F(rep.rms_track), F(rep.rms_keys), rep.keys_kept, m, mean[0]);
+        CHECK_MSG(rep.keys_kept == 1 && F(rep.rms_keys) <= 1.35 * F(rep.rms_track),
+                  "the keyframe check keeps the keyframes alone: kept %d, residuals %.3f and %.3f", rep.keys_kept,
+                  F(rep.rms_track), F(rep.rms_keys));
+        CHECK_MSG(m < 0.01 && m < mean[0], "the keyframe check: mean error %.4f (the track's %.3f)", m, mean[0]);
     }
     free(work);
     printf("a fast crossing, one round: drift at the end keyframe %.2f units from the last frame's pose, %.2f "

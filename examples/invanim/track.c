@@ -1,7 +1,7 @@
 /*
  * invanim track VIDEO.y4m --skeleton S.bvh --camera C --keyframes KF.txt
  *               -o OUT.bvh [--rounds N] [--no-correction] [--ground Y]
- *               [--overlay OUT.y4m] [--shape SHAPE.txt] [--quiet]
+ *               [--overlay OUT.y4m] [--shape SHAPE.txt] [--quiet] [--no-key-check]
  *
  * Motion capture from video (the paper's procedure): the body model is
  * tracked frame to frame between keyframes and its drift corrected against
@@ -25,7 +25,7 @@
 static const char track_help[] =
     "usage: invanim track VIDEO.y4m --skeleton S.bvh --camera C --keyframes KF.txt -o OUT.bvh\n"
     "                     [--rounds N] [--no-correction] [--ground Y] [--overlay OUT.y4m]\n"
-    "                     [--shape SHAPE.txt] [--quiet]\n"
+    "                     [--shape SHAPE.txt] [--quiet] [--no-key-check]\n"
     "\n"
     "Track the body through a video from keyframes (the paper's procedure).  Between\n"
     "each pair of consecutive keyframes the pose is followed frame to frame from the\n"
@@ -65,6 +65,11 @@ static const char track_help[] =
     "  --shape SHAPE.txt  per-joint capsule radii of the body model, as for invanim\n"
     "                     render: lines `JOINT_NAME RADIUS`, `#` comments\n"
     "  --quiet            no progress bar and no summary\n"
+    "  --no-key-check     keep the track even where the images support the keyframes\n"
+    "                     alone (slerped) as well (by default an interval whose\n"
+    "                     keyframes-alone brightness residual is at most 1.35 times\n"
+    "                     the track's keeps the keyframes alone: on slow motion the\n"
+    "                     track's noise would make it worse than they are)\n"
     "\n"
     "Outputs are written to temporary files renamed into place when complete.\n"
     "stderr shows a progress bar when it is a terminal, and at the end a summary:\n"
@@ -650,7 +655,7 @@ int ia_cmd_track(int argc, char **argv)
     const char *skel = NULL, *camarg = NULL, *outp = NULL, *ovl = NULL, *shape_path = NULL, *v;
     char *text = NULL, *tmp = NULL, *hier = NULL, err[IA_ERRMSG];
     size_t len, motion_at, hl;
-    int i, motion_line, rounds = 0, correct = 1, use_ground = 0, rc = 1, failed;
+    int i, motion_line, rounds = 0, correct = 1, use_ground = 0, rc = 1, failed, key_check = 1;
     double ground = 0, t0 = cli_now_us();
 
     memset(r, 0, sizeof *r);
@@ -681,6 +686,8 @@ int ia_cmd_track(int argc, char **argv)
             use_ground = 1;
         } else if (!strcmp(a, "--no-correction")) {
             correct = 0;
+        } else if (!strcmp(a, "--no-key-check")) {
+            key_check = 0;
         } else if (!strcmp(a, "--quiet")) {
             r->quiet = 1;
         } else if (a[0] == '-' && a[1]) {
@@ -739,6 +746,7 @@ int ia_cmd_track(int argc, char **argv)
     ia_track_interval_default_params(&r->s, &r->ip);
     if (rounds) r->ip.rounds = rounds;
     r->ip.correct = correct;
+    r->ip.check_keys = key_check;
     if (use_ground) {
         r->ip.use_ground = 1;
         r->ip.ground_y = ia_fix_from_double(ground);
