@@ -554,3 +554,19 @@ install: $(B)/libinvanim.a $(B)/invanim
 
 clean:
 	rm -rf build
+
+# ---- the studio: the core in a web page ------------------------------------
+# make studio: build/studio/{index.html, studio.js, invanim.wasm}, invanim.c
+# compiled by clang --target=wasm32 and wasm-ld (no Emscripten; skipped with
+# a message without them).  Serve it: python3 -m http.server -d build/studio.
+# make test-studio: the JS API under node against the CLI byte for byte (fk
+# of every BVH in ../shared/data/mocap, rendered frames, fits); skipped
+# without node.
+WASM_CC ?= clang
+WASM_LD ?= wasm-ld
+.PHONY: studio test-studio
+studio:
+	@sh examples/studio/build.sh $(B)/studio "$(WASM_CC)" "$(WASM_LD)"
+
+test-studio: studio $(B)/invanim
+	@sh tests/studio_test.sh $(B)

@@ -1,0 +1,849 @@
+/*
+ * studio.c - the studio's thin wrappers over the core, for wasm32 with no C
+ * library: what studio.js calls.  Each does what one CLI command does and
+ * writes the same bytes:
+ *
+ *   st_fk      invanim fk FILE.bvh            (every frame)
+ *   st_render  invanim render --frames F:F+1  (the luma plane of frame F)
+ *   st_fit     invanim fit                     (the keyframe line)
+ *
+ * Memory: a bump arena above the static data (grown with memory.grow),
+ * reset by st_reset; JS copies inputs into st_alloc'ed blocks, calls, and
+ * reads the result at st_out_ptr/st_out_len or the message at st_error.
+ * Numbers in the CLI's formats: fk prints "%.6f" of a Q16.16 value (printf
+ * rounds an exact tie to even, which fix_dec reproduces); fit's line is the
+ * core's own BVH row writer.  Decimal input (camera strings, points,
+ * keyframes) is rounded exactly to Q16.16, half away from zero, as
+ * ia_fix_from_double(strtod()) does for every number of up to 9 decimals.
+ */
+#include <stdint.h>
+#include <string.h>
+
+#include "invanim.h"
+
+#define EXPORT(name) __attribute__((export_name(#name)))
+
+/* ---- the arena ------------------------------------------------------------ */
+extern unsigned char __heap_base;
+static size_t arena_top;
+
+static void *st_arena(size_t n)
+{
+    size_t base = (size_t)&__heap_base, at, end, have;
+    if (!arena_top) arena_top = base;
+    at = (arena_top + 15) & ~(size_t)15;
+    if (n > 0x7FFFFFFFu - at) return NULL;
+    end = at + n;
+    have = __builtin_wasm_memory_size(0) * 65536u;
+    if (end > have) {
+        size_t pages = (end - have + 65535) / 65536;
+        if (__builtin_wasm_memory_grow(0, pages) == (size_t)-1) return NULL;
+    }
+    arena_top = end;
+    return (void *)at;
+}
+
+EXPORT(st_reset) void st_reset(void) { arena_top = 0; }
+EXPORT(st_alloc) void *st_alloc(size_t n) { return st_arena(n ? n : 1); }
+
+static char st_err[320];
+static char *st_out;
+static size_t st_outlen;
+static char st_msg[320]; /* the CLI's stderr summary, when there is one */
+
+EXPORT(st_error) const char *st_error(void) { return st_err; }
+EXPORT(st_info) const char *st_info(void) { return st_msg; }
+EXPORT(st_out_ptr) const char *st_out_ptr(void) { return st_out; }
+EXPORT(st_out_len) size_t st_out_len(void) { return st_outlen; }
+static int st_w, st_h; /* the last render's image size */
+EXPORT(st_width) int st_width(void) { return st_w; }
+EXPORT(st_height) int st_height(void) { return st_h; }
+
+/* ---- text out ---------------------------------------------------------------- */
+typedef struct sb {
+    char *p;
+    size_t n, cap;
+} sb;
+
+static void sb_c(sb *b, char c)
+{
+    if (b->n + 1 < b->cap) b->p[b->n] = c;
+    b->n++;
+}
+static void sb_s(sb *b, const char *s)
+{
+    while (*s) sb_c(b, *s++);
+}
+static void sb_sn(sb *b, const char *s, size_t n)
+{
+    size_t i;
+    for (i = 0; i < n && s[i]; i++) sb_c(b, s[i]);
+}
+static void sb_u(sb *b, uint64_t v, int mind)
+{
+    char d[24];
+    int n = 0;
+    do {
+        d[n++] = (char)('0' + (int)(v % 10));
+        v /= 10;
+    } while (v || n < mind);
+    while (n) sb_c(b, d[--n]);
+}
+static void sb_i(sb *b, int64_t v)
+{
+    if (v < 0) {
+        sb_c(b, '-');
+        sb_u(b, (uint64_t)0 - (uint64_t)v, 1);
+    } else {
+        sb_u(b, (uint64_t)v, 1);
+    }
+}
+static void sb_end(sb *b)
+{
+    if (b->cap) b->p[b->n < b->cap ? b->n : b->cap - 1] = 0;
+}
+
+/* printf("%.Nf", v / 65536.0) for N in 1..6: the exact binary value rounded
+ * to N decimals, an exact tie to the even last digit (glibc's rounding in
+ * the default rounding mode). */
+static void fix_dec(sb *b, ia_fix v, int nd)
+{
+    uint64_t a = v < 0 ? (uint64_t)0 - (uint64_t)(int64_t)v : (uint64_t)v, ip = a >> 16, scale = 1, t, q,
+             rem;
+    int k;
+    for (k = 0; k < nd; k++) scale *= 10;
+    t = (a & 0xFFFFu) * scale;
+    q = t >> 16;
+    rem = t & 0xFFFFu;
+    if (rem > 0x8000u || (rem == 0x8000u && (q & 1))) q++;
+    if (q >= scale) {
+        ip++;
+        q -= scale;
+    }
+    if (v < 0) sb_c(b, '-');
+    sb_u(b, ip, 1);
+    sb_c(b, '.');
+    sb_u(b, q, nd);
+}
+
+static sb err_sb(void)
+{
+    sb b;
+    b.p = st_err;
+    b.n = 0;
+    b.cap = sizeof st_err;
+    return b;
+}
+
+/* "WHAT:LINE: MSG" into st_err; returns 1 (the wrappers' failure). */
+static int fail_line(const char *what, int line, const char *msg)
+{
+    sb b = err_sb();
+    sb_s(&b, what);
+    sb_c(&b, ':');
+    sb_i(&b, line);
+    sb_s(&b, ": ");
+    sb_s(&b, msg);
+    sb_end(&b);
+    return 1;
+}
+static int fail(const char *m1, const char *m2, const char *m3)
+{
+    sb b = err_sb();
+    sb_s(&b, m1);
+    if (m2) sb_s(&b, m2);
+    if (m3) sb_s(&b, m3);
+    sb_end(&b);
+    return 1;
+}
+
+/* ---- decimal in ---------------------------------------------------------------- */
+enum { NUM_OK, NUM_BAD, NUM_RANGE };
+
+/* A decimal [+-] digits [. digits] [e [+-] digits] (cli_double_text's
+ * syntax; 19 significant digits kept, as the core's BVH reader) as
+ * floor(2 |x| 65536) (saturated at 2^62) and its sign. */
+static int dec_q2(const char *s, size_t n, uint64_t *q2, int *neg)
+{
+    size_t i = 0;
+    uint64_t m = 0;
+    int digits = 0, sig = 0, eneg = 0;
+    long ex = 0, e10 = 0;
+    uint32_t l[4];
+    *neg = 0;
+    if (i < n && (s[i] == '+' || s[i] == '-')) *neg = s[i++] == '-';
+    while (i < n && s[i] >= '0' && s[i] <= '9') {
+        if (m || s[i] != '0') {
+            if (sig < 19) { m = m * 10 + (uint64_t)(s[i] - '0'); sig++; }
+            else e10++;
+        }
+        i++;
+        digits++;
+    }
+    if (i < n && s[i] == '.') {
+        i++;
+        while (i < n && s[i] >= '0' && s[i] <= '9') {
+            if (sig < 19 && (m || s[i] != '0')) {
+                m = m * 10 + (uint64_t)(s[i] - '0');
+                sig++;
+                e10--;
+            } else if (!m) {
+                e10--;
+            }
+            i++;
+            digits++;
+        }
+    }
+    if (!digits) return NUM_BAD;
+    if (i < n && (s[i] == 'e' || s[i] == 'E')) {
+        size_t e0;
+        i++;
+        if (i < n && (s[i] == '+' || s[i] == '-')) eneg = s[i++] == '-';
+        e0 = i;
+        while (i < n && s[i] >= '0' && s[i] <= '9') {
+            if (ex < 100000) ex = ex * 10 + (s[i] - '0');
+            i++;
+        }
+        if (i == e0) return NUM_BAD;
+    }
+    if (i != n) return NUM_BAD;
+    if (n >= 80) return NUM_RANGE;
+    ex = (eneg ? -ex : ex) + e10;
+    *q2 = 0;
+    if (m == 0) return NUM_OK;
+    if (ex >= 0) {
+        for (; ex > 0; ex--) {
+            if (m > ((uint64_t)1 << 44)) { *q2 = (uint64_t)1 << 62; return NUM_OK; }
+            m *= 10;
+        }
+        *q2 = m > ((uint64_t)1 << 44) ? (uint64_t)1 << 62 : m << 17;
+        return NUM_OK;
+    }
+    /* floor(m 2^17 / 10^-ex): m 2^17 < 2^81 in four 32-bit limbs, most
+     * significant first, divided by 10 -ex times (floor of floors is the
+     * floor of the quotient). */
+    l[0] = 0;
+    l[1] = (uint32_t)(m >> 47);
+    l[2] = (uint32_t)(m >> 15);
+    l[3] = (uint32_t)(m << 17);
+    for (; ex < 0 && (l[1] | l[2] | l[3]); ex++) {
+        uint64_t r = 0;
+        int k;
+        for (k = 1; k < 4; k++) {
+            uint64_t cur = (r << 32) | l[k];
+            l[k] = (uint32_t)(cur / 10);
+            r = cur % 10;
+        }
+    }
+    if (l[1]) *q2 = (uint64_t)1 << 62; /* past 2^64: far out of range */
+    else *q2 = ((uint64_t)l[2] << 32) | l[3];
+    return NUM_OK;
+}
+
+static ia_fix q2_fix(uint64_t q2, int neg)
+{
+    uint64_t q = (q2 + 1) >> 1;
+    if (q > (uint64_t)IA_FIX_MAX) q = (uint64_t)IA_FIX_MAX;
+    return neg ? -(ia_fix)q : (ia_fix)q;
+}
+
+/* A Q16.16 value within +-IA_FIX_MAX (cli_double_text's +-CLI_FIX_LIMIT). */
+static int dec_fix(const char *s, size_t n, ia_fix *out)
+{
+    uint64_t q2;
+    int neg, r = dec_q2(s, n, &q2, &neg);
+    if (r != NUM_OK) return r;
+    if (q2 >= (uint64_t)2 * IA_FIX_MAX) return NUM_RANGE;
+    *out = q2_fix(q2, neg);
+    return NUM_OK;
+}
+
+/* ---- the BVH ------------------------------------------------------------------ */
+static ia_skeleton sk;
+static ia_pose pose;
+static ia_xform world[INVANIM_MAX_JOINTS];
+static ia_fix values[INVANIM_MAX_JOINTS * 6 + 1], prevv[INVANIM_MAX_JOINTS * 6 + 1];
+static size_t motion_at;
+static int motion_line;
+
+static int load_bvh(const char *text, size_t len)
+{
+    ia_bvh_error e;
+    if (ia_bvh_parse(text, len, &sk, &motion_at, &motion_line, &e) != IA_OK)
+        return fail_line("BVH", e.line, e.msg);
+    return 0;
+}
+
+/* invanim fk: every frame, `frame joint x y z` with 6 decimals. */
+EXPORT(st_fk) int st_fk(const char *text, size_t len)
+{
+    ia_bvh_reader rd;
+    ia_bvh_error e;
+    ia_status st;
+    size_t per = 0, cap;
+    int j, frame;
+    sb o;
+    st_out = NULL;
+    st_outlen = 0;
+    if (load_bvh(text, len)) return 1;
+    for (j = 0; j < sk.njoints; j++) per += strlen(sk.j[j].name) + 12 + 3 * 14;
+    cap = per * (size_t)(sk.nframes > 0 ? sk.nframes : 0) + 1;
+    if (!(o.p = (char *)st_arena(cap))) return fail("out of memory", NULL, NULL);
+    o.n = 0;
+    o.cap = cap;
+    ia_bvh_reader_init(&rd, text, len, motion_at, motion_line);
+    for (frame = 0;; frame++) {
+        st = ia_bvh_next_frame(&rd, &sk, values, &e);
+        if (st == IA_ERR_EOF) break;
+        if (st != IA_OK) return fail_line("BVH", e.line, e.msg);
+        ia_pose_from_channels(&sk, values, &pose);
+        ia_fk(&sk, &pose, world);
+        for (j = 0; j < sk.njoints; j++) {
+            sb_i(&o, frame);
+            sb_c(&o, ' ');
+            sb_s(&o, sk.j[j].name);
+            sb_c(&o, ' ');
+            fix_dec(&o, world[j].t.x, 6);
+            sb_c(&o, ' ');
+            fix_dec(&o, world[j].t.y, 6);
+            sb_c(&o, ' ');
+            fix_dec(&o, world[j].t.z, 6);
+            sb_c(&o, '\n');
+        }
+    }
+    if (o.n >= o.cap) return fail("internal error: the fk text does not fit", NULL, NULL);
+    st_out = o.p;
+    st_outlen = o.n;
+    return 0;
+}
+
+/* ---- the camera string (camera_arg.c's cli_camera) ------------------------- */
+static const char *const field_name[11] = {
+    "focal length f", "principal point cx", "principal point cy", "image width W",
+    "image height H", "eye x", "eye y", "eye z", "target x", "target y", "target z"};
+
+static int cam_field_fail(int k, const char *s, size_t n, const char *what)
+{
+    sb b = err_sb();
+    sb_s(&b, "--camera: ");
+    sb_s(&b, field_name[k]);
+    sb_s(&b, " '");
+    sb_sn(&b, s, n);
+    sb_s(&b, "' ");
+    sb_s(&b, what);
+    sb_end(&b);
+    return 0;
+}
+
+static int cam_field(int k, const char *s, size_t n, ia_fix *out)
+{
+    uint64_t q2;
+    int neg, r;
+    size_t i;
+    if (n == 0) return fail("--camera: ", field_name[k], " is empty"), 0;
+    if (n >= 64) return fail("--camera: ", field_name[k], " is too long"), 0;
+    r = dec_q2(s, n, &q2, &neg);
+    if (r != NUM_OK) return cam_field_fail(k, s, n, "is not a number");
+    if (k == 3 || k == 4) {
+        int bad = neg && q2;
+        for (i = 0; i < n; i++) bad |= s[i] == '.' || s[i] == 'e' || s[i] == 'E';
+        if (bad || q2 < 2 * 65536u || q2 > (uint64_t)2 * 65536u * IA_RENDER_MAX_DIM || q2 % (2 * 65536u)) {
+            sb b = err_sb();
+            sb_s(&b, "--camera: ");
+            sb_s(&b, field_name[k]);
+            sb_s(&b, " '");
+            sb_sn(&b, s, n);
+            sb_s(&b, "' is not an integer in 1..");
+            sb_i(&b, IA_RENDER_MAX_DIM);
+            sb_end(&b);
+            return 0;
+        }
+    } else if (k == 0) {
+        if (neg || q2 < (uint64_t)2 * 65536u * IA_RENDER_MIN_F || q2 >= (uint64_t)2 * 65536u * 32767) {
+            sb b = err_sb();
+            sb_s(&b, "--camera: ");
+            sb_s(&b, field_name[k]);
+            sb_s(&b, " '");
+            sb_sn(&b, s, n);
+            sb_s(&b, "' must be at least ");
+            sb_i(&b, IA_RENDER_MIN_F);
+            sb_s(&b, " and below 32767 pixels");
+            sb_end(&b);
+            return 0;
+        }
+    } else if (q2 >= (uint64_t)2 * 65536u * 32767) {
+        return cam_field_fail(k, s, n, "is out of the range -32767..32767");
+    }
+    *out = q2_fix(q2, neg);
+    return 1;
+}
+
+static int parse_camera(const char *arg, size_t alen, ia_camera *c)
+{
+    static const int group_size[3] = {5, 3, 3};
+    static const char *const group_name[3] = {"f,cx,cy,W,H", "ex,ey,ez", "tx,ty,tz"};
+    ia_fix v[11];
+    double d[3], e2, len2, h2;
+    const char *p = arg, *end = arg + alen;
+    int g, k = 0, i;
+    ia_status st;
+    if (!alen) return fail("--camera: empty; expected f,cx,cy,W,H:ex,ey,ez:tx,ty,tz", NULL, NULL), 0;
+    if (memchr(arg, 0, alen)) return fail("--camera: a NUL byte", NULL, NULL), 0;
+    if (alen >= 4 && !memcmp(arg, "auto", 4))
+        return fail("--camera: auto is the CLI's (invanim camera); give f,cx,cy,W,H:ex,ey,ez:tx,ty,tz", NULL,
+                    NULL), 0;
+    for (g = 0; g < 3; g++) {
+        const char *gend = (const char *)memchr(p, ':', (size_t)(end - p));
+        size_t glen = gend ? (size_t)(gend - p) : (size_t)(end - p);
+        int n = 1;
+        for (i = 0; i < (int)glen; i++) n += p[i] == ',';
+        if ((g < 2 && !gend) || (g == 2 && gend)) {
+            sb b = err_sb();
+            sb_s(&b, "--camera: '");
+            sb_sn(&b, arg, alen);
+            if (g < 2) {
+                sb_s(&b, "' has ");
+                sb_i(&b, g + 1);
+                sb_s(&b, g ? " parts" : " part");
+                sb_s(&b, ", expected 3 (f,cx,cy,W,H:ex,ey,ez:tx,ty,tz)");
+            } else {
+                sb_s(&b, "' has more than 3 parts (f,cx,cy,W,H:ex,ey,ez:tx,ty,tz)");
+            }
+            sb_end(&b);
+            return 0;
+        }
+        if (n != group_size[g]) {
+            sb b = err_sb();
+            sb_s(&b, "--camera: part ");
+            sb_i(&b, g + 1);
+            sb_s(&b, " '");
+            sb_sn(&b, p, glen);
+            sb_s(&b, "' has ");
+            sb_i(&b, n);
+            sb_s(&b, n == 1 ? " value, expected " : " values, expected ");
+            sb_i(&b, group_size[g]);
+            sb_s(&b, " (");
+            sb_s(&b, group_name[g]);
+            sb_s(&b, ")");
+            sb_end(&b);
+            return 0;
+        }
+        {
+            const char *q = p, *ge = p + glen, *fe;
+            for (i = 0; i < group_size[g]; i++, k++) {
+                for (fe = q; fe < ge && *fe != ','; fe++) continue;
+                if (!cam_field(k, q, (size_t)(fe - q), &v[k])) return 0;
+                q = fe + 1;
+            }
+        }
+        if (gend) p = gend + 1;
+    }
+    e2 = 0;
+    for (i = 0; i < 3; i++) e2 += ia_fix_to_double(v[5 + i]) * ia_fix_to_double(v[5 + i]);
+    if (!(e2 < 32767.0 * 32767.0))
+        return fail("--camera: the eye is 32767 units or more from the origin (out of the fixed-point range)",
+                    NULL, NULL), 0;
+    for (i = 0; i < 3; i++) d[i] = ia_fix_to_double(v[8 + i]) - ia_fix_to_double(v[5 + i]);
+    len2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+    h2 = d[0] * d[0] + d[2] * d[2];
+    if (len2 == 0) return fail("--camera: the eye and the target are the same point", NULL, NULL), 0;
+    if (h2 <= 1e-12 * len2 || h2 < (2.0 / 65536) * (2.0 / 65536))
+        return fail("--camera: the view from the eye to the target is along ", d[1] > 0 ? "+Y" : "-Y",
+                    " (world up), so the image's up is undefined; move the eye or the target sideways"), 0;
+    st = ia_camera_look_at(c, v[0], v[1], v[2], (int)(v[3] >> 16), (int)(v[4] >> 16),
+                           ia_vec3_make(v[5], v[6], v[7]), ia_vec3_make(v[8], v[9], v[10]));
+    if (st != IA_OK) return fail("--camera: ", ia_strerror(st), NULL), 0;
+    return 1;
+}
+
+/* ---- render: one frame's luma (invanim render --frames F:F+1) ----------------- */
+EXPORT(st_render) int st_render(const char *text, size_t len, const char *cam_arg, size_t cam_len, int frame,
+                                int textured)
+{
+    static ia_body_shape shape;
+    ia_camera cam;
+    ia_bvh_reader rd;
+    ia_bvh_error e;
+    ia_status st;
+    ia_image im;
+    uint8_t *luma;
+    int32_t *zbuf;
+    size_t npix, p;
+    int f, seen = 0;
+    st_out = NULL;
+    st_outlen = 0;
+    if (!parse_camera(cam_arg, cam_len, &cam)) return 1;
+    if (load_bvh(text, len)) return 1;
+    if (sk.nframes <= 0) return fail("BVH: no frames", NULL, NULL);
+    if (frame < 0 || frame >= sk.nframes) {
+        sb b = err_sb();
+        sb_s(&b, "frame ");
+        sb_i(&b, frame);
+        sb_s(&b, ": the motion has frames 0..");
+        sb_i(&b, sk.nframes - 1);
+        sb_end(&b);
+        return 1;
+    }
+    ia_body_shape_default(&sk, &shape);
+    npix = (size_t)cam.width * (size_t)cam.height;
+    luma = (uint8_t *)st_arena(npix);
+    zbuf = (int32_t *)st_arena(IA_ZBUF_BYTES(cam.width, cam.height));
+    if (!luma || !zbuf) return fail("out of memory", NULL, NULL);
+    im.data = luma;
+    im.width = cam.width;
+    im.height = cam.height;
+    im.stride = cam.width;
+    ia_bvh_reader_init(&rd, text, len, motion_at, motion_line);
+    for (f = 0; f <= frame; f++) {
+        st = ia_bvh_next_frame(&rd, &sk, values, &e);
+        if (st != IA_OK) return fail_line("BVH", e.line, st == IA_ERR_EOF ? "fewer frames than declared" : e.msg);
+    }
+    ia_render_clear(&im, 64, zbuf);
+    ia_pose_from_channels(&sk, values, &pose);
+    ia_fk(&sk, &pose, world);
+    st = ia_render_body(&sk, &shape, world, &cam, textured ? IA_RENDER_TEXTURED : 0, &im, zbuf);
+    if (st != IA_OK) return fail("render: ", ia_strerror(st), NULL);
+    for (p = 0; p < npix && !seen; p++) seen = zbuf[p] != 0 || luma[p] != 64;
+    if (!seen)
+        return fail("--camera: the camera sees no part of the body in this frame: behind it or outside its image",
+                    NULL, NULL);
+    st_out = (char *)luma;
+    st_outlen = npix;
+    st_w = cam.width;
+    st_h = cam.height;
+    return 0;
+}
+
+/* ---- fit (invanim fit: fit.c) ---------------------------------------------------- */
+static int has_nul(const char *t, size_t n, const char *what)
+{
+    size_t i;
+    int line = 1;
+    for (i = 0; i < n; i++) {
+        if (!t[i]) return fail_line(what, line, "a NUL byte (not a text file)");
+        line += t[i] == '\n';
+    }
+    return 0;
+}
+
+/* The next whitespace-separated field of [*p, end), or 0 at the end. */
+static int next_field(const char **p, const char *end, const char **f, size_t *n)
+{
+    const char *s = *p;
+    while (s < end && (*s == ' ' || *s == '\t' || *s == '\r')) s++;
+    if (s >= end) return 0;
+    *f = s;
+    while (s < end && *s != ' ' && *s != '\t' && *s != '\r') s++;
+    *n = (size_t)(s - *f);
+    *p = s;
+    return 1;
+}
+
+/* [t, *e) the line's content before a '#', *next the next line. */
+static void line_at(const char *t, const char *tend, const char **e, const char **next)
+{
+    const char *x = (const char *)memchr(t, '\n', (size_t)(tend - t)), *h;
+    if (!x) x = tend;
+    *next = x < tend ? x + 1 : x;
+    h = (const char *)memchr(t, '#', (size_t)(x - t));
+    *e = h ? h : x;
+}
+
+static int read_points(const char *text, size_t len, ia_fit_obs **obs, int *nobs)
+{
+    const char *t, *next, *tend = text + len;
+    int line = 0, n = 0, j;
+    ia_fit_obs *o = NULL;
+    size_t lines = 1, i;
+    if (has_nul(text, len, "points")) return 0;
+    for (i = 0; i < len; i++) lines += text[i] == '\n';
+    if (!(o = (ia_fit_obs *)st_arena(lines * sizeof *o))) return !fail("out of memory", NULL, NULL);
+    for (t = text; t < tend; t = next) {
+        const char *e, *f, *p = t, *fl[3] = {0, 0, 0};
+        size_t fn[3] = {0, 0, 0}, nl;
+        ia_fix x, y;
+        int nf = 0;
+        line_at(t, tend, &e, &next);
+        line++;
+        while (next_field(&p, e, &f, &nl)) {
+            fl[0] = fl[1]; fn[0] = fn[1];
+            fl[1] = fl[2]; fn[1] = fn[2];
+            fl[2] = f; fn[2] = nl;
+            nf++;
+        }
+        if (nf == 0) continue;
+        if (nf < 3) return !fail_line("points", line, "expected `joint x y`");
+        if (dec_fix(fl[1], fn[1], &x) != NUM_OK || dec_fix(fl[2], fn[2], &y) != NUM_OK) {
+            sb b = err_sb();
+            sb_s(&b, "points:");
+            sb_i(&b, line);
+            sb_s(&b, ": not a pixel position (two numbers within +-32767.99998): '");
+            sb_sn(&b, fl[1], fn[1]);
+            sb_c(&b, ' ');
+            sb_sn(&b, fl[2], fn[2]);
+            sb_c(&b, '\'');
+            sb_end(&b);
+            return 0;
+        }
+        {
+            const char *ns = t;
+            size_t nlen;
+            while (*ns == ' ' || *ns == '\t') ns++;
+            nlen = (size_t)(fl[0] + fn[0] - ns);
+            for (j = 0; j < sk.njoints; j++)
+                if (strlen(sk.j[j].name) == nlen && !memcmp(sk.j[j].name, ns, nlen)) break;
+            if (j == sk.njoints) {
+                sb b = err_sb();
+                sb_s(&b, "points:");
+                sb_i(&b, line);
+                sb_s(&b, ": unknown joint '");
+                sb_sn(&b, ns, nlen);
+                sb_c(&b, '\'');
+                sb_end(&b);
+                return 0;
+            }
+        }
+        o[n].joint = (int16_t)j;
+        o[n].u = x;
+        o[n].v = y;
+        n++;
+    }
+    if (n == 0) return !fail("points: no joints given", NULL, NULL);
+    *obs = o;
+    *nobs = n;
+    return 1;
+}
+
+/* The first keyframe line of text (track.c's cli_read_keyframes). */
+static int read_keyframe(const char *text, size_t len, long *index, ia_fix *vals)
+{
+    const char *t, *next, *tend = text + len;
+    int line = 0, nch = sk.nchannels;
+    if (has_nul(text, len, "init")) return 0;
+    for (t = text; t < tend; t = next) {
+        const char *e, *p = t, *f;
+        size_t fn;
+        int k = 0;
+        uint64_t q2;
+        int neg, r;
+        line_at(t, tend, &e, &next);
+        line++;
+        if (!next_field(&p, e, &f, &fn)) continue;
+        {
+            size_t i;
+            int ok = fn > 0;
+            long v = 0;
+            size_t i0 = fn && (f[0] == '+' || f[0] == '-') ? 1 : 0;
+            ok = fn > i0 && !(f[0] == '-');
+            for (i = i0; i < fn && ok; i++) {
+                ok = f[i] >= '0' && f[i] <= '9' && v <= (2147483647L - (f[i] - '0')) / 10;
+                if (ok) v = v * 10 + (f[i] - '0');
+            }
+            if (fn == 2 && f[0] == '-' && f[1] == '0') ok = 1, v = 0;
+            if (!ok) {
+                sb b = err_sb();
+                sb_s(&b, "init:");
+                sb_i(&b, line);
+                sb_s(&b, ": not a frame index: '");
+                sb_sn(&b, f, fn > 40 ? 40 : fn);
+                sb_s(&b, "' (a whole number 0..2147483647)");
+                sb_end(&b);
+                return 0;
+            }
+            *index = v;
+        }
+        while (next_field(&p, e, &f, &fn)) {
+            r = dec_q2(f, fn, &q2, &neg);
+            if (r == NUM_OK && q2 >= (uint64_t)2 * IA_FIX_MAX) r = NUM_RANGE;
+            if (r != NUM_OK) {
+                sb b = err_sb();
+                sb_s(&b, "init:");
+                sb_i(&b, line);
+                sb_s(&b, r == NUM_RANGE ? ": channel value out of range: '" : ": not a number: '");
+                sb_sn(&b, f, fn > 40 ? 40 : fn);
+                sb_c(&b, '\'');
+                if (r == NUM_RANGE) sb_s(&b, " (-32767.99998..32767.99998)");
+                sb_end(&b);
+                return 0;
+            }
+            if (k < nch) vals[k] = q2_fix(q2, neg);
+            k++;
+        }
+        if (k != nch) {
+            sb b = err_sb();
+            sb_s(&b, "init:");
+            sb_i(&b, line);
+            sb_s(&b, ": ");
+            sb_i(&b, k);
+            sb_s(&b, " channel values, the skeleton has ");
+            sb_i(&b, nch);
+            sb_end(&b);
+            return 0;
+        }
+        return 1;
+    }
+    return !fail("init: no keyframe line", NULL, NULL);
+}
+
+static double st_sqrt(double x) { return __builtin_sqrt(x); }
+
+/* fit.c's rest_init, the same double arithmetic (IEEE on wasm as on the host). */
+static void rest_init(const ia_camera *c, const ia_fit_obs *obs, int nobs, ia_fix *vals)
+{
+    static ia_pose p;
+    static ia_xform w[INVANIM_MAX_JOINTS];
+    double c3[3] = {0, 0, 0}, c2[2] = {0, 0}, s3 = 0, s2 = 0, z, pc[3], pw[3];
+    int i, j, k;
+    for (j = 0; j < sk.njoints; j++) {
+        const ia_joint *jt = &sk.j[j];
+        ia_fix off[3];
+        off[0] = jt->offset.x; off[1] = jt->offset.y; off[2] = jt->offset.z;
+        for (k = 0; k < jt->nchannels; k++)
+            vals[jt->first_channel + k] = jt->channel[k] < 3 ? off[jt->channel[k]] : 0;
+    }
+    ia_pose_from_channels(&sk, vals, &p);
+    ia_fk(&sk, &p, w);
+    for (i = 0; i < nobs; i++) {
+        const ia_vec3 *t = &w[obs[i].joint].t;
+        c3[0] += ia_fix_to_double(t->x) / nobs;
+        c3[1] += ia_fix_to_double(t->y) / nobs;
+        c3[2] += ia_fix_to_double(t->z) / nobs;
+        c2[0] += ia_fix_to_double(obs[i].u) / nobs;
+        c2[1] += ia_fix_to_double(obs[i].v) / nobs;
+    }
+    for (i = 0; i < nobs; i++) {
+        const ia_vec3 *t = &w[obs[i].joint].t;
+        double dx = ia_fix_to_double(t->x) - c3[0], dy = ia_fix_to_double(t->y) - c3[1],
+               dz = ia_fix_to_double(t->z) - c3[2], du = ia_fix_to_double(obs[i].u) - c2[0],
+               dv = ia_fix_to_double(obs[i].v) - c2[1];
+        s3 += dx * dx + dy * dy + dz * dz;
+        s2 += du * du + dv * dv;
+    }
+    z = s2 > 0 && s3 > 0 ? ia_fix_to_double(c->f) * st_sqrt(s3 * 2.0 / 3.0 / s2) : 1.0;
+    pc[0] = (c2[0] - ia_fix_to_double(c->cx)) * z / ia_fix_to_double(c->f);
+    pc[1] = (c2[1] - ia_fix_to_double(c->cy)) * z / ia_fix_to_double(c->f);
+    pc[2] = z;
+    for (i = 0; i < 3; i++) {
+        pw[i] = 0;
+        for (k = 0; k < 3; k++)
+            pw[i] += ia_unit_to_double(c->world_to_cam.r.m[k][i]) *
+                     (pc[k] - ia_fix_to_double(k == 0 ? c->world_to_cam.t.x
+                                               : k == 1 ? c->world_to_cam.t.y
+                                                        : c->world_to_cam.t.z));
+    }
+    {
+        const ia_joint *r = &sk.j[0];
+        double root[3];
+        root[0] = ia_fix_to_double(w[0].t.x);
+        root[1] = ia_fix_to_double(w[0].t.y);
+        root[2] = ia_fix_to_double(w[0].t.z);
+        for (k = 0; k < r->nchannels; k++)
+            if (r->channel[k] < 3)
+                vals[r->first_channel + k] =
+                    ia_fix_from_double(pw[r->channel[k]] - c3[r->channel[k]] + root[r->channel[k]]);
+    }
+}
+
+static int nodes_in_view(const ia_fix *vals, const ia_camera *c)
+{
+    static ia_pose p;
+    static ia_xform w[INVANIM_MAX_JOINTS];
+    int j, n = 0;
+    ia_pose_from_channels(&sk, vals, &p);
+    ia_fk(&sk, &p, w);
+    for (j = 0; j < sk.njoints; j++) {
+        ia_fix u, v, d;
+        if (ia_camera_project(c, w[j].t, &u, &v, &d) && u >= 0 && v >= 0 && u <= ia_fix_from_int(c->width) &&
+            v <= ia_fix_from_int(c->height))
+            n++;
+    }
+    return n;
+}
+
+/* invanim fit --skeleton S --camera C --points P [--init I] [--frame N]
+ * [--depth-search]: the keyframe line into st_out, the summary into
+ * st_info.  init_len 0: no --init; frame < 0: no --frame. */
+EXPORT(st_fit) int st_fit(const char *skel, size_t skel_len, const char *cam_arg, size_t cam_len, const char *pts,
+                          size_t pts_len, const char *init_text, size_t init_len, int frame, int depth_search)
+{
+    static ia_pose init, out;
+    ia_camera cam;
+    ia_fit_obs *obs = NULL;
+    ia_fit_report rep;
+    ia_fit_params fp;
+    ia_status st;
+    long index = 0;
+    int nobs = 0, i;
+    size_t need, ll;
+    void *work;
+    char *line;
+    sb o;
+    st_out = NULL;
+    st_outlen = 0;
+    st_msg[0] = 0;
+    if (!parse_camera(cam_arg, cam_len, &cam)) return 1;
+    if (load_bvh(skel, skel_len)) return 1;
+    memset(values, 0, sizeof values);
+    if (!read_points(pts, pts_len, &obs, &nobs)) return 1;
+    if (init_len) {
+        if (!read_keyframe(init_text, init_len, &index, values)) return 1;
+    } else if (sk.nframes > 0) {
+        ia_bvh_reader rd;
+        ia_bvh_error e;
+        ia_bvh_reader_init(&rd, skel, skel_len, motion_at, motion_line);
+        if (ia_bvh_next_frame(&rd, &sk, values, &e) != IA_OK) return fail_line("BVH", e.line, e.msg);
+    } else {
+        rest_init(&cam, obs, nobs, values);
+    }
+    {
+        int inside = 0;
+        for (i = 0; i < nobs; i++)
+            inside += obs[i].u >= 0 && obs[i].v >= 0 && obs[i].u <= ia_fix_from_int(cam.width) &&
+                      obs[i].v <= ia_fix_from_int(cam.height);
+        if (!inside)
+            return fail("points: none of the clicked points is inside the camera's image (--camera)", NULL, NULL);
+        if (!nodes_in_view(values, &cam))
+            return fail("--camera: the camera sees no joint of the initial pose: all behind it or outside its "
+                        "image; give a camera that sees the body or an initial pose in its view",
+                        NULL, NULL);
+    }
+    memcpy(prevv, values, (size_t)sk.nchannels * sizeof *values);
+    ia_pose_from_channels(&sk, values, &init);
+    need = ia_fit_work_bytes(&sk, nobs);
+    if (!(work = st_arena(need ? need : 1))) return fail("out of memory", NULL, NULL);
+    ia_fit_default_params(&fp);
+    if (depth_search) fp.depth_evals = 12;
+    st = ia_fit_pose(&sk, &cam, obs, nobs, &init, &fp, work, need, &out, &rep);
+    if (st != IA_OK && st != IA_ERR_NOCONV)
+        return fail(ia_strerror(st), st == IA_ERR_ARG ? " (is every clicked joint in front of the camera?)" : "",
+                    NULL);
+    {
+        sb b;
+        b.p = st_msg;
+        b.n = 0;
+        b.cap = sizeof st_msg;
+        sb_i(&b, nobs);
+        sb_s(&b, " points, ");
+        sb_i(&b, rep.iters);
+        sb_s(&b, " iterations, rms reprojection error ");
+        fix_dec(&b, rep.rms_px, 3);
+        sb_s(&b, " px (initial ");
+        fix_dec(&b, rep.rms_init_px, 3);
+        sb_s(&b, " px)");
+        if (st == IA_ERR_NOCONV) sb_s(&b, "; warning: iteration limit reached before convergence");
+        sb_end(&b);
+    }
+    ia_pose_to_channels(&sk, &out, prevv, values);
+    if (frame >= 0) index = frame;
+    ll = ia_bvh_write_frame(&sk, values, NULL, 0) + 1;
+    if (!(line = (char *)st_arena(ll + 16))) return fail("out of memory", NULL, NULL);
+    o.p = line;
+    o.n = 0;
+    o.cap = ll + 16;
+    sb_i(&o, index);
+    sb_c(&o, ' ');
+    ia_bvh_write_frame(&sk, values, line + o.n, o.cap - o.n);
+    st_out = line;
+    st_outlen = o.n + ll - 1;
+    return 0;
+}

@@ -1,0 +1,70 @@
+// studio.js - the invanim core in the browser (and node): an ES module over
+// invanim.wasm (invanim.c built for wasm32 by `make studio`, no Emscripten).
+//
+//   const ia = await loadInvanim(wasmBytes);
+//   ia.fk(bvhText)                         -> the text `invanim fk` prints
+//   ia.render(bvhText, camera, frame, {textured})
+//                                          -> {width, height, luma}: the frame
+//                                             `invanim render --frames F:F+1` writes
+//   ia.fit(skeletonText, camera, pointsText, initText, {frame, depthSearch})
+//                                          -> the keyframe line `invanim fit` writes
+//                                             (ia.lastInfo: its stderr summary)
+//
+// Errors are thrown as Error with the core's message.
+
+const enc = new TextEncoder();
+const dec = new TextDecoder();
+
+export async function loadInvanim(wasmBytes) {
+  const { instance } = await WebAssembly.instantiate(wasmBytes, {});
+  const x = instance.exports;
+  const mem = () => new Uint8Array(x.memory.buffer);
+  const cstr = (p) => {
+    const m = mem();
+    let e = p;
+    while (m[e]) e++;
+    return dec.decode(m.subarray(p, e));
+  };
+  // Copy a string (or bytes) into the arena: [pointer, length].
+  const put = (s) => {
+    const b = typeof s === 'string' ? enc.encode(s) : s;
+    const p = x.st_alloc(b.length);
+    if (!p) throw new Error('invanim: out of memory');
+    mem().set(b, p);
+    return [p, b.length];
+  };
+  const check = (rc, what) => {
+    if (rc !== 0) throw new Error(`invanim ${what}: ${cstr(x.st_error())}`);
+  };
+  const out = () => mem().slice(x.st_out_ptr(), x.st_out_ptr() + x.st_out_len());
+  const api = {
+    exports: x,
+    lastInfo: '',
+    fk(bvhText) {
+      x.st_reset();
+      const [b, bl] = put(bvhText);
+      check(x.st_fk(b, bl), 'fk');
+      return dec.decode(out());
+    },
+    render(bvhText, camera, frame = 0, opts = {}) {
+      x.st_reset();
+      const [b, bl] = put(bvhText);
+      const [c, cl] = put(String(camera));
+      check(x.st_render(b, bl, c, cl, frame | 0, opts.textured ? 1 : 0), 'render');
+      const luma = out();
+      return { width: x.st_width(), height: x.st_height(), luma };
+    },
+    fit(skeletonText, camera, pointsText, initText = null, opts = {}) {
+      x.st_reset();
+      const [s, sl] = put(skeletonText);
+      const [c, cl] = put(String(camera));
+      const [p, pl] = put(pointsText);
+      const [i, il] = initText ? put(initText) : [0, 0];
+      const frame = opts.frame === undefined || opts.frame === null ? -1 : opts.frame | 0;
+      check(x.st_fit(s, sl, c, cl, p, pl, i, il, frame, opts.depthSearch ? 1 : 0), 'fit');
+      api.lastInfo = cstr(x.st_info());
+      return dec.decode(out());
+    },
+  };
+  return api;
+}

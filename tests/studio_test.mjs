@@ -1,0 +1,195 @@
+// tests/studio_test.mjs BUILD TMP MOCAP - the studio's JS API (studio.js over
+// invanim.wasm) against the CLI (BUILD/invanim), byte for byte:
+//   fk      every CMU and Bandai BVH under MOCAP: the whole text of invanim fk
+//   render  frames of a few files, plain and textured: the luma plane of
+//           invanim render --frames F:F+1 (camera from invanim camera)
+//   fit     keyframe lines of invanim fit: --init from the pose 6 frames
+//           earlier, the BVH's first frame, the rest pose (no MOTION), the
+//           depth search
+//   errors  bad input: the same messages as the CLI's (its file names
+//           replaced by the studio's BVH/points/init labels)
+// Last line: N passed, N failed.
+import { execFileSync, spawnSync } from 'node:child_process';
+import fs from 'node:fs';
+import path from 'node:path';
+import { pathToFileURL } from 'node:url';
+
+const [B, TMP, MOCAP] = process.argv.slice(2);
+const INV = path.join(B, 'invanim');
+const { loadInvanim } = await import(pathToFileURL(path.resolve(B, 'studio/studio.js')).href);
+const ia = await loadInvanim(fs.readFileSync(path.join(B, 'studio/invanim.wasm')));
+
+let passed = 0, failed = 0;
+const ok = (cond, what) => {
+  if (cond) passed++;
+  else { failed++; console.log(`FAIL ${what}`); }
+};
+const cli = (args) => execFileSync(INV, args, { maxBuffer: 1 << 30, stdio: ['ignore', 'pipe', 'pipe'] });
+const cliErr = (args) => {
+  const r = spawnSync(INV, args, { encoding: 'utf8' });
+  return { status: r.status, err: r.stderr.trim().split('\n').pop() };
+};
+const jsErr = (f) => {
+  try { f(); return null; } catch (e) { return e.message; }
+};
+// The first differing line of two texts, for a failure message.
+const firstDiff = (a, b) => {
+  const la = a.split('\n'), lb = b.split('\n');
+  for (let i = 0; i < Math.max(la.length, lb.length); i++)
+    if (la[i] !== lb[i]) return `line ${i + 1}: cli '${la[i]}' studio '${lb[i]}'`;
+  return 'same lines';
+};
+// The luma plane of frame 0 of a mono Y4M.
+const y4mLuma = (buf, w, h) => {
+  const hdr = buf.indexOf(10);
+  const fr = buf.indexOf(10, hdr + 1);
+  return buf.subarray(fr + 1, fr + 1 + w * h);
+};
+// MOTION row k of a BVH text.
+const bvhRow = (text, k) => {
+  const lines = text.split(/\r?\n/);
+  const ft = lines.findIndex((l) => /^\s*frame time/i.test(l));
+  return lines[ft + 1 + k].trim();
+};
+
+const files = [];
+const walk = (d) => {
+  for (const e of fs.readdirSync(d, { withFileTypes: true })) {
+    const p = path.join(d, e.name);
+    if (e.isDirectory()) walk(p);
+    else if (/\.bvh$/i.test(e.name)) files.push(p);
+  }
+};
+if (MOCAP && fs.existsSync(MOCAP)) walk(MOCAP);
+files.sort();
+
+// ---- the number printer on every tie and its neighbours (no data needed) ----
+{
+  // A one-joint BVH whose root position channels carry chosen Q16.16 values:
+  // fk prints them back (the root's origin is its position).
+  const vals = [];
+  for (let k = 0; k < 64; k++) vals.push((k * 1024 + 512) / 65536, (k * 1024 + 511) / 65536, -(k * 1024 + 513) / 65536);
+  vals.push(0.5 / 65536 * 2, -1 / 65536, 32767.9999847412109375, -32767.9999847412109375, 0.9999923706054688);
+  const rows = [];
+  for (let i = 0; i + 2 < vals.length; i += 3) rows.push(`${vals[i].toFixed(12)} ${vals[i + 1].toFixed(12)} ${vals[i + 2].toFixed(12)}`);
+  const bvh = `HIERARCHY\nROOT r\n{\n\tOFFSET 0 0 0\n\tCHANNELS 3 Xposition Yposition Zposition\n}\nMOTION\nFrames: ${rows.length}\nFrame Time: 0.04\n${rows.join('\n')}\n`;
+  const p = path.join(TMP, 'ties.bvh');
+  fs.writeFileSync(p, bvh);
+  const want = cli(['fk', p]).toString();
+  const got = ia.fk(bvh);
+  ok(got === want, `fk of exact ties: ${firstDiff(want, got)}`);
+}
+
+// ---- fk: every file ----
+let fkSame = 0, fkLines = 0;
+for (const f of files) {
+  const text = fs.readFileSync(f, 'latin1');
+  const want = cli(['fk', f]).toString('latin1');
+  let got;
+  try { got = ia.fk(text); } catch (e) { got = `threw ${e.message}`; }
+  if (got === want) fkSame++;
+  fkLines += want.length ? want.split('\n').length - 1 : 0;
+  ok(got === want, `fk ${f}: ${firstDiff(want, got)}`);
+}
+if (files.length) console.log(`studio fk: ${fkSame} of ${files.length} BVH files byte for byte equal to invanim fk (${fkLines} lines)`);
+else console.log(`studio fk: skipped the data files (no ${MOCAP})`);
+
+// ---- render and fit on a few files ----
+const pick = files.filter((f) => /cmu.*(01_01|02_01|131_03)|bandai.*(kick|walk|dance)/i.test(f)).slice(0, 3);
+if (files.length && pick.length < 3) pick.push(...files.slice(0, 3 - pick.length));
+let renderSame = 0, renderN = 0, fitSame = 0, fitN = 0;
+for (const f of pick) {
+  const text = fs.readFileSync(f, 'latin1');
+  const cam = cli(['camera', f]).toString().trim();
+  const nframes = Number(/Frames:\s*(\d+)/i.exec(text)[1]);
+  for (const fr of [0, Math.floor(nframes / 2), nframes - 1]) {
+    for (const textured of [false, true]) {
+      const out = path.join(TMP, 'r.y4m');
+      cli(['render', f, '--camera', cam, '--frames', `${fr}:${fr + 1}`, '-o', out, ...(textured ? ['--textured'] : [])]);
+      const r = ia.render(text, cam, fr, { textured });
+      const want = y4mLuma(fs.readFileSync(out), r.width, r.height);
+      const same = Buffer.compare(Buffer.from(r.luma), Buffer.from(want)) === 0 && r.luma.length === want.length;
+      renderN++;
+      if (same) renderSame++;
+      ok(same, `render ${f} frame ${fr}${textured ? ' textured' : ''}`);
+    }
+  }
+  // fit: the clicks of frame N (invanim project), from the pose 6 frames earlier
+  const n = Math.min(nframes - 1, 30);
+  const pts = path.join(TMP, 'p.txt'), init = path.join(TMP, 'i.txt'), kf = path.join(TMP, 'k.txt');
+  cli(['project', f, '--camera', cam, '--frame', String(n), '-o', pts]);
+  const ptsText = fs.readFileSync(pts, 'latin1');
+  const initText = `${n - 6} ${bvhRow(text, n - 6)}\n`;
+  fs.writeFileSync(init, initText);
+  const hier = text.slice(0, text.search(/^\s*MOTION/im)); // the rest pose: no MOTION rows
+  const hp = path.join(TMP, 'h.bvh');
+  fs.writeFileSync(hp, hier);
+  const few = ptsText.split('\n').filter((l, i) => l && i % 3 === 0).join('\n') + '\n'; // every third joint
+  const fp = path.join(TMP, 'few.txt');
+  fs.writeFileSync(fp, few);
+  const cases = [
+    [f, pts, ['--init', init, '--frame', String(n)], () => ia.fit(text, cam, ptsText, initText, { frame: n })],
+    [f, pts, ['--init', init], () => ia.fit(text, cam, ptsText, initText)],
+    [f, pts, [], () => ia.fit(text, cam, ptsText)],
+    [f, pts, ['--init', init, '--depth-search'], () => ia.fit(text, cam, ptsText, initText, { depthSearch: true })],
+    [hp, pts, [], () => ia.fit(hier, cam, ptsText)],
+    [f, fp, ['--init', init], () => ia.fit(text, cam, few, initText)],
+  ];
+  for (const [skel, points, extra, run] of cases) {
+    const args = ['fit', '--skeleton', skel, '--camera', cam, '--points', points, '-o', kf, ...extra];
+    const r = spawnSync(INV, args, { encoding: 'latin1' });
+    const want = r.status === 0 ? fs.readFileSync(kf, 'latin1') : `exit ${r.status}: ${r.stderr}`;
+    let got;
+    try { got = run(); } catch (e) { got = `threw ${e.message}`; }
+    const wantInfo = (r.stderr || '').split('\n')[0].replace(/^invanim fit: /, '');
+    fitN++;
+    if (got === want) fitSame++;
+    ok(got === want, `fit ${f} ${extra.join(' ')}: cli '${want.slice(0, 80)}' studio '${got.slice(0, 80)}'`);
+    ok(ia.lastInfo === wantInfo, `fit summary ${f} ${extra.join(' ')}: cli '${wantInfo}' studio '${ia.lastInfo}'`);
+  }
+}
+if (pick.length)
+  console.log(`studio render: ${renderSame} of ${renderN} frames equal; fit: ${fitSame} of ${fitN} keyframe lines equal`);
+
+// ---- errors: the CLI's messages ----
+{
+  const bvh = files.length ? fs.readFileSync(files[0], 'latin1')
+    : 'HIERARCHY\nROOT r\n{\n\tOFFSET 0 0 0\n\tCHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n\tEnd Site\n\t{\n\t\tOFFSET 0 10 0\n\t}\n}\nMOTION\nFrames: 1\nFrame Time: 0.04\n0 0 0 0 0 0\n';
+  const bp = path.join(TMP, 'e.bvh');
+  fs.writeFileSync(bp, bvh);
+  for (const cam of ['', '500,160,120,320', '500,160,120,320,240:0,0,0', '500,160,120,320,240:0,0,0:1,2', 'x,160,120,320,240:0,90,400:0,90,0',
+    '4,160,120,320,240:0,90,400:0,90,0', '500,160,120,320.5,240:0,90,400:0,90,0', '500,160,120,0,240:0,90,400:0,90,0',
+    '500,160,120,320,240:0,90,40000:0,90,0', '500,160,120,320,240:0,90,400:0,90,400', '500,160,120,320,240:0,90,0:0,-90,0',
+    '500,160,120,320,240:0,90,400:0,90,0:1', '500,,120,320,240:0,90,400:0,90,0']) {
+    const c = cliErr(['render', bp, '--camera', cam, '--frames', '0:1', '-o', path.join(TMP, 'x.y4m')]);
+    const j = jsErr(() => ia.render(bvh, cam, 0));
+    ok(c.status !== 0 && j === c.err, `render --camera '${cam}': cli '${c.err}' studio '${j}'`);
+  }
+  const broken = bvh.replace(/OFFSET/, 'OFFSTE');
+  fs.writeFileSync(bp, broken);
+  const c = cliErr(['fk', bp]);
+  const j = jsErr(() => ia.fk(broken));
+  ok(c.status === 1 && j === c.err.replace(bp, 'BVH'), `fk of a broken BVH: cli '${c.err}' studio '${j}'`);
+  const short = bvh.trimEnd().split('\n').slice(0, -1).join('\n') + '\n';
+  fs.writeFileSync(bp, short);
+  const c2 = cliErr(['fk', bp]);
+  const j2 = jsErr(() => ia.fk(short));
+  ok(c2.status === 1 && j2 === c2.err.replace(bp, 'BVH'), `fk of a short BVH: cli '${c2.err}' studio '${j2}'`);
+  fs.writeFileSync(bp, bvh);
+  const cam = files.length ? cli(['camera', bp]).toString().trim() : '500,160,120,320,240:0,5,100:0,5,0';
+  const pp = path.join(TMP, 'ep.txt');
+  for (const pts of ['nosuchjoint 10 10\n', `${/ROOT\s+(\S+)/.exec(bvh)[1]} 10\n`, `${/ROOT\s+(\S+)/.exec(bvh)[1]} 10 1e9\n`, '# nothing\n',
+    `${/ROOT\s+(\S+)/.exec(bvh)[1]} -50 -50\n`]) {
+    fs.writeFileSync(pp, pts);
+    const ce = cliErr(['fit', '--skeleton', bp, '--camera', cam, '--points', pp, '-o', path.join(TMP, 'x.txt')]);
+    const je = jsErr(() => ia.fit(bvh, cam, pts));
+    const want = ce.err.replace(pp + ':', 'points:').replace(pp, 'points').replace(/ of the \d+ clicked/, ' of the clicked')
+      .replace(/camera's \d+x\d+ image/, "camera's image");
+    ok(ce.status === 1 && je === want, `fit points '${pts.trim()}': cli '${ce.err}' studio '${je}'`);
+  }
+  try { ia.render(bvh, '500,160,120,320,240:0,90,400:0,90,0', 99999); ok(false, 'render past the last frame'); }
+  catch (e) { ok(/frame 99999: the motion has frames 0\.\./.test(e.message), `render past the last frame: ${e.message}`); }
+}
+
+console.log(`${passed} passed, ${failed} failed`);
+process.exit(failed ? 1 : 0);
