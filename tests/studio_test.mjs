@@ -6,6 +6,7 @@
 //   fit     keyframe lines of invanim fit: --init from the pose 6 frames
 //           earlier, the BVH's first frame, the rest pose (no MOTION), the
 //           depth search
+//   pose2d  the page's overlay: the joints invanim project prints
 //   errors  bad input: the same messages as the CLI's (its file names
 //           replaced by the studio's BVH/points/init labels)
 // Last line: N passed, N failed.
@@ -119,6 +120,11 @@ for (const f of pick) {
   const pts = path.join(TMP, 'p.txt'), init = path.join(TMP, 'i.txt'), kf = path.join(TMP, 'k.txt');
   cli(['project', f, '--camera', cam, '--frame', String(n), '-o', pts]);
   const ptsText = fs.readFileSync(pts, 'latin1');
+  // the page's overlay (pose2d) at the same frame: the joints project prints
+  const [W, H] = cam.split(':')[0].split(',').slice(3).map(Number);
+  const mine = ia.pose2d(text, cam, n).filter((j) => j.u !== null && j.u >= 0 && j.v >= 0 && j.u <= W && j.v <= H)
+    .map((j) => `${j.name} ${j.u.toFixed(6)} ${j.v.toFixed(6)}\n`).join('');
+  ok(mine === ptsText, `pose2d ${f} frame ${n} = invanim project: ${firstDiff(ptsText, mine)}`);
   const initText = `${n - 6} ${bvhRow(text, n - 6)}\n`;
   fs.writeFileSync(init, initText);
   const hier = text.slice(0, text.search(/^\s*MOTION/im)); // the rest pose: no MOTION rows

@@ -847,3 +847,57 @@ EXPORT(st_fit) int st_fit(const char *skel, size_t skel_len, const char *cam_arg
     st_outlen = o.n + ll - 1;
     return 0;
 }
+
+/* ---- the page's overlay: a pose's joints in the image ------------------------- */
+/* The pose of BVH frame `frame`, or of the keyframe line kf when kf_len > 0,
+ * through the camera: one line `joint parent u v` per joint (parent -1 for
+ * the root; u v 6 decimals, or `-` `-` when behind the camera). */
+EXPORT(st_pose2d) int st_pose2d(const char *text, size_t len, const char *cam_arg, size_t cam_len, int frame,
+                                const char *kf, size_t kf_len)
+{
+    ia_camera cam;
+    sb o;
+    size_t cap;
+    int j;
+    st_out = NULL;
+    st_outlen = 0;
+    if (!parse_camera(cam_arg, cam_len, &cam)) return 1;
+    if (load_bvh(text, len)) return 1;
+    if (kf_len) {
+        long index;
+        if (!read_keyframe(kf, kf_len, &index, values)) return 1;
+    } else {
+        ia_bvh_reader rd;
+        ia_bvh_error e;
+        int f;
+        if (frame < 0 || frame >= sk.nframes) return fail("frame: out of the motion's range", NULL, NULL);
+        ia_bvh_reader_init(&rd, text, len, motion_at, motion_line);
+        for (f = 0; f <= frame; f++)
+            if (ia_bvh_next_frame(&rd, &sk, values, &e) != IA_OK) return fail_line("BVH", e.line, e.msg);
+    }
+    ia_pose_from_channels(&sk, values, &pose);
+    ia_fk(&sk, &pose, world);
+    cap = (size_t)sk.njoints * (INVANIM_MAX_NAME + 48) + 1;
+    if (!(o.p = (char *)st_arena(cap))) return fail("out of memory", NULL, NULL);
+    o.n = 0;
+    o.cap = cap;
+    for (j = 0; j < sk.njoints; j++) {
+        ia_fix u, v, d;
+        sb_s(&o, sk.j[j].name);
+        sb_c(&o, ' ');
+        sb_i(&o, sk.j[j].parent);
+        if (ia_camera_project(&cam, world[j].t, &u, &v, &d)) {
+            sb_c(&o, ' ');
+            fix_dec(&o, u, 6);
+            sb_c(&o, ' ');
+            fix_dec(&o, v, 6);
+        } else {
+            sb_s(&o, " - -");
+        }
+        sb_c(&o, '\n');
+    }
+    if (o.n >= o.cap) return fail("internal error: the overlay does not fit", NULL, NULL);
+    st_out = o.p;
+    st_outlen = o.n;
+    return 0;
+}

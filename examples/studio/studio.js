@@ -65,6 +65,21 @@ export async function loadInvanim(wasmBytes) {
       api.lastInfo = cstr(x.st_info());
       return dec.decode(out());
     },
+    // The page's overlay: every joint of BVH frame `frame` (or of the
+    // keyframe line kfText) in the image: [{name, parent, u, v}] (u, v null
+    // behind the camera).
+    pose2d(bvhText, camera, frame = 0, kfText = null) {
+      x.st_reset();
+      const [b, bl] = put(bvhText);
+      const [c, cl] = put(String(camera));
+      const [k, kl] = kfText ? put(kfText) : [0, 0];
+      check(x.st_pose2d(b, bl, c, cl, frame | 0, k, kl), 'pose2d');
+      return dec.decode(out()).split('\n').filter((l) => l).map((l) => {
+        const f = l.split(' ');
+        const v = f.pop(), u = f.pop(), parent = Number(f.pop());
+        return { name: f.join(' '), parent, u: u === '-' ? null : Number(u), v: v === '-' ? null : Number(v) };
+      });
+    },
   };
   return api;
 }
