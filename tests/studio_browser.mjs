@@ -1,0 +1,215 @@
+// tests/studio_browser.mjs BUILD TMP BVH CHROMIUM - the studio page in
+// headless Chromium, driven by the DevTools protocol (a small WebSocket
+// client here: no npm package, node 18 is enough): the page served from BUILD/studio by a local server, the BVH
+// opened through its file picker, the camera typed, joints clicked with real
+// mouse events; the page's saved keyframe must equal `invanim fit`'s for the
+// same clicks (its points text), one point dragged with the fit following
+// (the time of each fit measured), screenshots into BUILD/studio/screenshots.
+// Last line: N passed, N failed.
+import { spawn, execFileSync, spawnSync } from 'node:child_process';
+import fs from 'node:fs';
+import crypto from 'node:crypto';
+import http from 'node:http';
+import path from 'node:path';
+
+const [B, TMP, BVH, CHROMIUM] = process.argv.slice(2);
+const INV = path.join(B, 'invanim');
+const ROOT = path.resolve(B, 'studio');
+const SHOTS = path.join(ROOT, 'screenshots');
+let passed = 0, failed = 0;
+const ok = (c, what) => { if (c) passed++; else { failed++; console.log(`FAIL ${what}`); } };
+const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
+
+// A WebSocket client (RFC 6455, text frames) over node:http, for node
+// without a global WebSocket (Debian 12's node 18): enough for DevTools.
+function wsConnect(wsUrl, onText) {
+  return new Promise((resolve, reject) => {
+    const u = new URL(wsUrl);
+    const req = http.request({ host: u.hostname, port: u.port, path: u.pathname, headers: {
+      Connection: 'Upgrade', Upgrade: 'websocket', 'Sec-WebSocket-Version': '13',
+      'Sec-WebSocket-Key': crypto.randomBytes(16).toString('base64') } });
+    req.on('error', reject);
+    req.on('upgrade', (res, sock, head) => {
+      let buf = head, parts = [];
+      sock.on('data', (d) => {
+        buf = Buffer.concat([buf, d]);
+        for (;;) {
+          if (buf.length < 2) return;
+          const fin = buf[0] & 0x80, op = buf[0] & 15;
+          let len = buf[1] & 127, at = 2;
+          if (len === 126) { if (buf.length < 4) return; len = buf.readUInt16BE(2); at = 4; }
+          else if (len === 127) { if (buf.length < 10) return; len = Number(buf.readBigUInt64BE(2)); at = 10; }
+          if (buf.length < at + len) return;
+          const payload = buf.subarray(at, at + len);
+          buf = buf.subarray(at + len);
+          if (op === 1 || op === 0) {
+            parts.push(payload);
+            if (fin) { onText(Buffer.concat(parts).toString('utf8')); parts = []; }
+          }
+        }
+      });
+      resolve({
+        send(text) {
+          const p = Buffer.from(text, 'utf8'), mask = crypto.randomBytes(4);
+          const h = p.length < 126 ? Buffer.from([0x81, 0x80 | p.length])
+            : p.length < 65536 ? Buffer.from([0x81, 0x80 | 126, p.length >> 8, p.length & 255])
+              : (() => { const b = Buffer.alloc(10); b[0] = 0x81; b[1] = 0x80 | 127; b.writeBigUInt64BE(BigInt(p.length), 2); return b; })();
+          for (let i = 0; i < p.length; i++) p[i] ^= mask[i & 3];
+          sock.write(Buffer.concat([h, mask, p]));
+        },
+        close() { sock.destroy(); },
+      });
+    });
+    req.end();
+  });
+}
+
+// ---- a static server for the page ----
+const types = { '.html': 'text/html', '.js': 'text/javascript', '.wasm': 'application/wasm', '.png': 'image/png' };
+const server = http.createServer((req, res) => {
+  const p = path.join(ROOT, path.normalize(decodeURIComponent(req.url.split('?')[0])).replace(/^(\.\.[/\\])+/, ''));
+  fs.readFile(p, (err, data) => {
+    if (err) { res.writeHead(404); res.end(); return; }
+    res.writeHead(200, { 'Content-Type': types[path.extname(p)] || 'application/octet-stream' });
+    res.end(data);
+  });
+});
+await new Promise((r) => server.listen(0, '127.0.0.1', r));
+const url = `http://127.0.0.1:${server.address().port}/index.html`;
+
+// ---- Chromium ----
+const chrome = spawn(CHROMIUM, ['--headless=new', '--no-sandbox', '--disable-gpu', '--no-first-run', '--remote-debugging-port=0',
+  `--user-data-dir=${path.join(TMP, 'chrome')}`, '--window-size=1200,900', 'about:blank'], { stdio: ['ignore', 'ignore', 'pipe'] });
+let done = false;
+const finish = (code) => {
+  if (done) return;
+  done = true;
+  try { chrome.kill(); } catch { /* gone */ }
+  server.close();
+  console.log(`${passed} passed, ${failed} failed`);
+  process.exit(code);
+};
+setTimeout(() => { console.log('FAIL browser test: timed out'); failed++; finish(1); }, 120000).unref();
+const wsBrowser = await new Promise((resolve, reject) => {
+  let err = '';
+  chrome.stderr.on('data', (d) => {
+    err += d;
+    const m = /DevTools listening on (ws:\/\/\S+)/.exec(err);
+    if (m) resolve(m[1]);
+  });
+  chrome.on('exit', (c) => reject(new Error(`chromium exited ${c}: ${err}`)));
+});
+const port = new URL(wsBrowser).port;
+const targets = await (await fetch(`http://127.0.0.1:${port}/json/list`)).json();
+const page = targets.find((t) => t.type === 'page');
+let seq = 0;
+const pending = new Map();
+const events = [];
+const ws = await wsConnect(page.webSocketDebuggerUrl, (text) => {
+  const m = JSON.parse(text);
+  if (m.id && pending.has(m.id)) { pending.get(m.id)(m); pending.delete(m.id); } else events.push(m);
+});
+const send = (method, params = {}) => new Promise((resolve, reject) => {
+  const id = ++seq;
+  pending.set(id, (m) => (m.error ? reject(new Error(`${method}: ${m.error.message}`)) : resolve(m.result)));
+  ws.send(JSON.stringify({ id, method, params }));
+});
+const evaluate = async (expr) => {
+  const r = await send('Runtime.evaluate', { expression: expr, awaitPromise: true, returnByValue: true });
+  if (r.exceptionDetails) throw new Error(`${expr}: ${r.exceptionDetails.exception?.description || r.exceptionDetails.text}`);
+  return r.result.value;
+};
+const waitFor = async (expr, what, ms = 20000) => {
+  const t = Date.now();
+  while (Date.now() - t < ms) {
+    try { if (await evaluate(expr)) return true; } catch { /* not yet */ }
+    await sleep(50);
+  }
+  throw new Error(`timed out waiting for ${what}`);
+};
+const shot = async (name) => {
+  const r = await send('Page.captureScreenshot', { format: 'png' });
+  fs.mkdirSync(SHOTS, { recursive: true });
+  fs.writeFileSync(path.join(SHOTS, name), Buffer.from(r.data, 'base64'));
+};
+const mouse = (type, x, y) => send('Input.dispatchMouseEvent', { type, x, y, button: 'left', buttons: type === 'mouseReleased' ? 0 : 1, clickCount: 1 });
+
+try {
+  await send('Page.enable');
+  await send('Runtime.enable');
+  await send('Emulation.setDeviceMetricsOverride', { width: 1200, height: 900, deviceScaleFactor: 1, mobile: false });
+  // the first load starts the browser's renderer; the second (cache
+  // disabled) is the one measured: navigation start to the first frame drawn
+  await send('Page.navigate', { url });
+  await waitFor('window.studio && window.studio.drawn > 0', 'the page and its first frame');
+  const coldMs = Math.round(await evaluate('window.studio.firstFrameMs'));
+  await send('Network.enable');
+  await send('Network.setCacheDisabled', { cacheDisabled: true });
+  const t0 = Date.now();
+  await send('Page.navigate', { url: url + '?again' });
+  await waitFor("window.studio && window.studio.drawn > 0 && location.search === '?again'", 'the page loaded again');
+  const wallMs = Date.now() - t0;
+  const loadMs = Math.round(await evaluate('window.studio.firstFrameMs'));
+  const errs = events.filter((e) => e.method === 'Runtime.exceptionThrown');
+  ok(errs.length === 0, `page loads without exceptions: ${JSON.stringify(errs.slice(0, 1))}`);
+  ok(loadMs < 1000, `page load to first frame drawn under 1 s: ${loadMs} ms from navigation start (${wallMs} ms through the protocol)`);
+  await shot('0-empty.png');
+
+  // open the BVH through the file picker
+  const doc = await send('DOM.getDocument');
+  const input = await send('DOM.querySelector', { nodeId: doc.root.nodeId, selector: '#bvhFile' });
+  await send('DOM.setFileInputFiles', { nodeId: input.nodeId, files: [path.resolve(BVH)] });
+  await waitFor("document.getElementById('joints').options.length > 0", 'the joint list');
+  const cam = execFileSync(INV, ['camera', BVH]).toString().trim();
+  const N = 30;
+  await evaluate(`(() => { const c = document.getElementById('camera'); c.value = ${JSON.stringify(cam)};
+    c.dispatchEvent(new Event('change')); const f = document.getElementById('frame'); f.value = ${N};
+    f.dispatchEvent(new Event('change')); document.getElementById('live').checked = false; return 1; })()`);
+  await shot('1-frame.png');
+  ok(await evaluate("document.getElementById('msg').textContent === ''"), 'the frame renders without an error');
+  // the joints to click: frame N's projection (invanim project), spread apart
+  const proj = execFileSync(INV, ['project', BVH, '--camera', cam, '--frame', String(N)]).toString().trim().split('\n')
+    .map((l) => { const f = l.split(' '); return { name: f.slice(0, -2).join(' '), x: Number(f.at(-2)), y: Number(f.at(-1)) }; });
+  const chosen = [];
+  for (const p of proj)
+    if (chosen.every((q) => Math.hypot(q.x - p.x, q.y - p.y) > 10)) chosen.push(p);
+  const rect = await evaluate("(() => { const r = document.getElementById('view').getBoundingClientRect(); return [r.left, r.top]; })()");
+  for (const p of chosen) {
+    await evaluate(`(() => { document.getElementById('joints').value = ${JSON.stringify(p.name)}; return 1; })()`);
+    const x = rect[0] + Math.round(p.x), y = rect[1] + Math.round(p.y);
+    await mouse('mousePressed', x, y);
+    await mouse('mouseReleased', x, y);
+  }
+  const ptsText = await evaluate("document.getElementById('points').value");
+  ok(ptsText.trim().split('\n').length === chosen.length, `${chosen.length} clicks give ${chosen.length} points: ${ptsText.slice(0, 200)}`);
+  await evaluate("(() => { document.getElementById('fit').click(); document.getElementById('save').click(); return 1; })()");
+  const kfs = await evaluate("document.getElementById('kfs').value");
+  const pp = path.join(TMP, 'browser_points.txt'), kp = path.join(TMP, 'browser_kf.txt');
+  fs.writeFileSync(pp, ptsText);
+  const r = spawnSync(INV, ['fit', '--skeleton', BVH, '--camera', cam, '--points', pp, '--frame', String(N), '-o', kp], { encoding: 'utf8' });
+  const want = r.status === 0 ? fs.readFileSync(kp, 'utf8') : `exit ${r.status} ${r.stderr}`;
+  ok(kfs === want, `the saved keyframe equals invanim fit's for the same clicks: cli '${want.slice(0, 90)}' page '${kfs.slice(0, 90)}'`);
+  ok(kfs.startsWith(`${N} `), `the keyframe carries frame index ${N}`);
+  await shot('2-fitted.png');
+
+  // drag the first point with the fit following each move
+  await evaluate("(() => { document.getElementById('live').checked = true; window.studio.timings.length = 0; return 1; })()");
+  const p0 = chosen[0];
+  let x = rect[0] + Math.round(p0.x), y = rect[1] + Math.round(p0.y);
+  await mouse('mousePressed', x, y);
+  for (let k = 0; k < 10; k++) { x += 1; y += 1; await mouse('mouseMoved', x, y); }
+  await mouse('mouseReleased', x, y);
+  const timings = await evaluate('window.studio.timings.slice()');
+  const sorted = timings.slice().sort((a, b) => a - b);
+  ok(timings.length === 10, `10 drag moves, 10 fits: ${timings.length}`);
+  const after = await evaluate("document.getElementById('kf').value");
+  ok(after.trim() !== kfs.trim(), 'the fit followed the drag (a different keyframe)');
+  await shot('3-dragged.png');
+  console.log(`studio browser: page load to first frame ${loadMs} ms from navigation start, no cache (${wallMs} ms wall through the protocol; the first load, the renderer starting, ${coldMs} ms); ${chosen.length} joints clicked; fit per drag move median ${sorted[Math.floor(sorted.length / 2)]?.toFixed(1)} ms, max ${sorted.at(-1)?.toFixed(1)} ms (31-joint body); screenshots in ${SHOTS}`);
+  ws.close();
+  finish(failed ? 1 : 0);
+} catch (e) {
+  console.log(`FAIL browser test: ${e.message}`);
+  failed++;
+  finish(1);
+}
