@@ -200,12 +200,21 @@ try {
   for (let k = 0; k < 10; k++) { x += 1; y += 1; await mouse('mouseMoved', x, y); }
   await mouse('mouseReleased', x, y);
   const timings = await evaluate('window.studio.timings.slice()');
-  const sorted = timings.slice().sort((a, b) => a - b);
-  ok(timings.length === 10, `10 drag moves, 10 fits: ${timings.length}`);
+  const live = timings.filter((t) => t.live).map((t) => t.ms).sort((a, b) => a - b);
+  const liveFit = timings.filter((t) => t.live).map((t) => t.fitMs).sort((a, b) => a - b);
+  const full = timings.filter((t) => !t.live).map((t) => t.ms);
+  ok(live.length === 10 && full.length === 1, `10 drag moves, 10 previews and the fit on release: ${live.length} + ${full.length}`);
   const after = await evaluate("document.getElementById('kf').value");
-  ok(after.trim() !== kfs.trim(), 'the fit followed the drag (a different keyframe)');
+  ok(/^30 /.test(after) && after.trim() !== kfs.trim(), `the fit followed the drag (a different keyframe): '${after.slice(0, 60)}'`);
+  // the fit on release is the CLI's for the dragged points
+  const pts2 = await evaluate("document.getElementById('points').value");
+  fs.writeFileSync(pp, pts2);
+  const r2 = spawnSync(INV, ['fit', '--skeleton', BVH, '--camera', cam, '--points', pp, '--frame', String(N), '-o', kp], { encoding: 'utf8' });
+  ok(r2.status === 0 && fs.readFileSync(kp, 'utf8') === after, 'the fit on release equals invanim fit\'s');
+  const sorted = live;
+  ok(live.length && live[Math.floor(live.length / 2)] < 16, `a drag move re-fits and redraws the figure within an animation frame (16 ms), median: ${live[Math.floor(live.length / 2)]} ms`);
   await shot('3-dragged.png');
-  console.log(`studio browser: page load to first frame ${loadMs} ms from navigation start, no cache (${wallMs} ms wall through the protocol; the first load, the renderer starting, ${coldMs} ms); ${chosen.length} joints clicked; fit per drag move median ${sorted[Math.floor(sorted.length / 2)]?.toFixed(1)} ms, max ${sorted.at(-1)?.toFixed(1)} ms (31-joint body); screenshots in ${SHOTS}`);
+  console.log(`studio browser: page load to first frame ${loadMs} ms from navigation start, no cache (${wallMs} ms wall through the protocol; the first load, the renderer starting, ${coldMs} ms); ${chosen.length} joints clicked; per drag move the figure re-fitted and redrawn in median ${sorted[Math.floor(sorted.length / 2)]?.toFixed(1)} ms, max ${sorted.at(-1)?.toFixed(1)} ms (the preview fit ${liveFit[Math.floor(liveFit.length / 2)]?.toFixed(1)} ms), the CLI's fit on release ${full[0]?.toFixed(1)} ms (31-joint body); screenshots in ${SHOTS}`);
   ws.close();
   finish(failed ? 1 : 0);
 } catch (e) {

@@ -43,7 +43,10 @@ static void *st_arena(size_t n)
     return (void *)at;
 }
 
-EXPORT(st_reset) void st_reset(void) { arena_top = 0; }
+static size_t arena_floor; /* st_pin: what st_reset keeps (the page's BVH text) */
+EXPORT(st_reset) void st_reset(void) { arena_top = arena_floor; }
+EXPORT(st_pin) void st_pin(void) { arena_floor = arena_top; }
+EXPORT(st_unpin) void st_unpin(void) { arena_floor = 0; arena_top = 0; }
 EXPORT(st_alloc) void *st_alloc(size_t n) { return st_arena(n ? n : 1); }
 
 static char st_err[320];
@@ -762,9 +765,12 @@ static int nodes_in_view(const ia_fix *vals, const ia_camera *c)
 
 /* invanim fit --skeleton S --camera C --points P [--init I] [--frame N]
  * [--depth-search]: the keyframe line into st_out, the summary into
- * st_info.  init_len 0: no --init; frame < 0: no --frame. */
+ * st_info.  init_len 0: no --init; frame < 0: no --frame.  flags: 1 the
+ * depth search; 2 the page's preview while a joint is dragged (not the
+ * CLI's fit: no depth-flip restarts, at most 6 LM trials, meant to start
+ * from the last fit). */
 EXPORT(st_fit) int st_fit(const char *skel, size_t skel_len, const char *cam_arg, size_t cam_len, const char *pts,
-                          size_t pts_len, const char *init_text, size_t init_len, int frame, int depth_search)
+                          size_t pts_len, const char *init_text, size_t init_len, int frame, int flags)
 {
     static ia_pose init, out;
     ia_camera cam;
@@ -812,7 +818,11 @@ EXPORT(st_fit) int st_fit(const char *skel, size_t skel_len, const char *cam_arg
     need = ia_fit_work_bytes(&sk, nobs);
     if (!(work = st_arena(need ? need : 1))) return fail("out of memory", NULL, NULL);
     ia_fit_default_params(&fp);
-    if (depth_search) fp.depth_evals = 12;
+    if (flags & 1) fp.depth_evals = 12;
+    if (flags & 2) {
+        fp.flip_iters = 0;
+        fp.max_iters = 6;
+    }
     st = ia_fit_pose(&sk, &cam, obs, nobs, &init, &fp, work, need, &out, &rep);
     if (st != IA_OK && st != IA_ERR_NOCONV)
         return fail(ia_strerror(st), st == IA_ERR_ARG ? " (is every clicked joint in front of the camera?)" : "",

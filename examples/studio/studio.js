@@ -8,7 +8,9 @@
 //                                             `invanim render --frames F:F+1` writes
 //   ia.fit(skeletonText, camera, pointsText, initText, {frame, depthSearch})
 //                                          -> the keyframe line `invanim fit` writes
-//                                             (ia.lastInfo: its stderr summary)
+//                                             (ia.lastInfo: its stderr summary;
+//                                             {live: true}: the page's quick preview
+//                                             while dragging, not the CLI's fit)
 //
 // Errors are thrown as Error with the core's message.
 
@@ -36,32 +38,44 @@ export async function loadInvanim(wasmBytes) {
   const check = (rc, what) => {
     if (rc !== 0) throw new Error(`invanim ${what}: ${cstr(x.st_error())}`);
   };
+  // The BVH text stays in the wasm memory between calls (the page calls
+  // with the same text on every drag move): copied once, kept below the
+  // arena's reset point.
+  let pinned = { text: null, at: [0, 0] };
+  const begin = (bvhText) => {
+    if (bvhText !== pinned.text) {
+      x.st_unpin();
+      pinned = { text: null, at: [0, 0] };
+      const at = put(bvhText);
+      x.st_pin();
+      pinned = { text: bvhText, at };
+    }
+    x.st_reset();
+    return pinned.at;
+  };
   const out = () => mem().slice(x.st_out_ptr(), x.st_out_ptr() + x.st_out_len());
   const api = {
     exports: x,
     lastInfo: '',
     fk(bvhText) {
-      x.st_reset();
-      const [b, bl] = put(bvhText);
+      const [b, bl] = begin(bvhText);
       check(x.st_fk(b, bl), 'fk');
       return dec.decode(out());
     },
     render(bvhText, camera, frame = 0, opts = {}) {
-      x.st_reset();
-      const [b, bl] = put(bvhText);
+      const [b, bl] = begin(bvhText);
       const [c, cl] = put(String(camera));
       check(x.st_render(b, bl, c, cl, frame | 0, opts.textured ? 1 : 0), 'render');
       const luma = out();
       return { width: x.st_width(), height: x.st_height(), luma };
     },
     fit(skeletonText, camera, pointsText, initText = null, opts = {}) {
-      x.st_reset();
-      const [s, sl] = put(skeletonText);
+      const [s, sl] = begin(skeletonText);
       const [c, cl] = put(String(camera));
       const [p, pl] = put(pointsText);
       const [i, il] = initText ? put(initText) : [0, 0];
       const frame = opts.frame === undefined || opts.frame === null ? -1 : opts.frame | 0;
-      check(x.st_fit(s, sl, c, cl, p, pl, i, il, frame, opts.depthSearch ? 1 : 0), 'fit');
+      check(x.st_fit(s, sl, c, cl, p, pl, i, il, frame, (opts.depthSearch ? 1 : 0) | (opts.live ? 2 : 0)), 'fit');
       api.lastInfo = cstr(x.st_info());
       return dec.decode(out());
     },
@@ -69,8 +83,7 @@ export async function loadInvanim(wasmBytes) {
     // keyframe line kfText) in the image: [{name, parent, u, v}] (u, v null
     // behind the camera).
     pose2d(bvhText, camera, frame = 0, kfText = null) {
-      x.st_reset();
-      const [b, bl] = put(bvhText);
+      const [b, bl] = begin(bvhText);
       const [c, cl] = put(String(camera));
       const [k, kl] = kfText ? put(kfText) : [0, 0];
       check(x.st_pose2d(b, bl, c, cl, frame | 0, k, kl), 'pose2d');
