@@ -214,6 +214,15 @@ try {
   const sorted = live;
   ok(live.length && live[Math.floor(live.length / 2)] < 16, `a drag move re-fits and redraws the figure within an animation frame (16 ms), median: ${live[Math.floor(live.length / 2)]} ms`);
   await shot('3-dragged.png');
+  // the orbit: the camera string follows the slider, the frame still renders
+  const moved = await evaluate(`(() => { const o = document.getElementById('orbit'); o.value = 40;
+    o.dispatchEvent(new Event('input')); return [document.getElementById('camera').value, document.getElementById('msg').textContent]; })()`);
+  const cp = moved[0].split(':').map((g) => g.split(','));
+  ok(moved[0] !== cam && cp.length === 3 && cp[0].length === 5 && cp[1].length === 3 && cp[2].length === 3 && moved[1] === '',
+    `the orbit slider turns the camera: '${moved[0]}' ${moved[1]}`);
+  const tr = spawnSync(INV, ['project', BVH, '--camera', moved[0], '--frame', String(N)], { encoding: 'utf8' });
+  ok(tr.status === 0, `the orbited camera string is one invanim takes and sees the body: ${tr.stderr.trim()}`);
+  await shot('4-orbited.png');
   console.log(`studio browser: page load to first frame ${loadMs} ms from navigation start, no cache (${wallMs} ms wall through the protocol; the first load, the renderer starting, ${coldMs} ms); ${chosen.length} joints clicked; per drag move the figure re-fitted and redrawn in median ${sorted[Math.floor(sorted.length / 2)]?.toFixed(1)} ms, max ${sorted.at(-1)?.toFixed(1)} ms (the preview fit ${liveFit[Math.floor(liveFit.length / 2)]?.toFixed(1)} ms), the CLI's fit on release ${full[0]?.toFixed(1)} ms (31-joint body); screenshots in ${SHOTS}`);
   ws.close();
   finish(failed ? 1 : 0);

@@ -113,6 +113,9 @@ for (const f of pick) {
       renderN++;
       if (same) renderSame++;
       ok(same, `render ${f} frame ${fr}${textured ? ' textured' : ''}`);
+      // the same pose given as a keyframe line (the page's views of a fit)
+      const kr = ia.render(text, cam, 0, { textured, pose: `7 ${bvhRow(text, fr)}\n` });
+      ok(Buffer.compare(Buffer.from(kr.luma), Buffer.from(want)) === 0, `render ${f} frame ${fr} as a keyframe pose`);
     }
   }
   // fit: the clicks of frame N (invanim project), from the pose 6 frames earlier

@@ -460,8 +460,12 @@ static int parse_camera(const char *arg, size_t alen, ia_camera *c)
 }
 
 /* ---- render: one frame's luma (invanim render --frames F:F+1) ----------------- */
+static int read_keyframe(const char *text, size_t len, long *index, ia_fix *vals);
+
+/* kf_len > 0: the pose of the keyframe line kf instead of frame `frame`
+ * (the page's views of a fit). */
 EXPORT(st_render) int st_render(const char *text, size_t len, const char *cam_arg, size_t cam_len, int frame,
-                                int textured)
+                                int textured, const char *kf, size_t kf_len)
 {
     static ia_body_shape shape;
     ia_camera cam;
@@ -477,8 +481,12 @@ EXPORT(st_render) int st_render(const char *text, size_t len, const char *cam_ar
     st_outlen = 0;
     if (!parse_camera(cam_arg, cam_len, &cam)) return 1;
     if (load_bvh(text, len)) return 1;
-    if (sk.nframes <= 0) return fail("BVH: no frames", NULL, NULL);
-    if (frame < 0 || frame >= sk.nframes) {
+    if (kf_len) {
+        long index;
+        if (!read_keyframe(kf, kf_len, &index, values)) return 1;
+    } else if (sk.nframes <= 0) {
+        return fail("BVH: no frames", NULL, NULL);
+    } else if (frame < 0 || frame >= sk.nframes) {
         sb b = err_sb();
         sb_s(&b, "frame ");
         sb_i(&b, frame);
@@ -497,7 +505,7 @@ EXPORT(st_render) int st_render(const char *text, size_t len, const char *cam_ar
     im.height = cam.height;
     im.stride = cam.width;
     ia_bvh_reader_init(&rd, text, len, motion_at, motion_line);
-    for (f = 0; f <= frame; f++) {
+    for (f = 0; f <= frame && !kf_len; f++) {
         st = ia_bvh_next_frame(&rd, &sk, values, &e);
         if (st != IA_OK) return fail_line("BVH", e.line, st == IA_ERR_EOF ? "fewer frames than declared" : e.msg);
     }

@@ -6,6 +6,7 @@
 //   ia.render(bvhText, camera, frame, {textured})
 //                                          -> {width, height, luma}: the frame
 //                                             `invanim render --frames F:F+1` writes
+//                                             ({pose: keyframeLine}: that pose instead)
 //   ia.fit(skeletonText, camera, pointsText, initText, {frame, depthSearch})
 //                                          -> the keyframe line `invanim fit` writes
 //                                             (ia.lastInfo: its stderr summary;
@@ -65,7 +66,8 @@ export async function loadInvanim(wasmBytes) {
     render(bvhText, camera, frame = 0, opts = {}) {
       const [b, bl] = begin(bvhText);
       const [c, cl] = put(String(camera));
-      check(x.st_render(b, bl, c, cl, frame | 0, opts.textured ? 1 : 0), 'render');
+      const [k, kl] = opts.pose ? put(opts.pose) : [0, 0];
+      check(x.st_render(b, bl, c, cl, frame | 0, opts.textured ? 1 : 0, k, kl), 'render');
       const luma = out();
       return { width: x.st_width(), height: x.st_height(), luma };
     },
