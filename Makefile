@@ -22,6 +22,8 @@
 #   make test-devices    checks on real devices when there are any (GPIO chips)
 #   make test-ports-new  make test against libcamera 0.7.1 and libgpiod 2.2.4,
 #                        built once from ../shared/vendor (make vendor-ports)
+#   make studio          the core in a web page: build/studio (clang wasm32)
+#   make test-studio     its JS API and page against the CLI (node, Chromium)
 #   make cross           Cortex-M0/M4 builds of the core, and the unit tests on
 #                        32-bit ARM under qemu-arm
 #   make install PREFIX=/usr/local

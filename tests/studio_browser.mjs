@@ -223,6 +223,24 @@ try {
   const tr = spawnSync(INV, ['project', BVH, '--camera', moved[0], '--frame', String(N)], { encoding: 'utf8' });
   ok(tr.status === 0, `the orbited camera string is one invanim takes and sees the body: ${tr.stderr.trim()}`);
   await shot('4-orbited.png');
+  // a Y4M video opened by its file picker: the frame shown is the video's luma
+  const vp = path.join(TMP, 'clip.y4m');
+  execFileSync(INV, ['render', BVH, '--camera', cam, '--frames', `${N - 2}:${N + 1}`, '--textured', '-o', vp], { stdio: 'ignore' });
+  const vin = await send('DOM.querySelector', { nodeId: doc.root.nodeId, selector: '#y4mFile' });
+  await send('DOM.setFileInputFiles', { nodeId: vin.nodeId, files: [path.resolve(vp)] });
+  await waitFor('window.studio.S.video && window.studio.S.video.frames.length === 3', 'the video');
+  // (no overlay: the points and the fit cleared first)
+  await evaluate(`(() => { window.studio.S.points.clear(); window.studio.S.fitted = null;
+    const f = document.getElementById('frame'); f.value = 1; f.dispatchEvent(new Event('change')); return 1; })()`);
+  const shown = await evaluate(`(() => { const c = document.getElementById('view'); const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
+    const out = []; for (let i = 0; i < d.length; i += 4) out.push(d[i]); return [c.width, c.height, out.join(',')]; })()`);
+  const vbuf = fs.readFileSync(vp), [vw, vh] = [Number(/ W(\d+)/.exec(vbuf.subarray(0, 100))[1]), Number(/ H(\d+)/.exec(vbuf.subarray(0, 100))[1])];
+  let at = vbuf.indexOf(10) + 1;
+  at = vbuf.indexOf(10, at) + 1 + vw * vh; // past frame 0 (mono)
+  at = vbuf.indexOf(10, at) + 1;
+  const luma1 = Array.from(vbuf.subarray(at, at + vw * vh)).join(',');
+  ok(shown[0] === vw && shown[1] === vh && shown[2] === luma1, `the page shows the video's frame 1 (${vw}x${vh}) pixel for pixel`);
+  await shot('5-video.png');
   console.log(`studio browser: page load to first frame ${loadMs} ms from navigation start, no cache (${wallMs} ms wall through the protocol; the first load, the renderer starting, ${coldMs} ms); ${chosen.length} joints clicked; per drag move the figure re-fitted and redrawn in median ${sorted[Math.floor(sorted.length / 2)]?.toFixed(1)} ms, max ${sorted.at(-1)?.toFixed(1)} ms (the preview fit ${liveFit[Math.floor(liveFit.length / 2)]?.toFixed(1)} ms), the CLI's fit on release ${full[0]?.toFixed(1)} ms (31-joint body); screenshots in ${SHOTS}`);
   ws.close();
   finish(failed ? 1 : 0);
