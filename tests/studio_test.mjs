@@ -81,6 +81,46 @@ files.sort();
   ok(got === want, `fk of exact ties: ${firstDiff(want, got)}`);
 }
 
+// ---- the decimal reader: keyframe values of up to 9 decimals, exponents,
+// signs, against the CLI's strtod (invanim keyframes --only writes them back) ----
+{
+  const nch = 60, lines = [];
+  let seed = 12345;
+  const rnd = () => { seed = (seed * 1103515245 + 12345) % 2147483648; return seed / 2147483648; };
+  const bvh = `HIERARCHY\nROOT r\n{\n\tOFFSET 0 0 0\n\tCHANNELS 3 Xposition Yposition Zposition\n` +
+    Array.from({ length: nch / 3 - 1 }, (_, i) => `\tJOINT j${i}\n\t{\n\t\tOFFSET 0 1 0\n\t\tCHANNELS 3 Xposition Yposition Zposition\n`).join('') +
+    '\t\tEnd Site\n\t\t{\n\t\t\tOFFSET 0 1 0\n\t\t}\n' + '\t}\n'.repeat(nch / 3 - 1) + '}\nMOTION\nFrames: 1\nFrame Time: 0.04\n' +
+    Array(nch).fill('0').join(' ') + '\n';
+  for (let l = 0; l < 40; l++) {
+    const v = [];
+    for (let k = 0; k < nch; k++) {
+      const mag = Math.pow(10, Math.floor(rnd() * 5)) * rnd(), nd = Math.floor(rnd() * 10), sgn = rnd() < 0.5 ? '-' : rnd() < 0.1 ? '+' : '';
+      let t = sgn + mag.toFixed(nd);
+      const r = rnd();
+      if (r < 0.05) t = `${sgn}${Math.floor(mag * 1000)}e-3`;
+      else if (r < 0.08) t = `${sgn}0.${Math.floor(rnd() * 1e6)}E+1`;
+      else if (r < 0.1) t = `${sgn}.5`;
+      else if (r < 0.12) t = `${sgn}${((2 * k * 512 + 1) / 131072).toFixed(17)}`; // exactly half-way between two Q16.16 values
+      v.push(t);
+    }
+    lines.push(`${l} ${v.join(' ')}`);
+  }
+  const sp = path.join(TMP, 'dec.bvh'), kp = path.join(TMP, 'dec.txt'), op = path.join(TMP, 'dec_out.bvh');
+  fs.writeFileSync(sp, bvh);
+  fs.writeFileSync(kp, lines.join('\n') + '\n');
+  execFileSync(INV, ['keyframes', kp, '--skeleton', sp, '-o', op, '--only']);
+  const rows = fs.readFileSync(op, 'utf8').split('\n');
+  const at = rows.findIndex((r) => /^Frame Time/.test(r)) + 1;
+  let same = 0;
+  for (let l = 0; l < lines.length; l++) {
+    const got = ia.keyframe(bvh, lines[l] + '\n');
+    if (got === `${l} ${rows[at + l]}\n`) same++;
+    else console.log(`FAIL decimal line ${l}: ${firstDiff(`${l} ${rows[at + l]}`, got.trimEnd()).slice(0, 200)}`);
+  }
+  ok(same === lines.length, `the decimal reader equals strtod + ia_fix_from_double on ${lines.length * nch} values`);
+  console.log(`studio decimals: ${same} of ${lines.length} keyframe lines (${nch} values each) read as the CLI reads them`);
+}
+
 // ---- fk: every file ----
 let fkSame = 0, fkLines = 0;
 for (const f of files) {

@@ -919,3 +919,30 @@ EXPORT(st_pose2d) int st_pose2d(const char *text, size_t len, const char *cam_ar
     st_outlen = o.n;
     return 0;
 }
+
+/* ---- keyframe lines -------------------------------------------------------------- */
+/* The first keyframe line of kf read as invanim fit --init and track
+ * --keyframes read it, written back (`index values`, 6 decimals): the
+ * page checks a keyframe file with it, the tests the decimal reader. */
+EXPORT(st_keyframe) int st_keyframe(const char *text, size_t len, const char *kf, size_t kf_len)
+{
+    long index = 0;
+    size_t ll;
+    char *line;
+    sb o;
+    st_out = NULL;
+    st_outlen = 0;
+    if (load_bvh(text, len)) return 1;
+    if (!read_keyframe(kf, kf_len, &index, values)) return 1;
+    ll = ia_bvh_write_frame(&sk, values, NULL, 0) + 1;
+    if (!(line = (char *)st_arena(ll + 16))) return fail("out of memory", NULL, NULL);
+    o.p = line;
+    o.n = 0;
+    o.cap = ll + 16;
+    sb_i(&o, index);
+    sb_c(&o, ' ');
+    ia_bvh_write_frame(&sk, values, line + o.n, o.cap - o.n);
+    st_out = line;
+    st_outlen = o.n + ll - 1;
+    return 0;
+}

@@ -81,6 +81,14 @@ export async function loadInvanim(wasmBytes) {
       api.lastInfo = cstr(x.st_info());
       return dec.decode(out());
     },
+    // A keyframe line as fit --init and track --keyframes read it, written
+    // back with 6 decimals (throws the CLI's message on a bad one).
+    keyframe(bvhText, kfText) {
+      const [b, bl] = begin(bvhText);
+      const [k, kl] = put(kfText);
+      check(x.st_keyframe(b, bl, k, kl), 'keyframe');
+      return dec.decode(out());
+    },
     // The page's overlay: every joint of BVH frame `frame` (or of the
     // keyframe line kfText) in the image: [{name, parent, u, v}] (u, v null
     // behind the camera).
