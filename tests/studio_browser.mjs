@@ -212,6 +212,16 @@ try {
   const r2 = spawnSync(INV, ['fit', '--skeleton', BVH, '--camera', cam, '--points', pp, '--frame', String(N), '-o', kp], { encoding: 'utf8' });
   ok(r2.status === 0 && fs.readFileSync(kp, 'utf8') === after, 'the fit on release equals invanim fit\'s');
   const sorted = live;
+  // one action flips a limb in depth; the fit from there is invanim fit --init's
+  await evaluate(`(() => { document.getElementById('joints').value = 'LeftForeArm'; document.getElementById('flip').click(); return 1; })()`);
+  const initLine = await evaluate("document.getElementById('init').value");
+  const afterFlip = await evaluate("document.getElementById('kf').value");
+  const ip = path.join(TMP, 'browser_init.txt');
+  fs.writeFileSync(ip, initLine);
+  const r3 = spawnSync(INV, ['fit', '--skeleton', BVH, '--camera', cam, '--points', pp, '--init', ip, '--frame', String(N), '-o', kp], { encoding: 'utf8' });
+  ok(initLine.startsWith(`${N} `) && r3.status === 0 && fs.readFileSync(kp, 'utf8') === afterFlip,
+    `the fit after the flip equals invanim fit --init with the flipped pose: ${r3.stderr.trim().slice(0, 120)}`);
+  await shot('3b-flipped.png');
   ok(live.length && live[Math.floor(live.length / 2)] < 16, `a drag move re-fits and redraws the figure within an animation frame (16 ms), median: ${live[Math.floor(live.length / 2)]} ms`);
   await shot('3-dragged.png');
   // the orbit: the camera string follows the slider, the frame still renders
@@ -241,6 +251,14 @@ try {
   const luma1 = Array.from(vbuf.subarray(at, at + vw * vh)).join(',');
   ok(shown[0] === vw && shown[1] === vh && shown[2] === luma1, `the page shows the video's frame 1 (${vw}x${vh}) pixel for pixel`);
   await shot('5-video.png');
+  // keyframes loaded back by their picker: frame N shows the saved keyframe
+  const kfp = path.join(TMP, 'saved_keyframes.txt');
+  fs.writeFileSync(kfp, `# saved\n${kfs}`);
+  const kin = await send('DOM.querySelector', { nodeId: doc.root.nodeId, selector: '#kfFile' });
+  await send('DOM.setFileInputFiles', { nodeId: kin.nodeId, files: [path.resolve(kfp)] });
+  await waitFor(`document.getElementById('kfs').value === ${JSON.stringify(kfs)}`, 'the keyframes loaded back');
+  await evaluate(`(() => { const f = document.getElementById('frame'); f.value = ${N}; f.dispatchEvent(new Event('change')); return 1; })()`);
+  ok(await evaluate("document.getElementById('kf').value") === kfs, 'keyframes loaded back: their frame shows the saved keyframe');
   console.log(`studio browser: page load to first frame ${loadMs} ms from navigation start, no cache (${wallMs} ms wall through the protocol; the first load, the renderer starting, ${coldMs} ms); ${chosen.length} joints clicked; per drag move the figure re-fitted and redrawn in median ${sorted[Math.floor(sorted.length / 2)]?.toFixed(1)} ms, max ${sorted.at(-1)?.toFixed(1)} ms (the preview fit ${liveFit[Math.floor(liveFit.length / 2)]?.toFixed(1)} ms), the CLI's fit on release ${full[0]?.toFixed(1)} ms (31-joint body); screenshots in ${SHOTS}`);
   ws.close();
   finish(failed ? 1 : 0);

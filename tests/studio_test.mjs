@@ -184,6 +184,20 @@ for (const f of pick) {
     [hp, pts, [], () => ia.fit(hier, cam, ptsText)],
     [f, fp, ['--init', init], () => ia.fit(text, cam, few, initText)],
   ];
+  // a limb's depth flipped: the forearm's bone mirrored, the fit from there
+  {
+    const base = ia.fit(text, cam, ptsText, initText, { frame: n });
+    const names = ia.pose2d(text, cam, 0, base).map((j) => j.name);
+    const joint = names.find((nm) => /^(LeftForeArm|LowerArm_L|LeftLowArm)$/i.test(nm)) || names[Math.min(8, names.length - 1)];
+    const flipped = ia.flip(text, cam, base, joint);
+    ok(flipped.startsWith(`${n} `) && flipped !== base, `flip ${f} ${joint}: a different keyframe of the same frame`);
+    const a = ia.pose2d(text, cam, 0, base).find((j) => j.name === joint), b = ia.pose2d(text, cam, 0, flipped).find((j) => j.name === joint);
+    ok(Math.hypot(a.u - b.u, a.v - b.v) < 0.1 * Math.hypot(W, H),
+      `flip ${f} ${joint}: the joint stays near its image position (${a.u.toFixed(1)},${a.v.toFixed(1)} -> ${b.u.toFixed(1)},${b.v.toFixed(1)})`);
+    const fl = path.join(TMP, 'flip.txt');
+    fs.writeFileSync(fl, flipped);
+    cases.push([f, pts, ['--init', fl], () => ia.fit(text, cam, ptsText, flipped)]);
+  }
   for (const [skel, points, extra, run] of cases) {
     const args = ['fit', '--skeleton', skel, '--camera', cam, '--points', points, '-o', kf, ...extra];
     const r = spawnSync(INV, args, { encoding: 'latin1' });

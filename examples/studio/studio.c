@@ -946,3 +946,83 @@ EXPORT(st_keyframe) int st_keyframe(const char *text, size_t len, const char *kf
     st_outlen = o.n + ll - 1;
     return 0;
 }
+
+/* ---- a limb's depth flipped (the page's one action against a depth flip) ------ */
+/* The keyframe kf with the bone from joint j's parent to j mirrored through
+ * the plane at the parent perpendicular to the camera's ray to it (the
+ * other of the two depths one view cannot tell apart), the limb below it
+ * turning with it: the parent's rotation turned by the rotation taking the
+ * bone to its mirror image.  Written as a keyframe line (the same index),
+ * the init of a fit (invanim fit --init) that then settles the rest. */
+EXPORT(st_flip) int st_flip(const char *text, size_t len, const char *cam_arg, size_t cam_len, const char *kf,
+                            size_t kf_len, int j)
+{
+    ia_camera cam;
+    ia_rot3 q, wt, tmp;
+    double d[3], r[3], e[3], m[3], ax[3], dn, rn, dr, an, c, ang;
+    long index = 0;
+    int p, k, i;
+    size_t ll;
+    char *line;
+    sb o;
+    st_out = NULL;
+    st_outlen = 0;
+    if (!parse_camera(cam_arg, cam_len, &cam)) return 1;
+    if (load_bvh(text, len)) return 1;
+    if (!read_keyframe(kf, kf_len, &index, values)) return 1;
+    if (j < 0 || j >= sk.njoints || (p = sk.j[j].parent) < 0)
+        return fail("flip: a joint with a parent is needed (the bone from it is mirrored)", NULL, NULL);
+    if (!sk.j[p].has_rot) return fail("flip: the joint's parent has no rotation channels", NULL, NULL);
+    memcpy(prevv, values, (size_t)sk.nchannels * sizeof *values);
+    ia_pose_from_channels(&sk, values, &pose);
+    ia_fk(&sk, &pose, world);
+    /* the eye: -R^T t */
+    for (i = 0; i < 3; i++) {
+        e[i] = 0;
+        for (k = 0; k < 3; k++)
+            e[i] -= ia_unit_to_double(cam.world_to_cam.r.m[k][i]) *
+                    ia_fix_to_double(k == 0 ? cam.world_to_cam.t.x : k == 1 ? cam.world_to_cam.t.y : cam.world_to_cam.t.z);
+    }
+    d[0] = ia_fix_to_double(world[j].t.x) - ia_fix_to_double(world[p].t.x);
+    d[1] = ia_fix_to_double(world[j].t.y) - ia_fix_to_double(world[p].t.y);
+    d[2] = ia_fix_to_double(world[j].t.z) - ia_fix_to_double(world[p].t.z);
+    r[0] = ia_fix_to_double(world[p].t.x) - e[0];
+    r[1] = ia_fix_to_double(world[p].t.y) - e[1];
+    r[2] = ia_fix_to_double(world[p].t.z) - e[2];
+    dn = st_sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+    rn = st_sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
+    if (dn < 1e-6 || rn < 1e-6) return fail("flip: the bone has no length, or its joint is at the eye", NULL, NULL);
+    dr = (d[0] * r[0] + d[1] * r[1] + d[2] * r[2]) / rn;
+    for (i = 0; i < 3; i++) m[i] = d[i] - 2 * dr * r[i] / rn;
+    ax[0] = d[1] * m[2] - d[2] * m[1];
+    ax[1] = d[2] * m[0] - d[0] * m[2];
+    ax[2] = d[0] * m[1] - d[1] * m[0];
+    an = st_sqrt(ax[0] * ax[0] + ax[1] * ax[1] + ax[2] * ax[2]);
+    c = (d[0] * m[0] + d[1] * m[1] + d[2] * m[2]) / (dn * dn);
+    if (an < 1e-9 * dn * dn) return fail("flip: the bone lies in the image plane or along the ray: its mirror is itself",
+                                         NULL, NULL);
+    /* the angle from its cosine and sine (no libm): atan2 by the core */
+    ang = ia_fix_to_double(ia_fix_atan2(ia_fix_from_double(an / (dn * dn)), ia_fix_from_double(c)));
+    ia_rot3_from_rotvec(&q, ia_vec3_make(ia_fix_from_double(ax[0] / an * ang), ia_fix_from_double(ax[1] / an * ang),
+                                         ia_fix_from_double(ax[2] / an * ang)));
+    /* rot[p]' = world[parent(p)].r^T q world[p].r (the root: q world[p].r) */
+    ia_rot3_mul(&q, &world[p].r, &tmp);
+    if (sk.j[p].parent >= 0) {
+        ia_rot3_transpose(&world[sk.j[p].parent].r, &wt);
+        ia_rot3_mul(&wt, &tmp, &pose.rot[p]);
+    } else {
+        pose.rot[p] = tmp;
+    }
+    ia_pose_to_channels(&sk, &pose, prevv, values);
+    ll = ia_bvh_write_frame(&sk, values, NULL, 0) + 1;
+    if (!(line = (char *)st_arena(ll + 16))) return fail("out of memory", NULL, NULL);
+    o.p = line;
+    o.n = 0;
+    o.cap = ll + 16;
+    sb_i(&o, index);
+    sb_c(&o, ' ');
+    ia_bvh_write_frame(&sk, values, line + o.n, o.cap - o.n);
+    st_out = line;
+    st_outlen = o.n + ll - 1;
+    return 0;
+}

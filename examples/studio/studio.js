@@ -89,6 +89,19 @@ export async function loadInvanim(wasmBytes) {
       check(x.st_keyframe(b, bl, k, kl), 'keyframe');
       return dec.decode(out());
     },
+    // The keyframe kfText with the bone into joint `joint` (a name) mirrored
+    // in depth (the other of the two poses one view cannot tell apart), the
+    // limb below turning with it: a keyframe line, an init for fit.
+    flip(bvhText, camera, kfText, joint) {
+      const names = api.pose2d(bvhText, camera, 0, kfText).map((j) => j.name);
+      const j = names.indexOf(joint);
+      if (j < 0) throw new Error(`invanim flip: no joint '${joint}'`);
+      const [b, bl] = begin(bvhText);
+      const [c, cl] = put(String(camera));
+      const [k, kl] = put(kfText);
+      check(x.st_flip(b, bl, c, cl, k, kl, j), 'flip');
+      return dec.decode(out());
+    },
     // The page's overlay: every joint of BVH frame `frame` (or of the
     // keyframe line kfText) in the image: [{name, parent, u, v}] (u, v null
     // behind the camera).
