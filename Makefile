@@ -22,6 +22,8 @@
 #   make test-devices    checks on real devices when there are any (GPIO chips)
 #   make test-ports-new  make test against libcamera 0.7.1 and libgpiod 2.2.4,
 #                        built once from ../shared/vendor (make vendor-ports)
+#   make studio          the core in a web page: build/studio (clang wasm32)
+#   make test-studio     its JS API and page against the CLI (node, Chromium)
 #   make cross           Cortex-M0/M4 builds of the core, and the unit tests on
 #                        32-bit ARM under qemu-arm
 #   make install PREFIX=/usr/local
@@ -560,3 +562,26 @@ install: $(B)/libinvanim.a $(B)/invanim
 
 clean:
 	rm -rf build
+
+# ---- the studio: the core in a web page ------------------------------------
+# make studio: build/studio/{index.html, studio.js, invanim.wasm}, invanim.c
+# compiled by clang --target=wasm32 and wasm-ld (no Emscripten; skipped with
+# a message without them).  Serve it: python3 -m http.server -d build/studio.
+# make test-studio: the JS API under node against the CLI byte for byte (fk
+# of every BVH in ../shared/data/mocap, rendered frames, fits); skipped
+# without node.
+WASM_CC ?= clang
+WASM_LD ?= wasm-ld
+.PHONY: studio test-studio
+studio:
+	@sh examples/studio/build.sh $(B)/studio "$(WASM_CC)" "$(WASM_LD)"
+
+test-studio: studio $(B)/invanim
+	@sh tests/studio_test.sh $(B)
+
+# make bench-studio: make test-studio with its wall-clock targets asserted
+# (page load to first frame under 1 s, a drag move re-fitted and redrawn
+# within 16 ms); make test-studio only reports them.
+.PHONY: bench-studio
+bench-studio: studio $(B)/invanim
+	@IA_STUDIO_TIMING=1 sh tests/studio_test.sh $(B)

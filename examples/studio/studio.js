@@ -1,0 +1,121 @@
+// studio.js - the invanim core in the browser (and node): an ES module over
+// invanim.wasm (invanim.c built for wasm32 by `make studio`, no Emscripten).
+//
+//   const ia = await loadInvanim(wasmBytes);
+//   ia.fk(bvhText)                         -> the text `invanim fk` prints
+//   ia.render(bvhText, camera, frame, {textured})
+//                                          -> {width, height, luma}: the frame
+//                                             `invanim render --frames F:F+1` writes
+//                                             ({pose: keyframeLine}: that pose instead)
+//   ia.fit(skeletonText, camera, pointsText, initText, {frame, depthSearch})
+//                                          -> the keyframe line `invanim fit` writes
+//                                             (ia.lastInfo: its stderr summary;
+//                                             {live: true}: the page's quick preview
+//                                             while dragging, not the CLI's fit)
+//
+// Errors are thrown as Error with the core's message.
+
+const enc = new TextEncoder();
+const dec = new TextDecoder();
+
+export async function loadInvanim(wasmBytes) {
+  const { instance } = await WebAssembly.instantiate(wasmBytes, {});
+  const x = instance.exports;
+  const mem = () => new Uint8Array(x.memory.buffer);
+  const cstr = (p) => {
+    const m = mem();
+    let e = p;
+    while (m[e]) e++;
+    return dec.decode(m.subarray(p, e));
+  };
+  // Copy a string (or bytes) into the arena: [pointer, length].
+  const put = (s) => {
+    const b = typeof s === 'string' ? enc.encode(s) : s;
+    const p = x.st_alloc(b.length);
+    if (!p) throw new Error('invanim: out of memory');
+    mem().set(b, p);
+    return [p, b.length];
+  };
+  const check = (rc, what) => {
+    if (rc !== 0) throw new Error(`invanim ${what}: ${cstr(x.st_error())}`);
+  };
+  // The BVH text stays in the wasm memory between calls (the page calls
+  // with the same text on every drag move): copied once, kept below the
+  // arena's reset point.
+  let pinned = { text: null, at: [0, 0] };
+  const begin = (bvhText) => {
+    if (bvhText !== pinned.text) {
+      x.st_unpin();
+      pinned = { text: null, at: [0, 0] };
+      const at = put(bvhText);
+      x.st_pin();
+      pinned = { text: bvhText, at };
+    }
+    x.st_reset();
+    return pinned.at;
+  };
+  const out = () => mem().slice(x.st_out_ptr(), x.st_out_ptr() + x.st_out_len());
+  const api = {
+    exports: x,
+    lastInfo: '',
+    fk(bvhText) {
+      const [b, bl] = begin(bvhText);
+      check(x.st_fk(b, bl), 'fk');
+      return dec.decode(out());
+    },
+    render(bvhText, camera, frame = 0, opts = {}) {
+      const [b, bl] = begin(bvhText);
+      const [c, cl] = put(String(camera));
+      const [k, kl] = opts.pose ? put(opts.pose) : [0, 0];
+      check(x.st_render(b, bl, c, cl, frame | 0, opts.textured ? 1 : 0, k, kl), 'render');
+      const luma = out();
+      return { width: x.st_width(), height: x.st_height(), luma };
+    },
+    fit(skeletonText, camera, pointsText, initText = null, opts = {}) {
+      const [s, sl] = begin(skeletonText);
+      const [c, cl] = put(String(camera));
+      const [p, pl] = put(pointsText);
+      const [i, il] = initText ? put(initText) : [0, 0];
+      const frame = opts.frame === undefined || opts.frame === null ? -1 : opts.frame | 0;
+      check(x.st_fit(s, sl, c, cl, p, pl, i, il, frame, (opts.depthSearch ? 1 : 0) | (opts.live ? 2 : 0)), 'fit');
+      api.lastInfo = cstr(x.st_info());
+      return dec.decode(out());
+    },
+    // A keyframe line as fit --init and track --keyframes read it, written
+    // back with 6 decimals (throws the CLI's message on a bad one).
+    keyframe(bvhText, kfText) {
+      const [b, bl] = begin(bvhText);
+      const [k, kl] = put(kfText);
+      check(x.st_keyframe(b, bl, k, kl), 'keyframe');
+      return dec.decode(out());
+    },
+    // The keyframe kfText with the bone into joint `joint` (a name) mirrored
+    // in depth (the other of the two poses one view cannot tell apart), the
+    // limb below turning with it: a keyframe line, an init for fit.
+    flip(bvhText, camera, kfText, joint) {
+      const names = api.pose2d(bvhText, camera, 0, kfText).map((j) => j.name);
+      const j = names.indexOf(joint);
+      if (j < 0) throw new Error(`invanim flip: no joint '${joint}'`);
+      const [b, bl] = begin(bvhText);
+      const [c, cl] = put(String(camera));
+      const [k, kl] = put(kfText);
+      check(x.st_flip(b, bl, c, cl, k, kl, j), 'flip');
+      return dec.decode(out());
+    },
+    // The page's overlay: every joint of BVH frame `frame` (or of the
+    // keyframe line kfText) in the image: [{name, parent, u, v}] (u, v null
+    // behind the camera).
+    pose2d(bvhText, camera, frame = 0, kfText = null) {
+      const [b, bl] = begin(bvhText);
+      const [c, cl] = put(String(camera));
+      const [k, kl] = kfText ? put(kfText) : [0, 0];
+      check(x.st_pose2d(b, bl, c, cl, frame | 0, k, kl), 'pose2d');
+      return dec.decode(out()).split('\n').filter((l) => l).map((l) => {
+        const f = l.split(' ');
+        const v = f.pop(), u = f.pop(), parent = Number(f.pop());
+        return { name: f.join(' '), parent, u: u === '-' ? null : Number(u), v: v === '-' ? null : Number(v) };
+      });
+    },
+  };
+  return api;
+}
