@@ -9,6 +9,10 @@
 //   pose2d  the page's overlay: the joints invanim project prints
 //   errors  bad input: the same messages as the CLI's (its file names
 //           replaced by the studio's BVH/points/init labels)
+//   previs  the scripts of tests/previs and examples/previs/scene.txt: the
+//           assessment invanim previs prints, every output frame's camera
+//           (--cameras) and frames of the cut (-o OUT.y4m); bad scripts'
+//           messages
 // Last line: N passed, N failed.
 import { execFileSync, spawnSync } from 'node:child_process';
 import fs from 'node:fs';
@@ -252,6 +256,64 @@ if (pick.length)
   }
   try { ia.render(bvh, '500,160,120,320,240:0,90,400:0,90,0', 99999); ok(false, 'render past the last frame'); }
   catch (e) { ok(/frame 99999: the motion has frames 0\.\./.test(e.message), `render past the last frame: ${e.message}`); }
+}
+
+// ---- previs: the shot assessment ----
+{
+  const scripts = fs.readdirSync('tests/previs').filter((f) => f.endsWith('.txt')).sort()
+    .map((f) => path.join('tests/previs', f)).concat(['examples/previs/scene.txt']);
+  const motionOf = (sp) => (m) => fs.readFileSync(path.resolve(path.dirname(sp), m), 'latin1');
+  const have = (sp) => ia.previsScript(fs.readFileSync(sp, 'latin1')).actors.every((a) => fs.existsSync(path.resolve(path.dirname(sp), a.motion)));
+  // the short scripts at the CLI's default size, the rest at 320x180 (a
+  // quarter of the CLI's rendering time)
+  const full = new Set(['tests/previs/passerby.txt', 'tests/previs/occluded.txt', 'tests/previs/fault_direction.txt']);
+  let reps = 0, repSame = 0, camN = 0, camSame = 0, frN = 0, frSame = 0, findings = 0;
+  for (const sp of scripts) {
+    if (!have(sp)) { console.log(`studio previs: skipped ${sp} (its motions are not there)`); continue; }
+    const size = full.has(sp) ? [640, 360] : [320, 180];
+    const out = path.join(TMP, 'pv.y4m'), cams = path.join(TMP, 'pv_cams.txt');
+    const want = cli(['previs', sp, '-o', out, '--cameras', cams, '--size', `${size[0]}x${size[1]}`]).toString('latin1');
+    let got;
+    try { got = ia.previs(fs.readFileSync(sp, 'latin1'), motionOf(sp), { name: sp, size }); } catch (e) { got = `threw ${e.message}`; }
+    reps++;
+    if (got === want) repSame++;
+    ok(got === want, `previs ${sp}: ${firstDiff(want, got)}`);
+    findings += Number(/findings=(\d+)/.exec(want)[1]);
+    const info = ia.previsInfo, cl = fs.readFileSync(cams, 'utf8').split('\n');
+    ok(info.frames === cl.length - 1, `previs ${sp}: ${info.frames} frames, the CLI ${cl.length - 1}`);
+    let cs = 0;
+    for (let i = 0; i < info.frames; i++) cs += ia.previsCamera(i) === cl[i];
+    camN += info.frames; camSame += cs;
+    ok(cs === info.frames, `previs ${sp}: ${cs} of ${info.frames} cameras equal to --cameras's`);
+    // every shot's first and last frame, and the frame the cut lands on
+    const y = fs.readFileSync(out), hdr = y.indexOf(10), n = size[0] * size[1];
+    const at = new Set();
+    for (const s of info.shots) { at.add(s.first); at.add(s.first + s.frames - 1); }
+    for (const f of at) {
+      const r = ia.previsFrame(f), off = hdr + 1 + f * (6 + n) + 6;
+      const same = r.width === size[0] && r.height === size[1] && Buffer.compare(Buffer.from(r.luma), y.subarray(off, off + n)) === 0;
+      frN++; if (same) frSame++;
+      ok(same, `previs ${sp}: frame ${f} of the cut`);
+    }
+  }
+  if (reps) console.log(`studio previs: ${repSame} of ${reps} assessments (${findings} findings), ${camSame} of ${camN} cameras, ${frSame} of ${frN} frames of the cut equal to invanim previs's`);
+  // bad scripts: the CLI's messages (the script's path named the same)
+  const walkp = path.resolve('../shared/data/mocap/bandai/dataset-2/dataset-2_walk_normal_001.bvh');
+  const bad = ['actor a x.bvh at 0\nshot 0 1 long a\n', 'shot 0 1 long nobody\n', `actor w ${walkp}\nshot 0 1 huge w\n`,
+    `actor w ${walkp}\nshot 2 3 long w\nshot 1 2 long w\n`, '# nothing\n', `actor w ${walkp}\nshot 0 1 long w lens x\n`,
+    `actor w ${walkp}\nactor w ${walkp}\nshot 0 1 long w\n`, `actor w ${walkp}\nshot 0 1 long w:Nose\n`,
+    `actor w ${walkp}\nshot 0 1 long w angle sideways\n`, `actor w ${walkp}\nshot 0 1 long w over w2\n`];
+  const bp = path.join(TMP, 'bad_script.txt');
+  let errSame = 0;
+  for (const b of bad) {
+    if (b.includes(walkp) && !fs.existsSync(walkp) && b.includes(':Nose')) continue;
+    fs.writeFileSync(bp, b);
+    const c = cliErr(['previs', bp, '-o', path.join(TMP, 'bad.y4m')]);
+    const j = jsErr(() => ia.previs(b, motionOf(bp), { name: bp }));
+    if (c.status === 1 && j === c.err) errSame++;
+    ok(c.status === 1 && j === c.err, `previs of a bad script: cli '${c.err}' studio '${j}'`);
+  }
+  console.log(`studio previs: ${errSame} of ${bad.length} bad scripts refused with the CLI's message`);
 }
 
 console.log(`${passed} passed, ${failed} failed`);

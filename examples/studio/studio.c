@@ -1026,3 +1026,553 @@ EXPORT(st_flip) int st_flip(const char *text, size_t len, const char *cam_arg, s
     st_outlen = o.n + ll - 1;
     return 0;
 }
+
+/* ---- shot assessment: invanim previs ------------------------------------------ */
+/* examples/invanim/previs.c's steps over the same core calls and the same
+ * double arithmetic (IEEE on wasm as on the host; floor and sqrt are exact
+ * wasm instructions, as glibc's): the report it prints, byte for byte, the
+ * camera of every output frame (its --cameras line) and every frame of its
+ * cut (its OUT.y4m).  The page's order: st_previs_parse (the script), one
+ * st_previs_motion per actor (its BVH), st_previs_run (the report), then
+ * st_previs_frame / st_previs_camera for any output frame; the state lives
+ * in the arena from the parse on (JS pins it after the run). */
+typedef struct pv_actor {
+    ia_skeleton s;
+    ia_body_shape shape;
+    ia_previs_body body;
+    ia_xform place;
+    ia_xform *world; /* nframes x njoints, the motion's own */
+    int nframes;
+    double fps;
+} pv_actor;
+
+static ia_previs_script pv_sc;
+static pv_actor pv_act[INVANIM_PREVIS_MAX_ACTORS];
+static int pv_nact, pv_w, pv_h, pv_frames, pv_ran;
+static int pv_first[INVANIM_PREVIS_MAX_SHOTS], pv_n[INVANIM_PREVIS_MAX_SHOTS];
+static ia_previs_cam *pv_cams; /* one per output frame */
+static double pv_fps;
+
+/* printf("%.Nf", x) for a finite double below 2^63, N in 0..3: the exact
+ * binary value rounded, an exact tie to even (as glibc). */
+static void dbl_dec(sb *b, double x, int nd)
+{
+    union { double d; uint64_t u; } c;
+    uint64_t m, scale = 1, ip, fp, rem, half;
+    int e, k, neg;
+    c.d = x;
+    neg = (int)(c.u >> 63);
+    e = (int)((c.u >> 52) & 0x7FF);
+    m = c.u & (((uint64_t)1 << 52) - 1);
+    if (e) m |= (uint64_t)1 << 52;
+    else e = 1;
+    e -= 1075; /* x = m 2^e */
+    for (k = 0; k < nd; k++) scale *= 10;
+    if (e >= 0) {
+        ip = e < 11 ? m << e : m; /* the scripts' numbers stay far below 2^63 */
+        fp = 0;
+    } else if (e > -64) {
+        /* m scale < 2^53 10^6 < 2^73: split m into its integer and fraction */
+        uint64_t frac, t;
+        int s = -e;
+        ip = s < 64 ? m >> s : 0;
+        frac = s < 64 ? m & (((uint64_t)1 << s) - 1) : m; /* frac / 2^s */
+        /* fp = round(frac scale / 2^s), half to even: in pieces so nothing
+         * overflows (frac < 2^53, scale <= 10^6 < 2^20) */
+        if (s <= 43) {
+            t = frac * scale;
+            fp = t >> s;
+            rem = t & (((uint64_t)1 << s) - 1);
+            half = (uint64_t)1 << (s - 1);
+        } else {
+            /* frac scale / 2^s with s > 43: frac scale < 2^73, so use the
+             * 128-bit split: frac = fh 2^32 + fl */
+            uint64_t fh = frac >> 32, fl = frac & 0xFFFFFFFFu, hi = fh * scale, lo = fl * scale;
+            /* value = (hi 2^32 + lo) / 2^s */
+            uint64_t lo_hi = lo >> 32, lo_lo = lo & 0xFFFFFFFFu;
+            uint64_t top = hi + lo_hi; /* (top 2^32 + lo_lo) / 2^s */
+            int s2 = s - 32;
+            fp = s2 < 64 ? top >> s2 : 0;
+            /* the remainder against a half, exactly */
+            {
+                uint64_t rtop = s2 < 64 ? top & (((uint64_t)1 << s2) - 1) : top;
+                uint64_t htop = (uint64_t)1 << (s2 - 1); /* half = htop 2^32 */
+                if (rtop > htop || (rtop == htop && lo_lo > 0)) rem = 2, half = 1;
+                else if (rtop == htop) rem = 1, half = 1;
+                else rem = 0, half = 1;
+            }
+        }
+        if (rem > half || (rem == half && (fp & 1))) fp++;
+        if (fp >= scale) {
+            ip++;
+            fp -= scale;
+        }
+    } else {
+        ip = 0;
+        fp = 0;
+    }
+    if (neg) sb_c(b, '-'); /* printf prints -0.00 for a negative that rounds to 0 */
+    sb_u(b, ip, 1);
+    if (nd) {
+        sb_c(b, '.');
+        sb_u(b, fp, nd);
+    }
+}
+
+/* The script: the actors and shots as lines `actor NAME MOTION LINE`, `shot
+ * K LINE` (K from 1).  An error: "NAME:LINE: MSG" (name: the script's, as
+ * the CLI names its path). */
+EXPORT(st_previs_parse) int st_previs_parse(const char *text, size_t len, const char *name, size_t name_len)
+{
+    ia_previs_error e;
+    sb o;
+    int a, k;
+    size_t cap;
+    char nm[128];
+    st_out = NULL;
+    st_outlen = 0;
+    pv_nact = 0;
+    pv_ran = 0;
+    if (name_len >= sizeof nm) name_len = sizeof nm - 1;
+    memcpy(nm, name, name_len);
+    nm[name_len] = 0;
+    if (ia_previs_parse(text, len, &pv_sc, &e) != IA_OK) return fail_line(nm, e.line, e.msg);
+    cap = (size_t)pv_sc.nactors * (INVANIM_MAX_NAME + IA_PREVIS_PATH + 24) + (size_t)pv_sc.nshots * 32 + 1;
+    if (!(o.p = (char *)st_arena(cap))) return fail("out of memory", NULL, NULL);
+    o.n = 0;
+    o.cap = cap;
+    for (a = 0; a < pv_sc.nactors; a++) {
+        sb_s(&o, "actor ");
+        sb_s(&o, pv_sc.actor[a].name);
+        sb_c(&o, ' ');
+        sb_s(&o, pv_sc.actor[a].motion);
+        sb_c(&o, ' ');
+        sb_i(&o, pv_sc.actor[a].line);
+        sb_c(&o, '\n');
+    }
+    for (k = 0; k < pv_sc.nshots; k++) {
+        sb_s(&o, "shot ");
+        sb_i(&o, k + 1);
+        sb_c(&o, ' ');
+        sb_i(&o, pv_sc.shot[k].line);
+        sb_c(&o, '\n');
+    }
+    st_out = o.p;
+    st_outlen = o.n;
+    return 0;
+}
+
+/* Actor a's motion (the actors in the script's order, after st_previs_parse):
+ * every frame's forward kinematics, the body found, placed and the shots'
+ * joints resolved.  Errors name the motion (mname) or the script's line. */
+EXPORT(st_previs_motion) int st_previs_motion(int a, const char *text, size_t len, const char *mname, size_t mlen,
+                                              const char *name, size_t name_len)
+{
+    pv_actor *ac;
+    ia_bvh_reader rd;
+    ia_bvh_error be;
+    ia_previs_error pe;
+    ia_fix *vals;
+    ia_status st;
+    size_t mat;
+    int ml, f;
+    char mn[IA_PREVIS_PATH + 8], nm[128];
+    if (mlen >= sizeof mn) mlen = sizeof mn - 1;
+    memcpy(mn, mname, mlen);
+    mn[mlen] = 0;
+    if (name_len >= sizeof nm) name_len = sizeof nm - 1;
+    memcpy(nm, name, name_len);
+    nm[name_len] = 0;
+    if (a != pv_nact || a >= pv_sc.nactors) return fail("previs: the motions in the script's actor order", NULL, NULL);
+    ac = &pv_act[a];
+    if (ia_bvh_parse(text, len, &ac->s, &mat, &ml, &be) != IA_OK) return fail_line(mn, be.line, be.msg);
+    if (ac->s.nframes <= 0) {
+        sb b = err_sb();
+        sb_s(&b, mn);
+        sb_s(&b, ": no frames (actor ");
+        sb_s(&b, pv_sc.actor[a].name);
+        sb_s(&b, ", ");
+        sb_s(&b, nm);
+        sb_c(&b, ':');
+        sb_i(&b, pv_sc.actor[a].line);
+        sb_c(&b, ')');
+        sb_end(&b);
+        return 1;
+    }
+    ac->nframes = ac->s.nframes;
+    ac->fps = ac->s.frame_ns > 0 ? 1e9 / (double)ac->s.frame_ns : 30.0;
+    ac->world = (ia_xform *)st_arena((size_t)ac->nframes * (size_t)ac->s.njoints * sizeof(ia_xform));
+    vals = (ia_fix *)st_arena(((size_t)ac->s.nchannels + 1) * sizeof *vals);
+    if (!ac->world || !vals) return fail("out of memory", NULL, NULL);
+    memset(vals, 0, ((size_t)ac->s.nchannels + 1) * sizeof *vals);
+    ia_bvh_reader_init(&rd, text, len, mat, ml);
+    for (f = 0; f < ac->nframes; f++) {
+        st = ia_bvh_next_frame(&rd, &ac->s, vals, &be);
+        if (st != IA_OK) return fail_line(mn, be.line, st == IA_ERR_EOF ? "fewer frames than declared" : be.msg);
+        ia_pose_from_channels(&ac->s, vals, &pose);
+        ia_fk(&ac->s, &pose, &ac->world[(size_t)f * (size_t)ac->s.njoints]);
+    }
+    ia_body_shape_default(&ac->s, &ac->shape);
+    if (ia_previs_body_init(&ac->s, &ac->shape, ac->world, &ac->body) != IA_OK) {
+        sb b = err_sb();
+        sb_s(&b, nm);
+        sb_c(&b, ':');
+        sb_i(&b, pv_sc.actor[a].line);
+        sb_s(&b, ": actor ");
+        sb_s(&b, pv_sc.actor[a].name);
+        sb_s(&b, ": ");
+        sb_s(&b, mn);
+        sb_s(&b, " has no pelvis with two legs, a chest, a head and two arms");
+        sb_end(&b);
+        return 1;
+    }
+    if (ac->shape.radius[ac->body.head] < ac->body.head_radius) ac->shape.radius[ac->body.head] = ac->body.head_radius;
+    ia_previs_place(&ac->body, ac->world, pv_sc.actor[a].x, pv_sc.actor[a].z, pv_sc.actor[a].facing, &ac->place);
+    if (ia_previs_resolve(&pv_sc, a, &ac->s, &pe) != IA_OK) return fail_line(nm, pe.line, pe.msg);
+    pv_nact = a + 1;
+    return 0;
+}
+
+static int pv_actor_frame(const pv_actor *a, const ia_previs_actor *pa, double t)
+{
+    double f = __builtin_floor((t - ia_fix_to_double(pa->start)) * a->fps + 0.5);
+    if (f < 0) f = 0;
+    if (f > a->nframes - 1) f = a->nframes - 1;
+    return (int)f;
+}
+
+static void pv_placed(const pv_actor *a, const ia_previs_actor *pa, double t, ia_xform *out)
+{
+    int f = pv_actor_frame(a, pa, t), j;
+    for (j = 0; j < a->s.njoints; j++)
+        ia_xform_compose(&a->place, &a->world[(size_t)f * (size_t)a->s.njoints + (size_t)j], &out[j]);
+}
+
+static ia_vec3 pv_pelvis_at(const pv_actor *a, const ia_previs_actor *pa, double t)
+{
+    static ia_xform w[INVANIM_MAX_JOINTS];
+    pv_placed(a, pa, t, w);
+    return w[a->body.pelvis].t;
+}
+
+static ia_vec3 pv_velocity(const pv_actor *a, const ia_previs_actor *pa, double t0, double t1)
+{
+    ia_vec3 p0 = pv_pelvis_at(a, pa, t0), p1 = pv_pelvis_at(a, pa, t1);
+    double k = 1.0 / (t1 - t0);
+    return ia_vec3_make(ia_fix_from_double(ia_fix_to_double(ia_fix_sub(p1.x, p0.x)) * k),
+                        ia_fix_from_double(ia_fix_to_double(ia_fix_sub(p1.y, p0.y)) * k),
+                        ia_fix_from_double(ia_fix_to_double(ia_fix_sub(p1.z, p0.z)) * k));
+}
+
+static void pv_nf(sb *o, int n, int first)
+{
+    if (n <= 0) {
+        sb_s(o, "none");
+    } else {
+        sb_i(o, n);
+        sb_c(o, '@');
+        sb_i(o, first);
+    }
+}
+
+/* invanim previs --size WxH's assessment: the report into st_out (what the
+ * CLI prints), every output frame's camera kept for st_previs_frame. */
+EXPORT(st_previs_run) int st_previs_run(int width, int height, const char *name, size_t name_len)
+{
+    static ia_previs_view prev_views[INVANIM_PREVIS_MAX_ACTORS];
+    const ia_body_shape *shapes[INVANIM_PREVIS_MAX_ACTORS];
+    ia_xform *worlds, *prev_worlds;
+    ia_previs_view *views;
+    ia_previs_cam prev_cam;
+    void *work;
+    int k, a, f, nmax = 0, frame = 0, findings = 0, nact = pv_nact;
+    double lengths[INVANIM_PREVIS_MAX_SHOTS], fps;
+    size_t cap;
+    ia_status st;
+    char nm[128];
+    sb o;
+    st_out = NULL;
+    st_outlen = 0;
+    pv_ran = 0;
+    if (name_len >= sizeof nm) name_len = sizeof nm - 1;
+    memcpy(nm, name, name_len);
+    nm[name_len] = 0;
+    if (nact != pv_sc.nactors || nact < 1) return fail("previs: every actor's motion is needed first", NULL, NULL);
+    if (width < 16 || height < 16 || width > IA_RENDER_MAX_DIM || height > IA_RENDER_MAX_DIM)
+        return fail("previs: --size: each of W and H in 16..4096", NULL, NULL);
+    for (a = 0; a < nact; a++) shapes[a] = &pv_act[a].shape;
+    fps = pv_act[0].fps;
+    pv_fps = fps;
+    pv_w = width;
+    pv_h = height;
+    for (k = 0; k < pv_sc.nshots; k++) {
+        double t0 = ia_fix_to_double(pv_sc.shot[k].start), t1 = ia_fix_to_double(pv_sc.shot[k].end);
+        int n = (int)__builtin_floor((t1 - t0) * fps + 0.5);
+        if (n < 1) n = 1;
+        pv_n[k] = n;
+        pv_first[k] = frame;
+        frame += n;
+        if (n > nmax) nmax = n;
+    }
+    pv_frames = frame;
+    frame = 0;
+    pv_cams = (ia_previs_cam *)st_arena((size_t)pv_frames * sizeof *pv_cams);
+    worlds = (ia_xform *)st_arena((size_t)nmax * (size_t)nact * INVANIM_MAX_JOINTS * sizeof(ia_xform));
+    views = (ia_previs_view *)st_arena((size_t)nmax * (size_t)nact * sizeof *views);
+    prev_worlds = (ia_xform *)st_arena((size_t)nact * INVANIM_MAX_JOINTS * sizeof(ia_xform));
+    work = st_arena(IA_PREVIS_SOLVE_BYTES(nmax));
+    cap = (size_t)pv_sc.nshots * (200 + 2 * INVANIM_MAX_NAME) + 256;
+    o.p = (char *)st_arena(cap);
+    o.n = 0;
+    o.cap = cap;
+    if (!pv_cams || !worlds || !views || !prev_worlds || !work || !o.p) return fail("out of memory", NULL, NULL);
+    for (k = 0; k < pv_sc.nshots; k++) {
+        const ia_previs_shot *sh = &pv_sc.shot[k];
+        double t0 = ia_fix_to_double(sh->start);
+        int n = pv_n[k];
+        ia_previs_cam *cams = &pv_cams[pv_first[k]];
+        ia_previs_shot_report r;
+        lengths[k] = n / fps;
+        for (f = 0; f < n; f++)
+            for (a = 0; a < nact; a++) {
+                ia_xform *w = &worlds[((size_t)f * (size_t)nact + (size_t)a) * INVANIM_MAX_JOINTS];
+                pv_placed(&pv_act[a], &pv_sc.actor[a], t0 + f / fps, w);
+                views[(size_t)f * (size_t)nact + (size_t)a].body = &pv_act[a].body;
+                views[(size_t)f * (size_t)nact + (size_t)a].world = w;
+            }
+        st = ia_previs_solve_shot(&pv_sc, k, views, nact, n, ia_fix_from_double(fps), width, height, work,
+                                  IA_PREVIS_SOLVE_BYTES(n), cams);
+        if (st != IA_OK) {
+            sb b = err_sb();
+            sb_s(&b, nm);
+            sb_c(&b, ':');
+            sb_i(&b, sh->line);
+            sb_s(&b, ": shot ");
+            sb_i(&b, k + 1);
+            sb_s(&b, ": no camera (");
+            sb_s(&b, ia_strerror(st));
+            sb_s(&b, ")");
+            sb_end(&b);
+            return 1;
+        }
+        if (k > 0) {
+            ia_previs_cut_report cr;
+            ia_vec3 vb[INVANIM_PREVIS_MAX_ACTORS], va[INVANIM_PREVIS_MAX_ACTORS];
+            double te = ia_fix_to_double(pv_sc.shot[k - 1].start) + (pv_n[k - 1] - 1) / fps;
+            for (a = 0; a < nact; a++) {
+                vb[a] = pv_velocity(&pv_act[a], &pv_sc.actor[a], te - 0.2, te);
+                va[a] = pv_velocity(&pv_act[a], &pv_sc.actor[a], t0, t0 + 0.2);
+            }
+            ia_previs_assess_cut(&pv_sc, k - 1, prev_views, views, vb, va, nact, &prev_cam, &cams[0], frame, &cr);
+            sb_s(&o, "cut ");
+            sb_i(&o, k);
+            sb_s(&o, cr.crossed ? " line=crossed" : " line=kept");
+            sb_s(&o, cr.jump ? " jump=yes" : " jump=no");
+            sb_s(&o, cr.direction == 2 ? " direction=reversed" : cr.direction == 1 ? " direction=kept" : " direction=none");
+            sb_s(&o, " frame=");
+            sb_i(&o, frame);
+            sb_c(&o, '\n');
+            findings += cr.crossed + cr.jump + (cr.direction == 2);
+        }
+        ia_previs_report_init(&r);
+        for (f = 0; f < n; f++, frame++)
+            ia_previs_assess_frame(&pv_sc, k, &views[(size_t)f * (size_t)nact], nact, shapes, &cams[f], frame, &r);
+        ia_previs_report_finish(&r);
+        sb_s(&o, "shot ");
+        sb_i(&o, k + 1);
+        sb_s(&o, " start=");
+        fix_dec(&o, sh->start, 2);
+        sb_s(&o, " end=");
+        fix_dec(&o, sh->end, 2);
+        sb_s(&o, " size=");
+        sb_s(&o, ia_shot_size_name(sh->size));
+        sb_s(&o, " subject=");
+        sb_s(&o, pv_sc.actor[sh->actor].name);
+        if (sh->joint[0]) {
+            sb_c(&o, ':');
+            sb_s(&o, sh->joint);
+        }
+        sb_s(&o, " height=");
+        fix_dec(&o, r.height, 2);
+        sb_s(&o, " headroom=");
+        fix_dec(&o, r.headroom, 2);
+        sb_s(&o, " thirds=");
+        fix_dec(&o, r.thirds, 2);
+        sb_s(&o, " out_of_frame=");
+        pv_nf(&o, r.out_frames, r.out_first);
+        sb_s(&o, " occluded=");
+        pv_nf(&o, r.occ_frames, r.occ_first);
+        sb_s(&o, " cut_at_joint=");
+        if (r.cut_kind < 0) {
+            sb_s(&o, "none");
+        } else {
+            sb_s(&o, ia_previs_joint_kind_name(r.cut_kind));
+            sb_c(&o, '@');
+            sb_i(&o, r.cut_first);
+        }
+        sb_c(&o, '\n');
+        findings += (r.out_frames > 0) + (r.occ_frames > 0) + (r.cut_kind >= 0);
+        for (a = 0; a < nact; a++) {
+            memcpy(&prev_worlds[(size_t)a * INVANIM_MAX_JOINTS],
+                   &worlds[((size_t)(n - 1) * (size_t)nact + (size_t)a) * INVANIM_MAX_JOINTS],
+                   INVANIM_MAX_JOINTS * sizeof(ia_xform));
+            prev_views[a].body = &pv_act[a].body;
+            prev_views[a].world = &prev_worlds[(size_t)a * INVANIM_MAX_JOINTS];
+        }
+        prev_cam = cams[n - 1];
+    }
+    {
+        double mean = 0, var = 0;
+        for (k = 0; k < pv_sc.nshots; k++) mean += lengths[k];
+        mean /= pv_sc.nshots;
+        for (k = 0; k < pv_sc.nshots; k++) var += (lengths[k] - mean) * (lengths[k] - mean);
+        var /= pv_sc.nshots;
+        sb_s(&o, "summary shots=");
+        sb_i(&o, pv_sc.nshots);
+        sb_s(&o, " cuts=");
+        sb_i(&o, pv_sc.nshots - 1);
+        sb_s(&o, " frames=");
+        sb_i(&o, frame);
+        sb_s(&o, " mean_length=");
+        dbl_dec(&o, mean, 2);
+        sb_s(&o, " spread=");
+        dbl_dec(&o, st_sqrt(var), 2);
+        sb_s(&o, " findings=");
+        sb_i(&o, findings);
+        sb_c(&o, '\n');
+    }
+    if (o.n >= o.cap) return fail("internal error: the report does not fit", NULL, NULL);
+    pv_ran = 1;
+    st_out = o.p;
+    st_outlen = o.n;
+    return 0;
+}
+
+EXPORT(st_previs_frames) int st_previs_frames(void) { return pv_ran ? pv_frames : 0; }
+EXPORT(st_previs_fps) double st_previs_fps(void) { return pv_ran ? pv_fps : 0; }
+EXPORT(st_previs_shot_first) int st_previs_shot_first(int k) { return pv_ran && k >= 0 && k < pv_sc.nshots ? pv_first[k] : -1; }
+EXPORT(st_previs_shot_frames) int st_previs_shot_frames(int k) { return pv_ran && k >= 0 && k < pv_sc.nshots ? pv_n[k] : 0; }
+
+static int pv_shot_of(int frame)
+{
+    int k;
+    for (k = pv_sc.nshots - 1; k > 0 && pv_first[k] > frame; k--) continue;
+    return k;
+}
+
+/* previs.c's floor grid, the same doubles. */
+static void pv_line(uint8_t *img, int w, int h, double x0, double y0, double x1, double y1, int gray)
+{
+    double dx = x1 - x0, dy = y1 - y0, len = __builtin_fabs(dx) > __builtin_fabs(dy) ? __builtin_fabs(dx) : __builtin_fabs(dy);
+    int n = (int)len + 1, i;
+    if (len > 8 * (w + h)) return;
+    for (i = 0; i <= n; i++) {
+        int x = (int)__builtin_floor(x0 + dx * i / n + 0.5), y = (int)__builtin_floor(y0 + dy * i / n + 0.5);
+        if (x >= 0 && x < w && y >= 0 && y < h) img[(size_t)y * (size_t)w + (size_t)x] = (uint8_t)gray;
+    }
+}
+
+static void pv_grid(uint8_t *img, const ia_camera *c, double cx, double cz, double step)
+{
+    int line, piece, dir;
+    const int half = 20, pieces = 40;
+    for (dir = 0; dir < 2; dir++)
+        for (line = -half; line <= half; line++)
+            for (piece = 0; piece < pieces; piece++) {
+                double a = -half * step + 2.0 * half * step * piece / pieces, b = a + 2.0 * half * step / pieces;
+                double o = line * step;
+                ia_vec3 p, q;
+                ia_fix u0, v0, z0, u1, v1, z1;
+                if (dir == 0) {
+                    p = ia_vec3_make(ia_fix_from_double(cx + o), 0, ia_fix_from_double(cz + a));
+                    q = ia_vec3_make(ia_fix_from_double(cx + o), 0, ia_fix_from_double(cz + b));
+                } else {
+                    p = ia_vec3_make(ia_fix_from_double(cx + a), 0, ia_fix_from_double(cz + o));
+                    q = ia_vec3_make(ia_fix_from_double(cx + b), 0, ia_fix_from_double(cz + o));
+                }
+                if (!ia_camera_project(c, p, &u0, &v0, &z0) || !ia_camera_project(c, q, &u1, &v1, &z1)) continue;
+                if (ia_fix_to_double(z0) < step * 0.05 || ia_fix_to_double(z1) < step * 0.05) continue;
+                pv_line(img, c->width, c->height, ia_fix_to_double(u0), ia_fix_to_double(v0), ia_fix_to_double(u1),
+                        ia_fix_to_double(v1), 110);
+            }
+}
+
+/* Output frame `frame` of the cut (invanim previs -o OUT.y4m's frame, its
+ * luma), after st_previs_run. */
+EXPORT(st_previs_frame) int st_previs_frame(int frame, int textured)
+{
+    static ia_xform w[INVANIM_PREVIS_MAX_ACTORS][INVANIM_MAX_JOINTS];
+    const ia_previs_shot *sh;
+    const ia_camera *c;
+    ia_image im;
+    int32_t *zbuf;
+    uint8_t *luma;
+    double t;
+    int k, a;
+    st_out = NULL;
+    st_outlen = 0;
+    if (!pv_ran) return fail("previs: no assessment run yet", NULL, NULL);
+    if (frame < 0 || frame >= pv_frames) return fail("previs: frame out of the cut's range", NULL, NULL);
+    k = pv_shot_of(frame);
+    sh = &pv_sc.shot[k];
+    t = ia_fix_to_double(sh->start) + (frame - pv_first[k]) / pv_fps;
+    for (a = 0; a < pv_nact; a++) pv_placed(&pv_act[a], &pv_sc.actor[a], t, w[a]);
+    c = &pv_cams[frame].cam;
+    luma = (uint8_t *)st_arena((size_t)pv_w * (size_t)pv_h);
+    zbuf = (int32_t *)st_arena(IA_ZBUF_BYTES(pv_w, pv_h));
+    if (!luma || !zbuf) return fail("out of memory", NULL, NULL);
+    im.data = luma;
+    im.width = pv_w;
+    im.height = pv_h;
+    im.stride = pv_w;
+    ia_render_clear(&im, 64, zbuf);
+    pv_grid(luma, c, ia_fix_to_double(w[sh->actor][pv_act[sh->actor].body.pelvis].t.x),
+            ia_fix_to_double(w[sh->actor][pv_act[sh->actor].body.pelvis].t.z),
+            ia_fix_to_double(pv_act[0].body.height) * 0.5);
+    for (a = 0; a < pv_nact; a++) {
+        ia_status st = ia_render_body(&pv_act[a].s, &pv_act[a].shape, w[a], c, textured ? IA_RENDER_TEXTURED : 0, &im,
+                                      zbuf);
+        if (st != IA_OK) return fail("previs: render: ", ia_strerror(st), NULL);
+    }
+    st_w = pv_w;
+    st_h = pv_h;
+    st_out = (char *)luma;
+    st_outlen = (size_t)pv_w * (size_t)pv_h;
+    return 0;
+}
+
+/* Output frame `frame`'s camera: its line of invanim previs --cameras
+ * (`frame f,cx,cy,W,H:ex,ey,ez:tx,ty,tz`, 4 decimals, no newline). */
+EXPORT(st_previs_camera) int st_previs_camera(int frame)
+{
+    const ia_previs_cam *pc;
+    sb o;
+    ia_fix v[9];
+    int i;
+    st_out = NULL;
+    st_outlen = 0;
+    if (!pv_ran) return fail("previs: no assessment run yet", NULL, NULL);
+    if (frame < 0 || frame >= pv_frames) return fail("previs: frame out of the cut's range", NULL, NULL);
+    pc = &pv_cams[frame];
+    if (!(o.p = (char *)st_arena(256))) return fail("out of memory", NULL, NULL);
+    o.n = 0;
+    o.cap = 256;
+    v[0] = pc->cam.f; v[1] = pc->cam.cx; v[2] = pc->cam.cy;
+    v[3] = pc->eye.x; v[4] = pc->eye.y; v[5] = pc->eye.z;
+    v[6] = pc->target.x; v[7] = pc->target.y; v[8] = pc->target.z;
+    sb_i(&o, frame);
+    sb_c(&o, ' ');
+    for (i = 0; i < 9; i++) {
+        fix_dec(&o, v[i], 4);
+        if (i == 2) {
+            sb_c(&o, ',');
+            sb_i(&o, pc->cam.width);
+            sb_c(&o, ',');
+            sb_i(&o, pc->cam.height);
+        }
+        if (i < 8) sb_c(&o, i == 2 || i == 5 ? ':' : ',');
+    }
+    st_out = o.p;
+    st_outlen = o.n;
+    return 0;
+}

@@ -12,6 +12,19 @@
 //                                             (ia.lastInfo: its stderr summary;
 //                                             {live: true}: the page's quick preview
 //                                             while dragging, not the CLI's fit)
+//   ia.previs(scriptText, motions, {name, size: [W, H]})
+//                                          -> the assessment `invanim previs` prints
+//                                             (motions: {path: bvhText}, the paths as
+//                                             the script writes them, or a function
+//                                             path -> bvhText; name: the script's in
+//                                             messages); ia.previsInfo: {frames, fps,
+//                                             shots: [{line, first, frames}], actors,
+//                                             width, height}
+//   ia.previsFrame(frame, {textured})      -> {width, height, luma}: that frame of
+//                                             the cut (invanim previs -o OUT.y4m)
+//   ia.previsCamera(frame)                 -> its line of invanim previs --cameras
+//   ia.previsScript(scriptText, {name})    -> {actors: [{name, motion, line}],
+//                                             shots: [{line}]} (the core's parse)
 //
 // Errors are thrown as Error with the core's message.
 
@@ -19,7 +32,9 @@ const enc = new TextEncoder();
 const dec = new TextDecoder();
 
 export async function loadInvanim(wasmBytes) {
-  const { instance } = await WebAssembly.instantiate(wasmBytes, {});
+  const { module, instance } = await WebAssembly.instantiate(wasmBytes, {});
+  // the shot assessment keeps its actors and cameras in an instance of its own
+  const pv = (await WebAssembly.instantiate(module, {})).exports;
   const x = instance.exports;
   const mem = () => new Uint8Array(x.memory.buffer);
   const cstr = (p) => {
@@ -116,6 +131,68 @@ export async function loadInvanim(wasmBytes) {
         return { name: f.join(' '), parent, u: u === '-' ? null : Number(u), v: v === '-' ? null : Number(v) };
       });
     },
+    previsScript(scriptText, opts = {}) {
+      return previsParse(scriptText, opts.name || 'script.txt');
+    },
+    previs(scriptText, motions, opts = {}) {
+      const name = opts.name || 'script.txt';
+      const [w, h] = opts.size || [640, 360];
+      const sc = previsParse(scriptText, name);
+      const nm = pvPut(name);
+      sc.actors.forEach((a, i) => {
+        const text = typeof motions === 'function' ? motions(a.motion) : motions[a.motion];
+        if (typeof text !== 'string')
+          throw new Error(`invanim previs: ${name}:${a.line}: actor ${a.name}'s motion ${a.motion} was not given`);
+        const [b, bl] = pvPut(text), [m, ml] = pvPut(a.motion);
+        pvCheck(pv.st_previs_motion(i, b, bl, m, ml, nm[0], nm[1]));
+      });
+      pvCheck(pv.st_previs_run(w | 0, h | 0, nm[0], nm[1]));
+      const report = dec.decode(pvOut());
+      pv.st_pin(); // the actors and cameras stay for previsFrame
+      const shots = sc.shots.map((s, k) => ({ line: s.line, first: pv.st_previs_shot_first(k), frames: pv.st_previs_shot_frames(k) }));
+      api.previsInfo = { frames: pv.st_previs_frames(), fps: pv.st_previs_fps(), shots, actors: sc.actors, width: w, height: h };
+      return report;
+    },
+    previsFrame(frame, opts = {}) {
+      pv.st_reset();
+      pvCheck(pv.st_previs_frame(frame | 0, opts.textured ? 1 : 0));
+      return { width: pv.st_width(), height: pv.st_height(), luma: pvOut() };
+    },
+    previsCamera(frame) {
+      pv.st_reset();
+      pvCheck(pv.st_previs_camera(frame | 0));
+      return dec.decode(pvOut());
+    },
   };
+  // the previs instance: everything from the script's parse on lives in its arena
+  const pvMem = () => new Uint8Array(pv.memory.buffer);
+  const pvPut = (str) => {
+    const b = enc.encode(str);
+    const p = pv.st_alloc(b.length);
+    if (!p) throw new Error('invanim: out of memory');
+    pvMem().set(b, p);
+    return [p, b.length];
+  };
+  const pvOut = () => pvMem().slice(pv.st_out_ptr(), pv.st_out_ptr() + pv.st_out_len());
+  const pvCheck = (rc) => {
+    if (rc !== 0) {
+      const m = pvMem(), p = pv.st_error();
+      let e = p;
+      while (m[e]) e++;
+      throw new Error(`invanim previs: ${dec.decode(m.subarray(p, e))}`);
+    }
+  };
+  function previsParse(scriptText, name) {
+    pv.st_unpin();
+    const [t, tl] = pvPut(scriptText), [n, nl] = pvPut(name);
+    pvCheck(pv.st_previs_parse(t, tl, n, nl));
+    const actors = [], shots = [];
+    for (const l of dec.decode(pvOut()).split('\n')) {
+      const f = l.split(' ');
+      if (f[0] === 'actor') actors.push({ name: f[1], motion: f.slice(2, -1).join(' '), line: Number(f[f.length - 1]) });
+      else if (f[0] === 'shot') shots.push({ line: Number(f[2]) });
+    }
+    return { actors, shots };
+  }
   return api;
 }
