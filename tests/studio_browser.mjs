@@ -4,7 +4,10 @@
 // opened through its file picker, the camera typed, joints clicked with real
 // mouse events; the page's saved keyframe must equal `invanim fit`'s for the
 // same clicks (its points text), one point dragged with the fit following
-// (the time of each fit measured), screenshots into BUILD/studio/screenshots.
+// (the time of each fit measured); the shot assessment page with a
+// tests/previs script (its report, findings and monitor against invanim
+// previs, a table edit, the script saved by a real download); screenshots
+// into BUILD/studio/screenshots.
 // Last line: N passed, N failed.
 import { spawn, execFileSync, spawnSync } from 'node:child_process';
 import fs from 'node:fs';
@@ -267,6 +270,103 @@ try {
   await waitFor(`document.getElementById('kfs').value === ${JSON.stringify(kfs)}`, 'the keyframes loaded back');
   await evaluate(`(() => { const f = document.getElementById('frame'); f.value = ${N}; f.dispatchEvent(new Event('change')); return 1; })()`);
   ok(await evaluate("document.getElementById('kf').value") === kfs, 'keyframes loaded back: their frame shows the saved keyframe');
+
+  // ---- the shot assessment page: a tests/previs script by its picker, its
+  // motions by theirs; the report, the findings and the monitor against
+  // invanim previs; a shot edited in the table; the script saved (a real
+  // download) and run by the CLI; the cut played ----
+  const SP = 'tests/previs/fault_direction.txt';
+  const spText = fs.readFileSync(SP, 'latin1');
+  const motions = [...spText.matchAll(/^actor\s+\S+\s+(\S+)/gm)].map((m) => path.resolve(path.dirname(SP), m[1]));
+  let pvSummary = 'skipped (the motions of ' + SP + ' are not there)';
+  if (motions.every((m) => fs.existsSync(m))) {
+    // the CLI's findings from its report, read here on their own
+    const cliFindings = (rep) => rep.split('\n').flatMap((l) => {
+      const w = l.split(' '), out = [];
+      if (w[0] === 'shot') for (const t of w) { const m = /^(out_of_frame|occluded|cut_at_joint)=(.*)$/.exec(t); if (m && m[2] !== 'none') out.push(`shot ${w[1]} ${t}`); }
+      if (w[0] === 'cut') for (const t of ['line=crossed', 'jump=yes', 'direction=reversed']) if (w.includes(t)) out.push(`cut ${w[1]} ${t}`);
+      return out;
+    });
+    const frameOfFinding = (rep, f) => { const w = f.split(' '), l = rep.split('\n').find((x) => x.startsWith(`${w[0]} ${w[1]} `));
+      return w[0] === 'cut' ? Number(/frame=(\d+)/.exec(l)[1]) : Number(w[2].split('@')[1]); };
+    const cliPrevis = (script) => {
+      const y = path.join(TMP, 'pv_page.y4m');
+      const rep = execFileSync(INV, ['previs', script, '-o', y]).toString('latin1');
+      return { rep, y4m: fs.readFileSync(y) };
+    };
+    const pageFindings = () => evaluate("[...document.querySelectorAll('#pvFindings li[data-finding]')].map((l) => l.dataset.finding)");
+    const monitor = () => evaluate(`(() => { const c = document.getElementById('pvMonitor'); const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
+      const out = new Array(c.width * c.height); for (let i = 0; i < out.length; i++) out[i] = d[4 * i]; return [c.width, c.height, out.join(',')]; })()`);
+    const y4mFrame = (buf, f, w, h) => { const at = buf.indexOf(10) + 1 + f * (6 + w * h) + 6; return Array.from(buf.subarray(at, at + w * h)).join(','); };
+    await evaluate("(() => { document.getElementById('tabShots').click(); return 1; })()");
+    const runs = async () => (await evaluate('window.studio.pvRuns || 0'));
+    const sin = await send('DOM.querySelector', { nodeId: doc.root.nodeId, selector: '#pvScript' });
+    await send('DOM.setFileInputFiles', { nodeId: sin.nodeId, files: [path.resolve(SP)] });
+    await waitFor("document.getElementById('pvShots').rows.length === 3", 'the shot table');
+    ok(/give every actor's motion/.test(await evaluate("document.getElementById('pvMsg').textContent")), 'the script alone: the page asks for its motions');
+    const min = await send('DOM.querySelector', { nodeId: doc.root.nodeId, selector: '#pvMotions' });
+    await send('DOM.setFileInputFiles', { nodeId: min.nodeId, files: motions });
+    await waitFor('window.studio.pvRuns >= 1', 'the assessment');
+    const c1 = cliPrevis(SP);
+    const rep1 = await evaluate("document.getElementById('pvReport').textContent");
+    ok(rep1 === c1.rep, `the page's assessment equals invanim previs's: page '${rep1.slice(0, 120)}'`);
+    const f1 = await pageFindings(), w1 = cliFindings(c1.rep);
+    ok(JSON.stringify(f1) === JSON.stringify(w1) && w1.length > 0, `the findings listed are the CLI's: page ${JSON.stringify(f1)} cli ${JSON.stringify(w1)}`);
+    await shot('6-shots.png');
+    // a finding's mark on the timeline clicked: the monitor shows that frame, the CLI's frame of the cut
+    const fr = frameOfFinding(c1.rep, w1[0]);
+    const tl = await evaluate("(() => { const r = document.getElementById('pvTimeline').getBoundingClientRect(); return [r.left, r.top, r.width]; })()");
+    const nfr = await evaluate('window.studio.shots.P.info.frames');
+    const mx = tl[0] + Math.round((fr + 0.5) * tl[2] / nfr) + 2, my = tl[1] + 20;
+    await evaluate("(() => { window.studio.shots.seek(0); return 1; })()");
+    await mouse('mousePressed', mx, my);
+    await mouse('mouseReleased', mx, my);
+    await waitFor(`window.studio.pvShown === ${fr}`, `the monitor at the finding's frame ${fr}`, 5000).catch(() => {});
+    ok(await evaluate('window.studio.pvShown') === fr, `clicking the mark of '${w1[0]}' seeks to frame ${fr}: ${await evaluate('window.studio.pvShown')}`);
+    const mon = await monitor();
+    ok(mon[0] === 640 && mon[1] === 360 && mon[2] === y4mFrame(c1.y4m, fr, 640, 360), `the monitor shows frame ${fr} of invanim previs's cut pixel for pixel`);
+    await shot('7-finding.png');
+    // a shot edited in the table: shot 2 from the walker's left too
+    const before = await runs();
+    await evaluate(`(() => { const i = document.querySelector('#pvShots tr[data-k="1"] input[data-k="side"]'); i.value = '70';
+      i.dispatchEvent(new Event('change')); return 1; })()`);
+    await waitFor(`window.studio.pvRuns > ${before}`, 'the assessment re-run');
+    const text2 = await evaluate("document.getElementById('pvText').value");
+    const want2 = spText.replace('shot 4.5 6 long walker side -60', 'shot 4.5 6 long walker side 70');
+    ok(text2 === want2 && want2 !== spText, `the edit rewrote its shot's line only: ${JSON.stringify(text2.split('\n')[5])}`);
+    // saved: a real download, the very text; the CLI's assessment of it is the page's
+    const dl = path.join(TMP, 'x', 'y', 'z'); // the script's ../../../shared is then TMP/shared
+    fs.mkdirSync(dl, { recursive: true });
+    try { fs.symlinkSync(path.resolve(path.dirname(SP), '../../../shared'), path.join(TMP, 'shared')); } catch { /* there */ }
+    await send('Page.setDownloadBehavior', { behavior: 'allow', downloadPath: dl });
+    await evaluate("(() => { document.getElementById('pvSave').click(); return 1; })()");
+    const saved = path.join(dl, path.basename(SP));
+    for (let t = 0; t < 100 && !fs.existsSync(saved); t++) await sleep(50);
+    const savedText = fs.existsSync(saved) ? fs.readFileSync(saved, 'latin1') : '(no download)';
+    ok(savedText === want2, `the saved script is the page's text byte for byte (${savedText.length} bytes)`);
+    const c2 = cliPrevis(saved);
+    const rep2 = await evaluate("document.getElementById('pvReport').textContent");
+    const f2 = await pageFindings(), w2 = cliFindings(c2.rep);
+    ok(rep2 === c2.rep, `after the edit the page's assessment equals invanim previs's of the saved script`);
+    ok(JSON.stringify(f2) === JSON.stringify(w2) && JSON.stringify(f2) !== JSON.stringify(f1),
+      `after the edit the findings are the CLI's for the saved script, and changed: ${JSON.stringify(f1)} -> ${JSON.stringify(f2)}`);
+    await shot('8-edited.png');
+    // the saved script loaded back: the same text, the same table
+    await send('DOM.setFileInputFiles', { nodeId: sin.nodeId, files: [saved] });
+    await waitFor(`window.studio.pvRuns > ${await runs()} || document.getElementById('pvText').value === ${JSON.stringify(want2)}`, 'the script loaded back');
+    await waitFor(`document.getElementById('pvReport').textContent === ${JSON.stringify(c2.rep)}`, 'its assessment', 5000).catch(() => {});
+    ok(await evaluate("document.getElementById('pvText').value") === want2 && await evaluate("document.getElementById('pvShots').rows.length") === 3,
+      'the saved script loaded back: the same text and table');
+    // the cut played: the monitor moves on at the frame rate
+    await evaluate("(() => { window.studio.shots.seek(0); window.studio.shots.P.renderMs.length = 0; document.getElementById('pvPlay').click(); return 1; })()");
+    await sleep(1500);
+    const played = await evaluate("(() => { document.getElementById('pvPlay').click(); return window.studio.pvShown; })()");
+    ok(played > 5, `playing the cut: frame ${played} after 1.5 s`);
+    const rms = (await evaluate('window.studio.shots.P.renderMs.slice()')).sort((a, b) => a - b);
+    await shot('9-played.png');
+    pvSummary = `the shot page: ${SP}'s assessment and findings equal invanim previs's before and after a table edit, the saved script byte for byte; playing the cut reached frame ${played} in 1.5 s, a frame rendered in median ${rms[rms.length >> 1]?.toFixed(1)} ms (640x360, ${rms.length} frames)`;
+  }
+  console.log(`studio browser: ${pvSummary}`);
   console.log(`studio browser: page load to first frame ${loadMs} ms from navigation start, no cache (${wallMs} ms wall through the protocol; the first load, the renderer starting, ${coldMs} ms); ${chosen.length} joints clicked; per drag move the figure re-fitted and redrawn in median ${sorted[Math.floor(sorted.length / 2)]?.toFixed(1)} ms, max ${sorted.at(-1)?.toFixed(1)} ms (the preview fit ${liveFit[Math.floor(liveFit.length / 2)]?.toFixed(1)} ms), the CLI's fit on release ${full[0]?.toFixed(1)} ms (31-joint body); screenshots in ${SHOTS}`);
   ws.close();
   finish(failed ? 1 : 0);

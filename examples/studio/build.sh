@@ -2,7 +2,7 @@
 # examples/studio/build.sh OUT CLANG WASM_LD - build the studio into OUT:
 # invanim.wasm (invanim.c itself, the wrappers of studio.c and the few libc
 # functions of libc.c; clang --target=wasm32, wasm-ld, no C library, no
-# Emscripten), studio.js and index.html.  Skipped, exit 0, with a message
+# Emscripten), studio.js, shots.js and index.html.  Skipped, exit 0, with a message
 # when clang cannot target wasm32 or wasm-ld is missing.
 set -eu
 out=$1 clang=${2:-clang} wasmld=${3:-wasm-ld}
@@ -29,5 +29,5 @@ F="--target=wasm32 -nostdlib -ffreestanding -O2 -std=c99 -Wall -Wextra -Werror -
 "$wasmld" --no-entry --strip-all -z stack-size=1048576 -o "$tmp/invanim.wasm" \
   "$tmp/studio.o" "$tmp/invanim.o" "$tmp/libc.o"
 mv "$tmp/invanim.wasm" "$out/invanim.wasm"
-cp "$here/studio.js" "$here/index.html" "$out/"
-echo "studio: $out/invanim.wasm $(wc -c < "$out/invanim.wasm") bytes, $out/studio.js, $out/index.html"
+cp "$here/studio.js" "$here/shots.js" "$here/index.html" "$out/"
+echo "studio: $out/invanim.wasm $(wc -c < "$out/invanim.wasm") bytes, $out/studio.js, $out/shots.js, $out/index.html"
