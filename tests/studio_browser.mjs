@@ -142,8 +142,9 @@ const shot = async (name) => {
   fs.mkdirSync(SHOTS, { recursive: true });
   fs.writeFileSync(path.join(SHOTS, name), Buffer.from(r.data, 'base64'));
 };
-const mouse = (type, x, y) => send('Input.dispatchMouseEvent', { type, x, y, button: 'left', buttons: type === 'mouseReleased' ? 0 : 1, clickCount: 1 });
+const mouse = (type, x, y, modifiers = 0) => send('Input.dispatchMouseEvent', { type, x, y, modifiers, button: 'left', buttons: type === 'mouseReleased' ? 0 : 1, clickCount: 1 });
 
+let videoSummary = 'no browser-decoded video';
 try {
   await send('Page.enable');
   await send('Runtime.enable');
@@ -244,6 +245,29 @@ try {
   const tr = spawnSync(INV, ['project', BVH, '--camera', moved[0], '--frame', String(N)], { encoding: 'utf8' });
   ok(tr.status === 0, `the orbited camera string is one invanim takes and sees the body: ${tr.stderr.trim()}`);
   await shot('4-orbited.png');
+  // the orbit by dragging: shift held, 40 px across and 20 up turn the eye
+  // 20 degrees about the target and tilt it 10 up, its distance kept
+  {
+    const before = await evaluate("document.getElementById('camera').value");
+    const cx = rect[0] + 60, cy = rect[1] + 120;
+    await mouse('mousePressed', cx, cy, 8);
+    for (let k = 1; k <= 4; k++) await mouse('mouseMoved', cx + 10 * k, cy - 5 * k, 8);
+    await mouse('mouseReleased', cx + 40, cy - 20, 8);
+    const after = await evaluate("document.getElementById('camera').value");
+    const P = (c) => c.split(':').map((g) => g.split(',').map(Number));
+    const [a, b] = [P(before), P(after)];
+    const da = a[1].map((v, i) => v - a[2][i]), db = b[1].map((v, i) => v - b[2][i]);
+    const yaw = (d) => Math.atan2(d[0], d[2]) * 180 / Math.PI, pitch = (d) => Math.atan2(d[1], Math.hypot(d[0], d[2])) * 180 / Math.PI;
+    let turn = yaw(db) - yaw(da);
+    turn = ((turn + 540) % 360) - 180;
+    const tilt = pitch(db) - pitch(da);
+    ok(Math.abs(Math.abs(turn) - 20) < 0.05 && Math.abs(tilt + 10) < 0.05 && Math.abs(Math.hypot(...da) - Math.hypot(...db)) < 0.01 &&
+      b[2].every((v, i) => Math.abs(v - a[2][i]) < 1e-9),
+      `shift-drag orbits the camera: turned ${turn.toFixed(3)} degrees, tilted ${tilt.toFixed(3)}, distance ${Math.hypot(...da).toFixed(3)} -> ${Math.hypot(...db).toFixed(3)}: '${after}'`);
+    const tp = spawnSync(INV, ['project', BVH, '--camera', after, '--frame', String(N)], { encoding: 'utf8' });
+    ok(tp.status === 0 && await evaluate("document.getElementById('msg').textContent") === '', `the dragged camera string is one invanim takes: ${tp.stderr.trim()}`);
+    await shot('4b-orbit-dragged.png');
+  }
   // a Y4M video opened by its file picker: the frame shown is the video's luma
   const vp = path.join(TMP, 'clip.y4m');
   execFileSync(INV, ['render', BVH, '--camera', cam, '--frames', `${N - 2}:${N + 1}`, '--textured', '-o', vp], { stdio: 'ignore' });
@@ -262,6 +286,39 @@ try {
   const luma1 = Array.from(vbuf.subarray(at, at + vw * vh)).join(',');
   ok(shown[0] === vw && shown[1] === vh && shown[2] === luma1, `the page shows the video's frame 1 (${vw}x${vh}) pixel for pixel`);
   await shot('5-video.png');
+  // a video the browser decodes itself (WebM, VP8, made by ffmpeg from a
+  // rendered Y4M): the frame shown is the source's, up to the codec's loss,
+  // and nearer to its own source frame than to one 30 frames away
+  if (spawnSync('ffmpeg', ['-version']).status === 0) {
+    const src = path.join(TMP, 'clip60.y4m'), webm = path.join(TMP, 'clip60.webm');
+    execFileSync(INV, ['render', BVH, '--camera', cam, '--frames', '0:60', '--textured', '-o', src], { stdio: 'ignore' });
+    const enc = spawnSync('ffmpeg', ['-y', '-loglevel', 'error', '-i', src, '-c:v', 'libvpx', '-crf', '4', '-b:v', '4M', '-pix_fmt', 'yuv420p', webm], { encoding: 'utf8' });
+    if (enc.status !== 0) console.log(`studio browser: the browser-decoded video skipped: ffmpeg could not write WebM: ${enc.stderr.trim().slice(0, 200)}`);
+    else {
+      await evaluate("(() => { window.studio.videoDecoded = 0; return 1; })()");
+      await send('DOM.setFileInputFiles', { nodeId: vin.nodeId, files: [path.resolve(webm)] });
+      await waitFor('window.studio.S.video && window.studio.S.video.el && window.studio.videoDecoded > 0', 'the WebM video');
+      const sb = fs.readFileSync(src), hw = sb.indexOf(10) + 1;
+      const srcFrame = (k) => sb.subarray(hw + k * (6 + vw * vh) + 6, hw + k * (6 + vw * vh) + 6 + vw * vh);
+      const res = [];
+      for (const k of [10, 40]) {
+        const n0 = await evaluate('window.studio.videoDecoded');
+        await evaluate(`(() => { const f = document.getElementById('frame'); f.value = ${k}; f.dispatchEvent(new Event('change')); return 1; })()`);
+        await waitFor(`window.studio.videoDecoded > ${n0}`, `the WebM's frame ${k}`);
+        const px = await evaluate(`(() => { const c = document.getElementById('view'); const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
+          const out = []; for (let i = 0; i < d.length; i += 4) out.push(d[i]); return [c.width, c.height, out.join(',')]; })()`);
+        const got = px[2].split(',').map(Number);
+        const mad = (ref) => got.reduce((acc, v, i) => acc + Math.abs(v - ref[i]), 0) / got.length;
+        res.push([k, px[0], px[1], mad(srcFrame(k)), mad(srcFrame(k === 10 ? 40 : 10))]);
+      }
+      ok(res.every((r) => r[1] === vw && r[2] === vh && r[3] < 3 && r[3] < r[4] / 2),
+        `a WebM decoded by the browser shows the source's frames (mean abs luma error, own frame vs one 30 away): ${res.map((r) => `frame ${r[0]} ${r[3].toFixed(2)} vs ${r[4].toFixed(2)}`).join(', ')}`);
+      ok(/^ffmpeg -i '.*clip60\.webm' -r 120(\.\d+)? -pix_fmt gray '.*clip60\.y4m' && invanim track '.*clip60\.y4m' /.test(await evaluate("document.getElementById('trackCmd').textContent")),
+        `the track command converts the WebM first: ${await evaluate("document.getElementById('trackCmd').textContent")}`);
+      videoSummary = `a WebM decoded by the browser: mean abs luma error ${res.map((r) => `${r[3].toFixed(2)} (frame ${r[0]}; ${r[4].toFixed(2)} against the frame 30 away)`).join(", ")} against its source frames`;
+      await shot('5b-webm.png');
+    }
+  } else console.log('studio browser: the browser-decoded video skipped: no ffmpeg to make one');
   // keyframes loaded back by their picker: frame N shows the saved keyframe
   const kfp = path.join(TMP, 'saved_keyframes.txt');
   fs.writeFileSync(kfp, `# saved\n${kfs}`);
@@ -275,6 +332,7 @@ try {
   // motions by theirs; the report, the findings and the monitor against
   // invanim previs; a shot edited in the table; the script saved (a real
   // download) and run by the CLI; the cut played ----
+  console.log(`studio browser: ${videoSummary}`);
   const SP = 'tests/previs/fault_direction.txt';
   const spText = fs.readFileSync(SP, 'latin1');
   const motions = [...spText.matchAll(/^actor\s+\S+\s+(\S+)/gm)].map((m) => path.resolve(path.dirname(SP), m[1]));

@@ -33,8 +33,10 @@ const dec = new TextDecoder();
 
 export async function loadInvanim(wasmBytes) {
   const { module, instance } = await WebAssembly.instantiate(wasmBytes, {});
-  // the shot assessment keeps its actors and cameras in an instance of its own
-  const pv = (await WebAssembly.instantiate(module, {})).exports;
+  // the shot assessment keeps its actors and cameras in an instance of its
+  // own, made when first used (the module is compiled already)
+  let pvx = null;
+  const pvI = () => pvx || (pvx = new WebAssembly.Instance(module, {}).exports);
   const x = instance.exports;
   const mem = () => new Uint8Array(x.memory.buffer);
   const cstr = (p) => {
@@ -144,48 +146,48 @@ export async function loadInvanim(wasmBytes) {
         if (typeof text !== 'string')
           throw new Error(`invanim previs: ${name}:${a.line}: actor ${a.name}'s motion ${a.motion} was not given`);
         const [b, bl] = pvPut(text), [m, ml] = pvPut(a.motion);
-        pvCheck(pv.st_previs_motion(i, b, bl, m, ml, nm[0], nm[1]));
+        pvCheck(pvI().st_previs_motion(i, b, bl, m, ml, nm[0], nm[1]));
       });
-      pvCheck(pv.st_previs_run(w | 0, h | 0, nm[0], nm[1]));
+      pvCheck(pvI().st_previs_run(w | 0, h | 0, nm[0], nm[1]));
       const report = dec.decode(pvOut());
-      pv.st_pin(); // the actors and cameras stay for previsFrame
-      const shots = sc.shots.map((s, k) => ({ line: s.line, first: pv.st_previs_shot_first(k), frames: pv.st_previs_shot_frames(k) }));
-      api.previsInfo = { frames: pv.st_previs_frames(), fps: pv.st_previs_fps(), shots, actors: sc.actors, width: w, height: h };
+      pvI().st_pin(); // the actors and cameras stay for previsFrame
+      const shots = sc.shots.map((s, k) => ({ line: s.line, first: pvI().st_previs_shot_first(k), frames: pvI().st_previs_shot_frames(k) }));
+      api.previsInfo = { frames: pvI().st_previs_frames(), fps: pvI().st_previs_fps(), shots, actors: sc.actors, width: w, height: h };
       return report;
     },
     previsFrame(frame, opts = {}) {
-      pv.st_reset();
-      pvCheck(pv.st_previs_frame(frame | 0, opts.textured ? 1 : 0));
-      return { width: pv.st_width(), height: pv.st_height(), luma: pvOut() };
+      pvI().st_reset();
+      pvCheck(pvI().st_previs_frame(frame | 0, opts.textured ? 1 : 0));
+      return { width: pvI().st_width(), height: pvI().st_height(), luma: pvOut() };
     },
     previsCamera(frame) {
-      pv.st_reset();
-      pvCheck(pv.st_previs_camera(frame | 0));
+      pvI().st_reset();
+      pvCheck(pvI().st_previs_camera(frame | 0));
       return dec.decode(pvOut());
     },
   };
   // the previs instance: everything from the script's parse on lives in its arena
-  const pvMem = () => new Uint8Array(pv.memory.buffer);
+  const pvMem = () => new Uint8Array(pvI().memory.buffer);
   const pvPut = (str) => {
     const b = enc.encode(str);
-    const p = pv.st_alloc(b.length);
+    const p = pvI().st_alloc(b.length);
     if (!p) throw new Error('invanim: out of memory');
     pvMem().set(b, p);
     return [p, b.length];
   };
-  const pvOut = () => pvMem().slice(pv.st_out_ptr(), pv.st_out_ptr() + pv.st_out_len());
+  const pvOut = () => pvMem().slice(pvI().st_out_ptr(), pvI().st_out_ptr() + pvI().st_out_len());
   const pvCheck = (rc) => {
     if (rc !== 0) {
-      const m = pvMem(), p = pv.st_error();
+      const m = pvMem(), p = pvI().st_error();
       let e = p;
       while (m[e]) e++;
       throw new Error(`invanim previs: ${dec.decode(m.subarray(p, e))}`);
     }
   };
   function previsParse(scriptText, name) {
-    pv.st_unpin();
+    pvI().st_unpin();
     const [t, tl] = pvPut(scriptText), [n, nl] = pvPut(name);
-    pvCheck(pv.st_previs_parse(t, tl, n, nl));
+    pvCheck(pvI().st_previs_parse(t, tl, n, nl));
     const actors = [], shots = [];
     for (const l of dec.decode(pvOut()).split('\n')) {
       const f = l.split(' ');
