@@ -332,7 +332,51 @@ try {
   // motions by theirs; the report, the findings and the monitor against
   // invanim previs; a shot edited in the table; the script saved (a real
   // download) and run by the CLI; the cut played ----
-  console.log(`studio browser: ${videoSummary}`);
+  // track between the keyframes in the page: a 12-frame Y4M, keyframes at
+  // its frames 2 and 8; the BVH downloaded and the overlay shown equal
+  // invanim track's; the overlay played
+  let trackSummary = '';
+  {
+    const tv = path.join(TMP, 'track12.y4m'), tk = path.join(TMP, 'track_kf.txt'), to = path.join(TMP, 'track_cli.bvh'), tov = path.join(TMP, 'track_ov.y4m');
+    execFileSync(INV, ['render', BVH, '--camera', cam, '--frames', '20:32', '--textured', '-o', tv], { stdio: 'ignore' });
+    const bt = fs.readFileSync(BVH, 'latin1').split(/\r?\n/), ft = bt.findIndex((l) => /^\s*frame time/i.test(l));
+    const kfText = `2 ${bt[ft + 1 + 22].trim()}\n8 ${bt[ft + 1 + 28].trim()}\n`;
+    fs.writeFileSync(tk, kfText);
+    execFileSync(INV, ['track', tv, '--skeleton', BVH, '--camera', cam, '--keyframes', tk, '-o', to, '--overlay', tov, '--quiet']);
+    await evaluate(`(() => { window.studio.tracked = 0; return 1; })()`);
+    await send('DOM.setFileInputFiles', { nodeId: vin.nodeId, files: [path.resolve(tv)] });
+    await waitFor('window.studio.S.video && !window.studio.S.video.el && window.studio.S.video.frames.length === 12', 'the 12-frame video');
+    await evaluate(`(() => { document.getElementById('camera').value = ${JSON.stringify(cam)}; document.getElementById('camera').dispatchEvent(new Event('change'));
+      document.getElementById('kfs').value = ${JSON.stringify(kfText)}; window.studio.S.points.clear(); window.studio.S.fitted = null;
+      document.getElementById('track').click(); return 1; })()`);
+    await waitFor('window.studio.tracked > 0', 'the track', 60000);
+    const trackMs = await evaluate('window.studio.S.track.ms');
+    const dlt = path.join(TMP, 'dl_track');
+    fs.mkdirSync(dlt, { recursive: true });
+    await send('Page.setDownloadBehavior', { behavior: 'allow', downloadPath: dlt });
+    await evaluate("(() => { document.getElementById('dlTrack').click(); return 1; })()");
+    const got = path.join(dlt, 'tracked.bvh');
+    for (let t = 0; t < 100 && !fs.existsSync(got); t++) await sleep(50);
+    await sleep(100);
+    ok(fs.existsSync(got) && fs.readFileSync(got, 'latin1') === fs.readFileSync(to, 'latin1'), 'the page\'s track (downloaded tracked.bvh) equals invanim track\'s byte for byte');
+    await evaluate(`(() => { window.studio.S.fitted = null; const f = document.getElementById('frame'); f.value = 5; f.dispatchEvent(new Event('change')); window.studio.S.fitted = null; return 1; })()`);
+    await evaluate(`(() => { window.studio.S.fitted = null; return 1; })()`);
+    await evaluate(`(() => { const f = document.getElementById('frame'); f.dispatchEvent(new Event('change')); return 1; })()`);
+    const shownT = await evaluate(`(() => { const c = document.getElementById('view'); const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
+      const out = []; for (let i = 0; i < d.length; i += 4) out.push(d[i]); return out.join(','); })()`);
+    const ob = fs.readFileSync(tov);
+    let q = ob.indexOf(10) + 1;
+    for (let i = 0; i < 5; i++) q = ob.indexOf(10, q) + 1 + vw * vh;
+    q = ob.indexOf(10, q) + 1;
+    ok(shownT === Array.from(ob.subarray(q, q + vw * vh)).join(','), 'the page shows frame 5 of invanim track\'s overlay pixel for pixel');
+    await shot('5c-tracked.png');
+    await evaluate(`(() => { window.studio.played = 0; const f = document.getElementById('frame'); f.value = 0; f.dispatchEvent(new Event('change'));
+      document.getElementById('playTrack').click(); return 1; })()`);
+    await waitFor('window.studio.played === 11', 'the overlay played to its last frame', 5000).catch(() => {});
+    ok(await evaluate('window.studio.played') === 11, `the overlay plays to its last frame: ${await evaluate('window.studio.played')}`);
+    trackSummary = `; tracked 12 frames in the page in ${(trackMs / 1000).toFixed(2)} s`;
+  }
+  console.log(`studio browser: ${videoSummary}${trackSummary}`);
   const SP = 'tests/previs/fault_direction.txt';
   const spText = fs.readFileSync(SP, 'latin1');
   const motions = [...spText.matchAll(/^actor\s+\S+\s+(\S+)/gm)].map((m) => path.resolve(path.dirname(SP), m[1]));

@@ -9,6 +9,9 @@
 //   pose2d  the page's overlay: the joints invanim project prints
 //   errors  bad input: the same messages as the CLI's (its file names
 //           replaced by the studio's BVH/points/init labels)
+//   track   invanim track's BVH and overlay (before, between and after the
+//           keyframes; --no-correction, --no-key-check, a keyframe on the last
+//           frame)
 //   previs  the scripts of tests/previs and examples/previs/scene.txt: the
 //           assessment invanim previs prints, every output frame's camera
 //           (--cameras) and frames of the cut (-o OUT.y4m); bad scripts'
@@ -256,6 +259,45 @@ if (pick.length)
   }
   try { ia.render(bvh, '500,160,120,320,240:0,90,400:0,90,0', 99999); ok(false, 'render past the last frame'); }
   catch (e) { ok(/frame 99999: the motion has frames 0\.\./.test(e.message), `render past the last frame: ${e.message}`); }
+}
+
+// ---- track: between the keyframes, the BVH and the overlay ----
+if (pick.length) {
+  const f = pick[0], text = fs.readFileSync(f, 'latin1');
+  const cam = cli(['camera', f]).toString().trim();
+  const vp = path.join(TMP, 'tr.y4m'), kp = path.join(TMP, 'tr_kf.txt'), op = path.join(TMP, 'tr.bvh'), ovp = path.join(TMP, 'tr_ov.y4m');
+  cli(['render', f, '--camera', cam, '--frames', '20:32', '--textured', '-o', vp]);
+  const y = fs.readFileSync(vp), hdr = y.subarray(0, y.indexOf(10)).toString();
+  const W = Number(/ W(\d+)/.exec(hdr)[1]), H = Number(/ H(\d+)/.exec(hdr)[1]), F = / F(\d+):(\d+)/.exec(hdr);
+  const frames = [];
+  for (let p = y.indexOf(10) + 1; p < y.length;) { const e = y.indexOf(10, p); frames.push(y.subarray(e + 1, e + 1 + W * H)); p = e + 1 + W * H; }
+  const video = { width: W, height: H, frames, fpsNum: F ? Number(F[1]) : 0, fpsDen: F ? Number(F[2]) : 0 };
+  const key = (i) => `${i} ${bvhRow(text, 20 + i)}`;
+  let trSame = 0, trN = 0;
+  for (const [kf, extra, opts] of [[`${key(2)}\n# a comment\n${key(8)}\n`, [], {}], [`${key(2)}\n${key(8)}\n`, ['--no-correction'], { correct: false }],
+    [`${key(0)}\n${key(6)}\n${key(11)}\n`, ['--no-key-check'], { keyCheck: false }], [`${key(5)}\n`, [], {}]]) {
+    fs.writeFileSync(kp, kf);
+    cli(['track', vp, '--skeleton', f, '--camera', cam, '--keyframes', kp, '-o', op, '--overlay', ovp, '--quiet', ...extra]);
+    let got;
+    try { got = ia.track(text, cam, video, kf, opts); } catch (e) { got = { bvh: `threw ${e.message}`, overlay: [] }; }
+    const want = fs.readFileSync(op, 'latin1'), o = fs.readFileSync(ovp);
+    let same = 0;
+    for (let i = 0, q = o.indexOf(10) + 1; i < frames.length; i++) {
+      const e = o.indexOf(10, q);
+      same += got.overlay[i] && Buffer.compare(Buffer.from(got.overlay[i]), o.subarray(e + 1, e + 1 + W * H)) === 0 ? 1 : 0;
+      q = e + 1 + W * H;
+    }
+    trN++;
+    if (got.bvh === want && same === frames.length) trSame++;
+    ok(got.bvh === want, `track ${f} keyframes ${kf.split('\n').filter((l) => /^\d/.test(l)).map((l) => l.split(' ')[0]).join(',')} ${extra.join(' ')}: ${firstDiff(want, got.bvh).slice(0, 200)}`);
+    ok(same === frames.length, `track ${f} ${extra.join(' ')}: ${same} of ${frames.length} overlay frames equal`);
+  }
+  for (const [kf, re] of [[`${key(8)}\n${key(2)}\n`, /^invanim track: keyframes:2: frame 2 is not after/], [`${key(12)}\n`, /^invanim track: keyframes:1: frame 12 is past the video's last frame 11$/],
+    [`3 1 2\n`, /^invanim track: keyframes:1: 2 channel values, the skeleton has \d+$/], ['# none\n', /^invanim track: keyframes: no keyframe line$/]]) {
+    const j = jsErr(() => ia.track(text, cam, video, kf));
+    ok(j !== null && re.test(j), `track refuses bad keyframes: ${j}`);
+  }
+  console.log(`studio track: ${trSame} of ${trN} tracks (BVH and overlay, ${frames.length} frames) equal to invanim track's`);
 }
 
 // ---- previs: the shot assessment ----

@@ -1576,3 +1576,245 @@ EXPORT(st_previs_camera) int st_previs_camera(int frame)
     st_outlen = o.n;
     return 0;
 }
+
+/* ---- tracking between keyframes: invanim track --------------------------------- */
+/* track.c's steps over the video's frames held in the arena (frames: n
+ * luma planes of the camera's size, one after another): backward before
+ * the first keyframe, between keyframes corrected, forward after the last;
+ * the output BVH text (hierarchy and one row per frame, the CLI's -o) into
+ * st_out, the overlay's luma planes (its --overlay, the stick figure over
+ * the frames) at st_track_overlay.  fps_num 0: no F tag (the skeleton's
+ * Frame Time, else 1/25 s).  flags: 1 --no-correction, 2 --no-key-check. */
+typedef struct tr_ctx {
+    const uint8_t *const *slot;
+    int n, reverse, width, height;
+} tr_ctx;
+
+static ia_status tr_serve(void *user, int k, ia_image *img)
+{
+    tr_ctx *c = (tr_ctx *)user;
+    if (k < 0 || k >= c->n) return IA_ERR_ARG;
+    img->data = (uint8_t *)c->slot[c->reverse ? c->n - 1 - k : k];
+    img->width = c->width;
+    img->height = c->height;
+    img->stride = c->width;
+    return IA_OK;
+}
+
+static uint8_t *tr_overlay;
+EXPORT(st_track_overlay) const uint8_t *st_track_overlay(void) { return tr_overlay; }
+
+typedef struct tr_run {
+    ia_camera cam;
+    ia_body_shape shape;
+    ia_track_interval_params ip;
+    const uint8_t *frames;
+    int nframes, nk;
+    long *kfr;
+    int *kline;
+    ia_fix *kval;
+    ia_pose *poses;
+    ia_fix *rows;
+    void *work;
+    size_t work_cap;
+    sb *o;
+    int emitted;
+} tr_run;
+
+static const ia_fix *tr_kv(const tr_run *r, int i) { return r->kval + (size_t)i * (size_t)sk.nchannels; }
+
+static void tr_emit(tr_run *r, const ia_fix *vals, const ia_pose *p, int frame)
+{
+    size_t npix = (size_t)r->cam.width * (size_t)r->cam.height, ll = ia_bvh_write_frame(&sk, vals, NULL, 0) + 1;
+    uint8_t *ov = tr_overlay + (size_t)r->emitted * npix;
+    ia_image im;
+    if (r->o->n + ll < r->o->cap) ia_bvh_write_frame(&sk, vals, r->o->p + r->o->n, r->o->cap - r->o->n);
+    r->o->n += ll - 1;
+    memcpy(ov, r->frames + (size_t)frame * npix, npix);
+    im.data = ov;
+    im.width = r->cam.width;
+    im.height = r->cam.height;
+    im.stride = r->cam.width;
+    ia_fk(&sk, p, world);
+    ia_render_body(&sk, &r->shape, world, &r->cam, IA_RENDER_STICK, &im, NULL);
+    r->emitted++;
+}
+
+/* n frames from video frame `first` (reverse: served from the last down). */
+static int tr_interval(tr_run *r, int first, int n, int reverse, int k0, int k1)
+{
+    static ia_pose key0, key1, kbefore, kafter;
+    const uint8_t **sl;
+    ia_track_interval_report rep;
+    tr_ctx fc;
+    ia_status st;
+    size_t nch = (size_t)sk.nchannels, npix = (size_t)r->cam.width * (size_t)r->cam.height, need;
+    int i, last = k1 >= 0 ? n - 1 : n;
+    sl = (const uint8_t **)st_arena((size_t)n * sizeof *sl);
+    r->poses = (ia_pose *)st_arena((size_t)n * sizeof *r->poses);
+    r->rows = (ia_fix *)st_arena((size_t)n * (nch + 1) * sizeof *r->rows);
+    need = ia_track_interval_work_bytes(&sk, r->cam.width, r->cam.height, n);
+    if (need > r->work_cap) {
+        r->work = st_arena(need);
+        r->work_cap = need;
+    }
+    if (!sl || !r->poses || !r->rows || !r->work) return fail("out of memory", NULL, NULL), 0;
+    for (i = 0; i < n; i++) sl[i] = r->frames + (size_t)(first + i) * npix;
+    ia_pose_from_channels(&sk, tr_kv(r, k0), &key0);
+    if (k1 >= 0) ia_pose_from_channels(&sk, tr_kv(r, k1), &key1);
+    r->ip.key_before = r->ip.key_after = NULL;
+    r->ip.gap_before = r->ip.gap_after = 0;
+    if (!reverse && k1 >= 0) {
+        if (k0 > 0) {
+            ia_pose_from_channels(&sk, tr_kv(r, k0 - 1), &kbefore);
+            r->ip.key_before = &kbefore;
+            r->ip.gap_before = (int)(r->kfr[k0] - r->kfr[k0 - 1]);
+        }
+        if (k1 + 1 < r->nk) {
+            ia_pose_from_channels(&sk, tr_kv(r, k1 + 1), &kafter);
+            r->ip.key_after = &kafter;
+            r->ip.gap_after = (int)(r->kfr[k1 + 1] - r->kfr[k1]);
+        }
+    }
+    fc.slot = sl;
+    fc.n = n;
+    fc.reverse = reverse;
+    fc.width = r->cam.width;
+    fc.height = r->cam.height;
+    memset(&rep, 0, sizeof rep);
+    st = ia_track_interval(&sk, &r->shape, &r->cam, tr_serve, &fc, n, &key0, k1 >= 0 ? &key1 : NULL, &r->ip,
+                           r->poses, r->work, r->work_cap, &rep);
+    if (st != IA_OK && st != IA_ERR_NOCONV) return fail("track: ", ia_strerror(st), NULL), 0;
+    memcpy(r->rows, tr_kv(r, k0), nch * sizeof *r->rows);
+    for (i = 1; i < last; i++)
+        ia_pose_to_channels(&sk, &r->poses[i], r->rows + (size_t)(i - 1) * nch, r->rows + (size_t)i * nch);
+    if (reverse) {
+        for (i = n - 1; i >= 1; i--) tr_emit(r, r->rows + (size_t)i * nch, &r->poses[i], first + n - 1 - i);
+    } else {
+        for (i = 0; i < last; i++) tr_emit(r, r->rows + (size_t)i * nch, i ? &r->poses[i] : &key0, first + i);
+    }
+    return 1;
+}
+
+EXPORT(st_track) int st_track(const char *skel, size_t skel_len, const char *cam_arg, size_t cam_len,
+                              const char *kf, size_t kf_len, const uint8_t *frames, int nframes, int fps_num,
+                              int fps_den, int flags)
+{
+    static tr_run r;
+    const char *t, *next, *tend = kf + kf_len;
+    size_t nlines = 1, i, hl, cap, npix;
+    int line = 0, k;
+    sb o;
+    st_out = NULL;
+    st_outlen = 0;
+    tr_overlay = NULL;
+    memset(&r, 0, sizeof r);
+    if (!parse_camera(cam_arg, cam_len, &r.cam)) return 1;
+    if (load_bvh(skel, skel_len)) return 1;
+    if (nframes < 1) return fail("video: no frames", NULL, NULL);
+    r.frames = frames;
+    r.nframes = nframes;
+    if (has_nul(kf, kf_len, "keyframes")) return 1;
+    for (i = 0; i < kf_len; i++) nlines += kf[i] == '\n';
+    r.kfr = (long *)st_arena(nlines * sizeof *r.kfr);
+    r.kline = (int *)st_arena(nlines * sizeof *r.kline);
+    r.kval = (ia_fix *)st_arena(nlines * ((size_t)sk.nchannels + 1) * sizeof *r.kval);
+    if (!r.kfr || !r.kline || !r.kval) return fail("out of memory", NULL, NULL);
+    /* each keyframe line as fit --init reads one (its message's line fixed up) */
+    for (t = kf; t < tend; t = next) {
+        const char *e, *p, *f;
+        size_t fn;
+        line_at(t, tend, &e, &next);
+        line++;
+        p = t;
+        if (!next_field(&p, e, &f, &fn)) continue;
+        if (!read_keyframe(t, (size_t)(e - t), &r.kfr[r.nk], r.kval + (size_t)r.nk * (size_t)sk.nchannels)) {
+            char rest[320];
+            const char *c = st_err + 5; /* "init:1: ..." */
+            sb b;
+            while (*c && *c != ':') c++;
+            memcpy(rest, c, sizeof rest - 1);
+            rest[sizeof rest - 1] = 0;
+            b = err_sb();
+            sb_s(&b, "keyframes:");
+            sb_i(&b, line);
+            sb_s(&b, rest);
+            sb_end(&b);
+            return 1;
+        }
+        r.kline[r.nk++] = line;
+    }
+    if (!r.nk) return fail("keyframes: no keyframe line", NULL, NULL);
+    for (k = 1; k < r.nk; k++)
+        if (r.kfr[k] <= r.kfr[k - 1]) {
+            sb b = err_sb();
+            sb_s(&b, "keyframes:");
+            sb_i(&b, r.kline[k]);
+            sb_s(&b, ": frame ");
+            sb_i(&b, r.kfr[k]);
+            sb_s(&b, " is not after the keyframe before it (frame ");
+            sb_i(&b, r.kfr[k - 1]);
+            sb_s(&b, "); keyframes go in increasing frame order");
+            sb_end(&b);
+            return 1;
+        }
+    for (k = 0; k < r.nk; k++) {
+        if (r.kfr[k] >= nframes) {
+            sb b = err_sb();
+            sb_s(&b, "keyframes:");
+            sb_i(&b, r.kline[k]);
+            sb_s(&b, ": frame ");
+            sb_i(&b, r.kfr[k]);
+            sb_s(&b, " is past the video's last frame ");
+            sb_i(&b, nframes - 1);
+            sb_end(&b);
+            return 1;
+        }
+        if (!nodes_in_view(tr_kv(&r, k), &r.cam)) {
+            sb b = err_sb();
+            sb_s(&b, "keyframes:");
+            sb_i(&b, r.kline[k]);
+            sb_s(&b, ": the camera sees no joint of keyframe ");
+            sb_i(&b, r.kfr[k]);
+            sb_end(&b);
+            return 1;
+        }
+    }
+    ia_body_shape_default(&sk, &r.shape);
+    ia_track_interval_default_params(&sk, &r.ip);
+    r.ip.correct = !(flags & 1);
+    r.ip.check_keys = !(flags & 2);
+    if (fps_num > 0 || sk.frame_ns <= 0) {
+        int num = fps_num > 0 ? fps_num : 25, den = fps_num > 0 ? fps_den : 1;
+        sk.frame_ns = (int64_t)__builtin_floor(1e9 * den / num + 0.5);
+    }
+    npix = (size_t)r.cam.width * (size_t)r.cam.height;
+    tr_overlay = (uint8_t *)st_arena(npix * (size_t)nframes);
+    hl = ia_bvh_write_hierarchy(&sk, nframes, NULL, 0) + 1;
+    cap = hl + (size_t)nframes * (16 * (size_t)sk.nchannels + 4); /* a value: at most 13 characters and a space */
+    o.p = (char *)st_arena(cap);
+    o.n = 0;
+    o.cap = cap;
+    if (!tr_overlay || !o.p) return fail("out of memory", NULL, NULL);
+    ia_bvh_write_hierarchy(&sk, nframes, o.p, o.cap);
+    o.n = hl - 1;
+    r.o = &o;
+    {
+        int nk = r.nk, k0 = (int)r.kfr[0], klast = (int)r.kfr[nk - 1];
+        if (k0 > 0 && !tr_interval(&r, 0, k0 + 1, 1, 0, -1)) return 1;
+        for (k = 0; k + 1 < nk; k++)
+            if (!tr_interval(&r, (int)r.kfr[k], (int)(r.kfr[k + 1] - r.kfr[k]) + 1, 0, k, k + 1)) return 1;
+        if (klast < nframes - 1) {
+            if (!tr_interval(&r, klast, nframes - klast, 0, nk - 1, -1)) return 1;
+        } else {
+            static ia_pose key;
+            ia_pose_from_channels(&sk, tr_kv(&r, nk - 1), &key);
+            tr_emit(&r, tr_kv(&r, nk - 1), &key, klast);
+        }
+    }
+    if (o.n >= o.cap) return fail("internal error: the tracked BVH does not fit", NULL, NULL);
+    if (r.emitted != nframes) return fail("internal error: frames missed", NULL, NULL);
+    st_out = o.p;
+    st_outlen = o.n;
+    return 0;
+}

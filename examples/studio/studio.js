@@ -12,6 +12,10 @@
 //                                             (ia.lastInfo: its stderr summary;
 //                                             {live: true}: the page's quick preview
 //                                             while dragging, not the CLI's fit)
+//   ia.track(skeletonText, camera, video, keyframesText, {correct, keyCheck})
+//                                          -> {bvh, overlay}: what `invanim track -o
+//                                             OUT.bvh --overlay OV.y4m` writes (the
+//                                             overlay's luma planes)
 //   ia.previs(scriptText, motions, {name, size: [W, H]})
 //                                          -> the assessment `invanim previs` prints
 //                                             (motions: {path: bvhText}, the paths as
@@ -132,6 +136,25 @@ export async function loadInvanim(wasmBytes) {
         const v = f.pop(), u = f.pop(), parent = Number(f.pop());
         return { name: f.join(' '), parent, u: u === '-' ? null : Number(u), v: v === '-' ? null : Number(v) };
       });
+    },
+    // invanim track VIDEO --skeleton S --camera C --keyframes K -o OUT.bvh
+    // --overlay OV.y4m: video {width, height, frames: [luma planes], fpsNum,
+    // fpsDen} (fpsNum 0: no F tag); opts {correct: false} --no-correction,
+    // {keyCheck: false} --no-key-check.  -> {bvh: OUT.bvh's text, overlay:
+    // [the overlay's luma planes]}
+    track(skeletonText, camera, video, keyframesText, opts = {}) {
+      const [s, sl] = begin(skeletonText);
+      const [c, cl] = put(String(camera));
+      const [k, kl] = put(keyframesText);
+      const npix = video.width * video.height, n = video.frames.length;
+      const fp = x.st_alloc(Math.max(1, npix * n));
+      if (!fp) throw new Error('invanim track: out of memory');
+      video.frames.forEach((f, i) => mem().set(f.subarray(0, npix), fp + i * npix));
+      check(x.st_track(s, sl, c, cl, k, kl, fp, n, video.fpsNum | 0, video.fpsDen | 0,
+        (opts.correct === false ? 1 : 0) | (opts.keyCheck === false ? 2 : 0)), 'track');
+      const bvh = dec.decode(out()), ov = x.st_track_overlay(), m = mem();
+      const overlay = Array.from({ length: n }, (_, i) => m.slice(ov + i * npix, ov + (i + 1) * npix));
+      return { bvh, overlay };
     },
     previsScript(scriptText, opts = {}) {
       return previsParse(scriptText, opts.name || 'script.txt');
