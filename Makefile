@@ -564,12 +564,14 @@ clean:
 	rm -rf build
 
 # ---- the studio: the core in a web page ------------------------------------
-# make studio: build/studio/{index.html, studio.js, invanim.wasm}, invanim.c
-# compiled by clang --target=wasm32 and wasm-ld (no Emscripten; skipped with
-# a message without them).  Serve it: python3 -m http.server -d build/studio.
+# make studio: build/studio/{index.html, studio.js, shots.js, invanim.wasm},
+# invanim.c compiled by clang --target=wasm32 and wasm-ld (no Emscripten;
+# skipped with a message without them).  Serve it: python3 -m http.server -d
+# build/studio.
 # make test-studio: the JS API under node against the CLI byte for byte (fk
-# of every BVH in ../shared/data/mocap, rendered frames, fits); skipped
-# without node.
+# of every BVH in ../shared/data/mocap, rendered frames, fits, tracks, the
+# shot assessment of tests/previs); skipped without node; the page in
+# headless Chromium when chromium is installed.
 WASM_CC ?= clang
 WASM_LD ?= wasm-ld
 .PHONY: studio test-studio

@@ -466,7 +466,8 @@ try {
     ok(played > 5, `playing the cut: frame ${played} after 1.5 s`);
     const rms = (await evaluate('window.studio.shots.P.renderMs.slice()')).sort((a, b) => a - b);
     await shot('9-played.png');
-    pvSummary = `the shot page: ${SP}'s assessment and findings equal invanim previs's before and after a table edit, the saved script byte for byte; playing the cut reached frame ${played} in 1.5 s, a frame rendered in median ${rms[rms.length >> 1]?.toFixed(1)} ms (640x360, ${rms.length} frames)`;
+    const runMs = await evaluate('window.studio.shots.P.runMs');
+    pvSummary = `the shot page: ${SP}'s assessment and findings equal invanim previs's before and after a table edit (re-assessed in ${runMs.toFixed(0)} ms), the saved script byte for byte; playing the cut reached frame ${played} in 1.5 s, a frame rendered in median ${rms[rms.length >> 1]?.toFixed(1)} ms (640x360, ${rms.length} frames)`;
   }
   console.log(`studio browser: ${pvSummary}`);
   console.log(`studio browser: page load to first frame ${loadMs} ms from navigation start, no cache (${wallMs} ms wall through the protocol; the first load, the renderer starting, ${coldMs} ms); ${chosen.length} joints clicked; per drag move the figure re-fitted and redrawn in median ${sorted[Math.floor(sorted.length / 2)]?.toFixed(1)} ms, max ${sorted.at(-1)?.toFixed(1)} ms (the preview fit ${liveFit[Math.floor(liveFit.length / 2)]?.toFixed(1)} ms), the CLI's fit on release ${full[0]?.toFixed(1)} ms (31-joint body); screenshots in ${SHOTS}`);

@@ -1035,16 +1035,11 @@ EXPORT(st_flip) int st_flip(const char *text, size_t len, const char *cam_arg, s
  * cut (its OUT.y4m).  The page's order: st_previs_parse (the script), one
  * st_previs_motion per actor (its BVH), st_previs_run (the report), then
  * st_previs_frame / st_previs_camera for any output frame; the state lives
- * in the arena from the parse on (JS pins it after the run). */
-typedef struct pv_actor {
-    ia_skeleton s;
-    ia_body_shape shape;
-    ia_previs_body body;
-    ia_xform place;
-    ia_xform *world; /* nframes x njoints, the motion's own */
-    int nframes;
-    double fps;
-} pv_actor;
+ * in the arena from the parse on (JS pins it after the run).  The steps
+ * around the core's calls are previs.c's own (previs_scene.h). */
+#define PV_FLOOR __builtin_floor
+#define PV_FABS __builtin_fabs
+#include "examples/invanim/previs_scene.h"
 
 static ia_previs_script pv_sc;
 static pv_actor pv_act[INVANIM_PREVIS_MAX_ACTORS];
@@ -1233,37 +1228,6 @@ EXPORT(st_previs_motion) int st_previs_motion(int a, const char *text, size_t le
     return 0;
 }
 
-static int pv_actor_frame(const pv_actor *a, const ia_previs_actor *pa, double t)
-{
-    double f = __builtin_floor((t - ia_fix_to_double(pa->start)) * a->fps + 0.5);
-    if (f < 0) f = 0;
-    if (f > a->nframes - 1) f = a->nframes - 1;
-    return (int)f;
-}
-
-static void pv_placed(const pv_actor *a, const ia_previs_actor *pa, double t, ia_xform *out)
-{
-    int f = pv_actor_frame(a, pa, t), j;
-    for (j = 0; j < a->s.njoints; j++)
-        ia_xform_compose(&a->place, &a->world[(size_t)f * (size_t)a->s.njoints + (size_t)j], &out[j]);
-}
-
-static ia_vec3 pv_pelvis_at(const pv_actor *a, const ia_previs_actor *pa, double t)
-{
-    static ia_xform w[INVANIM_MAX_JOINTS];
-    pv_placed(a, pa, t, w);
-    return w[a->body.pelvis].t;
-}
-
-static ia_vec3 pv_velocity(const pv_actor *a, const ia_previs_actor *pa, double t0, double t1)
-{
-    ia_vec3 p0 = pv_pelvis_at(a, pa, t0), p1 = pv_pelvis_at(a, pa, t1);
-    double k = 1.0 / (t1 - t0);
-    return ia_vec3_make(ia_fix_from_double(ia_fix_to_double(ia_fix_sub(p1.x, p0.x)) * k),
-                        ia_fix_from_double(ia_fix_to_double(ia_fix_sub(p1.y, p0.y)) * k),
-                        ia_fix_from_double(ia_fix_to_double(ia_fix_sub(p1.z, p0.z)) * k));
-}
-
 static void pv_nf(sb *o, int n, int first)
 {
     if (n <= 0) {
@@ -1336,7 +1300,7 @@ EXPORT(st_previs_run) int st_previs_run(int width, int height, const char *name,
         for (f = 0; f < n; f++)
             for (a = 0; a < nact; a++) {
                 ia_xform *w = &worlds[((size_t)f * (size_t)nact + (size_t)a) * INVANIM_MAX_JOINTS];
-                pv_placed(&pv_act[a], &pv_sc.actor[a], t0 + f / fps, w);
+                placed(&pv_act[a], &pv_sc.actor[a], t0 + f / fps, w);
                 views[(size_t)f * (size_t)nact + (size_t)a].body = &pv_act[a].body;
                 views[(size_t)f * (size_t)nact + (size_t)a].world = w;
             }
@@ -1360,8 +1324,8 @@ EXPORT(st_previs_run) int st_previs_run(int width, int height, const char *name,
             ia_vec3 vb[INVANIM_PREVIS_MAX_ACTORS], va[INVANIM_PREVIS_MAX_ACTORS];
             double te = ia_fix_to_double(pv_sc.shot[k - 1].start) + (pv_n[k - 1] - 1) / fps;
             for (a = 0; a < nact; a++) {
-                vb[a] = pv_velocity(&pv_act[a], &pv_sc.actor[a], te - 0.2, te);
-                va[a] = pv_velocity(&pv_act[a], &pv_sc.actor[a], t0, t0 + 0.2);
+                vb[a] = velocity(&pv_act[a], &pv_sc.actor[a], te - 0.2, te);
+                va[a] = velocity(&pv_act[a], &pv_sc.actor[a], t0, t0 + 0.2);
             }
             ia_previs_assess_cut(&pv_sc, k - 1, prev_views, views, vb, va, nact, &prev_cam, &cams[0], frame, &cr);
             sb_s(&o, "cut ");
@@ -1460,43 +1424,6 @@ static int pv_shot_of(int frame)
     return k;
 }
 
-/* previs.c's floor grid, the same doubles. */
-static void pv_line(uint8_t *img, int w, int h, double x0, double y0, double x1, double y1, int gray)
-{
-    double dx = x1 - x0, dy = y1 - y0, len = __builtin_fabs(dx) > __builtin_fabs(dy) ? __builtin_fabs(dx) : __builtin_fabs(dy);
-    int n = (int)len + 1, i;
-    if (len > 8 * (w + h)) return;
-    for (i = 0; i <= n; i++) {
-        int x = (int)__builtin_floor(x0 + dx * i / n + 0.5), y = (int)__builtin_floor(y0 + dy * i / n + 0.5);
-        if (x >= 0 && x < w && y >= 0 && y < h) img[(size_t)y * (size_t)w + (size_t)x] = (uint8_t)gray;
-    }
-}
-
-static void pv_grid(uint8_t *img, const ia_camera *c, double cx, double cz, double step)
-{
-    int line, piece, dir;
-    const int half = 20, pieces = 40;
-    for (dir = 0; dir < 2; dir++)
-        for (line = -half; line <= half; line++)
-            for (piece = 0; piece < pieces; piece++) {
-                double a = -half * step + 2.0 * half * step * piece / pieces, b = a + 2.0 * half * step / pieces;
-                double o = line * step;
-                ia_vec3 p, q;
-                ia_fix u0, v0, z0, u1, v1, z1;
-                if (dir == 0) {
-                    p = ia_vec3_make(ia_fix_from_double(cx + o), 0, ia_fix_from_double(cz + a));
-                    q = ia_vec3_make(ia_fix_from_double(cx + o), 0, ia_fix_from_double(cz + b));
-                } else {
-                    p = ia_vec3_make(ia_fix_from_double(cx + a), 0, ia_fix_from_double(cz + o));
-                    q = ia_vec3_make(ia_fix_from_double(cx + b), 0, ia_fix_from_double(cz + o));
-                }
-                if (!ia_camera_project(c, p, &u0, &v0, &z0) || !ia_camera_project(c, q, &u1, &v1, &z1)) continue;
-                if (ia_fix_to_double(z0) < step * 0.05 || ia_fix_to_double(z1) < step * 0.05) continue;
-                pv_line(img, c->width, c->height, ia_fix_to_double(u0), ia_fix_to_double(v0), ia_fix_to_double(u1),
-                        ia_fix_to_double(v1), 110);
-            }
-}
-
 /* Output frame `frame` of the cut (invanim previs -o OUT.y4m's frame, its
  * luma), after st_previs_run. */
 EXPORT(st_previs_frame) int st_previs_frame(int frame, int textured)
@@ -1516,7 +1443,7 @@ EXPORT(st_previs_frame) int st_previs_frame(int frame, int textured)
     k = pv_shot_of(frame);
     sh = &pv_sc.shot[k];
     t = ia_fix_to_double(sh->start) + (frame - pv_first[k]) / pv_fps;
-    for (a = 0; a < pv_nact; a++) pv_placed(&pv_act[a], &pv_sc.actor[a], t, w[a]);
+    for (a = 0; a < pv_nact; a++) placed(&pv_act[a], &pv_sc.actor[a], t, w[a]);
     c = &pv_cams[frame].cam;
     luma = (uint8_t *)st_arena((size_t)pv_w * (size_t)pv_h);
     zbuf = (int32_t *)st_arena(IA_ZBUF_BYTES(pv_w, pv_h));
@@ -1526,7 +1453,7 @@ EXPORT(st_previs_frame) int st_previs_frame(int frame, int textured)
     im.height = pv_h;
     im.stride = pv_w;
     ia_render_clear(&im, 64, zbuf);
-    pv_grid(luma, c, ia_fix_to_double(w[sh->actor][pv_act[sh->actor].body.pelvis].t.x),
+    draw_grid(luma, c, ia_fix_to_double(w[sh->actor][pv_act[sh->actor].body.pelvis].t.x),
             ia_fix_to_double(w[sh->actor][pv_act[sh->actor].body.pelvis].t.z),
             ia_fix_to_double(pv_act[0].body.height) * 0.5);
     for (a = 0; a < pv_nact; a++) {
@@ -1696,6 +1623,21 @@ static int tr_interval(tr_run *r, int first, int n, int reverse, int k0, int k1)
     return 1;
 }
 
+/* "keyframes:LINE" m1 v1 m2 [v2] m3 (v2 < 0: left out); returns 1. */
+static int tr_kf_fail(int line, const char *m1, long v1, const char *m2, long v2, const char *m3)
+{
+    sb b = err_sb();
+    sb_s(&b, "keyframes:");
+    sb_i(&b, line);
+    sb_s(&b, m1);
+    sb_i(&b, v1);
+    sb_s(&b, m2);
+    if (v2 >= 0) sb_i(&b, v2);
+    sb_s(&b, m3);
+    sb_end(&b);
+    return 1;
+}
+
 EXPORT(st_track) int st_track(const char *skel, size_t skel_len, const char *cam_arg, size_t cam_len,
                               const char *kf, size_t kf_len, const uint8_t *frames, int nframes, int fps_num,
                               int fps_den, int flags)
@@ -1746,39 +1688,14 @@ EXPORT(st_track) int st_track(const char *skel, size_t skel_len, const char *cam
     }
     if (!r.nk) return fail("keyframes: no keyframe line", NULL, NULL);
     for (k = 1; k < r.nk; k++)
-        if (r.kfr[k] <= r.kfr[k - 1]) {
-            sb b = err_sb();
-            sb_s(&b, "keyframes:");
-            sb_i(&b, r.kline[k]);
-            sb_s(&b, ": frame ");
-            sb_i(&b, r.kfr[k]);
-            sb_s(&b, " is not after the keyframe before it (frame ");
-            sb_i(&b, r.kfr[k - 1]);
-            sb_s(&b, "); keyframes go in increasing frame order");
-            sb_end(&b);
-            return 1;
-        }
+        if (r.kfr[k] <= r.kfr[k - 1])
+            return tr_kf_fail(r.kline[k], ": frame ", r.kfr[k], " is not after the keyframe before it (frame ",
+                              r.kfr[k - 1], "); keyframes go in increasing frame order");
     for (k = 0; k < r.nk; k++) {
-        if (r.kfr[k] >= nframes) {
-            sb b = err_sb();
-            sb_s(&b, "keyframes:");
-            sb_i(&b, r.kline[k]);
-            sb_s(&b, ": frame ");
-            sb_i(&b, r.kfr[k]);
-            sb_s(&b, " is past the video's last frame ");
-            sb_i(&b, nframes - 1);
-            sb_end(&b);
-            return 1;
-        }
-        if (!nodes_in_view(tr_kv(&r, k), &r.cam)) {
-            sb b = err_sb();
-            sb_s(&b, "keyframes:");
-            sb_i(&b, r.kline[k]);
-            sb_s(&b, ": the camera sees no joint of keyframe ");
-            sb_i(&b, r.kfr[k]);
-            sb_end(&b);
-            return 1;
-        }
+        if (r.kfr[k] >= nframes)
+            return tr_kf_fail(r.kline[k], ": frame ", r.kfr[k], " is past the video's last frame ", nframes - 1, "");
+        if (!nodes_in_view(tr_kv(&r, k), &r.cam))
+            return tr_kf_fail(r.kline[k], ": the camera sees no joint of keyframe ", r.kfr[k], "", -1, "");
     }
     ia_body_shape_default(&sk, &r.shape);
     ia_track_interval_default_params(&sk, &r.ip);
