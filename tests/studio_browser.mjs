@@ -375,6 +375,32 @@ try {
     await waitFor('window.studio.played === 11', 'the overlay played to its last frame', 5000).catch(() => {});
     ok(await evaluate('window.studio.played') === 11, `the overlay plays to its last frame: ${await evaluate('window.studio.played')}`);
     trackSummary = `; tracked 12 frames in the page in ${(trackMs / 1000).toFixed(2)} s`;
+    // the same clip as a WebM the browser decodes: every frame decoded, then
+    // tracked; equal to invanim track on a Y4M of the page's own decoded
+    // frames (at the rate the page used)
+    if (spawnSync('ffmpeg', ['-version']).status === 0) {
+      const wv = path.join(TMP, 'track12.webm');
+      const enc = spawnSync('ffmpeg', ['-y', '-loglevel', 'error', '-i', tv, '-c:v', 'libvpx', '-crf', '4', '-b:v', '4M', '-pix_fmt', 'yuv420p', wv], { encoding: 'utf8' });
+      if (enc.status === 0) {
+        await evaluate(`(() => { window.studio.tracked = 0; window.studio.videoDecoded = 0; return 1; })()`);
+        await send('DOM.setFileInputFiles', { nodeId: vin.nodeId, files: [path.resolve(wv)] });
+        await waitFor('window.studio.S.video && window.studio.S.video.el && window.studio.videoDecoded > 0', 'the WebM clip');
+        await evaluate(`(() => { document.getElementById('kfs').value = ${JSON.stringify(kfText)}; document.getElementById('track').click(); return 1; })()`);
+        await waitFor('window.studio.tracked > 0', 'the track of the WebM', 60000);
+        const dec = await evaluate(`(() => { const V = window.studio.S.video; let s = '';
+          for (let f = 0; f < V.n; f++) { const l = V.cache.get(f); for (let i = 0; i < l.length; i += 8192) s += String.fromCharCode.apply(null, l.subarray(i, i + 8192)); }
+          return [V.n, V.fps, btoa(s), window.studio.S.track.bvh]; })()`);
+        const yv = path.join(TMP, 'track12_decoded.y4m'), yo = path.join(TMP, 'track12_decoded.bvh');
+        const planes = Buffer.from(dec[2], 'base64'), np = vw * vh, num = Math.round(dec[1] * 1000);
+        const parts = [Buffer.from(`YUV4MPEG2 W${vw} H${vh} F${num}:1000 Ip A1:1 Cmono\n`)];
+        for (let f = 0; f < dec[0]; f++) parts.push(Buffer.from('FRAME\n'), planes.subarray(f * np, (f + 1) * np));
+        fs.writeFileSync(yv, Buffer.concat(parts));
+        const rt = spawnSync(INV, ['track', yv, '--skeleton', BVH, '--camera', cam, '--keyframes', tk, '-o', yo, '--quiet'], { encoding: 'utf8' });
+        ok(dec[0] === 12 && rt.status === 0 && fs.readFileSync(yo, 'latin1') === dec[3],
+          `a WebM tracked in the page: its ${dec[0]} decoded frames tracked equal invanim track on them: ${rt.stderr.trim().slice(0, 120)}`);
+        trackSummary += '; a WebM of it decoded and tracked in the page, equal to invanim track on its decoded frames';
+      }
+    }
   }
   console.log(`studio browser: ${videoSummary}${trackSummary}`);
   const SP = 'tests/previs/fault_direction.txt';
