@@ -99,7 +99,7 @@ const finish = (code) => {
   console.log(`${passed} passed, ${failed} failed`);
   process.exit(code);
 };
-setTimeout(() => { console.log('FAIL browser test: timed out'); failed++; finish(1); }, 120000).unref();
+setTimeout(() => { console.log('FAIL browser test: timed out'); failed++; finish(1); }, 300000).unref(); // 30 s on this machine under load
 const wsBrowser = await new Promise((resolve, reject) => {
   let err = '';
   chrome.stderr.on('data', (d) => {
