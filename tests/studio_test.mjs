@@ -9,6 +9,13 @@
 //   pose2d  the page's overlay: the joints invanim project prints
 //   errors  bad input: the same messages as the CLI's (its file names
 //           replaced by the studio's BVH/points/init labels)
+//   track   invanim track's BVH and overlay (before, between and after the
+//           keyframes; --no-correction, --no-key-check, a keyframe on the last
+//           frame)
+//   previs  the scripts of tests/previs and examples/previs/scene.txt: the
+//           assessment invanim previs prints, every output frame's camera
+//           (--cameras) and frames of the cut (-o OUT.y4m); bad scripts'
+//           messages
 // Last line: N passed, N failed.
 import { execFileSync, spawnSync } from 'node:child_process';
 import fs from 'node:fs';
@@ -252,6 +259,103 @@ if (pick.length)
   }
   try { ia.render(bvh, '500,160,120,320,240:0,90,400:0,90,0', 99999); ok(false, 'render past the last frame'); }
   catch (e) { ok(/frame 99999: the motion has frames 0\.\./.test(e.message), `render past the last frame: ${e.message}`); }
+}
+
+// ---- track: between the keyframes, the BVH and the overlay ----
+if (pick.length) {
+  const f = pick[0], text = fs.readFileSync(f, 'latin1');
+  const cam = cli(['camera', f]).toString().trim();
+  const vp = path.join(TMP, 'tr.y4m'), kp = path.join(TMP, 'tr_kf.txt'), op = path.join(TMP, 'tr.bvh'), ovp = path.join(TMP, 'tr_ov.y4m');
+  cli(['render', f, '--camera', cam, '--frames', '20:32', '--textured', '-o', vp]);
+  const y = fs.readFileSync(vp), hdr = y.subarray(0, y.indexOf(10)).toString();
+  const W = Number(/ W(\d+)/.exec(hdr)[1]), H = Number(/ H(\d+)/.exec(hdr)[1]), F = / F(\d+):(\d+)/.exec(hdr);
+  const frames = [];
+  for (let p = y.indexOf(10) + 1; p < y.length;) { const e = y.indexOf(10, p); frames.push(y.subarray(e + 1, e + 1 + W * H)); p = e + 1 + W * H; }
+  const video = { width: W, height: H, frames, fpsNum: F ? Number(F[1]) : 0, fpsDen: F ? Number(F[2]) : 0 };
+  const key = (i) => `${i} ${bvhRow(text, 20 + i)}`;
+  let trSame = 0, trN = 0;
+  for (const [kf, extra, opts] of [[`${key(2)}\n# a comment\n${key(8)}\n`, [], {}], [`${key(2)}\n${key(8)}\n`, ['--no-correction'], { correct: false }],
+    [`${key(0)}\n${key(6)}\n${key(11)}\n`, ['--no-key-check'], { keyCheck: false }], [`${key(5)}\n`, [], {}]]) {
+    fs.writeFileSync(kp, kf);
+    cli(['track', vp, '--skeleton', f, '--camera', cam, '--keyframes', kp, '-o', op, '--overlay', ovp, '--quiet', ...extra]);
+    let got;
+    try { got = ia.track(text, cam, video, kf, opts); } catch (e) { got = { bvh: `threw ${e.message}`, overlay: [] }; }
+    const want = fs.readFileSync(op, 'latin1'), o = fs.readFileSync(ovp);
+    let same = 0;
+    for (let i = 0, q = o.indexOf(10) + 1; i < frames.length; i++) {
+      const e = o.indexOf(10, q);
+      same += got.overlay[i] && Buffer.compare(Buffer.from(got.overlay[i]), o.subarray(e + 1, e + 1 + W * H)) === 0 ? 1 : 0;
+      q = e + 1 + W * H;
+    }
+    trN++;
+    if (got.bvh === want && same === frames.length) trSame++;
+    ok(got.bvh === want, `track ${f} keyframes ${kf.split('\n').filter((l) => /^\d/.test(l)).map((l) => l.split(' ')[0]).join(',')} ${extra.join(' ')}: ${firstDiff(want, got.bvh).slice(0, 200)}`);
+    ok(same === frames.length, `track ${f} ${extra.join(' ')}: ${same} of ${frames.length} overlay frames equal`);
+  }
+  for (const [kf, re] of [[`${key(8)}\n${key(2)}\n`, /^invanim track: keyframes:2: frame 2 is not after/], [`${key(12)}\n`, /^invanim track: keyframes:1: frame 12 is past the video's last frame 11$/],
+    [`3 1 2\n`, /^invanim track: keyframes:1: 2 channel values, the skeleton has \d+$/], ['# none\n', /^invanim track: keyframes: no keyframe line$/]]) {
+    const j = jsErr(() => ia.track(text, cam, video, kf));
+    ok(j !== null && re.test(j), `track refuses bad keyframes: ${j}`);
+  }
+  console.log(`studio track: ${trSame} of ${trN} tracks (BVH and overlay, ${frames.length} frames) equal to invanim track's`);
+}
+
+// ---- previs: the shot assessment ----
+{
+  const scripts = fs.readdirSync('tests/previs').filter((f) => f.endsWith('.txt')).sort()
+    .map((f) => path.join('tests/previs', f)).concat(['examples/previs/scene.txt']);
+  const motionOf = (sp) => (m) => fs.readFileSync(path.resolve(path.dirname(sp), m), 'latin1');
+  const have = (sp) => ia.previsScript(fs.readFileSync(sp, 'latin1')).actors.every((a) => fs.existsSync(path.resolve(path.dirname(sp), a.motion)));
+  // the short scripts at the CLI's default size, the rest at 320x180 (a
+  // quarter of the CLI's rendering time)
+  const full = new Set(['tests/previs/passerby.txt', 'tests/previs/occluded.txt', 'tests/previs/fault_direction.txt']);
+  let reps = 0, repSame = 0, camN = 0, camSame = 0, frN = 0, frSame = 0, findings = 0;
+  for (const sp of scripts) {
+    if (!have(sp)) { console.log(`studio previs: skipped ${sp} (its motions are not there)`); continue; }
+    const size = full.has(sp) ? [640, 360] : [320, 180];
+    const out = path.join(TMP, 'pv.y4m'), cams = path.join(TMP, 'pv_cams.txt');
+    const want = cli(['previs', sp, '-o', out, '--cameras', cams, '--size', `${size[0]}x${size[1]}`]).toString('latin1');
+    let got;
+    try { got = ia.previs(fs.readFileSync(sp, 'latin1'), motionOf(sp), { name: sp, size }); } catch (e) { got = `threw ${e.message}`; }
+    reps++;
+    if (got === want) repSame++;
+    ok(got === want, `previs ${sp}: ${firstDiff(want, got)}`);
+    findings += Number(/findings=(\d+)/.exec(want)[1]);
+    const info = ia.previsInfo, cl = fs.readFileSync(cams, 'utf8').split('\n');
+    ok(info.frames === cl.length - 1, `previs ${sp}: ${info.frames} frames, the CLI ${cl.length - 1}`);
+    let cs = 0;
+    for (let i = 0; i < info.frames; i++) cs += ia.previsCamera(i) === cl[i];
+    camN += info.frames; camSame += cs;
+    ok(cs === info.frames, `previs ${sp}: ${cs} of ${info.frames} cameras equal to --cameras's`);
+    // every shot's first and last frame, and the frame the cut lands on
+    const y = fs.readFileSync(out), hdr = y.indexOf(10), n = size[0] * size[1];
+    const at = new Set();
+    for (const s of info.shots) { at.add(s.first); at.add(s.first + s.frames - 1); }
+    for (const f of at) {
+      const r = ia.previsFrame(f), off = hdr + 1 + f * (6 + n) + 6;
+      const same = r.width === size[0] && r.height === size[1] && Buffer.compare(Buffer.from(r.luma), y.subarray(off, off + n)) === 0;
+      frN++; if (same) frSame++;
+      ok(same, `previs ${sp}: frame ${f} of the cut`);
+    }
+  }
+  if (reps) console.log(`studio previs: ${repSame} of ${reps} assessments (${findings} findings), ${camSame} of ${camN} cameras, ${frSame} of ${frN} frames of the cut equal to invanim previs's`);
+  // bad scripts: the CLI's messages (the script's path named the same)
+  const walkp = path.resolve('../shared/data/mocap/bandai/dataset-2/dataset-2_walk_normal_001.bvh');
+  const bad = ['actor a x.bvh at 0\nshot 0 1 long a\n', 'shot 0 1 long nobody\n', `actor w ${walkp}\nshot 0 1 huge w\n`,
+    `actor w ${walkp}\nshot 2 3 long w\nshot 1 2 long w\n`, '# nothing\n', `actor w ${walkp}\nshot 0 1 long w lens x\n`,
+    `actor w ${walkp}\nactor w ${walkp}\nshot 0 1 long w\n`, `actor w ${walkp}\nshot 0 1 long w:Nose\n`,
+    `actor w ${walkp}\nshot 0 1 long w angle sideways\n`, `actor w ${walkp}\nshot 0 1 long w over w2\n`];
+  const bp = path.join(TMP, 'bad_script.txt');
+  let errSame = 0;
+  for (const b of bad) {
+    if (b.includes(walkp) && !fs.existsSync(walkp) && b.includes(':Nose')) continue;
+    fs.writeFileSync(bp, b);
+    const c = cliErr(['previs', bp, '-o', path.join(TMP, 'bad.y4m')]);
+    const j = jsErr(() => ia.previs(b, motionOf(bp), { name: bp }));
+    if (c.status === 1 && j === c.err) errSame++;
+    ok(c.status === 1 && j === c.err, `previs of a bad script: cli '${c.err}' studio '${j}'`);
+  }
+  console.log(`studio previs: ${errSame} of ${bad.length} bad scripts refused with the CLI's message`);
 }
 
 console.log(`${passed} passed, ${failed} failed`);

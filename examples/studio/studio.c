@@ -1026,3 +1026,712 @@ EXPORT(st_flip) int st_flip(const char *text, size_t len, const char *cam_arg, s
     st_outlen = o.n + ll - 1;
     return 0;
 }
+
+/* ---- shot assessment: invanim previs ------------------------------------------ */
+/* examples/invanim/previs.c's steps over the same core calls and the same
+ * double arithmetic (IEEE on wasm as on the host; floor and sqrt are exact
+ * wasm instructions, as glibc's): the report it prints, byte for byte, the
+ * camera of every output frame (its --cameras line) and every frame of its
+ * cut (its OUT.y4m).  The page's order: st_previs_parse (the script), one
+ * st_previs_motion per actor (its BVH), st_previs_run (the report), then
+ * st_previs_frame / st_previs_camera for any output frame; the state lives
+ * in the arena from the parse on (JS pins it after the run).  The steps
+ * around the core's calls are previs.c's own (previs_scene.h). */
+#define PV_FLOOR __builtin_floor
+#define PV_FABS __builtin_fabs
+#include "examples/invanim/previs_scene.h"
+
+static ia_previs_script pv_sc;
+static pv_actor pv_act[INVANIM_PREVIS_MAX_ACTORS];
+static int pv_nact, pv_w, pv_h, pv_frames, pv_ran;
+static int pv_first[INVANIM_PREVIS_MAX_SHOTS], pv_n[INVANIM_PREVIS_MAX_SHOTS];
+static ia_previs_cam *pv_cams; /* one per output frame */
+static double pv_fps;
+
+/* printf("%.Nf", x) for a finite double below 2^63, N in 0..3: the exact
+ * binary value rounded, an exact tie to even (as glibc). */
+static void dbl_dec(sb *b, double x, int nd)
+{
+    union { double d; uint64_t u; } c;
+    uint64_t m, scale = 1, ip, fp, rem, half;
+    int e, k, neg;
+    c.d = x;
+    neg = (int)(c.u >> 63);
+    e = (int)((c.u >> 52) & 0x7FF);
+    m = c.u & (((uint64_t)1 << 52) - 1);
+    if (e) m |= (uint64_t)1 << 52;
+    else e = 1;
+    e -= 1075; /* x = m 2^e */
+    for (k = 0; k < nd; k++) scale *= 10;
+    if (e >= 0) {
+        ip = e < 11 ? m << e : m; /* the scripts' numbers stay far below 2^63 */
+        fp = 0;
+    } else if (e > -64) {
+        /* m scale < 2^53 10^6 < 2^73: split m into its integer and fraction */
+        uint64_t frac, t;
+        int s = -e;
+        ip = s < 64 ? m >> s : 0;
+        frac = s < 64 ? m & (((uint64_t)1 << s) - 1) : m; /* frac / 2^s */
+        /* fp = round(frac scale / 2^s), half to even: in pieces so nothing
+         * overflows (frac < 2^53, scale <= 10^6 < 2^20) */
+        if (s <= 43) {
+            t = frac * scale;
+            fp = t >> s;
+            rem = t & (((uint64_t)1 << s) - 1);
+            half = (uint64_t)1 << (s - 1);
+        } else {
+            /* frac scale / 2^s with s > 43: frac scale < 2^73, so use the
+             * 128-bit split: frac = fh 2^32 + fl */
+            uint64_t fh = frac >> 32, fl = frac & 0xFFFFFFFFu, hi = fh * scale, lo = fl * scale;
+            /* value = (hi 2^32 + lo) / 2^s */
+            uint64_t lo_hi = lo >> 32, lo_lo = lo & 0xFFFFFFFFu;
+            uint64_t top = hi + lo_hi; /* (top 2^32 + lo_lo) / 2^s */
+            int s2 = s - 32;
+            fp = s2 < 64 ? top >> s2 : 0;
+            /* the remainder against a half, exactly */
+            {
+                uint64_t rtop = s2 < 64 ? top & (((uint64_t)1 << s2) - 1) : top;
+                uint64_t htop = (uint64_t)1 << (s2 - 1); /* half = htop 2^32 */
+                if (rtop > htop || (rtop == htop && lo_lo > 0)) rem = 2, half = 1;
+                else if (rtop == htop) rem = 1, half = 1;
+                else rem = 0, half = 1;
+            }
+        }
+        if (rem > half || (rem == half && (fp & 1))) fp++;
+        if (fp >= scale) {
+            ip++;
+            fp -= scale;
+        }
+    } else {
+        ip = 0;
+        fp = 0;
+    }
+    if (neg) sb_c(b, '-'); /* printf prints -0.00 for a negative that rounds to 0 */
+    sb_u(b, ip, 1);
+    if (nd) {
+        sb_c(b, '.');
+        sb_u(b, fp, nd);
+    }
+}
+
+/* The script: the actors and shots as lines `actor NAME MOTION LINE`, `shot
+ * K LINE` (K from 1).  An error: "NAME:LINE: MSG" (name: the script's, as
+ * the CLI names its path). */
+EXPORT(st_previs_parse) int st_previs_parse(const char *text, size_t len, const char *name, size_t name_len)
+{
+    ia_previs_error e;
+    sb o;
+    int a, k;
+    size_t cap;
+    char nm[128];
+    st_out = NULL;
+    st_outlen = 0;
+    pv_nact = 0;
+    pv_ran = 0;
+    if (name_len >= sizeof nm) name_len = sizeof nm - 1;
+    memcpy(nm, name, name_len);
+    nm[name_len] = 0;
+    if (ia_previs_parse(text, len, &pv_sc, &e) != IA_OK) return fail_line(nm, e.line, e.msg);
+    cap = (size_t)pv_sc.nactors * (INVANIM_MAX_NAME + IA_PREVIS_PATH + 24) + (size_t)pv_sc.nshots * 32 + 1;
+    if (!(o.p = (char *)st_arena(cap))) return fail("out of memory", NULL, NULL);
+    o.n = 0;
+    o.cap = cap;
+    for (a = 0; a < pv_sc.nactors; a++) {
+        sb_s(&o, "actor ");
+        sb_s(&o, pv_sc.actor[a].name);
+        sb_c(&o, ' ');
+        sb_s(&o, pv_sc.actor[a].motion);
+        sb_c(&o, ' ');
+        sb_i(&o, pv_sc.actor[a].line);
+        sb_c(&o, '\n');
+    }
+    for (k = 0; k < pv_sc.nshots; k++) {
+        sb_s(&o, "shot ");
+        sb_i(&o, k + 1);
+        sb_c(&o, ' ');
+        sb_i(&o, pv_sc.shot[k].line);
+        sb_c(&o, '\n');
+    }
+    st_out = o.p;
+    st_outlen = o.n;
+    return 0;
+}
+
+/* Actor a's motion (the actors in the script's order, after st_previs_parse):
+ * every frame's forward kinematics, the body found, placed and the shots'
+ * joints resolved.  Errors name the motion (mname) or the script's line. */
+EXPORT(st_previs_motion) int st_previs_motion(int a, const char *text, size_t len, const char *mname, size_t mlen,
+                                              const char *name, size_t name_len)
+{
+    pv_actor *ac;
+    ia_bvh_reader rd;
+    ia_bvh_error be;
+    ia_previs_error pe;
+    ia_fix *vals;
+    ia_status st;
+    size_t mat;
+    int ml, f;
+    char mn[IA_PREVIS_PATH + 8], nm[128];
+    if (mlen >= sizeof mn) mlen = sizeof mn - 1;
+    memcpy(mn, mname, mlen);
+    mn[mlen] = 0;
+    if (name_len >= sizeof nm) name_len = sizeof nm - 1;
+    memcpy(nm, name, name_len);
+    nm[name_len] = 0;
+    if (a != pv_nact || a >= pv_sc.nactors) return fail("previs: the motions in the script's actor order", NULL, NULL);
+    ac = &pv_act[a];
+    if (ia_bvh_parse(text, len, &ac->s, &mat, &ml, &be) != IA_OK) return fail_line(mn, be.line, be.msg);
+    if (ac->s.nframes <= 0) {
+        sb b = err_sb();
+        sb_s(&b, mn);
+        sb_s(&b, ": no frames (actor ");
+        sb_s(&b, pv_sc.actor[a].name);
+        sb_s(&b, ", ");
+        sb_s(&b, nm);
+        sb_c(&b, ':');
+        sb_i(&b, pv_sc.actor[a].line);
+        sb_c(&b, ')');
+        sb_end(&b);
+        return 1;
+    }
+    ac->nframes = ac->s.nframes;
+    ac->fps = ac->s.frame_ns > 0 ? 1e9 / (double)ac->s.frame_ns : 30.0;
+    ac->world = (ia_xform *)st_arena((size_t)ac->nframes * (size_t)ac->s.njoints * sizeof(ia_xform));
+    vals = (ia_fix *)st_arena(((size_t)ac->s.nchannels + 1) * sizeof *vals);
+    if (!ac->world || !vals) return fail("out of memory", NULL, NULL);
+    memset(vals, 0, ((size_t)ac->s.nchannels + 1) * sizeof *vals);
+    ia_bvh_reader_init(&rd, text, len, mat, ml);
+    for (f = 0; f < ac->nframes; f++) {
+        st = ia_bvh_next_frame(&rd, &ac->s, vals, &be);
+        if (st != IA_OK) return fail_line(mn, be.line, st == IA_ERR_EOF ? "fewer frames than declared" : be.msg);
+        ia_pose_from_channels(&ac->s, vals, &pose);
+        ia_fk(&ac->s, &pose, &ac->world[(size_t)f * (size_t)ac->s.njoints]);
+    }
+    ia_body_shape_default(&ac->s, &ac->shape);
+    if (ia_previs_body_init(&ac->s, &ac->shape, ac->world, &ac->body) != IA_OK) {
+        sb b = err_sb();
+        sb_s(&b, nm);
+        sb_c(&b, ':');
+        sb_i(&b, pv_sc.actor[a].line);
+        sb_s(&b, ": actor ");
+        sb_s(&b, pv_sc.actor[a].name);
+        sb_s(&b, ": ");
+        sb_s(&b, mn);
+        sb_s(&b, " has no pelvis with two legs, a chest, a head and two arms");
+        sb_end(&b);
+        return 1;
+    }
+    if (ac->shape.radius[ac->body.head] < ac->body.head_radius) ac->shape.radius[ac->body.head] = ac->body.head_radius;
+    ia_previs_place(&ac->body, ac->world, pv_sc.actor[a].x, pv_sc.actor[a].z, pv_sc.actor[a].facing, &ac->place);
+    if (ia_previs_resolve(&pv_sc, a, &ac->s, &pe) != IA_OK) return fail_line(nm, pe.line, pe.msg);
+    pv_nact = a + 1;
+    return 0;
+}
+
+static void pv_nf(sb *o, int n, int first)
+{
+    if (n <= 0) {
+        sb_s(o, "none");
+    } else {
+        sb_i(o, n);
+        sb_c(o, '@');
+        sb_i(o, first);
+    }
+}
+
+/* invanim previs --size WxH's assessment: the report into st_out (what the
+ * CLI prints), every output frame's camera kept for st_previs_frame. */
+EXPORT(st_previs_run) int st_previs_run(int width, int height, const char *name, size_t name_len)
+{
+    static ia_previs_view prev_views[INVANIM_PREVIS_MAX_ACTORS];
+    const ia_body_shape *shapes[INVANIM_PREVIS_MAX_ACTORS];
+    ia_xform *worlds, *prev_worlds;
+    ia_previs_view *views;
+    ia_previs_cam prev_cam;
+    void *work;
+    int k, a, f, nmax = 0, frame = 0, findings = 0, nact = pv_nact;
+    double lengths[INVANIM_PREVIS_MAX_SHOTS], fps;
+    size_t cap;
+    ia_status st;
+    char nm[128];
+    sb o;
+    st_out = NULL;
+    st_outlen = 0;
+    pv_ran = 0;
+    if (name_len >= sizeof nm) name_len = sizeof nm - 1;
+    memcpy(nm, name, name_len);
+    nm[name_len] = 0;
+    if (nact != pv_sc.nactors || nact < 1) return fail("previs: every actor's motion is needed first", NULL, NULL);
+    if (width < 16 || height < 16 || width > IA_RENDER_MAX_DIM || height > IA_RENDER_MAX_DIM)
+        return fail("previs: --size: each of W and H in 16..4096", NULL, NULL);
+    for (a = 0; a < nact; a++) shapes[a] = &pv_act[a].shape;
+    fps = pv_act[0].fps;
+    pv_fps = fps;
+    pv_w = width;
+    pv_h = height;
+    for (k = 0; k < pv_sc.nshots; k++) {
+        double t0 = ia_fix_to_double(pv_sc.shot[k].start), t1 = ia_fix_to_double(pv_sc.shot[k].end);
+        int n = (int)__builtin_floor((t1 - t0) * fps + 0.5);
+        if (n < 1) n = 1;
+        pv_n[k] = n;
+        pv_first[k] = frame;
+        frame += n;
+        if (n > nmax) nmax = n;
+    }
+    pv_frames = frame;
+    frame = 0;
+    pv_cams = (ia_previs_cam *)st_arena((size_t)pv_frames * sizeof *pv_cams);
+    worlds = (ia_xform *)st_arena((size_t)nmax * (size_t)nact * INVANIM_MAX_JOINTS * sizeof(ia_xform));
+    views = (ia_previs_view *)st_arena((size_t)nmax * (size_t)nact * sizeof *views);
+    prev_worlds = (ia_xform *)st_arena((size_t)nact * INVANIM_MAX_JOINTS * sizeof(ia_xform));
+    work = st_arena(IA_PREVIS_SOLVE_BYTES(nmax));
+    cap = (size_t)pv_sc.nshots * (200 + 2 * INVANIM_MAX_NAME) + 256;
+    o.p = (char *)st_arena(cap);
+    o.n = 0;
+    o.cap = cap;
+    if (!pv_cams || !worlds || !views || !prev_worlds || !work || !o.p) return fail("out of memory", NULL, NULL);
+    for (k = 0; k < pv_sc.nshots; k++) {
+        const ia_previs_shot *sh = &pv_sc.shot[k];
+        double t0 = ia_fix_to_double(sh->start);
+        int n = pv_n[k];
+        ia_previs_cam *cams = &pv_cams[pv_first[k]];
+        ia_previs_shot_report r;
+        lengths[k] = n / fps;
+        for (f = 0; f < n; f++)
+            for (a = 0; a < nact; a++) {
+                ia_xform *w = &worlds[((size_t)f * (size_t)nact + (size_t)a) * INVANIM_MAX_JOINTS];
+                placed(&pv_act[a], &pv_sc.actor[a], t0 + f / fps, w);
+                views[(size_t)f * (size_t)nact + (size_t)a].body = &pv_act[a].body;
+                views[(size_t)f * (size_t)nact + (size_t)a].world = w;
+            }
+        st = ia_previs_solve_shot(&pv_sc, k, views, nact, n, ia_fix_from_double(fps), width, height, work,
+                                  IA_PREVIS_SOLVE_BYTES(n), cams);
+        if (st != IA_OK) {
+            sb b = err_sb();
+            sb_s(&b, nm);
+            sb_c(&b, ':');
+            sb_i(&b, sh->line);
+            sb_s(&b, ": shot ");
+            sb_i(&b, k + 1);
+            sb_s(&b, ": no camera (");
+            sb_s(&b, ia_strerror(st));
+            sb_s(&b, ")");
+            sb_end(&b);
+            return 1;
+        }
+        if (k > 0) {
+            ia_previs_cut_report cr;
+            ia_vec3 vb[INVANIM_PREVIS_MAX_ACTORS], va[INVANIM_PREVIS_MAX_ACTORS];
+            double te = ia_fix_to_double(pv_sc.shot[k - 1].start) + (pv_n[k - 1] - 1) / fps;
+            for (a = 0; a < nact; a++) {
+                vb[a] = velocity(&pv_act[a], &pv_sc.actor[a], te - 0.2, te);
+                va[a] = velocity(&pv_act[a], &pv_sc.actor[a], t0, t0 + 0.2);
+            }
+            ia_previs_assess_cut(&pv_sc, k - 1, prev_views, views, vb, va, nact, &prev_cam, &cams[0], frame, &cr);
+            sb_s(&o, "cut ");
+            sb_i(&o, k);
+            sb_s(&o, cr.crossed ? " line=crossed" : " line=kept");
+            sb_s(&o, cr.jump ? " jump=yes" : " jump=no");
+            sb_s(&o, cr.direction == 2 ? " direction=reversed" : cr.direction == 1 ? " direction=kept" : " direction=none");
+            sb_s(&o, " frame=");
+            sb_i(&o, frame);
+            sb_c(&o, '\n');
+            findings += cr.crossed + cr.jump + (cr.direction == 2);
+        }
+        ia_previs_report_init(&r);
+        for (f = 0; f < n; f++, frame++)
+            ia_previs_assess_frame(&pv_sc, k, &views[(size_t)f * (size_t)nact], nact, shapes, &cams[f], frame, &r);
+        ia_previs_report_finish(&r);
+        sb_s(&o, "shot ");
+        sb_i(&o, k + 1);
+        sb_s(&o, " start=");
+        fix_dec(&o, sh->start, 2);
+        sb_s(&o, " end=");
+        fix_dec(&o, sh->end, 2);
+        sb_s(&o, " size=");
+        sb_s(&o, ia_shot_size_name(sh->size));
+        sb_s(&o, " subject=");
+        sb_s(&o, pv_sc.actor[sh->actor].name);
+        if (sh->joint[0]) {
+            sb_c(&o, ':');
+            sb_s(&o, sh->joint);
+        }
+        sb_s(&o, " height=");
+        fix_dec(&o, r.height, 2);
+        sb_s(&o, " headroom=");
+        fix_dec(&o, r.headroom, 2);
+        sb_s(&o, " thirds=");
+        fix_dec(&o, r.thirds, 2);
+        sb_s(&o, " out_of_frame=");
+        pv_nf(&o, r.out_frames, r.out_first);
+        sb_s(&o, " occluded=");
+        pv_nf(&o, r.occ_frames, r.occ_first);
+        sb_s(&o, " cut_at_joint=");
+        if (r.cut_kind < 0) {
+            sb_s(&o, "none");
+        } else {
+            sb_s(&o, ia_previs_joint_kind_name(r.cut_kind));
+            sb_c(&o, '@');
+            sb_i(&o, r.cut_first);
+        }
+        sb_c(&o, '\n');
+        findings += (r.out_frames > 0) + (r.occ_frames > 0) + (r.cut_kind >= 0);
+        for (a = 0; a < nact; a++) {
+            memcpy(&prev_worlds[(size_t)a * INVANIM_MAX_JOINTS],
+                   &worlds[((size_t)(n - 1) * (size_t)nact + (size_t)a) * INVANIM_MAX_JOINTS],
+                   INVANIM_MAX_JOINTS * sizeof(ia_xform));
+            prev_views[a].body = &pv_act[a].body;
+            prev_views[a].world = &prev_worlds[(size_t)a * INVANIM_MAX_JOINTS];
+        }
+        prev_cam = cams[n - 1];
+    }
+    {
+        double mean = 0, var = 0;
+        for (k = 0; k < pv_sc.nshots; k++) mean += lengths[k];
+        mean /= pv_sc.nshots;
+        for (k = 0; k < pv_sc.nshots; k++) var += (lengths[k] - mean) * (lengths[k] - mean);
+        var /= pv_sc.nshots;
+        sb_s(&o, "summary shots=");
+        sb_i(&o, pv_sc.nshots);
+        sb_s(&o, " cuts=");
+        sb_i(&o, pv_sc.nshots - 1);
+        sb_s(&o, " frames=");
+        sb_i(&o, frame);
+        sb_s(&o, " mean_length=");
+        dbl_dec(&o, mean, 2);
+        sb_s(&o, " spread=");
+        dbl_dec(&o, st_sqrt(var), 2);
+        sb_s(&o, " findings=");
+        sb_i(&o, findings);
+        sb_c(&o, '\n');
+    }
+    if (o.n >= o.cap) return fail("internal error: the report does not fit", NULL, NULL);
+    pv_ran = 1;
+    st_out = o.p;
+    st_outlen = o.n;
+    return 0;
+}
+
+EXPORT(st_previs_frames) int st_previs_frames(void) { return pv_ran ? pv_frames : 0; }
+EXPORT(st_previs_fps) double st_previs_fps(void) { return pv_ran ? pv_fps : 0; }
+EXPORT(st_previs_shot_first) int st_previs_shot_first(int k) { return pv_ran && k >= 0 && k < pv_sc.nshots ? pv_first[k] : -1; }
+EXPORT(st_previs_shot_frames) int st_previs_shot_frames(int k) { return pv_ran && k >= 0 && k < pv_sc.nshots ? pv_n[k] : 0; }
+
+static int pv_shot_of(int frame)
+{
+    int k;
+    for (k = pv_sc.nshots - 1; k > 0 && pv_first[k] > frame; k--) continue;
+    return k;
+}
+
+/* Output frame `frame` of the cut (invanim previs -o OUT.y4m's frame, its
+ * luma), after st_previs_run. */
+EXPORT(st_previs_frame) int st_previs_frame(int frame, int textured)
+{
+    static ia_xform w[INVANIM_PREVIS_MAX_ACTORS][INVANIM_MAX_JOINTS];
+    const ia_previs_shot *sh;
+    const ia_camera *c;
+    ia_image im;
+    int32_t *zbuf;
+    uint8_t *luma;
+    double t;
+    int k, a;
+    st_out = NULL;
+    st_outlen = 0;
+    if (!pv_ran) return fail("previs: no assessment run yet", NULL, NULL);
+    if (frame < 0 || frame >= pv_frames) return fail("previs: frame out of the cut's range", NULL, NULL);
+    k = pv_shot_of(frame);
+    sh = &pv_sc.shot[k];
+    t = ia_fix_to_double(sh->start) + (frame - pv_first[k]) / pv_fps;
+    for (a = 0; a < pv_nact; a++) placed(&pv_act[a], &pv_sc.actor[a], t, w[a]);
+    c = &pv_cams[frame].cam;
+    luma = (uint8_t *)st_arena((size_t)pv_w * (size_t)pv_h);
+    zbuf = (int32_t *)st_arena(IA_ZBUF_BYTES(pv_w, pv_h));
+    if (!luma || !zbuf) return fail("out of memory", NULL, NULL);
+    im.data = luma;
+    im.width = pv_w;
+    im.height = pv_h;
+    im.stride = pv_w;
+    ia_render_clear(&im, 64, zbuf);
+    draw_grid(luma, c, ia_fix_to_double(w[sh->actor][pv_act[sh->actor].body.pelvis].t.x),
+            ia_fix_to_double(w[sh->actor][pv_act[sh->actor].body.pelvis].t.z),
+            ia_fix_to_double(pv_act[0].body.height) * 0.5);
+    for (a = 0; a < pv_nact; a++) {
+        ia_status st = ia_render_body(&pv_act[a].s, &pv_act[a].shape, w[a], c, textured ? IA_RENDER_TEXTURED : 0, &im,
+                                      zbuf);
+        if (st != IA_OK) return fail("previs: render: ", ia_strerror(st), NULL);
+    }
+    st_w = pv_w;
+    st_h = pv_h;
+    st_out = (char *)luma;
+    st_outlen = (size_t)pv_w * (size_t)pv_h;
+    return 0;
+}
+
+/* Output frame `frame`'s camera: its line of invanim previs --cameras
+ * (`frame f,cx,cy,W,H:ex,ey,ez:tx,ty,tz`, 4 decimals, no newline). */
+EXPORT(st_previs_camera) int st_previs_camera(int frame)
+{
+    const ia_previs_cam *pc;
+    sb o;
+    ia_fix v[9];
+    int i;
+    st_out = NULL;
+    st_outlen = 0;
+    if (!pv_ran) return fail("previs: no assessment run yet", NULL, NULL);
+    if (frame < 0 || frame >= pv_frames) return fail("previs: frame out of the cut's range", NULL, NULL);
+    pc = &pv_cams[frame];
+    if (!(o.p = (char *)st_arena(256))) return fail("out of memory", NULL, NULL);
+    o.n = 0;
+    o.cap = 256;
+    v[0] = pc->cam.f; v[1] = pc->cam.cx; v[2] = pc->cam.cy;
+    v[3] = pc->eye.x; v[4] = pc->eye.y; v[5] = pc->eye.z;
+    v[6] = pc->target.x; v[7] = pc->target.y; v[8] = pc->target.z;
+    sb_i(&o, frame);
+    sb_c(&o, ' ');
+    for (i = 0; i < 9; i++) {
+        fix_dec(&o, v[i], 4);
+        if (i == 2) {
+            sb_c(&o, ',');
+            sb_i(&o, pc->cam.width);
+            sb_c(&o, ',');
+            sb_i(&o, pc->cam.height);
+        }
+        if (i < 8) sb_c(&o, i == 2 || i == 5 ? ':' : ',');
+    }
+    st_out = o.p;
+    st_outlen = o.n;
+    return 0;
+}
+
+/* ---- tracking between keyframes: invanim track --------------------------------- */
+/* track.c's steps over the video's frames held in the arena (frames: n
+ * luma planes of the camera's size, one after another): backward before
+ * the first keyframe, between keyframes corrected, forward after the last;
+ * the output BVH text (hierarchy and one row per frame, the CLI's -o) into
+ * st_out, the overlay's luma planes (its --overlay, the stick figure over
+ * the frames) at st_track_overlay.  fps_num 0: no F tag (the skeleton's
+ * Frame Time, else 1/25 s).  flags: 1 --no-correction, 2 --no-key-check. */
+typedef struct tr_ctx {
+    const uint8_t *const *slot;
+    int n, reverse, width, height;
+} tr_ctx;
+
+static ia_status tr_serve(void *user, int k, ia_image *img)
+{
+    tr_ctx *c = (tr_ctx *)user;
+    if (k < 0 || k >= c->n) return IA_ERR_ARG;
+    img->data = (uint8_t *)c->slot[c->reverse ? c->n - 1 - k : k];
+    img->width = c->width;
+    img->height = c->height;
+    img->stride = c->width;
+    return IA_OK;
+}
+
+static uint8_t *tr_overlay;
+EXPORT(st_track_overlay) const uint8_t *st_track_overlay(void) { return tr_overlay; }
+
+typedef struct tr_run {
+    ia_camera cam;
+    ia_body_shape shape;
+    ia_track_interval_params ip;
+    const uint8_t *frames;
+    int nframes, nk;
+    long *kfr;
+    int *kline;
+    ia_fix *kval;
+    ia_pose *poses;
+    ia_fix *rows;
+    void *work;
+    size_t work_cap;
+    sb *o;
+    int emitted;
+} tr_run;
+
+static const ia_fix *tr_kv(const tr_run *r, int i) { return r->kval + (size_t)i * (size_t)sk.nchannels; }
+
+static void tr_emit(tr_run *r, const ia_fix *vals, const ia_pose *p, int frame)
+{
+    size_t npix = (size_t)r->cam.width * (size_t)r->cam.height, ll = ia_bvh_write_frame(&sk, vals, NULL, 0) + 1;
+    uint8_t *ov = tr_overlay + (size_t)r->emitted * npix;
+    ia_image im;
+    if (r->o->n + ll < r->o->cap) ia_bvh_write_frame(&sk, vals, r->o->p + r->o->n, r->o->cap - r->o->n);
+    r->o->n += ll - 1;
+    memcpy(ov, r->frames + (size_t)frame * npix, npix);
+    im.data = ov;
+    im.width = r->cam.width;
+    im.height = r->cam.height;
+    im.stride = r->cam.width;
+    ia_fk(&sk, p, world);
+    ia_render_body(&sk, &r->shape, world, &r->cam, IA_RENDER_STICK, &im, NULL);
+    r->emitted++;
+}
+
+/* n frames from video frame `first` (reverse: served from the last down). */
+static int tr_interval(tr_run *r, int first, int n, int reverse, int k0, int k1)
+{
+    static ia_pose key0, key1, kbefore, kafter;
+    const uint8_t **sl;
+    ia_track_interval_report rep;
+    tr_ctx fc;
+    ia_status st;
+    size_t nch = (size_t)sk.nchannels, npix = (size_t)r->cam.width * (size_t)r->cam.height, need;
+    int i, last = k1 >= 0 ? n - 1 : n;
+    sl = (const uint8_t **)st_arena((size_t)n * sizeof *sl);
+    r->poses = (ia_pose *)st_arena((size_t)n * sizeof *r->poses);
+    r->rows = (ia_fix *)st_arena((size_t)n * (nch + 1) * sizeof *r->rows);
+    need = ia_track_interval_work_bytes(&sk, r->cam.width, r->cam.height, n);
+    if (need > r->work_cap) {
+        r->work = st_arena(need);
+        r->work_cap = need;
+    }
+    if (!sl || !r->poses || !r->rows || !r->work) return fail("out of memory", NULL, NULL), 0;
+    for (i = 0; i < n; i++) sl[i] = r->frames + (size_t)(first + i) * npix;
+    ia_pose_from_channels(&sk, tr_kv(r, k0), &key0);
+    if (k1 >= 0) ia_pose_from_channels(&sk, tr_kv(r, k1), &key1);
+    r->ip.key_before = r->ip.key_after = NULL;
+    r->ip.gap_before = r->ip.gap_after = 0;
+    if (!reverse && k1 >= 0) {
+        if (k0 > 0) {
+            ia_pose_from_channels(&sk, tr_kv(r, k0 - 1), &kbefore);
+            r->ip.key_before = &kbefore;
+            r->ip.gap_before = (int)(r->kfr[k0] - r->kfr[k0 - 1]);
+        }
+        if (k1 + 1 < r->nk) {
+            ia_pose_from_channels(&sk, tr_kv(r, k1 + 1), &kafter);
+            r->ip.key_after = &kafter;
+            r->ip.gap_after = (int)(r->kfr[k1 + 1] - r->kfr[k1]);
+        }
+    }
+    fc.slot = sl;
+    fc.n = n;
+    fc.reverse = reverse;
+    fc.width = r->cam.width;
+    fc.height = r->cam.height;
+    memset(&rep, 0, sizeof rep);
+    st = ia_track_interval(&sk, &r->shape, &r->cam, tr_serve, &fc, n, &key0, k1 >= 0 ? &key1 : NULL, &r->ip,
+                           r->poses, r->work, r->work_cap, &rep);
+    if (st != IA_OK && st != IA_ERR_NOCONV) return fail("track: ", ia_strerror(st), NULL), 0;
+    memcpy(r->rows, tr_kv(r, k0), nch * sizeof *r->rows);
+    for (i = 1; i < last; i++)
+        ia_pose_to_channels(&sk, &r->poses[i], r->rows + (size_t)(i - 1) * nch, r->rows + (size_t)i * nch);
+    if (reverse) {
+        for (i = n - 1; i >= 1; i--) tr_emit(r, r->rows + (size_t)i * nch, &r->poses[i], first + n - 1 - i);
+    } else {
+        for (i = 0; i < last; i++) tr_emit(r, r->rows + (size_t)i * nch, i ? &r->poses[i] : &key0, first + i);
+    }
+    return 1;
+}
+
+/* "keyframes:LINE" m1 v1 m2 [v2] m3 (v2 < 0: left out); returns 1. */
+static int tr_kf_fail(int line, const char *m1, long v1, const char *m2, long v2, const char *m3)
+{
+    sb b = err_sb();
+    sb_s(&b, "keyframes:");
+    sb_i(&b, line);
+    sb_s(&b, m1);
+    sb_i(&b, v1);
+    sb_s(&b, m2);
+    if (v2 >= 0) sb_i(&b, v2);
+    sb_s(&b, m3);
+    sb_end(&b);
+    return 1;
+}
+
+EXPORT(st_track) int st_track(const char *skel, size_t skel_len, const char *cam_arg, size_t cam_len,
+                              const char *kf, size_t kf_len, const uint8_t *frames, int nframes, int fps_num,
+                              int fps_den, int flags)
+{
+    static tr_run r;
+    const char *t, *next, *tend = kf + kf_len;
+    size_t nlines = 1, i, hl, cap, npix;
+    int line = 0, k;
+    sb o;
+    st_out = NULL;
+    st_outlen = 0;
+    tr_overlay = NULL;
+    memset(&r, 0, sizeof r);
+    if (!parse_camera(cam_arg, cam_len, &r.cam)) return 1;
+    if (load_bvh(skel, skel_len)) return 1;
+    if (nframes < 1) return fail("video: no frames", NULL, NULL);
+    r.frames = frames;
+    r.nframes = nframes;
+    if (has_nul(kf, kf_len, "keyframes")) return 1;
+    for (i = 0; i < kf_len; i++) nlines += kf[i] == '\n';
+    r.kfr = (long *)st_arena(nlines * sizeof *r.kfr);
+    r.kline = (int *)st_arena(nlines * sizeof *r.kline);
+    r.kval = (ia_fix *)st_arena(nlines * ((size_t)sk.nchannels + 1) * sizeof *r.kval);
+    if (!r.kfr || !r.kline || !r.kval) return fail("out of memory", NULL, NULL);
+    /* each keyframe line as fit --init reads one (its message's line fixed up) */
+    for (t = kf; t < tend; t = next) {
+        const char *e, *p, *f;
+        size_t fn;
+        line_at(t, tend, &e, &next);
+        line++;
+        p = t;
+        if (!next_field(&p, e, &f, &fn)) continue;
+        if (!read_keyframe(t, (size_t)(e - t), &r.kfr[r.nk], r.kval + (size_t)r.nk * (size_t)sk.nchannels)) {
+            char rest[320];
+            const char *c = st_err + 5; /* "init:1: ..." */
+            sb b;
+            while (*c && *c != ':') c++;
+            memcpy(rest, c, sizeof rest - 1);
+            rest[sizeof rest - 1] = 0;
+            b = err_sb();
+            sb_s(&b, "keyframes:");
+            sb_i(&b, line);
+            sb_s(&b, rest);
+            sb_end(&b);
+            return 1;
+        }
+        r.kline[r.nk++] = line;
+    }
+    if (!r.nk) return fail("keyframes: no keyframe line", NULL, NULL);
+    for (k = 1; k < r.nk; k++)
+        if (r.kfr[k] <= r.kfr[k - 1])
+            return tr_kf_fail(r.kline[k], ": frame ", r.kfr[k], " is not after the keyframe before it (frame ",
+                              r.kfr[k - 1], "); keyframes go in increasing frame order");
+    for (k = 0; k < r.nk; k++) {
+        if (r.kfr[k] >= nframes)
+            return tr_kf_fail(r.kline[k], ": frame ", r.kfr[k], " is past the video's last frame ", nframes - 1, "");
+        if (!nodes_in_view(tr_kv(&r, k), &r.cam))
+            return tr_kf_fail(r.kline[k], ": the camera sees no joint of keyframe ", r.kfr[k], "", -1, "");
+    }
+    ia_body_shape_default(&sk, &r.shape);
+    ia_track_interval_default_params(&sk, &r.ip);
+    r.ip.correct = !(flags & 1);
+    r.ip.check_keys = !(flags & 2);
+    if (fps_num > 0 || sk.frame_ns <= 0) {
+        int num = fps_num > 0 ? fps_num : 25, den = fps_num > 0 ? fps_den : 1;
+        sk.frame_ns = (int64_t)__builtin_floor(1e9 * den / num + 0.5);
+    }
+    npix = (size_t)r.cam.width * (size_t)r.cam.height;
+    tr_overlay = (uint8_t *)st_arena(npix * (size_t)nframes);
+    hl = ia_bvh_write_hierarchy(&sk, nframes, NULL, 0) + 1;
+    cap = hl + (size_t)nframes * (16 * (size_t)sk.nchannels + 4); /* a value: at most 13 characters and a space */
+    o.p = (char *)st_arena(cap);
+    o.n = 0;
+    o.cap = cap;
+    if (!tr_overlay || !o.p) return fail("out of memory", NULL, NULL);
+    ia_bvh_write_hierarchy(&sk, nframes, o.p, o.cap);
+    o.n = hl - 1;
+    r.o = &o;
+    {
+        int nk = r.nk, k0 = (int)r.kfr[0], klast = (int)r.kfr[nk - 1];
+        if (k0 > 0 && !tr_interval(&r, 0, k0 + 1, 1, 0, -1)) return 1;
+        for (k = 0; k + 1 < nk; k++)
+            if (!tr_interval(&r, (int)r.kfr[k], (int)(r.kfr[k + 1] - r.kfr[k]) + 1, 0, k, k + 1)) return 1;
+        if (klast < nframes - 1) {
+            if (!tr_interval(&r, klast, nframes - klast, 0, nk - 1, -1)) return 1;
+        } else {
+            static ia_pose key;
+            ia_pose_from_channels(&sk, tr_kv(&r, nk - 1), &key);
+            tr_emit(&r, tr_kv(&r, nk - 1), &key, klast);
+        }
+    }
+    if (o.n >= o.cap) return fail("internal error: the tracked BVH does not fit", NULL, NULL);
+    if (r.emitted != nframes) return fail("internal error: frames missed", NULL, NULL);
+    st_out = o.p;
+    st_outlen = o.n;
+    return 0;
+}
