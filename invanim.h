@@ -1661,7 +1661,7 @@ ia_fix ia_traj_dtw(const ia_traj *a, const ia_traj *b, int band);
 #define INVANIM_REC_MAX_TEMPLATES 96
 #endif
 #ifndef INVANIM_REC_MAX_VALUES
-#define INVANIM_REC_MAX_VALUES 24576    /* template numbers over all templates (96 of 32 points x 4 dims x 2) */
+#define INVANIM_REC_MAX_VALUES 49152    /* template numbers over all templates (96 of 32 points x 8 dims x 2) */
 #endif
 #ifndef INVANIM_REC_MAX_POSE_JOINTS
 #define INVANIM_REC_MAX_POSE_JOINTS 32  /* joints of a pose model's vector */

@@ -24,7 +24,12 @@
 # The encoding and the time weight were themselves chosen by looking at
 # these folds (see tests/RESULTS.md): the table says so.
 #
-# --small (make test): the normal -> active fold only, asserting 95%.
+# A table where the eigenplane names each clip and a six-axis model
+# checks it (classify --check), asserting at most 1 of 7 unknown actions
+# accepted on every fold.
+#
+# --small (make test): the normal -> active fold only, asserting 95% (the
+# defaults) and at most 1 of 7 unknown actions (the check).
 # Skips (exit 0) without ../shared/data.
 b=${1:-build}
 small=0
@@ -130,7 +135,73 @@ run_table() {
     printf "   %-36s %-14s %-40s %5.1f%% %4.1f%% %4.1f%% %5.2f/7 (means over %d folds)\n", "mean", "", "", 100*r/n, 100*w/n, 100*j/n, u/k, k }'
 }
 
+# The eigenplane names, six axes check (classify --check): model A learned
+# with the defaults and no rejection names each clip; model B (the same
+# clips, --axes 6, `--reject margin:F`) rejects it when its score for that
+# class over the class's margin passes F.  F nested by the same rule, on
+# B's scores of the inner folds.
+cscores() {
+  c_tag=$1; c_te=$2; shift 2
+  # shellcheck disable=SC2046
+  "$inv" learn -o "$tmp/$c_tag.a" --reject none $(args "$@") 2>/dev/null &&
+  # shellcheck disable=SC2046
+  "$inv" learn -o "$tmp/$c_tag.b" $CHECK --reject margin:30000 $(args "$@") 2>/dev/null || { echo "bench_styles: learn $c_tag failed" >&2; return 1; }
+  # shellcheck disable=SC2046
+  "$inv" classify "$tmp/$c_tag.a" $(files "$c_te") --detail --check "$tmp/$c_tag.b" |
+    while read -r f l s n r sec fr ch rest; do echo "K $(label "$f") ${n#nearest=} ${ch#check=}"; done > "$tmp/$c_tag.k"
+}
+CHECK="--axes 6"
+run_check_table() {
+  name="eigenplane names, six axes check"
+  echo "== $name (learn --reject none; classify --check B, B: learn $CHECK --reject margin:F)"
+  printf '   %-36s %-14s %-40s %5s %5s %5s %9s\n' "trained on -> tested on" "B --reject" "F tuned on (inner folds)" right wrong rej "unk acc"
+  folds=""
+  if [ $small -eq 1 ]; then folds="normal:active"; else
+    for s in active feminine youthful; do folds="$folds normal:$s"; done
+    for s in $STYLES; do tr=""; for t in $STYLES; do [ "$t" != "$s" ] && tr="$tr,$t"; done; folds="$folds ${tr#,}:$s"; done
+  fi
+  sr=0; sw=0; sj=0; su=0; sn=0; nf=0; cpass=0
+  for fold in $folds; do
+    tr=$(echo "${fold%%:*}" | tr ',' ' '); te=${fold#*:}
+    ntr=$(echo $tr | wc -w)
+    inner=""
+    if [ "$ntr" -eq 1 ]; then
+      for s in active feminine youthful; do [ "$s" != "$te" ] && inner="$inner $tr:$s"; done
+    else
+      for s in $tr; do in2=""; for t in $tr; do [ "$t" != "$s" ] && in2="$in2,$t"; done; inner="$inner ${in2#,}:$s"; done
+    fi
+    for f in $inner; do
+      itr=$(echo "${f%%:*}" | tr ',' ' '); ite=${f#*:}
+      itag=$(echo "chk-$f" | tr ',:' '__' | tr -d ' ')
+      [ -e "$tmp/$itag.k" ] || cscores "$itag" "$ite" $itr || return 1
+      needF "$itag"
+    done > "$tmp/needs"
+    F=$(maxF < "$tmp/needs")
+    [ "$F" = inf ] && F=30000
+    otag=$(echo "chk-$fold-o" | tr ',:' '__' | tr -d ' ')
+    # shellcheck disable=SC2046
+    "$inv" learn -o "$tmp/$otag.a" --reject none $(args $tr) 2>/dev/null &&
+    # shellcheck disable=SC2046,SC2086
+    "$inv" learn -o "$tmp/$otag.b" $CHECK --reject "margin:$F" $(args $tr) 2>/dev/null || { echo "bench_styles: learn failed" >&2; return 1; }
+    # shellcheck disable=SC2046
+    "$inv" classify "$tmp/$otag.a" $(files "$te") --check "$tmp/$otag.b" |
+      while read -r f l s; do echo "K $(label "$f") $l"; done > "$tmp/$otag.k"
+    # shellcheck disable=SC2046
+    ua=$("$inv" classify "$tmp/$otag.a" $(unknowns) --check "$tmp/$otag.b" | awk '$2 != "none"' | wc -l | tr -d ' ')
+    set -- $(awk '{ n++; if ($2 == $3) r++; else if ($3 == "none") j++; else w++ } END { printf "%d %d %d %d\n", r, w, j, n }' "$tmp/$otag.k")
+    tuned=$(echo $inner | tr ' ' '\n' | sed 's/:/->/' | tr ',\n' '+ ')
+    printf '   %-36s %-14s %-40s %2d/%-2d %5d %5d %6d/7\n' "$(echo $tr | tr ' ' '+') -> $te" "margin:$F" "$tuned" "$1" "$4" "$2" "$3" "$ua"
+    sr=$((sr + $1)); sw=$((sw + $2)); sj=$((sj + $3)); su=$((su + ua)); sn=$((sn + $4)); nf=$((nf + 1))
+    # what this table asserts: at most 1 of 7 unknown actions accepted on every fold
+    if [ "$ua" -le 1 ]; then cpass=$((cpass + 1)); pass=$((pass + 1)); else
+      fail=$((fail + 1)); echo "bench_styles: FAIL: checked $tr -> $te accepts $ua of 7 unknown actions" >&2; fi
+  done
+  awk -v r=$sr -v w=$sw -v j=$sj -v u=$su -v n=$sn -v k=$nf 'BEGIN {
+    printf "   %-36s %-14s %-40s %5.1f%% %4.1f%% %4.1f%% %5.2f/7 (means over %d folds)\n", "mean", "", "", 100*r/n, 100*w/n, 100*j/n, u/k, k }'
+}
+
 run_table defaults "" || exit 1
+run_check_table || exit 1
 [ $small -eq 0 ] && { run_table "class margins" "" "" margin || exit 1; }
 [ $small -eq 0 ] && { run_table "as before" "--encoding rotations --time-weight 0" loo || exit 1; }
 echo "bench_styles: $pass passed, $fail failed"

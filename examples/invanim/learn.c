@@ -122,7 +122,7 @@ static const char learn_help2[] =
     "Exit status: 0 ok, 1 bad input (the message names FILE:LINE), 2 bad usage.\n";
 
 static const char classify_help[] =
-    "usage: invanim classify MODEL FILE ... [--detail]\n"
+    "usage: invanim classify MODEL FILE ... [--detail] [--check MODEL2]\n"
     "\n"
     "FILE: what the model was learned from: a .bvh pose clip, a .txt 2-D\n"
     "trajectory (`x y` a line) or a .y4m video (a flow model).\n"
@@ -135,6 +135,13 @@ static const char classify_help[] =
     "its action's), `box=ASPECT,HEIGHT` (a --box video model: the action's\n"
     "motion box, width over height and height over the region's) and\n"
     "`scores=LABEL:D,...` (every class's distance).\n"
+    "\n"
+    "--check MODEL2: a second model of the same classes (say learned with more\n"
+    "--axes) checks each label: the file's score in MODEL2 for the class MODEL\n"
+    "names, over that class's spread when MODEL2's rejection is relative, must\n"
+    "be within MODEL2's threshold, or the label is `none`; --detail adds\n"
+    "`check=R` (that score).  MODEL names, MODEL2 rejects: the eigenplane\n"
+    "tells the classes apart best, more axes tell what is none of them.\n"
     "\n"
     "Exit status: 0 ok, 1 bad input, 2 bad usage.\n";
 
@@ -865,24 +872,74 @@ out:
     return rc;
 }
 
+/* --check: the score of the class `cls` names in the check model (its
+ * class of the same label), over that class's spread when the check model's
+ * rejection is relative; *ok 1 when within its threshold. */
+static int check_score(const ia_rec_model *cm, const ia_rec_traj *t, const char *label, int frames, const ia_fix *box,
+                       ia_fix *score, int *ok)
+{
+    ia_rec_result r;
+    int c = ia_rec_find_class(cm, label);
+    int64_t q;
+    if (c < 0 || ia_rec_classify(cm, t, &r) != IA_OK) return 0;
+    if (cm->kind == IA_REC_FLOW && cm->flow.box && !ia_rec_gate(cm, c, frames, box[0], box[1])) {
+        *score = IA_FIX_MAX;
+        *ok = 0;
+        return 1;
+    }
+    *score = r.best[c];
+    if (cm->reject_relative) {
+        if (cm->spread[c] <= 0 || r.best[c] >= IA_FIX_MAX) *score = IA_FIX_MAX;
+        else {
+            q = ((int64_t)r.best[c] << 16) / cm->spread[c];
+            *score = q > IA_FIX_MAX ? IA_FIX_MAX : (ia_fix)q;
+        }
+    }
+    *ok = *score < IA_FIX_MAX && *score <= cm->reject;
+    return 1;
+}
+
 int ia_cmd_classify(int argc, char **argv)
 {
     int i, c, detail = 0;
     static ia_rec_traj tr;
-    ia_fix box[2] = {0, 0};
+    static ia_rec_model check;
+    const char *cpath = NULL;
+    ia_fix box[2] = {0, 0}, cscore = IA_FIX_MAX;
     if (cli_wants_help(argc, argv)) { fputs(classify_help, stdout); return 0; }
     for (i = 1; i < argc; i++)
-        if (!strcmp(argv[i], "--detail")) {
-            detail = 1;
-            memmove(argv + i, argv + i + 1, sizeof *argv * (size_t)(argc - i - 1));
-            argc--;
+        if (!strcmp(argv[i], "--detail") || !strcmp(argv[i], "--check")) {
+            int k = 1;
+            if (argv[i][2] == 'd') detail = 1;
+            else if (i + 1 >= argc) {
+                fprintf(stderr, "invanim classify: --check needs a MODEL\n");
+                return 2;
+            } else {
+                cpath = argv[i + 1];
+                k = 2;
+            }
+            memmove(argv + i, argv + i + k, sizeof *argv * (size_t)(argc - i - k));
+            argc -= k;
             i--;
         }
     if (argc < 3) {
-        fprintf(stderr, "usage: invanim classify MODEL FILE ... [--detail] (see invanim classify --help)\n");
+        fprintf(stderr, "usage: invanim classify MODEL FILE ... [--detail] [--check MODEL2] (see invanim classify --help)\n");
         return 2;
     }
     if (!cli_read_rec_model("classify", argv[1], &model)) return 1;
+    if (cpath) {
+        if (!cli_read_rec_model("classify", cpath, &check)) return 1;
+        if (check.kind != model.kind) {
+            fprintf(stderr, "invanim classify: %s: the check model is of another kind than %s\n", cpath, argv[1]);
+            return 1;
+        }
+        for (c = 0; c < model.nclass; c++)
+            if (strcmp(model.label[c], IA_REC_NONE) && ia_rec_find_class(&check, model.label[c]) < 0) {
+                fprintf(stderr, "invanim classify: %s: no class %s (the check model needs every class of %s)\n", cpath,
+                        model.label[c], argv[1]);
+                return 1;
+            }
+    }
     for (i = 2; i < argc; i++) {
         ia_fix *pts;
         int n;
@@ -895,6 +952,21 @@ int ia_cmd_classify(int argc, char **argv)
         }
         if (model.kind == IA_REC_FLOW && model.flow.box) /* among the classes of such durations and boxes */
             ia_rec_gate_result(&model, &r, n - 1, box[0], box[1]);
+        if (cpath && r.cls >= 0) { /* the check model's trajectory of the same file, its score of the named class */
+            ia_fix *cp;
+            int cn, ok = 0;
+            ia_fix cbox[2] = {0, 0};
+            if (!file_trajectory("classify", cpath, argv[i], &check, &cp, &cn, cbox)) { free(pts); return 1; }
+            if (ia_rec_prepare(cp, cn, check.dim, &check.match, &tr) != IA_OK ||
+                !check_score(&check, &tr, model.label[r.nearest], cn - (check.kind == IA_REC_FLOW), cbox, &cscore, &ok)) {
+                fprintf(stderr, "invanim classify: %s: cannot classify with %s\n", argv[i], cpath);
+                free(cp);
+                free(pts);
+                return 1;
+            }
+            free(cp);
+            if (!ok) r.cls = -1;
+        }
         free(pts);
         printf("%s %s %.6f", argv[i], r.cls < 0 ? "none" : model.label[r.cls], ia_fix_to_double(r.score));
         if (detail) {
@@ -905,6 +977,10 @@ int ia_cmd_classify(int argc, char **argv)
             printf(" frames=%d", model.kind == IA_REC_FLOW ? n - 1 : n); /* a path has a row more than frames */
             if (model.kind == IA_REC_FLOW && model.flow.box)
                 printf(" box=%.4f,%.4f", ia_fix_to_double(box[0]), ia_fix_to_double(box[1]));
+            if (cpath) {
+                printf(" check=");
+                if (cscore == IA_FIX_MAX) printf("none"); else printf("%.6f", ia_fix_to_double(cscore));
+            }
             printf(" scores=");
             for (c = 0; c < model.nclass; c++) {
                 printf("%s%s:", c ? "," : "", model.label[c]);
