@@ -18,7 +18,11 @@
 #
 # Rows: `learn --box` (the cells over the motion box; its defaults were
 # chosen on renders of Bandai Namco's styles, tests/bench_renders.sh, never
-# on these clips) and the region cells as before (`learn` defaults).
+# on these clips), with --reject margin, the region cells as before (`learn`
+# defaults), and (classify) `--box` checked by `classify --check`: a second
+# model of the same clips on 8 KL axes without the magnitude channels,
+# `--reject margin:1` (F = 1 untuned: a clip no nearer its class than the
+# class's templates lie to another class's).
 # Skips (exit 0) without the clips or without ffmpeg.
 b=${1:-build}
 mode=${2:-classify}
@@ -49,6 +53,7 @@ learnp() { # learnp P TAG OPTS: a model from person P's clips
 OPTS_NEW="--box"
 OPTS_OLD=""
 OPTS_MARGIN="--box --reject margin"
+OPTS_CHECK="--box --axes 8 --magnitude 0"
 
 if [ "$mode" = classify ]; then
   echo "== real footage, leave one person out: invanim classify (9 clips a direction)"
@@ -66,6 +71,23 @@ if [ "$mode" = classify ]; then
     done
     printf '   %-26s %-28s %4d/18 %6d %9d\n' "${opts:-(defaults: region cells)}" "both directions" $tr $tw $tj
   done
+  # --box names, a check model rejects: the same clips learned with
+  # $OPTS_CHECK, the label kept when the clip's score for that class over
+  # the class's margin is at most 1 (untuned: no nearer its class than the
+  # class lies to another)
+  opts="--box, --check"
+  tr=0; tw=0; tj=0
+  for p in 1 2; do
+    q=$((3 - p))
+    learnp "$p" "c$p" $OPTS_NEW && learnp "$p" "k$p" $OPTS_CHECK --reject margin:1 || { echo "bench_gestures: learn failed"; exit 1; }
+    set -- $("$inv" classify "$tmp/c$p.model" $(clips "$q") --check "$tmp/k$p.model" | while read -r f l s; do
+      t=$(label "$f"); if [ "$l" = "$t" ]; then echo r; elif [ "$l" = none ]; then echo j; else echo w; fi; done |
+      awk '{ c[$1]++ } END { printf "%d %d %d\n", c["r"], c["w"], c["j"] }')
+    printf '   %-26s %-28s %5d/9 %6d %9d\n' "$opts" "person $p -> person $q" "$1" "$2" "$3"
+    tr=$((tr + $1)); tw=$((tw + $2)); tj=$((tj + $3))
+  done
+  printf '   %-26s %-28s %4d/18 %6d %9d\n' "$opts" "both directions" $tr $tw $tj
+  echo "   (--check: learn $OPTS_CHECK --reject margin:1)"
   exit 0
 fi
 

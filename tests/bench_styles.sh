@@ -152,8 +152,9 @@ cscores() {
 }
 CHECK="--axes 6"
 run_check_table() {
+  cfixed=$1   # a margin F used as it is (1: a clip no nearer its class than the class lies to another; untuned)
   name="eigenplane names, six axes check"
-  echo "== $name (learn --reject none; classify --check B, B: learn $CHECK --reject margin:F)"
+  echo "== $name (learn --reject none; classify --check B, B: learn $CHECK --reject margin:${cfixed:-F})"
   printf '   %-36s %-14s %-40s %5s %5s %5s %9s\n' "trained on -> tested on" "B --reject" "F tuned on (inner folds)" right wrong rej "unk acc"
   folds=""
   if [ $small -eq 1 ]; then folds="normal:active"; else
@@ -178,7 +179,8 @@ run_check_table() {
     done > "$tmp/needs"
     F=$(maxF < "$tmp/needs")
     [ "$F" = inf ] && F=30000
-    otag=$(echo "chk-$fold-o" | tr ',:' '__' | tr -d ' ')
+    [ -n "$cfixed" ] && F=$cfixed
+    otag=$(echo "chk-$fold-o-$cfixed" | tr ',:' '__' | tr -d ' ')
     # shellcheck disable=SC2046
     "$inv" learn -o "$tmp/$otag.a" --reject none $(args $tr) 2>/dev/null &&
     # shellcheck disable=SC2046,SC2086
@@ -190,6 +192,7 @@ run_check_table() {
     ua=$("$inv" classify "$tmp/$otag.a" $(unknowns) --check "$tmp/$otag.b" | awk '$2 != "none"' | wc -l | tr -d ' ')
     set -- $(awk '{ n++; if ($2 == $3) r++; else if ($3 == "none") j++; else w++ } END { printf "%d %d %d %d\n", r, w, j, n }' "$tmp/$otag.k")
     tuned=$(echo $inner | tr ' ' '\n' | sed 's/:/->/' | tr ',\n' '+ ')
+    [ -n "$cfixed" ] && tuned="(fixed: untuned)"
     printf '   %-36s %-14s %-40s %2d/%-2d %5d %5d %6d/7\n' "$(echo $tr | tr ' ' '+') -> $te" "margin:$F" "$tuned" "$1" "$4" "$2" "$3" "$ua"
     sr=$((sr + $1)); sw=$((sw + $2)); sj=$((sj + $3)); su=$((su + ua)); sn=$((sn + $4)); nf=$((nf + 1))
     # what this table asserts: at most 1 of 7 unknown actions accepted on every fold
@@ -202,6 +205,7 @@ run_check_table() {
 
 run_table defaults "" || exit 1
 run_check_table || exit 1
+[ $small -eq 0 ] && { run_check_table 1 || exit 1; }
 [ $small -eq 0 ] && { run_table "class margins" "" "" margin || exit 1; }
 [ $small -eq 0 ] && { run_table "as before" "--encoding rotations --time-weight 0" loo || exit 1; }
 echo "bench_styles: $pass passed, $fail failed"
