@@ -11359,6 +11359,64 @@ ia_fix ia_watch_box_height(const ia_watch *w)
     return ia_fix_div(ia_fix_sub(w->box[3], w->box[1]), ia_fix_from_int(w->rh));
 }
 
+/* The check model's verdict on rows [from, from + n) named `label`: 1
+ * when its score for that class (over the class's spread when its
+ * rejection is relative) is within its threshold.  w->proj and w->traj are
+ * reused (the model's match is decided by then). */
+static int ia__watch_check(ia_watch *w, int from, int n, const char *label)
+{
+    const ia_rec_model *c = w->check;
+    int k = c->flow.magnitude > 0 ? c->dim / 2 : c->dim, i, j, cls = ia_rec_find_class(c, label);
+    ia_fix base[INVANIM_TRAJ_MAX_DIM], s;
+    ia_rec_result r;
+    if (cls < 0) return 0;
+    ia_kl_project(&c->kl, w->seg[from], k, base);
+    for (i = 0; i < n; i++) {
+        ia_fix *y = w->proj + (size_t)i * (size_t)c->dim;
+        ia_kl_project(&c->kl, w->seg[from + i], k, y);
+        for (j = 0; j < k; j++) y[j] = ia_fix_add(ia_fix_sub(y[j], base[j]), w->check_proj0[j]);
+        if (c->flow.magnitude > 0)
+            for (j = 0; j < k; j++) y[k + j] = ia_fix_mul(y[j], c->flow.magnitude);
+    }
+    if (ia_rec_prepare(w->proj, n, c->dim, &c->match, &w->traj) != IA_OK) return 0;
+    if (ia_rec_classify(c, &w->traj, &r) != IA_OK) return 0;
+    s = r.best[cls];
+    if (s >= IA_FIX_MAX) return 0;
+    if (c->reject_relative) {
+        if (c->spread[cls] <= 0) return 0;
+#ifdef INVANIM_FLOAT
+        return s / c->spread[cls] <= c->reject;
+#else
+        return (((int64_t)s << 16) / c->spread[cls]) <= (int64_t)c->reject;
+#endif
+    }
+    return s <= c->reject;
+}
+
+ia_status ia_watch_set_check(ia_watch *w, const ia_rec_model *check)
+{
+    const ia_rec_model *m;
+    int c;
+    if (!w) return IA_ERR_ARG;
+    if (!check) { w->check = NULL; return IA_OK; }
+    m = w->model;
+    if (!m || check->kind != IA_REC_FLOW || check->dim < 1 || check->dim > INVANIM_TRAJ_MAX_DIM ||
+        check->kl.dim != w->dim || check->flow.grid_x != w->p.grid_x || check->flow.grid_y != w->p.grid_y ||
+        check->flow.cells_x != w->p.cells_x || check->flow.cells_y != w->p.cells_y ||
+        (check->flow.box != 0) != (w->p.box != 0) || check->flow.smooth != w->p.smooth ||
+        (check->flow.magnitude > 0 ? check->dim / 2 : check->dim) > check->kl.k)
+        return IA_ERR_ARG;
+    for (c = 0; c < m->nclass; c++)
+        if (ia_rec_find_class(m, IA_REC_NONE) != c && ia_rec_find_class(check, m->label[c]) < 0) return IA_ERR_ARG;
+    {
+        ia_fix zero[IA_WATCH_MAX_DESC];
+        memset(zero, 0, sizeof zero);
+        ia_kl_project(&check->kl, zero, check->flow.magnitude > 0 ? check->dim / 2 : check->dim, w->check_proj0);
+    }
+    w->check = check;
+    return IA_OK;
+}
+
 /* Recognise rows [from, from + n) of the open segment, the path taken
  * relative to row `from`.  1 when it matched a class. */
 static int ia__watch_try(ia_watch *w, int from, int n, ia_rec_result *r)
@@ -11381,6 +11439,7 @@ static int ia__watch_try(ia_watch *w, int from, int n, ia_rec_result *r)
     if (ia_rec_prepare(w->proj, n, m->dim, &m->match, &w->traj) != IA_OK) return 0;
     if (ia_rec_classify(m, &w->traj, r) != IA_OK) return 0;
     if (w->p.box) ia_rec_gate_result(m, r, n - 1, ia_watch_box_aspect(w), ia_watch_box_height(w));
+    if (r->cls >= 0 && w->check && !ia__watch_check(w, from, n, m->label[r->cls])) r->cls = -1;
     return r->cls >= 0;
 }
 

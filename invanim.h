@@ -2012,6 +2012,10 @@ typedef struct ia_watch {
     ia_watch_event pending;         /* a match too short for its class, decided
                                        when max_rest quiet frames pass with no
                                        more motion (kind IA_WATCH_NONE: none) */
+    const ia_rec_model *check;      /* NULL, or a second model of the same
+                                       descriptor that checks each match
+                                       (ia_watch_set_check) */
+    ia_fix check_proj0[INVANIM_TRAJ_MAX_DIM]; /* the origin on its KL axes */
 } ia_watch;
 
 /* Work bytes: two pyramids of a rw x rh region, and in box mode (p->box)
@@ -2026,6 +2030,16 @@ size_t ia_watch_work_bytes(int rw, int rh, const ia_flow_params *p);
  * area. */
 ia_status ia_watch_init(ia_watch *w, const ia_flow_params *p, const ia_rec_model *m, int width, int height,
                         int rx, int ry, int rw, int rh, void *work, size_t bytes);
+/* A check model for every match (NULL: none, the default): a flow model
+ * of the same descriptor (grid, cells, box and smooth as the model's) and
+ * of every class of the model.  A match stands only when the check model
+ * scores the same path, for the class of the same label, within its own
+ * rejection (over that class's spread when its rejection is relative);
+ * else the try matched nothing (the motion stays open, as for a score past
+ * the model's threshold).  The model names, the check rejects: say the
+ * same clips on more KL axes, `--reject margin:1`.  IA_ERR_ARG when the
+ * descriptor or a class differs. */
+ia_status ia_watch_set_check(ia_watch *w, const ia_rec_model *check);
 /* One frame (width x height; only the region is read).  ev->kind tells
  * whether an action was recognised (or, without a model, a segment
  * ended) on this frame. */

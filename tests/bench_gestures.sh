@@ -98,19 +98,29 @@ ffmpeg -loglevel error -y -i "$data/video/vtest/vtest.avi" -vf scale=320:240 -pi
 "$Y" -o "$tmp/still.y4m" --frames 1800 --noise 2 --seed 3 "$tmp/PS7A1P1T1.y4m" || exit 1
 echo "== real footage, streams: invanim watch on the other person's 9 clips in a random order, 15-40 still frames after each"
 printf '   %-26s %-22s %-5s %6s %6s %7s %6s %10s %9s\n' "learn" "model -> stream" seed right wrong missed extra latest "vtest+still"
-for opts in "$OPTS_NEW" "$OPTS_MARGIN" "$OPTS_OLD"; do
+for opts in "$OPTS_NEW" "$OPTS_MARGIN" "$OPTS_OLD" "--box, --check"; do
   sr=0; sw=0; sm=0; se=0; fa=0
   for p in 1 2; do
     q=$((3 - p))
-    learnp "$p" "w$p" $opts || { echo "bench_gestures: learn failed"; exit 1; }
-    # shellcheck disable=SC2046
-    nv=$("$inv" watch --source "file:$tmp/vtest.y4m" --model "$tmp/w$p.model" --quiet | grep -c '^alarm')
-    ns=$("$inv" watch --source "file:$tmp/still.y4m" --model "$tmp/w$p.model" --quiet | grep -c '^alarm')
+    set --
+    if [ "$opts" = "--box, --check" ]; then
+      learnp "$p" "w$p" $OPTS_NEW && learnp "$p" "k$p" $OPTS_CHECK --reject margin:1 || { echo "bench_gestures: learn failed"; exit 1; }
+      set -- --check "$tmp/k$p.model"
+    else
+      # shellcheck disable=SC2086
+      learnp "$p" "w$p" $opts || { echo "bench_gestures: learn failed"; exit 1; }
+    fi
+    chk="$*"
+    # shellcheck disable=SC2086
+    nv=$("$inv" watch --source "file:$tmp/vtest.y4m" --model "$tmp/w$p.model" $chk --quiet | grep -c '^alarm')
+    # shellcheck disable=SC2086
+    ns=$("$inv" watch --source "file:$tmp/still.y4m" --model "$tmp/w$p.model" $chk --quiet | grep -c '^alarm')
     fa=$((fa + nv + ns))
     for seed in 1 2; do
       # shellcheck disable=SC2046
       "$Y" -o "$tmp/s.y4m" --seed "$seed" $(for f in $(clips "$q"); do echo "$f:$(label "$f")"; done) > "$tmp/s.truth" || exit 1
-      "$inv" watch --source "file:$tmp/s.y4m" --model "$tmp/w$p.model" > "$tmp/s.out" || exit 1
+      # shellcheck disable=SC2086
+      "$inv" watch --source "file:$tmp/s.y4m" --model "$tmp/w$p.model" $chk > "$tmp/s.out" || exit 1
       set -- $(awk 'FNR == NR { if ($1 == "action") { n++; lab[n] = $2; split($3, a, "="); f[n] = a[2]; split($4, c, "="); l[n] = c[2] } next }
         $1 == "alarm" { split($2, a, "="); na++; fr[na] = a[2]; split($4, c, "="); al[na] = c[2] }
         END { late = 0
@@ -126,7 +136,8 @@ for opts in "$OPTS_NEW" "$OPTS_MARGIN" "$OPTS_OLD"; do
   done
   printf '   %-26s %-22s %-5s %3d/36 %6d %7d %6d %10s %9s\n' "${opts:-(defaults: region cells)}" "both, both seeds" "" $sr $sw $sm $se "" "$fa"
 done
-echo "   (latest: frames from an action's last frame to its alarm, the most in the stream; vtest+still: alarms, all false)"
+echo "   (latest: frames from an action's last frame to its alarm, the most in the stream; vtest+still: alarms, all false;"
+echo "    --check: watch --check with a model learned $OPTS_CHECK --reject margin:1)"
 # speed of the box mode at 320x240 (the whole frame, its 24 x 18 grid): the
 # best of 3 runs over the last stream, file reading included
 best=0

@@ -10,7 +10,9 @@
 # none, wrong otherwise.  Negatives: dataset-1's actions with no
 # counterpart (bow, call, guide, kick, punch, slash, walk-back) rendered
 # the same way: their alarms are false.  With `--negatives`, the normal
-# style's walks, turns and runs are learned as FILE:none too.
+# style's walks, turns and runs are learned as FILE:none too.  With
+# `--check`, watch checks each match with a second model of the same
+# renders on 8 KL axes without the magnitude channels, `--reject margin:1`.
 #
 # These folds chose the box mode's defaults (grid, axes, gate, threshold,
 # hold): the box rows are training figures; the real footage
@@ -49,21 +51,30 @@ for u in bow call guide kick punch slash walk-back; do f="$D/dataset-1/dataset-1
 for f in $(files normal | grep -E '_walk|_run'); do render "$f" "$tmp/w/$(basename "$f" .bvh).y4m"; done
 echo "== renders of the styles through invanim watch (trained on the 18 normal-style renders of the hand actions)"
 printf '   %-32s %-22s %7s %6s %9s %12s\n' "learn" "tested on" right wrong rejected "negatives"
-for opts in "--box" "--box --reject margin" "--box --negatives" ""; do
-  neg=""
+CHECK="--box --axes 8 --magnitude 0 --reject margin:1"
+for opts in "--box" "--box --reject margin" "--box --negatives" "" "--box --check"; do
+  neg=""; chk=""
   case $opts in *--negatives*) neg=$(for f in "$tmp"/w/*.y4m; do echo "$f:none"; done); opts=--box;; esac
+  case $opts in *--check*)
+    opts=--box; chk="--check $tmp/k.model"
+    # shellcheck disable=SC2046,SC2086
+    "$inv" learn -o "$tmp/k.model" $CHECK $(for f in "$tmp"/v/*_normal_*.y4m; do echo "$f:$(label "$f")"; done) 2>/dev/null ||
+      { echo "bench_renders: learn failed"; exit 1; };;
+  esac
   # shellcheck disable=SC2046,SC2086
   "$inv" learn -o "$tmp/m.model" $opts $(for f in "$tmp"/v/*_normal_*.y4m; do echo "$f:$(label "$f")"; done) $neg 2>/dev/null ||
     { echo "bench_renders: learn failed"; exit 1; }
   na=0
-  for f in "$tmp"/n/*.y4m; do na=$((na + $("$inv" watch --source "file:$f" --model "$tmp/m.model" --quiet | grep -c '^alarm'))); done
+  # shellcheck disable=SC2086
+  for f in "$tmp"/n/*.y4m; do na=$((na + $("$inv" watch --source "file:$f" --model "$tmp/m.model" $chk --quiet | grep -c '^alarm'))); done
   tr=0; tw=0; tj=0
-  name="${opts:-(defaults: region cells)}${neg:+, walks as none}"
+  name="${opts:-(defaults: region cells)}${neg:+, walks as none}${chk:+, watch --check}"
   for s in active feminine youthful; do
     r=0; w=0; j=0
     for f in "$tmp"/v/*_"$s"_*.y4m; do
       t=$(label "$f")
-      al=$("$inv" watch --source "file:$f" --model "$tmp/m.model" --quiet | sed -n 's/^alarm .* action=\([^ ]*\) .*/\1/p' | tr '\n' ' ')
+      # shellcheck disable=SC2086
+      al=$("$inv" watch --source "file:$f" --model "$tmp/m.model" $chk --quiet | sed -n 's/^alarm .* action=\([^ ]*\) .*/\1/p' | tr '\n' ' ')
       if [ "$al" = "$t " ]; then r=$((r + 1)); elif [ -z "$al" ]; then j=$((j + 1)); else w=$((w + 1)); fi
     done
     printf '   %-32s %-22s %5d/18 %6d %9d %12s\n' "$name" "normal -> $s" $r $w $j "$( [ $s = active ] && echo "$na alarms/7" )"
@@ -71,3 +82,4 @@ for opts in "--box" "--box --reject margin" "--box --negatives" ""; do
   done
   printf '   %-32s %-22s %5d/54 %6d %9d\n' "$name" "all three" $tr $tw $tj
 done
+echo "   (watch --check: a model of the same renders learned $CHECK)"

@@ -63,6 +63,18 @@ check "learn --box: a box model with its ranges" "[ \$? -eq 0 ] && grep -qE '^fl
 got=$(sed -n 's/^event .* action=\([^ ]*\) .*/\1/p' "$tmp/wb.out" | tr '\n' ' ')
 check "watch --box: every action in order ($got / $want)" "[ \"$got\" = \"$want\" ]"
 check "watch --verbose: try lines give the box" "grep -qE '^try frame=[0-9]+ .* box=[0-9-]+,[0-9-]+,[0-9]+,[0-9]+\$' $tmp/wb.out"
+# --check: a second model of the same descriptor checks each match
+"$inv" learn -o "$tmp/mk.model" --box --axes 8 --magnitude 0 --reject margin:30000 "$@" 2>/dev/null
+"$inv" watch --source "file:$tmp/sequence.y4m" --model "$tmp/mb.model" --check "$tmp/mk.model" >"$tmp/wk.out" 2>&1
+gk=$(sed -n 's/^event .* action=\([^ ]*\) .*/\1/p' "$tmp/wk.out" | tr '\n' ' ')
+check "watch --check, a check that accepts all: the same actions ($gk / $got)" "[ \"$gk\" = \"$got\" ]"
+sed 's/^reject relative .*/reject relative 0.100000/' "$tmp/mk.model" > "$tmp/mk0.model"
+"$inv" watch --source "file:$tmp/sequence.y4m" --model "$tmp/mb.model" --check "$tmp/mk0.model" --quiet >"$tmp/wk0.out" 2>&1
+"$inv" classify "$tmp/mb.model" "$tmp"/train_*.y4m --check "$tmp/mk0.model" > "$tmp/ck0.out"
+check "watch --check at a threshold of 0.1 rejects ($(grep -c '^alarm' "$tmp/wk0.out") of 6 alarms)" "[ \$(grep -c '^alarm' $tmp/wk0.out) -lt 6 ]"
+check "classify --check: a training clip checked against its own template passes at 0.1" "[ \$(awk '\$2 != \"none\"' $tmp/ck0.out | wc -l) -eq 18 ]"
+"$inv" watch --source "file:$tmp/sequence.y4m" --model "$tmp/mb.model" --check "$tmp/m.model" --quiet >"$tmp/wkx.out" 2>"$tmp/wkx.err"
+check "watch --check with a model of other cells: exit 1, the file named" "[ \$? -eq 1 ] && grep -q \"$tmp/m.model: cannot check\" $tmp/wkx.err && [ ! -s $tmp/wkx.out ]"
 if command -v ffmpeg >/dev/null 2>&1; then
   ffmpeg -loglevel error -y -i "$tmp/sequence.y4m" -vf "crop=200:150:100:60,scale=320:240" -pix_fmt gray -strict -1 -f yuv4mpegpipe "$tmp/zoom.y4m"
   "$inv" watch --source "file:$tmp/zoom.y4m" --model "$tmp/mb.model" >"$tmp/wz.out" 2>&1

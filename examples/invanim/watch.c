@@ -32,7 +32,7 @@ static const char watch_help[] =
     "                     --model MODEL [--grammar G.pcfg ...]\n"
     "                     [--alarm stdout|gpio:CHIP:LINE[:pulse=MS|:latch][:active-low][:uapi]]\n"
     "                     [--roi x,y,w,h] [--picture OUT.ppm] [--frames N] [--timeout MS]\n"
-    "                     [--size WxH] [--record OUT.y4m] [--quiet] [--verbose]\n"
+    "                     [--size WxH] [--record OUT.y4m] [--check M2] [--quiet] [--verbose]\n"
     "\n"
     "Watch a video for the actions of a flow model (invanim learn on .y4m clips).\n"
     "Per frame: sparse LK on a grid in the region of interest, a motion\n"
@@ -58,11 +58,17 @@ static const char watch_help[] =
     "  --size WxH      cameras: the frame size asked for (default 320x240)\n"
     "  --record OUT    also write the frames read to OUT.y4m (mono; renamed into\n"
     "                  place at the end): footage of your camera to learn from\n"
+    "  --check M2      a second flow model of the same descriptor and classes\n"
+    "                  (say learned with more --axes and --reject margin:1): a\n"
+    "                  match stands only when M2 scores it, for its class, within\n"
+    "                  M2's rejection\n"
     "  --quiet         no header line\n"
     "  --verbose       a `try` line for every recognition tried (matched or not):\n"
     "                  try frame=F start=S end=E nearest=LABEL score=X relative=R\n"
     "                  [box=x,y,w,h] (a model with --box: the action's motion box)\n"
-    "\n"
+    "\n";
+/* (C99 caps a string literal at 4095 bytes: the help comes in two) */
+static const char watch_help2[] =
     "Lines on stdout (fields in this order; more may be added at the end):\n"
     "  watch source=S size=WxH fps=F roi=x,y,w,h classes=N grammars=N alarm=A\n"
     "  event frame=F time=T action=LABEL start=S end=E score=X latency=L\n"
@@ -521,13 +527,14 @@ static int grammar_words_ok(const char *gpath, const ia_pcfg *g, const char *mpa
 }
 
 static ia_rec_model model;
+static ia_rec_model check_model; /* --check */
 static ia_pcfg grammars[MAX_GRAMMARS];
 static ia_watch watcher;
 static snapshot peak;
 
 int ia_cmd_watch(int argc, char **argv)
 {
-    const char *src = NULL, *mpath = NULL, *alarm = "stdout", *pic = NULL, *v, *rec_path = NULL;
+    const char *src = NULL, *mpath = NULL, *alarm = "stdout", *pic = NULL, *v, *rec_path = NULL, *cpath = NULL;
     ia_y4m_writer rec;
     int recording = 0;
     const char *gpath[MAX_GRAMMARS];
@@ -547,7 +554,7 @@ int ia_cmd_watch(int argc, char **argv)
     memset(&ao, 0, sizeof ao);
     memset(&pc, 0, sizeof pc);
     memset(chart, 0, sizeof chart);
-    if (cli_wants_help(argc, argv)) { fputs(watch_help, stdout); return 0; }
+    if (cli_wants_help(argc, argv)) { fputs(watch_help, stdout); fputs(watch_help2, stdout); return 0; }
     for (i = 1; i < argc; i++) {
         const char *a = argv[i];
         if (!strcmp(a, "--source")) {
@@ -580,6 +587,8 @@ int ia_cmd_watch(int argc, char **argv)
             verbose = 1;
         } else if (!strcmp(a, "--record")) {
             if (!(rec_path = cli_value("watch", argc, argv, &i))) return 2;
+        } else if (!strcmp(a, "--check")) {
+            if (!(cpath = cli_value("watch", argc, argv, &i))) return 2;
         } else {
             fprintf(stderr, "invanim watch: unknown argument %s (see invanim watch --help)\n", a);
             return 2;
@@ -596,6 +605,7 @@ int ia_cmd_watch(int argc, char **argv)
         for (k = 0; k < ng; k++) ins[2 + k] = gpath[k];
         if (!cli_outputs_distinct("watch", outs, 2, ins, 2 + ng)) return 2;
     }
+    if (cpath && !cli_read_rec_model("watch", cpath, &check_model)) return 1;
     if (strcmp(alarm, "stdout")) {
         ia_gpio_spec gs;
         char err[IA_ERRMSG];
@@ -650,6 +660,11 @@ int ia_cmd_watch(int argc, char **argv)
     if (ia_watch_init(&watcher, NULL, &model, s.width, s.height, roi[0], roi[1], roi[2], roi[3], work, bytes) != IA_OK) {
         fprintf(stderr, "invanim watch: %s: cannot watch %dx%d frames with this model (region %d,%d,%d,%d)\n", mpath,
                 s.width, s.height, roi[0], roi[1], roi[2], roi[3]);
+        goto out;
+    }
+    if (cpath && ia_watch_set_check(&watcher, &check_model) != IA_OK) {
+        fprintf(stderr, "invanim watch: %s: cannot check %s (a flow model of the same grid, cells, box and smooth, "
+                "and of every class, is needed)\n", cpath, mpath);
         goto out;
     }
     if (pic) {
