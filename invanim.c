@@ -11359,6 +11359,25 @@ ia_fix ia_watch_box_height(const ia_watch *w)
     return ia_fix_div(ia_fix_sub(w->box[3], w->box[1]), ia_fix_from_int(w->rh));
 }
 
+/* Rows [from, from + n) of the open segment on model m's KL axes into
+ * w->proj (m->dim values a row), the path taken relative to row `from`
+ * and moved to proj0 (the origin's projection). */
+static void ia__watch_project(ia_watch *w, const ia_rec_model *m, const ia_fix *proj0, int from, int n)
+{
+    int k = m->flow.magnitude > 0 ? m->dim / 2 : m->dim, i, j;
+    ia_fix base[INVANIM_TRAJ_MAX_DIM];
+    ia_kl_project(&m->kl, w->seg[from], k, base);
+    for (i = 0; i < n; i++) {
+        ia_fix *y = w->proj + (size_t)i * (size_t)m->dim;
+        ia_kl_project(&m->kl, w->seg[from + i], k, y);
+        /* a path starts at the origin: KL coordinates are relative to the
+         * training mean, so only from = 0 lands there; subtract the start */
+        for (j = 0; j < k; j++) y[j] = ia_fix_add(ia_fix_sub(y[j], base[j]), proj0[j]);
+        if (m->flow.magnitude > 0)
+            for (j = 0; j < k; j++) y[k + j] = ia_fix_mul(y[j], m->flow.magnitude);
+    }
+}
+
 /* The check model's verdict on rows [from, from + n) named `label`: 1
  * when its score for that class (over the class's spread when its
  * rejection is relative) is within its threshold.  w->proj and w->traj are
@@ -11366,18 +11385,11 @@ ia_fix ia_watch_box_height(const ia_watch *w)
 static int ia__watch_check(ia_watch *w, int from, int n, const char *label)
 {
     const ia_rec_model *c = w->check;
-    int k = c->flow.magnitude > 0 ? c->dim / 2 : c->dim, i, j, cls = ia_rec_find_class(c, label);
-    ia_fix base[INVANIM_TRAJ_MAX_DIM], s;
+    int cls = ia_rec_find_class(c, label);
+    ia_fix s;
     ia_rec_result r;
     if (cls < 0) return 0;
-    ia_kl_project(&c->kl, w->seg[from], k, base);
-    for (i = 0; i < n; i++) {
-        ia_fix *y = w->proj + (size_t)i * (size_t)c->dim;
-        ia_kl_project(&c->kl, w->seg[from + i], k, y);
-        for (j = 0; j < k; j++) y[j] = ia_fix_add(ia_fix_sub(y[j], base[j]), w->check_proj0[j]);
-        if (c->flow.magnitude > 0)
-            for (j = 0; j < k; j++) y[k + j] = ia_fix_mul(y[j], c->flow.magnitude);
-    }
+    ia__watch_project(w, c, w->check_proj0, from, n);
     if (ia_rec_prepare(w->proj, n, c->dim, &c->match, &w->traj) != IA_OK) return 0;
     if (ia_rec_classify(c, &w->traj, &r) != IA_OK) return 0;
     s = r.best[cls];
@@ -11422,19 +11434,8 @@ ia_status ia_watch_set_check(ia_watch *w, const ia_rec_model *check)
 static int ia__watch_try(ia_watch *w, int from, int n, ia_rec_result *r)
 {
     const ia_rec_model *m = w->model;
-    int k = m->flow.magnitude > 0 ? m->dim / 2 : m->dim, i, j;
-    ia_fix base[INVANIM_TRAJ_MAX_DIM];
     if (w->p.box) ia__watch_box_path(w, from, n);
-    ia_kl_project(&m->kl, w->seg[from], k, base);
-    for (i = 0; i < n; i++) {
-        ia_fix *y = w->proj + (size_t)i * (size_t)m->dim;
-        ia_kl_project(&m->kl, w->seg[from + i], k, y);
-        /* a path starts at the origin: KL coordinates are relative to the
-         * training mean, so only from = 0 lands there; subtract the start */
-        for (j = 0; j < k; j++) y[j] = ia_fix_add(ia_fix_sub(y[j], base[j]), w->proj0[j]);
-        if (m->flow.magnitude > 0)
-            for (j = 0; j < k; j++) y[k + j] = ia_fix_mul(y[j], m->flow.magnitude);
-    }
+    ia__watch_project(w, m, w->proj0, from, n);
     w->tries++;
     if (ia_rec_prepare(w->proj, n, m->dim, &m->match, &w->traj) != IA_OK) return 0;
     if (ia_rec_classify(m, &w->traj, r) != IA_OK) return 0;

@@ -58,12 +58,23 @@ OPTS_CHECK="--box --axes 8 --magnitude 0"
 if [ "$mode" = classify ]; then
   echo "== real footage, leave one person out: invanim classify (9 clips a direction)"
   printf '   %-26s %-28s %7s %6s %9s\n' "learn" "trained on -> tested on" right wrong rejected
-  for opts in "$OPTS_NEW" "$OPTS_MARGIN" "$OPTS_OLD"; do
+  # the last row: --box names, a check model rejects (the same clips learned
+  # with $OPTS_CHECK; the label kept when the clip's score for that class
+  # over the class's margin is at most 1)
+  for opts in "$OPTS_NEW" "$OPTS_MARGIN" "$OPTS_OLD" "--box, --check"; do
     tr=0; tw=0; tj=0
     for p in 1 2; do
       q=$((3 - p))
-      learnp "$p" "c$p" $opts || { echo "bench_gestures: learn failed"; exit 1; }
-      set -- $("$inv" classify "$tmp/c$p.model" $(clips "$q") | while read -r f l s; do
+      chk=""
+      if [ "$opts" = "--box, --check" ]; then
+        learnp "$p" "c$p" $OPTS_NEW && learnp "$p" "k$p" $OPTS_CHECK --reject margin:1 || { echo "bench_gestures: learn failed"; exit 1; }
+        chk="--check $tmp/k$p.model"
+      else
+        # shellcheck disable=SC2086
+        learnp "$p" "c$p" $opts || { echo "bench_gestures: learn failed"; exit 1; }
+      fi
+      # shellcheck disable=SC2046,SC2086
+      set -- $("$inv" classify "$tmp/c$p.model" $(clips "$q") $chk | while read -r f l s; do
         t=$(label "$f"); if [ "$l" = "$t" ]; then echo r; elif [ "$l" = none ]; then echo j; else echo w; fi; done |
         awk '{ c[$1]++ } END { printf "%d %d %d\n", c["r"], c["w"], c["j"] }')
       printf '   %-26s %-28s %5d/9 %6d %9d\n' "${opts:-(defaults: region cells)}" "person $p -> person $q" "$1" "$2" "$3"
@@ -71,22 +82,6 @@ if [ "$mode" = classify ]; then
     done
     printf '   %-26s %-28s %4d/18 %6d %9d\n' "${opts:-(defaults: region cells)}" "both directions" $tr $tw $tj
   done
-  # --box names, a check model rejects: the same clips learned with
-  # $OPTS_CHECK, the label kept when the clip's score for that class over
-  # the class's margin is at most 1 (untuned: no nearer its class than the
-  # class lies to another)
-  opts="--box, --check"
-  tr=0; tw=0; tj=0
-  for p in 1 2; do
-    q=$((3 - p))
-    learnp "$p" "c$p" $OPTS_NEW && learnp "$p" "k$p" $OPTS_CHECK --reject margin:1 || { echo "bench_gestures: learn failed"; exit 1; }
-    set -- $("$inv" classify "$tmp/c$p.model" $(clips "$q") --check "$tmp/k$p.model" | while read -r f l s; do
-      t=$(label "$f"); if [ "$l" = "$t" ]; then echo r; elif [ "$l" = none ]; then echo j; else echo w; fi; done |
-      awk '{ c[$1]++ } END { printf "%d %d %d\n", c["r"], c["w"], c["j"] }')
-    printf '   %-26s %-28s %5d/9 %6d %9d\n' "$opts" "person $p -> person $q" "$1" "$2" "$3"
-    tr=$((tr + $1)); tw=$((tw + $2)); tj=$((tj + $3))
-  done
-  printf '   %-26s %-28s %4d/18 %6d %9d\n' "$opts" "both directions" $tr $tw $tj
   echo "   (--check: learn $OPTS_CHECK --reject margin:1)"
   exit 0
 fi

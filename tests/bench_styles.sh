@@ -80,27 +80,33 @@ needF() {
 }
 maxF() { awk 'BEGIN { m = 0 } { if ($1 == "inf") m = "inf"; else if (m != "inf" && $1 > m) m = $1 } END { print m }'; }
 
+# the folds: trained on normal -> each other style, on three -> the fourth
+fold_list() {
+  if [ $small -eq 1 ]; then echo "normal:active"; return; fi
+  for s in active feminine youthful; do printf ' normal:%s' "$s"; done
+  for s in $STYLES; do tr=""; for t in $STYLES; do [ "$t" != "$s" ] && tr="$tr,$t"; done; printf ' %s:%s' "${tr#,}" "$s"; done
+  echo
+}
+# inner_folds TEST TRAIN...: the folds inside the training styles
+inner_folds() {
+  i_te=$1; shift
+  if [ $# -eq 1 ]; then
+    for s in active feminine youthful; do [ "$s" != "$i_te" ] && printf ' %s:%s' "$1" "$s"; done
+  else
+    for s in "$@"; do in2=""; for t in "$@"; do [ "$t" != "$s" ] && in2="$in2,$t"; done; printf ' %s:%s' "${in2#,}" "$s"; done
+  fi
+  echo
+}
 run_table() {
   name=$1; opts=$2; fixed=$3  # fixed: a --reject value used as it is instead of the nested F
   mode=${4:-auto}             # the nested F's rule: auto (pooled spreads) or margin
   echo "== $name (learn $opts${fixed:+ --reject $fixed})"
   printf '   %-36s %-14s %-40s %5s %5s %5s %9s\n' "trained on -> tested on" "--reject" "F tuned on (inner folds)" right wrong rej "unk acc"
-  folds=""
-  if [ $small -eq 1 ]; then folds="normal:active"; else
-    for s in active feminine youthful; do folds="$folds normal:$s"; done
-    for s in $STYLES; do tr=""; for t in $STYLES; do [ "$t" != "$s" ] && tr="$tr,$t"; done; folds="$folds ${tr#,}:$s"; done
-  fi
+  folds=$(fold_list)
   sr=0; sw=0; sj=0; su=0; sn=0; nf=0
   for fold in $folds; do
     tr=$(echo "${fold%%:*}" | tr ',' ' '); te=${fold#*:}
-    ntr=$(echo $tr | wc -w)
-    # inner folds: never the test style
-    inner=""
-    if [ "$ntr" -eq 1 ]; then
-      for s in active feminine youthful; do [ "$s" != "$te" ] && inner="$inner $tr:$s"; done
-    else
-      for s in $tr; do in2=""; for t in $tr; do [ "$t" != "$s" ] && in2="$in2,$t"; done; inner="$inner ${in2#,}:$s"; done
-    fi
+    inner=$(inner_folds "$te" $tr) # never the test style
     if [ -n "$fixed" ]; then
       F=$fixed; inner=""
     else
@@ -156,21 +162,11 @@ run_check_table() {
   name="eigenplane names, six axes check"
   echo "== $name (learn --reject none; classify --check B, B: learn $CHECK --reject margin:${cfixed:-F})"
   printf '   %-36s %-14s %-40s %5s %5s %5s %9s\n' "trained on -> tested on" "B --reject" "F tuned on (inner folds)" right wrong rej "unk acc"
-  folds=""
-  if [ $small -eq 1 ]; then folds="normal:active"; else
-    for s in active feminine youthful; do folds="$folds normal:$s"; done
-    for s in $STYLES; do tr=""; for t in $STYLES; do [ "$t" != "$s" ] && tr="$tr,$t"; done; folds="$folds ${tr#,}:$s"; done
-  fi
+  folds=$(fold_list)
   sr=0; sw=0; sj=0; su=0; sn=0; nf=0; cpass=0
   for fold in $folds; do
     tr=$(echo "${fold%%:*}" | tr ',' ' '); te=${fold#*:}
-    ntr=$(echo $tr | wc -w)
-    inner=""
-    if [ "$ntr" -eq 1 ]; then
-      for s in active feminine youthful; do [ "$s" != "$te" ] && inner="$inner $tr:$s"; done
-    else
-      for s in $tr; do in2=""; for t in $tr; do [ "$t" != "$s" ] && in2="$in2,$t"; done; inner="$inner ${in2#,}:$s"; done
-    fi
+    inner=$(inner_folds "$te" $tr)
     for f in $inner; do
       itr=$(echo "${f%%:*}" | tr ',' ' '); ite=${f#*:}
       itag=$(echo "chk-$f" | tr ',:' '__' | tr -d ' ')
