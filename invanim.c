@@ -6289,6 +6289,30 @@ ia_status ia_track_frame(const ia_skeleton *s, const ia_body_shape *b, const ia_
             }
             for (j = 0; j < s->njoints; j++)
                 rep->hidden[j] = (uint8_t)(f.rcol[j] >= 0 && sub[j] < (uint32_t)p->min_samples);
+            {
+                /* Out of the image: a node whose every bone (to each of its
+                 * children) has its midpoint outside the image or behind
+                 * the camera at from is hidden as an occluded one is,
+                 * whatever samples its bones' visible ends still gave (a
+                 * thigh cut by the frame's bottom edge: its few samples by
+                 * the hip do not fix where the knee went).  A body in view
+                 * never meets this: nothing changes for it. */
+                uint8_t any[INVANIM_MAX_JOINTS], in[INVANIM_MAX_JOINTS];
+                const ia_fix wmax = ia_fix_from_int(c->width), hmax = ia_fix_from_int(c->height);
+                ia_fk(s, from, f.world);
+                for (j = 0; j < s->njoints; j++) { any[j] = 0; in[j] = 0; }
+                for (j = 1; j < s->njoints; j++) {
+                    int a = s->j[j].parent;
+                    ia_fix u, v, z;
+                    ia_vec3 mid;
+                    if (a < 0) continue;
+                    any[a] = 1;
+                    mid = ia_vec3_scale(ia_vec3_add(f.world[a].t, f.world[j].t), IA_FIX(0.5));
+                    if (ia_camera_project(c, mid, &u, &v, &z) && u >= 0 && v >= 0 && u < wmax && v < hmax) in[a] = 1;
+                }
+                for (j = 0; j < s->njoints; j++)
+                    if (f.rcol[j] >= 0 && any[j] && !in[j]) rep->hidden[j] = 1;
+            }
             rep->iters = total_iters;
         }
         if (st == IA_OK || st == IA_ERR_NOCONV) *pose = est;

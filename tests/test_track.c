@@ -202,6 +202,90 @@ static void test_known_motion(void)
     free(work);
 }
 
+/* ---- parts out of the image are hidden, as occluded ones ---- */
+/* The same body through a camera that frames it from the hips up: the
+ * thighs' midpoints and everything below them fall under the bottom
+ * edge, while the top of each thigh is still in the image.  Those nodes
+ * are reported hidden whatever samples the visible ends gave; through the
+ * first camera (the whole body in view) nothing is hidden. */
+static void test_out_of_image(void)
+{
+    static ia_skeleton s;
+    static ia_pose p0, p1, est;
+    static ia_fix vals[INVANIM_MAX_JOINTS * 6];
+    static const char *const legs[] = {"LUp", "LLow", "RUp", "RLow"};
+    static const char *const seen[] = {"Hips", "Chest", "Head"};
+    ia_body_shape b;
+    ia_camera cam[2];
+    ia_bvh_reader rd;
+    ia_bvh_error err;
+    size_t at, pb, tw;
+    int line, k, i, j;
+    void *pm[2], *work;
+    ia_pyramid py[2];
+    ia_image im;
+    CHECK(ia_bvh_parse(body_bvh, strlen(body_bvh), &s, &at, &line, &err) == IA_OK);
+    ia_bvh_reader_init(&rd, body_bvh, strlen(body_bvh), at, line);
+    CHECK(ia_bvh_next_frame(&rd, &s, vals, &err) == IA_OK);
+    ia_pose_from_channels(&s, vals, &p0);
+    ia_body_shape_default(&s, &b);
+    CHECK(ia_camera_look_at(&cam[0], X(420), X(160), X(120), W, H, V(30, 2, 40), V(0, 0, 0)) == IA_OK);
+    CHECK(ia_camera_look_at(&cam[1], X(1000), X(160), X(120), W, H, V(30, 4.5, 40), V(0, 4.5, 0)) == IA_OK);
+    pb = ia_pyramid_bytes(W, H, 3, 3, IA_PYR_DERIVS);
+    pm[0] = malloc(pb);
+    pm[1] = malloc(pb);
+    tw = ia_track_work_bytes(&s, W, H);
+    work = malloc(tw);
+    p1 = p0;
+    ia_pose_apply_increment(&p1, 0, V(0, 0, 0), V(0.05, 0, 0));
+    for (k = 0; k < 2; k++) {
+        ia_track_report rep;
+        ia_status st;
+        int hidden_legs = 0, hidden_seen = 0, lup = -1;
+        render(&s, &b, &cam[k], &p0, frame_px[0], 0, 0);
+        render(&s, &b, &cam[k], &p1, frame_px[1], 0, 0);
+        im.width = W; im.height = H; im.stride = W;
+        im.data = frame_px[0];
+        CHECK(ia_pyramid_build(&py[0], &im, 3, 3, IA_PYR_DERIVS, pm[0], pb) == IA_OK);
+        im.data = frame_px[1];
+        CHECK(ia_pyramid_build(&py[1], &im, 3, 3, IA_PYR_DERIVS, pm[1], pb) == IA_OK);
+        est = p0;
+        st = ia_track_frame(&s, &b, &cam[k], &py[0], &py[1], &p0, &est, NULL, 0, NULL, work, tw, &rep);
+        CHECK_MSG(st == IA_OK, "camera %d: %s", k, ia_strerror(st));
+        for (i = 0; i < 4; i++)
+            for (j = 0; j < s.njoints; j++)
+                if (!strcmp(s.j[j].name, legs[i])) {
+                    hidden_legs += rep.hidden[j];
+                    if (i == 0) lup = j;
+                }
+        for (i = 0; i < 3; i++)
+            for (j = 0; j < s.njoints; j++)
+                if (!strcmp(s.j[j].name, seen[i])) hidden_seen += rep.hidden[j];
+        printf("out of the image, camera %d (%s): %d of 4 leg nodes hidden, %d of hips, chest, head; "
+               "the left thigh had %d samples\n", k, k ? "from the hips up" : "whole body", hidden_legs,
+               hidden_seen, lup >= 0 ? rep.part_samples[lup] : -1);
+        CHECK_MSG(hidden_seen == 0, "camera %d: %d of hips, chest, head hidden", k, hidden_seen);
+        if (k) CHECK_MSG(hidden_legs == 4, "camera %d: %d leg nodes hidden", k, hidden_legs);
+        if (!k) {
+            /* in view: exactly the samples' rule (a subtree under 12) */
+            uint32_t sub[INVANIM_MAX_JOINTS];
+            int same = 1;
+            for (j = 0; j < s.njoints; j++) sub[j] = rep.part_samples[j];
+            for (j = s.njoints - 1; j > 0; j--) sub[s.j[j].parent] += sub[j];
+            for (j = 0; j < s.njoints; j++)
+                if (rep.hidden[j] != (uint8_t)(s.j[j].has_rot && sub[j] < 12)) {
+                    same = 0;
+                    printf("  %s: hidden %d, %u samples below\n", s.j[j].name, rep.hidden[j], (unsigned)sub[j]);
+                }
+            CHECK_MSG(same, "the whole body in view: hidden is not the samples' rule alone");
+        }
+        if (k) CHECK_MSG(lup >= 0 && rep.part_samples[lup] > 0, "the thigh's top is not in the image: no test");
+    }
+    free(pm[0]);
+    free(pm[1]);
+    free(work);
+}
+
 /* ---- the keyframes' motion as the first round's guess (predict bit 2) ---- */
 /* The synthetic body crossing the image fast (about 17 px a frame) while
  * its left shin swings: an interval of 9 frames, one round (so the first
@@ -713,6 +797,7 @@ int main(void)
     TEST_BEGIN("test_track");
     (void)FIXB;
     test_known_motion();
+    test_out_of_image();
     test_key_motion();
     test_intervals();
     test_planted();
