@@ -5302,6 +5302,8 @@ int ia_pose_fill_hidden(const ia_skeleton *s, ia_pose *poses, int n, const uint8
  * when the z-buffer shows the model's surface at the sample's depth at its
  * pixel and its four diagonal neighbours: away from silhouettes and
  * occlusion edges, where the image is not a smooth function of the pose.
+ * A bone whose midpoint is outside the image gives none: the parts the
+ * frame cuts off are hidden, as occluded ones are.
  * ====================================================================== */
 
 #define IA__TRK_PHI IA_FIX(0.9) /* finest level: samples within 52 degrees of the view */
@@ -5542,6 +5544,18 @@ static int ia__trk_samples(ia__trk *f, const ia_pyramid *prev, int l, ia_fix spa
         pb = f->world[j].t;
         if (!ia__trk_project(c, pa, &ua, &va, &za, &bxa, &bya) || !ia__trk_project(c, pb, &ub, &vb, &zb, &bxa, &bya))
             continue;
+        {
+            /* A bone whose midpoint is outside the image (or behind the
+             * camera) gives no samples: what the frame's edge leaves of it
+             * (a thigh's top under a medium shot's bottom edge) does not
+             * fix where it went, and with no samples its node is hidden,
+             * as an occluded one.  A body in view never meets this. */
+            ia_fix um, vm, zm;
+            ia_vec3 mid = ia_vec3_scale(ia_vec3_add(pa, pb), IA_FIX(0.5));
+            if (!ia_camera_project(c, mid, &um, &vm, &zm) || um < 0 || vm < 0 || um >= ia_fix_from_int(c->width) ||
+                vm >= ia_fix_from_int(c->height))
+                continue;
+        }
         ax = ia_vec3_sub(pb, pa);
         if (ia_vec3_normalize(ax, &e) != IA_OK) continue;
         zmid = (ia_fix)(((int64_t)za + zb) / 2);

@@ -870,10 +870,13 @@ typedef struct ia_track_report {
     ia_fix rms_init, rms;                  /* brightness residual (gray levels) at the
                                               initial guess and the result, level 0 */
     uint16_t part_samples[INVANIM_MAX_JOINTS]; /* visible samples per node (its bone) */
-    uint8_t hidden[INVANIM_MAX_JOINTS];    /* 1 when part_samples < min_samples, or
-                                              when the midpoint of every bone of
-                                              the node (to each child) is outside
-                                              the image or behind the camera at from */
+    uint8_t hidden[INVANIM_MAX_JOINTS];    /* 1 when its subtree's samples are under
+                                              min_samples, or when the midpoint of
+                                              every bone of the node (to each child)
+                                              is outside the image or behind the
+                                              camera at from (such a bone gives no
+                                              samples: out of the image is hidden,
+                                              as occluded is) */
 } ia_track_report;
 
 /* Work area (bytes) of ia_track_frame for a width x height camera and a

@@ -142,7 +142,9 @@ static void test_known_motion(void)
     CHECK(ia_bvh_next_frame(&rd, &s, vals, &err) == IA_OK);
     ia_pose_from_channels(&s, vals, &p0);
     ia_body_shape_default(&s, &b);
-    CHECK(ia_camera_look_at(&cam, X(420), X(160), X(120), W, H, V(30, 12, 40), V(0, 8.5, 0)) == IA_OK);
+    /* the whole body in view (its hips at the origin: the position
+     * channels put them there) */
+    CHECK(ia_camera_look_at(&cam, X(420), X(160), X(120), W, H, V(30, 3.5, 40), V(0, 0, 0)) == IA_OK);
     pb = ia_pyramid_bytes(W, H, 3, 3, IA_PYR_DERIVS);
     pm[0] = malloc(pb);
     pm[1] = malloc(pb);
@@ -205,9 +207,9 @@ static void test_known_motion(void)
 /* ---- parts out of the image are hidden, as occluded ones ---- */
 /* The same body through a camera that frames it from the hips up: the
  * thighs' midpoints and everything below them fall under the bottom
- * edge, while the top of each thigh is still in the image.  Those nodes
- * are reported hidden whatever samples the visible ends gave; through the
- * first camera (the whole body in view) nothing is hidden. */
+ * edge, while the hip joints are still in the image.  Those bones give no
+ * samples and their nodes are reported hidden; through the first camera
+ * (the whole body in view) hidden is the samples' rule alone. */
 static void test_out_of_image(void)
 {
     static ia_skeleton s;
@@ -262,7 +264,7 @@ static void test_out_of_image(void)
             for (j = 0; j < s.njoints; j++)
                 if (!strcmp(s.j[j].name, seen[i])) hidden_seen += rep.hidden[j];
         printf("out of the image, camera %d (%s): %d of 4 leg nodes hidden, %d of hips, chest, head; "
-               "the left thigh had %d samples\n", k, k ? "from the hips up" : "whole body", hidden_legs,
+               "the left thigh gave %d samples\n", k, k ? "from the hips up" : "whole body", hidden_legs,
                hidden_seen, lup >= 0 ? rep.part_samples[lup] : -1);
         CHECK_MSG(hidden_seen == 0, "camera %d: %d of hips, chest, head hidden", k, hidden_seen);
         if (k) CHECK_MSG(hidden_legs == 4, "camera %d: %d leg nodes hidden", k, hidden_legs);
@@ -279,7 +281,16 @@ static void test_out_of_image(void)
                 }
             CHECK_MSG(same, "the whole body in view: hidden is not the samples' rule alone");
         }
-        if (k) CHECK_MSG(lup >= 0 && rep.part_samples[lup] > 0, "the thigh's top is not in the image: no test");
+        if (k) {
+            /* the hip joint itself is in the image */
+            static ia_xform wk[INVANIM_MAX_JOINTS];
+            ia_fix u, v;
+            int in = 0;
+            ia_fk(&s, &p0, wk);
+            if (lup >= 0 && ia_camera_project(&cam[k], wk[lup].t, &u, &v, NULL))
+                in = F(u) >= 0 && F(v) >= 0 && F(u) < W && F(v) < H;
+            CHECK_MSG(in, "the hip joint is not in the image: no test");
+        }
     }
     free(pm[0]);
     free(pm[1]);
