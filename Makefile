@@ -5,7 +5,7 @@
 #   make test SAN=1      the same under ASan + UBSan (objects in build/san)
 #   make demo            the README's first command
 #   make bench           LK against OpenCV on the Middlebury pairs, bench-parse,
-#                        bench-watch, bench-previs, bench-sound
+#                        bench-watch, bench-previs, bench-sound, bench-medium
 #   make bench-previs    virtual cinematography: solving and assessment per
 #                        frame (callgrind) beside rendering
 #   make previs          the virtual-cinematography example into build/previs
@@ -17,6 +17,8 @@
 #   make bench-recognise   gestures and motion on the eigenplane against baselines
 #   make bench-recognize-routines  recognising routines of real motion
 #   make bench-recover   hidden legs and arms recovered from a motion database
+#   make bench-medium    the medium shot end to end: a walk filmed from the hips
+#                        up, fitted, tracked, its legs recovered from other walks
 #   make bench-sound     motion from sound: the Tang 2018 dances, leave one out
 #   make dance-demo      learn from 8 dances, dance to the 9th's music, MP4
 #   make test-devices    checks on real devices when there are any (GPIO chips)
@@ -276,7 +278,7 @@ $(B)/tests/test_gpio_fake%: tests/test_gpio.c tests/test.h tests/fake_gpiod.h $(
 # Float builds first: they write the oracle the fixed builds compare with.
 test: $(TEST_BIN_F) $(TEST_BIN) $(LC_TEST_BIN) $(GPIO_FAKES) $(GPIO_FAKE_CHECK) $(B)/invanim $(B)/invanim_float $(B)/y4m_loop $(B)/eval_track $(B)/eval_recover $(B)/examples/tea $(B)/make_routine $(REC_TOOLS) check-cxx
 	@$(LC_TEST_NOTE)
-	@IA_BUILD=$(B) PYTHON=$(PYTHON) sh tests/run.sh $(B) $(TEST_BIN_F) $(TEST_BIN) $(LC_TEST_BIN) $(GPIO_FAKES) tests/cli_test.sh tests/prim_cli_test.sh tests/eval_track_test.sh tests/track_small.sh tests/routines_small.sh tests/recognise_small.sh tests/pcfg_ref.sh tests/watch_cli_test.sh tests/bad_inputs.sh tests/newcomer_test.sh tests/recover_test.sh tests/previs_test.sh tests/sound_cli_test.sh $(PORT_E2E)
+	@IA_BUILD=$(B) PYTHON=$(PYTHON) sh tests/run.sh $(B) $(TEST_BIN_F) $(TEST_BIN) $(LC_TEST_BIN) $(GPIO_FAKES) tests/cli_test.sh tests/prim_cli_test.sh tests/eval_track_test.sh tests/track_small.sh tests/routines_small.sh tests/recognise_small.sh tests/pcfg_ref.sh tests/watch_cli_test.sh tests/bad_inputs.sh tests/newcomer_test.sh tests/recover_test.sh tests/medium_small.sh tests/previs_test.sh tests/sound_cli_test.sh $(PORT_E2E)
 
 # ---- the ports end to end, and against what boards ship ----------------
 # tests/gpio_emul_test.sh: the GPIO alarm through every backend this build
@@ -354,6 +356,7 @@ bench: $(B)/invanim $(B)/bench_parse $(B)/bench_parse_float
 	@$(MAKE) --no-print-directory bench-keyframes
 	@$(MAKE) --no-print-directory bench-previs
 	@$(MAKE) --no-print-directory bench-sound
+	@$(MAKE) --no-print-directory bench-medium
 
 # From clicks to keyframes on real motion: frames of the bench-track clips
 # projected (invanim project), fitted from the pose 0.2 s earlier (fit),
@@ -440,6 +443,13 @@ $(B)/make_routine: tests/make_routine.c tests/slurp.h $(B)/libinvanim.a
 # database's mean pose; --tune prints the grid the defaults were chosen on.
 bench-recover: $(B)/invanim $(B)/eval_recover $(B)/bench_db
 	@sh tests/bench_recover.sh $(B)
+# The medium shot end to end (the paper's Fig. 8; tests/medium_shot.sh):
+# Bandai walks rendered from the hips up, keyframes fitted from the joints
+# in the image, tracked, the legs recovered from the other styles' walks;
+# the legs' and the visible parts' errors per clip, held out.
+.PHONY: bench-medium
+bench-medium: $(B)/invanim $(B)/eval_recover
+	@sh tests/medium_shot.sh $(B)
 $(B)/eval_recover $(B)/bench_db: $(B)/%: tests/%.c tests/slurp.h $(B)/libinvanim.a
 	$(CC) $(CFLAGS_ALL) -D_POSIX_C_SOURCE=200809L -o $@ $< $(B)/libinvanim.a $(LDLIBS_ALL)
 $(B)/eval_track: tests/eval_track.c $(B)/libinvanim.a

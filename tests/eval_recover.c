@@ -1,13 +1,17 @@
 /*
  * tests/eval_recover.c - score a recovered BVH against the truth.
  *
- *   eval_recover TRUTH.bvh RECOVERED.bvh JOINT[,JOINT...]
+ *   eval_recover TRUTH.bvh RECOVERED.bvh JOINT[,JOINT...] [--origin JOINT|none]
  *
  * The joints below the named ones (their children down to the End Sites;
  * the named joints themselves sit where their observed parents put them)
  * in world coordinates relative to the root node, per frame, through the
  * core's forward kinematics, computed here in double from each file's
- * channels.  Prints one line:
+ * channels.  --origin: relative to that joint's world position instead
+ * (each file's own), or none: the world positions themselves (a fitted
+ * or tracked motion may place its root node elsewhere than the truth's,
+ * as the Bandai files' floor node joint_Root, the pelvis Hips below it).
+ * Prints one line:
  *
  *   error E height H jitter J truth_jitter T ratio R
  *
@@ -44,14 +48,24 @@ int main(int argc, char **argv)
     static ia_xform world[INVANIM_MAX_JOINTS];
     char *tt, *tr;
     size_t lt, lr, at, ar;
-    int mt, mr, j, f, n, nsel = 0;
+    int mt, mr, j, f, n, nsel = 0, origin = 0;
     uint8_t sel[INVANIM_MAX_JOINTS], named[INVANIM_MAX_JOINTS];
     ia_fix *vt, *vr;
     double *pt, *pr, err = 0, jit = 0, tjit = 0, height = 0;
     ia_bvh_reader rt, rr;
     ia_bvh_error e;
-    if (argc != 4) { fprintf(stderr, "usage: eval_recover TRUTH.bvh RECOVERED.bvh JOINT[,JOINT...]\n"); return 2; }
+    if (argc != 4 && !(argc == 6 && !strcmp(argv[4], "--origin"))) {
+        fprintf(stderr, "usage: eval_recover TRUTH.bvh RECOVERED.bvh JOINT[,JOINT...] [--origin JOINT|none]\n");
+        return 2;
+    }
     if (!load(argv[1], &st, &tt, &lt, &at, &mt) || !load(argv[2], &sr, &tr, &lr, &ar, &mr)) return 1;
+    if (argc == 6) {
+        if (!strcmp(argv[5], "none")) origin = -1;
+        else {
+            for (origin = 0; origin < st.njoints && strcmp(st.j[origin].name, argv[5]); origin++) {}
+            if (origin == st.njoints) { fprintf(stderr, "eval_recover: --origin: no joint '%s'\n", argv[5]); return 1; }
+        }
+    }
     if (ia_skeleton_mismatch(&st, &sr) >= 0 || st.nframes != sr.nframes) {
         fprintf(stderr, "eval_recover: the two files differ in skeleton or frame count\n");
         return 1;
@@ -97,9 +111,9 @@ int main(int argc, char **argv)
             }
             for (j = 0, c = 0; j < st.njoints; j++) {
                 if (!sel[j]) continue;
-                dst[3 * c] = ia_fix_to_double(world[j].t.x) - ia_fix_to_double(world[0].t.x);
-                dst[3 * c + 1] = ia_fix_to_double(world[j].t.y) - ia_fix_to_double(world[0].t.y);
-                dst[3 * c + 2] = ia_fix_to_double(world[j].t.z) - ia_fix_to_double(world[0].t.z);
+                dst[3 * c] = ia_fix_to_double(world[j].t.x) - (origin < 0 ? 0 : ia_fix_to_double(world[origin].t.x));
+                dst[3 * c + 1] = ia_fix_to_double(world[j].t.y) - (origin < 0 ? 0 : ia_fix_to_double(world[origin].t.y));
+                dst[3 * c + 2] = ia_fix_to_double(world[j].t.z) - (origin < 0 ? 0 : ia_fix_to_double(world[origin].t.z));
                 c++;
             }
         }

@@ -123,25 +123,47 @@ static double err3d(const ia_skeleton *s, const ia_pose *a, const ia_pose *b, do
     return e / s->njoints;
 }
 
+/* The built-in body (body_bvh), its one frame and its default shape. */
+static void body_load(ia_skeleton *s, ia_pose *p0, ia_body_shape *b)
+{
+    static ia_fix vals[INVANIM_MAX_JOINTS * 6];
+    ia_bvh_reader rd;
+    ia_bvh_error err;
+    size_t at;
+    int line;
+    CHECK(ia_bvh_parse(body_bvh, strlen(body_bvh), s, &at, &line, &err) == IA_OK);
+    ia_bvh_reader_init(&rd, body_bvh, strlen(body_bvh), at, line);
+    CHECK(ia_bvh_next_frame(&rd, s, vals, &err) == IA_OK);
+    ia_pose_from_channels(s, vals, p0);
+    ia_body_shape_default(s, b);
+}
+
+/* Two noiseless frames of the body at p0 and p1 through c, as pyramids
+ * (py[k] in pm[k], pb bytes each). */
+static void two_frames(const ia_skeleton *s, const ia_body_shape *b, const ia_camera *c, const ia_pose *p0,
+                       const ia_pose *p1, ia_pyramid *py, void **pm, size_t pb)
+{
+    ia_image im;
+    render(s, b, c, p0, frame_px[0], 0, 0);
+    render(s, b, c, p1, frame_px[1], 0, 0);
+    im.width = W; im.height = H; im.stride = W;
+    im.data = frame_px[0];
+    CHECK(ia_pyramid_build(&py[0], &im, 3, 3, IA_PYR_DERIVS, pm[0], pb) == IA_OK);
+    im.data = frame_px[1];
+    CHECK(ia_pyramid_build(&py[1], &im, 3, 3, IA_PYR_DERIVS, pm[1], pb) == IA_OK);
+}
+
 static void test_known_motion(void)
 {
     static ia_skeleton s;
     static ia_pose p0, p1, est;
-    static ia_fix vals[INVANIM_MAX_JOINTS * 6];
     ia_body_shape b;
     ia_camera cam;
-    ia_bvh_reader rd;
-    ia_bvh_error err;
-    size_t at, pb, tw;
-    int line, mode;
+    size_t pb, tw;
+    int mode;
     void *pm[2], *work;
     ia_pyramid py[2];
-    ia_image im;
-    CHECK(ia_bvh_parse(body_bvh, strlen(body_bvh), &s, &at, &line, &err) == IA_OK);
-    ia_bvh_reader_init(&rd, body_bvh, strlen(body_bvh), at, line);
-    CHECK(ia_bvh_next_frame(&rd, &s, vals, &err) == IA_OK);
-    ia_pose_from_channels(&s, vals, &p0);
-    ia_body_shape_default(&s, &b);
+    body_load(&s, &p0, &b);
     /* the whole body in view (its hips at the origin: the position
      * channels put them there) */
     CHECK(ia_camera_look_at(&cam, X(420), X(160), X(120), W, H, V(30, 3.5, 40), V(0, 0, 0)) == IA_OK);
@@ -159,13 +181,7 @@ static void test_known_motion(void)
         if (mode == 0) ia_pose_apply_increment(&p1, 0, V(0, 0, 0), V(0.15, -0.1, 0));
         if (mode == 1) ia_pose_apply_increment(&p1, 4, V(0, 0, 0.12), V(0, 0, 0)); /* LArm */
         if (mode == 2) ia_pose_apply_increment(&p1, 11, V(0.2, 0, 0.2), V(0, 0, 0)); /* LLow */
-        render(&s, &b, &cam, &p0, frame_px[0], 0, 0);
-        render(&s, &b, &cam, &p1, frame_px[1], 0, 0);
-        im.width = W; im.height = H; im.stride = W;
-        im.data = frame_px[0];
-        CHECK(ia_pyramid_build(&py[0], &im, 3, 3, IA_PYR_DERIVS, pm[0], pb) == IA_OK);
-        im.data = frame_px[1];
-        CHECK(ia_pyramid_build(&py[1], &im, 3, 3, IA_PYR_DERIVS, pm[1], pb) == IA_OK);
+        two_frames(&s, &b, &cam, &p0, &p1, py, pm, pb);
         est = p0;
         st = ia_track_frame(&s, &b, &cam, &py[0], &py[1], &p0, &est, NULL, 0, NULL, work, tw, &rep);
         CHECK_MSG(st == IA_OK, "mode %d: %s", mode, ia_strerror(st));
@@ -214,23 +230,15 @@ static void test_out_of_image(void)
 {
     static ia_skeleton s;
     static ia_pose p0, p1, est;
-    static ia_fix vals[INVANIM_MAX_JOINTS * 6];
     static const char *const legs[] = {"LUp", "LLow", "RUp", "RLow"};
     static const char *const seen[] = {"Hips", "Chest", "Head"};
     ia_body_shape b;
     ia_camera cam[2];
-    ia_bvh_reader rd;
-    ia_bvh_error err;
-    size_t at, pb, tw;
-    int line, k, i, j;
+    size_t pb, tw;
+    int k, i, j;
     void *pm[2], *work;
     ia_pyramid py[2];
-    ia_image im;
-    CHECK(ia_bvh_parse(body_bvh, strlen(body_bvh), &s, &at, &line, &err) == IA_OK);
-    ia_bvh_reader_init(&rd, body_bvh, strlen(body_bvh), at, line);
-    CHECK(ia_bvh_next_frame(&rd, &s, vals, &err) == IA_OK);
-    ia_pose_from_channels(&s, vals, &p0);
-    ia_body_shape_default(&s, &b);
+    body_load(&s, &p0, &b);
     CHECK(ia_camera_look_at(&cam[0], X(420), X(160), X(120), W, H, V(30, 2, 40), V(0, 0, 0)) == IA_OK);
     CHECK(ia_camera_look_at(&cam[1], X(1000), X(160), X(120), W, H, V(30, 4.5, 40), V(0, 4.5, 0)) == IA_OK);
     pb = ia_pyramid_bytes(W, H, 3, 3, IA_PYR_DERIVS);
@@ -244,13 +252,7 @@ static void test_out_of_image(void)
         ia_track_report rep;
         ia_status st;
         int hidden_legs = 0, hidden_seen = 0, lup = -1;
-        render(&s, &b, &cam[k], &p0, frame_px[0], 0, 0);
-        render(&s, &b, &cam[k], &p1, frame_px[1], 0, 0);
-        im.width = W; im.height = H; im.stride = W;
-        im.data = frame_px[0];
-        CHECK(ia_pyramid_build(&py[0], &im, 3, 3, IA_PYR_DERIVS, pm[0], pb) == IA_OK);
-        im.data = frame_px[1];
-        CHECK(ia_pyramid_build(&py[1], &im, 3, 3, IA_PYR_DERIVS, pm[1], pb) == IA_OK);
+        two_frames(&s, &b, &cam[k], &p0, &p1, py, pm, pb);
         est = p0;
         st = ia_track_frame(&s, &b, &cam[k], &py[0], &py[1], &p0, &est, NULL, 0, NULL, work, tw, &rep);
         CHECK_MSG(st == IA_OK, "camera %d: %s", k, ia_strerror(st));
