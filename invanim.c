@@ -5302,6 +5302,8 @@ int ia_pose_fill_hidden(const ia_skeleton *s, ia_pose *poses, int n, const uint8
  * when the z-buffer shows the model's surface at the sample's depth at its
  * pixel and its four diagonal neighbours: away from silhouettes and
  * occlusion edges, where the image is not a smooth function of the pose.
+ * A bone whose midpoint is outside the image gives none: the parts the
+ * frame cuts off are hidden, as occluded ones are.
  * ====================================================================== */
 
 #define IA__TRK_PHI IA_FIX(0.9) /* finest level: samples within 52 degrees of the view */
@@ -5542,6 +5544,18 @@ static int ia__trk_samples(ia__trk *f, const ia_pyramid *prev, int l, ia_fix spa
         pb = f->world[j].t;
         if (!ia__trk_project(c, pa, &ua, &va, &za, &bxa, &bya) || !ia__trk_project(c, pb, &ub, &vb, &zb, &bxa, &bya))
             continue;
+        {
+            /* A bone whose midpoint is outside the image (or behind the
+             * camera) gives no samples: what the frame's edge leaves of it
+             * (a thigh's top under a medium shot's bottom edge) does not
+             * fix where it went, and with no samples its node is hidden,
+             * as an occluded one.  A body in view never meets this. */
+            ia_fix um, vm, zm;
+            ia_vec3 mid = ia_vec3_scale(ia_vec3_add(pa, pb), IA_FIX(0.5));
+            if (!ia_camera_project(c, mid, &um, &vm, &zm) || um < 0 || vm < 0 || um >= ia_fix_from_int(c->width) ||
+                vm >= ia_fix_from_int(c->height))
+                continue;
+        }
         ax = ia_vec3_sub(pb, pa);
         if (ia_vec3_normalize(ax, &e) != IA_OK) continue;
         zmid = (ia_fix)(((int64_t)za + zb) / 2);
@@ -6289,6 +6303,30 @@ ia_status ia_track_frame(const ia_skeleton *s, const ia_body_shape *b, const ia_
             }
             for (j = 0; j < s->njoints; j++)
                 rep->hidden[j] = (uint8_t)(f.rcol[j] >= 0 && sub[j] < (uint32_t)p->min_samples);
+            {
+                /* Out of the image: a node whose every bone (to each of its
+                 * children) has its midpoint outside the image or behind
+                 * the camera at from is hidden as an occluded one is,
+                 * whatever samples its bones' visible ends still gave (a
+                 * thigh cut by the frame's bottom edge: its few samples by
+                 * the hip do not fix where the knee went).  A body in view
+                 * never meets this: nothing changes for it. */
+                uint8_t any[INVANIM_MAX_JOINTS], in[INVANIM_MAX_JOINTS];
+                const ia_fix wmax = ia_fix_from_int(c->width), hmax = ia_fix_from_int(c->height);
+                ia_fk(s, from, f.world);
+                for (j = 0; j < s->njoints; j++) { any[j] = 0; in[j] = 0; }
+                for (j = 1; j < s->njoints; j++) {
+                    int a = s->j[j].parent;
+                    ia_fix u, v, z;
+                    ia_vec3 mid;
+                    if (a < 0) continue;
+                    any[a] = 1;
+                    mid = ia_vec3_scale(ia_vec3_add(f.world[a].t, f.world[j].t), IA_FIX(0.5));
+                    if (ia_camera_project(c, mid, &u, &v, &z) && u >= 0 && v >= 0 && u < wmax && v < hmax) in[a] = 1;
+                }
+                for (j = 0; j < s->njoints; j++)
+                    if (f.rcol[j] >= 0 && any[j] && !in[j]) rep->hidden[j] = 1;
+            }
             rep->iters = total_iters;
         }
         if (st == IA_OK || st == IA_ERR_NOCONV) *pose = est;

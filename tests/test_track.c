@@ -123,26 +123,50 @@ static double err3d(const ia_skeleton *s, const ia_pose *a, const ia_pose *b, do
     return e / s->njoints;
 }
 
+/* The built-in body (body_bvh), its one frame and its default shape. */
+static void body_load(ia_skeleton *s, ia_pose *p0, ia_body_shape *b)
+{
+    static ia_fix vals[INVANIM_MAX_JOINTS * 6];
+    ia_bvh_reader rd;
+    ia_bvh_error err;
+    size_t at;
+    int line;
+    CHECK(ia_bvh_parse(body_bvh, strlen(body_bvh), s, &at, &line, &err) == IA_OK);
+    ia_bvh_reader_init(&rd, body_bvh, strlen(body_bvh), at, line);
+    CHECK(ia_bvh_next_frame(&rd, s, vals, &err) == IA_OK);
+    ia_pose_from_channels(s, vals, p0);
+    ia_body_shape_default(s, b);
+}
+
+/* Two noiseless frames of the body at p0 and p1 through c, as pyramids
+ * (py[k] in pm[k], pb bytes each). */
+static void two_frames(const ia_skeleton *s, const ia_body_shape *b, const ia_camera *c, const ia_pose *p0,
+                       const ia_pose *p1, ia_pyramid *py, void **pm, size_t pb)
+{
+    ia_image im;
+    render(s, b, c, p0, frame_px[0], 0, 0);
+    render(s, b, c, p1, frame_px[1], 0, 0);
+    im.width = W; im.height = H; im.stride = W;
+    im.data = frame_px[0];
+    CHECK(ia_pyramid_build(&py[0], &im, 3, 3, IA_PYR_DERIVS, pm[0], pb) == IA_OK);
+    im.data = frame_px[1];
+    CHECK(ia_pyramid_build(&py[1], &im, 3, 3, IA_PYR_DERIVS, pm[1], pb) == IA_OK);
+}
+
 static void test_known_motion(void)
 {
     static ia_skeleton s;
     static ia_pose p0, p1, est;
-    static ia_fix vals[INVANIM_MAX_JOINTS * 6];
     ia_body_shape b;
     ia_camera cam;
-    ia_bvh_reader rd;
-    ia_bvh_error err;
-    size_t at, pb, tw;
-    int line, mode;
+    size_t pb, tw;
+    int mode;
     void *pm[2], *work;
     ia_pyramid py[2];
-    ia_image im;
-    CHECK(ia_bvh_parse(body_bvh, strlen(body_bvh), &s, &at, &line, &err) == IA_OK);
-    ia_bvh_reader_init(&rd, body_bvh, strlen(body_bvh), at, line);
-    CHECK(ia_bvh_next_frame(&rd, &s, vals, &err) == IA_OK);
-    ia_pose_from_channels(&s, vals, &p0);
-    ia_body_shape_default(&s, &b);
-    CHECK(ia_camera_look_at(&cam, X(420), X(160), X(120), W, H, V(30, 12, 40), V(0, 8.5, 0)) == IA_OK);
+    body_load(&s, &p0, &b);
+    /* the whole body in view (its hips at the origin: the position
+     * channels put them there) */
+    CHECK(ia_camera_look_at(&cam, X(420), X(160), X(120), W, H, V(30, 3.5, 40), V(0, 0, 0)) == IA_OK);
     pb = ia_pyramid_bytes(W, H, 3, 3, IA_PYR_DERIVS);
     pm[0] = malloc(pb);
     pm[1] = malloc(pb);
@@ -157,13 +181,7 @@ static void test_known_motion(void)
         if (mode == 0) ia_pose_apply_increment(&p1, 0, V(0, 0, 0), V(0.15, -0.1, 0));
         if (mode == 1) ia_pose_apply_increment(&p1, 4, V(0, 0, 0.12), V(0, 0, 0)); /* LArm */
         if (mode == 2) ia_pose_apply_increment(&p1, 11, V(0.2, 0, 0.2), V(0, 0, 0)); /* LLow */
-        render(&s, &b, &cam, &p0, frame_px[0], 0, 0);
-        render(&s, &b, &cam, &p1, frame_px[1], 0, 0);
-        im.width = W; im.height = H; im.stride = W;
-        im.data = frame_px[0];
-        CHECK(ia_pyramid_build(&py[0], &im, 3, 3, IA_PYR_DERIVS, pm[0], pb) == IA_OK);
-        im.data = frame_px[1];
-        CHECK(ia_pyramid_build(&py[1], &im, 3, 3, IA_PYR_DERIVS, pm[1], pb) == IA_OK);
+        two_frames(&s, &b, &cam, &p0, &p1, py, pm, pb);
         est = p0;
         st = ia_track_frame(&s, &b, &cam, &py[0], &py[1], &p0, &est, NULL, 0, NULL, work, tw, &rep);
         CHECK_MSG(st == IA_OK, "mode %d: %s", mode, ia_strerror(st));
@@ -196,6 +214,85 @@ static void test_known_motion(void)
         CHECK(ia_track_work_bytes(NULL, W, H) == 0);
         CHECK(ia_track_work_bytes(&s, 0, H) == 0);
         CHECK(ia_track_interval_work_bytes(&s, W, H, 1) == 0);
+    }
+    free(pm[0]);
+    free(pm[1]);
+    free(work);
+}
+
+/* ---- parts out of the image are hidden, as occluded ones ---- */
+/* The same body through a camera that frames it from the hips up: the
+ * thighs' midpoints and everything below them fall under the bottom
+ * edge, while the hip joints are still in the image.  Those bones give no
+ * samples and their nodes are reported hidden; through the first camera
+ * (the whole body in view) hidden is the samples' rule alone. */
+static void test_out_of_image(void)
+{
+    static ia_skeleton s;
+    static ia_pose p0, p1, est;
+    static const char *const legs[] = {"LUp", "LLow", "RUp", "RLow"};
+    static const char *const seen[] = {"Hips", "Chest", "Head"};
+    ia_body_shape b;
+    ia_camera cam[2];
+    size_t pb, tw;
+    int k, i, j;
+    void *pm[2], *work;
+    ia_pyramid py[2];
+    body_load(&s, &p0, &b);
+    CHECK(ia_camera_look_at(&cam[0], X(420), X(160), X(120), W, H, V(30, 2, 40), V(0, 0, 0)) == IA_OK);
+    CHECK(ia_camera_look_at(&cam[1], X(1000), X(160), X(120), W, H, V(30, 4.5, 40), V(0, 4.5, 0)) == IA_OK);
+    pb = ia_pyramid_bytes(W, H, 3, 3, IA_PYR_DERIVS);
+    pm[0] = malloc(pb);
+    pm[1] = malloc(pb);
+    tw = ia_track_work_bytes(&s, W, H);
+    work = malloc(tw);
+    p1 = p0;
+    ia_pose_apply_increment(&p1, 0, V(0, 0, 0), V(0.05, 0, 0));
+    for (k = 0; k < 2; k++) {
+        ia_track_report rep;
+        ia_status st;
+        int hidden_legs = 0, hidden_seen = 0, lup = -1;
+        two_frames(&s, &b, &cam[k], &p0, &p1, py, pm, pb);
+        est = p0;
+        st = ia_track_frame(&s, &b, &cam[k], &py[0], &py[1], &p0, &est, NULL, 0, NULL, work, tw, &rep);
+        CHECK_MSG(st == IA_OK, "camera %d: %s", k, ia_strerror(st));
+        for (i = 0; i < 4; i++)
+            for (j = 0; j < s.njoints; j++)
+                if (!strcmp(s.j[j].name, legs[i])) {
+                    hidden_legs += rep.hidden[j];
+                    if (i == 0) lup = j;
+                }
+        for (i = 0; i < 3; i++)
+            for (j = 0; j < s.njoints; j++)
+                if (!strcmp(s.j[j].name, seen[i])) hidden_seen += rep.hidden[j];
+        printf("out of the image, camera %d (%s): %d of 4 leg nodes hidden, %d of hips, chest, head; "
+               "the left thigh gave %d samples\n", k, k ? "from the hips up" : "whole body", hidden_legs,
+               hidden_seen, lup >= 0 ? rep.part_samples[lup] : -1);
+        CHECK_MSG(hidden_seen == 0, "camera %d: %d of hips, chest, head hidden", k, hidden_seen);
+        if (k) CHECK_MSG(hidden_legs == 4, "camera %d: %d leg nodes hidden", k, hidden_legs);
+        if (!k) {
+            /* in view: exactly the samples' rule (a subtree under 12) */
+            uint32_t sub[INVANIM_MAX_JOINTS];
+            int same = 1;
+            for (j = 0; j < s.njoints; j++) sub[j] = rep.part_samples[j];
+            for (j = s.njoints - 1; j > 0; j--) sub[s.j[j].parent] += sub[j];
+            for (j = 0; j < s.njoints; j++)
+                if (rep.hidden[j] != (uint8_t)(s.j[j].has_rot && sub[j] < 12)) {
+                    same = 0;
+                    printf("  %s: hidden %d, %u samples below\n", s.j[j].name, rep.hidden[j], (unsigned)sub[j]);
+                }
+            CHECK_MSG(same, "the whole body in view: hidden is not the samples' rule alone");
+        }
+        if (k) {
+            /* the hip joint itself is in the image */
+            static ia_xform wk[INVANIM_MAX_JOINTS];
+            ia_fix u, v;
+            int in = 0;
+            ia_fk(&s, &p0, wk);
+            if (lup >= 0 && ia_camera_project(&cam[k], wk[lup].t, &u, &v, NULL))
+                in = F(u) >= 0 && F(v) >= 0 && F(u) < W && F(v) < H;
+            CHECK_MSG(in, "the hip joint is not in the image: no test");
+        }
     }
     free(pm[0]);
     free(pm[1]);
@@ -713,6 +810,7 @@ int main(void)
     TEST_BEGIN("test_track");
     (void)FIXB;
     test_known_motion();
+    test_out_of_image();
     test_key_motion();
     test_intervals();
     test_planted();
