@@ -48,6 +48,8 @@
  *      [chapter 5.3]
  *  21. virtual cinematography: shot scripts, camera solving, assessment
  *      [chapter 5.2; Fig. 9]
+ *  22. priors from the motion database for fitting and tracking
+ *      [chapter 5.1's database applied to chapter 3's measuring]
  */
 #include "invanim.h"
 
@@ -4353,8 +4355,20 @@ typedef int64_t ia__fcost; /* px^2, Q16; a term is below 2^46, sums far below 2^
 static ia__fcost ia__fit_sq(ia_fix r) { return ia__rshift_round((int64_t)r * r, 16); }
 #endif
 
+/* An extra prior (section 22's motion-database prior): fn, given the pose
+ * q, fills tgt[j] (the local rotation node j is pulled toward) and w[j]
+ * (its weight, px per radian; 0: none) for every node.  NULL in
+ * ia_fit_pose, which then runs exactly as without it. */
+typedef struct ia__fit_hook {
+    void (*fn)(void *ctx, const ia_skeleton *s, const ia_pose *q);
+    void *ctx;
+    const ia_rot3 *tgt;
+    const ia_fix *w;
+} ia__fit_hook;
+
 typedef struct ia__fit {
     const ia_skeleton *s;
+    const ia__fit_hook *hook;
     const ia_camera *c;
     const ia_fit_obs *obs;
     int nobs, n, nb, fit_trans;
@@ -4406,6 +4420,44 @@ static ia_vec3 ia__fit_dev(const ia_rot3 *r0, const ia_rot3 *r)
     ia_rot3_transpose(r0, &t);
     ia_rot3_mul(&t, r, &e);
     return ia_rot3_to_rotvec(&e);
+}
+
+/* The hook's prior: per node with a weight w, the residual -w log(T^T R)
+ * toward its target T, merged into the block's prior toward the initial
+ * pose as the one quadratic the linearisation sees (weight sqrt(wd^2 +
+ * w^2), residual (wd rd + w r) / that: the same normal-equation rows as
+ * the two terms).  Returns the cost the merge leaves out, so the total
+ * stays the exact sum of both terms' squares. */
+static ia__fcost ia__fit_eval_hook(ia__fit *f, const ia_pose *q, ia__fit_blk *blk)
+{
+    ia__fcost corr = 0;
+    int j, e;
+    f->hook->fn(f->hook->ctx, f->s, q);
+    for (j = 0; j < f->s->njoints; j++) {
+        ia__fit_blk *k;
+        ia_vec3 dv;
+        ia_fix w = f->hook->w[j], r[3], we;
+        if (f->rcol[j] < 0 || w <= 0) continue;
+        k = &blk[f->rcol[j] / 3];
+        dv = ia__fit_dev(&f->hook->tgt[j], &q->rot[j]);
+        r[0] = -ia_fix_mul(w, dv.x);
+        r[1] = -ia_fix_mul(w, dv.y);
+        r[2] = -ia_fix_mul(w, dv.z);
+        we = ia_fix_sqrt(ia_fix_add(ia_fix_mul(k->wd, k->wd), ia_fix_mul(w, w)));
+        if (we <= 0) continue;
+        for (e = 0; e < 3; e++) {
+            ia_fix m;
+#ifdef INVANIM_FLOAT
+            m = (k->wd * k->rd[e] + w * r[e]) / we;
+#else
+            m = ia__sat32((((int64_t)k->wd * k->rd[e] + (int64_t)w * r[e])) / we);
+#endif
+            corr += ia__fit_sq(k->rd[e]) + ia__fit_sq(r[e]) - ia__fit_sq(m);
+            k->rd[e] = m;
+        }
+        k->wd = we;
+    }
+    return corr;
 }
 
 /* Forward kinematics, residuals and prior blocks of pose q; the data cost
@@ -4467,6 +4519,7 @@ static int ia__fit_eval(ia__fit *f, const ia_pose *q, ia__fit_blk *blk, ia__fcos
     for (b = 0; b < f->nb; b++)
         tc += ia__fit_sq(blk[b].rd[0]) + ia__fit_sq(blk[b].rd[1]) + ia__fit_sq(blk[b].rd[2]) +
               ia__fit_sq(blk[b].rq);
+    if (f->hook) tc += ia__fit_eval_hook(f, q, blk);
     *data = dc;
     *total = tc;
     return 1;
@@ -4752,9 +4805,21 @@ static void ia__fit_depth_move(const ia_pose *from, ia_vec3 eye, ia_fix sh, ia_p
     x->pos[0] = ia_vec3_add(from->pos[0], ia_vec3_scale(d, sh));
 }
 
+/* ia_fit_pose with a hook (NULL: none). */
+static ia_status ia__fit_pose_run(const ia_skeleton *s, const ia_camera *c, const ia_fit_obs *obs, int nobs,
+                                  const ia_pose *init, const ia_fit_params *p, void *work, size_t work_bytes,
+                                  ia_pose *out, ia_fit_report *rep, const ia__fit_hook *hook);
+
 ia_status ia_fit_pose(const ia_skeleton *s, const ia_camera *c, const ia_fit_obs *obs, int nobs,
                       const ia_pose *init, const ia_fit_params *p, void *work, size_t work_bytes,
                       ia_pose *out, ia_fit_report *rep)
+{
+    return ia__fit_pose_run(s, c, obs, nobs, init, p, work, work_bytes, out, rep, NULL);
+}
+
+static ia_status ia__fit_pose_run(const ia_skeleton *s, const ia_camera *c, const ia_fit_obs *obs, int nobs,
+                                  const ia_pose *init, const ia_fit_params *p, void *work, size_t work_bytes,
+                                  ia_pose *out, ia_fit_report *rep, const ia__fit_hook *hook)
 {
     ia__fit f;
     ia__fcost dc, tc;
@@ -4774,7 +4839,7 @@ ia_status ia_fit_pose(const ia_skeleton *s, const ia_camera *c, const ia_fit_obs
     if (f.n > INVANIM_MAX_DOF) return IA_ERR_CAPACITY;
     need = IA_FIT_WORK_BYTES(nobs, f.n);
     if (work_bytes < need) return IA_ERR_NOMEM;
-    f.s = s; f.c = c; f.obs = obs; f.nobs = nobs; f.nb = f.n / 3;
+    f.s = s; f.c = c; f.obs = obs; f.nobs = nobs; f.nb = f.n / 3; f.hook = hook;
     if (p) f.p = *p; else ia_fit_default_params(&f.p);
     if (f.p.max_iters < 1) f.p.max_iters = 1;
     /* Work layout: 8-aligned start, then 4-byte-aligned areas. */
@@ -14188,4 +14253,206 @@ ia_status ia_previs_frame_still(const ia_previs_body *b, const ia_xform *worlds,
         return ia_camera_look_at(&out->cam, f, ia_fix_from_int(width / 2), ia_fix_from_int(height / 2), width, height,
                                  eye, tgt);
     }
+}
+
+/* ========================================================================
+ * 22. Priors from the motion database for fitting and tracking
+ *
+ * The paper's chapter 5.1 database applied to chapter 3's measuring: the
+ * keyframe fit (section 11) gets a further prior pulling each layout
+ * joint toward a target pose of the database (the nearest sample, or the
+ * pose's projection on the eigenspace), through section 11's hook.
+ * ====================================================================== */
+ia_status ia_pose_prior_target(const ia_pose_prior *pr, const ia_fix *x, ia_fix *target, int *sample)
+{
+    const ia_db *db;
+    int i, r, dim;
+    if (sample) *sample = -1;
+    if (!pr || !pr->db || !x || !target || pr->weight <= 0) return IA_ERR_ARG;
+    db = pr->db;
+    dim = db->dim;
+    if (pr->mode == IA_PRIOR_NEAREST) {
+        int best = -1;
+#ifdef INVANIM_FLOAT
+        double bd = 0;
+#else
+        uint64_t bd = 0;
+#endif
+        if (db->n < 1 || !db->x) return IA_ERR_ARG;
+        for (r = 0; r < db->n; r++) {
+            const ia_fix *v = db->x + (size_t)r * dim;
+#ifdef INVANIM_FLOAT
+            double acc = 0;
+            for (i = 0; i < dim; i++) {
+                double e = (double)x[i] - v[i];
+                acc += e * e;
+                if (best >= 0 && acc >= bd) break;
+            }
+#else
+            uint64_t acc = 0;
+            /* partial sums stop once past the best: the same winner */
+            for (i = 0; i < dim; i++) {
+                int64_t e = (int64_t)x[i] - (int64_t)v[i];
+                acc += (uint64_t)(e * e);
+                if (best >= 0 && acc >= bd) break;
+            }
+#endif
+            if (best < 0 || acc < bd) { best = r; bd = acc; }
+        }
+        memcpy(target, db->x + (size_t)best * dim, sizeof *target * (size_t)dim);
+        if (sample) *sample = best;
+        return IA_OK;
+    }
+    if (pr->mode == IA_PRIOR_EIGEN) {
+        const ia_kl *kl = &db->kl;
+        int k = pr->k ? pr->k : kl->k, j;
+        ia_fix y[INVANIM_KL_MAX_AXES];
+        if (kl->k < 1 || k < 1 || k > kl->k || kl->dim != dim) return IA_ERR_ARG;
+        for (j = 0; j < k; j++) {
+            ia_fix lim = ia_fix_mul(IA_FIX(3.0), ia_fix_sqrt(kl->var[j]));
+#ifdef INVANIM_FLOAT
+            double acc = 0;
+            for (i = 0; i < dim; i++) acc += (double)kl->axis[j][i] * ((double)x[i] - kl->mean[i]);
+            y[j] = (ia_fix)acc;
+#else
+            int64_t acc = 0;
+            for (i = 0; i < dim; i++) acc += (int64_t)kl->axis[j][i] * ((int64_t)x[i] - kl->mean[i]);
+            y[j] = ia__sat32(ia__rshift_round(acc, 16));
+#endif
+            if (y[j] > lim) y[j] = lim;
+            if (y[j] < -lim) y[j] = -lim;
+            if (pr->shrink > 0) { /* toward the mean: var / (var + shrink noise) */
+                ia_fix v = kl->var[j] > IA_FIX(1.0 / 16384) ? kl->var[j] : IA_FIX(1.0 / 16384);
+                y[j] = ia_fix_mul(y[j], ia_fix_div(v, ia_fix_add(v, ia_fix_mul(pr->shrink, db->noise))));
+            }
+        }
+        for (i = 0; i < dim; i++) {
+#ifdef INVANIM_FLOAT
+            double acc = kl->mean[i];
+            for (j = 0; j < k; j++) acc += (double)kl->axis[j][i] * y[j];
+            target[i] = (ia_fix)acc;
+#else
+            int64_t acc = (int64_t)kl->mean[i] * 65536; /* not a shift: the mean may be negative */
+            for (j = 0; j < k; j++) acc += (int64_t)kl->axis[j][i] * y[j];
+            target[i] = ia__sat32(ia__rshift_round(acc, 16));
+#endif
+        }
+        return IA_OK;
+    }
+    return IA_ERR_ARG;
+}
+
+/* The pose vector of q (as ia_posevec) and the pelvis's heading. */
+static void ia__prior_posevec(const ia_posevec_layout *l, const ia_skeleton *s, const ia_pose *q, ia_fix *x,
+                              ia_fix *psi)
+{
+    ia_rot3 rot[INVANIM_MAX_JOINTS], t, rt;
+    int j;
+    ia_posevec_rotations(s, l, q, rot, psi);
+    for (j = 0; j < l->njoints; j++) {
+        ia_vec3 r;
+        if (l->has_ref) {
+            ia_rot3_transpose(&l->ref[j], &rt);
+            ia_rot3_mul(&rt, &rot[j], &t);
+            r = ia_rot3_to_rotvec(&t);
+        } else {
+            r = ia_rot3_to_rotvec(&rot[j]);
+        }
+        x[3 * j] = r.x; x[3 * j + 1] = r.y; x[3 * j + 2] = r.z;
+    }
+}
+
+/* The local rotations pose vector xt gives the layout's joints of q
+ * (tgt[node]; the pelvis's with heading psi, in its parent's frame as q
+ * has it); the other nodes untouched. */
+static void ia__prior_apply(const ia_posevec_layout *l, const ia_skeleton *s, const ia_pose *q, const ia_fix *xt,
+                            ia_fix psi, ia_rot3 *tgt)
+{
+    ia_rot3 t, rt, h, up;
+    ia_unit c, sn;
+    int j, a, chain[INVANIM_MAX_JOINTS], nc = 0;
+    for (j = 0; j < l->njoints; j++) ia_posevec_joint_rotation(l, xt, j, &tgt[l->joint[j]]);
+    /* The pelvis: its target is a world rotation without heading; put the
+     * heading back (R_y(psi)) and take it into its parent's frame. */
+#ifdef INVANIM_FLOAT
+    c = cosf(psi);
+    sn = sinf(psi);
+#else
+    c = ia_fix_cos(psi) * (1 << 14);
+    sn = ia_fix_sin(psi) * (1 << 14);
+#endif
+    ia_rot3_identity(&h);
+    h.m[0][0] = c; h.m[0][2] = sn;
+    h.m[2][0] = -sn; h.m[2][2] = c;
+    a = l->joint[0];
+    ia_rot3_mul(&h, &tgt[a], &t);
+    for (j = s->j[a].parent; j >= 0; j = s->j[j].parent) chain[nc++] = j;
+    ia_rot3_identity(&up);
+    while (nc) ia_rot3_mul(&up, &q->rot[chain[--nc]], &up);
+    ia_rot3_transpose(&up, &rt);
+    ia_rot3_mul(&rt, &t, &tgt[a]);
+    ia_rot3_orthonormalize(&tgt[a]);
+}
+
+static int ia__prior_layout_ok(const ia_posevec_layout *l, const ia_db *db, const ia_skeleton *s)
+{
+    int j;
+    if (l->njoints < 1 || l->dim != db->dim) return 0;
+    for (j = 0; j < l->njoints; j++)
+        if (l->joint[j] < 0 || l->joint[j] >= s->njoints) return 0;
+    return 1;
+}
+
+ia_status ia_pose_prior_rotations(const ia_pose_prior *pr, const ia_skeleton *s, const ia_pose *q, ia_rot3 *tgt,
+                                  ia_fix *w)
+{
+    const ia_posevec_layout *l;
+    ia_fix x[INVANIM_KL_MAX_DIM], xt[INVANIM_KL_MAX_DIM], psi;
+    ia_status st;
+    int j;
+    if (!pr || !pr->db || !s || !q || !tgt || !w) return IA_ERR_ARG;
+    l = &pr->db->layout;
+    if (!ia__prior_layout_ok(l, pr->db, s)) return IA_ERR_ARG;
+    ia__prior_posevec(l, s, q, x, &psi);
+    st = ia_pose_prior_target(pr, x, xt, NULL);
+    if (st) return st;
+    for (j = 0; j < s->njoints; j++) { w[j] = 0; ia_rot3_identity(&tgt[j]); }
+    ia__prior_apply(l, s, q, xt, psi, tgt);
+    for (j = 0; j < l->njoints; j++) w[l->joint[j]] = pr->weight;
+    return IA_OK;
+}
+
+typedef struct ia__prior_state {
+    const ia_pose_prior *pr;
+    ia_rot3 tgt[INVANIM_MAX_JOINTS];
+    ia_fix w[INVANIM_MAX_JOINTS];
+} ia__prior_state;
+
+static void ia__prior_hook(void *ctx, const ia_skeleton *s, const ia_pose *q)
+{
+    ia__prior_state *ps = (ia__prior_state *)ctx;
+    int j;
+    if (ia_pose_prior_rotations(ps->pr, s, q, ps->tgt, ps->w) != IA_OK)
+        for (j = 0; j < s->njoints; j++) ps->w[j] = 0;
+}
+
+ia_status ia_fit_pose_prior(const ia_skeleton *s, const ia_camera *c, const ia_fit_obs *obs, int nobs,
+                            const ia_pose *init, const ia_fit_params *p, const ia_pose_prior *pr, void *work,
+                            size_t work_bytes, ia_pose *out, ia_fit_report *rep)
+{
+    ia__prior_state ps;
+    ia__fit_hook hook;
+    if (!pr) return ia_fit_pose(s, c, obs, nobs, init, p, work, work_bytes, out, rep);
+    if (!s || !c || !obs || !init || !out || !pr->db || pr->weight <= 0 ||
+        (pr->mode != IA_PRIOR_NEAREST && pr->mode != IA_PRIOR_EIGEN) || pr->shrink < 0)
+        return IA_ERR_ARG;
+    if (pr->mode == IA_PRIOR_NEAREST && (pr->db->n < 1 || !pr->db->x)) return IA_ERR_ARG;
+    if (pr->mode == IA_PRIOR_EIGEN && (pr->db->kl.k < 1 || pr->k < 0 || pr->k > pr->db->kl.k)) return IA_ERR_ARG;
+    if (!ia__prior_layout_ok(&pr->db->layout, pr->db, s)) return IA_ERR_ARG;
+    ps.pr = pr;
+    hook.fn = ia__prior_hook;
+    hook.ctx = &ps;
+    hook.tgt = ps.tgt;
+    hook.w = ps.w;
+    return ia__fit_pose_run(s, c, obs, nobs, init, p, work, work_bytes, out, rep, &hook);
 }

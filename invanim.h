@@ -2662,6 +2662,72 @@ void ia_previs_assess_cut(const ia_previs_script *sc, int k, const ia_previs_vie
 ia_status ia_previs_frame_still(const ia_previs_body *b, const ia_xform *worlds, int n, int stride, ia_shot_size size,
                                 ia_fix side_deg, ia_fix lens, int width, int height, ia_previs_cam *out);
 
+/* ------------------------------------------------------------------------
+ * Priors from the motion database for fitting and tracking
+ *
+ * One camera does not fix a limb's depth, and the fitter's own priors
+ * (the initial pose, a joint-limit cone) are centred on whatever pose it
+ * started from.  A motion database (ia_db) says which poses people take:
+ * the prior pulls every layout joint's rotation toward a target pose of
+ * the database, weight px per radian of |log(T_j^T R_j)| (the same units
+ * as the initial-pose prior's prior_weight, added to it), the target
+ * chosen afresh at each evaluation of the cost:
+ *   IA_PRIOR_NEAREST  the database sample nearest the current pose
+ *                     vector (Euclidean over every dim): the pose is
+ *                     pulled toward something a person did;
+ *   IA_PRIOR_EIGEN    the current pose vector projected on the first k
+ *                     KL axes (mean + E E^T (x - mean), each coordinate
+ *                     held within 3 standard deviations): only the part
+ *                     off the database's eigenspace is penalised.
+ * The pelvis's target keeps the current heading (the pose vector has
+ * none).  The cost is evaluated exactly (the nearest sample can change
+ * between evaluations; LM's acceptance test compares true costs); the
+ * linearisation takes d log(T^T R exp(w)) / dw as the identity, as the
+ * initial-pose prior does (for EIGEN the gradient is then exact and the
+ * curvature an upper bound).
+ * ---------------------------------------------------------------------- */
+#define IA_PRIOR_NEAREST 1
+#define IA_PRIOR_EIGEN 2
+
+typedef struct ia_pose_prior {
+    const ia_db *db;  /* samples (NEAREST); trained (EIGEN); its layout's
+                         skeleton is the one fitted */
+    int mode;         /* IA_PRIOR_NEAREST or IA_PRIOR_EIGEN */
+    int k;            /* EIGEN: axes, 1..db->kl.k (0: all of them) */
+    ia_fix weight;    /* px per radian away from the target (> 0) */
+    ia_fix shrink;    /* EIGEN: each coordinate y_k scaled by var_k /
+                         (var_k + shrink noise) toward the mean (0: none;
+                         1: probabilistic PCA's posterior mean) */
+} ia_pose_prior;
+/* The tested setting (tuned on Bandai's dataset-2 normal-style walk and
+ * run against their other three styles; tests/test_fit_prior.c): EIGEN,
+ * all 12 axes, weight 32, shrink 1, with the initial-pose prior lowered
+ * to IA_PRIOR_INIT_WEIGHT px per radian (ia_fit_params.prior_weight). */
+#define IA_PRIOR_WEIGHT 32.0
+#define IA_PRIOR_SHRINK 1.0
+#define IA_PRIOR_INIT_WEIGHT 4.0
+
+/* The target pose vector for pose vector x (db->dim values each): the
+ * nearest sample's (its index in *sample, may be NULL; -1 for EIGEN) or
+ * the projection.  IA_ERR_ARG for a bad prior (no samples, EIGEN before
+ * ia_db_train, k out of range, weight <= 0). */
+ia_status ia_pose_prior_target(const ia_pose_prior *pr, const ia_fix *x, ia_fix *target, int *sample);
+
+/* The prior for pose q of skeleton s (the database's): tgt[j] the local
+ * rotation node j is pulled toward and w[j] its weight (pr->weight for
+ * the layout's joints, 0 for the rest), for every node of s.  What the
+ * fit evaluates once per cost evaluation (its whole cost per frame). */
+ia_status ia_pose_prior_rotations(const ia_pose_prior *pr, const ia_skeleton *s, const ia_pose *q, ia_rot3 *tgt,
+                                  ia_fix *w);
+
+/* ia_fit_pose with the database prior added (pr NULL: ia_fit_pose
+ * itself, the same result bit for bit).  The same work area
+ * (ia_fit_work_bytes); the prior's state is on the stack (about 4 KB).
+ * IA_ERR_ARG also for a bad prior or a skeleton that is not the database
+ * layout's. */
+ia_status ia_fit_pose_prior(const ia_skeleton *s, const ia_camera *c, const ia_fit_obs *obs, int nobs,
+                            const ia_pose *init, const ia_fit_params *p, const ia_pose_prior *pr, void *work,
+                            size_t work_bytes, ia_pose *out, ia_fit_report *rep);
 
 #ifdef __cplusplus
 }

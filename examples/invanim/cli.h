@@ -217,4 +217,19 @@ int ia_cmd_keyframes(int argc, char **argv);
 int ia_cmd_recover(int argc, char **argv);
 int ia_cmd_previs(int argc, char **argv);
 int ia_cmd_camera(int argc, char **argv);
+
+/* The motion-database prior of fit and track (prior_arg.c): --prior's
+ * clips (one skeleton, s's; the first mismatch named) as an ia_db with
+ * CLI_PRIOR_DIMS KL axes; pr.db set, the rest of pr the caller's.  0 after
+ * printing the problem. */
+#define CLI_PRIOR_DIMS 12
+#define CLI_PRIOR_MAX_FILES 4096
+typedef struct cli_prior {
+    ia_db db;
+    void *mem;
+    ia_pose_prior pr;
+} cli_prior;
+int cli_prior_load(const char *sub, const char *skel_path, const ia_skeleton *s, char **paths, int n,
+                   cli_prior *out);
+void cli_prior_free(cli_prior *p);
 #endif

@@ -1,6 +1,7 @@
 /*
  * invanim fit --skeleton S.bvh --camera C --points P.txt [--init KF.txt] -o KF.txt
  *             [--depth-search] [--frame N]
+ *             [--prior DB.bvh [DB.bvh ...] [--prior-weight W] [--prior-mode M]]
  *
  * The paper's keyframe fit, scriptable: the pose whose projection matches
  * the clicked joints (damped least squares on the reprojection error, bone
@@ -15,9 +16,13 @@
 
 #include "cli.h"
 
+#define FIT_PRIOR_WEIGHT IA_PRIOR_WEIGHT
+#define FIT_PRIOR_WEIGHT_S "32"
+
 static const char fit_help[] =
     "usage: invanim fit --skeleton S.bvh --camera C --points P.txt [--init KF.txt] -o KF.txt\n"
     "                   [--depth-search] [--frame N]\n"
+    "                   [--prior DB.bvh [DB.bvh ...] [--prior-weight W] [--prior-mode M]]\n"
     "\n"
     "Fit the body model to 2-D joint positions (the paper's keyframe fit): the\n"
     "pose whose projection through the camera matches the given joints, by\n"
@@ -44,6 +49,15 @@ static const char fit_help[] =
     "                    the camera; slightly worse from a close one)\n"
     "  --frame N         the result's frame index (0..2147483647; the video frame\n"
     "                    the clicks are from), as track's --keyframes expects it\n"
+    "  --prior DB.bvh ...  keep the pose near a motion database: every frame of\n"
+    "                    the clips (the skeleton's joints, parents and channels)\n"
+    "                    as pose vectors; each joint's rotation pulled toward the\n"
+    "                    database's pose (--prior-mode), W px per radian away\n"
+    "                    (the initial-pose prior's units: it has 8)\n"
+    "  --prior-weight W  the prior's weight, 0.01..1000 px per radian (default " FIT_PRIOR_WEIGHT_S ")\n"
+    "  --prior-mode M    eigen (default): the pose projected on the database's 12\n"
+    "                    KL axes (only the part off them costs); nearest: the\n"
+    "                    database frame nearest the pose\n"
     "  -o KF.txt         the result\n"
     "\n"
     "Keyframe files: one keyframe a line, the frame index followed by every\n"
@@ -282,15 +296,50 @@ int ia_cmd_fit(int argc, char **argv)
     ia_status st;
     void *work = NULL;
     FILE *f;
-    int depth_search = 0, frame_arg = -1;
+    int depth_search = 0, frame_arg = -1, nprior = 0, prior_mode = IA_PRIOR_EIGEN;
+    double prior_weight = FIT_PRIOR_WEIGHT;
+    static char *prior_paths[CLI_PRIOR_MAX_FILES];
+    static cli_prior prior;
 
     if (cli_wants_help(argc, argv)) {
         fputs(fit_help, stdout);
         return 0;
     }
+    prior.mem = NULL;
     for (i = 1; i < argc; i++) {
         const char **dst;
         if (!strcmp(argv[i], "--depth-search")) { depth_search = 1; continue; }
+        if (!strcmp(argv[i], "--prior")) {
+            int before = nprior;
+            while (i + 1 < argc && !(argv[i + 1][0] == '-' && argv[i + 1][1])) {
+                if (nprior == CLI_PRIOR_MAX_FILES) {
+                    fprintf(stderr, "invanim fit: --prior: more than %d files\n", CLI_PRIOR_MAX_FILES);
+                    return 2;
+                }
+                prior_paths[nprior++] = argv[++i];
+            }
+            if (nprior == before) {
+                fprintf(stderr, "invanim fit: --prior: no BVH file after it\n");
+                return 2;
+            }
+            continue;
+        }
+        if (!strcmp(argv[i], "--prior-weight")) {
+            const char *wv = cli_value("fit", argc, argv, &i);
+            if (!wv || !cli_double("fit", "--prior-weight", wv, 0.01, 1000, &prior_weight)) return 2;
+            continue;
+        }
+        if (!strcmp(argv[i], "--prior-mode")) {
+            const char *mv = cli_value("fit", argc, argv, &i);
+            if (!mv) return 2;
+            if (!strcmp(mv, "eigen")) prior_mode = IA_PRIOR_EIGEN;
+            else if (!strcmp(mv, "nearest")) prior_mode = IA_PRIOR_NEAREST;
+            else {
+                fprintf(stderr, "invanim fit: --prior-mode: '%s' is not eigen or nearest\n", mv);
+                return 2;
+            }
+            continue;
+        }
         if (!strcmp(argv[i], "--frame")) {
             const char *fv = cli_value("fit", argc, argv, &i);
             int fr;
@@ -320,9 +369,10 @@ int ia_cmd_fit(int argc, char **argv)
         if (k <= 0) return k ? 1 : 2;
     }
     {
-        const char *ins[3];
+        static const char *ins[3 + CLI_PRIOR_MAX_FILES];
         ins[0] = skel; ins[1] = pts; ins[2] = initp;
-        if (!cli_outputs_distinct("fit", &outp, 1, ins, 3)) return 2;
+        for (i = 0; i < nprior; i++) ins[3 + i] = prior_paths[i];
+        if (!cli_outputs_distinct("fit", &outp, 1, ins, 3 + nprior)) return 2;
     }
     if (!cli_read_bvh("fit", skel, &s, &text, &len, &motion_at, &motion_line)) return 1;
     values = (ia_fix *)calloc((size_t)s.nchannels + 1, sizeof *values);
@@ -368,7 +418,15 @@ int ia_cmd_fit(int argc, char **argv)
     if (!work) { fprintf(stderr, "invanim fit: out of memory\n"); goto done; }
     ia_fit_default_params(&fp);
     if (depth_search) fp.depth_evals = 12;
-    st = ia_fit_pose(&s, &cam, obs, nobs, &init, &fp, work, need, &out, &rep);
+    if (nprior) {
+        if (!cli_prior_load("fit", skel, &s, prior_paths, nprior, &prior)) goto done;
+        prior.pr.mode = prior_mode;
+        prior.pr.k = 0;
+        prior.pr.weight = ia_fix_from_double(prior_weight);
+        prior.pr.shrink = prior_mode == IA_PRIOR_EIGEN ? ia_fix_from_double(IA_PRIOR_SHRINK) : 0;
+        fp.prior_weight = ia_fix_from_double(IA_PRIOR_INIT_WEIGHT);
+    }
+    st = ia_fit_pose_prior(&s, &cam, obs, nobs, &init, &fp, nprior ? &prior.pr : NULL, work, need, &out, &rep);
     if (st != IA_OK && st != IA_ERR_NOCONV) {
         fprintf(stderr, "invanim fit: %s%s\n", ia_strerror(st),
                 st == IA_ERR_ARG ? " (is every clicked joint in front of the camera?)" : "");
@@ -408,6 +466,7 @@ int ia_cmd_fit(int argc, char **argv)
     if (!cli_commit_tmp("fit", outp, f, tmp)) goto done;
     rc = 0;
 done:
+    cli_prior_free(&prior);
     free(line);
     free(work);
     free(obs);
