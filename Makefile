@@ -17,6 +17,7 @@
 #   make bench-recognise   gestures and motion on the eigenplane against baselines
 #   make bench-recognize-routines  recognising routines of real motion
 #   make bench-recover   hidden legs and arms recovered from a motion database
+#   make bench-track-prior  bench-track's clips tracked with track --prior
 #   make bench-sound     motion from sound: the Tang 2018 dances, leave one out
 #   make dance-demo      learn from 8 dances, dance to the 9th's music, MP4
 #   make test-devices    checks on real devices when there are any (GPIO chips)
@@ -84,7 +85,7 @@ TEST_BIN   := $(addprefix $(B)/tests/,$(TEST_NAMES))
 TEST_BIN_F := $(addsuffix _float,$(TEST_BIN))
 
 .PHONY: bench-sound dance-demo
-.PHONY: all lib cli test test-config test-devices test-devices-gpio FORCE demo bench bench-watch bench-fk bench-fit bench-track bench-recover bench-parse bench-recognise bench-recognize-routines fuzz cross install clean check-cxx test-float bench-previs previs
+.PHONY: all lib cli test test-config test-devices test-devices-gpio FORCE demo bench bench-watch bench-fk bench-fit bench-track bench-track-prior bench-recover bench-parse bench-recognise bench-recognize-routines fuzz cross install clean check-cxx test-float bench-previs previs
 
 all: $(B)/libinvanim.a $(B)/invanim $(B)/examples/tea check-cxx
 
@@ -276,7 +277,7 @@ $(B)/tests/test_gpio_fake%: tests/test_gpio.c tests/test.h tests/fake_gpiod.h $(
 # Float builds first: they write the oracle the fixed builds compare with.
 test: $(TEST_BIN_F) $(TEST_BIN) $(LC_TEST_BIN) $(GPIO_FAKES) $(GPIO_FAKE_CHECK) $(B)/invanim $(B)/invanim_float $(B)/y4m_loop $(B)/eval_track $(B)/eval_recover $(B)/examples/tea $(B)/make_routine $(REC_TOOLS) check-cxx
 	@$(LC_TEST_NOTE)
-	@IA_BUILD=$(B) PYTHON=$(PYTHON) sh tests/run.sh $(B) $(TEST_BIN_F) $(TEST_BIN) $(LC_TEST_BIN) $(GPIO_FAKES) tests/cli_test.sh tests/prim_cli_test.sh tests/eval_track_test.sh tests/track_small.sh tests/routines_small.sh tests/recognise_small.sh tests/pcfg_ref.sh tests/watch_cli_test.sh tests/bad_inputs.sh tests/newcomer_test.sh tests/recover_test.sh tests/fit_prior_test.sh tests/previs_test.sh tests/sound_cli_test.sh $(PORT_E2E)
+	@IA_BUILD=$(B) PYTHON=$(PYTHON) sh tests/run.sh $(B) $(TEST_BIN_F) $(TEST_BIN) $(LC_TEST_BIN) $(GPIO_FAKES) tests/cli_test.sh tests/prim_cli_test.sh tests/eval_track_test.sh tests/track_small.sh tests/routines_small.sh tests/recognise_small.sh tests/pcfg_ref.sh tests/watch_cli_test.sh tests/bad_inputs.sh tests/newcomer_test.sh tests/recover_test.sh tests/prior_test.sh tests/previs_test.sh tests/sound_cli_test.sh $(PORT_E2E)
 
 # ---- the ports end to end, and against what boards ship ----------------
 # tests/gpio_emul_test.sh: the GPIO alarm through every backend this build
@@ -376,6 +377,7 @@ bench-previs: $(B)/invanim
 bench-fit: $(B)/tests/test_fit $(B)/tests/test_fit_prior
 	@$(B)/tests/test_fit 2>/dev/null | grep -E "fits;|centroid-aligned|target|all clips|0.4 s earlier"
 	@$(B)/tests/test_fit_prior --all 2>/dev/null | grep -E "^fit prior"
+	@sh tests/bench_prior_cost.sh $(B)
 
 # Motion from sound (the paper's 5.3) on the Tang 2018 dances: leave one
 # dance out over the 9, the paper's eq. (10) against the models with the
@@ -416,6 +418,13 @@ $(B)/bench_fk: tests/bench_fk.c $(B)/libinvanim.a
 # keyframe-only baseline (skipped without the data; --small: the make-test case).
 bench-track: $(B)/invanim $(B)/eval_track
 	@sh tests/bench_track.sh $(B)
+
+# The motion-database prior on bench-track's clips (track --prior, the
+# database never the clip: see tests/bench_track.sh), against the runs
+# without it; mean, max and p95 against the issue's targets.
+.PHONY: bench-track-prior
+bench-track-prior: $(B)/invanim $(B)/eval_track
+	@IA_BENCH_PRIOR=1 sh tests/bench_track.sh $(B)
 
 # The tracker against its keyframes on slow motion (waves, raises): the
 # tracked mean at most the slerped keyframes' + 0.5% of body height.

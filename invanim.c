@@ -5414,6 +5414,7 @@ void ia_track_default_params(ia_track_params *p)
     p->damping = IA_FIX(16.0);
     p->robust = IA_FIX(8.0);
     p->max_samples = INVANIM_TRACK_MAX_SAMPLES;
+    p->prior = NULL;
 }
 
 #define IA__TRK_WORK(w, h, ndof)                                                                  \
@@ -5689,9 +5690,39 @@ static ia__acc ia__trk_share(ia__acc v, uint32_t num, int den)
 /* One Gauss-Newton step at level l from f->world (the current estimate):
  * accumulate, solve, write the increments (normalised units) into f->y.
  * *rms receives the mean absolute residual (gray), *used the samples used. */
+/* The motion database's prior at the current estimate (f->world): per
+ * node its deviation from the prior's target, log(T^T R) (R its local
+ * rotation), and its weight (the prior's times the part's share; 0: none).
+ * Linearised as the fitter's: d(R exp(w)) ~ d + w. */
+static void ia__trk_prior(const ia__trk *f, ia_vec3 *dv, ia_fix *w)
+{
+    ia_pose q;
+    ia_rot3 tgt[INVANIM_MAX_JOINTS], rt;
+    ia_fix pw[INVANIM_MAX_JOINTS];
+    const ia_skeleton *s = f->s;
+    int j;
+    for (j = 0; j < s->njoints; j++) {
+        int pj = s->j[j].parent;
+        w[j] = 0;
+        q.pos[j] = f->world[j].t;
+        if (pj < 0) { q.rot[j] = f->world[j].r; continue; }
+        ia_rot3_transpose(&f->world[pj].r, &rt);
+        ia_rot3_mul(&rt, &f->world[j].r, &q.rot[j]);
+        ia_rot3_orthonormalize(&q.rot[j]);
+    }
+    if (ia_pose_prior_rotations(f->p->prior, s, &q, tgt, pw) != IA_OK) return;
+    for (j = 0; j < s->njoints; j++) {
+        if (f->rcol[j] < 0 || pw[j] <= 0) continue;
+        dv[j] = ia__fit_dev(&tgt[j], &q.rot[j]);
+        w[j] = ia_fix_mul(pw[j], f->share[j]);
+    }
+}
+
 static ia_status ia__trk_step(ia__trk *f, const ia_pyramid *next, int l, const ia_track_anchor *anc,
                               int nanc, int solve, ia__acc *cost, ia_fix *rms, int *used)
 {
+    ia_vec3 pdv[INVANIM_MAX_JOINTS];
+    ia_fix pwt[INVANIM_MAX_JOINTS];
     ia__acc csum = IA__ACC_ZERO, cextra = IA__ACC_ZERO;
     const ia_skeleton *s = f->s;
     const int n = f->n, lw = next ? next->img[l].width : 0, lh = next ? next->img[l].height : 0;
@@ -5820,6 +5851,19 @@ static ia_status ia__trk_step(ia__trk *f, const ia_pyramid *next, int l, const i
      * units: damping gray levels per radian or per L) and the anchors'
      * misses join the mean data cost. */
     for (k = 0; k < n; k++) cextra = ia__acc_add(cextra, ia__prod(ia_fix_mul(f->dk[k], f->tot[k]), ia_fix_mul(f->dk[k], f->tot[k])), &ovf);
+    if (f->p->prior) {
+        ia__trk_prior(f, pdv, pwt);
+        for (j = 0; j < s->njoints; j++) {
+            ia_fix e0, e1, e2;
+            if (pwt[j] <= 0) continue;
+            e0 = ia_fix_mul(pwt[j], pdv[j].x);
+            e1 = ia_fix_mul(pwt[j], pdv[j].y);
+            e2 = ia_fix_mul(pwt[j], pdv[j].z);
+            cextra = ia__acc_add(cextra, ia__prod(e0, e0), &ovf);
+            cextra = ia__acc_add(cextra, ia__prod(e1, e1), &ovf);
+            cextra = ia__acc_add(cextra, ia__prod(e2, e2), &ovf);
+        }
+    }
     for (i = 0; i < nanc; i++) {
         const ia_track_anchor *an = &anc[i];
         ia_vec3 miss;
@@ -6052,6 +6096,22 @@ static ia_status ia__trk_step(ia__trk *f, const ia_pyramid *next, int l, const i
         }
     }
     for (k = 0; k < n; k++) f->active[k] = f->nrm[(size_t)k * n + k] != IA__ACC_ZERO;
+    /* The database prior's rows (as the damping's, in the solve's units):
+     * (pw / gs)^2 on the diagonal, -(pw / gs)^2 d on the right. */
+    if (f->p->prior)
+        for (j = 0; j < s->njoints; j++) {
+            ia_fix dw, dv3[3];
+            ia__acc dd;
+            if (pwt[j] <= 0) continue;
+            dw = ia_fix_div(pwt[j], gs);
+            dd = ia__prod(dw, dw);
+            dv3[0] = pdv[j].x; dv3[1] = pdv[j].y; dv3[2] = pdv[j].z;
+            for (k = 0; k < 3; k++) {
+                int c2 = f->rcol[j] + k;
+                f->nrm[(size_t)c2 * n + c2] = ia__acc_add(f->nrm[(size_t)c2 * n + c2], dd, &ovf);
+                f->rhs[c2] = ia__acc_add(f->rhs[c2], -ia__prod(ia_fix_mul(dw, dw), dv3[k]), &ovf);
+            }
+        }
     /* Damping (Tikhonov toward no motion), Jacobi scaling, Cholesky. */
     {
         for (k = 0; k < n; k++) {

@@ -861,6 +861,11 @@ typedef struct ia_track_params {
                            levels; Tukey's biweight at 4 times it on the
                            finest), gray levels (8) */
     int max_samples;    /* at most INVANIM_TRACK_MAX_SAMPLES (the default) */
+    const struct ia_pose_prior *prior; /* the motion database's prior
+                           (section 22's ia_pose_prior; its weight in this
+                           struct's damping units, gray levels of mean
+                           residual per radian, times each part's share as
+                           the damping is): NULL (the default), none */
 } ia_track_params;
 void ia_track_default_params(ia_track_params *p);
 

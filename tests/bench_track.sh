@@ -38,6 +38,12 @@
 # IA_BENCH_EVERY=48 for keyframes at the same moments).
 # The table's depth and across columns split each node's error along the
 # camera's viewing ray and across it (eval_track --camera).
+# IA_BENCH_PRIOR=1 (make bench-track-prior): also a run with --prior, the
+# database never holding the clip: a Bandai walk, the walks of the other
+# three styles; the Bandai kick (no other take of it), every dataset-2
+# action of those styles; a CMU clip, the same subject's other clips
+# (none for 01_01: not run).  Prints its mean, max and p95 against the
+# issue's targets (mean <= 1.5%, max <= half the keyframes-alone max).
 b=build
 small=0
 slow=0
@@ -241,13 +247,29 @@ printf '%s\n' "$clips" | while read -r name file start nfr step upc set; do
     continue
   fi
   ran=
-  for run in corr plain ground; do
+  pdb=
+  if [ -n "$IA_BENCH_PRIOR" ]; then
+    bd=$m/bandai
+    case $name in
+      bandai_walk*) pdb=$(ls $bd/dataset-2-styles/dataset-2_walk_feminine_0*.bvh $bd/dataset-2-styles/dataset-2_walk_youthful_0*.bvh \
+                        $bd/dataset-2-active/dataset-2_walk_active_0*.bvh) ;;
+      bandai_kick) pdb=$(ls $bd/dataset-2-styles/*_feminine_0*.bvh $bd/dataset-2-styles/*_youthful_0*.bvh \
+                        $bd/dataset-2-active/*_active_0*.bvh) ;;
+      cmu_131_03) pdb="$m/cmu/131_01.bvh $m/cmu/131_02.bvh" ;;
+      cmu_131_01) pdb="$m/cmu/131_02.bvh $m/cmu/131_03.bvh" ;;
+    esac
+  fi
+  runs="corr plain ground"
+  [ -n "$pdb" ] && runs="$runs prior"
+  [ -n "$IA_BENCH_PRIOR" ] && runs="corr${pdb:+ prior}"
+  for run in $runs; do
     [ $small = 1 ] && [ $run = ground ] && continue
     [ $slow = 1 ] && [ $run != corr ] && continue
     case $run in
       corr) extra= ;;
       plain) extra=--no-correction ;;
       ground) extra="--ground $g" ;;
+      prior) extra="--prior $pdb" ;;
     esac
     rm -f "$c.$run.bvh"
     t0=$(now)
@@ -277,6 +299,16 @@ printf '%s\n' "$clips" | while read -r name file start nfr step upc set; do
   case "$ran" in *ground*)
     lg=$("$ev" "$c.truth.bvh" "$c.ground.bvh" $common --ground "$g" --fps "$fps_ground" --targets ground) || exit 1
     echo "$lg" | sed -n '1s/^/  ground:    /p' ;;
+  esac
+  case "$ran" in *prior*)
+    lpr=$("$ev" "$c.truth.bvh" "$c.prior.bvh" $common --fps "$fps_prior" --targets none) || exit 1
+    echo "$lpr" | sed -n '1s/^/  prior:     /p'
+    pm=$(field mean "$lpr" 1); px=$(field max "$lpr" 1); pp=$(field p95 "$lpr" 1); bx=$(field max "$lpr" 2)
+    cm=$(field mean "$lc" 1); cx=$(field max "$lc" 1); cp=$(field p95 "$lc" 1)
+    v1=FAIL; awk -v a="$pm" 'BEGIN { exit !(a <= 1.5) }' && v1=PASS
+    v2=FAIL; awk -v a="$px" -v b="$bx" 'BEGIN { exit !(a <= b / 2) }' && v2=PASS
+    echo "$tag: prior $name: mean $pm% (without --prior $cm%) target <= 1.5%: $v1; max $px% (without $cm%, keyframes alone $bx%) target <= $bx/2: $v2; p95 $pp% (without $cp%)" | sed "s/(without $cm%, keyframes/(without $cx%, keyframes/"
+    ;;
   esac
   if [ -z "$lc$lp$lg" ]; then
     lb=$("$ev" "$c.truth.bvh" "$c.truth.bvh" $common --targets none) || exit 1

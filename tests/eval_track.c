@@ -118,8 +118,15 @@ typedef struct metrics {
     double mean, max, angle, end, endmax, pen, slide, slidemax;
     double depth, across; /* with an eye: along and across the viewing ray */
     double max_depth, max_across; /* the max's own error split the same way */
+    double p95; /* the 95th percentile of the node errors over every frame */
     int max_node, max_frame, contacts, have_eye;
 } metrics;
+
+static int cmp_double(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return x < y ? -1 : x > y;
+}
 
 static void die_oom(void)
 {
@@ -505,14 +512,17 @@ static void metrics_of(const motion *tr, const motion *est, int n, const keyfram
 {
     int nj = tr->s.njoints, f, j, i, nint = 0, nrot = 0, runs = 0;
     double sum = 0, asum = 0, esum = 0, dsum = 0, csum = 0;
+    double *all = (double *)malloc(sizeof *all * ((size_t)n * (size_t)nj + 1));
     memset(m, 0, sizeof *m);
     m->max_node = m->max_frame = -1;
+    if (!all) die_oom();
     for (f = 0; f < n; f++) {
         const double *a = tr->world + (size_t)f * 3 * (size_t)nj, *b = est->world + (size_t)f * 3 * (size_t)nj;
         const node_pose *pa = tr->pose + (size_t)f * (size_t)nj, *pb = est->pose + (size_t)f * (size_t)nj;
         for (j = 0; j < nj; j++) {
             double d = dist3(a + 3 * j, b + 3 * j), along = 0, across = 0;
             sum += d;
+            all[(size_t)f * (size_t)nj + (size_t)j] = d;
             if (eye) {
                 /* e = b - a split along the unit ray from the eye to a. */
                 double r[3], e[3], rl, c2;
@@ -543,6 +553,11 @@ static void metrics_of(const motion *tr, const motion *est, int n, const keyfram
     m->depth = 100 * dsum / ((double)n * nj) / H;
     m->across = 100 * csum / ((double)n * nj) / H;
     m->max = 100 * m->max / H;
+    if (n * nj > 0) {
+        qsort(all, (size_t)n * (size_t)nj, sizeof *all, cmp_double);
+        m->p95 = 100 * all[(size_t)(0.95 * ((double)n * nj - 1) + 0.5)] / H;
+    }
+    free(all);
     m->max_depth = 100 * m->max_depth / H;
     m->max_across = 100 * m->max_across / H;
     m->angle = nrot ? asum / nrot * 180 / 3.14159265358979323846 : 0;
@@ -642,6 +657,7 @@ static void print_fields(const metrics *m, const motion *tr)
     if (m->have_eye)
         printf(" depth=%.3f%% across=%.3f%% max_depth=%.2f%% max_across=%.2f%%", m->depth, m->across,
                m->max_depth, m->max_across);
+    printf(" p95=%.2f%%", m->p95);
 }
 
 static void target(const char *label, const char *what, int pass, const char *fmt, double a, double b)

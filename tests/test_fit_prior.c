@@ -31,8 +31,14 @@
  *                       [--clip BVH --db BVH...]
  *   --all    every bench row (make bench-fit)
  *   --clip   one clip against the listed database (tuning)
+ *   --cost N N calls of ia_pose_prior_rotations on a 1,000-sample
+ *            database (--mode), callgrind's subject
+ *            (tests/bench_prior_cost.sh)
  */
 #include "tests/test.h"
+/* Usage: test_fit_prior [--all] [--weight W] [--mode nearest|eigen]
+ *        [--init-weight W] [--shrink S] [--k K] [--cost N]
+ *        [--clip BVH --db BVH...] */
 
 static uint64_t lcg_s = 0x9E3779B97F4A7C15ull;
 static uint32_t rnd32(void)
@@ -98,7 +104,8 @@ static int each_frame(const char *path, const ia_skeleton *want, int (*fn)(const
     return ok;
 }
 static int ref_fn(const ia_skeleton *s, const ia_pose *p) { ia_db_ref_add(&db, s, p); return 1; }
-static int add_fn(const ia_skeleton *s, const ia_pose *p) { return ia_db_add(&db, s, p) == IA_OK; }
+static int db_cap = 20000; /* samples kept (--cost: 1000; the rest of the clips left out) */
+static int add_fn(const ia_skeleton *s, const ia_pose *p) { return db.n >= db_cap || ia_db_add(&db, s, p) == IA_OK; }
 
 static int build_db(const ia_skeleton *s, char **paths, int n)
 {
@@ -432,7 +439,7 @@ int main(int argc, char **argv)
     const char *data = ia_t_data_dir();
     const char *clip = NULL, *modes = "eigen";
     static char *dbp[256];
-    int ndb = 0, all = 0, i;
+    int ndb = 0, all = 0, i, cost_mode = 0;
     double weight = IA_PRIOR_WEIGHT;
     ia_pose_prior pr;
     static ia_skeleton s;
@@ -451,10 +458,42 @@ int main(int argc, char **argv)
         else if (!strcmp(argv[i], "--k") && i + 1 < argc) pr.k = atoi(argv[++i]);
         else if (!strcmp(argv[i], "--shrink") && i + 1 < argc) pr.shrink = X(atof(argv[++i]));
         else if (!strcmp(argv[i], "--clip") && i + 1 < argc) clip = argv[++i];
+        else if (!strcmp(argv[i], "--cost") && i + 1 < argc) cost_mode = atoi(argv[++i]);
         else if (!strcmp(argv[i], "--db")) { while (i + 1 < argc && argv[i + 1][0] != '-' && ndb < 256) dbp[ndb++] = argv[++i]; }
     }
     pr.db = &db; pr.weight = X(weight);
     pr.mode = !strcmp(modes, "eigen") ? IA_PRIOR_EIGEN : IA_PRIOR_NEAREST;
+    if (cost_mode) {
+        /* callgrind's subject (tests/bench_prior_cost.sh): n calls of the
+         * prior's per-evaluation work on a 1,000-sample database of walks */
+        static ia_pose p;
+        static ia_rot3 tg[INVANIM_MAX_JOINTS];
+        static ia_fix w[INVANIM_MAX_JOINTS], vals[INVANIM_MAX_JOINTS * 6];
+        char path[700], *text;
+        size_t at;
+        int line, k;
+        ia_bvh_error err;
+        ia_bvh_reader rd;
+        if (!data) { SKIP("../shared/data absent"); return TEST_END(); }
+        snprintf(path, sizeof path, "%s/mocap/bandai/dataset-1/dataset-1_walk_normal_001.bvh", data);
+        if (!load_skeleton(path, &s)) { SKIP("%s absent", path); return TEST_END(); }
+        db_cap = 1000;
+        ndb = style_db(data, "walk", 3, dbp);
+        CHECK(build_db(&s, dbp, ndb));
+        CHECK_EQ_INT(db.n, 1000);
+        text = ia_t_slurp(path, NULL);
+        CHECK(ia_bvh_parse(text, strlen(text), &s, &at, &line, &err) == IA_OK);
+        ia_bvh_reader_init(&rd, text, strlen(text), at, line);
+        CHECK(ia_bvh_next_frame(&rd, &s, vals, &err) == IA_OK);
+        free(text);
+        ia_pose_from_channels(&s, vals, &p);
+        pr.mode = !strcmp(modes, "eigen") ? IA_PRIOR_EIGEN : IA_PRIOR_NEAREST;
+        pr.shrink = pr.mode == IA_PRIOR_EIGEN ? X(IA_PRIOR_SHRINK) : 0;
+        for (k = 0; k < cost_mode; k++) CHECK(ia_pose_prior_rotations(&pr, &s, &p, tg, w) == IA_OK);
+        printf("prior cost: %d calls, %s, %d samples of %d dims, IA_DB_BYTES %zu\n", cost_mode, modes, db.n, db.dim,
+               (size_t)IA_DB_BYTES(db.n, db.dim));
+        return TEST_END();
+    }
     if (clip) {
         row r;
         if (!load_skeleton(clip, &s) || !build_db(&s, dbp, ndb)) { CHECK_MSG(0, "%s: cannot load", clip); return TEST_END(); }

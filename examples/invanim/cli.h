@@ -231,5 +231,14 @@ typedef struct cli_prior {
 } cli_prior;
 int cli_prior_load(const char *sub, const char *skel_path, const ia_skeleton *s, char **paths, int n,
                    cli_prior *out);
+/* --prior DB.bvh [DB.bvh ...], --prior-weight W (0.01..1000), --prior-mode
+ * eigen|nearest at argv[*i]: 1 taken (*i past it), 0 not one of them, -1
+ * bad usage (printed).  paths point into argv. */
+typedef struct cli_prior_opts {
+    char *paths[CLI_PRIOR_MAX_FILES];
+    int n, mode;
+    double weight;
+} cli_prior_opts;
+int cli_prior_arg(const char *sub, int argc, char **argv, int *i, cli_prior_opts *o);
 void cli_prior_free(cli_prior *p);
 #endif

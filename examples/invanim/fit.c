@@ -296,9 +296,8 @@ int ia_cmd_fit(int argc, char **argv)
     ia_status st;
     void *work = NULL;
     FILE *f;
-    int depth_search = 0, frame_arg = -1, nprior = 0, prior_mode = IA_PRIOR_EIGEN;
-    double prior_weight = FIT_PRIOR_WEIGHT;
-    static char *prior_paths[CLI_PRIOR_MAX_FILES];
+    int depth_search = 0, frame_arg = -1;
+    static cli_prior_opts po;
     static cli_prior prior;
 
     if (cli_wants_help(argc, argv)) {
@@ -306,39 +305,16 @@ int ia_cmd_fit(int argc, char **argv)
         return 0;
     }
     prior.mem = NULL;
+    po.n = 0;
+    po.mode = IA_PRIOR_EIGEN;
+    po.weight = FIT_PRIOR_WEIGHT;
     for (i = 1; i < argc; i++) {
         const char **dst;
         if (!strcmp(argv[i], "--depth-search")) { depth_search = 1; continue; }
-        if (!strcmp(argv[i], "--prior")) {
-            int before = nprior;
-            while (i + 1 < argc && !(argv[i + 1][0] == '-' && argv[i + 1][1])) {
-                if (nprior == CLI_PRIOR_MAX_FILES) {
-                    fprintf(stderr, "invanim fit: --prior: more than %d files\n", CLI_PRIOR_MAX_FILES);
-                    return 2;
-                }
-                prior_paths[nprior++] = argv[++i];
-            }
-            if (nprior == before) {
-                fprintf(stderr, "invanim fit: --prior: no BVH file after it\n");
-                return 2;
-            }
-            continue;
-        }
-        if (!strcmp(argv[i], "--prior-weight")) {
-            const char *wv = cli_value("fit", argc, argv, &i);
-            if (!wv || !cli_double("fit", "--prior-weight", wv, 0.01, 1000, &prior_weight)) return 2;
-            continue;
-        }
-        if (!strcmp(argv[i], "--prior-mode")) {
-            const char *mv = cli_value("fit", argc, argv, &i);
-            if (!mv) return 2;
-            if (!strcmp(mv, "eigen")) prior_mode = IA_PRIOR_EIGEN;
-            else if (!strcmp(mv, "nearest")) prior_mode = IA_PRIOR_NEAREST;
-            else {
-                fprintf(stderr, "invanim fit: --prior-mode: '%s' is not eigen or nearest\n", mv);
-                return 2;
-            }
-            continue;
+        {
+            int pa = cli_prior_arg("fit", argc, argv, &i, &po);
+            if (pa < 0) return 2;
+            if (pa) continue;
         }
         if (!strcmp(argv[i], "--frame")) {
             const char *fv = cli_value("fit", argc, argv, &i);
@@ -371,8 +347,8 @@ int ia_cmd_fit(int argc, char **argv)
     {
         static const char *ins[3 + CLI_PRIOR_MAX_FILES];
         ins[0] = skel; ins[1] = pts; ins[2] = initp;
-        for (i = 0; i < nprior; i++) ins[3 + i] = prior_paths[i];
-        if (!cli_outputs_distinct("fit", &outp, 1, ins, 3 + nprior)) return 2;
+        for (i = 0; i < po.n; i++) ins[3 + i] = po.paths[i];
+        if (!cli_outputs_distinct("fit", &outp, 1, ins, 3 + po.n)) return 2;
     }
     if (!cli_read_bvh("fit", skel, &s, &text, &len, &motion_at, &motion_line)) return 1;
     values = (ia_fix *)calloc((size_t)s.nchannels + 1, sizeof *values);
@@ -418,15 +394,14 @@ int ia_cmd_fit(int argc, char **argv)
     if (!work) { fprintf(stderr, "invanim fit: out of memory\n"); goto done; }
     ia_fit_default_params(&fp);
     if (depth_search) fp.depth_evals = 12;
-    if (nprior) {
-        if (!cli_prior_load("fit", skel, &s, prior_paths, nprior, &prior)) goto done;
-        prior.pr.mode = prior_mode;
-        prior.pr.k = 0;
-        prior.pr.weight = ia_fix_from_double(prior_weight);
-        prior.pr.shrink = prior_mode == IA_PRIOR_EIGEN ? ia_fix_from_double(IA_PRIOR_SHRINK) : 0;
+    if (po.n) {
+        if (!cli_prior_load("fit", skel, &s, po.paths, po.n, &prior)) goto done;
+        prior.pr.mode = po.mode;
+        prior.pr.weight = ia_fix_from_double(po.weight);
+        prior.pr.shrink = po.mode == IA_PRIOR_EIGEN ? ia_fix_from_double(IA_PRIOR_SHRINK) : 0;
         fp.prior_weight = ia_fix_from_double(IA_PRIOR_INIT_WEIGHT);
     }
-    st = ia_fit_pose_prior(&s, &cam, obs, nobs, &init, &fp, nprior ? &prior.pr : NULL, work, need, &out, &rep);
+    st = ia_fit_pose_prior(&s, &cam, obs, nobs, &init, &fp, po.n ? &prior.pr : NULL, work, need, &out, &rep);
     if (st != IA_OK && st != IA_ERR_NOCONV) {
         fprintf(stderr, "invanim fit: %s%s\n", ia_strerror(st),
                 st == IA_ERR_ARG ? " (is every clicked joint in front of the camera?)" : "");

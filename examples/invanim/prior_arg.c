@@ -110,10 +110,47 @@ int cli_prior_load(const char *sub, const char *skel_path, const ia_skeleton *s,
         goto fail;
     }
     out->pr.db = &out->db;
+    out->pr.k = 0;
     return 1;
 fail:
     free(out->mem);
     out->mem = NULL;
+    return 0;
+}
+
+int cli_prior_arg(const char *sub, int argc, char **argv, int *i, cli_prior_opts *o)
+{
+    const char *a = argv[*i], *v;
+    if (!strcmp(a, "--prior")) {
+        int before = o->n;
+        while (*i + 1 < argc && !(argv[*i + 1][0] == '-' && argv[*i + 1][1])) {
+            if (o->n == CLI_PRIOR_MAX_FILES) {
+                fprintf(stderr, "invanim %s: --prior: more than %d files\n", sub, CLI_PRIOR_MAX_FILES);
+                return -1;
+            }
+            o->paths[o->n++] = argv[++*i];
+        }
+        if (o->n == before) {
+            fprintf(stderr, "invanim %s: --prior: no BVH file after it\n", sub);
+            return -1;
+        }
+        return 1;
+    }
+    if (!strcmp(a, "--prior-weight")) {
+        if (!(v = cli_value(sub, argc, argv, i)) || !cli_double(sub, "--prior-weight", v, 0.01, 1000, &o->weight))
+            return -1;
+        return 1;
+    }
+    if (!strcmp(a, "--prior-mode")) {
+        if (!(v = cli_value(sub, argc, argv, i))) return -1;
+        if (!strcmp(v, "eigen")) o->mode = IA_PRIOR_EIGEN;
+        else if (!strcmp(v, "nearest")) o->mode = IA_PRIOR_NEAREST;
+        else {
+            fprintf(stderr, "invanim %s: --prior-mode: '%s' is not eigen or nearest\n", sub, v);
+            return -1;
+        }
+        return 1;
+    }
     return 0;
 }
 

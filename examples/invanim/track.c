@@ -2,6 +2,7 @@
  * invanim track VIDEO.y4m --skeleton S.bvh --camera C --keyframes KF.txt
  *               -o OUT.bvh [--rounds N] [--no-correction] [--ground Y]
  *               [--overlay OUT.y4m] [--shape SHAPE.txt] [--quiet] [--no-key-check]
+ *               [--prior DB.bvh [DB.bvh ...] [--prior-weight W] [--prior-mode M]]
  *
  * Motion capture from video (the paper's procedure): the body model is
  * tracked frame to frame between keyframes and its drift corrected against
@@ -22,10 +23,14 @@
 #include "cli.h"
 #include "ia_y4m.h"
 
+#define TRACK_PRIOR_WEIGHT 16.0
+#define TRACK_PRIOR_WEIGHT_S "16"
+
 static const char track_help[] =
     "usage: invanim track VIDEO.y4m --skeleton S.bvh --camera C --keyframes KF.txt -o OUT.bvh\n"
     "                     [--rounds N] [--no-correction] [--ground Y] [--overlay OUT.y4m]\n"
     "                     [--shape SHAPE.txt] [--quiet] [--no-key-check]\n"
+    "                     [--prior DB.bvh [DB.bvh ...] [--prior-weight W] [--prior-mode M]]\n"
     "\n"
     "Track the body through a video from keyframes (the paper's procedure).  Between\n"
     "each pair of consecutive keyframes the pose is followed frame to frame from the\n"
@@ -72,6 +77,17 @@ static const char track_help[] =
     "                     keyframes-alone brightness residual is at most 1.35 times\n"
     "                     the track's keeps the keyframes alone: on slow motion the\n"
     "                     track's noise would make it worse than they are)\n"
+    ;
+static const char track_help_prior[] =
+    "  --prior DB.bvh ... keep every tracked pose near a motion database, as fit\n"
+    "                     --prior does: every frame of the clips (the skeleton's\n"
+    "                     joints, parents and channels); each part's rotation pulled\n"
+    "                     toward the database's pose, W gray levels of mean residual\n"
+    "                     per radian (the tracker's damping units: it has 24), times\n"
+    "                     the part's share of the samples as the damping is\n"
+    "  --prior-weight W   0.01..1000 (default " TRACK_PRIOR_WEIGHT_S ")\n"
+    "  --prior-mode M     eigen (default; the pose projected on the database's 12 KL\n"
+    "                     axes) or nearest (the database frame nearest the pose)\n"
     "\n"
     "Outputs are written to temporary files renamed into place when complete.\n"
     "stderr shows a progress bar when it is a terminal, and at the end a summary:\n"
@@ -659,14 +675,24 @@ int ia_cmd_track(int argc, char **argv)
     size_t len, motion_at, hl;
     int i, motion_line, rounds = 0, correct = 1, use_ground = 0, rc = 1, failed, key_check = 1;
     double ground = 0, t0 = cli_now_us();
+    static cli_prior_opts po;
+    static cli_prior prior;
 
     memset(r, 0, sizeof *r);
+    prior.mem = NULL;
+    po.n = 0;
+    po.mode = IA_PRIOR_EIGEN;
+    po.weight = TRACK_PRIOR_WEIGHT;
     if (cli_wants_help(argc, argv)) {
         fputs(track_help, stdout);
+        fputs(track_help_prior, stdout);
         return 0;
     }
     for (i = 1; i < argc; i++) {
         const char *a = argv[i];
+        int pa = cli_prior_arg("track", argc, argv, &i, &po);
+        if (pa < 0) return 2;
+        if (pa) continue;
         if (!strcmp(a, "--skeleton")) {
             if (!(skel = cli_value("track", argc, argv, &i))) return 2;
         } else if (!strcmp(a, "--camera")) {
@@ -721,10 +747,12 @@ int ia_cmd_track(int argc, char **argv)
         if (k <= 0) return k ? 1 : 2;
     }
     {
-        const char *outs[2], *ins[4];
+        static const char *ins[4 + CLI_PRIOR_MAX_FILES];
+        const char *outs[2];
         outs[0] = outp; outs[1] = ovl;
         ins[0] = r->video; ins[1] = skel; ins[2] = r->kf_path; ins[3] = shape_path;
-        if (!cli_outputs_distinct("track", outs, 2, ins, 4)) return 2;
+        for (i = 0; i < po.n; i++) ins[4 + i] = po.paths[i];
+        if (!cli_outputs_distinct("track", outs, 2, ins, 4 + po.n)) return 2;
     }
     if (!cli_read_bvh("track", skel, &r->s, &text, &len, &motion_at, &motion_line)) return 1;
     free(text); /* only the hierarchy is used */
@@ -752,6 +780,13 @@ int ia_cmd_track(int argc, char **argv)
     if (rounds) r->ip.rounds = rounds;
     r->ip.correct = correct;
     r->ip.check_keys = key_check;
+    if (po.n) {
+        if (!cli_prior_load("track", skel, &r->s, po.paths, po.n, &prior)) goto done;
+        prior.pr.mode = po.mode;
+        prior.pr.weight = ia_fix_from_double(po.weight);
+        prior.pr.shrink = po.mode == IA_PRIOR_EIGEN ? ia_fix_from_double(IA_PRIOR_SHRINK) : 0;
+        r->ip.frame.prior = &prior.pr;
+    }
     if (use_ground) {
         r->ip.use_ground = 1;
         r->ip.ground_y = ia_fix_from_double(ground);
@@ -825,6 +860,7 @@ int ia_cmd_track(int argc, char **argv)
                 r->noconv ? "; warning: some corrections did not converge" : "");
     rc = 0;
 done:
+    cli_prior_free(&prior);
     progress_clear(&r->pg);
     if (r->out) cli_abort_tmp(r->out, tmp);
     else free(tmp);
