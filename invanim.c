@@ -9762,11 +9762,13 @@ void ia_posevec_rotations(const ia_skeleton *s, const ia_posevec_layout *l, cons
     for (j = 1; j < l->njoints; j++) rot[j] = p->rot[l->joint[j]];
 }
 
-void ia_posevec(const ia_skeleton *s, const ia_posevec_layout *l, const ia_pose *p, ia_fix *v)
+/* ia_posevec, and the pelvis's heading in *heading (may be NULL). */
+static void ia__posevec_heading(const ia_skeleton *s, const ia_posevec_layout *l, const ia_pose *p, ia_fix *v,
+                                ia_fix *heading)
 {
     ia_rot3 rot[INVANIM_MAX_JOINTS], t, rt;
     int j;
-    ia_posevec_rotations(s, l, p, rot, NULL);
+    ia_posevec_rotations(s, l, p, rot, heading);
     for (j = 0; j < l->njoints; j++) {
         ia_vec3 r;
         if (l->has_ref) {
@@ -9778,6 +9780,11 @@ void ia_posevec(const ia_skeleton *s, const ia_posevec_layout *l, const ia_pose 
         }
         v[3 * j] = r.x; v[3 * j + 1] = r.y; v[3 * j + 2] = r.z;
     }
+}
+
+void ia_posevec(const ia_skeleton *s, const ia_posevec_layout *l, const ia_pose *p, ia_fix *v)
+{
+    ia__posevec_heading(s, l, p, v, NULL);
 }
 
 /* The position encoding: where each joint is relative to the pelvis, in
@@ -14402,26 +14409,6 @@ ia_status ia_pose_prior_target(const ia_pose_prior *pr, const ia_fix *x, ia_fix 
     return IA_ERR_ARG;
 }
 
-/* The pose vector of q (as ia_posevec) and the pelvis's heading. */
-static void ia__prior_posevec(const ia_posevec_layout *l, const ia_skeleton *s, const ia_pose *q, ia_fix *x,
-                              ia_fix *psi)
-{
-    ia_rot3 rot[INVANIM_MAX_JOINTS], t, rt;
-    int j;
-    ia_posevec_rotations(s, l, q, rot, psi);
-    for (j = 0; j < l->njoints; j++) {
-        ia_vec3 r;
-        if (l->has_ref) {
-            ia_rot3_transpose(&l->ref[j], &rt);
-            ia_rot3_mul(&rt, &rot[j], &t);
-            r = ia_rot3_to_rotvec(&t);
-        } else {
-            r = ia_rot3_to_rotvec(&rot[j]);
-        }
-        x[3 * j] = r.x; x[3 * j + 1] = r.y; x[3 * j + 2] = r.z;
-    }
-}
-
 /* The local rotations pose vector xt gives the layout's joints of q
  * (tgt[node]; the pelvis's with heading psi, in its parent's frame as q
  * has it); the other nodes untouched. */
@@ -14473,7 +14460,7 @@ ia_status ia_pose_prior_rotations(const ia_pose_prior *pr, const ia_skeleton *s,
     if (!pr || !pr->db || !s || !q || !tgt || !w) return IA_ERR_ARG;
     l = &pr->db->layout;
     if (!ia__prior_layout_ok(l, pr->db, s)) return IA_ERR_ARG;
-    ia__prior_posevec(l, s, q, x, &psi);
+    ia__posevec_heading(s, l, q, x, &psi);
     st = ia_pose_prior_target(pr, x, xt, NULL);
     if (st) return st;
     for (j = 0; j < s->njoints; j++) { w[j] = 0; ia_rot3_identity(&tgt[j]); }

@@ -23,8 +23,8 @@
 #include "cli.h"
 #include "ia_y4m.h"
 
-#define TRACK_PRIOR_WEIGHT 16.0
-#define TRACK_PRIOR_WEIGHT_S "16"
+#define TRACK_PRIOR_WEIGHT 4.0
+#define TRACK_PRIOR_WEIGHT_S "4"
 
 static const char track_help[] =
     "usage: invanim track VIDEO.y4m --skeleton S.bvh --camera C --keyframes KF.txt -o OUT.bvh\n"
