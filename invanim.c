@@ -5701,6 +5701,7 @@ static void ia__trk_prior(const ia__trk *f, ia_vec3 *dv, ia_fix *w)
     ia_fix pw[INVANIM_MAX_JOINTS];
     const ia_skeleton *s = f->s;
     int j;
+    memset(&q, 0, sizeof q);
     for (j = 0; j < s->njoints; j++) {
         int pj = s->j[j].parent;
         w[j] = 0;

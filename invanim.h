@@ -2681,9 +2681,13 @@ ia_status ia_previs_frame_still(const ia_previs_body *b, const ia_xform *worlds,
  *                     vector (Euclidean over every dim): the pose is
  *                     pulled toward something a person did;
  *   IA_PRIOR_EIGEN    the current pose vector projected on the first k
- *                     KL axes (mean + E E^T (x - mean), each coordinate
- *                     held within 3 standard deviations): only the part
- *                     off the database's eigenspace is penalised.
+ *                     KL axes (mean + E y, y = E^T (x - mean), each y_k
+ *                     held within 3 standard deviations and, with shrink,
+ *                     scaled toward the mean): mostly the part off the
+ *                     database's eigenspace is penalised.
+ * The fitter takes it through ia_fit_pose_prior; the tracker through
+ * ia_track_params.prior (the weight then in the tracker's damping units,
+ * times each part's share of the samples, as its damping).
  * The pelvis's target keeps the current heading (the pose vector has
  * none).  The cost is evaluated exactly (the nearest sample can change
  * between evaluations; LM's acceptance test compares true costs); the
@@ -2727,7 +2731,8 @@ ia_status ia_pose_prior_rotations(const ia_pose_prior *pr, const ia_skeleton *s,
 
 /* ia_fit_pose with the database prior added (pr NULL: ia_fit_pose
  * itself, the same result bit for bit).  The same work area
- * (ia_fit_work_bytes); the prior's state is on the stack (about 4 KB).
+ * (ia_fit_work_bytes); the prior's state is on the stack (about 10 KB
+ * with the default INVANIM_MAX_JOINTS).
  * IA_ERR_ARG also for a bad prior or a skeleton that is not the database
  * layout's. */
 ia_status ia_fit_pose_prior(const ia_skeleton *s, const ia_camera *c, const ia_fit_obs *obs, int nobs,
