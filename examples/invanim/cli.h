@@ -217,4 +217,28 @@ int ia_cmd_keyframes(int argc, char **argv);
 int ia_cmd_recover(int argc, char **argv);
 int ia_cmd_previs(int argc, char **argv);
 int ia_cmd_camera(int argc, char **argv);
+
+/* The motion-database prior of fit and track (prior_arg.c): --prior's
+ * clips (one skeleton, s's; the first mismatch named) as an ia_db with
+ * CLI_PRIOR_DIMS KL axes; pr.db set, the rest of pr the caller's.  0 after
+ * printing the problem. */
+#define CLI_PRIOR_DIMS 12
+#define CLI_PRIOR_MAX_FILES 4096
+typedef struct cli_prior {
+    ia_db db;
+    void *mem;
+    ia_pose_prior pr;
+} cli_prior;
+int cli_prior_load(const char *sub, const char *skel_path, const ia_skeleton *s, char **paths, int n,
+                   cli_prior *out);
+/* --prior DB.bvh [DB.bvh ...], --prior-weight W (0.01..1000), --prior-mode
+ * eigen|nearest at argv[*i]: 1 taken (*i past it), 0 not one of them, -1
+ * bad usage (printed).  paths point into argv. */
+typedef struct cli_prior_opts {
+    char *paths[CLI_PRIOR_MAX_FILES];
+    int n, mode;
+    double weight;
+} cli_prior_opts;
+int cli_prior_arg(const char *sub, int argc, char **argv, int *i, cli_prior_opts *o);
+void cli_prior_free(cli_prior *p);
 #endif

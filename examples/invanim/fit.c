@@ -1,6 +1,7 @@
 /*
  * invanim fit --skeleton S.bvh --camera C --points P.txt [--init KF.txt] -o KF.txt
  *             [--depth-search] [--frame N]
+ *             [--prior DB.bvh [DB.bvh ...] [--prior-weight W] [--prior-mode M]]
  *
  * The paper's keyframe fit, scriptable: the pose whose projection matches
  * the clicked joints (damped least squares on the reprojection error, bone
@@ -15,9 +16,13 @@
 
 #include "cli.h"
 
+#define FIT_PRIOR_WEIGHT IA_PRIOR_WEIGHT
+#define FIT_PRIOR_WEIGHT_S "32"
+
 static const char fit_help[] =
     "usage: invanim fit --skeleton S.bvh --camera C --points P.txt [--init KF.txt] -o KF.txt\n"
     "                   [--depth-search] [--frame N]\n"
+    "                   [--prior DB.bvh [DB.bvh ...] [--prior-weight W] [--prior-mode M]]\n"
     "\n"
     "Fit the body model to 2-D joint positions (the paper's keyframe fit): the\n"
     "pose whose projection through the camera matches the given joints, by\n"
@@ -44,6 +49,15 @@ static const char fit_help[] =
     "                    the camera; slightly worse from a close one)\n"
     "  --frame N         the result's frame index (0..2147483647; the video frame\n"
     "                    the clicks are from), as track's --keyframes expects it\n"
+    "  --prior DB.bvh ...  keep the pose near a motion database: every frame of\n"
+    "                    the clips (the skeleton's joints, parents and channels)\n"
+    "                    as pose vectors; each joint's rotation pulled toward the\n"
+    "                    database's pose (--prior-mode), W px per radian away\n"
+    "                    (the initial-pose prior's units: it has 8)\n"
+    "  --prior-weight W  the prior's weight, 0.01..1000 px per radian (default " FIT_PRIOR_WEIGHT_S ")\n"
+    "  --prior-mode M    eigen (default): the pose projected on the database's 12\n"
+    "                    KL axes (only the part off them costs); nearest: the\n"
+    "                    database frame nearest the pose\n"
     "  -o KF.txt         the result\n"
     "\n"
     "Keyframe files: one keyframe a line, the frame index followed by every\n"
@@ -283,14 +297,25 @@ int ia_cmd_fit(int argc, char **argv)
     void *work = NULL;
     FILE *f;
     int depth_search = 0, frame_arg = -1;
+    static cli_prior_opts po;
+    static cli_prior prior;
 
     if (cli_wants_help(argc, argv)) {
         fputs(fit_help, stdout);
         return 0;
     }
+    prior.mem = NULL;
+    po.n = 0;
+    po.mode = IA_PRIOR_EIGEN;
+    po.weight = FIT_PRIOR_WEIGHT;
     for (i = 1; i < argc; i++) {
         const char **dst;
         if (!strcmp(argv[i], "--depth-search")) { depth_search = 1; continue; }
+        {
+            int pa = cli_prior_arg("fit", argc, argv, &i, &po);
+            if (pa < 0) return 2;
+            if (pa) continue;
+        }
         if (!strcmp(argv[i], "--frame")) {
             const char *fv = cli_value("fit", argc, argv, &i);
             int fr;
@@ -320,9 +345,10 @@ int ia_cmd_fit(int argc, char **argv)
         if (k <= 0) return k ? 1 : 2;
     }
     {
-        const char *ins[3];
+        static const char *ins[3 + CLI_PRIOR_MAX_FILES];
         ins[0] = skel; ins[1] = pts; ins[2] = initp;
-        if (!cli_outputs_distinct("fit", &outp, 1, ins, 3)) return 2;
+        for (i = 0; i < po.n; i++) ins[3 + i] = po.paths[i];
+        if (!cli_outputs_distinct("fit", &outp, 1, ins, 3 + po.n)) return 2;
     }
     if (!cli_read_bvh("fit", skel, &s, &text, &len, &motion_at, &motion_line)) return 1;
     values = (ia_fix *)calloc((size_t)s.nchannels + 1, sizeof *values);
@@ -368,7 +394,14 @@ int ia_cmd_fit(int argc, char **argv)
     if (!work) { fprintf(stderr, "invanim fit: out of memory\n"); goto done; }
     ia_fit_default_params(&fp);
     if (depth_search) fp.depth_evals = 12;
-    st = ia_fit_pose(&s, &cam, obs, nobs, &init, &fp, work, need, &out, &rep);
+    if (po.n) {
+        if (!cli_prior_load("fit", skel, &s, po.paths, po.n, &prior)) goto done;
+        prior.pr.mode = po.mode;
+        prior.pr.weight = ia_fix_from_double(po.weight);
+        prior.pr.shrink = po.mode == IA_PRIOR_EIGEN ? ia_fix_from_double(IA_PRIOR_SHRINK) : 0;
+        fp.prior_weight = ia_fix_from_double(IA_PRIOR_INIT_WEIGHT);
+    }
+    st = ia_fit_pose_prior(&s, &cam, obs, nobs, &init, &fp, po.n ? &prior.pr : NULL, work, need, &out, &rep);
     if (st != IA_OK && st != IA_ERR_NOCONV) {
         fprintf(stderr, "invanim fit: %s%s\n", ia_strerror(st),
                 st == IA_ERR_ARG ? " (is every clicked joint in front of the camera?)" : "");
@@ -408,6 +441,7 @@ int ia_cmd_fit(int argc, char **argv)
     if (!cli_commit_tmp("fit", outp, f, tmp)) goto done;
     rc = 0;
 done:
+    cli_prior_free(&prior);
     free(line);
     free(work);
     free(obs);
