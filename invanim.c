@@ -12812,31 +12812,147 @@ static void ia__sam_xbasis(ia_fix x, ia_fix scale, int m, ia_fix *xp)
     for (k = 0; k < m; k++) xp[k] = k ? ia_fix_mul(xp[k - 1], d) : d;
 }
 
-/* Frame t's regressors (m powers, nu inputs, n past values as z_{t-1} and
- * differences) and target, channel c. */
-static void ia__sam_row(const ia_sam_model *md, const ia_sam_clip *cl, int c, int t, ia_fix mean,
-                        ia_fix scale, ia_fix *r, ia_fix *z)
+/* Channel c's drive in z units: the constant, the powers and the inputs. */
+ia_fix ia_sam_drive(const ia_sam_model *md, int c, ia_fix x, const ia_fix *u)
 {
-    int k, p = 0;
-    ia_fix past[IA_SAM_MAX_N + 1];
-    ia__sam_xbasis(cl->x[t], md->x_scale, md->m, r);
-    p = md->m;
-    for (k = 0; k < md->nu; k++) r[p++] = cl->u[(size_t)t * md->nu + k];
-    past[0] = ia_fix_div(ia_fix_sub(cl->y[(size_t)t * md->nch + c], mean), scale);
-    for (k = 1; k <= md->n; k++)
-        past[k] = ia_fix_div(ia_fix_sub(cl->y[(size_t)(t - k) * md->nch + c], mean), scale);
+    ia_fix xp[IA_SAM_MAX_M], z;
+    const ia_sam_channel *ch;
+    int k;
+    if (!md || !md->ch || c < 0 || c >= md->nch || (md->nu && !u)) return 0;
+    ch = &md->ch[c];
+    ia__sam_xpowers(x, md->x_scale, md->m, xp);
+    z = ch->a[0];
+    for (k = 0; k < md->m; k++) z = ia_fix_add(z, ia_fix_mul(ch->a[k + 1], xp[k]));
+    for (k = 0; k < md->nu; k++) z = ia_fix_add(z, ia_fix_mul(ch->c[k], u[k]));
+    return z;
+}
+
+/* The fit's stages: 0 eq. (10) at once; 1 the drive alone (powers and
+ * inputs); 2 the motion terms on what the drive (md->ch[c]'s a and c)
+ * leaves. */
+static int ia__sam_np(const ia_sam_model *md, int stage)
+{
+    return stage == 0 ? md->m + md->nu + md->n : stage == 1 ? md->m + md->nu : md->n;
+}
+
+/* Frame t's target of a stage: z, or z less the drive (stage 2). */
+static ia_fix ia__sam_z(const ia_sam_model *md, const ia_sam_clip *cl, int stage, int c, int t, ia_fix mean,
+                        ia_fix scale)
+{
+    ia_fix z = ia_fix_div(ia_fix_sub(cl->y[(size_t)t * md->nch + c], mean), scale);
+    if (stage == 2) z = ia_fix_sub(z, ia_sam_drive(md, c, cl->x[t], md->nu ? cl->u + (size_t)t * md->nu : NULL));
+    return z;
+}
+
+/* 1 when channel c's equation at frame t over npast past frames spans a
+ * frame the clip marks as not continuous with the one before. */
+static int ia__sam_skipped(const ia_sam_model *md, const ia_sam_clip *cl, int c, int t, int npast)
+{
+    int k;
+    if (!cl->skip) return 0;
+    for (k = 0; k < npast; k++)
+        if (cl->skip[(size_t)(t - k) * md->nch + c]) return 1;
+    return 0;
+}
+
+/* Frame t's regressors of a stage (m powers and nu inputs unless stage 2;
+ * n past values as z_{t-1} and differences unless stage 1) and target,
+ * channel c. */
+static void ia__sam_row(const ia_sam_model *md, const ia_sam_clip *cl, int c, int t, ia_fix mean,
+                        ia_fix scale, int stage, ia_fix *r, ia_fix *z)
+{
+    int k, p = 0, npast = stage == 1 ? 0 : md->n;
+    ia_fix past[IA_SAM_MAX_N + 1] = {0};
+    if (stage != 2) {
+        ia__sam_xbasis(cl->x[t], md->x_scale, md->m, r);
+        p = md->m;
+        for (k = 0; k < md->nu; k++) r[p++] = cl->u[(size_t)t * md->nu + k];
+    }
+    for (k = 0; k <= npast; k++) past[k] = ia__sam_z(md, cl, stage, c, t - k, mean, scale);
     *z = past[0];
-    if (md->n >= 1) r[p++] = past[1];
-    for (k = 2; k <= md->n; k++) r[p++] = ia_fix_sub(past[k - 1], past[k]);
+    if (npast >= 1) r[p++] = past[1];
+    for (k = 2; k <= npast; k++) r[p++] = ia_fix_sub(past[k - 1], past[k]);
+}
+
+/* One stage's least squares for channel c: th[0..np-1] the coefficients of
+ * the regressors, *a0 the constant; ch->ridge the ridge it took. */
+static ia_status ia__sam_solve(const ia_sam_model *md, const ia_sam_clip *clips, int nclips, int c, ia_fix mean,
+                               ia_fix sd, int stage, ia_sam_channel *ch, ia_fix *th, ia_fix *a0)
+{
+    int i, j, q, t, np = ia__sam_np(md, stage), npast = stage == 1 ? 0 : md->n;
+    int64_t nfit = 0;
+    ia__acc sr[IA_SAM_MAX_P], sz = 0, S[IA_SAM_MAX_P][IA_SAM_MAX_P], Sz[IA_SAM_MAX_P], Szz = 0, sq[IA_SAM_MAX_P], sqz;
+    ia_fix rmean[IA_SAM_MAX_P], zmean, G[IA_SAM_MAX_P * IA_SAM_MAX_P], h[IA_SAM_MAX_P], r[IA_SAM_MAX_P], z;
+    ia_status st;
+    /* the regressors' means, then their centred sums */
+    for (i = 0; i < np; i++) sr[i] = 0;
+    for (q = 0; q < nclips; q++)
+        for (t = md->n; t < clips[q].nframes; t++) {
+            if (ia__sam_skipped(md, &clips[q], c, t, npast)) continue;
+            ia__sam_row(md, &clips[q], c, t, mean, sd, stage, r, &z);
+            for (i = 0; i < np; i++) sr[i] += ia__acc_of(r[i]);
+            sz += ia__acc_of(z);
+            nfit++;
+        }
+    for (i = 0; i < np; i++) th[i] = 0;
+    *a0 = 0;
+    if (nfit < 2 * (np + 1)) return IA_ERR_ARG;
+    for (i = 0; i < np; i++) rmean[i] = ia__sam_mean(sr[i], nfit);
+    zmean = ia__sam_mean(sz, nfit);
+    for (i = 0; i < np; i++) {
+        Sz[i] = 0;
+        for (j = 0; j < np; j++) S[i][j] = 0;
+    }
+    for (q = 0; q < nclips; q++)
+        for (t = md->n; t < clips[q].nframes; t++) {
+            ia_fix dz;
+            if (ia__sam_skipped(md, &clips[q], c, t, npast)) continue;
+            ia__sam_row(md, &clips[q], c, t, mean, sd, stage, r, &z);
+            for (i = 0; i < np; i++) r[i] = ia_fix_sub(r[i], rmean[i]);
+            dz = ia_fix_sub(z, zmean);
+            for (i = 0; i < np; i++) {
+                for (j = 0; j <= i; j++) S[i][j] += ia__prod(r[i], r[j]);
+                Sz[i] += ia__prod(r[i], dz);
+            }
+            Szz += ia__prod(dz, dz);
+        }
+    /* the correlation form and a ridge: 2^-14, 4 times more until the
+     * factorisation takes it */
+    sqz = ia__sam_sqrt(Szz);
+    for (i = 0; i < np; i++) sq[i] = ia__sam_sqrt(S[i][i]);
+    ch->ridge = IA_FIX(1.0 / 16384);
+    for (;;) {
+        for (i = 0; i < np; i++) {
+            for (j = 0; j <= i; j++) {
+                ia_fix v;
+                if (sq[i] <= 0 || sq[j] <= 0) v = (i == j) ? IA_FIX_ONE : 0;
+                else v = i == j ? IA_FIX_ONE : ia__sam_corr(S[i][j], sq[i], sq[j]);
+                if (i == j) v = ia_fix_add(v, ch->ridge);
+                G[i * np + j] = G[j * np + i] = v;
+            }
+            h[i] = (sq[i] <= 0 || sqz <= 0) ? 0 : ia__sam_corr(Sz[i], sq[i], sqz);
+        }
+        if (np == 0) break;
+        st = ia_chol_factor(G, np);
+        if (st == IA_OK) st = ia_chol_solve(G, np, h, th);
+        if (st == IA_OK) break;
+        if (ch->ridge >= IA_FIX(0.25)) return st;
+        ch->ridge = ia_fix_mul(ch->ridge, IA_FIX(4));
+    }
+    for (i = 0; i < np; i++) th[i] = sq[i] > 0 ? ia__sam_rescale(th[i], sqz, sq[i]) : 0;
+    *a0 = zmean;
+    for (i = 0; i < np; i++) *a0 = ia_fix_sub(*a0, ia_fix_mul(th[i], rmean[i]));
+    return IA_OK;
 }
 
 ia_status ia_sam_learn(ia_sam_model *md, const ia_sam_clip *clips, int nclips)
 {
-    int c, i, j, k, t, q, np;
+    int c, j, k, t, q, np;
     int64_t nall = 0, nfit = 0;
     ia__acc sx = 0;
     if (!md || !md->ch || !clips || nclips < 1 || md->nch < 1 || md->m < 0 || md->m > IA_SAM_MAX_M ||
-        md->n < 0 || md->n > IA_SAM_MAX_N || md->nu < 0 || md->nu > IA_SAM_MAX_U)
+        md->n < 0 || md->n > IA_SAM_MAX_N || md->nu < 0 || md->nu > IA_SAM_MAX_U ||
+        (md->form != IA_SAM_EQ10 && md->form != IA_SAM_DRIVE))
         return IA_ERR_ARG;
     np = md->m + md->nu + md->n; /* without the constant */
     if (np > INVANIM_MAX_DOF) return IA_ERR_CAPACITY; /* the dense solve's bound */
@@ -12856,11 +12972,11 @@ ia_status ia_sam_learn(ia_sam_model *md, const ia_sam_clip *clips, int nclips)
     md->damped = 0;
     for (c = 0; c < md->nch; c++) {
         ia_sam_channel *ch = &md->ch[c];
-        ia__acc sy = 0, syy = 0, sr[IA_SAM_MAX_P], sz = 0, S[IA_SAM_MAX_P][IA_SAM_MAX_P], Sz[IA_SAM_MAX_P],
-                Szz = 0, sq[IA_SAM_MAX_P], sqz, sres = 0;
-        ia_fix mean, sd, rmean[IA_SAM_MAX_P], zmean, G[IA_SAM_MAX_P * IA_SAM_MAX_P], h[IA_SAM_MAX_P],
-            th[IA_SAM_MAX_P], r[IA_SAM_MAX_P], z, beta[IA_SAM_MAX_N + 1];
+        ia__acc sy = 0, syy = 0, sres = 0;
+        ia_fix mean, sd, th[IA_SAM_MAX_P], r[IA_SAM_MAX_P], z, a0, beta[IA_SAM_MAX_N + 1];
         ia_status st;
+        int boff, form2 = md->form == IA_SAM_DRIVE ? 2 : 0;
+        int64_t nres = 0;
         memset(ch, 0, sizeof *ch);
         ch->damp = IA_FIX_ONE;
         for (q = 0; q < nclips; q++)
@@ -12886,62 +13002,10 @@ ia_status ia_sam_learn(ia_sam_model *md, const ia_sam_clip *clips, int nclips)
             ch->scale = IA_FIX_ONE;
             continue;
         }
-        /* the regressors' means, then their centred sums */
-        for (i = 0; i < np; i++) sr[i] = 0;
-        for (q = 0; q < nclips; q++)
-            for (t = md->n; t < clips[q].nframes; t++) {
-                ia__sam_row(md, &clips[q], c, t, mean, sd, r, &z);
-                for (i = 0; i < np; i++) sr[i] += ia__acc_of(r[i]);
-                sz += ia__acc_of(z);
-            }
-        for (i = 0; i < np; i++) rmean[i] = ia__sam_mean(sr[i], nfit);
-        zmean = ia__sam_mean(sz, nfit);
-        for (i = 0; i < np; i++) {
-            Sz[i] = 0;
-            for (j = 0; j < np; j++) S[i][j] = 0;
-        }
-        for (q = 0; q < nclips; q++)
-            for (t = md->n; t < clips[q].nframes; t++) {
-                ia_fix dz;
-                ia__sam_row(md, &clips[q], c, t, mean, sd, r, &z);
-                for (i = 0; i < np; i++) r[i] = ia_fix_sub(r[i], rmean[i]);
-                dz = ia_fix_sub(z, zmean);
-                for (i = 0; i < np; i++) {
-                    for (j = 0; j <= i; j++) S[i][j] += ia__prod(r[i], r[j]);
-                    Sz[i] += ia__prod(r[i], dz);
-                }
-                Szz += ia__prod(dz, dz);
-            }
-        /* the correlation form and a ridge: 2^-14, 4 times more until the
-         * factorisation takes it */
-        sqz = ia__sam_sqrt(Szz);
-        for (i = 0; i < np; i++) sq[i] = ia__sam_sqrt(S[i][i]);
-        ch->ridge = IA_FIX(1.0 / 16384);
-        for (;;) {
-            for (i = 0; i < np; i++) {
-                for (j = 0; j <= i; j++) {
-                    ia_fix v;
-                    if (sq[i] <= 0 || sq[j] <= 0) v = (i == j) ? IA_FIX_ONE : 0;
-                    else v = i == j ? IA_FIX_ONE : ia__sam_corr(S[i][j], sq[i], sq[j]);
-                    if (i == j) v = ia_fix_add(v, ch->ridge);
-                    G[i * np + j] = G[j * np + i] = v;
-                }
-                h[i] = (sq[i] <= 0 || sqz <= 0) ? 0 : ia__sam_corr(Sz[i], sq[i], sqz);
-            }
-            if (np == 0) break;
-            st = ia_chol_factor(G, np);
-            if (st == IA_OK) st = ia_chol_solve(G, np, h, th);
-            if (st == IA_OK) break;
-            if (ch->ridge >= IA_FIX(0.25)) return st;
-            ch->ridge = ia_fix_mul(ch->ridge, IA_FIX(4));
-        }
-        for (i = 0; i < np; i++) th[i] = sq[i] > 0 ? ia__sam_rescale(th[i], sqz, sq[i]) : 0;
-        /* back to eq. (10)'s coefficients */
-        {
-            ia_fix a0 = zmean;
-            for (i = 0; i < np; i++) a0 = ia_fix_sub(a0, ia_fix_mul(th[i], rmean[i]));
-            ch->a[0] = a0;
-        }
+        /* eq. (10) at once, or the drive first */
+        st = ia__sam_solve(md, clips, nclips, c, mean, sd, form2 ? 1 : 0, ch, th, &a0);
+        if (st != IA_OK) return st;
+        ch->a[0] = a0;
         {
             /* (xn - 1)^k = sum_j C(k, j) (-1)^(k-j) xn^j */
             static const int16_t binom[IA_SAM_MAX_M + 1][IA_SAM_MAX_M + 1] = {
@@ -12956,7 +13020,18 @@ ia_status ia_sam_learn(ia_sam_model *md, const ia_sam_clip *clips, int nclips)
             }
         }
         for (k = 0; k < md->nu; k++) ch->c[k] = th[md->m + k];
-        for (k = 0; k < md->n; k++) beta[k + 1] = th[md->m + md->nu + k];
+        boff = md->m + md->nu;
+        if (form2 && md->n > 0) {
+            /* the motion terms on the drive's residual (its constant, the
+             * residual's mean over the equations, left out: 0 but for the
+             * skipped frames) */
+            ia_fix ridge = ch->ridge;
+            st = ia__sam_solve(md, clips, nclips, c, mean, sd, 2, ch, th, &a0);
+            if (st != IA_OK) return st;
+            if (ridge > ch->ridge) ch->ridge = ridge;
+            boff = 0;
+        }
+        for (k = 0; k < md->n; k++) beta[k + 1] = th[boff + k];
         if (md->n == 1) ch->b[0] = beta[1];
         for (k = 1; k < md->n; k++) {
             /* z_{t-1}: beta1 + beta2; z_{t-j}: beta_{j+1} - beta_j; z_{t-n}: -beta_n */
@@ -12986,25 +13061,25 @@ ia_status ia_sam_learn(ia_sam_model *md, const ia_sam_clip *clips, int nclips)
             ch->damp = lo;
             md->damped++;
         }
-        /* the one-step residual */
+        /* the one-step residual (of v for a drive model) */
         for (q = 0; q < nclips; q++)
             for (t = md->n; t < clips[q].nframes; t++) {
-                ia_fix pred = ch->a[0], xp[IA_SAM_MAX_M], e;
-                ia__sam_row(md, &clips[q], c, t, mean, sd, r, &z);
-                ia__sam_xpowers(clips[q].x[t], md->x_scale, md->m, xp);
-                for (k = 0; k < md->m; k++) pred = ia_fix_add(pred, ia_fix_mul(ch->a[k + 1], xp[k]));
-                for (k = 0; k < md->nu; k++)
-                    pred = ia_fix_add(pred, ia_fix_mul(ch->c[k], clips[q].u[(size_t)t * md->nu + k]));
+                ia_fix pred, e;
+                if (ia__sam_skipped(md, &clips[q], c, t, md->n)) continue;
+                z = ia__sam_z(md, &clips[q], form2, c, t, mean, sd);
+                pred = form2 ? 0 : ia_sam_drive(md, c, clips[q].x[t], md->nu ? clips[q].u + (size_t)t * md->nu : NULL);
                 for (k = 1; k <= md->n; k++)
-                    pred = ia_fix_add(pred, ia_fix_mul(ch->b[k - 1],
-                                                       ia_fix_div(ia_fix_sub(clips[q].y[(size_t)(t - k) * md->nch + c], mean), sd)));
+                    pred = ia_fix_add(pred, ia_fix_mul(ch->b[k - 1], ia__sam_z(md, &clips[q], form2, c, t - k, mean, sd)));
                 e = ia_fix_sub(z, pred);
                 sres += ia__prod(e, e);
+                nres++;
             }
+        (void)r;
+        if (nres == 0) nres = 1;
 #ifdef INVANIM_FLOAT
-        ch->resid = (ia_fix)sqrt(sres / (double)nfit);
+        ch->resid = (ia_fix)sqrt(sres / (double)nres);
 #else
-        ch->resid = ia__sat32((int64_t)ia__isqrt64((uint64_t)(sres / nfit)));
+        ch->resid = ia__sat32((int64_t)ia__isqrt64((uint64_t)(sres / nres)));
 #endif
     }
     return IA_OK;
@@ -13012,20 +13087,17 @@ ia_status ia_sam_learn(ia_sam_model *md, const ia_sam_clip *clips, int nclips)
 
 void ia_sam_step(const ia_sam_model *md, ia_fix x, const ia_fix *u, const ia_fix *e, ia_fix *hist, ia_fix *y)
 {
-    ia_fix xp[IA_SAM_MAX_M];
     int c, k;
     if (!md || !md->ch || !y || (md->n && !hist) || (md->nu && !u)) return;
-    ia__sam_xpowers(x, md->x_scale, md->m, xp);
     for (c = 0; c < md->nch; c++) {
         const ia_sam_channel *ch = &md->ch[c];
-        ia_fix z = ch->a[0];
+        ia_fix d = ia_sam_drive(md, c, x, u), v = md->form == IA_SAM_DRIVE ? 0 : d, z;
         ia_fix *hc = hist + (size_t)c * md->n;
-        for (k = 0; k < md->m; k++) z = ia_fix_add(z, ia_fix_mul(ch->a[k + 1], xp[k]));
-        for (k = 0; k < md->nu; k++) z = ia_fix_add(z, ia_fix_mul(ch->c[k], u[k]));
-        for (k = 0; k < md->n; k++) z = ia_fix_add(z, ia_fix_mul(ch->b[k], hc[k]));
-        if (e) z = ia_fix_add(z, e[c]);
+        for (k = 0; k < md->n; k++) v = ia_fix_add(v, ia_fix_mul(ch->b[k], hc[k]));
+        if (e) v = ia_fix_add(v, e[c]);
         for (k = md->n - 1; k > 0; k--) hc[k] = hc[k - 1];
-        if (md->n) hc[0] = z;
+        if (md->n) hc[0] = v;
+        z = md->form == IA_SAM_DRIVE ? ia_fix_add(d, v) : v;
         y[c] = ia_fix_add(ch->mean, ia_fix_mul(ch->scale, z));
     }
 }

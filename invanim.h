@@ -2350,7 +2350,7 @@ int64_t ia_sound_frame_start(const ia_sound_params *p, int64_t t);
  * ---------------------------------------------------------------------- */
 #define IA_SAM_MAX_M 4   /* highest power of x */
 #define IA_SAM_MAX_N 8   /* most past values */
-#define IA_SAM_MAX_U 4   /* most further inputs */
+#define IA_SAM_MAX_U 8   /* most further inputs */
 #define IA_SAM_MAX_P (1 + IA_SAM_MAX_M + IA_SAM_MAX_N + IA_SAM_MAX_U)
 
 typedef struct ia_sam_channel {
@@ -2369,13 +2369,30 @@ typedef struct ia_sam_model {
     ia_fix x_scale;     /* the learned clips' mean power (x is divided by it) */
     int damped;         /* channels that were damped */
     ia_sam_channel *ch; /* nch channels (caller memory) */
+    int form;           /* IA_SAM_EQ10 (0) or IA_SAM_DRIVE (see below) */
 } ia_sam_model;
+/* form: IA_SAM_EQ10 is eq. (10) as the paper has it, all coefficients in
+ * one least-squares fit of the one-step prediction.  IA_SAM_DRIVE fits for
+ * free-running generation: z_t = d_t + v_t, the drive d_t = a0 + a1 xn_t +
+ * .. + c . u_t fitted alone first (least squares of z on the inputs: the
+ * drive's own simulation error, no past values to lean on), then the
+ * motion terms on what it leaves, v_t = b1 v_{t-1} + .. + bn v_{t-n} (+ the
+ * innovation), by the same solve and stability check.  The AR part then
+ * colours the motion around the drive and cannot wash it out; in
+ * ia_sam_step the history holds v, not z. */
+#define IA_SAM_EQ10 0
+#define IA_SAM_DRIVE 1
 
 /* One clip: nframes rows; x[t] its power, u[t * nu + k] its further
  * inputs (NULL when nu = 0), y[t * nch + c] its channels. */
 typedef struct ia_sam_clip {
     int nframes;
     const ia_fix *x, *u, *y;
+    /* NULL, or nframes x nch flags: skip[t * nch + c] nonzero leaves out
+     * every equation of channel c whose frames (t - n .. t) include t, e.g.
+     * where a wrapped angle jumps by a turn (its mean and scale still count
+     * the frame) */
+    const unsigned char *skip;
 } ia_sam_clip;
 
 /* Learn model->ch[0..nch-1] (the caller sets ch; m, n, nu, nch in model
@@ -2400,6 +2417,9 @@ int ia_sam_stable(const ia_fix *b, int n, ia_fix r);
  * moving as the learned motion does, where without it the deterministic
  * recursion settles to the inputs' slow response. */
 void ia_sam_step(const ia_sam_model *model, ia_fix x, const ia_fix *u, const ia_fix *e, ia_fix *hist, ia_fix *y);
+/* Channel c's drive in z units: a0 + a1 xn + .. + am xn^m + c . u (the
+ * part of eq. (10) without motion terms). */
+ia_fix ia_sam_drive(const ia_sam_model *model, int c, ia_fix x, const ia_fix *u);
 
 /* ------------------------------------------------------------------------
  * Virtual cinematography (the paper's 5.2): shot scripts over captured

@@ -534,6 +534,73 @@ static void test_sound_args(void)
     CHECK_EQ_INT((long)ia_sound_frame_start(&p, 123457), (long)(123457LL * 48000 * 1001 / 30000));
 }
 
+/* ---- the drive form and skipped equations ---- */
+static void test_sam_drive(void)
+{
+    enum { T = 4000 };
+    static ia_fix x[T], y[T], u[T], yj[T];
+    static unsigned char skip[T];
+    ia_sam_channel ch[1];
+    ia_sam_model md;
+    ia_sam_clip clip;
+    unsigned r = 11;
+    double v = 0, sc, z[3], hist = 0, gy, sumd = 0;
+    int t;
+    ia_status st;
+    /* y = 5 + 2 u + v, u a beat's cosine, v = 0.8 v_{t-1} + noise: the
+     * drive form finds the drive and the disturbance's pole */
+    for (t = 0; t < T; t++) {
+        double n;
+        r = r * 1103515245u + 12345u;
+        n = (((r >> 16) % 2001) / 1000.0 - 1.0) * 0.3;
+        v = 0.8 * v + n;
+        x[t] = IA_FIX_ONE;
+        u[t] = ia_fix_from_double(cos(t * 0.6));
+        y[t] = ia_fix_from_double(5 + 2 * cos(t * 0.6) + v);
+        /* v alone with one frame a turn off (30 = 100 noise steps), marked
+         * as not continuous with the frame before and after */
+        yj[t] = ia_fix_from_double(v + (t == 2000 ? 30.0 : 0.0));
+        skip[t] = t == 2000 || t == 2001;
+    }
+    memset(&clip, 0, sizeof clip);
+    clip.nframes = T, clip.x = x, clip.u = u, clip.y = y;
+    memset(&md, 0, sizeof md);
+    md.m = 0, md.n = 1, md.nu = 1, md.nch = 1, md.ch = ch, md.form = IA_SAM_DRIVE;
+    st = ia_sam_learn(&md, &clip, 1);
+    CHECK_MSG(st == IA_OK, "drive learn: %s", ia_strerror(st));
+    sc = ia_fix_to_double(ch[0].scale);
+    CHECK_NEAR(ia_fix_to_double(ch[0].c[0]) * sc, 2.0, 0.05);
+    CHECK_NEAR(ia_fix_to_double(ch[0].mean) + ia_fix_to_double(ch[0].a[0]) * sc, 5.0, 0.05);
+    CHECK_NEAR(ia_fix_to_double(ch[0].b[0]), 0.8, 0.03);
+    /* the one-step residual is the noise's (0.3 / sqrt(3)) */
+    CHECK_NEAR(ia_fix_to_double(ch[0].resid) * sc, 0.3 / sqrt(3.0), 0.01);
+    /* generated without innovation: exactly the drive */
+    {
+        ia_fix h[1] = {0}, yo;
+        for (t = 0; t < 50; t++) {
+            ia_sam_step(&md, x[t], &u[t], NULL, h, &yo);
+            gy = ia_fix_to_double(yo);
+            z[0] = ia_fix_to_double(ch[0].mean) + sc * ia_fix_to_double(ia_sam_drive(&md, 0, x[t], &u[t]));
+            sumd += fabs(gy - z[0]);
+        }
+        CHECK_NEAR(sumd / 50, 0.0, 1e-3);
+        (void)hist;
+    }
+    /* the jump: without the mark it dominates the residual, with it not */
+    clip.y = yj;
+    md.form = IA_SAM_EQ10, md.nu = 0;
+    st = ia_sam_learn(&md, &clip, 1);
+    CHECK_MSG(st == IA_OK, "jump learn: %s", ia_strerror(st));
+    z[1] = ia_fix_to_double(ch[0].resid) * ia_fix_to_double(ch[0].scale);
+    clip.skip = skip;
+    st = ia_sam_learn(&md, &clip, 1);
+    CHECK_MSG(st == IA_OK, "skip learn: %s", ia_strerror(st));
+    CHECK_NEAR(ia_fix_to_double(ch[0].b[0]), 0.8, 0.05);
+    z[2] = ia_fix_to_double(ch[0].resid) * ia_fix_to_double(ch[0].scale);
+    CHECK_NEAR(z[2], 0.3 / sqrt(3.0), 0.01);
+    CHECK_MSG(z[1] > 2 * z[2], "the unmarked jump raises the residual (%g vs %g)", z[1], z[2]);
+}
+
 /* ---- the sound-action model ---- */
 static void test_sam(void)
 {
@@ -583,6 +650,7 @@ static void test_sam(void)
         xs += xv;
     }
     xs /= T;
+    memset(clip, 0, sizeof clip);
     clip[0].nframes = 2000, clip[0].x = x, clip[0].u = u, clip[0].y = y;
     clip[1].nframes = T - 2000, clip[1].x = x + 2000, clip[1].u = u + 2000, clip[1].y = y + 2000 * NCH;
     memset(&md, 0, sizeof md);
@@ -651,5 +719,6 @@ int main(void)
     test_clicks();
     test_dance_music();
     test_sam();
+    test_sam_drive();
     return TEST_END();
 }
