@@ -31,6 +31,10 @@ printf 'old\n' > "$d/sub/target.y4m"
 ln -s sub/target.y4m "$d/out_link.y4m"
 { printf 'P5\n64 64\n255\n'; head -c 4096 /dev/zero | tr '\0' '\200'; } > "$d/f.pgm"
 
+# sound models of a version this invanim does not read, or a key its version does not have
+printf 'invanim-sound-model 3\nform drive\n' > "$d/v3_sound.model"
+printf 'invanim-sound-model 1\nform drive\nsound-order 2\n' > "$d/v1_form_sound.model"
+
 # strokes and models of them (hand-made ones with values past the limits)
 printf '0 0\n1 1\n2 0\n3 1\n4 0\n' > "$d/s1.txt"
 printf '0 0\n1 -1\n2 0\n3 -1\n4 0\n' > "$d/s2.txt"

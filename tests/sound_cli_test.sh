@@ -102,19 +102,56 @@ else
   check "dance full, --skeleton" '[ $? -eq 0 ] && grep -q "^Frames: 1439" "$tmp/d2.bvh"'
   "$inv" dance "$tmp/full.model" "$w1" -o "$tmp/d3.bvh" --seed 0 > /dev/null
   check "dance deterministic for a seed" 'cmp -s "$tmp/d2.bvh" "$tmp/d3.bvh"'
-  # every channel within the learned range (the root's horizontal position held)
-  check "dance within the learned ranges" '/usr/bin/python3 - "$tmp/w24.bvh" "$tmp/d2.bvh" <<"PY"
-import sys
+  # every channel within the learned range (the root's horizontal position
+  # held), rotations taken within half a turn of their circular mean in the
+  # learned clip, as learn-sound takes them (the same joint rotations)
+  cat > "$tmp/ranges.py" <<"PY"
+import math, sys
 def rows(p):
-    on, r = False, []
+    on, r, rot = False, [], []
     for l in open(p):
+        w = l.split()
+        if not on and w and w[0] == "CHANNELS": rot += [c.endswith("rotation") for c in w[2:]]
         if l.startswith("Frame Time"): on = True; continue
         if on and l.strip(): r.append([float(v) for v in l.split()])
-    return r
-a, g = rows(sys.argv[1]), rows(sys.argv[2])
-lo = [min(c) for c in zip(*a)]; hi = [max(c) for c in zip(*a)]
-sys.exit(0 if all(lo[i] - 1e-4 <= v <= hi[i] + 1e-4 for r in g for i, v in enumerate(r)) else 1)
-PY'
+    return r, rot
+(a, rot), (g, _) = rows(sys.argv[1]), rows(sys.argv[2])
+mu = [math.degrees(math.atan2(sum(math.sin(math.radians(v)) for v in c), sum(math.cos(math.radians(v)) for v in c)))
+      for c in zip(*a)]
+def wrap(r):
+    return [v - 360 * math.floor((v - mu[i] + 180) / 360) if rot[i] else v for i, v in enumerate(r)]
+wa = [wrap(r) for r in a]
+lo = [min(c) for c in zip(*wa)]; hi = [max(c) for c in zip(*wa)]
+# --raw: the values as they are (a --no-wrap model), and the raw spread past a turn somewhere
+if len(sys.argv) > 3:
+    lo = [min(c) for c in zip(*a)]; hi = [max(c) for c in zip(*a)]
+    if max(h - l for h, l, f in zip(hi, lo, rot) if f) <= 360: sys.exit(2)
+    sys.exit(0 if all(lo[i] - 1e-4 <= v <= hi[i] + 1e-4 for r in g for i, v in enumerate(r)) else 1)
+sys.exit(0 if all(lo[i] - 1e-4 <= v <= hi[i] + 1e-4 for r in g for i, v in enumerate(wrap(r))) and
+         all(lo[i] - 1e-4 <= v <= hi[i] + 1e-4 for r in g for i, v in enumerate(r)) else 1)
+PY
+  check "dance within the learned ranges" '/usr/bin/python3 "$tmp/ranges.py" "$tmp/w24.bvh" "$tmp/d2.bvh"'
+  # the rotations as they are (--no-wrap): the IK's angles drift past a turn, the model keeps them
+  "$inv" learn-sound -o "$tmp/raw.model" "$tmp/w24.bvh:$w24" --no-wrap > /dev/null
+  "$inv" dance "$tmp/raw.model" "$w1" -o "$tmp/draw.bvh" > /dev/null
+  check "dance --no-wrap within the raw ranges" '/usr/bin/python3 "$tmp/ranges.py" "$tmp/w24.bvh" "$tmp/draw.bvh" --raw'
+  check "wrapped model: every rotation channel within a turn" 'awk "/^channel / && \$3 ~ /rotation/ && \$13 - \$11 > 360 {bad=1} END {exit bad}" "$tmp/paper.model"'
+  # the drive form with beat harmonics: version 2, read back, within the ranges
+  "$inv" learn-sound -o "$tmp/drive.model" "$tmp/w24.bvh:$w24" --motion-order 2 --drive --harmonics 2 --no-onset > "$tmp/ls3.out"
+  check "learn-sound --drive" '[ $? -eq 0 ] && grep -q "^clips=1 frames=970 channels=54 damped=" "$tmp/ls3.out"'
+  check "drive model version 2" 'head -1 "$tmp/drive.model" | grep -qx "invanim-sound-model 2" && grep -qx "form drive" "$tmp/drive.model" && grep -qx "inputs power beat-cos beat-sin beat-cos2 beat-sin2" "$tmp/drive.model"'
+  check "full eq. (10) model stays version 1" 'head -1 "$tmp/full.model" | grep -qx "invanim-sound-model 1"'
+  "$inv" dance "$tmp/drive.model" "$w1" -o "$tmp/dd.bvh" > "$tmp/dd.out"
+  check "dance drive" '[ $? -eq 0 ] && grep -q "^frames=1439 seconds=57.56 models=1 changes=0" "$tmp/dd.out"'
+  check "dance drive within the learned ranges" '/usr/bin/python3 "$tmp/ranges.py" "$tmp/w24.bvh" "$tmp/dd.bvh"'
+  sed 's/^invanim-sound-model 2/invanim-sound-model 1/' "$tmp/drive.model" > "$tmp/bad.model"
+  "$inv" dance "$tmp/bad.model" "$w1" -o "$tmp/no.bvh" 2> "$tmp/err"
+  check "version-2 key in a version-1 file" '[ $? -eq 1 ] && grep -q "bad.model:4: form: not a key of invanim-sound-model 1" "$tmp/err" && [ ! -e "$tmp/no.bvh" ]'
+  sed 's/^inputs .*/inputs power beat-cos2 beat-sin2/' "$tmp/drive.model" > "$tmp/bad.model"
+  "$inv" dance "$tmp/bad.model" "$w1" -o "$tmp/no.bvh" 2> "$tmp/err"
+  check "inputs out of order named" '[ $? -eq 1 ] && grep -q "bad.model:[0-9]*: inputs: expected .power., then .onset." "$tmp/err"'
+  "$inv" learn-sound -o "$tmp/no.model" "$tmp/w24.bvh:$w24" --harmonics 0 2> "$tmp/err"
+  check "--harmonics 0 refused" '[ $? -eq 2 ] && grep -q -- "--harmonics: .0. is not an integer in 1..3" "$tmp/err" && [ ! -e "$tmp/no.model" ]'
   # bad model lines, each named; a diverging AR refused
   sed 's/^power-scale .*/power-scale abc/' "$tmp/paper.model" > "$tmp/bad.model"
   "$inv" dance "$tmp/bad.model" "$w1" -o "$tmp/no.bvh" 2> "$tmp/err"
@@ -144,6 +181,22 @@ step = [max(abs(a - b) for a, b in zip(r[t], r[t - 1])) for t in range(1, len(r)
 at = [step[250 - 1], step[750 - 1]]  # the changes: frames 250 and 750
 rest = sorted(step)[int(0.99 * len(step))]
 print("scenario: largest channel step at the changes %.2f %.2f, 99th percentile elsewhere %.2f" % (at[0], at[1], rest))
+sys.exit(0 if max(at) <= rest else 1)
+PY'
+  # drive, paper's, drive: no jump either
+  printf '0 10 drive.model\n10 30 paper.model\n30 60 drive.model\n' > "$tmp/scene2.txt"
+  "$inv" dance --scenario "$tmp/scene2.txt" "$w1" -o "$tmp/sc2.bvh" --innovation 0 > "$tmp/sc2.out"
+  check "scenario with a drive model" '[ $? -eq 0 ] && grep -q "^frames=1439 seconds=57.56 models=2 changes=2" "$tmp/sc2.out"'
+  check "scenario with a drive model without a jump" '/usr/bin/python3 - "$tmp/sc2.bvh" <<"PY"
+import sys
+on, r = False, []
+for l in open(sys.argv[1]):
+    if l.startswith("Frame Time"): on = True; continue
+    if on and l.strip(): r.append([float(v) for v in l.split()])
+step = [max(abs(a - b) for a, b in zip(r[t], r[t - 1])) for t in range(1, len(r))]
+at = [step[250 - 1], step[750 - 1]]
+rest = sorted(step)[int(0.99 * len(step))]
+print("scenario (drive): largest channel step at the changes %.2f %.2f, 99th percentile elsewhere %.2f" % (at[0], at[1], rest))
 sys.exit(0 if max(at) <= rest else 1)
 PY'
   printf '0 10 full.model\n5 30 paper.model\n' > "$tmp/bad_scene.txt"

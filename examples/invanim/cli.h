@@ -28,17 +28,20 @@ int ia_cmd_learn_sound(int argc, char **argv);
 int ia_cmd_dance(int argc, char **argv);
 
 /* ---- dance.c: what learn-sound and dance share ---- */
-/* The sound's further inputs of a full model, per frame: onset, cos and
- * sin of 2 pi beat phase. */
-#define CLI_SOUND_NU 3
+/* The sound's further inputs, per frame, all a model may pick from: the
+ * onset, then cos and sin of 2 pi k beat phase for k = 1..CLI_SOUND_HARM. */
+#define CLI_SOUND_HARM 3
+#define CLI_SOUND_NU (1 + 2 * CLI_SOUND_HARM)
 /* The WAV's power per video frame at fps (and, with full, the further
  * inputs, CLI_SOUND_NU a frame), malloc'd; bpm_median (may be NULL) the
  * median tempo.  Prints the problem and returns 0 on failure. */
 int cli_sound_inputs(const char *sub, const char *wav_path, double fps, int full, ia_fix **x, ia_fix **u,
                      int *nframes, double *bpm_median);
-/* A model file (invanim-sound-model 1). */
+/* A model file (invanim-sound-model 1, or 2 for what 1 cannot say: the
+ * drive form, beat harmonics, no onset). */
 typedef struct cli_sound_model {
     ia_sam_model sam;
+    int onset, harm;     /* further inputs: the onset (0/1), beat harmonics */
     ia_sam_channel *ch;  /* sam.nch */
     int *hold;           /* channels held at their mean */
     ia_fix *lo, *hi;     /* each channel's range in the learned clips */
@@ -48,6 +51,8 @@ typedef struct cli_sound_model {
     char *skel_text;
     char path[8192];
 } cli_sound_model;
+/* The model's further inputs (sam.nu of them) from a frame's CLI_SOUND_NU. */
+void cli_sound_pick(const cli_sound_model *m, const ia_fix *all, ia_fix *u);
 int cli_write_sound_model(const char *sub, const char *path, const cli_sound_model *m);
 int cli_read_sound_model(const char *sub, const char *path, cli_sound_model *m);
 void cli_sound_model_free(cli_sound_model *m);

@@ -105,9 +105,12 @@ int cli_sound_inputs(const char *sub, const char *wav_path, double fps, int full
         x[i] = fr[i].power;
         if (full) {
             double ph = ia_fix_to_double(fr[i].beat_phase) * 2 * 3.14159265358979323846;
+            int k;
             u[i * CLI_SOUND_NU + 0] = fr[i].onset;
-            u[i * CLI_SOUND_NU + 1] = ia_fix_from_double(cos(ph));
-            u[i * CLI_SOUND_NU + 2] = ia_fix_from_double(sin(ph));
+            for (k = 1; k <= CLI_SOUND_HARM; k++) {
+                u[i * CLI_SOUND_NU + 2 * k - 1] = ia_fix_from_double(cos(k * ph));
+                u[i * CLI_SOUND_NU + 2 * k] = ia_fix_from_double(sin(k * ph));
+            }
         }
     }
     if (bpm_median) {
@@ -139,6 +142,13 @@ int cli_sound_inputs(const char *sub, const char *wav_path, double fps, int full
 
 /* ---- the model file ---- */
 
+void cli_sound_pick(const cli_sound_model *m, const ia_fix *all, ia_fix *u)
+{
+    int k, p = 0;
+    if (m->onset) u[p++] = all[0];
+    for (k = 1; k <= m->harm; k++) u[p++] = all[2 * k - 1], u[p++] = all[2 * k];
+}
+
 void cli_sound_model_free(cli_sound_model *m)
 {
     free(m->ch);
@@ -169,11 +179,29 @@ int cli_write_sound_model(const char *sub, const char *path, const cli_sound_mod
     int c, k;
     f = cli_open_tmp(sub, path, &tmp);
     if (!f) return 0;
-    fprintf(f, "invanim-sound-model 1\n");
-    fprintf(f, "# eq. (10) per channel: y = mean + scale z, z_t = a0 + a1 xn + .. + am xn^m + b1 z_{t-1} + ..\n");
-    fprintf(f, "#   + bn z_{t-n} + c . u_t, xn = power / power-scale (clamped to 0..8)\n");
-    fprintf(f, "sound-order %d\nmotion-order %d\ninputs %s\n", m->sam.m, m->sam.n,
-            m->sam.nu ? "power onset beat-cos beat-sin" : "power");
+    {
+        /* version 1 when it says all: eq. (10) at once, no input or the onset and one harmonic */
+        int v2 = m->sam.form != IA_SAM_EQ10 || (m->sam.nu && (!m->onset || m->harm != 1));
+        fprintf(f, "invanim-sound-model %d\n", v2 ? 2 : 1);
+        if (m->sam.form == IA_SAM_DRIVE) {
+            fprintf(f, "# the drive form per channel: y = mean + scale z, z_t = d_t + v_t, d_t = a0 + a1 xn + .. + am xn^m\n");
+            fprintf(f, "#   + c . u_t, v_t = b1 v_{t-1} + .. + bn v_{t-n}, xn = power / power-scale (clamped to 0..8)\n");
+        } else {
+            fprintf(f, "# eq. (10) per channel: y = mean + scale z, z_t = a0 + a1 xn + .. + am xn^m + b1 z_{t-1} + ..\n");
+            fprintf(f, "#   + bn z_{t-n} + c . u_t, xn = power / power-scale (clamped to 0..8)\n");
+        }
+        if (v2) fprintf(f, "form %s\n", m->sam.form == IA_SAM_DRIVE ? "drive" : "eq10");
+        fprintf(f, "sound-order %d\nmotion-order %d\ninputs power", m->sam.m, m->sam.n);
+        if (m->sam.nu) {
+            int k;
+            if (m->onset) fprintf(f, " onset");
+            for (k = 1; k <= m->harm; k++) {
+                if (k == 1) fprintf(f, " beat-cos beat-sin");
+                else fprintf(f, " beat-cos%d beat-sin%d", k, k);
+            }
+        }
+        fprintf(f, "\n");
+    }
     fprintf(f, "power-scale %.9g\nfps %.6f\nclips %d\nframes %d\ndamped %d\nchannels %d\n",
             ia_fix_to_double(m->sam.x_scale), m->fps, m->clips, m->frames, m->sam.damped, m->sam.nch);
     for (c = 0; c < m->sam.nch; c++) {
@@ -259,18 +287,22 @@ int cli_read_sound_model(const char *sub, const char *path, cli_sound_model *m)
 {
     size_t len;
     char *text = cli_read_text(sub, path, &len), *p, *l;
-    int ln = 0, c, nch = -1, seen = 0;
+    int ln = 0, c, nch = -1, seen = 0, version;
     long v;
     memset(m, 0, sizeof *m);
     if (!text) return 0;
     p = text;
     l = next_line(&p);
     ln = 1;
-    if (!l || strcmp(l, "invanim-sound-model 1")) {
-        fprintf(stderr, "invanim %s: %s:1: not an invanim-sound-model 1 file\n", sub, path);
+    if (!l || (strcmp(l, "invanim-sound-model 1") && strcmp(l, "invanim-sound-model 2"))) {
+        if (l && !strncmp(l, "invanim-sound-model ", 20))
+            fprintf(stderr, "invanim %s: %s:1: '%s': this invanim reads invanim-sound-model 1 and 2\n", sub, path, l);
+        else
+            fprintf(stderr, "invanim %s: %s:1: not an invanim-sound-model 1 or 2 file\n", sub, path);
         free(text);
         return 0;
     }
+    version = l[20] - '0';
     m->sam.m = m->sam.n = -1;
     while ((l = next_line(&p))) {
         char *w[3 + 10 + 2 * (IA_SAM_MAX_P + 3)];
@@ -308,12 +340,32 @@ int cli_read_sound_model(const char *sub, const char *path, cli_sound_model *m)
                 m->hi = (ia_fix *)calloc((size_t)nch, sizeof *m->hi);
                 if (!m->ch || !m->hold || !m->lo || !m->hi) MBAD("out of memory");
             }
+        } else if (!strcmp(w[0], "form")) {
+            if (version < 2) MBAD("form: not a key of invanim-sound-model 1");
+            if (nw == 2 && !strcmp(w[1], "eq10")) m->sam.form = IA_SAM_EQ10;
+            else if (nw == 2 && !strcmp(w[1], "drive")) m->sam.form = IA_SAM_DRIVE;
+            else MBAD("form: expected `eq10` or `drive`");
         } else if (!strcmp(w[0], "inputs")) {
-            if (nw == 2 && !strcmp(w[1], "power")) m->sam.nu = 0;
-            else if (nw == 5 && !strcmp(w[1], "power") && !strcmp(w[2], "onset") && !strcmp(w[3], "beat-cos") &&
-                     !strcmp(w[4], "beat-sin"))
-                m->sam.nu = CLI_SOUND_NU;
-            else MBAD("inputs: expected `power` or `power onset beat-cos beat-sin`");
+            int k, i2 = 2, okin = nw >= 2 && !strcmp(w[1], "power");
+            m->onset = m->harm = 0;
+            if (okin && i2 < nw && !strcmp(w[i2], "onset")) m->onset = 1, i2++;
+            for (k = 1; okin && i2 < nw; k++) {
+                char cn[32], sn[32];
+                if (k > CLI_SOUND_HARM) {
+                    okin = 0;
+                    break;
+                }
+                snprintf(cn, sizeof cn, k == 1 ? "beat-cos" : "beat-cos%d", k);
+                snprintf(sn, sizeof sn, k == 1 ? "beat-sin" : "beat-sin%d", k);
+                if (i2 + 1 >= nw || strcmp(w[i2], cn) || strcmp(w[i2 + 1], sn)) okin = 0;
+                else m->harm = k, i2 += 2;
+            }
+            if (okin && version < 2 && !(nw == 2 || (m->onset && m->harm == 1 && nw == 5))) okin = 0;
+            if (!okin && version < 2) MBAD("inputs: expected `power` or `power onset beat-cos beat-sin`");
+            if (!okin)
+                MBAD("inputs: expected `power`, then `onset` and `beat-cos beat-sin beat-cos2 beat-sin2 ..` "
+                     "(up to %d harmonics), each optional", CLI_SOUND_HARM);
+            m->sam.nu = m->onset + 2 * m->harm;
         } else if (!strcmp(w[0], "power-scale")) {
             if (nw != 2 || !model_num(path, ln, "power-scale", w[1], 1e-6, 32767, &m->sam.x_scale)) goto bad;
         } else if (!strcmp(w[0], "fps")) {
@@ -401,18 +453,24 @@ typedef struct dance_run {
     ia_fix *y;    /* nch */
 } dance_run;
 
-static int run_init(dance_run *r, const cli_sound_model *m, const ia_fix *last, int have_last)
+static int run_init(dance_run *r, const cli_sound_model *m, const ia_fix *last, int have_last, ia_fix x,
+                    const ia_fix *uall)
 {
     int c, k;
+    ia_fix u[IA_SAM_MAX_U];
     r->m = m;
     r->hist = (ia_fix *)calloc((size_t)m->sam.nch * (size_t)(m->sam.n + 1), sizeof *r->hist);
     r->y = (ia_fix *)calloc((size_t)m->sam.nch, sizeof *r->y);
     if (!r->hist || !r->y) return 0;
+    if (m->sam.nu) cli_sound_pick(m, uall, u);
     if (have_last)
         for (c = 0; c < m->sam.nch; c++)
-            for (k = 0; k < m->sam.n; k++)
-                r->hist[c * m->sam.n + k] =
-                    ia_fix_div(ia_fix_sub(last[(size_t)k * m->sam.nch + c], m->ch[c].mean), m->ch[c].scale);
+            for (k = 0; k < m->sam.n; k++) {
+                /* a drive model's history is the motion less its drive (this frame's, for all) */
+                ia_fix z = ia_fix_div(ia_fix_sub(last[(size_t)k * m->sam.nch + c], m->ch[c].mean), m->ch[c].scale);
+                if (m->sam.form == IA_SAM_DRIVE) z = ia_fix_sub(z, ia_sam_drive(&m->sam, c, x, m->sam.nu ? u : NULL));
+                r->hist[c * m->sam.n + k] = z;
+            }
     return 1;
 }
 
@@ -435,14 +493,19 @@ static double dance_gauss(void)
     u2 = ((double)((dance_rng * 2685821657736338717ull) >> 11) + 0.5) / 9007199254740992.0;
     return sqrt(-2 * log(u1)) * cos(2 * 3.14159265358979323846 * u2);
 }
-static double dance_innov = -1; /* -1: 1 for models with motion terms, else 0 */
+static double dance_innov = -1; /* -1: the model's default (below) */
+/* --innovation's default for a drive model with motion terms (chosen by
+ * leave-one-dance-out inside the training dances: make bench-sound) */
+#define DANCE_DRIVE_INNOVATION 0.5
 
-static void run_step(dance_run *r, ia_fix x, const ia_fix *u)
+static void run_step(dance_run *r, ia_fix x, const ia_fix *uall)
 {
     const cli_sound_model *m = r->m;
     int c;
-    ia_fix e[INVANIM_MAX_JOINTS * 6];
-    double k = dance_innov >= 0 ? dance_innov : (m->sam.n > 0 ? 1 : 0);
+    ia_fix e[INVANIM_MAX_JOINTS * 6], ub[IA_SAM_MAX_U], *u = m->sam.nu ? ub : NULL;
+    if (u) cli_sound_pick(m, uall, u);
+    double k = dance_innov >= 0 ? dance_innov
+                                : m->sam.n == 0 ? 0 : m->sam.form == IA_SAM_DRIVE ? DANCE_DRIVE_INNOVATION : 1;
     for (c = 0; c < m->sam.nch; c++) e[c] = k > 0 ? ia_fix_from_double(k * ia_fix_to_double(m->ch[c].resid) * dance_gauss()) : 0;
     ia_sam_step(&m->sam, x, u, k > 0 ? e : NULL, r->hist, r->y);
     for (c = 0; c < m->sam.nch; c++) {
@@ -450,8 +513,11 @@ static void run_step(dance_run *r, ia_fix x, const ia_fix *u)
         if (r->y[c] < m->lo[c]) r->y[c] = m->lo[c];
         if (r->y[c] > m->hi[c]) r->y[c] = m->hi[c];
         /* the history follows what is written (a clamped value too) */
-        if (m->sam.n && !m->hold[c])
-            r->hist[c * m->sam.n] = ia_fix_div(ia_fix_sub(r->y[c], m->ch[c].mean), m->ch[c].scale);
+        if (m->sam.n && !m->hold[c]) {
+            ia_fix z = ia_fix_div(ia_fix_sub(r->y[c], m->ch[c].mean), m->ch[c].scale);
+            if (m->sam.form == IA_SAM_DRIVE) z = ia_fix_sub(z, ia_sam_drive(&m->sam, c, x, u));
+            r->hist[c * m->sam.n] = z;
+        }
     }
 }
 
@@ -623,7 +689,7 @@ int ia_cmd_dance(int argc, char **argv)
     fade_frames = (int)floor(fade * models[0].fps + 0.5);
     {
         int li = 0, mcur = lines ? lines[0].model : 0;
-        if (!run_init(&cur, &models[mcur], last, 0)) goto done;
+        if (!run_init(&cur, &models[mcur], last, 0, x[0], u)) goto done;
         for (t = 0; t < nf; t++) {
             double ts = t / models[0].fps;
             int want = mcur;
@@ -635,7 +701,7 @@ int ia_cmd_dance(int argc, char **argv)
                 /* the new model from the motion so far, fading in */
                 if (fading) run_free(&old);
                 old = cur;
-                if (!run_init(&cur, &models[want], last, t > 0)) goto done;
+                if (!run_init(&cur, &models[want], last, t > 0, x[t], u ? u + (size_t)t * CLI_SOUND_NU : NULL)) goto done;
                 mcur = want;
                 fading = fade_frames > 0;
                 fade_at = t;
@@ -644,8 +710,8 @@ int ia_cmd_dance(int argc, char **argv)
             }
             {
                 const ia_fix *uu = u ? u + (size_t)t * CLI_SOUND_NU : NULL;
-                run_step(&cur, x[t], cur.m->sam.nu ? uu : NULL);
-                if (fading) run_step(&old, x[t], old.m->sam.nu ? uu : NULL);
+                run_step(&cur, x[t], uu);
+                if (fading) run_step(&old, x[t], uu);
             }
             for (c = 0; c < nch; c++) {
                 ia_fix yv = cur.y[c];
