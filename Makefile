@@ -378,9 +378,11 @@ bench-fit: $(B)/tests/test_fit
 
 # Motion from sound (the paper's 5.3) on the Tang 2018 dances: leave one
 # dance out over the 9, the paper's eq. (10) against the models with the
-# beat and motion terms (speed, joint limits, speed-power correlation,
-# tempo, beat alignment; instructions per frame under callgrind).  Skipped
-# without ../shared/data or numpy.
+# beat and motion terms, the full (drive) model's choices made by leave one
+# out inside the training dances (speed, joint limits, speed-power
+# correlation, tempo, beat alignment; instructions per frame under
+# callgrind; about 25 minutes on 2 cores).  Skipped without ../shared/data
+# or numpy.
 bench-sound: $(B)/invanim $(B)/sound_features
 	@$(PYTHON) tests/bench_sound.py $(B)
 

@@ -12812,19 +12812,23 @@ static void ia__sam_xbasis(ia_fix x, ia_fix scale, int m, ia_fix *xp)
     for (k = 0; k < m; k++) xp[k] = k ? ia_fix_mul(xp[k - 1], d) : d;
 }
 
-/* Channel c's drive in z units: the constant, the powers and the inputs. */
-ia_fix ia_sam_drive(const ia_sam_model *md, int c, ia_fix x, const ia_fix *u)
+/* A channel's drive from the powers of x already taken. */
+static ia_fix ia__sam_drive_xp(const ia_sam_model *md, const ia_sam_channel *ch, const ia_fix *xp, const ia_fix *u)
 {
-    ia_fix xp[IA_SAM_MAX_M], z;
-    const ia_sam_channel *ch;
+    ia_fix z = ch->a[0];
     int k;
-    if (!md || !md->ch || c < 0 || c >= md->nch || (md->nu && !u)) return 0;
-    ch = &md->ch[c];
-    ia__sam_xpowers(x, md->x_scale, md->m, xp);
-    z = ch->a[0];
     for (k = 0; k < md->m; k++) z = ia_fix_add(z, ia_fix_mul(ch->a[k + 1], xp[k]));
     for (k = 0; k < md->nu; k++) z = ia_fix_add(z, ia_fix_mul(ch->c[k], u[k]));
     return z;
+}
+
+/* Channel c's drive in z units: the constant, the powers and the inputs. */
+ia_fix ia_sam_drive(const ia_sam_model *md, int c, ia_fix x, const ia_fix *u)
+{
+    ia_fix xp[IA_SAM_MAX_M];
+    if (!md || !md->ch || c < 0 || c >= md->nch || (md->nu && !u)) return 0;
+    ia__sam_xpowers(x, md->x_scale, md->m, xp);
+    return ia__sam_drive_xp(md, &md->ch[c], xp, u);
 }
 
 /* The fit's stages: 0 eq. (10) at once; 1 the drive alone (powers and
@@ -13087,11 +13091,13 @@ ia_status ia_sam_learn(ia_sam_model *md, const ia_sam_clip *clips, int nclips)
 
 void ia_sam_step(const ia_sam_model *md, ia_fix x, const ia_fix *u, const ia_fix *e, ia_fix *hist, ia_fix *y)
 {
+    ia_fix xp[IA_SAM_MAX_M];
     int c, k;
     if (!md || !md->ch || !y || (md->n && !hist) || (md->nu && !u)) return;
+    ia__sam_xpowers(x, md->x_scale, md->m, xp);
     for (c = 0; c < md->nch; c++) {
         const ia_sam_channel *ch = &md->ch[c];
-        ia_fix d = ia_sam_drive(md, c, x, u), v = md->form == IA_SAM_DRIVE ? 0 : d, z;
+        ia_fix d = ia__sam_drive_xp(md, ch, xp, u), v = md->form == IA_SAM_DRIVE ? 0 : d, z;
         ia_fix *hc = hist + (size_t)c * md->n;
         for (k = 0; k < md->n; k++) v = ia_fix_add(v, ia_fix_mul(ch->b[k], hc[k]));
         if (e) v = ia_fix_add(v, e[c]);

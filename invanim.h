@@ -2328,8 +2328,8 @@ int64_t ia_sound_frame_start(const ia_sound_params *p, int64_t t);
  *
  * x_t the frame's power (divided by the learned clips' mean power, so the
  * powers of x stay near 1), y a channel (a joint angle, or any coordinate
- * of the pose), u optional further inputs of the sound (the CLI's full
- * model: the onset and the beat phase's cosine and sine).  Each channel
+ * of the pose), u optional further inputs of the sound (the CLI's: the
+ * onset and the cosine and sine of 1..3 times the beat phase).  Each channel
  * is standardised first (z = (y - mean) / scale, scale its standard
  * deviation over the clips); the coefficients are the least-squares
  * solution over every frame t >= n of every clip (a clip's first n frames
@@ -2403,7 +2403,8 @@ typedef struct ia_sam_clip {
  * solved (a constant channel is not an error: it keeps its mean). */
 ia_status ia_sam_learn(ia_sam_model *model, const ia_sam_clip *clips, int nclips);
 /* (IA_ERR_CAPACITY when m + nu + n passes INVANIM_MAX_DOF.)  Work: the
- * stack only, about 3 KB; time: three passes over the frames per channel. */
+ * stack only, about 6 KB; time: three passes over the frames per channel
+ * (five for IA_SAM_DRIVE with motion terms). */
 /* Clips' values past about +-32000 overflow nothing: the variance sums are
  * taken in Q16.16 (fixed build), the others on standardised values. */
 /* The stability test alone: 1 when the roots of q^n - b1 q^(n-1) - ... -

@@ -17,9 +17,10 @@ for d in DANCE_W_1 DANCE_W_3 DANCE_W_4 DANCE_W_5 DANCE_W_6 DANCE_R_2 DANCE_C_2 D
   [ -s "$out/$d.bvh" ] || "$here/tang-to-bvh" "$tang/$d" "$out/$d.bvh" --invanim "$inv" > /dev/null || exit 1
   clips="$clips $out/$d.bvh:$tang/$d/dance_mono16k.wav"
 done
-# the beat model (m = 2, no motion terms, the onset and beat phase as inputs)
-"$inv" learn-sound -o "$out/beat.model" $clips --beat || exit 1
-"$inv" dance "$out/beat.model" "$tang/DANCE_W_24/dance_mono16k.wav" -o "$out/W_24_generated.bvh" || exit 1
+# the full model (m = 2, n = 2, the onset and beat phase as inputs, fitted for
+# generation: the drive form; dance's default innovation for it)
+"$inv" learn-sound -o "$out/full.model" $clips --motion-order 2 --drive --beat || exit 1
+"$inv" dance "$out/full.model" "$tang/DANCE_W_24/dance_mono16k.wav" -o "$out/W_24_generated.bvh" || exit 1
 # a camera about 3 bodies in front of the hips' mean position (the root's
 # horizontal position is held at the learned mean), looking at them
 cam=$(awk '/^Frame Time/ {on = 1; next} on {x += $1; y += $2; z += $3; n++}

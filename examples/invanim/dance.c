@@ -45,8 +45,9 @@ static const char dance_help[] =
     "                  resid) as Gaussian noise to every step: a model with\n"
     "                  motion terms then moves as the learned motion does, where\n"
     "                  the bare recursion settles near the mean pose (default 1\n"
-    "                  for models with motion terms, 0, deterministic as the\n"
-    "                  paper's, without)\n"
+    "                  for eq. (10) models with motion terms, 0.125 for drive\n"
+    "                  models (learn-sound --drive) with them, 0, deterministic\n"
+    "                  as the paper's, without)\n"
     "  --seed N        the noise's seed (default 0; the same output for a seed)\n"
     "\n"
     "Prints `frames=N seconds=S models=K changes=C`.\n"
@@ -496,7 +497,7 @@ static double dance_gauss(void)
 static double dance_innov = -1; /* -1: the model's default (below) */
 /* --innovation's default for a drive model with motion terms (chosen by
  * leave-one-dance-out inside the training dances: make bench-sound) */
-#define DANCE_DRIVE_INNOVATION 0.5
+#define DANCE_DRIVE_INNOVATION 0.125
 
 static void run_step(dance_run *r, ia_fix x, const ia_fix *uall)
 {
