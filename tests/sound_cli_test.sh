@@ -144,21 +144,25 @@ PY
   "$inv" dance "$tmp/drive.model" "$w1" -o "$tmp/dd.bvh" > "$tmp/dd.out"
   check "dance drive" '[ $? -eq 0 ] && grep -q "^frames=1439 seconds=57.56 models=1 changes=0" "$tmp/dd.out"'
   check "dance drive within the learned ranges" '/usr/bin/python3 "$tmp/ranges.py" "$tmp/w24.bvh" "$tmp/dd.bvh"'
-  sed 's/^invanim-sound-model 2/invanim-sound-model 1/' "$tmp/drive.model" > "$tmp/bad.model"
-  "$inv" dance "$tmp/bad.model" "$w1" -o "$tmp/no.bvh" 2> "$tmp/err"
-  check "version-2 key in a version-1 file" '[ $? -eq 1 ] && grep -q "bad.model:4: form: not a key of invanim-sound-model 1" "$tmp/err" && [ ! -e "$tmp/no.bvh" ]'
-  sed 's/^inputs .*/inputs power beat-cos2 beat-sin2/' "$tmp/drive.model" > "$tmp/bad.model"
-  "$inv" dance "$tmp/bad.model" "$w1" -o "$tmp/no.bvh" 2> "$tmp/err"
-  check "inputs out of order named" '[ $? -eq 1 ] && grep -q "bad.model:[0-9]*: inputs: expected .power., then .onset." "$tmp/err"'
+  # a bad model line (NAME MODEL SED-SCRIPT PATTERN): dance names it, exit 1, no output
+  bad_model() {
+    sed "$3" "$2" > "$tmp/bad.model"
+    "$inv" dance "$tmp/bad.model" "$w1" -o "$tmp/no.bvh" 2> "$tmp/err"
+    rc=$?
+    pat=$4
+    check "$1" '[ $rc -eq 1 ] && grep -q "$pat" "$tmp/err" && [ ! -e "$tmp/no.bvh" ]'
+  }
+  bad_model "version-2 key in a version-1 file" "$tmp/drive.model" 's/^invanim-sound-model 2/invanim-sound-model 1/' \
+    "bad.model:4: form: not a key of invanim-sound-model 1"
+  bad_model "inputs out of order named" "$tmp/drive.model" 's/^inputs .*/inputs power beat-cos2 beat-sin2/' \
+    "bad.model:[0-9]*: inputs: expected .power., then .onset."
   "$inv" learn-sound -o "$tmp/no.model" "$tmp/w24.bvh:$w24" --harmonics 0 2> "$tmp/err"
   check "--harmonics 0 refused" '[ $? -eq 2 ] && grep -q -- "--harmonics: .0. is not an integer in 1..3" "$tmp/err" && [ ! -e "$tmp/no.model" ]'
   # bad model lines, each named; a diverging AR refused
-  sed 's/^power-scale .*/power-scale abc/' "$tmp/paper.model" > "$tmp/bad.model"
-  "$inv" dance "$tmp/bad.model" "$w1" -o "$tmp/no.bvh" 2> "$tmp/err"
-  check "model bad number" '[ $? -eq 1 ] && grep -q "bad.model:7: power-scale .abc. is not a number" "$tmp/err" && [ ! -e "$tmp/no.bvh" ]'
-  sed '/^channel 5 /d' "$tmp/paper.model" > "$tmp/bad.model"
-  "$inv" dance "$tmp/bad.model" "$w1" -o "$tmp/no.bvh" 2> "$tmp/err"
-  check "model missing channel" '[ $? -eq 1 ] && grep -q "bad.model:[0-9]*: channel 6 where channel 5 was expected" "$tmp/err"'
+  bad_model "model bad number" "$tmp/paper.model" 's/^power-scale .*/power-scale abc/' \
+    "bad.model:7: power-scale .abc. is not a number"
+  bad_model "model missing channel" "$tmp/paper.model" '/^channel 5 /d' \
+    "bad.model:[0-9]*: channel 6 where channel 5 was expected"
   awk '/^channel 3 / {sub(/ b [^ ]+ [^ ]+/, " b 2.5 -1.0")} {print}' "$tmp/full.model" > "$tmp/bad.model"
   "$inv" dance "$tmp/bad.model" "$w1" -o "$tmp/no.bvh" 2> "$tmp/err"
   check "model diverging refused" '[ $? -eq 1 ] && grep -q "channel 3: its motion terms b diverge" "$tmp/err" && [ ! -e "$tmp/no.bvh" ]'
@@ -171,7 +175,7 @@ PY
   printf '# start end model\n0 10 full.model\n10 30 ar.model\n30 60 full.model\n' > "$tmp/scene.txt"
   "$inv" dance --scenario "$tmp/scene.txt" "$w1" -o "$tmp/sc.bvh" --innovation 0 > "$tmp/sc.out"
   check "scenario" '[ $? -eq 0 ] && grep -q "^frames=1439 seconds=57.56 models=2 changes=2" "$tmp/sc.out"'
-  check "scenario without a jump" '/usr/bin/python3 - "$tmp/sc.bvh" <<"PY"
+  cat > "$tmp/nojump.py" <<"PY"
 import sys
 on, r = False, []
 for l in open(sys.argv[1]):
@@ -180,25 +184,15 @@ for l in open(sys.argv[1]):
 step = [max(abs(a - b) for a, b in zip(r[t], r[t - 1])) for t in range(1, len(r))]
 at = [step[250 - 1], step[750 - 1]]  # the changes: frames 250 and 750
 rest = sorted(step)[int(0.99 * len(step))]
-print("scenario: largest channel step at the changes %.2f %.2f, 99th percentile elsewhere %.2f" % (at[0], at[1], rest))
+print("%s: largest channel step at the changes %.2f %.2f, 99th percentile elsewhere %.2f" % (sys.argv[2], at[0], at[1], rest))
 sys.exit(0 if max(at) <= rest else 1)
-PY'
+PY
+  check "scenario without a jump" '/usr/bin/python3 "$tmp/nojump.py" "$tmp/sc.bvh" scenario'
   # drive, paper's, drive: no jump either
   printf '0 10 drive.model\n10 30 paper.model\n30 60 drive.model\n' > "$tmp/scene2.txt"
   "$inv" dance --scenario "$tmp/scene2.txt" "$w1" -o "$tmp/sc2.bvh" --innovation 0 > "$tmp/sc2.out"
   check "scenario with a drive model" '[ $? -eq 0 ] && grep -q "^frames=1439 seconds=57.56 models=2 changes=2" "$tmp/sc2.out"'
-  check "scenario with a drive model without a jump" '/usr/bin/python3 - "$tmp/sc2.bvh" <<"PY"
-import sys
-on, r = False, []
-for l in open(sys.argv[1]):
-    if l.startswith("Frame Time"): on = True; continue
-    if on and l.strip(): r.append([float(v) for v in l.split()])
-step = [max(abs(a - b) for a, b in zip(r[t], r[t - 1])) for t in range(1, len(r))]
-at = [step[250 - 1], step[750 - 1]]
-rest = sorted(step)[int(0.99 * len(step))]
-print("scenario (drive): largest channel step at the changes %.2f %.2f, 99th percentile elsewhere %.2f" % (at[0], at[1], rest))
-sys.exit(0 if max(at) <= rest else 1)
-PY'
+  check "scenario with a drive model without a jump" '/usr/bin/python3 "$tmp/nojump.py" "$tmp/sc2.bvh" "scenario (drive)"'
   printf '0 10 full.model\n5 30 paper.model\n' > "$tmp/bad_scene.txt"
   "$inv" dance --scenario "$tmp/bad_scene.txt" "$w1" -o "$tmp/no.bvh" 2> "$tmp/err"
   check "scenario overlap named" '[ $? -eq 1 ] && grep -q "bad_scene.txt:2: the stretch 5..30 overlaps" "$tmp/err" && [ ! -e "$tmp/no.bvh" ]'
