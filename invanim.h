@@ -2353,8 +2353,8 @@ int64_t ia_sound_frame_start(const ia_sound_params *p, int64_t t);
  *
  * x_t the frame's power (divided by the learned clips' mean power, so the
  * powers of x stay near 1), y a channel (a joint angle, or any coordinate
- * of the pose), u optional further inputs of the sound (the CLI's full
- * model: the onset and the beat phase's cosine and sine).  Each channel
+ * of the pose), u optional further inputs of the sound (the CLI's: the
+ * onset and the cosine and sine of 1..3 times the beat phase).  Each channel
  * is standardised first (z = (y - mean) / scale, scale its standard
  * deviation over the clips); the coefficients are the least-squares
  * solution over every frame t >= n of every clip (a clip's first n frames
@@ -2375,7 +2375,7 @@ int64_t ia_sound_frame_start(const ia_sound_params *p, int64_t t);
  * ---------------------------------------------------------------------- */
 #define IA_SAM_MAX_M 4   /* highest power of x */
 #define IA_SAM_MAX_N 8   /* most past values */
-#define IA_SAM_MAX_U 4   /* most further inputs */
+#define IA_SAM_MAX_U 8   /* most further inputs */
 #define IA_SAM_MAX_P (1 + IA_SAM_MAX_M + IA_SAM_MAX_N + IA_SAM_MAX_U)
 
 typedef struct ia_sam_channel {
@@ -2394,13 +2394,30 @@ typedef struct ia_sam_model {
     ia_fix x_scale;     /* the learned clips' mean power (x is divided by it) */
     int damped;         /* channels that were damped */
     ia_sam_channel *ch; /* nch channels (caller memory) */
+    int form;           /* IA_SAM_EQ10 (0) or IA_SAM_DRIVE (see below) */
 } ia_sam_model;
+/* form: IA_SAM_EQ10 is eq. (10) as the paper has it, all coefficients in
+ * one least-squares fit of the one-step prediction.  IA_SAM_DRIVE fits for
+ * free-running generation: z_t = d_t + v_t, the drive d_t = a0 + a1 xn_t +
+ * .. + c . u_t fitted alone first (least squares of z on the inputs: the
+ * drive's own simulation error, no past values to lean on), then the
+ * motion terms on what it leaves, v_t = b1 v_{t-1} + .. + bn v_{t-n} (+ the
+ * innovation), by the same solve and stability check.  The AR part then
+ * colours the motion around the drive and cannot wash it out; in
+ * ia_sam_step the history holds v, not z. */
+#define IA_SAM_EQ10 0
+#define IA_SAM_DRIVE 1
 
 /* One clip: nframes rows; x[t] its power, u[t * nu + k] its further
  * inputs (NULL when nu = 0), y[t * nch + c] its channels. */
 typedef struct ia_sam_clip {
     int nframes;
     const ia_fix *x, *u, *y;
+    /* NULL, or nframes x nch flags: skip[t * nch + c] nonzero leaves out
+     * every equation of channel c whose frames (t - n .. t) include t, e.g.
+     * where a wrapped angle jumps by a turn (its mean and scale still count
+     * the frame) */
+    const unsigned char *skip;
 } ia_sam_clip;
 
 /* Learn model->ch[0..nch-1] (the caller sets ch; m, n, nu, nch in model
@@ -2411,7 +2428,8 @@ typedef struct ia_sam_clip {
  * solved (a constant channel is not an error: it keeps its mean). */
 ia_status ia_sam_learn(ia_sam_model *model, const ia_sam_clip *clips, int nclips);
 /* (IA_ERR_CAPACITY when m + nu + n passes INVANIM_MAX_DOF.)  Work: the
- * stack only, about 3 KB; time: three passes over the frames per channel. */
+ * stack only, about 6 KB; time: three passes over the frames per channel
+ * (five for IA_SAM_DRIVE with motion terms). */
 /* Clips' values past about +-32000 overflow nothing: the variance sums are
  * taken in Q16.16 (fixed build), the others on standardised values. */
 /* The stability test alone: 1 when the roots of q^n - b1 q^(n-1) - ... -
@@ -2425,6 +2443,9 @@ int ia_sam_stable(const ia_fix *b, int n, ia_fix r);
  * moving as the learned motion does, where without it the deterministic
  * recursion settles to the inputs' slow response. */
 void ia_sam_step(const ia_sam_model *model, ia_fix x, const ia_fix *u, const ia_fix *e, ia_fix *hist, ia_fix *y);
+/* Channel c's drive in z units: a0 + a1 xn + .. + am xn^m + c . u (the
+ * part of eq. (10) without motion terms). */
+ia_fix ia_sam_drive(const ia_sam_model *model, int c, ia_fix x, const ia_fix *u);
 
 /* ------------------------------------------------------------------------
  * Virtual cinematography (the paper's 5.2): shot scripts over captured
