@@ -12339,6 +12339,22 @@ int ia_db_observed(const ia_db *db, const uint8_t *hidden, uint8_t *obs)
     return n;
 }
 
+/* Component i of the pose mean + sum_j axis_j y_j (the first k axes): the
+ * eigenspace's x = E y of eq. (4), one row. */
+static ia_fix ia__kl_expand(const ia_kl *kl, int i, const ia_fix *y, int k)
+{
+    int j;
+#ifdef INVANIM_FLOAT
+    double acc = kl->mean[i];
+    for (j = 0; j < k; j++) acc += (double)kl->axis[j][i] * y[j];
+    return (ia_fix)acc;
+#else
+    int64_t acc = (int64_t)kl->mean[i] * 65536; /* not a shift: the mean may be negative */
+    for (j = 0; j < k; j++) acc += (int64_t)kl->axis[j][i] * y[j];
+    return ia__sat32(ia__rshift_round(acc, 16));
+#endif
+}
+
 #ifndef IA__DB_SIGMAS
 #define IA__DB_SIGMAS 3.0
 #endif
@@ -12391,19 +12407,7 @@ ia_status ia_db_recover(const ia_db *db, const ia_fix *x, const uint8_t *obs, in
         }
     for (i = 0; i < dim; i++) {
         if (obs[i]) { out[i] = x[i]; continue; }
-#ifdef INVANIM_FLOAT
-        {
-            double acc = kl->mean[i];
-            for (j = 0; j < k; j++) acc += (double)kl->axis[j][i] * c[j];
-            out[i] = (ia_fix)acc;
-        }
-#else
-        {
-            int64_t acc = (int64_t)kl->mean[i] * 65536; /* not a shift: the mean may be negative */
-            for (j = 0; j < k; j++) acc += (int64_t)kl->axis[j][i] * c[j];
-            out[i] = ia__sat32(ia__rshift_round(acc, 16));
-        }
-#endif
+        out[i] = ia__kl_expand(kl, i, c, k);
     }
     if (y) for (j = 0; j < k; j++) y[j] = c[j];
     return IA_OK;
@@ -14570,17 +14574,7 @@ ia_status ia_pose_prior_target(const ia_pose_prior *pr, const ia_fix *x, ia_fix 
                 y[j] = ia_fix_mul(y[j], ia_fix_div(v, ia_fix_add(v, ia_fix_mul(pr->shrink, db->noise))));
             }
         }
-        for (i = 0; i < dim; i++) {
-#ifdef INVANIM_FLOAT
-            double acc = kl->mean[i];
-            for (j = 0; j < k; j++) acc += (double)kl->axis[j][i] * y[j];
-            target[i] = (ia_fix)acc;
-#else
-            int64_t acc = (int64_t)kl->mean[i] * 65536; /* not a shift: the mean may be negative */
-            for (j = 0; j < k; j++) acc += (int64_t)kl->axis[j][i] * y[j];
-            target[i] = ia__sat32(ia__rshift_round(acc, 16));
-#endif
-        }
+        for (i = 0; i < dim; i++) target[i] = ia__kl_expand(kl, i, y, k);
         return IA_OK;
     }
     return IA_ERR_ARG;
