@@ -40,14 +40,7 @@
  *        [--init-weight W] [--shrink S] [--k K] [--cost N]
  *        [--clip BVH --db BVH...] */
 
-static uint64_t lcg_s = 0x9E3779B97F4A7C15ull;
-static uint32_t rnd32(void)
-{
-    lcg_s = lcg_s * 6364136223846793005ull + 1442695040888963407ull;
-    return (uint32_t)(lcg_s >> 32);
-}
-static double rnd01(void) { return (rnd32() + 0.5) / 4294967296.0; }
-static double gauss(void) { return sqrt(-2.0 * log(rnd01())) * cos(6.283185307179586 * rnd01()); }
+#include "tests/fit_perturb.h"
 
 static double F(ia_fix x) { return ia_fix_to_double(x); }
 static ia_fix X(double d) { return ia_fix_from_double(d); }
@@ -224,26 +217,7 @@ static int fit_clip(const char *path, const ia_pose_prior *pr, row *r)
                 nobs++;
             }
             init = truth;
-            for (j = 0; j < s.njoints; j++) {
-                double ax[3], n2 = 0, ang = (10.0 + 5.0 * rnd01()) * 3.14159265358979 / 180.0;
-                ia_vec3 dt = ia_vec3_make(0, 0, 0);
-                if (!s.j[j].has_rot && j) continue;
-                do {
-                    for (i = 0; i < 3; i++) ax[i] = 2 * rnd01() - 1;
-                    n2 = ax[0] * ax[0] + ax[1] * ax[1] + ax[2] * ax[2];
-                } while (n2 > 1 || n2 < 1e-3);
-                n2 = sqrt(n2);
-                if (j == 0) {
-                    double d[3], m = 0;
-                    for (i = 0; i < 3; i++) { d[i] = 2 * rnd01() - 1; m += d[i] * d[i]; }
-                    m = 0.05 * height / sqrt(m);
-                    dt = V(d[0] * m, d[1] * m, d[2] * m);
-                }
-                ia_pose_apply_increment(&init, j,
-                                        s.j[j].has_rot ? V(ax[0] / n2 * ang, ax[1] / n2 * ang, ax[2] / n2 * ang)
-                                                       : ia_vec3_make(0, 0, 0),
-                                        dt);
-            }
+            perturb_init(&init, &s, height);
             need_work(ia_fit_work_bytes(&s, nobs));
             s1 = ia_fit_pose(&s, &cam, obs, nobs, &init, NULL, work, work_cap, &out, &r1);
             s2 = ia_fit_pose_prior(&s, &cam, obs, nobs, &init, NULL, NULL, work, work_cap, &out2, &r2);
