@@ -9760,12 +9760,29 @@ ia_status ia_posevec_layout_default(const ia_skeleton *s, int max_dim, ia_poseve
     return IA_OK;
 }
 
+/* The heading rotation about the vertical: R_y(psi), or R_y(-psi) when
+ * inverse (the same cosine and sine, the sine's sign swapped). */
+static void ia__rot3_heading(ia_fix psi, int inverse, ia_rot3 *h)
+{
+    ia_unit c, sn;
+#ifdef INVANIM_FLOAT
+    c = cosf(psi);
+    sn = sinf(psi);
+#else
+    c = ia_fix_cos(psi) * (1 << 14);
+    sn = ia_fix_sin(psi) * (1 << 14);
+#endif
+    if (inverse) sn = -sn;
+    ia_rot3_identity(h);
+    h->m[0][0] = c; h->m[0][2] = sn;
+    h->m[2][0] = -sn; h->m[2][2] = c;
+}
+
 void ia_posevec_rotations(const ia_skeleton *s, const ia_posevec_layout *l, const ia_pose *p, ia_rot3 *rot,
                           ia_fix *heading)
 {
     ia_rot3 w, h;
     ia_fix psi, fx, fz;
-    ia_unit c, sn;
     int j, a, chain[INVANIM_MAX_JOINTS], nc = 0;
     /* the pelvis's world rotation */
     for (a = l->pelvis; a >= 0; a = s->j[a].parent) chain[nc++] = a;
@@ -9785,17 +9802,7 @@ void ia_posevec_rotations(const ia_skeleton *s, const ia_posevec_layout *l, cons
         psi = ia_fix_atan2(fx, fz);
 #undef IA__U2F
     if (heading) *heading = psi;
-#ifdef INVANIM_FLOAT
-    c = cosf(psi);
-    sn = sinf(psi);
-#else
-    c = ia_fix_cos(psi) * (1 << 14);
-    sn = ia_fix_sin(psi) * (1 << 14);
-#endif
-    /* R_y(-psi) */
-    ia_rot3_identity(&h);
-    h.m[0][0] = c; h.m[0][2] = -sn;
-    h.m[2][0] = sn; h.m[2][2] = c;
+    ia__rot3_heading(psi, 1, &h); /* R_y(-psi) */
     ia_rot3_mul(&h, &w, &rot[0]);
     ia_rot3_orthonormalize(&rot[0]);
     for (j = 1; j < l->njoints; j++) rot[j] = p->rot[l->joint[j]];
@@ -14587,21 +14594,11 @@ static void ia__prior_apply(const ia_posevec_layout *l, const ia_skeleton *s, co
                             ia_fix psi, ia_rot3 *tgt)
 {
     ia_rot3 t, rt, h, up;
-    ia_unit c, sn;
     int j, a, chain[INVANIM_MAX_JOINTS], nc = 0;
     for (j = 0; j < l->njoints; j++) ia_posevec_joint_rotation(l, xt, j, &tgt[l->joint[j]]);
     /* The pelvis: its target is a world rotation without heading; put the
      * heading back (R_y(psi)) and take it into its parent's frame. */
-#ifdef INVANIM_FLOAT
-    c = cosf(psi);
-    sn = sinf(psi);
-#else
-    c = ia_fix_cos(psi) * (1 << 14);
-    sn = ia_fix_sin(psi) * (1 << 14);
-#endif
-    ia_rot3_identity(&h);
-    h.m[0][0] = c; h.m[0][2] = sn;
-    h.m[2][0] = -sn; h.m[2][2] = c;
+    ia__rot3_heading(psi, 0, &h);
     a = l->joint[0];
     ia_rot3_mul(&h, &tgt[a], &t);
     for (j = s->j[a].parent; j >= 0; j = s->j[j].parent) chain[nc++] = j;
