@@ -51,6 +51,12 @@
 # camera and the cut; IA_MEDIUM_TRACK_OPTS: more options for invanim track
 # (e.g. --no-key-check); IA_MEDIUM_SWEEPS=1, IA_MEDIUM_STARTS=1: one
 # forward sweep, the first keyframe from the rest pose alone.
+# IA_MEDIUM_FIT_PRIOR=1: every keyframe's `invanim fit` (not the first
+# one's placement from the rest pose, whose rotations are dropped) with
+# `--prior` and the same database as the recovery (the other three styles' walks, never the
+# clip's style), IA_MEDIUM_FIT_PRIOR_OPTS more options for it (e.g.
+# --prior-weight 16 --prior-mode nearest); IA_MEDIUM_TRACK_PRIOR=1 and
+# IA_MEDIUM_TRACK_PRIOR_OPTS: the same for `invanim track`.
 b=build
 small=0
 for a in "$@"; do
@@ -90,6 +96,10 @@ FIT_OPTS=${IA_MEDIUM_FIT_OPTS:-}
 SWEEPS=${IA_MEDIUM_SWEEPS:-2}
 STARTS=${IA_MEDIUM_STARTS:-4}
 TRACK_OPTS=${IA_MEDIUM_TRACK_OPTS:-}
+FIT_PRIOR=${IA_MEDIUM_FIT_PRIOR:-0}
+FIT_PRIOR_OPTS=${IA_MEDIUM_FIT_PRIOR_OPTS:-}
+TRACK_PRIOR=${IA_MEDIUM_TRACK_PRIOR:-0}
+TRACK_PRIOR_OPTS=${IA_MEDIUM_TRACK_PRIOR_OPTS:-}
 LEGS=UpperLeg_L,UpperLeg_R
 BELOW_PELVIS=Spine,UpperLeg_L,UpperLeg_R
 STYLES="normal active feminine youthful"
@@ -142,6 +152,10 @@ for c in $clips; do
   cam=$("$inv" camera "$d/truth.bvh" --shot medium --side "$SIDE" --lens "$LENS" --size "$SIZE" 2>>"$w/log.txt") || { fail "camera"; continue; }
   "$inv" render "$d/truth.bvh" --camera "$cam" --textured --noise 2 -o "$d/video.y4m" 2>>"$w/log.txt" || { fail "render"; continue; }
   DB=$(others "$style")
+  # the database as a prior on the fits and the track (the same walks)
+  FITP= TRKP=
+  [ "$FIT_PRIOR" = 1 ] && FITP="--prior $DB $FIT_PRIOR_OPTS"
+  [ "$TRACK_PRIOR" = 1 ] && TRKP="--prior $DB $TRACK_PRIOR_OPTS"
   # the rotation columns of the keyframe lines (1-based in the channels),
   # and the root's Yrotation
   ROTCOLS=$(awk '/^MOTION/ { exit } /CHANNELS/ { for (i = 3; i <= NF; i++) { col++; if ($i ~ /rotation/) printf "%d,", col } }' "$d/truth.bvh")
@@ -176,7 +190,7 @@ for c in $clips; do
             -o "$d/turnmean$turn.bvh" 2>>"$w/log.txt" &&
           awk '/^Frame Time/ { m = 1; next } m { print 0, $0; exit }' "$d/turnmean$turn.bvh" > "$d/turn$turn.kf" ||
           { fail "the mean pose start"; continue; }
-        if "$inv" fit --skeleton "$d/skel.bvh" --camera "$cam" --points "$d/clicks$k.txt" --init "$d/turn$turn.kf" $FIT_OPTS \
+        if "$inv" fit --skeleton "$d/skel.bvh" --camera "$cam" --points "$d/clicks$k.txt" --init "$d/turn$turn.kf" $FIT_OPTS $FITP \
             --frame $k -o "$d/start$turn.kf" 2>"$d/start$turn.txt"; then
           r=$(sed -n 's/.*rms reprojection error \([0-9.]*\) px.*/\1/p' "$d/start$turn.txt")
           if [ -z "$best" ] || awk -v a="$r" -v b="$best_rms" 'BEGIN { exit !(a < b) }'; then best=$turn best_rms=$r; fi
@@ -186,7 +200,7 @@ for c in $clips; do
       cp "$d/start$best.kf" "$d/key$k.kf"
       echo "$name: first keyframe from the rest pose turned $best degrees (rms $best_rms px)" >> "$w/log.txt"
     else
-      "$inv" fit --skeleton "$d/skel.bvh" --camera "$cam" --points "$d/clicks$k.txt" ${prev:+--init "$prev"} $FIT_OPTS \
+      "$inv" fit --skeleton "$d/skel.bvh" --camera "$cam" --points "$d/clicks$k.txt" ${prev:+--init "$prev"} $FIT_OPTS $FITP \
         --frame $k -o "$d/key$k.kf" 2>>"$w/log.txt" || { fail "fit $k"; break; }
     fi
     cat "$d/key$k.kf" >> "$d/keys.kf"
@@ -204,7 +218,7 @@ for c in $clips; do
     last=$((FRAMES - 1)) next=$d/key$((FRAMES - 1)).kf
     for k in $(printf '%s\n' $ks | sort -rn); do
       [ $k = $last ] && continue
-      "$inv" fit --skeleton "$d/skel.bvh" --camera "$cam" --points "$d/clicks$k.txt" --init "$next" $FIT_OPTS \
+      "$inv" fit --skeleton "$d/skel.bvh" --camera "$cam" --points "$d/clicks$k.txt" --init "$next" $FIT_OPTS $FITP \
         --frame $k -o "$d/back$k.kf" 2>>"$w/log.txt" || { fail "fit $k (backward)"; break; }
       next=$d/back$k.kf
     done
@@ -220,7 +234,7 @@ for c in $clips; do
   done
   [ $small = 0 ] || [ $legs_seen = 0 ] || fail "$legs_seen knee, foot or toe positions in the image"
   "$inv" track "$d/video.y4m" --skeleton "$d/skel.bvh" --camera "$cam" --keyframes "$d/keys.kf" \
-    -o "$d/tracked.bvh" $TRACK_OPTS 2>"$d/track.txt" || { fail "track: $(tail -1 "$d/track.txt")"; continue; }
+    -o "$d/tracked.bvh" $TRACK_OPTS $TRKP 2>"$d/track.txt" || { fail "track: $(tail -1 "$d/track.txt")"; continue; }
   hidden=$(awk '/ frames, / { for (i = 1; i <= NF; i++) if ($i == "hidden") { v = $(i + 1); sub(/,/, "", v); print v } }' "$d/track.txt")
   "$inv" keyframes "$d/keys.kf" --skeleton "$d/skel.bvh" -o "$d/keys.bvh" 2>>"$w/log.txt" || { fail "keyframes"; continue; }
   for m in match eigen mean; do
@@ -245,7 +259,7 @@ for c in $clips; do
 done
 
 echo
-echo "$tag: the medium shot, legs hidden (% of body height, relative to the pelvis; camera: --shot medium --side $SIDE --lens $LENS --size $SIZE, frames $START..$((START + FRAMES - 1)), keyframes every $EVERY${TRACK_OPTS:+, track $TRACK_OPTS})"
+echo "$tag: the medium shot, legs hidden (% of body height, relative to the pelvis; camera: --shot medium --side $SIDE --lens $LENS --size $SIZE, frames $START..$((START + FRAMES - 1)), keyframes every $EVERY${TRACK_OPTS:+, track $TRACK_OPTS}$( [ "$FIT_PRIOR" = 1 ] && echo ", fit --prior${FIT_PRIOR_OPTS:+ $FIT_PRIOR_OPTS}" )$( [ "$TRACK_PRIOR" = 1 ] && echo ", track --prior${TRACK_PRIOR_OPTS:+ $TRACK_PRIOR_OPTS}" ))"
 awk 'BEGIN { printf "%-20s %-5s %5s %7s | %8s %8s | %8s %8s %8s %8s %8s\n", "clip", "set", "legs", "hidden", "vis.trk", "vis.keys", "match", "eigen", "mean", "tracked", "truth>m" }
   { printf "%-20s %-5s %5s %7s | %8s %8s | %8s %8s %8s %8s %8s\n", $1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11
     if ($2 == "held") { n++; for (i = 5; i <= 11; i++) s[i] += $i } }
