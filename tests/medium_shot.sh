@@ -53,10 +53,11 @@
 # forward sweep, the first keyframe from the rest pose alone.
 # IA_MEDIUM_FIT_PRIOR=1: every keyframe's `invanim fit` (not the first
 # one's placement from the rest pose, whose rotations are dropped) with
-# `--prior` and the same database as the recovery (the other three styles' walks, never the
-# clip's style), IA_MEDIUM_FIT_PRIOR_OPTS more options for it (e.g.
-# --prior-weight 16 --prior-mode nearest); IA_MEDIUM_TRACK_PRIOR=1 and
-# IA_MEDIUM_TRACK_PRIOR_OPTS: the same for `invanim track`.
+# `--prior` and the same database as the recovery (the other three
+# styles' walks, never the clip's style), IA_MEDIUM_FIT_PRIOR_OPTS more
+# options for it (e.g. --prior-weight 16 --prior-mode nearest);
+# IA_MEDIUM_TRACK_PRIOR=1 and IA_MEDIUM_TRACK_PRIOR_OPTS: the same for
+# `invanim track`.
 b=build
 small=0
 for a in "$@"; do
