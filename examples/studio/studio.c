@@ -771,6 +771,25 @@ static int nodes_in_view(const ia_fix *vals, const ia_camera *c)
     return n;
 }
 
+/* `index values` (the BVH writer's numbers, as invanim fit writes the
+ * keyframe line) into st_out. */
+static int out_keyframe(long index, const ia_fix *v)
+{
+    size_t ll = ia_bvh_write_frame(&sk, v, NULL, 0) + 1;
+    char *line;
+    sb o;
+    if (!(line = (char *)st_arena(ll + 16))) return fail("out of memory", NULL, NULL);
+    o.p = line;
+    o.n = 0;
+    o.cap = ll + 16;
+    sb_i(&o, index);
+    sb_c(&o, ' ');
+    ia_bvh_write_frame(&sk, v, line + o.n, o.cap - o.n);
+    st_out = line;
+    st_outlen = o.n + ll - 1;
+    return 0;
+}
+
 /* invanim fit --skeleton S --camera C --points P [--init I] [--frame N]
  * [--depth-search]: the keyframe line into st_out, the summary into
  * st_info.  init_len 0: no --init; frame < 0: no --frame.  flags: 1 the
@@ -788,10 +807,8 @@ EXPORT(st_fit) int st_fit(const char *skel, size_t skel_len, const char *cam_arg
     ia_status st;
     long index = 0;
     int nobs = 0, i;
-    size_t need, ll;
+    size_t need;
     void *work;
-    char *line;
-    sb o;
     st_out = NULL;
     st_outlen = 0;
     st_msg[0] = 0;
@@ -853,17 +870,7 @@ EXPORT(st_fit) int st_fit(const char *skel, size_t skel_len, const char *cam_arg
     }
     ia_pose_to_channels(&sk, &out, prevv, values);
     if (frame >= 0) index = frame;
-    ll = ia_bvh_write_frame(&sk, values, NULL, 0) + 1;
-    if (!(line = (char *)st_arena(ll + 16))) return fail("out of memory", NULL, NULL);
-    o.p = line;
-    o.n = 0;
-    o.cap = ll + 16;
-    sb_i(&o, index);
-    sb_c(&o, ' ');
-    ia_bvh_write_frame(&sk, values, line + o.n, o.cap - o.n);
-    st_out = line;
-    st_outlen = o.n + ll - 1;
-    return 0;
+    return out_keyframe(index, values);
 }
 
 /* ---- the page's overlay: a pose's joints in the image ------------------------- */
@@ -927,24 +934,11 @@ EXPORT(st_pose2d) int st_pose2d(const char *text, size_t len, const char *cam_ar
 EXPORT(st_keyframe) int st_keyframe(const char *text, size_t len, const char *kf, size_t kf_len)
 {
     long index = 0;
-    size_t ll;
-    char *line;
-    sb o;
     st_out = NULL;
     st_outlen = 0;
     if (load_bvh(text, len)) return 1;
     if (!read_keyframe(kf, kf_len, &index, values)) return 1;
-    ll = ia_bvh_write_frame(&sk, values, NULL, 0) + 1;
-    if (!(line = (char *)st_arena(ll + 16))) return fail("out of memory", NULL, NULL);
-    o.p = line;
-    o.n = 0;
-    o.cap = ll + 16;
-    sb_i(&o, index);
-    sb_c(&o, ' ');
-    ia_bvh_write_frame(&sk, values, line + o.n, o.cap - o.n);
-    st_out = line;
-    st_outlen = o.n + ll - 1;
-    return 0;
+    return out_keyframe(index, values);
 }
 
 /* ---- a limb's depth flipped (the page's one action against a depth flip) ------ */
@@ -962,9 +956,6 @@ EXPORT(st_flip) int st_flip(const char *text, size_t len, const char *cam_arg, s
     double d[3], r[3], e[3], m[3], ax[3], dn, rn, dr, an, c, ang;
     long index = 0;
     int p, k, i;
-    size_t ll;
-    char *line;
-    sb o;
     st_out = NULL;
     st_outlen = 0;
     if (!parse_camera(cam_arg, cam_len, &cam)) return 1;
@@ -1014,17 +1005,7 @@ EXPORT(st_flip) int st_flip(const char *text, size_t len, const char *cam_arg, s
         pose.rot[p] = tmp;
     }
     ia_pose_to_channels(&sk, &pose, prevv, values);
-    ll = ia_bvh_write_frame(&sk, values, NULL, 0) + 1;
-    if (!(line = (char *)st_arena(ll + 16))) return fail("out of memory", NULL, NULL);
-    o.p = line;
-    o.n = 0;
-    o.cap = ll + 16;
-    sb_i(&o, index);
-    sb_c(&o, ' ');
-    ia_bvh_write_frame(&sk, values, line + o.n, o.cap - o.n);
-    st_out = line;
-    st_outlen = o.n + ll - 1;
-    return 0;
+    return out_keyframe(index, values);
 }
 
 /* ---- shot assessment: invanim previs ------------------------------------------ */
