@@ -698,62 +698,10 @@ static int read_keyframe(const char *text, size_t len, long *index, ia_fix *vals
 
 static double st_sqrt(double x) { return __builtin_sqrt(x); }
 
-/* fit.c's rest_init, the same double arithmetic (IEEE on wasm as on the host). */
-static void rest_init(const ia_camera *c, const ia_fit_obs *obs, int nobs, ia_fix *vals)
-{
-    static ia_pose p;
-    static ia_xform w[INVANIM_MAX_JOINTS];
-    double c3[3] = {0, 0, 0}, c2[2] = {0, 0}, s3 = 0, s2 = 0, z, pc[3], pw[3];
-    int i, j, k;
-    for (j = 0; j < sk.njoints; j++) {
-        const ia_joint *jt = &sk.j[j];
-        ia_fix off[3];
-        off[0] = jt->offset.x; off[1] = jt->offset.y; off[2] = jt->offset.z;
-        for (k = 0; k < jt->nchannels; k++)
-            vals[jt->first_channel + k] = jt->channel[k] < 3 ? off[jt->channel[k]] : 0;
-    }
-    ia_pose_from_channels(&sk, vals, &p);
-    ia_fk(&sk, &p, w);
-    for (i = 0; i < nobs; i++) {
-        const ia_vec3 *t = &w[obs[i].joint].t;
-        c3[0] += ia_fix_to_double(t->x) / nobs;
-        c3[1] += ia_fix_to_double(t->y) / nobs;
-        c3[2] += ia_fix_to_double(t->z) / nobs;
-        c2[0] += ia_fix_to_double(obs[i].u) / nobs;
-        c2[1] += ia_fix_to_double(obs[i].v) / nobs;
-    }
-    for (i = 0; i < nobs; i++) {
-        const ia_vec3 *t = &w[obs[i].joint].t;
-        double dx = ia_fix_to_double(t->x) - c3[0], dy = ia_fix_to_double(t->y) - c3[1],
-               dz = ia_fix_to_double(t->z) - c3[2], du = ia_fix_to_double(obs[i].u) - c2[0],
-               dv = ia_fix_to_double(obs[i].v) - c2[1];
-        s3 += dx * dx + dy * dy + dz * dz;
-        s2 += du * du + dv * dv;
-    }
-    z = s2 > 0 && s3 > 0 ? ia_fix_to_double(c->f) * st_sqrt(s3 * 2.0 / 3.0 / s2) : 1.0;
-    pc[0] = (c2[0] - ia_fix_to_double(c->cx)) * z / ia_fix_to_double(c->f);
-    pc[1] = (c2[1] - ia_fix_to_double(c->cy)) * z / ia_fix_to_double(c->f);
-    pc[2] = z;
-    for (i = 0; i < 3; i++) {
-        pw[i] = 0;
-        for (k = 0; k < 3; k++)
-            pw[i] += ia_unit_to_double(c->world_to_cam.r.m[k][i]) *
-                     (pc[k] - ia_fix_to_double(k == 0 ? c->world_to_cam.t.x
-                                               : k == 1 ? c->world_to_cam.t.y
-                                                        : c->world_to_cam.t.z));
-    }
-    {
-        const ia_joint *r = &sk.j[0];
-        double root[3];
-        root[0] = ia_fix_to_double(w[0].t.x);
-        root[1] = ia_fix_to_double(w[0].t.y);
-        root[2] = ia_fix_to_double(w[0].t.z);
-        for (k = 0; k < r->nchannels; k++)
-            if (r->channel[k] < 3)
-                vals[r->first_channel + k] =
-                    ia_fix_from_double(pw[r->channel[k]] - c3[r->channel[k]] + root[r->channel[k]]);
-    }
-}
+/* fit.c's starting pose without --init: the same double arithmetic (IEEE
+ * on wasm as on the host), st_sqrt correctly rounded as libm's sqrt. */
+#define FIT_SQRT st_sqrt
+#include "examples/invanim/fit_rest.h"
 
 static int nodes_in_view(const ia_fix *vals, const ia_camera *c)
 {
@@ -824,7 +772,7 @@ EXPORT(st_fit) int st_fit(const char *skel, size_t skel_len, const char *cam_arg
         ia_bvh_reader_init(&rd, skel, skel_len, motion_at, motion_line);
         if (ia_bvh_next_frame(&rd, &sk, values, &e) != IA_OK) return fail_line("BVH", e.line, e.msg);
     } else {
-        rest_init(&cam, obs, nobs, values);
+        rest_init(&sk, &cam, obs, nobs, values);
     }
     {
         int inside = 0;
