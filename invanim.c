@@ -50,6 +50,8 @@
  *      [chapter 5.2; Fig. 9]
  *  22. priors from the motion database for fitting and tracking
  *      [chapter 5.1's database applied to chapter 3's measuring]
+ *  25. feet on the ground: contacts, planted feet, leg IK [chapter 5.1's
+ *      scene constraint on recovered legs]
  */
 #include "invanim.h"
 
@@ -14670,4 +14672,144 @@ ia_status ia_fit_pose_prior(const ia_skeleton *s, const ia_camera *c, const ia_f
     hook.tgt = ps.tgt;
     hook.w = ps.w;
     return ia__fit_pose_run(s, c, obs, nobs, init, p, work, work_bytes, out, rep, &hook);
+}
+
+/* ========================================================================
+ * 25. Feet on the ground: contacts, planted feet, leg IK
+ *
+ * The scene constraint of chapter 5.1: a recovered leg's foot that is in
+ * contact with the floor is put on the floor and kept where it is while
+ * the contact lasts, by moving the leg's rotations (the root's
+ * translation, observed, stays).  Contacts from the foot point's height
+ * above its floor height and its horizontal speed; each contact's target
+ * the point's mean horizontal position over it at the floor height; the
+ * correction (target minus recovered) interpolated linearly between
+ * contacts so the leg moves smoothly in and out of them; then a damped
+ * least-squares IK on the chain's rotations per frame.
+ * ====================================================================== */
+int ia_ground_contacts(const ia_vec3 *p, int n, ia_fix floor, ia_fix hmax, ia_fix vmax, int minlen,
+                       uint8_t *contact)
+{
+    int t, count = 0;
+    if (!p || !contact || n <= 0) return 0;
+    for (t = 0; t < n; t++) {
+        int a = t > 0 ? t - 1 : t, b = t + 1 < n ? t + 1 : t;
+        ia_fix dx = ia_fix_sub(p[b].x, p[a].x), dz = ia_fix_sub(p[b].z, p[a].z), v;
+        v = ia_vec3_norm(ia_vec3_make(dx, 0, dz));
+        if (b > a) v = ia_fix_div(v, ia_fix_from_int(b - a));
+        contact[t] = (uint8_t)(ia_fix_sub(p[t].y, floor) <= hmax && v <= vmax);
+    }
+    for (t = 0; t < n;) { /* runs shorter than minlen dropped */
+        int e = t;
+        if (!contact[t]) { t++; continue; }
+        while (e < n && contact[e]) e++;
+        if (e - t < minlen) memset(contact + t, 0, (size_t)(e - t));
+        else count += e - t;
+        t = e;
+    }
+    return count;
+}
+
+void ia_ground_offsets(const ia_vec3 *p, int n, const uint8_t *contact, ia_fix floor, ia_vec3 *off)
+{
+    int t, last = -1; /* last: the end (exclusive) of the previous run */
+    ia_vec3 prev = ia_vec3_make(0, 0, 0);
+    if (!p || !contact || !off || n <= 0) return;
+    for (t = 0; t < n; t++) off[t] = ia_vec3_make(0, 0, 0);
+    for (t = 0; t < n;) {
+        int e = t, k, i;
+        ia_vec3 m = ia_vec3_make(0, 0, 0);
+        if (!contact[t]) { t++; continue; }
+        while (e < n && contact[e]) e++;
+        for (k = t; k < e; k++) { /* running mean, no overflow */
+            ia_fix w = ia_fix_from_ratio(1, k - t + 1);
+            m.x = ia_fix_add(m.x, ia_fix_mul(ia_fix_sub(p[k].x, m.x), w));
+            m.z = ia_fix_add(m.z, ia_fix_mul(ia_fix_sub(p[k].z, m.z), w));
+        }
+        m.y = floor;
+        for (k = t; k < e; k++) off[k] = ia_vec3_sub(m, p[k]);
+        /* the gap before this run: from the previous run's last offset
+         * to this run's first, or this one's held before the first run */
+        for (i = last < 0 ? 0 : last; i < t; i++) {
+            if (last < 0) off[i] = off[t];
+            else {
+                ia_fix f = ia_fix_from_ratio(i - last + 1, t - last + 1);
+                off[i] = ia_vec3_add(prev, ia_vec3_scale(ia_vec3_sub(off[t], prev), f));
+            }
+        }
+        prev = off[e - 1];
+        last = e;
+        t = e;
+    }
+    if (last > 0)
+        for (t = last; t < n; t++) off[t] = prev;
+}
+
+ia_status ia_ground_ik(const ia_skeleton *s, ia_pose *p, int top, const int *eff, const ia_vec3 *target,
+                       int neff, ia_fix scale, ia_fix lambda, int iters)
+{
+    static const int max_chain = IA_GROUND_MAX_CHAIN;
+    ia_xform world[INVANIM_MAX_JOINTS];
+    int chain[IA_GROUND_MAX_CHAIN], nc = 0, e, a, it, i, k, guard;
+    ia_fix jac[3 * IA_GROUND_MAX_EFF * 3 * IA_GROUND_MAX_CHAIN], r[3 * IA_GROUND_MAX_EFF];
+    ia_fix x[3 * IA_GROUND_MAX_CHAIN], work[IA_DLS_WORK(3 * IA_GROUND_MAX_CHAIN)];
+    ia_status st;
+    if (!s || !p || !eff || !target || neff < 1 || neff > IA_GROUND_MAX_EFF || scale <= 0 || lambda < 0 ||
+        iters < 0 || top < 0 || top >= s->njoints || s->njoints > INVANIM_MAX_JOINTS)
+        return IA_ERR_ARG;
+    /* the chain: every ancestor of an effector up to top, with rotation */
+    for (e = 0; e < neff; e++) {
+        int found = 0;
+        if (eff[e] < 0 || eff[e] >= s->njoints) return IA_ERR_ARG;
+        for (a = s->j[eff[e]].parent, guard = 0; a >= 0; a = s->j[a].parent) {
+            if (a >= s->njoints || ++guard > s->njoints) return IA_ERR_ARG;
+            if (s->j[a].has_rot) {
+                for (i = 0; i < nc && chain[i] != a; i++) {}
+                if (i == nc) {
+                    if (nc == max_chain) return IA_ERR_CAPACITY;
+                    chain[nc++] = a;
+                }
+            }
+            if (a == top) { found = 1; break; }
+        }
+        if (!found && eff[e] != top) return IA_ERR_ARG; /* not below top */
+    }
+    if (!nc) return IA_OK;
+    for (it = 0; it < iters; it++) {
+        ia_fk(s, p, world);
+        for (i = 0; i < 3 * neff * 3 * nc; i++) jac[i] = 0;
+        for (e = 0; e < neff; e++) {
+            ia_vec3 pe = world[eff[e]].t, d = ia_vec3_sub(target[e], pe);
+            r[3 * e] = ia_fix_div(d.x, scale);
+            r[3 * e + 1] = ia_fix_div(d.y, scale);
+            r[3 * e + 2] = ia_fix_div(d.z, scale);
+            for (i = 0; i < nc; i++) {
+                ia_vec3 lever;
+                int below = 0;
+                for (a = s->j[eff[e]].parent; a >= 0; a = s->j[a].parent) {
+                    if (a == chain[i]) below = 1;
+                    if (a == top) break;
+                }
+                if (!below) continue;
+                lever = ia_vec3_sub(pe, world[chain[i]].t);
+                lever = ia_vec3_make(ia_fix_div(lever.x, scale), ia_fix_div(lever.y, scale), ia_fix_div(lever.z, scale));
+                for (k = 0; k < 3; k++) {
+                    /* dp = (R_c e_k) x (p - o_c) per radian about the joint's own axis k */
+                    ia_vec3 ax = ia_rot3_apply(&world[chain[i]].r, ia_vec3_make(k == 0 ? IA_FIX_ONE : 0,
+                                                                                 k == 1 ? IA_FIX_ONE : 0,
+                                                                                 k == 2 ? IA_FIX_ONE : 0));
+                    ia_vec3 c = ia_vec3_cross(ax, lever);
+                    int col = 3 * i + k, m = 3 * nc;
+                    jac[(3 * e) * m + col] = c.x;
+                    jac[(3 * e + 1) * m + col] = c.y;
+                    jac[(3 * e + 2) * m + col] = c.z;
+                }
+            }
+        }
+        st = ia_dls_solve(jac, 3 * neff, 3 * nc, r, lambda, x, work);
+        if (st) return st;
+        for (i = 0; i < nc; i++) ia_pose_apply_increment(p, chain[i], ia_vec3_make(x[3 * i], x[3 * i + 1], x[3 * i + 2]),
+                                                         ia_vec3_make(0, 0, 0));
+    }
+    return IA_OK;
 }

@@ -2780,6 +2780,38 @@ ia_status ia_fit_pose_prior(const ia_skeleton *s, const ia_camera *c, const ia_f
                             const ia_pose *init, const ia_fit_params *p, const ia_pose_prior *pr, void *work,
                             size_t work_bytes, ia_pose *out, ia_fit_report *rep);
 
+/* ------------------------------------------------------------------------
+ * Feet on the ground (chapter 5.1's scene constraint on recovered legs)
+ *
+ * A recovered leg's foot in contact with the floor is put on it and kept
+ * planted while the contact lasts, by the leg's rotations alone.
+ * ---------------------------------------------------------------------- */
+#define IA_GROUND_MAX_EFF 4   /* effector points per IK solve */
+#define IA_GROUND_MAX_CHAIN 6 /* rotating joints per IK solve */
+
+/* The frames where a foot point p[t] (world, n frames) is in contact:
+ * its height above floor at most hmax and its horizontal speed (central
+ * difference, units per frame) at most vmax; runs of fewer than minlen
+ * frames dropped.  contact[t] 1 or 0; returns the contact frames. */
+int ia_ground_contacts(const ia_vec3 *p, int n, ia_fix floor, ia_fix hmax, ia_fix vmax, int minlen,
+                       uint8_t *contact);
+/* The corrections that plant point p: in each contact run, off[t] =
+ * (mean x of the run, floor, mean z of the run) - p[t]; between two runs
+ * interpolated linearly from the first's last to the second's first;
+ * before the first run its first, after the last its last; all zero
+ * without contact. */
+void ia_ground_offsets(const ia_vec3 *p, int n, const uint8_t *contact, ia_fix floor, ia_vec3 *off);
+/* Damped least-squares IK: the rotations of the nodes from top down to
+ * the parents of the effector nodes eff[0..neff-1] (at most
+ * IA_GROUND_MAX_CHAIN with rotation channels) are moved by iters
+ * Gauss-Newton steps (rot <- rot exp(w)) so that the effectors' origins
+ * reach target[] (world); residuals and levers in units of scale (e.g.
+ * the leg's length), lambda the damping (scale units per radian).  The
+ * other nodes and every translation are left.  IA_ERR_ARG for an
+ * effector not below top; the solve's statuses. */
+ia_status ia_ground_ik(const ia_skeleton *s, ia_pose *p, int top, const int *eff, const ia_vec3 *target,
+                       int neff, ia_fix scale, ia_fix lambda, int iters);
+
 #ifdef __cplusplus
 }
 #endif

@@ -12,7 +12,8 @@
 # styles (never the clip itself, nor its style); the same with the arms
 # hidden (UpperArm_L,UpperArm_R) on the walks and runs.  Methods: eigen,
 # match (windowed, smoothed), the per-frame nearest pose without smoothing
-# (match --window 0 --smooth 0) and the database's mean pose; each scored by eval_recover
+# (match --window 0 --smooth 0), the database's mean pose, and eigen and
+# match with --ground (feet on the ground); each scored by eval_recover
 # (the hidden joints' mean error relative to the root, % of body height,
 # and the jitter against the truth's).  Ends with the issue's targets as
 # PASS/FAIL lines (error at most half the mean pose's; jitter within 1.5x
@@ -20,7 +21,9 @@
 #
 # --tune: the grid the defaults were chosen on, on other clips: dataset-1's
 # walk and run (another session, one take each), legs hidden, database
-# every dataset-2 take of that action in all four styles.
+# every dataset-2 take of that action in all four styles; for --ground
+# also dataset-1's bye and byebye (standing waves) against every dataset-2
+# take of wave-right-hand and wave-both-hands.
 # --small: the make-test case (one walk, legs hidden, the match against the
 # mean pose).  Skipped (exit 0) when the data is absent (IA_DATA, default
 # ../shared/data).  Work files: BUILD/bench_recover.
@@ -103,6 +106,26 @@ if [ $tune = 1 ]; then
   for wn in 0 2 5 8 12; do for s in 2 8 32; do run_grid "match window $wn smooth $s" --method match --window $wn --smooth $s; done; done
   for k in 2 4 6 8 12; do for r in 0 1 4 16; do run_grid "eigen dims $k ridge $r" --method eigen --dims $k --ridge $r; done; done
   for s in 0 2 8 32; do run_grid "eigen dims 12 ridge 1 sm $s" --method eigen --smooth $s; done
+  echo "--ground, legs hidden, also on dataset-1's standing waves"
+  printf '%-40s %14s %14s %14s %14s\n' "setting" "walk err/jit" "run err/jit" "bye err/jit" "byebye err/jit"
+  ground_grid() { # label args...
+    label=$1; shift
+    line=$(printf '%-40s' "$label")
+    for pair in walk:walk run:run bye:wave-right-hand byebye:wave-both-hands; do
+      c=${pair%%:*}; a=${pair#*:}
+      DB=$(for o in normal active feminine youthful; do takes $a $o; done)
+      r=$(score "$d1/dataset-1_${c}_normal_001.bvh" $LEGS "$@")
+      line="$line $(printf '%14s' "$(echo $r | tr ' ' '/')")"
+    done
+    echo "$line"
+  }
+  for m in mean match eigen; do ground_grid "$m" --method $m; done
+  for m in match eigen; do
+    for l in 0.05 0.2 0.5; do for v in 0.2 0.5 1; do
+      ground_grid "$m ground damping $l speed $v" --method $m --ground --ground-damping $l --ground-speed $v
+    done; done
+    for h in 0.01 0.05; do ground_grid "$m ground height $h" --method $m --ground --ground-height $h; done
+  done
   exit 0
 fi
 
@@ -119,29 +142,32 @@ for a in walk run walk-turn-left walk-turn-right raise-up-both-hands raise-up-le
         m=$(score "$t" $h --method match)
         n=$(score "$t" $h --method match --smooth 0 --window 0)
         z=$(score "$t" $h --method mean)
-        echo "$a $part $s $(basename "$t" .bvh) $e $m $n $z" >> "$res"
+        eg=$(score "$t" $h --method eigen --ground)
+        mg=$(score "$t" $h --method match --ground)
+        echo "$a $part $s $(basename "$t" .bvh) $e $m $n $z $eg $mg" >> "$res"
       done
     done
   done
 done
 awk '
   { key = $1 " " $2; if (!(key in seen)) { seen[key] = 1; order[++no] = key }
-    c[key]++; for (i = 5; i <= 12; i++) s[key, i] += $i
+    c[key]++; for (i = 5; i <= 16; i++) s[key, i] += $i
     g = $2 " hidden, " ($1 ~ /^(walk|run)/ ? "walks and runs" : "standing (raises, waves)")
-    gc[g]++; for (i = 5; i <= 12; i++) gs[g, i] += $i }
+    gc[g]++; for (i = 5; i <= 16; i++) gs[g, i] += $i }
   END {
-    printf "%-40s %5s | %-13s | %-13s | %-13s | %-13s\n", "action hidden", "takes", "eigen", "match", "nearest", "mean pose"
-    printf "%-40s %5s | %-13s | %-13s | %-13s | %-13s\n", "", "", "err%  jitter", "err%  jitter", "err%  jitter", "err%  jitter"
+    printf "%-40s %5s | %-13s | %-13s | %-13s | %-13s | %-13s | %-13s\n", "action hidden", "takes", "eigen", "match", "nearest", "mean pose", "eigen ground", "match ground"
+    printf "%-40s %5s | %-13s | %-13s | %-13s | %-13s | %-13s | %-13s\n", "", "", "err%  jitter", "err%  jitter", "err%  jitter", "err%  jitter", "err%  jitter", "err%  jitter"
     for (k = 1; k <= no; k++) { key = order[k]; n = c[key]
       printf "%-40s %5d |", key, n
-      for (i = 5; i <= 12; i += 2) printf " %5.2f %5.2fx |", s[key, i] / n, s[key, i + 1] / n
+      for (i = 5; i <= 16; i += 2) printf " %5.2f %5.2fx |", s[key, i] / n, s[key, i + 1] / n
       printf "\n" }
     for (g in gc) { n = gc[g]
       printf "%-40s %5d |", g, n
-      for (i = 5; i <= 12; i += 2) printf " %5.2f %5.2fx |", gs[g, i] / n, gs[g, i + 1] / n
+      for (i = 5; i <= 16; i += 2) printf " %5.2f %5.2fx |", gs[g, i] / n, gs[g, i + 1] / n
       printf "\n"
-      for (m = 5; m <= 7; m += 2) {
-        nm = m == 5 ? "eigen" : "match"
+      for (m = 5; m <= 15; m += 2) {
+        if (m == 9 || m == 11) continue
+        nm = m == 5 ? "eigen" : m == 7 ? "match" : m == 13 ? "eigen --ground" : "match --ground"
         e = gs[g, m] / n; z = gs[g, 11] / n; j = gs[g, m + 1] / n
         printf "%s: %s, %s: error %.2f%% against the mean pose %.2f%% (target <= %.2f%%), jitter %.2fx the truth (target <= 1.5x)\n",
           (e <= z / 2 && j <= 1.5) ? "PASS" : "FAIL", nm, g, e, z, z / 2, j }

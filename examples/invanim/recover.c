@@ -10,6 +10,7 @@
  * them is recovered; every other value of IN is copied as it stands in
  * the text (the same bytes), with IN's hierarchy and frame count.
  */
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -19,11 +20,23 @@
 #define RECOVER_RIDGE 1.0
 #define RECOVER_SMOOTH 8.0
 #define RECOVER_WINDOW 5
+/* --ground: contact where a foot point is at most GROUND_HEIGHT (of the
+ * body's height) above its floor height and moves at most GROUND_SPEED
+ * (body heights per second) horizontally, for GROUND_MINLEN frames; the
+ * floor height of each point the GROUND_QUANTILE quantile of its height
+ * over the database's frames; the IK's damping and steps. */
+#define GROUND_HEIGHT 0.02
+#define GROUND_SPEED 0.5
+#define GROUND_MINLEN 3
+#define GROUND_QUANTILE 0.1
+#define GROUND_LAMBDA 0.2
+#define GROUND_ITERS 8
 
 static const char recover_help[] =
     "usage: invanim recover IN.bvh --database DB.bvh [DB.bvh ...] --hidden JOINT[,JOINT...]\n"
     "                       -o OUT.bvh [--method eigen|match|mean] [--dims K] [--ridge R]\n"
     "                       [--smooth LAMBDA] [--window W] [--no-centre] [--confidence FILE]\n"
+    "                       [--ground] [--ground-height H] [--ground-speed V]\n"
     "\n"
     "Recover the joints a shot does not show from a motion database (the paper's\n"
     "chapter 5.1).  The database is every frame of the DB clips (one skeleton:\n"
@@ -56,6 +69,16 @@ static const char recover_help[] =
     "                   mean is put back, so the motion about it is matched\n"
     "  --confidence FILE  write `frame confidence` lines: the partial match's\n"
     "                   inverse distance (radians over the observed joints)\n"
+    "  --ground         feet on the ground: in each hidden chain (a leg: its\n"
+    "                   last joint and that joint's parent, the toes and the\n"
+    "                   ankle) a point in contact with the floor is put on it\n"
+    "                   and kept still while the contact lasts, by a damped\n"
+    "                   least-squares IK on the chain's rotations; in contact:\n"
+    "                   at most H above the point's floor height (its low\n"
+    "                   heights over the database's frames) and moving at most\n"
+    "                   V horizontally\n"
+    "  --ground-height H  of the body's height, 0..1 (default 0.02)\n"
+    "  --ground-speed V   body heights per second, 0..100 (default 0.2)\n"
     "\n"
     "Exit status: 0 ok, 1 bad input (a hidden name that is not a joint, an empty\n"
     "database, a clip of another skeleton: named; nothing is written), 2 bad\n"
@@ -142,6 +165,100 @@ static int add_sample(void *u, const ia_pose *p)
     return ia_db_add(c->db, c->s, p) == IA_OK;
 }
 
+/* --ground: the hidden chains and their foot points */
+#define GROUND_MAX_LEGS 8
+typedef struct ground_ctx {
+    const ia_skeleton *s;
+    int nlegs, top[GROUND_MAX_LEGS], eff[GROUND_MAX_LEGS][2];
+    double *h[GROUND_MAX_LEGS][2]; /* the database's heights of each point */
+    double *o[GROUND_MAX_LEGS][2]; /* each sample's point in the pelvis's heading frame: x, y (world), z */
+    int n;
+    double size; /* the body's height, the database's first frame */
+    ia_fix lambda; /* the IK's damping */
+    const ia_posevec_layout *lay;
+} ground_ctx;
+
+static int add_heights(void *u, const ia_pose *p)
+{
+    ground_ctx *g = (ground_ctx *)u;
+    static ia_xform world[INVANIM_MAX_JOINTS];
+    int l, e;
+    ia_fix heading;
+    double c, sn;
+    ia_fk(g->s, p, world);
+    if (!g->n) g->size = ia_fix_to_double(ia_posevec_size(g->s, g->lay, world));
+    static ia_rot3 rot[INVANIM_MAX_JOINTS];
+    ia_posevec_rotations(g->s, g->lay, p, rot, &heading);
+    c = cos(ia_fix_to_double(heading));
+    sn = sin(ia_fix_to_double(heading));
+    for (l = 0; l < g->nlegs; l++)
+        for (e = 0; e < 2; e++) {
+            const ia_vec3 *q = &world[g->eff[l][e]].t, *pv = &world[g->lay->pelvis].t;
+            double dx = ia_fix_to_double(q->x - pv->x), dz = ia_fix_to_double(q->z - pv->z);
+            double *o = g->o[l][e] + 3 * (size_t)g->n;
+            g->h[l][e][g->n] = ia_fix_to_double(q->y);
+            o[0] = c * dx - sn * dz; /* turned by -heading about +Y */
+            o[1] = ia_fix_to_double(q->y);
+            o[2] = sn * dx + c * dz;
+        }
+    g->n++;
+    return 1;
+}
+
+static int cmp_double(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return x < y ? -1 : x > y;
+}
+
+/* The pose of frame t: IN's row with the hidden joints' rotations from
+ * the recovered pose vector. */
+static void build_pose(const ia_skeleton *s, const ia_posevec_layout *lay, const ia_fix *row, const ia_fix *recx,
+                       const uint8_t *hidden, ia_pose *pose)
+{
+    int i, j;
+    ia_pose_from_channels(s, row, pose);
+    for (i = 0; i < lay->njoints; i++) {
+        j = lay->joint[i];
+        if (hidden[j]) ia_posevec_joint_rotation(lay, recx, i, &pose->rot[j]);
+    }
+    for (j = 0; j < s->njoints; j++) { /* hidden joints left out of the vector: no rotation */
+        int inl = 0;
+        for (i = 0; i < lay->njoints; i++) inl |= lay->joint[i] == j;
+        if (hidden[j] && !inl) ia_rot3_identity(&pose->rot[j]);
+    }
+}
+
+/* --ground, frame t: each leg's IK toward its targets; 0 (named) when a
+ * solve fails. */
+static int ground_frame(const ground_ctx *g, const ia_skeleton *s, const char *inpath, int t,
+                        ia_vec3 *tgt[GROUND_MAX_LEGS][2], ia_pose *pose)
+{
+    int l, j;
+    for (l = 0; l < g->nlegs; l++) {
+        ia_vec3 tg[2];
+        ia_fix len = 0;
+        ia_status st;
+        tg[0] = tgt[l][0][t];
+        tg[1] = tgt[l][1][t];
+        { /* the toe's target at the foot's length from the ankle's, so both can be met */
+            ia_vec3 d = ia_vec3_sub(tg[1], tg[0]), u;
+            if (ia_vec3_normalize(d, &u) == IA_OK)
+                tg[1] = ia_vec3_add(tg[0], ia_vec3_scale(u, ia_vec3_norm(pose->pos[g->eff[l][1]])));
+        }
+        for (j = g->eff[l][1]; j != g->top[l] && j >= 0; j = s->j[j].parent)
+            len = ia_fix_add(len, ia_vec3_norm(pose->pos[j]));
+        st = ia_ground_ik(s, pose, g->top[l], g->eff[l], tg, 2, len > 0 ? len : IA_FIX_ONE,
+                          g->lambda, GROUND_ITERS);
+        if (st) {
+            fprintf(stderr, "invanim %s: %s: frame %d: --ground: the IK of %s failed: %s\n", SUB, inpath, t,
+                    s->j[g->top[l]].name, ia_strerror(st));
+            return 0;
+        }
+    }
+    return 1;
+}
+
 int ia_cmd_recover(int argc, char **argv)
 {
     static ia_db db;
@@ -159,7 +276,12 @@ int ia_cmd_recover(int argc, char **argv)
     ia_status st;
     char **dbpaths;
     int *bestv = NULL;
-    int centre = 1;
+    int centre = 1, ground = 0;
+    double ground_height = GROUND_HEIGHT, ground_speed = GROUND_SPEED, ground_damping = GROUND_LAMBDA;
+    static ground_ctx gc;
+    ia_vec3 *gtgt[GROUND_MAX_LEGS][2] = {{NULL}}; /* --ground: each foot point's target per frame */
+    uint8_t *gcontact = NULL;
+    ia_vec3 *gq[GROUND_MAX_LEGS][2] = {{NULL}};
     double gsum[INVANIM_KL_MAX_DIM] = {0};
     ia_fix gmean[INVANIM_KL_MAX_DIM];
 
@@ -196,6 +318,18 @@ int ia_cmd_recover(int argc, char **argv)
             if (!(v = cli_value(SUB, argc, argv, &i)) || !cli_double(SUB, "--ridge", v, 0, 4096, &ridge)) goto usage;
         } else if (!strcmp(argv[i], "--window")) {
             if (!(v = cli_value(SUB, argc, argv, &i)) || !cli_int(SUB, "--window", v, 0, 100, &window)) goto usage;
+        } else if (!strcmp(argv[i], "--ground")) {
+            ground = 1;
+        } else if (!strcmp(argv[i], "--ground-height")) {
+            if (!(v = cli_value(SUB, argc, argv, &i)) || !cli_double(SUB, "--ground-height", v, 0, 1, &ground_height))
+                goto usage;
+        } else if (!strcmp(argv[i], "--ground-damping")) {
+            if (!(v = cli_value(SUB, argc, argv, &i)) ||
+                !cli_double(SUB, "--ground-damping", v, 0.001, 100, &ground_damping))
+                goto usage;
+        } else if (!strcmp(argv[i], "--ground-speed")) {
+            if (!(v = cli_value(SUB, argc, argv, &i)) || !cli_double(SUB, "--ground-speed", v, 0, 100, &ground_speed))
+                goto usage;
         } else if (!strcmp(argv[i], "--no-centre")) {
             centre = 0;
         } else if (!strcmp(argv[i], "--smooth")) {
@@ -399,6 +533,98 @@ int ia_cmd_recover(int argc, char **argv)
         if (st) { fprintf(stderr, "invanim %s: the smoothing failed: %s\n", SUB, ia_strerror(st)); goto done; }
     }
 
+    /* --ground: the feet planted where the recovered legs put them */
+    if (ground && nframes > 0) {
+        int l, e;
+        memset(&gc, 0, sizeof gc);
+        gc.s = &in.s;
+        gc.lay = &db.layout;
+        gc.lambda = ia_fix_from_double(ground_damping);
+        for (j = 0; j < in.s.njoints; j++) { /* the hidden chains' tops: the named joints */
+            int a = in.s.j[j].parent, d = j, depth = 0;
+            if (!hidden[j] || in.s.j[j].end_site || (a >= 0 && hidden[a])) continue;
+            for (;;) { /* down the chain while it does not branch */
+                int c, nch = 0, ch = -1;
+                for (c = 0; c < in.s.njoints; c++)
+                    if (in.s.j[c].parent == d && !in.s.j[c].end_site) { nch++; ch = c; }
+                if (nch != 1) break;
+                d = ch;
+                depth++;
+            }
+            if (depth < 2 || gc.nlegs == GROUND_MAX_LEGS) continue; /* top, a middle joint and a foot at least */
+            gc.top[gc.nlegs] = j;
+            gc.eff[gc.nlegs][0] = in.s.j[d].parent;
+            gc.eff[gc.nlegs][1] = d;
+            gc.nlegs++;
+        }
+        if (!gc.nlegs) {
+            fprintf(stderr, "invanim %s: --ground: no hidden chain of three joints or more (a leg) in --hidden %s\n",
+                    SUB, hidden_arg);
+            goto done;
+        }
+        for (l = 0; l < gc.nlegs; l++)
+            for (e = 0; e < 2; e++) {
+                if (!(gc.h[l][e] = (double *)malloc(sizeof(double) * ((size_t)total + 1)))) goto nomem;
+                if (!(gc.o[l][e] = (double *)malloc(sizeof(double) * (3 * (size_t)total + 1)))) goto nomem;
+                if (!(gtgt[l][e] = (ia_vec3 *)malloc(sizeof(ia_vec3) * (size_t)nframes))) goto nomem;
+                if (!(gq[l][e] = (ia_vec3 *)malloc(sizeof(ia_vec3) * (size_t)nframes))) goto nomem;
+            }
+        if (!(gcontact = (uint8_t *)malloc((size_t)nframes))) goto nomem;
+        for (i = 0; i < ndb; i++)
+            if (!each_pose(&dbc[i], &in.s, values, &pose, add_heights, &gc)) goto done;
+        {
+            static ia_xform world[INVANIM_MAX_JOINTS];
+            double fps = in.s.frame_ns > 0 ? 1e9 / (double)in.s.frame_ns : 30;
+            ia_fix hmax = ia_fix_from_double(ground_height * gc.size);
+            ia_fix vmax = ia_fix_from_double(ground_speed * gc.size / fps);
+            for (t = 0; t < nframes; t++) {
+                build_pose(&in.s, &db.layout, rows + (size_t)t * in.s.nchannels, rec + (size_t)t * dim, hidden, &pose);
+                ia_fk(&in.s, &pose, world);
+                {
+                    ia_fix heading;
+                    double c, sn;
+                    const ia_vec3 *pv = &world[db.layout.pelvis].t;
+                    static ia_rot3 rot[INVANIM_MAX_JOINTS];
+                    ia_posevec_rotations(&in.s, &db.layout, &pose, rot, &heading);
+                    c = cos(ia_fix_to_double(heading));
+                    sn = sin(ia_fix_to_double(heading));
+                    for (l = 0; l < gc.nlegs; l++)
+                        for (e = 0; e < 2; e++) {
+                            const double *o = gc.o[l][e] + 3 * (size_t)bestv[t];
+                            gq[l][e][t] = ia_vec3_make(pv->x + ia_fix_from_double(c * o[0] + sn * o[2]),
+                                                       ia_fix_from_double(o[1]),
+                                                       pv->z + ia_fix_from_double(-sn * o[0] + c * o[2]));
+                        }
+                }
+            }
+            if (smooth > 0 && nframes >= 3) { /* as the poses are: each frame moved less the better it matched */
+                void *sw = malloc(IA_DB_SMOOTH_WORK_BYTES(nframes));
+                if (!sw) goto nomem;
+                for (l = 0; l < gc.nlegs; l++)
+                    for (e = 0; e < 2; e++) {
+                        st = ia_db_smooth(&gq[l][e][0].x, nframes, 3, 3, conf, ia_fix_from_double(smooth), sw,
+                                          IA_DB_SMOOTH_WORK_BYTES(nframes));
+                        if (st) {
+                            free(sw);
+                            fprintf(stderr, "invanim %s: --ground: the smoothing failed: %s\n", SUB, ia_strerror(st));
+                            goto done;
+                        }
+                    }
+                free(sw);
+            }
+            for (l = 0; l < gc.nlegs; l++)
+                for (e = 0; e < 2; e++) { /* planted in contact; the corrections interpolated between */
+                    double *h = gc.h[l][e];
+                    ia_fix floor;
+                    qsort(h, (size_t)gc.n, sizeof *h, cmp_double);
+                    floor = ia_fix_from_double(h[(int)(GROUND_QUANTILE * (gc.n - 1) + 0.5)]);
+                    ia_ground_contacts(gq[l][e], nframes, floor, hmax, vmax, GROUND_MINLEN, gcontact);
+                    ia_ground_offsets(gq[l][e], nframes, gcontact, floor, gtgt[l][e]);
+                    for (t = 0; t < nframes; t++) gtgt[l][e][t] = ia_vec3_add(gq[l][e][t], gtgt[l][e][t]);
+                }
+        }
+    }
+
     /* OUT: IN's text with the hidden rotation channels replaced */
     if (!(outv = (ia_fix *)calloc((size_t)in.s.nchannels + 1, sizeof *outv))) goto nomem;
     if (!(prev = (ia_fix *)calloc((size_t)in.s.nchannels + 1, sizeof *prev))) goto nomem;
@@ -407,16 +633,8 @@ int ia_cmd_recover(int argc, char **argv)
         const ia_fix *row = rows + (size_t)t * in.s.nchannels;
         size_t p = span[2 * t], e = span[2 * t + 1];
         int ch = 0;
-        ia_pose_from_channels(&in.s, row, &pose);
-        for (i = 0; i < db.layout.njoints; i++) {
-            j = db.layout.joint[i];
-            if (hidden[j]) ia_posevec_joint_rotation(&db.layout, rec + (size_t)t * dim, i, &pose.rot[j]);
-        }
-        for (j = 0; j < in.s.njoints; j++) { /* hidden joints left out of the vector: no rotation */
-            int inl = 0;
-            for (i = 0; i < db.layout.njoints; i++) inl |= db.layout.joint[i] == j;
-            if (hidden[j] && !inl) ia_rot3_identity(&pose.rot[j]);
-        }
+        build_pose(&in.s, &db.layout, row, rec + (size_t)t * dim, hidden, &pose);
+        if (ground && !ground_frame(&gc, &in.s, inpath, t, gtgt, &pose)) goto done;
         ia_pose_to_channels(&in.s, &pose, t ? prev : row, outv);
         memcpy(prev, outv, sizeof *prev * (size_t)in.s.nchannels);
         /* the row's text: each token copied, or a hidden rotation replaced */
@@ -497,5 +715,18 @@ done:
     free(prev);
     free(out.p);
     free(cb.p);
+    {
+        int l, e;
+        for (l = 0; l < GROUND_MAX_LEGS; l++)
+            for (e = 0; e < 2; e++) {
+                free(gc.h[l][e]);
+                free(gc.o[l][e]);
+                gc.o[l][e] = NULL;
+                free(gtgt[l][e]);
+                free(gq[l][e]);
+                gc.h[l][e] = NULL;
+            }
+    }
+    free(gcontact);
     return ret;
 }
