@@ -5,8 +5,9 @@
 # byte for byte; the recovered legs are nearer the truth than the
 # database's mean pose (eval_recover); a database holding the clip itself
 # gives the clip back (match, no smoothing); the float build agrees;
-# --confidence writes one `frame confidence` line a frame.  Skipped without
-# ../shared/data (IA_DATA).  Prints the N passed, N failed line run.sh reads.
+# --confidence writes one `frame confidence` line a frame; --ground brings
+# a standing wave's legs below the mean pose's error, their jitter near the
+# truth's.  Skipped without ../shared/data (IA_DATA).  Prints the N passed, N failed line run.sh reads.
 b=${IA_BUILD:-build}
 inv=$b/invanim
 ev=$b/eval_recover
@@ -64,6 +65,21 @@ for m in eigen match; do
   echo "recover_test: walk, legs hidden: $m error $e% of height, the mean pose's $em%"
   awk -v e="$e" -v z="$em" 'BEGIN { exit !(e > 0 && e < 0.8 * z) }' && ok || bad "$m: error $e not below 0.8 x the mean pose's $em"
 done
+# --ground: a standing wave's legs (feet planted, the pelvis swaying) from
+# the other styles' waves: below match's error and 0.85 x the mean pose's,
+# the jitter within 1.5x the truth's (2.52%, 0.66x; match without it 3.45%,
+# 7.2x; the mean pose 3.09%)
+TS=$bd/dataset-2/dataset-2_wave-both-hands_normal_001.bvh
+DBS="$(ls $bd/dataset-2-active/dataset-2_wave-both-hands_active_0*.bvh $bd/dataset-2-styles/dataset-2_wave-both-hands_feminine_0*.bvh $bd/dataset-2-styles/dataset-2_wave-both-hands_youthful_0*.bvh)"
+"$inv" recover "$TS" --database $DBS --hidden $H -o "$w/ground.bvh" --method match --ground 2>"$w/ground.err" && ok || bad "ground: exit $(cat "$w/ground.err")"
+"$inv" recover "$TS" --database $DBS --hidden $H -o "$w/ground_mean.bvh" --method mean 2>/dev/null && ok || bad "ground mean: exit"
+set -- $("$ev" "$TS" "$w/ground.bvh" $H | awk '{ print $2, $10 }') $("$ev" "$TS" "$w/ground_mean.bvh" $H | awk '{ print $2 }')
+echo "recover_test: wave, legs hidden: match --ground error $1% of height, jitter ${2}x the truth's, the mean pose's $3%"
+"$inv" recover "$TS" --database $DBS --hidden $H -o "$w/ground_match.bvh" --method match 2>/dev/null && ok || bad "ground match: exit"
+em=$("$ev" "$TS" "$w/ground_match.bvh" $H | awk '{ print $2 }')
+awk -v e="$1" -v j="$2" -v z="$3" -v m="$em" 'BEGIN { exit !(e > 0 && e < m && e < 0.85 * z && j > 0 && j < 1.5) }' && ok || bad "ground: error $1 (match $em, mean pose $3), jitter $2"
+hl=$(grep -n '^Frame Time' "$TS" | cut -d: -f1)
+[ "$(head -n "$hl" "$TS" | cksum)" = "$(head -n "$hl" "$w/ground.bvh" | cksum)" ] && [ "$(wc -l < "$TS")" = "$(wc -l < "$w/ground.bvh")" ] && ok || bad "ground: hierarchy or line count differs"
 # the clip itself in the database: match without smoothing gives it back
 "$inv" recover "$T" --database "$T" --hidden $H -o "$w/self.bvh" --method match --smooth 0 2>/dev/null && ok || bad "self: exit"
 e=$("$ev" "$T" "$w/self.bvh" $H | awk '{ print $2 }')
@@ -75,6 +91,9 @@ if [ -x "$b/invanim_float" ]; then
     d=$("$ev" "$w/${m}_f.bvh" "$w/$m.bvh" $H | awk '{ print $2 }')
     awk -v d="$d" 'BEGIN { exit !(d < 0.05) }' && ok || bad "float $m: fixed and float differ by $d% of height"
   done
+  "$b/invanim_float" recover "$TS" --database $DBS --hidden $H -o "$w/ground_f.bvh" --method match --ground 2>/dev/null && ok || bad "float ground: exit"
+  d=$("$ev" "$w/ground_f.bvh" "$w/ground.bvh" $H | awk '{ print $2 }')
+  awk -v d="$d" 'BEGIN { exit !(d < 0.05) }' && ok || bad "float ground: fixed and float differ by $d% of height"
 fi
 echo "recover_test: $pass passed, $fail failed"
 [ $fail = 0 ]
