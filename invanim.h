@@ -2808,7 +2808,8 @@ void ia_ground_offsets(const ia_vec3 *p, int n, const uint8_t *contact, ia_fix f
  * reach target[] (world); residuals and levers in units of scale (e.g.
  * the leg's length), lambda the damping (scale units per radian).  The
  * other nodes and every translation are left.  IA_ERR_ARG for an
- * effector not below top; the solve's statuses. */
+ * effector not below top; the solve's statuses.  About 7 KB of stack
+ * (the whole body's forward kinematics). */
 ia_status ia_ground_ik(const ia_skeleton *s, ia_pose *p, int top, const int *eff, const ia_vec3 *target,
                        int neff, ia_fix scale, ia_fix lambda, int iters);
 

@@ -194,6 +194,14 @@ if command -v valgrind >/dev/null 2>&1 && command -v callgrind_annotate >/dev/nu
     esac
     echo "cost: $label: $(( (c - a) / 100 )) instructions per frame"
   done
+  # --ground: its core calls (contacts, corrections, the IK of both legs) over a walk's frames
+  t=$(takes walk normal | head -n 1)
+  DB=$(others walk normal)
+  valgrind --tool=callgrind --callgrind-out-file="$w/cg.ground" --toggle-collect='ia_ground_*' "$inv" recover "$t" \
+    --database $DB --hidden $LEGS -o "$w/rec.bvh" --method match --ground >/dev/null 2>&1
+  c=$(callgrind_annotate "$w/cg.ground" 2>/dev/null | awk '/PROGRAM TOTALS/ { gsub(",", "", $1); print $1; exit }')
+  nf=$(awk '/^Frames:/ { print $2; exit }' "$t")
+  echo "cost: feet on the ground, both legs (ia_ground_*, recover --ground): $(( c / nf )) instructions per frame"
 else
   echo "cost: skipped (no valgrind)"
 fi
