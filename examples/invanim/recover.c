@@ -1,7 +1,7 @@
 /*
  * invanim recover IN.bvh --database DB.bvh [DB.bvh ...] --hidden JOINT[,JOINT...]
  *                 -o OUT.bvh [--method eigen|match|mean] [--dims K]
- *                 [--ridge R] [--smooth LAMBDA] [--confidence FILE]
+ *                 [--ridge R] [--smooth LAMBDA] [--confidence FILE] [--ground]
  *
  * The paper's chapter 5.1: the joints a shot never shows (the legs of an
  * actor filmed from the waist up) recovered from a motion database of
@@ -37,6 +37,7 @@ static const char recover_help[] =
     "                       -o OUT.bvh [--method eigen|match|mean] [--dims K] [--ridge R]\n"
     "                       [--smooth LAMBDA] [--window W] [--no-centre] [--confidence FILE]\n"
     "                       [--ground] [--ground-height H] [--ground-speed V]\n"
+    "                       [--ground-damping L]\n"
     "\n"
     "Recover the joints a shot does not show from a motion database (the paper's\n"
     "chapter 5.1).  The database is every frame of the DB clips (one skeleton:\n"
@@ -69,16 +70,20 @@ static const char recover_help[] =
     "                   mean is put back, so the motion about it is matched\n"
     "  --confidence FILE  write `frame confidence` lines: the partial match's\n"
     "                   inverse distance (radians over the observed joints)\n"
-    "  --ground         feet on the ground: in each hidden chain (a leg: its\n"
-    "                   last joint and that joint's parent, the toes and the\n"
-    "                   ankle) a point in contact with the floor is put on it\n"
-    "                   and kept still while the contact lasts, by a damped\n"
-    "                   least-squares IK on the chain's rotations; in contact:\n"
-    "                   at most H above the point's floor height (its low\n"
-    "                   heights over the database's frames) and moving at most\n"
-    "                   V horizontally\n"
+    "  --ground         feet on the ground: in each hidden chain (a leg) its\n"
+    "                   last joint and that joint's parent (the toes and the\n"
+    "                   ankle) are put where the matched database frame has\n"
+    "                   them relative to the pelvis, in the pelvis's heading\n"
+    "                   frame; a point in contact with the floor is put on it\n"
+    "                   and kept still while the contact lasts; the chain's\n"
+    "                   rotations reach them by a damped least-squares IK.\n"
+    "                   In contact: at most H above the point's floor height\n"
+    "                   (the 10th percentile of its height over the database's\n"
+    "                   frames) and moving at most V horizontally\n"
     "  --ground-height H  of the body's height, 0..1 (default 0.02)\n"
-    "  --ground-speed V   body heights per second, 0..100 (default 0.2)\n"
+    "  --ground-speed V   body heights per second, 0..100 (default 0.5)\n"
+    "  --ground-damping L the IK's damping, in leg lengths per radian,\n"
+    "                   0.001..100 (default 0.2)\n"
     "\n"
     "Exit status: 0 ok, 1 bad input (a hidden name that is not a joint, an empty\n"
     "database, a clip of another skeleton: named; nothing is written), 2 bad\n"
