@@ -14761,6 +14761,7 @@ ia_status ia_ground_ik(const ia_skeleton *s, ia_pose *p, int top, const int *eff
     for (e = 0; e < neff; e++) {
         int found = 0;
         if (eff[e] < 0 || eff[e] >= s->njoints) return IA_ERR_ARG;
+        if (eff[e] == top) continue; /* its origin does not move with the chain */
         for (a = s->j[eff[e]].parent, guard = 0; a >= 0; a = s->j[a].parent) {
             if (a >= s->njoints || ++guard > s->njoints) return IA_ERR_ARG;
             if (s->j[a].has_rot) {
@@ -14772,7 +14773,7 @@ ia_status ia_ground_ik(const ia_skeleton *s, ia_pose *p, int top, const int *eff
             }
             if (a == top) { found = 1; break; }
         }
-        if (!found && eff[e] != top) return IA_ERR_ARG; /* not below top */
+        if (!found) return IA_ERR_ARG; /* not below top */
     }
     if (!nc) return IA_OK;
     for (it = 0; it < iters; it++) {
@@ -14786,7 +14787,7 @@ ia_status ia_ground_ik(const ia_skeleton *s, ia_pose *p, int top, const int *eff
             for (i = 0; i < nc; i++) {
                 ia_vec3 lever;
                 int below = 0;
-                for (a = s->j[eff[e]].parent; a >= 0; a = s->j[a].parent) {
+                for (a = eff[e] == top ? -1 : s->j[eff[e]].parent; a >= 0; a = s->j[a].parent) {
                     if (a == chain[i]) below = 1;
                     if (a == top) break;
                 }

@@ -147,6 +147,17 @@ static void test_ik(void)
         CHECK_EQ_INT(ia_ground_ik(&s, &a, top, eff, tg, 2, 0, IA_FIX(0.2), 4), IA_ERR_ARG);
         CHECK_EQ_INT(ia_ground_ik(&s, &a, top, eff, tg, IA_GROUND_MAX_EFF + 1, IA_FIX_ONE, IA_FIX(0.2), 4), IA_ERR_ARG);
         CHECK_EQ_INT(ia_ground_ik(&s, &a, top, eff, tg, 2, IA_FIX_ONE, IA_FIX(0.2), 0), IA_OK);
+        { /* an effector at top itself: nothing above top moves */
+            static ia_pose q;
+            int e2[2];
+            e2[0] = top;
+            e2[1] = eff[1];
+            q = a;
+            tg[0] = ia_vec3_make(0, 0, 0);
+            tg[1] = ia_vec3_make(0, -30 * IA_FIX_ONE, 0);
+            CHECK_EQ_INT(ia_ground_ik(&s, &q, top, e2, tg, 2, IA_FIX(41.0), IA_FIX(0.2), 4), IA_OK);
+            CHECK(!memcmp(&q.rot[0], &a.rot[0], sizeof q.rot[0]));
+        }
     }
 }
 
