@@ -22,7 +22,18 @@
 # defaults), and (classify) `--box` checked by `classify --check`: a second
 # model of the same clips on 8 KL axes without the magnitude channels,
 # `--reject margin:1` (F = 1 untuned: a clip no nearer its class than the
-# class's templates lie to another class's).
+# class's templates lie to another class's; that descriptor was picked
+# looking at these clips, so this row is a training figure), and two rows
+# whose check is chosen without the test person (tests/choose_check.sh):
+#   --check (person A)  on the training person alone: leave one of their
+#                       trials out, the descriptor with the widest gap
+#                       between own-class and other-class scores, F midway;
+#   --check (renders)   on the body model's renders (Bandai Namco's hand
+#                       actions, learned from the normal style, scored on
+#                       the other three and on dataset-1's seven other
+#                       actions): F keeps 95% of the other styles' renders,
+#                       the descriptor accepting fewest other actions.
+# Each fold prints the check it used and the data that chose it.
 # Skips (exit 0) without the clips or without ffmpeg.
 b=${1:-build}
 mode=${2:-classify}
@@ -54,6 +65,31 @@ OPTS_NEW="--box"
 OPTS_OLD=""
 OPTS_MARGIN="--box --reject margin"
 OPTS_CHECK="--box --axes 8 --magnitude 0"
+# shellcheck source=tests/choose_check.sh
+. "$(dirname "$0")/choose_check.sh"
+# the renders' choice, once (needs the Bandai clips; the rows say so if absent)
+RCHK=""
+if rs_have; then
+  render_styles "$tmp/r" && check_scores_renders "$tmp/r" && RCHK=$(choose_check_renders - 2> "$tmp/rchk.log")
+fi
+# mkcheck P KIND: $tmp/kP.model, person P's clips learned with the check
+# KIND chose (person: P's trials alone; renders: the renders); prints the
+# fold's check and what chose it.
+mkcheck() {
+  if [ "$2" = person ]; then
+    clips "$1" | while read -r f; do echo "$f $(label "$f") $(basename "$f" .y4m | sed 's/.*T//')"; done > "$tmp/plist"
+    mk=$(choose_check "$tmp/plist" mid 2> "$tmp/pchk.log") || return 1
+    src="person $1 alone, leave one of 3 trials out"
+  else
+    [ -n "$RCHK" ] || { echo "   (no renders: ../shared/data/mocap/bandai missing)"; return 1; }
+    mk=$RCHK; src="renders: normal -> active+feminine+youthful, 7 other actions"
+  fi
+  mo=${mk%%|*}; mf=$(echo "$mk" | cut -d'|' -f2)
+  # shellcheck disable=SC2086
+  learnp "$1" "k$1" --box $mo --reject "margin:$mf" || return 1
+  echo "      fold person $1 -> person $((3 - $1)): check learn --box $mo --reject margin:$mf, chosen on $src"
+  if [ "$3" = verbose ]; then if [ "$2" = person ]; then cat "$tmp/pchk.log"; elif [ "$1" = 1 ]; then cat "$tmp/rchk.log"; fi; fi
+}
 
 if [ "$mode" = classify ]; then
   echo "== real footage, leave one person out: invanim classify (9 clips a direction)"
@@ -61,13 +97,18 @@ if [ "$mode" = classify ]; then
   # the last row: --box names, a check model rejects (the same clips learned
   # with $OPTS_CHECK; the label kept when the clip's score for that class
   # over the class's margin is at most 1)
-  for opts in "$OPTS_NEW" "$OPTS_MARGIN" "$OPTS_OLD" "--box, --check"; do
+  for opts in "$OPTS_NEW" "$OPTS_MARGIN" "$OPTS_OLD" "--box, --check" "--box, --check (person A)" "--box, --check (renders)"; do
     tr=0; tw=0; tj=0
     for p in 1 2; do
       q=$((3 - p))
       chk=""
       if [ "$opts" = "--box, --check" ]; then
         learnp "$p" "c$p" $OPTS_NEW && learnp "$p" "k$p" $OPTS_CHECK --reject margin:1 || { echo "bench_gestures: learn failed"; exit 1; }
+        chk="--check $tmp/k$p.model"
+      elif [ "${opts#--box, --check (}" != "$opts" ]; then
+        kind=person; [ "$opts" = "--box, --check (renders)" ] && kind=renders
+        learnp "$p" "c$p" $OPTS_NEW || { echo "bench_gestures: learn failed"; exit 1; }
+        mkcheck "$p" "$kind" verbose || continue 2
         chk="--check $tmp/k$p.model"
       else
         # shellcheck disable=SC2086
@@ -82,7 +123,8 @@ if [ "$mode" = classify ]; then
     done
     printf '   %-26s %-28s %4d/18 %6d %9d\n' "${opts:-(defaults: region cells)}" "both directions" $tr $tw $tj
   done
-  echo "   (--check: learn $OPTS_CHECK --reject margin:1)"
+  echo "   (--check: learn $OPTS_CHECK --reject margin:1, the descriptor picked looking at this footage;"
+  echo "    (person A), (renders): the check each fold printed, chosen without the test person)"
   exit 0
 fi
 
@@ -93,13 +135,18 @@ ffmpeg -loglevel error -y -i "$data/video/vtest/vtest.avi" -vf scale=320:240 -pi
 "$Y" -o "$tmp/still.y4m" --frames 1800 --noise 2 --seed 3 "$tmp/PS7A1P1T1.y4m" || exit 1
 echo "== real footage, streams: invanim watch on the other person's 9 clips in a random order, 15-40 still frames after each"
 printf '   %-26s %-22s %-5s %6s %6s %7s %6s %10s %9s\n' "learn" "model -> stream" seed right wrong missed extra latest "vtest+still"
-for opts in "$OPTS_NEW" "$OPTS_MARGIN" "$OPTS_OLD" "--box, --check"; do
+for opts in "$OPTS_NEW" "$OPTS_MARGIN" "$OPTS_OLD" "--box, --check" "--box, --check (person A)" "--box, --check (renders)"; do
   sr=0; sw=0; sm=0; se=0; fa=0
   for p in 1 2; do
     q=$((3 - p))
     set --
     if [ "$opts" = "--box, --check" ]; then
       learnp "$p" "w$p" $OPTS_NEW && learnp "$p" "k$p" $OPTS_CHECK --reject margin:1 || { echo "bench_gestures: learn failed"; exit 1; }
+      set -- --check "$tmp/k$p.model"
+    elif [ "${opts#--box, --check (}" != "$opts" ]; then
+      kind=person; [ "$opts" = "--box, --check (renders)" ] && kind=renders
+      learnp "$p" "w$p" $OPTS_NEW || { echo "bench_gestures: learn failed"; exit 1; }
+      mkcheck "$p" "$kind" || continue 2
       set -- --check "$tmp/k$p.model"
     else
       # shellcheck disable=SC2086
@@ -132,7 +179,8 @@ for opts in "$OPTS_NEW" "$OPTS_MARGIN" "$OPTS_OLD" "--box, --check"; do
   printf '   %-26s %-22s %-5s %3d/36 %6d %7d %6d %10s %9s\n' "${opts:-(defaults: region cells)}" "both, both seeds" "" $sr $sw $sm $se "" "$fa"
 done
 echo "   (latest: frames from an action's last frame to its alarm, the most in the stream; vtest+still: alarms, all false;"
-echo "    --check: watch --check with a model learned $OPTS_CHECK --reject margin:1)"
+echo "    --check: watch --check with a model learned $OPTS_CHECK --reject margin:1, picked looking at this footage;"
+echo "    (person A), (renders): the check each fold printed, chosen without the test person)"
 # speed of the box mode at 320x240 (the whole frame, its 24 x 18 grid): the
 # best of 3 runs over the last stream, file reading included
 best=0
