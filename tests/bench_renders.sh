@@ -17,6 +17,17 @@
 # These folds chose the box mode's defaults (grid, axes, gate, threshold,
 # hold): the box rows are training figures; the real footage
 # (tests/bench_gestures.sh) is what they were held out on.
+#
+# Then the nested rows: for each tested style S the check is chosen with S
+# left out (tests/choose_check.sh, choose_check_renders: learned from the
+# normal renders, F the smallest keeping 95% of the two other styles'
+# renders, the descriptor accepting fewest of the 7 other actions), each
+# fold printing what it chose; with `warped`, the check also learns from
+# the normal takes warped by tests/bvh_warp.py (amplitude x1.33, then speed
+# x1.33: factors fixed beforehand, not tuned); `--magnitude 0` (the
+# namer's shape alone, no size channel) was picked looking at all three
+# styles, so that row is a training figure.  And the namer learned from
+# the warped takes too.
 # Skips (exit 0) without ../shared/data.
 b=${1:-build}
 data=${IA_DATA:-../shared/data}
@@ -83,3 +94,59 @@ for opts in "--box" "--box --reject margin" "--box --negatives" "" "--box --chec
   printf '   %-32s %-22s %5d/54 %6d %9d\n' "$name" "all three" $tr $tw $tj
 done
 echo "   (watch --check: a model of the same renders learned $CHECK)"
+
+# shellcheck source=tests/choose_check.sh
+. "$(dirname "$0")/choose_check.sh"
+mkdir -p "$tmp/x"
+for f in $(rs_files normal | grep -E 'raise-up|wave'); do
+  o="$tmp/x/$(basename "$f" .bvh)"
+  /usr/bin/python3 "$(dirname "$0")/bvh_warp.py" "$f" "${o}_a.bvh" --amp 1.33 && rs_render "${o}_a.bvh" "${o}_a.y4m" &&
+    /usr/bin/python3 "$(dirname "$0")/bvh_warp.py" "$f" "${o}_s.bvh" --speed 1.33 && rs_render "${o}_s.bvh" "${o}_s.y4m" ||
+    { echo "bench_renders: warping $f failed"; exit 1; }
+done
+WARPED=$(for f in "$tmp"/x/*.y4m; do echo "$f:$(basename "$f" | sed 's/dataset-2_//; s/_normal_.*$//')"; done)
+NORMAL=$(for f in "$tmp"/v/*_normal_*.y4m; do echo "$f:$(label "$f")"; done)
+echo "== renders, nested: each style's check chosen without it (F keeps 95% of the other two styles' renders)"
+printf '   %-44s %-22s %7s %6s %9s %12s\n' "learn, check" "tested on" right wrong rejected "negatives"
+for row in plain warped warped-mag0 namer-warped; do
+  CS_EXTRA=""; case $row in warped*) CS_EXTRA=$WARPED;; esac
+  case $row in plain|warped) check_scores_renders "$tmp" || { echo "bench_renders: scoring the check failed"; exit 1; };; esac
+  case $row in
+    plain) name="--box, check nested";;
+    warped) name="--box, check nested, warped";;
+    warped-mag0) name="--box --magnitude 0, check nested, warped";;
+    namer-warped) name="--box learned with warped, no check";;
+  esac
+  mopt=""; [ "$row" = warped-mag0 ] && mopt="--magnitude 0"
+  mx=""; [ "$row" = namer-warped ] && mx=$WARPED
+  # shellcheck disable=SC2086
+  "$inv" learn -o "$tmp/m.model" --box $mopt $NORMAL $mx 2>/dev/null || { echo "bench_renders: learn failed"; exit 1; }
+  tr=0; tw=0; tj=0; tn=0
+  for s in active feminine youthful; do
+    chk=""
+    if [ "$row" != namer-warped ]; then
+      ck=$(choose_check_renders "$s" 2> /dev/null); co=${ck%%|*}; cf=$(echo "$ck" | cut -d'|' -f2)
+      # shellcheck disable=SC2086
+      "$inv" learn -o "$tmp/k.model" --box $co --reject "margin:$cf" $NORMAL $CS_EXTRA 2>/dev/null || { echo "bench_renders: learn failed"; exit 1; }
+      chk="--check $tmp/k.model"
+      echo "      fold normal -> $s: check learn --box $co --reject margin:$cf${CS_EXTRA:+ (with the warped takes)}, chosen on the other two styles' renders and the 7 other actions"
+    fi
+    na=0
+    # the negatives with this fold's check (without one, once: the active line)
+    # shellcheck disable=SC2086
+    if [ -n "$chk" ] || [ "$s" = active ]; then
+      for f in "$tmp"/n/*.y4m; do na=$((na + $("$inv" watch --source "file:$f" --model "$tmp/m.model" $chk --quiet | grep -c '^alarm'))); done
+    fi
+    r=0; w=0; j=0
+    for f in "$tmp"/v/*_"$s"_*.y4m; do
+      t=$(label "$f")
+      # shellcheck disable=SC2086
+      al=$("$inv" watch --source "file:$f" --model "$tmp/m.model" $chk --quiet | sed -n 's/^alarm .* action=\([^ ]*\) .*/\1/p' | tr '\n' ' ')
+      if [ "$al" = "$t " ]; then r=$((r + 1)); elif [ -z "$al" ]; then j=$((j + 1)); else w=$((w + 1)); fi
+    done
+    printf '   %-44s %-22s %5d/18 %6d %9d %12s\n' "$name" "normal -> $s" $r $w $j "$( [ -n "$chk" ] || [ "$s" = active ] && echo "$na alarms/7" )"
+    tr=$((tr + r)); tw=$((tw + w)); tj=$((tj + j)); tn=$((tn + na))
+  done
+  printf '   %-44s %-22s %5d/54 %6d %9d %12s\n' "$name" "all three" $tr $tw $tj "$tn alarms/$( [ -n "$chk" ] && echo 21 || echo 7 )"
+done
+echo "   (negatives: alarms on dataset-1's 7 other actions, watched with each fold's check; they took part in choosing it)"

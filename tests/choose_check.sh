@@ -1,3 +1,4 @@
+# shellcheck shell=sh disable=SC2154
 # tests/choose_check.sh - sourced by the benches: choose the check model
 # (`classify --check`, `watch --check`) on training data alone.
 #
@@ -81,14 +82,15 @@ render_styles() {
 # check_scores_renders DIR: each candidate check model ($CHECK_CANDS)
 # learned `--box ... --reject margin:1` from the 18 normal-style renders,
 # every other render scored in it: `STYLE LABEL OWN OTHER` lines in
-# $tmp/cs.CANDIDATE (OWN: the score for its own class over that class's
+# $tmp/cs.CANDIDATE (with $CS_EXTRA, more FILE:LABEL arguments learned
+# too, such as warped takes of the normal style; OWN: the score for its own class over that class's
 # margin, -1 for the actions with no counterpart, style `none`; OTHER: the
 # nearest other class's).  A render with no motion found is left out.
 check_scores_renders() {
   for cs_c in $CHECK_CANDS; do
     cs_o=$(echo "$cs_c" | tr _ ' ')
     # shellcheck disable=SC2046,SC2086
-    "$inv" learn -o "$tmp/cs.model" --box $cs_o --reject margin:1 $(for f in "$1"/v/*_normal_*.y4m; do echo "$f:$(rs_label "$f")"; done) 2>/dev/null || return 1
+    "$inv" learn -o "$tmp/cs.model" --box $cs_o --reject margin:1 $(for f in "$1"/v/*_normal_*.y4m; do echo "$f:$(rs_label "$f")"; done) $CS_EXTRA 2>/dev/null || return 1
     cs_sp=$(sed -n 's/^spread //p' "$tmp/cs.model"); cs_cl=$(sed -n 's/^class //p' "$tmp/cs.model" | tr '\n' ' ')
     for cs_f in "$1"/v/*.y4m "$1"/n/*.y4m; do
       case $cs_f in *_normal_*.y4m) [ "${cs_f%/n/*}" = "$cs_f" ] && continue;; esac
