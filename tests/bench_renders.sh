@@ -63,6 +63,18 @@ for f in $(files normal | grep -E '_walk|_run'); do render "$f" "$tmp/w/$(basena
 echo "== renders of the styles through invanim watch (trained on the 18 normal-style renders of the hand actions)"
 printf '   %-32s %-22s %7s %6s %9s %12s\n' "learn" "tested on" right wrong rejected "negatives"
 CHECK="--box --axes 8 --magnitude 0 --reject margin:1"
+# watch_style S: style S's renders watched alone with $tmp/m.model and $chk:
+# `right wrong rejected` (right: exactly its own action's alarm)
+watch_style() {
+  ws_r=0; ws_w=0; ws_j=0
+  for f in "$tmp"/v/*_"$1"_*.y4m; do
+    t=$(label "$f")
+    # shellcheck disable=SC2086
+    al=$("$inv" watch --source "file:$f" --model "$tmp/m.model" $chk --quiet | sed -n 's/^alarm .* action=\([^ ]*\) .*/\1/p' | tr '\n' ' ')
+    if [ "$al" = "$t " ]; then ws_r=$((ws_r + 1)); elif [ -z "$al" ]; then ws_j=$((ws_j + 1)); else ws_w=$((ws_w + 1)); fi
+  done
+  echo "$ws_r $ws_w $ws_j"
+}
 for opts in "--box" "--box --reject margin" "--box --negatives" "" "--box --check"; do
   neg=""; chk=""
   case $opts in *--negatives*) neg=$(for f in "$tmp"/w/*.y4m; do echo "$f:none"; done); opts=--box;; esac
@@ -81,13 +93,8 @@ for opts in "--box" "--box --reject margin" "--box --negatives" "" "--box --chec
   tr=0; tw=0; tj=0
   name="${opts:-(defaults: region cells)}${neg:+, walks as none}${chk:+, watch --check}"
   for s in active feminine youthful; do
-    r=0; w=0; j=0
-    for f in "$tmp"/v/*_"$s"_*.y4m; do
-      t=$(label "$f")
-      # shellcheck disable=SC2086
-      al=$("$inv" watch --source "file:$f" --model "$tmp/m.model" $chk --quiet | sed -n 's/^alarm .* action=\([^ ]*\) .*/\1/p' | tr '\n' ' ')
-      if [ "$al" = "$t " ]; then r=$((r + 1)); elif [ -z "$al" ]; then j=$((j + 1)); else w=$((w + 1)); fi
-    done
+    # shellcheck disable=SC2046
+    set -- $(watch_style "$s"); r=$1; w=$2; j=$3
     printf '   %-32s %-22s %5d/18 %6d %9d %12s\n' "$name" "normal -> $s" $r $w $j "$( [ $s = active ] && echo "$na alarms/7" )"
     tr=$((tr + r)); tw=$((tw + w)); tj=$((tj + j))
   done
@@ -137,13 +144,8 @@ for row in plain warped warped-mag0 namer-warped; do
     if [ -n "$chk" ] || [ "$s" = active ]; then
       for f in "$tmp"/n/*.y4m; do na=$((na + $("$inv" watch --source "file:$f" --model "$tmp/m.model" $chk --quiet | grep -c '^alarm'))); done
     fi
-    r=0; w=0; j=0
-    for f in "$tmp"/v/*_"$s"_*.y4m; do
-      t=$(label "$f")
-      # shellcheck disable=SC2086
-      al=$("$inv" watch --source "file:$f" --model "$tmp/m.model" $chk --quiet | sed -n 's/^alarm .* action=\([^ ]*\) .*/\1/p' | tr '\n' ' ')
-      if [ "$al" = "$t " ]; then r=$((r + 1)); elif [ -z "$al" ]; then j=$((j + 1)); else w=$((w + 1)); fi
-    done
+    # shellcheck disable=SC2046
+    set -- $(watch_style "$s"); r=$1; w=$2; j=$3
     printf '   %-44s %-22s %5d/18 %6d %9d %12s\n' "$name" "normal -> $s" $r $w $j "$( [ -n "$chk" ] || [ "$s" = active ] && echo "$na alarms/7" )"
     tr=$((tr + r)); tw=$((tw + w)); tj=$((tj + j)); tn=$((tn + na))
   done
