@@ -50,6 +50,7 @@
  *      [chapter 5.2; Fig. 9]
  *  22. priors from the motion database for fitting and tracking
  *      [chapter 5.1's database applied to chapter 3's measuring]
+ *  26. heading restarts for the keyframe fit [chapter 3's keyframes]
  */
 #include "invanim.h"
 
@@ -14670,4 +14671,96 @@ ia_status ia_fit_pose_prior(const ia_skeleton *s, const ia_camera *c, const ia_f
     hook.tgt = ps.tgt;
     hook.w = ps.w;
     return ia__fit_pose_run(s, c, obs, nobs, init, p, work, work_bytes, out, rep, &hook);
+}
+
+/* ========================================================================
+ * 26. Heading restarts for the keyframe fit
+ *
+ * Support for chapter 3's keyframes: one view of a body filmed from the
+ * hips up hardly tells which way the trunk faces (the shoulders and hips
+ * project alike turned by a half turn, an arm flipped in depth makes up
+ * the rest), and the fit keeps the side its start is on.  So the start is
+ * turned about the vertical through the pelvis to several headings, each
+ * fitted, and the fit of the lowest cost kept.
+ * ====================================================================== */
+int ia_pose_pelvis(const ia_skeleton *s)
+{
+    int j, pelvis = 0;
+    if (!s || s->njoints < 1) return -1;
+    for (;;) { /* down a chain of single children from the root */
+        int kids = 0, next = -1;
+        for (j = pelvis + 1; j < s->njoints; j++)
+            if (s->j[j].parent == pelvis && !s->j[j].end_site) {
+                if (next < 0) next = j;
+                kids++;
+            }
+        if (kids != 1) break;
+        pelvis = next;
+    }
+    return pelvis;
+}
+
+void ia_pose_turn(const ia_skeleton *s, const ia_pose *in, int node, ia_fix angle, ia_pose *out)
+{
+    ia_xform world[INVANIM_MAX_JOINTS];
+    ia_rot3 ry;
+    ia_vec3 pv, d;
+    if (out != in) memcpy(out, in, sizeof *out);
+    if (!s || s->njoints < 1) return;
+    if (node < 0 || node >= s->njoints) node = 0;
+    ia_fk(s, in, world);
+    pv = world[node].t;
+    ia_rot3_from_rotvec(&ry, ia_vec3_make(0, angle, 0));
+    /* world[j] = root * local chain: turning the root's transform about
+     * the vertical through pv turns every node about it */
+    ia_rot3_mul(&ry, &in->rot[0], &out->rot[0]);
+    ia_rot3_orthonormalize(&out->rot[0]);
+    d = ia_rot3_apply(&ry, ia_vec3_sub(in->pos[0], pv));
+    out->pos[0] = ia_vec3_add(pv, d);
+}
+
+ia_status ia_fit_pose_turns(const ia_skeleton *s, const ia_camera *c, const ia_fit_obs *obs, int nobs,
+                            const ia_pose *init, const ia_fit_params *p, const ia_pose_prior *pr, int turns,
+                            void *work, size_t work_bytes, ia_pose *out, ia_fit_report *rep, int *chosen,
+                            ia_fit_report *each)
+{
+    ia_pose cand;
+    ia_fit_report r, best_rep;
+    ia_status st, best_st = IA_ERR_ARG;
+    int k, pelvis, have = 0;
+    if (chosen) *chosen = -1;
+    if (!s || !c || !obs || !init || !out || out == init || turns < 1 || turns > 360) return IA_ERR_ARG;
+    pelvis = ia_pose_pelvis(s);
+    memset(&best_rep, 0, sizeof best_rep);
+    for (k = 0; k < turns; k++) {
+        /* k turns of 2 pi / turns: the start turned about the pelvis */
+#ifdef INVANIM_FLOAT
+        ia_fix a = (ia_fix)(2.0 * 3.14159265358979323846 * k / turns);
+#else
+        ia_fix a = (ia_fix)((2 * (int64_t)IA_FIX_PI * k + turns / 2) / turns);
+#endif
+        ia_pose_turn(s, init, pelvis, k ? a : 0, &cand);
+        if (k == 0) memcpy(&cand, init, sizeof cand); /* exactly the init */
+        memset(&r, 0, sizeof r);
+        st = ia_fit_pose_prior(s, c, obs, nobs, &cand, p, pr, work, work_bytes, &cand, &r);
+        if (each) {
+            each[k] = r;
+            if (st != IA_OK && st != IA_ERR_NOCONV) each[k].iters = -1;
+        }
+        if (st != IA_OK && st != IA_ERR_NOCONV) {
+            /* a turned start with an observed node behind the camera is
+             * skipped; any other failure is the caller's to see */
+            if (k == 0 || st != IA_ERR_ARG) return st;
+            continue;
+        }
+        if (!have || r.rms_px < best_rep.rms_px) {
+            memcpy(out, &cand, sizeof *out);
+            best_rep = r;
+            best_st = st;
+            have = 1;
+            if (chosen) *chosen = k;
+        }
+    }
+    if (rep) *rep = best_rep;
+    return best_st;
 }

@@ -2780,6 +2780,36 @@ ia_status ia_fit_pose_prior(const ia_skeleton *s, const ia_camera *c, const ia_f
                             const ia_pose *init, const ia_fit_params *p, const ia_pose_prior *pr, void *work,
                             size_t work_bytes, ia_pose *out, ia_fit_report *rep);
 
+/* ------------------------------------------------------------------------
+ * Heading restarts for the keyframe fit (core section 26).  A body seen
+ * from the hips up projects nearly alike with the trunk turned about the
+ * vertical (and an arm flipped in depth), and the fit keeps the heading
+ * its start has; so the start is turned to several headings and each
+ * fitted.
+ * ---------------------------------------------------------------------- */
+/* The pelvis: the root, or the first node below it with more than one
+ * child, down a chain of single children (-1 for an empty skeleton). */
+int ia_pose_pelvis(const ia_skeleton *s);
+/* in turned by angle radians about the vertical (+Y) through node's world
+ * position (node out of range: the root): the root's rotation and
+ * position change, nothing else.  out may be in. */
+void ia_pose_turn(const ia_skeleton *s, const ia_pose *in, int node, ia_fix angle, ia_pose *out);
+/* ia_fit_pose_prior (pr may be NULL) from init turned about the pelvis by
+ * k 360/turns degrees, k = 0 .. turns-1 (k = 0: init itself), the fit of
+ * the lowest RMS reprojection error kept in out (not init) and its
+ * figures in rep; *chosen (may be NULL) gets its k; each (may be NULL,
+ * turns entries) every start's figures, iters -1 for a start that failed.
+ * turns = 1 is ia_fit_pose_prior itself, bit for bit.  A turned start with
+ * an observed node behind the camera is skipped; turns in 1..360, else
+ * IA_ERR_ARG.  Returns the kept fit's status (IA_OK or IA_ERR_NOCONV),
+ * or the first start's error.  The same work area as ia_fit_pose; one
+ * pose on the stack besides its own (about 3 KB with the default
+ * INVANIM_MAX_JOINTS).  turns times the cost of one fit. */
+ia_status ia_fit_pose_turns(const ia_skeleton *s, const ia_camera *c, const ia_fit_obs *obs, int nobs,
+                            const ia_pose *init, const ia_fit_params *p, const ia_pose_prior *pr, int turns,
+                            void *work, size_t work_bytes, ia_pose *out, ia_fit_report *rep, int *chosen,
+                            ia_fit_report *each);
+
 #ifdef __cplusplus
 }
 #endif

@@ -18,7 +18,10 @@
  * E: the mean distance between recovered and true positions in percent of
  * the body's height H (ia_posevec_size of the truth's first frame, file
  * units); J and T: the mean |second difference| of those positions over
- * frames (file units per frame^2), R = J / T.
+ * frames (file units per frame^2), R = J / T.  With --origin JOINT the
+ * line goes on with `turn A`: the mean angle in degrees between that
+ * joint's world orientation in the two files (|log(Rt^T Rr)|; for the
+ * pelvis, mostly how far the body's heading is off).
  */
 #include <math.h>
 #include <stdio.h>
@@ -51,7 +54,8 @@ int main(int argc, char **argv)
     int mt, mr, j, f, n, nsel = 0, origin = 0;
     uint8_t sel[INVANIM_MAX_JOINTS], named[INVANIM_MAX_JOINTS];
     ia_fix *vt, *vr;
-    double *pt, *pr, err = 0, jit = 0, tjit = 0, height = 0;
+    double *pt, *pr, err = 0, jit = 0, tjit = 0, height = 0, turn = 0;
+    ia_rot3 orot[2];
     ia_bvh_reader rt, rr;
     ia_bvh_error e;
     if (argc != 4 && !(argc == 6 && !strcmp(argv[4], "--origin"))) {
@@ -104,6 +108,7 @@ int main(int argc, char **argv)
             double *dst = (w ? pr : pt) + (size_t)f * nsel * 3;
             ia_pose_from_channels(&st, w ? vr : vt, &pose);
             ia_fk(&st, &pose, world);
+            if (origin >= 0) orot[w] = world[origin].r;
             if (!w && f == 0) {
                 ia_posevec_layout l;
                 ia_posevec_layout_default(&st, INVANIM_KL_MAX_DIM, &l);
@@ -115,6 +120,16 @@ int main(int argc, char **argv)
                 dst[3 * c + 1] = ia_fix_to_double(world[j].t.y) - (origin < 0 ? 0 : ia_fix_to_double(world[origin].t.y));
                 dst[3 * c + 2] = ia_fix_to_double(world[j].t.z) - (origin < 0 ? 0 : ia_fix_to_double(world[origin].t.z));
                 c++;
+            }
+        }
+        if (origin >= 0) {
+            ia_rot3 rt, d;
+            ia_rot3_transpose(&orot[0], &rt);
+            ia_rot3_mul(&rt, &orot[1], &d);
+            {
+                ia_vec3 v = ia_rot3_to_rotvec(&d);
+                double x = ia_fix_to_double(v.x), y = ia_fix_to_double(v.y), z = ia_fix_to_double(v.z);
+                turn += sqrt(x * x + y * y + z * z) * 180 / 3.14159265358979323846;
             }
         }
     }
@@ -136,8 +151,10 @@ int main(int argc, char **argv)
     err /= (double)n * nsel;
     jit /= (double)(n - 2) * nsel;
     tjit /= (double)(n - 2) * nsel;
-    printf("error %.3f height %.2f jitter %.4f truth_jitter %.4f ratio %.3f\n", 100 * err / height, height, jit, tjit,
+    printf("error %.3f height %.2f jitter %.4f truth_jitter %.4f ratio %.3f", 100 * err / height, height, jit, tjit,
            tjit > 0 ? jit / tjit : 0);
+    if (origin >= 0) printf(" turn %.1f", turn / n);
+    printf("\n");
     free(vt); free(vr); free(pt); free(pr); free(tt); free(tr);
     return 0;
 }

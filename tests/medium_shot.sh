@@ -101,6 +101,8 @@ FIT_PRIOR=${IA_MEDIUM_FIT_PRIOR:-0}
 FIT_PRIOR_OPTS=${IA_MEDIUM_FIT_PRIOR_OPTS:-}
 TRACK_PRIOR=${IA_MEDIUM_TRACK_PRIOR:-0}
 TRACK_PRIOR_OPTS=${IA_MEDIUM_TRACK_PRIOR_OPTS:-}
+TURNS=${IA_MEDIUM_TURNS-4}
+TURNS_ALL=${IA_MEDIUM_TURNS_ALL:-0}
 LEGS=UpperLeg_L,UpperLeg_R
 BELOW_PELVIS=Spine,UpperLeg_L,UpperLeg_R
 STYLES="normal active feminine youthful"
@@ -153,6 +155,8 @@ for c in $clips; do
   cam=$("$inv" camera "$d/truth.bvh" --shot medium --side "$SIDE" --lens "$LENS" --size "$SIZE" 2>>"$w/log.txt") || { fail "camera"; continue; }
   "$inv" render "$d/truth.bvh" --camera "$cam" --textured --noise 2 -o "$d/video.y4m" 2>>"$w/log.txt" || { fail "render"; continue; }
   DB=$(others "$style")
+  ALLT=
+  [ -n "$TURNS" ] && [ "$TURNS_ALL" = 1 ] && ALLT="--turns $TURNS"
   # the database as a prior on the fits and the track (the same walks)
   FITP= TRKP=
   [ "$FIT_PRIOR" = 1 ] && FITP="--prior $DB $FIT_PRIOR_OPTS"
@@ -182,7 +186,9 @@ for c in $clips; do
       "$inv" fit --skeleton "$d/skel.bvh" --camera "$cam" --points "$d/clicks$k.txt" $FIT_OPTS \
         --frame $k -o "$d/place.kf" 2>>"$w/log.txt" || { fail "fit $k"; break; }
       best= best_rms=
-      for turn in 0 90 180 270; do
+      turnset="0 90 180 270"
+      [ -n "$TURNS" ] && turnset=0
+      for turn in $turnset; do
         awk -v rc="$ROTCOLS" -v yc="$ROOT_YROT" -v t=$turn 'BEGIN { n = split(rc, c, ","); for (i = 1; i <= n; i++) if (c[i] != "") r[c[i] + 1] = 1 }
           { for (i = 2; i <= NF; i++) if (i in r) $i = (i == yc + 1) ? t : 0; print }' "$d/place.kf" > "$d/turn$turn.kf"
         # every joint below the pelvis in the database's mean pose
@@ -192,7 +198,8 @@ for c in $clips; do
           awk '/^Frame Time/ { m = 1; next } m { print 0, $0; exit }' "$d/turnmean$turn.bvh" > "$d/turn$turn.kf" ||
           { fail "the mean pose start"; continue; }
         if "$inv" fit --skeleton "$d/skel.bvh" --camera "$cam" --points "$d/clicks$k.txt" --init "$d/turn$turn.kf" $FIT_OPTS $FITP \
-            --frame $k -o "$d/start$turn.kf" 2>"$d/start$turn.txt"; then
+            ${TURNS:+--turns $TURNS} --frame $k -o "$d/start$turn.kf" 2>"$d/start$turn.txt"; then
+          [ -n "$TURNS" ] && grep 'turns:' "$d/start$turn.txt" | sed "s/^/$name: first keyframe: /" >> "$w/log.txt"
           r=$(sed -n 's/.*rms reprojection error \([0-9.]*\) px.*/\1/p' "$d/start$turn.txt")
           if [ -z "$best" ] || awk -v a="$r" -v b="$best_rms" 'BEGIN { exit !(a < b) }'; then best=$turn best_rms=$r; fi
         fi
@@ -202,7 +209,7 @@ for c in $clips; do
       echo "$name: first keyframe from the rest pose turned $best degrees (rms $best_rms px)" >> "$w/log.txt"
     else
       "$inv" fit --skeleton "$d/skel.bvh" --camera "$cam" --points "$d/clicks$k.txt" ${prev:+--init "$prev"} $FIT_OPTS $FITP \
-        --frame $k -o "$d/key$k.kf" 2>>"$w/log.txt" || { fail "fit $k"; break; }
+        $ALLT --frame $k -o "$d/key$k.kf" 2>>"$w/log.txt" || { fail "fit $k"; break; }
     fi
     cat "$d/key$k.kf" >> "$d/keys.kf"
     prev=$d/key$k.kf
@@ -220,7 +227,7 @@ for c in $clips; do
     for k in $(printf '%s\n' $ks | sort -rn); do
       [ $k = $last ] && continue
       "$inv" fit --skeleton "$d/skel.bvh" --camera "$cam" --points "$d/clicks$k.txt" --init "$next" $FIT_OPTS $FITP \
-        --frame $k -o "$d/back$k.kf" 2>>"$w/log.txt" || { fail "fit $k (backward)"; break; }
+        $ALLT --frame $k -o "$d/back$k.kf" 2>>"$w/log.txt" || { fail "fit $k (backward)"; break; }
       next=$d/back$k.kf
     done
     for k in $ks; do
@@ -249,7 +256,8 @@ for c in $clips; do
   l0=$(err "$d/truth.bvh" "$d/rec_mean.bvh" $LEGS --origin Hips)
   lt=$(err "$d/truth.bvh" "$d/tracked.bvh" $LEGS --origin Hips)
   lo=$(err "$d/truth.bvh" "$d/oracle.bvh" $LEGS --origin Hips)
-  echo "$name $set $legs_seen $hidden $vt $vk $lm $le $l0 $lt $lo" >> "$rows"
+  pt=$("$ev" "$d/truth.bvh" "$d/tracked.bvh" Spine --origin Hips 2>>"$w/log.txt" | awk '{ for (i = 1; i < NF; i++) if ($i == "turn") print $(i + 1) }' | grep . || echo fail)
+  echo "$name $set $legs_seen $hidden $vt $vk $lm $le $l0 $lt $lo $pt" >> "$rows"
   echo "$tag: $name ($set): visible tracked $vt% keyframes $vk%; legs match $lm% eigen $le% mean pose $l0% as tracked $lt% from the truth $lo%"
   if [ $small = 1 ]; then
     awk -v e="$lm" -v z="$l0" -v lim="$LIMIT" 'BEGIN { exit !(e != "fail" && e + 0 <= lim && e + 0 < z + 0) }' ||
@@ -261,10 +269,10 @@ done
 
 echo
 echo "$tag: the medium shot, legs hidden (% of body height, relative to the pelvis; camera: --shot medium --side $SIDE --lens $LENS --size $SIZE, frames $START..$((START + FRAMES - 1)), keyframes every $EVERY${TRACK_OPTS:+, track $TRACK_OPTS}$( [ "$FIT_PRIOR" = 1 ] && echo ", fit --prior${FIT_PRIOR_OPTS:+ $FIT_PRIOR_OPTS}" )$( [ "$TRACK_PRIOR" = 1 ] && echo ", track --prior${TRACK_PRIOR_OPTS:+ $TRACK_PRIOR_OPTS}" ))"
-awk 'BEGIN { printf "%-20s %-5s %5s %7s | %8s %8s | %8s %8s %8s %8s %8s\n", "clip", "set", "legs", "hidden", "vis.trk", "vis.keys", "match", "eigen", "mean", "tracked", "truth>m" }
-  { printf "%-20s %-5s %5s %7s | %8s %8s | %8s %8s %8s %8s %8s\n", $1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11
-    if ($2 == "held") { n++; for (i = 5; i <= 11; i++) s[i] += $i } }
+awk 'BEGIN { printf "%-20s %-5s %5s %7s | %8s %8s | %8s %8s %8s %8s %8s | %6s\n", "clip", "set", "legs", "hidden", "vis.trk", "vis.keys", "match", "eigen", "mean", "tracked", "truth>m", "pelvis" }
+  { printf "%-20s %-5s %5s %7s | %8s %8s | %8s %8s %8s %8s %8s | %6s\n", $1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12
+    if ($2 == "held") { n++; for (i = 5; i <= 12; i++) s[i] += $i } }
   END { if (n) { printf "%-20s %-5s %5s %7s |", "mean of held (" n ")", "", "", ""
-                 for (i = 5; i <= 11; i++) { printf " %8.3f", s[i] / n; if (i == 6) printf " |" } printf "\n" } }' "$rows"
+                 for (i = 5; i <= 11; i++) { printf " %8.3f", s[i] / n; if (i == 6) printf " |" } printf " | %6.1f\n", s[12] / n } }' "$rows"
 if [ $fails -gt 0 ]; then echo "$tag: $fails failures"; exit 1; fi
 exit 0

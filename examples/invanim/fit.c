@@ -1,6 +1,6 @@
 /*
  * invanim fit --skeleton S.bvh --camera C --points P.txt [--init KF.txt] -o KF.txt
- *             [--depth-search] [--frame N]
+ *             [--depth-search] [--frame N] [--turns N]
  *             [--prior DB.bvh [DB.bvh ...] [--prior-weight W] [--prior-mode M]]
  *
  * The paper's keyframe fit, scriptable: the pose whose projection matches
@@ -22,7 +22,7 @@
 
 static const char fit_help[] =
     "usage: invanim fit --skeleton S.bvh --camera C --points P.txt [--init KF.txt] -o KF.txt\n"
-    "                   [--depth-search] [--frame N]\n"
+    "                   [--depth-search] [--frame N] [--turns N]\n"
     "                   [--prior DB.bvh [DB.bvh ...] [--prior-weight W] [--prior-mode M]]\n"
     "\n"
     "Fit the body model to 2-D joint positions (the paper's keyframe fit): the\n"
@@ -50,6 +50,12 @@ static const char fit_help[] =
     "                    the camera; slightly worse from a close one)\n"
     "  --frame N         the result's frame index (0..2147483647; the video frame\n"
     "                    the clicks are from), as track's --keyframes expects it\n"
+    "  --turns N         also fit from the initial pose turned about the vertical\n"
+    "                    through the pelvis by 360/N, 2 360/N ... degrees (N in\n"
+    "                    1..360; 4: quarter turns) and keep the fit of the lowest\n"
+    "                    RMS reprojection error: from the hips up, one view\n"
+    "                    hardly tells which way the trunk faces; a line on stderr\n"
+    "                    gives every start's error and the turn kept\n"
     "  --prior DB.bvh ...  keep the pose near a motion database: every frame of\n"
     "                    the clips (the skeleton's joints, parents and channels)\n"
     "                    as pose vectors; each joint's rotation pulled toward the\n"
@@ -237,7 +243,8 @@ int ia_cmd_fit(int argc, char **argv)
     ia_status st;
     void *work = NULL;
     FILE *f;
-    int depth_search = 0, frame_arg = -1;
+    int depth_search = 0, frame_arg = -1, turns = 0, chosen = 0;
+    ia_fit_report each[360];
     static cli_prior_opts po;
     static cli_prior prior;
 
@@ -256,6 +263,11 @@ int ia_cmd_fit(int argc, char **argv)
             int pa = cli_prior_arg("fit", argc, argv, &i, &po);
             if (pa < 0) return 2;
             if (pa) continue;
+        }
+        if (!strcmp(argv[i], "--turns")) {
+            const char *fv = cli_value("fit", argc, argv, &i);
+            if (!fv || !cli_int("fit", "--turns", fv, 1, 360, &turns)) return 2;
+            continue;
         }
         if (!strcmp(argv[i], "--frame")) {
             const char *fv = cli_value("fit", argc, argv, &i);
@@ -342,7 +354,11 @@ int ia_cmd_fit(int argc, char **argv)
         prior.pr.shrink = po.mode == IA_PRIOR_EIGEN ? ia_fix_from_double(IA_PRIOR_SHRINK) : 0;
         fp.prior_weight = ia_fix_from_double(IA_PRIOR_INIT_WEIGHT);
     }
-    st = ia_fit_pose_prior(&s, &cam, obs, nobs, &init, &fp, po.n ? &prior.pr : NULL, work, need, &out, &rep);
+    if (turns)
+        st = ia_fit_pose_turns(&s, &cam, obs, nobs, &init, &fp, po.n ? &prior.pr : NULL, turns, work, need, &out,
+                               &rep, &chosen, each);
+    else
+        st = ia_fit_pose_prior(&s, &cam, obs, nobs, &init, &fp, po.n ? &prior.pr : NULL, work, need, &out, &rep);
     if (st != IA_OK && st != IA_ERR_NOCONV) {
         fprintf(stderr, "invanim fit: %s%s\n", ia_strerror(st),
                 st == IA_ERR_ARG ? " (is every clicked joint in front of the camera?)" : "");
@@ -352,6 +368,15 @@ int ia_cmd_fit(int argc, char **argv)
                     "(initial %.3f px)%s\n",
             nobs, rep.iters, ia_fix_to_double(rep.rms_px), ia_fix_to_double(rep.rms_init_px),
             st == IA_ERR_NOCONV ? "; warning: iteration limit reached before convergence" : "");
+    if (turns) {
+        int k;
+        fprintf(stderr, "invanim fit: turns: kept %g degrees;", 360.0 * chosen / turns);
+        for (k = 0; k < turns; k++) {
+            if (each[k].iters < 0) fprintf(stderr, " %g: failed", 360.0 * k / turns);
+            else fprintf(stderr, " %g: %.3f px", 360.0 * k / turns, ia_fix_to_double(each[k].rms_px));
+            fputs(k + 1 < turns ? "," : "\n", stderr);
+        }
+    }
     if (rep.depth_trials > 0)
         fprintf(stderr, "invanim fit: depth search: the body moved %.2f%% %s the camera (%d trials)\n",
                 100 * fabs(ia_fix_to_double(rep.depth_shift)),
