@@ -14,11 +14,16 @@
 # from the joints `invanim project` finds in the image, the legs below the
 # hip joints never given, each click moved by up to 1 px (a fixed
 # pseudo-random triangular noise).  The skeleton file has no MOTION rows,
-# so nothing of the truth's pose leaks in.  The first keyframe: four
-# starts, the database's mean pose (recover --method mean of every joint
-# below the pelvis; placed by a fit from the rest pose) turned by 0, 90,
-# 180 and 270 degrees about the vertical, the lowest reprojection error
-# kept; each next one from the one before (--init), then a second sweep
+# so nothing of the truth's pose leaks in.  The first keyframe: from the
+# database's mean pose (recover --method mean of every joint below the
+# pelvis; placed by a fit from the rest pose) by `fit --turns 4` (the
+# start also turned by 90, 180 and 270 degrees about the vertical through
+# the pelvis, the lowest reprojection error kept; IA_MEDIUM_TURNS=N: N
+# turns; IA_MEDIUM_TURNS= (empty): the former four starts, the root's
+# heading channel set to 0, 90, 180, 270, which turns the body about the
+# floor node joint_Root, 4.5 m from the hips, so that only the 0 start
+# stayed in view; IA_MEDIUM_TURNS_ALL=1: every keyframe's fit with
+# --turns); each next one from the one before (--init), then a second sweep
 # backwards, each refitted from the next one's fit.  `invanim track`
 # between them; then `invanim recover --hidden UpperLeg_L,UpperLeg_R` of
 # the tracked motion from a database of the other three styles' walks
@@ -39,7 +44,9 @@
 #
 # One row per clip, set tune (the clips the camera, the two sweeps and the
 # mean-pose starts were chosen on: normal_001 and normal_002) or held
-# (used for nothing else), then the held means.  --small (make test): one held clip (youthful_002: legs by match
+# (used for nothing else), then the held means; the last column, pelvis,
+# the mean angle in degrees between the tracked and the true pelvis
+# orientation (eval_recover's turn).  --small (make test): one held clip (youthful_002: legs by match
 # 5.82%, the mean pose 10.12%, visible parts 2.86%); exits 1 when a step
 # fails, a knee or foot is in the image, the legs recovered by match are
 # off by more than IA_MEDIUM_LIMIT % of height (default 8) or not below
@@ -103,6 +110,7 @@ TRACK_PRIOR=${IA_MEDIUM_TRACK_PRIOR:-0}
 TRACK_PRIOR_OPTS=${IA_MEDIUM_TRACK_PRIOR_OPTS:-}
 TURNS=${IA_MEDIUM_TURNS-4}
 TURNS_ALL=${IA_MEDIUM_TURNS_ALL:-0}
+KEEP_PELVIS=${IA_MEDIUM_KEEP_PELVIS:-0}
 LEGS=UpperLeg_L,UpperLeg_R
 BELOW_PELVIS=Spine,UpperLeg_L,UpperLeg_R
 STYLES="normal active feminine youthful"
@@ -189,8 +197,12 @@ for c in $clips; do
       turnset="0 90 180 270"
       [ -n "$TURNS" ] && turnset=0
       for turn in $turnset; do
-        awk -v rc="$ROTCOLS" -v yc="$ROOT_YROT" -v t=$turn 'BEGIN { n = split(rc, c, ","); for (i = 1; i <= n; i++) if (c[i] != "") r[c[i] + 1] = 1 }
-          { for (i = 2; i <= NF; i++) if (i in r) $i = (i == yc + 1) ? t : 0; print }' "$d/place.kf" > "$d/turn$turn.kf"
+        if [ -n "$TURNS" ] && [ "$KEEP_PELVIS" = 1 ]; then
+          cp "$d/place.kf" "$d/turn$turn.kf" # the placed pelvis as it is
+        else
+          awk -v rc="$ROTCOLS" -v yc="$ROOT_YROT" -v t=$turn 'BEGIN { n = split(rc, c, ","); for (i = 1; i <= n; i++) if (c[i] != "") r[c[i] + 1] = 1 }
+            { for (i = 2; i <= NF; i++) if (i in r) $i = (i == yc + 1) ? t : 0; print }' "$d/place.kf" > "$d/turn$turn.kf"
+        fi
         # every joint below the pelvis in the database's mean pose
         "$inv" keyframes "$d/turn$turn.kf" --skeleton "$d/skel.bvh" -o "$d/turn$turn.bvh" 2>>"$w/log.txt" &&
           "$inv" recover "$d/turn$turn.bvh" --database $DB --hidden "$BELOW_PELVIS" --method mean \
