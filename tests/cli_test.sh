@@ -102,6 +102,21 @@ check "fit exit 0" '[ $? -eq 0 ]'
 check "fit writes index + 9 channels" '[ "$(awk "{print NF}" "$tmp/kf.txt")" -eq 10 ]'
 "$inv" fit --skeleton "$tmp/arm.bvh" --camera "$cam" --points "$tmp/clicks.txt" -o "$tmp/kf3.txt" --depth-search 2> "$tmp/err"
 check "fit --depth-search: exit 0, its line on stderr" '[ $? -eq 0 ] && grep -q "^invanim fit: depth search: the body moved" "$tmp/err" && [ "$(awk "{print NF}" "$tmp/kf3.txt")" -eq 10 ]'
+# heading restarts: one turn is the plain fit byte for byte; four keep the
+# lowest reprojection error of the four and name every start's on stderr
+"$inv" fit --skeleton "$tmp/arm.bvh" --camera "$cam" --points "$tmp/clicks.txt" -o "$tmp/kf.txt" 2> "$tmp/err0"
+"$inv" fit --skeleton "$tmp/arm.bvh" --camera "$cam" --points "$tmp/clicks.txt" -o "$tmp/kft1.txt" --turns 1 2> /dev/null
+check "fit --turns 1: the plain fit's line" 'cmp -s "$tmp/kf.txt" "$tmp/kft1.txt"'
+"$inv" fit --skeleton "$tmp/arm.bvh" --camera "$cam" --points "$tmp/clicks.txt" -o "$tmp/kft4.txt" --turns 4 2> "$tmp/err"
+rc4=$?
+r0=$(sed -n 's/.*rms reprojection error \([0-9.]*\) px.*/\1/p' "$tmp/err0")
+r4=$(sed -n 's/.*rms reprojection error \([0-9.]*\) px.*/\1/p' "$tmp/err")
+lo=$(sed -n 's/^invanim fit: turns: kept [0-9.]* degrees;//p' "$tmp/err" | tr ',' '\n' |
+  awk '$1 ~ /^[0-9.]+:$/ && $2 != "failed" { v = $2 + 0; if (!n++ || v < m) m = v } END { if (n >= 1) printf "%.3f", m }')
+check "fit --turns 4: every start's error on stderr, the kept one the lowest, not above the plain fit's" \
+  '[ "$rc4" -eq 0 ] && [ "$(awk "{print NF}" "$tmp/kft4.txt")" -eq 10 ] && [ -n "$lo" ] && [ "$lo" = "$r4" ] && awk -v a="$r4" -v b="$r0" "BEGIN { exit !(a <= b) }"'
+"$inv" fit --skeleton "$tmp/arm.bvh" --camera "$cam" --points "$tmp/clicks.txt" -o "$tmp/kft5.txt" --turn 180 2> "$tmp/err"
+check "fit --turn 180: exit 0, a keyframe" '[ $? -eq 0 ] && [ "$(awk "{print NF}" "$tmp/kft5.txt")" -eq 10 ]'
 printf 'Nobody 1 2\n' > "$tmp/badclicks.txt"
 "$inv" fit --skeleton "$tmp/arm.bvh" --camera "$cam" --points "$tmp/badclicks.txt" -o "$tmp/kf2.txt" 2> "$tmp/err"
 check "fit unknown joint: exit 1 naming file:line, no output" '[ $? -eq 1 ] && grep -q "badclicks.txt:1" "$tmp/err" && [ ! -e "$tmp/kf2.txt" ]'

@@ -23,7 +23,12 @@
 # heading channel set to 0, 90, 180, 270, which turns the body about the
 # floor node joint_Root, 4.5 m from the hips, so that only the 0 start
 # stayed in view; IA_MEDIUM_TURNS_ALL=1: every keyframe's fit with
-# --turns); each next one from the one before (--init), then a second sweep
+# --turns; IA_MEDIUM_KEEP_PELVIS=1: the start keeps the placement's root
+# and pelvis rotations instead of zeroing them; IA_MEDIUM_WALK=1, a
+# walking assumption: after the forward sweep the first keyframe is the
+# fit of the four turned starts whose pelvis faces nearest the pelvis's
+# travel from the first keyframe to the last, the sweep redone from it);
+# each next one from the one before (--init), then a second sweep
 # backwards, each refitted from the next one's fit.  `invanim track`
 # between them; then `invanim recover --hidden UpperLeg_L,UpperLeg_R` of
 # the tracked motion from a database of the other three styles' walks
@@ -111,6 +116,7 @@ TRACK_PRIOR_OPTS=${IA_MEDIUM_TRACK_PRIOR_OPTS:-}
 TURNS=${IA_MEDIUM_TURNS-4}
 TURNS_ALL=${IA_MEDIUM_TURNS_ALL:-0}
 KEEP_PELVIS=${IA_MEDIUM_KEEP_PELVIS:-0}
+WALK=${IA_MEDIUM_WALK:-0}
 LEGS=UpperLeg_L,UpperLeg_R
 BELOW_PELVIS=Spine,UpperLeg_L,UpperLeg_R
 STYLES="normal active feminine youthful"
@@ -230,6 +236,42 @@ for c in $clips; do
     k=$((k + EVERY)); [ $k -ge "$FRAMES" ] && k=$((FRAMES - 1))
   done
   [ -s "$d/key$((FRAMES - 1)).kf" ] || continue
+  if [ "$WALK" = 1 ]; then
+    # the walking assumption: a walker moves toward where its pelvis faces.
+    # The travel: the pelvis's (Hips) from the first keyframe to the last;
+    # the facing: (hip L - hip R) x up.  The first keyframe's four starts
+    # (the mean-pose start turned by 0, 90, 180 and 270 degrees about the
+    # pelvis, fit --turn, as fit --turns 4 fits them) each fitted, the one
+    # facing nearest the travel kept, and the forward sweep redone from it
+    # when it is not the fit --turns kept.
+    "$inv" keyframes "$d/keys.kf" --skeleton "$d/skel.bvh" --only -o "$d/walk.bvh" 2>>"$w/log.txt" || { fail "keyframes"; continue; }
+    trv=$("$inv" fk "$d/walk.bvh" | awk '$2 == "Hips" { if (!n++) { x0 = $3; z0 = $5 } x = $3; z = $5 } END { printf "%.6f %.6f\n", x - x0, z - z0 }')
+    ks=$(awk '{ print $1 }' "$d/keys.kf")
+    k0=$(printf '%s\n' $ks | head -1)
+    wbest= wcos=
+    for turn in 0 90 180 270; do
+      "$inv" fit --skeleton "$d/skel.bvh" --camera "$cam" --points "$d/clicks$k0.txt" --init "$d/turn0.kf" --turn $turn \
+        $FIT_OPTS $FITP --frame $k0 -o "$d/walk$turn.kf" 2>>"$w/log.txt" || continue
+      "$inv" keyframes "$d/walk$turn.kf" --skeleton "$d/skel.bvh" --only -o "$d/walk1.bvh" 2>>"$w/log.txt" || continue
+      c=$("$inv" fk "$d/walk1.bvh" | awk -v t="$trv" 'BEGIN { split(t, a, " ") }
+        $2 == "UpperLeg_L" { lx = $3; lz = $5 } $2 == "UpperLeg_R" { rx = $3; rz = $5 }
+        END { fx = -(lz - rz); fz = lx - rx; n = sqrt(fx * fx + fz * fz) * sqrt(a[1] * a[1] + a[2] * a[2]); printf "%.6f\n", (n > 0 ? (fx * a[1] + fz * a[2]) / n : -2) }')
+      echo "$name: walking: the first keyframe turned $turn: cos to the travel $c" >> "$w/log.txt"
+      if [ -z "$wbest" ] || awk -v a="$c" -v b="$wcos" 'BEGIN { exit !(a > b) }'; then wbest=$turn wcos=$c; fi
+    done
+    if [ -n "$wbest" ] && ! cmp -s "$d/walk$wbest.kf" "$d/key$k0.kf"; then
+      cp "$d/walk$wbest.kf" "$d/key$k0.kf"
+      cat "$d/key$k0.kf" > "$d/keys.kf"
+      prev=$d/key$k0.kf
+      for k in $ks; do
+        [ $k = $k0 ] && continue
+        "$inv" fit --skeleton "$d/skel.bvh" --camera "$cam" --points "$d/clicks$k.txt" --init "$prev" $FIT_OPTS $FITP \
+          $ALLT --frame $k -o "$d/key$k.kf" 2>>"$w/log.txt" || { fail "fit $k"; break; }
+        cat "$d/key$k.kf" >> "$d/keys.kf"
+        prev=$d/key$k.kf
+      done
+    fi
+  fi
   # the second sweep, backwards: each keyframe refitted from the next one's
   # fit (the first keyframe's rest-pose start leaves its depth off, and the
   # forward sweep carries that on through --init)

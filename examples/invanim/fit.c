@@ -1,6 +1,6 @@
 /*
  * invanim fit --skeleton S.bvh --camera C --points P.txt [--init KF.txt] -o KF.txt
- *             [--depth-search] [--frame N] [--turns N]
+ *             [--depth-search] [--frame N] [--turns N] [--turn DEG]
  *             [--prior DB.bvh [DB.bvh ...] [--prior-weight W] [--prior-mode M]]
  *
  * The paper's keyframe fit, scriptable: the pose whose projection matches
@@ -22,7 +22,7 @@
 
 static const char fit_help[] =
     "usage: invanim fit --skeleton S.bvh --camera C --points P.txt [--init KF.txt] -o KF.txt\n"
-    "                   [--depth-search] [--frame N] [--turns N]\n"
+    "                   [--depth-search] [--frame N] [--turns N] [--turn DEG]\n"
     "                   [--prior DB.bvh [DB.bvh ...] [--prior-weight W] [--prior-mode M]]\n"
     "\n"
     "Fit the body model to 2-D joint positions (the paper's keyframe fit): the\n"
@@ -56,6 +56,9 @@ static const char fit_help[] =
     "                    RMS reprojection error: from the hips up, one view\n"
     "                    hardly tells which way the trunk faces; a line on stderr\n"
     "                    gives every start's error and the turn kept\n"
+    "  --turn DEG        first turn the initial pose by DEG degrees (-360..360)\n"
+    "                    about the vertical through the pelvis (with --turns,\n"
+    "                    the turns count from there)\n"
     "  --prior DB.bvh ...  keep the pose near a motion database: every frame of\n"
     "                    the clips (the skeleton's joints, parents and channels)\n"
     "                    as pose vectors; each joint's rotation pulled toward the\n"
@@ -66,7 +69,8 @@ static const char fit_help[] =
     "                    KL axes (only the part off them costs); nearest: the\n"
     "                    database frame nearest the pose\n"
     "  -o KF.txt         the result\n"
-    "\n"
+    "\n";
+static const char fit_help2[] =
     "Keyframe files: one keyframe a line, the frame index followed by every\n"
     "channel value in the BVH's channel order (the numbers of a MOTION row);\n"
     "`#` comments.  The result keeps --init's frame index (else 0) unless --frame\n"
@@ -244,12 +248,14 @@ int ia_cmd_fit(int argc, char **argv)
     void *work = NULL;
     FILE *f;
     int depth_search = 0, frame_arg = -1, turns = 0, chosen = 0;
+    double turn_deg = 0;
     ia_fit_report each[360];
     static cli_prior_opts po;
     static cli_prior prior;
 
     if (cli_wants_help(argc, argv)) {
         fputs(fit_help, stdout);
+        fputs(fit_help2, stdout);
         return 0;
     }
     prior.mem = NULL;
@@ -267,6 +273,11 @@ int ia_cmd_fit(int argc, char **argv)
         if (!strcmp(argv[i], "--turns")) {
             const char *fv = cli_value("fit", argc, argv, &i);
             if (!fv || !cli_int("fit", "--turns", fv, 1, 360, &turns)) return 2;
+            continue;
+        }
+        if (!strcmp(argv[i], "--turn")) {
+            const char *fv = cli_value("fit", argc, argv, &i);
+            if (!fv || !cli_double("fit", "--turn", fv, -360, 360, &turn_deg)) return 2;
             continue;
         }
         if (!strcmp(argv[i], "--frame")) {
@@ -341,6 +352,14 @@ int ia_cmd_fit(int argc, char **argv)
     }
     memcpy(prev, values, (size_t)s.nchannels * sizeof *values);
     ia_pose_from_channels(&s, values, &init);
+    if (turn_deg != 0) {
+        ia_pose_turn(&s, &init, ia_pose_pelvis(&s), ia_fix_from_double(turn_deg * 3.14159265358979323846 / 180), &init);
+        ia_pose_to_channels(&s, &init, prev, values);
+        if (!cli_nodes_in_view(&s, values, &cam)) {
+            fprintf(stderr, "invanim fit: --turn %g: the camera sees no joint of the turned initial pose\n", turn_deg);
+            goto done;
+        }
+    }
 
     need = ia_fit_work_bytes(&s, nobs);
     work = malloc(need ? need : 1);
