@@ -14,11 +14,21 @@
 # from the joints `invanim project` finds in the image, the legs below the
 # hip joints never given, each click moved by up to 1 px (a fixed
 # pseudo-random triangular noise).  The skeleton file has no MOTION rows,
-# so nothing of the truth's pose leaks in.  The first keyframe: four
-# starts, the database's mean pose (recover --method mean of every joint
-# below the pelvis; placed by a fit from the rest pose) turned by 0, 90,
-# 180 and 270 degrees about the vertical, the lowest reprojection error
-# kept; each next one from the one before (--init), then a second sweep
+# so nothing of the truth's pose leaks in.  The first keyframe: from the
+# database's mean pose (recover --method mean of every joint below the
+# pelvis; placed by a fit from the rest pose) by `fit --turns 4` (the
+# start also turned by 90, 180 and 270 degrees about the vertical through
+# the pelvis, the lowest reprojection error kept; IA_MEDIUM_TURNS=N: N
+# turns; IA_MEDIUM_TURNS= (empty): the former four starts, the root's
+# heading channel set to 0, 90, 180, 270, which turns the body about the
+# floor node joint_Root, 4.5 m from the hips, so that only the 0 start
+# stayed in view; IA_MEDIUM_TURNS_ALL=1: every keyframe's fit with
+# --turns; IA_MEDIUM_KEEP_PELVIS=1: the start keeps the placement's root
+# and pelvis rotations instead of zeroing them; IA_MEDIUM_WALK=1, a
+# walking assumption: after the forward sweep the first keyframe is the
+# fit of the four turned starts whose pelvis faces nearest the pelvis's
+# travel from the first keyframe to the last, the sweep redone from it);
+# each next one from the one before (--init), then a second sweep
 # backwards, each refitted from the next one's fit.  `invanim track`
 # between them; then `invanim recover --hidden UpperLeg_L,UpperLeg_R` of
 # the tracked motion from a database of the other three styles' walks
@@ -39,7 +49,9 @@
 #
 # One row per clip, set tune (the clips the camera, the two sweeps and the
 # mean-pose starts were chosen on: normal_001 and normal_002) or held
-# (used for nothing else), then the held means.  --small (make test): one held clip (youthful_002: legs by match
+# (used for nothing else), then the held means; the last column, pelvis,
+# the mean angle in degrees between the tracked and the true pelvis
+# orientation (eval_recover's turn).  --small (make test): one held clip (youthful_002: legs by match
 # 5.82%, the mean pose 10.12%, visible parts 2.86%); exits 1 when a step
 # fails, a knee or foot is in the image, the legs recovered by match are
 # off by more than IA_MEDIUM_LIMIT % of height (default 8) or not below
@@ -101,6 +113,10 @@ FIT_PRIOR=${IA_MEDIUM_FIT_PRIOR:-0}
 FIT_PRIOR_OPTS=${IA_MEDIUM_FIT_PRIOR_OPTS:-}
 TRACK_PRIOR=${IA_MEDIUM_TRACK_PRIOR:-0}
 TRACK_PRIOR_OPTS=${IA_MEDIUM_TRACK_PRIOR_OPTS:-}
+TURNS=${IA_MEDIUM_TURNS-4}
+TURNS_ALL=${IA_MEDIUM_TURNS_ALL:-0}
+KEEP_PELVIS=${IA_MEDIUM_KEEP_PELVIS:-0}
+WALK=${IA_MEDIUM_WALK:-0}
 LEGS=UpperLeg_L,UpperLeg_R
 BELOW_PELVIS=Spine,UpperLeg_L,UpperLeg_R
 STYLES="normal active feminine youthful"
@@ -153,6 +169,8 @@ for c in $clips; do
   cam=$("$inv" camera "$d/truth.bvh" --shot medium --side "$SIDE" --lens "$LENS" --size "$SIZE" 2>>"$w/log.txt") || { fail "camera"; continue; }
   "$inv" render "$d/truth.bvh" --camera "$cam" --textured --noise 2 -o "$d/video.y4m" 2>>"$w/log.txt" || { fail "render"; continue; }
   DB=$(others "$style")
+  ALLT=
+  [ -n "$TURNS" ] && [ "$TURNS_ALL" = 1 ] && ALLT="--turns $TURNS"
   # the database as a prior on the fits and the track (the same walks)
   FITP= TRKP=
   [ "$FIT_PRIOR" = 1 ] && FITP="--prior $DB $FIT_PRIOR_OPTS"
@@ -182,9 +200,15 @@ for c in $clips; do
       "$inv" fit --skeleton "$d/skel.bvh" --camera "$cam" --points "$d/clicks$k.txt" $FIT_OPTS \
         --frame $k -o "$d/place.kf" 2>>"$w/log.txt" || { fail "fit $k"; break; }
       best= best_rms=
-      for turn in 0 90 180 270; do
-        awk -v rc="$ROTCOLS" -v yc="$ROOT_YROT" -v t=$turn 'BEGIN { n = split(rc, c, ","); for (i = 1; i <= n; i++) if (c[i] != "") r[c[i] + 1] = 1 }
-          { for (i = 2; i <= NF; i++) if (i in r) $i = (i == yc + 1) ? t : 0; print }' "$d/place.kf" > "$d/turn$turn.kf"
+      turnset="0 90 180 270"
+      [ -n "$TURNS" ] && turnset=0
+      for turn in $turnset; do
+        if [ -n "$TURNS" ] && [ "$KEEP_PELVIS" = 1 ]; then
+          cp "$d/place.kf" "$d/turn$turn.kf" # the placed pelvis as it is
+        else
+          awk -v rc="$ROTCOLS" -v yc="$ROOT_YROT" -v t=$turn 'BEGIN { n = split(rc, c, ","); for (i = 1; i <= n; i++) if (c[i] != "") r[c[i] + 1] = 1 }
+            { for (i = 2; i <= NF; i++) if (i in r) $i = (i == yc + 1) ? t : 0; print }' "$d/place.kf" > "$d/turn$turn.kf"
+        fi
         # every joint below the pelvis in the database's mean pose
         "$inv" keyframes "$d/turn$turn.kf" --skeleton "$d/skel.bvh" -o "$d/turn$turn.bvh" 2>>"$w/log.txt" &&
           "$inv" recover "$d/turn$turn.bvh" --database $DB --hidden "$BELOW_PELVIS" --method mean \
@@ -192,7 +216,8 @@ for c in $clips; do
           awk '/^Frame Time/ { m = 1; next } m { print 0, $0; exit }' "$d/turnmean$turn.bvh" > "$d/turn$turn.kf" ||
           { fail "the mean pose start"; continue; }
         if "$inv" fit --skeleton "$d/skel.bvh" --camera "$cam" --points "$d/clicks$k.txt" --init "$d/turn$turn.kf" $FIT_OPTS $FITP \
-            --frame $k -o "$d/start$turn.kf" 2>"$d/start$turn.txt"; then
+            ${TURNS:+--turns $TURNS} --frame $k -o "$d/start$turn.kf" 2>"$d/start$turn.txt"; then
+          [ -n "$TURNS" ] && grep 'turns:' "$d/start$turn.txt" | sed "s/^/$name: first keyframe: /" >> "$w/log.txt"
           r=$(sed -n 's/.*rms reprojection error \([0-9.]*\) px.*/\1/p' "$d/start$turn.txt")
           if [ -z "$best" ] || awk -v a="$r" -v b="$best_rms" 'BEGIN { exit !(a < b) }'; then best=$turn best_rms=$r; fi
         fi
@@ -202,7 +227,7 @@ for c in $clips; do
       echo "$name: first keyframe from the rest pose turned $best degrees (rms $best_rms px)" >> "$w/log.txt"
     else
       "$inv" fit --skeleton "$d/skel.bvh" --camera "$cam" --points "$d/clicks$k.txt" ${prev:+--init "$prev"} $FIT_OPTS $FITP \
-        --frame $k -o "$d/key$k.kf" 2>>"$w/log.txt" || { fail "fit $k"; break; }
+        $ALLT --frame $k -o "$d/key$k.kf" 2>>"$w/log.txt" || { fail "fit $k"; break; }
     fi
     cat "$d/key$k.kf" >> "$d/keys.kf"
     prev=$d/key$k.kf
@@ -211,6 +236,42 @@ for c in $clips; do
     k=$((k + EVERY)); [ $k -ge "$FRAMES" ] && k=$((FRAMES - 1))
   done
   [ -s "$d/key$((FRAMES - 1)).kf" ] || continue
+  if [ "$WALK" = 1 ]; then
+    # the walking assumption: a walker moves toward where its pelvis faces.
+    # The travel: the pelvis's (Hips) from the first keyframe to the last;
+    # the facing: (hip L - hip R) x up.  The first keyframe's four starts
+    # (the mean-pose start turned by 0, 90, 180 and 270 degrees about the
+    # pelvis, fit --turn, as fit --turns 4 fits them) each fitted, the one
+    # facing nearest the travel kept, and the forward sweep redone from it
+    # when it is not the fit --turns kept.
+    "$inv" keyframes "$d/keys.kf" --skeleton "$d/skel.bvh" --only -o "$d/walk.bvh" 2>>"$w/log.txt" || { fail "keyframes"; continue; }
+    trv=$("$inv" fk "$d/walk.bvh" | awk '$2 == "Hips" { if (!n++) { x0 = $3; z0 = $5 } x = $3; z = $5 } END { printf "%.6f %.6f\n", x - x0, z - z0 }')
+    ks=$(awk '{ print $1 }' "$d/keys.kf")
+    k0=$(printf '%s\n' $ks | head -1)
+    wbest= wcos=
+    for turn in 0 90 180 270; do
+      "$inv" fit --skeleton "$d/skel.bvh" --camera "$cam" --points "$d/clicks$k0.txt" --init "$d/turn0.kf" --turn $turn \
+        $FIT_OPTS $FITP --frame $k0 -o "$d/walk$turn.kf" 2>>"$w/log.txt" || continue
+      "$inv" keyframes "$d/walk$turn.kf" --skeleton "$d/skel.bvh" --only -o "$d/walk1.bvh" 2>>"$w/log.txt" || continue
+      c=$("$inv" fk "$d/walk1.bvh" | awk -v t="$trv" 'BEGIN { split(t, a, " ") }
+        $2 == "UpperLeg_L" { lx = $3; lz = $5 } $2 == "UpperLeg_R" { rx = $3; rz = $5 }
+        END { fx = -(lz - rz); fz = lx - rx; n = sqrt(fx * fx + fz * fz) * sqrt(a[1] * a[1] + a[2] * a[2]); printf "%.6f\n", (n > 0 ? (fx * a[1] + fz * a[2]) / n : -2) }')
+      echo "$name: walking: the first keyframe turned $turn: cos to the travel $c" >> "$w/log.txt"
+      if [ -z "$wbest" ] || awk -v a="$c" -v b="$wcos" 'BEGIN { exit !(a > b) }'; then wbest=$turn wcos=$c; fi
+    done
+    if [ -n "$wbest" ] && ! cmp -s "$d/walk$wbest.kf" "$d/key$k0.kf"; then
+      cp "$d/walk$wbest.kf" "$d/key$k0.kf"
+      cat "$d/key$k0.kf" > "$d/keys.kf"
+      prev=$d/key$k0.kf
+      for k in $ks; do
+        [ $k = $k0 ] && continue
+        "$inv" fit --skeleton "$d/skel.bvh" --camera "$cam" --points "$d/clicks$k.txt" --init "$prev" $FIT_OPTS $FITP \
+          $ALLT --frame $k -o "$d/key$k.kf" 2>>"$w/log.txt" || { fail "fit $k"; break; }
+        cat "$d/key$k.kf" >> "$d/keys.kf"
+        prev=$d/key$k.kf
+      done
+    fi
+  fi
   # the second sweep, backwards: each keyframe refitted from the next one's
   # fit (the first keyframe's rest-pose start leaves its depth off, and the
   # forward sweep carries that on through --init)
@@ -220,7 +281,7 @@ for c in $clips; do
     for k in $(printf '%s\n' $ks | sort -rn); do
       [ $k = $last ] && continue
       "$inv" fit --skeleton "$d/skel.bvh" --camera "$cam" --points "$d/clicks$k.txt" --init "$next" $FIT_OPTS $FITP \
-        --frame $k -o "$d/back$k.kf" 2>>"$w/log.txt" || { fail "fit $k (backward)"; break; }
+        $ALLT --frame $k -o "$d/back$k.kf" 2>>"$w/log.txt" || { fail "fit $k (backward)"; break; }
       next=$d/back$k.kf
     done
     for k in $ks; do
@@ -249,7 +310,8 @@ for c in $clips; do
   l0=$(err "$d/truth.bvh" "$d/rec_mean.bvh" $LEGS --origin Hips)
   lt=$(err "$d/truth.bvh" "$d/tracked.bvh" $LEGS --origin Hips)
   lo=$(err "$d/truth.bvh" "$d/oracle.bvh" $LEGS --origin Hips)
-  echo "$name $set $legs_seen $hidden $vt $vk $lm $le $l0 $lt $lo" >> "$rows"
+  pt=$("$ev" "$d/truth.bvh" "$d/tracked.bvh" Spine --origin Hips 2>>"$w/log.txt" | awk '{ for (i = 1; i < NF; i++) if ($i == "turn") print $(i + 1) }' | grep . || echo fail)
+  echo "$name $set $legs_seen $hidden $vt $vk $lm $le $l0 $lt $lo $pt" >> "$rows"
   echo "$tag: $name ($set): visible tracked $vt% keyframes $vk%; legs match $lm% eigen $le% mean pose $l0% as tracked $lt% from the truth $lo%"
   if [ $small = 1 ]; then
     awk -v e="$lm" -v z="$l0" -v lim="$LIMIT" 'BEGIN { exit !(e != "fail" && e + 0 <= lim && e + 0 < z + 0) }' ||
@@ -261,10 +323,10 @@ done
 
 echo
 echo "$tag: the medium shot, legs hidden (% of body height, relative to the pelvis; camera: --shot medium --side $SIDE --lens $LENS --size $SIZE, frames $START..$((START + FRAMES - 1)), keyframes every $EVERY${TRACK_OPTS:+, track $TRACK_OPTS}$( [ "$FIT_PRIOR" = 1 ] && echo ", fit --prior${FIT_PRIOR_OPTS:+ $FIT_PRIOR_OPTS}" )$( [ "$TRACK_PRIOR" = 1 ] && echo ", track --prior${TRACK_PRIOR_OPTS:+ $TRACK_PRIOR_OPTS}" ))"
-awk 'BEGIN { printf "%-20s %-5s %5s %7s | %8s %8s | %8s %8s %8s %8s %8s\n", "clip", "set", "legs", "hidden", "vis.trk", "vis.keys", "match", "eigen", "mean", "tracked", "truth>m" }
-  { printf "%-20s %-5s %5s %7s | %8s %8s | %8s %8s %8s %8s %8s\n", $1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11
-    if ($2 == "held") { n++; for (i = 5; i <= 11; i++) s[i] += $i } }
+awk 'BEGIN { printf "%-20s %-5s %5s %7s | %8s %8s | %8s %8s %8s %8s %8s | %6s\n", "clip", "set", "legs", "hidden", "vis.trk", "vis.keys", "match", "eigen", "mean", "tracked", "truth>m", "pelvis" }
+  { printf "%-20s %-5s %5s %7s | %8s %8s | %8s %8s %8s %8s %8s | %6s\n", $1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12
+    if ($2 == "held") { n++; for (i = 5; i <= 12; i++) s[i] += $i } }
   END { if (n) { printf "%-20s %-5s %5s %7s |", "mean of held (" n ")", "", "", ""
-                 for (i = 5; i <= 11; i++) { printf " %8.3f", s[i] / n; if (i == 6) printf " |" } printf "\n" } }' "$rows"
+                 for (i = 5; i <= 11; i++) { printf " %8.3f", s[i] / n; if (i == 6) printf " |" } printf " | %6.1f\n", s[12] / n } }' "$rows"
 if [ $fails -gt 0 ]; then echo "$tag: $fails failures"; exit 1; fi
 exit 0

@@ -1,6 +1,6 @@
 /*
  * invanim fit --skeleton S.bvh --camera C --points P.txt [--init KF.txt] -o KF.txt
- *             [--depth-search] [--frame N]
+ *             [--depth-search] [--frame N] [--turns N] [--turn DEG]
  *             [--prior DB.bvh [DB.bvh ...] [--prior-weight W] [--prior-mode M]]
  *
  * The paper's keyframe fit, scriptable: the pose whose projection matches
@@ -22,7 +22,7 @@
 
 static const char fit_help[] =
     "usage: invanim fit --skeleton S.bvh --camera C --points P.txt [--init KF.txt] -o KF.txt\n"
-    "                   [--depth-search] [--frame N]\n"
+    "                   [--depth-search] [--frame N] [--turns N] [--turn DEG]\n"
     "                   [--prior DB.bvh [DB.bvh ...] [--prior-weight W] [--prior-mode M]]\n"
     "\n"
     "Fit the body model to 2-D joint positions (the paper's keyframe fit): the\n"
@@ -50,6 +50,15 @@ static const char fit_help[] =
     "                    the camera; slightly worse from a close one)\n"
     "  --frame N         the result's frame index (0..2147483647; the video frame\n"
     "                    the clicks are from), as track's --keyframes expects it\n"
+    "  --turns N         also fit from the initial pose turned about the vertical\n"
+    "                    through the pelvis by 360/N, 2 360/N ... degrees (N in\n"
+    "                    1..360; 4: quarter turns) and keep the fit of the lowest\n"
+    "                    RMS reprojection error: from the hips up, one view\n"
+    "                    hardly tells which way the trunk faces; a line on stderr\n"
+    "                    gives every start's error and the turn kept\n"
+    "  --turn DEG        first turn the initial pose by DEG degrees (-360..360)\n"
+    "                    about the vertical through the pelvis (with --turns,\n"
+    "                    the turns count from there)\n"
     "  --prior DB.bvh ...  keep the pose near a motion database: every frame of\n"
     "                    the clips (the skeleton's joints, parents and channels)\n"
     "                    as pose vectors; each joint's rotation pulled toward the\n"
@@ -60,7 +69,8 @@ static const char fit_help[] =
     "                    KL axes (only the part off them costs); nearest: the\n"
     "                    database frame nearest the pose\n"
     "  -o KF.txt         the result\n"
-    "\n"
+    "\n";
+static const char fit_help2[] =
     "Keyframe files: one keyframe a line, the frame index followed by every\n"
     "channel value in the BVH's channel order (the numbers of a MOTION row);\n"
     "`#` comments.  The result keeps --init's frame index (else 0) unless --frame\n"
@@ -237,12 +247,15 @@ int ia_cmd_fit(int argc, char **argv)
     ia_status st;
     void *work = NULL;
     FILE *f;
-    int depth_search = 0, frame_arg = -1;
+    int depth_search = 0, frame_arg = -1, turns = 0, chosen = 0;
+    double turn_deg = 0;
+    ia_fit_report each[360];
     static cli_prior_opts po;
     static cli_prior prior;
 
     if (cli_wants_help(argc, argv)) {
         fputs(fit_help, stdout);
+        fputs(fit_help2, stdout);
         return 0;
     }
     prior.mem = NULL;
@@ -256,6 +269,16 @@ int ia_cmd_fit(int argc, char **argv)
             int pa = cli_prior_arg("fit", argc, argv, &i, &po);
             if (pa < 0) return 2;
             if (pa) continue;
+        }
+        if (!strcmp(argv[i], "--turns")) {
+            const char *fv = cli_value("fit", argc, argv, &i);
+            if (!fv || !cli_int("fit", "--turns", fv, 1, 360, &turns)) return 2;
+            continue;
+        }
+        if (!strcmp(argv[i], "--turn")) {
+            const char *fv = cli_value("fit", argc, argv, &i);
+            if (!fv || !cli_double("fit", "--turn", fv, -360, 360, &turn_deg)) return 2;
+            continue;
         }
         if (!strcmp(argv[i], "--frame")) {
             const char *fv = cli_value("fit", argc, argv, &i);
@@ -329,6 +352,14 @@ int ia_cmd_fit(int argc, char **argv)
     }
     memcpy(prev, values, (size_t)s.nchannels * sizeof *values);
     ia_pose_from_channels(&s, values, &init);
+    if (turn_deg != 0) {
+        ia_pose_turn(&s, &init, ia_pose_pelvis(&s), ia_fix_from_double(turn_deg * 3.14159265358979323846 / 180), &init);
+        ia_pose_to_channels(&s, &init, prev, values);
+        if (!cli_nodes_in_view(&s, values, &cam)) {
+            fprintf(stderr, "invanim fit: --turn %g: the camera sees no joint of the turned initial pose\n", turn_deg);
+            goto done;
+        }
+    }
 
     need = ia_fit_work_bytes(&s, nobs);
     work = malloc(need ? need : 1);
@@ -342,7 +373,11 @@ int ia_cmd_fit(int argc, char **argv)
         prior.pr.shrink = po.mode == IA_PRIOR_EIGEN ? ia_fix_from_double(IA_PRIOR_SHRINK) : 0;
         fp.prior_weight = ia_fix_from_double(IA_PRIOR_INIT_WEIGHT);
     }
-    st = ia_fit_pose_prior(&s, &cam, obs, nobs, &init, &fp, po.n ? &prior.pr : NULL, work, need, &out, &rep);
+    if (turns)
+        st = ia_fit_pose_turns(&s, &cam, obs, nobs, &init, &fp, po.n ? &prior.pr : NULL, turns, work, need, &out,
+                               &rep, &chosen, each);
+    else
+        st = ia_fit_pose_prior(&s, &cam, obs, nobs, &init, &fp, po.n ? &prior.pr : NULL, work, need, &out, &rep);
     if (st != IA_OK && st != IA_ERR_NOCONV) {
         fprintf(stderr, "invanim fit: %s%s\n", ia_strerror(st),
                 st == IA_ERR_ARG ? " (is every clicked joint in front of the camera?)" : "");
@@ -352,6 +387,15 @@ int ia_cmd_fit(int argc, char **argv)
                     "(initial %.3f px)%s\n",
             nobs, rep.iters, ia_fix_to_double(rep.rms_px), ia_fix_to_double(rep.rms_init_px),
             st == IA_ERR_NOCONV ? "; warning: iteration limit reached before convergence" : "");
+    if (turns) {
+        int k;
+        fprintf(stderr, "invanim fit: turns: kept %g degrees;", 360.0 * chosen / turns);
+        for (k = 0; k < turns; k++) {
+            if (each[k].iters < 0) fprintf(stderr, " %g: failed", 360.0 * k / turns);
+            else fprintf(stderr, " %g: %.3f px", 360.0 * k / turns, ia_fix_to_double(each[k].rms_px));
+            fputs(k + 1 < turns ? "," : "\n", stderr);
+        }
+    }
     if (rep.depth_trials > 0)
         fprintf(stderr, "invanim fit: depth search: the body moved %.2f%% %s the camera (%d trials)\n",
                 100 * fabs(ia_fix_to_double(rep.depth_shift)),
