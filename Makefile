@@ -279,7 +279,7 @@ $(B)/tests/test_gpio_fake%: tests/test_gpio.c tests/test.h tests/fake_gpiod.h $(
 # Float builds first: they write the oracle the fixed builds compare with.
 test: $(TEST_BIN_F) $(TEST_BIN) $(LC_TEST_BIN) $(GPIO_FAKES) $(GPIO_FAKE_CHECK) $(B)/invanim $(B)/invanim_float $(B)/y4m_loop $(B)/eval_track $(B)/eval_recover $(B)/examples/tea $(B)/make_routine $(REC_TOOLS) check-cxx
 	@$(LC_TEST_NOTE)
-	@IA_BUILD=$(B) PYTHON=$(PYTHON) sh tests/run.sh $(B) $(TEST_BIN_F) $(TEST_BIN) $(LC_TEST_BIN) $(GPIO_FAKES) tests/cli_test.sh tests/prim_cli_test.sh tests/eval_track_test.sh tests/track_small.sh tests/routines_small.sh tests/recognise_small.sh tests/pcfg_ref.sh tests/watch_cli_test.sh tests/bad_inputs.sh tests/newcomer_test.sh tests/recover_test.sh tests/medium_small.sh tests/prior_test.sh tests/previs_test.sh tests/sound_cli_test.sh $(PORT_E2E)
+	@IA_BUILD=$(B) PYTHON=$(PYTHON) sh tests/run.sh $(B) $(TEST_BIN_F) $(TEST_BIN) $(LC_TEST_BIN) $(GPIO_FAKES) tests/cli_test.sh tests/prim_cli_test.sh tests/eval_track_test.sh tests/track_small.sh tests/routines_small.sh tests/recognise_small.sh tests/pcfg_ref.sh tests/watch_cli_test.sh tests/bad_inputs.sh tests/newcomer_test.sh tests/recover_test.sh tests/medium_small.sh tests/prior_test.sh tests/previs_test.sh tests/sound_cli_test.sh tests/warp_test.sh $(PORT_E2E)
 
 # ---- the ports end to end, and against what boards ship ----------------
 # tests/gpio_emul_test.sh: the GPIO alarm through every backend this build

@@ -26,6 +26,16 @@ int ia_cmd_recognize(int argc, char **argv);
 int ia_cmd_ik(int argc, char **argv);
 int ia_cmd_learn_sound(int argc, char **argv);
 int ia_cmd_dance(int argc, char **argv);
+int ia_cmd_warp(int argc, char **argv);
+
+/* ---- warp.c: a motion larger/smaller, faster/slower (learn --augment) ---- */
+/* in: n MOTION rows of s; out: room for (n - 1) / speed + 2 rows; *nout the
+ * rows written.  window: 0 for amplitude about each joint's mean over the
+ * clip, else about its mean over that many frames around each frame
+ * (warp_frames: seconds to frames).  0 when out of memory. */
+int warp_clip(const ia_skeleton *s, const ia_fix *in, int n, double amp, double speed, int window,
+              ia_fix *out, int *nout);
+int warp_frames(const ia_skeleton *s, double window_s);
 
 /* ---- dance.c: what learn-sound and dance share ---- */
 /* The sound's further inputs, per frame, all a model may pick from: the

@@ -34,6 +34,7 @@ static const struct {
     {"ik", ia_cmd_ik, "solve a BVH motion whose joints meet given 3-D positions"},
     {"learn-sound", ia_cmd_learn_sound, "learn how a body moves with sound (eq. (10)) from BVH clips and WAVs"},
     {"dance", ia_cmd_dance, "generate a BVH motion for a WAV with learned sound-action models"},
+    {"warp", ia_cmd_warp, "write a BVH motion with larger/smaller swings, faster or slower"},
 };
 
 static void usage(FILE *f)
