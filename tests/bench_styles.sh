@@ -1,5 +1,5 @@
 #!/bin/sh
-# tests/bench_styles.sh BUILD [--small] - pose clips across performance
+# tests/bench_styles.sh BUILD [--small|--synthetic] - pose clips across performance
 # styles, every number held out: Bandai Namco dataset-2 in four styles
 # (normal, active, feminine, youthful; 10 classes x 3 takes each).
 #
@@ -28,12 +28,18 @@
 # checks it (classify --check), asserting at most 1 of 7 unknown actions
 # accepted on every fold.
 #
+# --synthetic: that table alone (the threshold with a synthesised style).
+#
 # --small (make test): the normal -> active fold only, asserting 95% (the
-# defaults) and at most 1 of 7 unknown actions (the check).
+# defaults) and at most 1 of 7 unknown actions (the check), and both with
+# the synthesised style's F at A = 2 (what the full table's nested choice
+# gives on every fold; calibrating takes minutes).
 # Skips (exit 0) without ../shared/data.
 b=${1:-build}
 small=0
+only=""
 [ "$2" = "--small" ] && small=1
+[ "$2" = "--synthetic" ] && only=syn
 data=${IA_DATA:-../shared/data}
 inv="$b/invanim"
 D="$data/mocap/bandai"
@@ -199,9 +205,114 @@ run_check_table() {
     printf "   %-36s %-14s %-40s %5.1f%% %4.1f%% %4.1f%% %5.2f/7 (means over %d folds)\n", "mean", "", "", 100*r/n, 100*w/n, 100*j/n, u/k, k }'
 }
 
+# A synthesised vigorous style for the check's threshold (the body model
+# makes motion no camera saw).  The inner folds hold styles gentler than
+# some unseen ones; so F is also asked to accept a style the training data
+# never show: every training take warped by `invanim warp --amplitude A`
+# (each joint's swing about its mean rotation over the clip, A times as
+# far), checked by models learned without that take (leave one take out).
+# A is chosen on real styles, never the test one: over the three styles
+# other than the test style, each two against the third, the smallest A
+# of AGRID whose synthetic style (warped takes of the two) needs at least
+# the F the third real style needs.  The fold's F: the larger of the inner
+# folds' F and what its own training styles' synthetic style needs.
+AGRID="1.5 2 2.5 3"
+ASMALL=2  # --small: the A the full table chooses for every fold (calibrate is minutes)
+# sscores TAG A STYLES...: check scores of the warped held-out takes
+sscores() {
+  ss_tag=$1; ss_a=$2; shift 2
+  : > "$tmp/$ss_tag.k"
+  mkdir -p "$tmp/warp$ss_a"
+  for ss_k in 001 002 003; do
+    ss_tr=""; ss_te=""
+    for ss_f in $(for ss_s in "$@"; do files "$ss_s"; done); do
+      case $ss_f in
+        *_$ss_k.bvh)
+          ss_o="$tmp/warp$ss_a/$(basename "$ss_f")"
+          [ -e "$ss_o" ] || "$inv" warp "$ss_f" --amplitude "$ss_a" -o "$ss_o" || { echo "bench_styles: warp $ss_f failed" >&2; return 1; }
+          ss_te="$ss_te $ss_o";;
+        *) ss_tr="$ss_tr $ss_f:$(label "$ss_f")";;
+      esac
+    done
+    # shellcheck disable=SC2086
+    "$inv" learn -o "$tmp/$ss_tag.a" --reject none $ss_tr 2>/dev/null &&
+    # shellcheck disable=SC2086
+    "$inv" learn -o "$tmp/$ss_tag.b" $CHECK --reject margin:30000 $ss_tr 2>/dev/null || { echo "bench_styles: learn $ss_tag failed" >&2; return 1; }
+    # shellcheck disable=SC2086
+    "$inv" classify "$tmp/$ss_tag.a" $ss_te --detail --check "$tmp/$ss_tag.b" |
+      while read -r f l s n r sec fr ch rest; do echo "K $(label "$f") ${n#nearest=} ${ch#check=}"; done >> "$tmp/$ss_tag.k"
+  done
+}
+# calibrate TEST: A for folds testing TEST (chosen without it)
+calibrate() {
+  ca_te=$1; ca_rest=""
+  for ca_s in $STYLES; do [ "$ca_s" != "$ca_te" ] && ca_rest="$ca_rest $ca_s"; done
+  for ca_a in $AGRID; do
+    ca_ok=1
+    for ca_s in $ca_rest; do
+      ca_tr=""; for ca_t in $ca_rest; do [ "$ca_t" != "$ca_s" ] && ca_tr="$ca_tr $ca_t"; done
+      ca_rtag="chk-$(echo $ca_tr | tr ' ' '_')_$ca_s"
+      [ -e "$tmp/$ca_rtag.k" ] || cscores "$ca_rtag" "$ca_s" $ca_tr || return 1
+      ca_stag=$(echo "syn-$ca_a-$ca_tr" | tr ' .' '__')
+      [ -e "$tmp/$ca_stag.k" ] || sscores "$ca_stag" "$ca_a" $ca_tr || return 1
+      awk -v r="$(needF "$ca_rtag")" -v y="$(needF "$ca_stag")" 'BEGIN { exit !(y + 0 >= r + 0) }' || ca_ok=0
+    done
+    [ $ca_ok -eq 1 ] && { echo "$ca_a"; return 0; }
+  done
+  echo "$ca_a"
+}
+run_syn_table() {
+  name="eigenplane names, six axes check, F also from a synthesised vigorous style"
+  echo "== $name (learn --reject none; classify --check B, B: learn $CHECK --reject margin:F)"
+  printf '   %-36s %-5s %-14s %-40s %5s %5s %5s %9s\n' "trained on -> tested on" "A" "B --reject" "F tuned on" right wrong rej "unk acc"
+  folds=$(fold_list)
+  sr=0; sw=0; sj=0; su=0; sn=0; nf=0
+  for fold in $folds; do
+    tr=$(echo "${fold%%:*}" | tr ',' ' '); te=${fold#*:}
+    if [ $small -eq 1 ]; then A=$ASMALL; else A=$(calibrate "$te") || return 1; fi
+    inner=$(inner_folds "$te" $tr)
+    for f in $inner; do
+      itr=$(echo "${f%%:*}" | tr ',' ' '); ite=${f#*:}
+      itag=$(echo "chk-$f" | tr ',:' '__' | tr -d ' ')
+      [ -e "$tmp/$itag.k" ] || cscores "$itag" "$ite" $itr || return 1
+      needF "$itag"
+    done > "$tmp/needs"
+    stag=$(echo "syn-$A-$tr" | tr ' .' '__')
+    [ -e "$tmp/$stag.k" ] || sscores "$stag" "$A" $tr || return 1
+    needF "$stag" >> "$tmp/needs"
+    F=$(maxF < "$tmp/needs")
+    [ "$F" = inf ] && F=30000
+    otag=$(echo "chk-$fold-o-" | tr ',:' '__' | tr -d ' ')
+    # shellcheck disable=SC2046
+    [ -e "$tmp/$otag.a" ] || "$inv" learn -o "$tmp/$otag.a" --reject none $(args $tr) 2>/dev/null || { echo "bench_styles: learn failed" >&2; return 1; }
+    # shellcheck disable=SC2046,SC2086
+    "$inv" learn -o "$tmp/$otag.bs" $CHECK --reject "margin:$F" $(args $tr) 2>/dev/null || { echo "bench_styles: learn failed" >&2; return 1; }
+    # shellcheck disable=SC2046
+    "$inv" classify "$tmp/$otag.a" $(files "$te") --check "$tmp/$otag.bs" |
+      while read -r f l s; do echo "K $(label "$f") $l"; done > "$tmp/$otag.ks"
+    # shellcheck disable=SC2046
+    ua=$("$inv" classify "$tmp/$otag.a" $(unknowns) --check "$tmp/$otag.bs" | awk '$2 != "none"' | wc -l | tr -d ' ')
+    set -- $(awk '{ n++; if ($2 == $3) r++; else if ($3 == "none") j++; else w++ } END { printf "%d %d %d %d\n", r, w, j, n }' "$tmp/$otag.ks")
+    tuned="$(echo $inner | tr ' ' '\n' | sed 's/:/->/' | tr ',\n' '+ ')+ warped $(echo $tr | tr ' ' '+')"
+    printf '   %-36s %-5s %-14s %-40s %2d/%-2d %5d %5d %6d/7\n' "$(echo $tr | tr ' ' '+') -> $te" "$A" "margin:$F" "$tuned" "$1" "$4" "$2" "$3" "$ua"
+    sr=$((sr + $1)); sw=$((sw + $2)); sj=$((sj + $3)); su=$((su + ua)); sn=$((sn + $4)); nf=$((nf + 1))
+    # what this table asserts: 95% right and at most 1 of 7 unknown actions on every fold
+    if [ "$ua" -le 1 ] && awk -v r="$1" -v n="$4" 'BEGIN { exit !(r >= 0.95 * n) }'; then pass=$((pass + 1)); else
+      fail=$((fail + 1)); echo "bench_styles: FAIL: synthesised-style F: $tr -> $te: $1/$4 right, $ua of 7 unknown actions" >&2; fi
+  done
+  awk -v r=$sr -v w=$sw -v j=$sj -v u=$su -v n=$sn -v k=$nf 'BEGIN {
+    printf "   %-36s %-5s %-14s %-40s %5.1f%% %4.1f%% %4.1f%% %5.2f/7 (means over %d folds)\n", "mean", "", "", "", 100*r/n, 100*w/n, 100*j/n, u/k, k }'
+}
+
+if [ "$only" = syn ]; then
+  run_syn_table || exit 1
+  echo "bench_styles: $pass passed, $fail failed"
+  exit 0
+fi
 run_table defaults "" || exit 1
 run_check_table || exit 1
 [ $small -eq 0 ] && { run_check_table 1 || exit 1; }
+run_syn_table || exit 1
 [ $small -eq 0 ] && { run_table "class margins" "" "" margin || exit 1; }
 [ $small -eq 0 ] && { run_table "as before" "--encoding rotations --time-weight 0" loo || exit 1; }
 echo "bench_styles: $pass passed, $fail failed"
