@@ -486,7 +486,8 @@ $(B)/bench_parse_float: tests/bench_parse.c $(B)/libinvanim_float.a
 # nearest-template baseline, Bandai normal -> active against DTW, unknown
 # motions, and the cost of classifying a 200-frame clip (callgrind when
 # valgrind is installed); pose clips across four styles, leave one style
-# out with the rejection threshold nested (tests/bench_styles.sh); real
+# out with the rejection threshold nested (tests/bench_styles.sh; its last
+# table: the check's threshold from a synthesised vigorous style); real
 # footage, leave one person out (tests/bench_gestures.sh; needs ffmpeg).
 # Each part skips without ../shared/data.
 bench-recognise: $(B)/invanim $(REC_TOOLS)

@@ -163,6 +163,15 @@ cscores() {
     while read -r f l s n r sec fr ch rest; do echo "K $(label "$f") ${n#nearest=} ${ch#check=}"; done > "$tmp/$c_tag.k"
 }
 CHECK="--axes 6"
+# check_needs FOLD...: the F each inner fold needs (its check scores computed once)
+check_needs() {
+  for f in "$@"; do
+    itr=$(echo "${f%%:*}" | tr ',' ' '); ite=${f#*:}
+    itag=$(echo "chk-$f" | tr ',:' '__' | tr -d ' ')
+    [ -e "$tmp/$itag.k" ] || cscores "$itag" "$ite" $itr || return 1
+    needF "$itag"
+  done
+}
 run_check_table() {
   cfixed=$1   # a margin F used as it is (1: a clip no nearer its class than the class lies to another; untuned)
   name="eigenplane names, six axes check"
@@ -173,12 +182,7 @@ run_check_table() {
   for fold in $folds; do
     tr=$(echo "${fold%%:*}" | tr ',' ' '); te=${fold#*:}
     inner=$(inner_folds "$te" $tr)
-    for f in $inner; do
-      itr=$(echo "${f%%:*}" | tr ',' ' '); ite=${f#*:}
-      itag=$(echo "chk-$f" | tr ',:' '__' | tr -d ' ')
-      [ -e "$tmp/$itag.k" ] || cscores "$itag" "$ite" $itr || return 1
-      needF "$itag"
-    done > "$tmp/needs"
+    check_needs $inner > "$tmp/needs" || return 1
     F=$(maxF < "$tmp/needs")
     [ "$F" = inf ] && F=30000
     [ -n "$cfixed" ] && F=$cfixed
@@ -216,7 +220,7 @@ run_check_table() {
 # of AGRID whose synthetic style (warped takes of the two) needs at least
 # the F the third real style needs.  The fold's F: the larger of the inner
 # folds' F and what its own training styles' synthetic style needs.
-AGRID="1.5 2 2.5 3"
+AGRID=${IA_AGRID:-"1.5 2 2.5 3"}  # IA_AGRID: another grid, to see how the choice moves
 ASMALL=2  # --small: the A the full table chooses for every fold (calibrate is minutes)
 # sscores TAG A STYLES...: check scores of the warped held-out takes
 sscores() {
@@ -271,12 +275,7 @@ run_syn_table() {
     tr=$(echo "${fold%%:*}" | tr ',' ' '); te=${fold#*:}
     if [ $small -eq 1 ]; then A=$ASMALL; else A=$(calibrate "$te") || return 1; fi
     inner=$(inner_folds "$te" $tr)
-    for f in $inner; do
-      itr=$(echo "${f%%:*}" | tr ',' ' '); ite=${f#*:}
-      itag=$(echo "chk-$f" | tr ',:' '__' | tr -d ' ')
-      [ -e "$tmp/$itag.k" ] || cscores "$itag" "$ite" $itr || return 1
-      needF "$itag"
-    done > "$tmp/needs"
+    check_needs $inner > "$tmp/needs" || return 1
     stag=$(echo "syn-$A-$tr" | tr ' .' '__')
     [ -e "$tmp/$stag.k" ] || sscores "$stag" "$A" $tr || return 1
     needF "$stag" >> "$tmp/needs"
@@ -312,8 +311,8 @@ fi
 run_table defaults "" || exit 1
 run_check_table || exit 1
 [ $small -eq 0 ] && { run_check_table 1 || exit 1; }
-run_syn_table || exit 1
 [ $small -eq 0 ] && { run_table "class margins" "" "" margin || exit 1; }
 [ $small -eq 0 ] && { run_table "as before" "--encoding rotations --time-weight 0" loo || exit 1; }
+run_syn_table || exit 1
 echo "bench_styles: $pass passed, $fail failed"
 [ "$fail" -eq 0 ]

@@ -14,7 +14,7 @@
 #                        angle over f-10..f+10 (clipped to the clip)
 # and in every case the root's channels (Xposition f, Yrotation 5 f) are
 # the input's, resampled.  Amplitude 1 at speed 1 gives every value back.
-b=${1:-build}
+b=${1:-${IA_BUILD:-build}}
 inv="$b/invanim"
 tmp=$(mktemp -d "${TMPDIR:-/tmp}/ia_warp.XXXXXX")
 trap 'rm -rf "$tmp"' EXIT
@@ -62,5 +62,20 @@ if rows "$tmp/a1.bvh" | paste -d' ' - "$tmp/rows_in" | awk '{ h = NF / 2; for (i
   check "amplitude 2, speed 1.5" "$tmp/s15.bvh" 27 "(1.5 * k == int(1.5 * k) ? 10 + 40 * sin(2 * $PI * (1.5 * k) / 20) : (10 + 40 * sin(2 * $PI * int(1.5 * k) / 20) + 10 + 40 * sin(2 * $PI * (int(1.5 * k) + 1) / 20)) / 2)" "1.5 * k"
 "$inv" warp "$tmp/in.bvh" --amplitude 0 --window 0.7 -o "$tmp/w.bvh" &&
   check "amplitude 0, window 0.7 s" "$tmp/w.bvh" 41 "mm(k)" "k"
+# the fixed build against the float one (the oracle), on a clip turning
+# about every axis (tests/arm.bvh) and on the one above with a window
+if [ -x "$b/invanim_float" ]; then
+  for c in "$(dirname "$0")/arm.bvh --amplitude 1.7 --speed 0.7" "$tmp/in.bvh --amplitude 2.5 --window 0.3 --speed 1.3"; do
+    # shellcheck disable=SC2086
+    "$inv" warp $c -o "$tmp/x.bvh" && "$b/invanim_float" warp $c -o "$tmp/f.bvh" &&
+    if [ "$(rows "$tmp/x.bvh" | wc -l)" = "$(rows "$tmp/f.bvh" | wc -l)" ] &&
+       :; then
+      rows "$tmp/f.bvh" > "$tmp/f.rows"
+      if rows "$tmp/x.bvh" | paste -d' ' - "$tmp/f.rows" | awk '{ h = NF / 2; for (i = 1; i <= h; i++) { d = $i - $(i + h); if (d < 0) d = -d; if (d > 0.01) exit 1 } }'; then ok; else bad "fixed and float builds differ by more than 0.01: $c"; fi
+    else bad "fixed and float builds: frame counts differ: $c"; fi
+  done
+else
+  echo "warp_test: $b/invanim_float not built: the float comparison skipped"
+fi
 echo "warp_test: $pass passed, $fail failed"
 [ "$fail" -eq 0 ]

@@ -50,42 +50,15 @@ static const char warp_help[] =
     "Exit status: 0 ok, 1 bad input (messages name FILE:LINE; no output file is\n"
     "left), 2 bad usage.\n";
 
-/* The Karcher mean of n rotations (stride between them, in poses): start
- * at the first, step by the mean rotation vector of the deviations. */
-static void warp_mean(const ia_pose *p, int n, int j, ia_rot3 *m)
+/* The mean of joint j's rotations over frames a..b: steps of the Karcher
+ * iteration (at most iters) from frame start's rotation, each by the mean
+ * rotation vector of the deviations. */
+static void warp_mean(const ia_pose *p, int a, int b, int start, int j, int iters, ia_rot3 *m)
 {
-    int it, f;
-    *m = p[0].rot[j];
-    for (it = 0; it < 8; it++) {
-        double sx = 0, sy = 0, sz = 0;
-        ia_vec3 w;
-        ia_rot3 mt, d, e;
-        ia_rot3_transpose(m, &mt);
-        for (f = 0; f < n; f++) {
-            ia_vec3 v;
-            ia_rot3_mul(&mt, &p[f].rot[j], &d);
-            v = ia_rot3_to_rotvec(&d);
-            sx += ia_fix_to_double(v.x);
-            sy += ia_fix_to_double(v.y);
-            sz += ia_fix_to_double(v.z);
-        }
-        w = ia_vec3_make(ia_fix_from_double(sx / n), ia_fix_from_double(sy / n),
-                         ia_fix_from_double(sz / n));
-        ia_rot3_from_rotvec(&e, w);
-        ia_rot3_mul(m, &e, m);
-        ia_rot3_orthonormalize(m);
-        if (sx * sx + sy * sy + sz * sz < 1e-10 * (double)n * n) break;
-    }
-}
-
-/* The mean of joint j's rotations over frames f-h..f+h (clipped to the
- * clip): two Karcher steps from frame f's own rotation. */
-static void warp_local_mean(const ia_pose *p, int n, int j, int f, int h, ia_rot3 *m)
-{
-    int it, g, a = f - h < 0 ? 0 : f - h, b = f + h > n - 1 ? n - 1 : f + h;
-    *m = p[f].rot[j];
-    for (it = 0; it < 2; it++) {
-        double sx = 0, sy = 0, sz = 0;
+    int it, g;
+    *m = p[start].rot[j];
+    for (it = 0; it < iters; it++) {
+        double sx = 0, sy = 0, sz = 0, k = b - a + 1;
         ia_rot3 mt, d, e;
         ia_rot3_transpose(m, &mt);
         for (g = a; g <= b; g++) {
@@ -96,11 +69,11 @@ static void warp_local_mean(const ia_pose *p, int n, int j, int f, int h, ia_rot
             sy += ia_fix_to_double(v.y);
             sz += ia_fix_to_double(v.z);
         }
-        ia_rot3_from_rotvec(&e, ia_vec3_make(ia_fix_from_double(sx / (b - a + 1)),
-                                             ia_fix_from_double(sy / (b - a + 1)),
-                                             ia_fix_from_double(sz / (b - a + 1))));
+        ia_rot3_from_rotvec(&e, ia_vec3_make(ia_fix_from_double(sx / k), ia_fix_from_double(sy / k),
+                                             ia_fix_from_double(sz / k)));
         ia_rot3_mul(m, &e, m);
         ia_rot3_orthonormalize(m);
+        if (sx * sx + sy * sy + sz * sz < 1e-10 * k * k) break;
     }
 }
 
@@ -126,10 +99,13 @@ int warp_clip(const ia_skeleton *s, const ia_fix *in, int n, double amp, double 
         for (j = 0; j < s->njoints; j++) {
             ia_rot3 mj, mt, d;
             if (s->j[j].parent < 0 || !s->j[j].has_rot) continue;
+            /* about the clip's mean (8 steps), or each frame's window's (2) */
             if (window > 0)
-                for (f = 0; f < n; f++) warp_local_mean(p, n, j, f, window / 2, &lm[f]);
+                for (f = 0; f < n; f++)
+                    warp_mean(p, f - window / 2 < 0 ? 0 : f - window / 2,
+                              f + window / 2 > n - 1 ? n - 1 : f + window / 2, f, j, 2, &lm[f]);
             else
-                warp_mean(p, n, j, &mj);
+                warp_mean(p, 0, n - 1, 0, j, 8, &mj);
             for (f = 0; f < n; f++) {
                 ia_vec3 v;
                 if (window > 0) mj = lm[f];
