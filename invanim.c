@@ -50,9 +50,9 @@
  *      [chapter 5.2; Fig. 9]
  *  22. priors from the motion database for fitting and tracking
  *      [chapter 5.1's database applied to chapter 3's measuring]
- *  25. feet on the ground: contacts, planted feet, leg IK [chapter 5.1's
+ *  23. feet on the ground: contacts, planted feet, leg IK [chapter 5.1's
  *      scene constraint on recovered legs]
- *  26. heading restarts for the keyframe fit [chapter 3's keyframes]
+ *  24. heading restarts for the keyframe fit [chapter 3's keyframes]
  */
 #include "invanim.h"
 
@@ -14676,7 +14676,7 @@ ia_status ia_fit_pose_prior(const ia_skeleton *s, const ia_camera *c, const ia_f
 }
 
 /* ========================================================================
- * 25. Feet on the ground: contacts, planted feet, leg IK
+ * 23. Feet on the ground: contacts, planted feet, leg IK
  *
  * The scene constraint of chapter 5.1: a recovered leg's foot that is in
  * contact with the floor is put on the floor and kept where it is while
@@ -14817,7 +14817,7 @@ ia_status ia_ground_ik(const ia_skeleton *s, ia_pose *p, int top, const int *eff
 }
 
 /* ========================================================================
- * 26. Heading restarts for the keyframe fit
+ * 24. Heading restarts for the keyframe fit
  *
  * Support for chapter 3's keyframes: one view of a body filmed from the
  * hips up hardly tells which way the trunk faces (the shoulders and hips

@@ -2814,7 +2814,7 @@ ia_status ia_ground_ik(const ia_skeleton *s, ia_pose *p, int top, const int *eff
                        int neff, ia_fix scale, ia_fix lambda, int iters);
 
 /* ------------------------------------------------------------------------
- * Heading restarts for the keyframe fit (core section 26).  A body seen
+ * Heading restarts for the keyframe fit (core section 24).  A body seen
  * from the hips up projects nearly alike with the trunk turned about the
  * vertical (and an arm flipped in depth), and the fit keeps the heading
  * its start has; so the start is turned to several headings and each

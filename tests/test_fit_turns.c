@@ -1,6 +1,6 @@
 /*
  * tests/test_fit_turns.c - heading restarts for the keyframe fit
- * (invanim.c section 26): ia_pose_pelvis, ia_pose_turn, ia_fit_pose_turns.
+ * (invanim.c section 24): ia_pose_pelvis, ia_pose_turn, ia_fit_pose_turns.
  *
  * Truths, in both builds:
  *  - ia_pose_pelvis: the first node with more than one child below a

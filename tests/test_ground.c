@@ -1,5 +1,5 @@
 /*
- * tests/test_ground.c - feet on the ground (section 25): contacts against
+ * tests/test_ground.c - feet on the ground (section 23): contacts against
  * their definition, the planting corrections against means and linear
  * interpolation computed here, the leg IK reaching the FK of another pose
  * (a target known to be reachable), its arguments; fixed against float.
