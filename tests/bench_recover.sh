@@ -24,15 +24,26 @@
 # every dataset-2 take of that action in all four styles; for --ground
 # also dataset-1's bye and byebye (standing waves) against every dataset-2
 # take of wave-right-hand and wave-both-hands.
+# --tune-augment: the augmentation's grid only (below), on other clips
+# than the held-out ones: dataset-1's walk and run, legs and arms
+# hidden, database the action's dataset-2 takes of the three styles other
+# than the clip's (normal) plus their warps at each set of factors.
+#
+# Augmented database (the columns "aug"): the database's takes (never the
+# clip's own nor its style's) each also warped by `invanim warp` at each
+# factor of IA_RECOVER_AUGMENT (amplitude, or amplitude:speed; default
+# "0.8", chosen by --tune-augment), the warps cached in BUILD/bench_recover/aug.
 # --small: the make-test case (one walk, legs hidden, the match against the
 # mean pose).  Skipped (exit 0) when the data is absent (IA_DATA, default
 # ../shared/data).  Work files: BUILD/bench_recover.
 b=build
 tune=0
 small=0
+tuneaug=0
 for a in "$@"; do
   case "$a" in
     --tune) tune=1 ;;
+    --tune-augment) tuneaug=1 ;;
     --small) small=1 ;;
     -*) echo "bench-recover: unknown option $a" >&2; exit 2 ;;
     *) b=$a ;;
@@ -65,6 +76,20 @@ takes() { # action style -> its files
 }
 others() { # action style -> the other styles' takes
   for o in normal active feminine youthful; do [ "$o" = "$2" ] || takes "$1" "$o"; done
+}
+AUG=${IA_RECOVER_AUGMENT-0.8}
+mkdir -p "$w/aug" || exit 1
+augment() { # factors files... -> the files and their warps at each factor (A or A:S)
+  f=$1; shift
+  for d in "$@"; do
+    echo "$d"
+    for x in $f; do
+      amp=${x%%:*}; sp=1; case $x in *:*) sp=${x#*:} ;; esac
+      o=$w/aug/$(basename "$d" .bvh)_a${amp}_s$sp.bvh
+      [ -s "$o" ] || "$inv" warp "$d" -o "$o" --amplitude "$amp" --speed "$sp" || { echo "bench-recover: warp $d failed" >&2; exit 1; }
+      echo "$o"
+    done
+  done
 }
 # one recovery: truth hidden method-args... -> "error ratio" (or "fail")
 score() {
@@ -129,9 +154,40 @@ if [ $tune = 1 ]; then
   exit 0
 fi
 
+if [ $tuneaug = 1 ]; then
+  d1=$bd/dataset-1
+  echo "augmentation on dataset-1's walks and runs (one take each), database: the action's dataset-2 takes of active, feminine, youthful + their warps"
+  printf '%-22s %6s' "factors" "frames"
+  for p in legs arms; do for m in match eigen; do printf ' %14s' "$p $m-g"; done; done
+  printf ' %14s\n' "mean of 4"
+  for f in "" "0.9 1.1" "0.85 1.15" "0.8 1.2" "0.7 1.3" "0.6 1.4" "0.5 1.5" "0.8" "0.7" "1.2" "1.3" "1.2 1.4" "0.8 0.9 1.1 1.2" "0.8 1.2 1.4" "0.7 1.3 1.6" "0.6 0.8 1.2 1.4" \
+           "1:0.8 1:1.25" "0.8 1.2 1:0.8 1:1.25" "0.7 1.3 1:0.8 1:1.25" "0.7:0.8 1.3:1.25" "0.7:1.25 1.3:0.8" "0.8:1.25 1.2:0.8"; do
+    tot=0; line=""; sum=0; cnt=0
+    for p in legs arms; do
+      case $p in legs) h=$LEGS ;; arms) h=$ARMS ;; esac
+      for m in match eigen; do
+        es=0; js=0; n=0
+        for a in walk run; do
+          DB=$(augment "$f" $(others $a normal)) || exit 1
+          [ $p = legs ] && [ $m = match ] && tot=$((tot + $(cat $DB | awk '/^Frames:/ { s += $2 } END { print s }')))
+          for k in 001; do
+            r=$(score "$d1/dataset-1_${a}_normal_$k.bvh" $h --method $m --ground)
+            es=$(echo "$es $r" | awk '{ print $1 + $2 }'); js=$(echo "$js $r" | awk '{ print $1 + $3 }'); n=$((n + 1))
+          done
+        done
+        line="$line $(echo "$es $js $n" | awk '{ printf "%14s", sprintf("%.2f/%.2fx", $1 / $3, $2 / $3) }')"
+        sum=$(echo "$sum $es $n" | awk '{ print $1 + $2 / $3 }'); cnt=$((cnt + 1))
+      done
+    done
+    printf '%-22s %6d%s %14.2f\n' "${f:-none}" $((tot / 2)) "$line" "$(echo "$sum $cnt" | awk '{ print $1 / $2 }')"
+  done
+  exit 0
+fi
+
 res=$w/results.txt
 : > "$res"
 echo "leave one style out: each take recovered from the same action's takes in the other three styles"
+echo "aug: that database and its takes warped at amplitude[:speed] ${AUG:-(none)}"
 for a in walk run walk-turn-left walk-turn-right raise-up-both-hands raise-up-left-hand raise-up-right-hand wave-both-hands wave-left-hand wave-right-hand; do
   for part in legs arms; do
     case $part in legs) h=$LEGS ;; arms) h=$ARMS; case $a in walk|run|walk-turn-*) ;; *) continue ;; esac ;; esac
@@ -144,30 +200,39 @@ for a in walk run walk-turn-left walk-turn-right raise-up-both-hands raise-up-le
         z=$(score "$t" $h --method mean)
         eg=$(score "$t" $h --method eigen --ground)
         mg=$(score "$t" $h --method match --ground)
-        echo "$a $part $s $(basename "$t" .bvh) $e $m $n $z $eg $mg" >> "$res"
+        # the same database augmented with its takes' warps (none of the clip's style)
+        DBPLAIN=$DB
+        DB=$(augment "$AUG" $DBPLAIN) || exit 1
+        ea=$(score "$t" $h --method eigen)
+        ma=$(score "$t" $h --method match)
+        ega=$(score "$t" $h --method eigen --ground)
+        mga=$(score "$t" $h --method match --ground)
+        DB=$DBPLAIN
+        echo "$a $part $s $(basename "$t" .bvh) $e $m $n $z $eg $mg $ea $ma $ega $mga" >> "$res"
       done
     done
   done
 done
 awk '
   { key = $1 " " $2; if (!(key in seen)) { seen[key] = 1; order[++no] = key }
-    c[key]++; for (i = 5; i <= 16; i++) s[key, i] += $i
+    c[key]++; for (i = 5; i <= 24; i++) s[key, i] += $i
     g = $2 " hidden, " ($1 ~ /^(walk|run)/ ? "walks and runs" : "standing (raises, waves)")
-    gc[g]++; for (i = 5; i <= 16; i++) gs[g, i] += $i }
+    gc[g]++; for (i = 5; i <= 24; i++) gs[g, i] += $i }
   END {
-    printf "%-40s %5s | %-13s | %-13s | %-13s | %-13s | %-13s | %-13s\n", "action hidden", "takes", "eigen", "match", "nearest", "mean pose", "eigen ground", "match ground"
-    printf "%-40s %5s | %-13s | %-13s | %-13s | %-13s | %-13s | %-13s\n", "", "", "err%  jitter", "err%  jitter", "err%  jitter", "err%  jitter", "err%  jitter", "err%  jitter"
+    printf "%-40s %5s | %-13s | %-13s | %-13s | %-13s | %-13s | %-13s | %-13s | %-13s | %-13s | %-13s\n", "action hidden", "takes", "eigen", "match", "nearest", "mean pose", "eigen ground", "match ground", "eigen aug", "match aug", "eigen aug gr.", "match aug gr."
+    printf "%-40s %5s |", "", ""; for (i = 0; i < 10; i++) printf " %-13s |", "err%  jitter"; printf "\n"
     for (k = 1; k <= no; k++) { key = order[k]; n = c[key]
       printf "%-40s %5d |", key, n
-      for (i = 5; i <= 16; i += 2) printf " %5.2f %5.2fx |", s[key, i] / n, s[key, i + 1] / n
+      for (i = 5; i <= 24; i += 2) printf " %5.2f %5.2fx |", s[key, i] / n, s[key, i + 1] / n
       printf "\n" }
     for (g in gc) { n = gc[g]
       printf "%-40s %5d |", g, n
-      for (i = 5; i <= 16; i += 2) printf " %5.2f %5.2fx |", gs[g, i] / n, gs[g, i + 1] / n
+      for (i = 5; i <= 24; i += 2) printf " %5.2f %5.2fx |", gs[g, i] / n, gs[g, i + 1] / n
       printf "\n"
-      for (m = 5; m <= 15; m += 2) {
+      for (m = 5; m <= 23; m += 2) {
         if (m == 9 || m == 11) continue
-        nm = m == 5 ? "eigen" : m == 7 ? "match" : m == 13 ? "eigen --ground" : "match --ground"
+        nm = m == 5 ? "eigen" : m == 7 ? "match" : m == 13 ? "eigen --ground" : m == 15 ? "match --ground" : \
+             m == 17 ? "eigen, augmented" : m == 19 ? "match, augmented" : m == 21 ? "eigen --ground, augmented" : "match --ground, augmented"
         e = gs[g, m] / n; z = gs[g, 11] / n; j = gs[g, m + 1] / n
         printf "%s: %s, %s: error %.2f%% against the mean pose %.2f%% (target <= %.2f%%), jitter %.2fx the truth (target <= 1.5x)\n",
           (e <= z / 2 && j <= 1.5) ? "PASS" : "FAIL", nm, g, e, z, z / 2, j }
@@ -202,6 +267,16 @@ if command -v valgrind >/dev/null 2>&1 && command -v callgrind_annotate >/dev/nu
   c=$(callgrind_annotate "$w/cg.ground" 2>/dev/null | awk '/PROGRAM TOTALS/ { gsub(",", "", $1); print $1; exit }')
   nf=$(awk '/^Frames:/ { print $2; exit }' "$t")
   echo "cost: feet on the ground, both legs (ia_ground_*, recover --ground): $(( c / nf )) instructions per frame"
+  # the augmented database: its frames, and a whole `recover` (reading, training, matching, the IK) per frame
+  DBA=$(augment "$AUG" $DB) || exit 1
+  for v in plain aug; do
+    case $v in plain) d=$DB ;; aug) d=$DBA ;; esac
+    fr=$(cat $d | awk '/^Frames:/ { s += $2 } END { print s }')
+    valgrind --tool=callgrind --callgrind-out-file="$w/cg.whole.$v" "$inv" recover "$t" \
+      --database $d --hidden $ARMS -o "$w/rec.bvh" --method match --ground >/dev/null 2>&1
+    c=$(callgrind_annotate "$w/cg.whole.$v" 2>/dev/null | awk '/PROGRAM TOTALS/ { gsub(",", "", $1); print $1; exit }')
+    echo "cost: recover --method match --ground, arms, a walk, database $v ($(echo $d | wc -w) files, $fr frames): $(( c / nf )) instructions per frame of the clip"
+  done
 else
   echo "cost: skipped (no valgrind)"
 fi
