@@ -33,6 +33,11 @@
 # clip's own nor its style's) each also warped by `invanim warp` at each
 # factor of IA_RECOVER_AUGMENT (amplitude, or amplitude:speed; default
 # "0.8", chosen by --tune-augment), the warps cached in BUILD/bench_recover/aug.
+# --nested-augment: arms hidden on the walks, runs and turns, the factors
+# chosen per held-out style by leave one style out within the other three
+# (each of their takes recovered from the two remaining styles' takes and
+# their warps, match --ground), then the held-out style's takes recovered
+# from the three others' and their warps at the chosen factors.
 # --small: the make-test case (one walk, legs hidden, the match against the
 # mean pose).  Skipped (exit 0) when the data is absent (IA_DATA, default
 # ../shared/data).  Work files: BUILD/bench_recover.
@@ -40,10 +45,12 @@ b=build
 tune=0
 small=0
 tuneaug=0
+nested=0
 for a in "$@"; do
   case "$a" in
     --tune) tune=1 ;;
     --tune-augment) tuneaug=1 ;;
+    --nested-augment) nested=1 ;;
     --small) small=1 ;;
     -*) echo "bench-recover: unknown option $a" >&2; exit 2 ;;
     *) b=$a ;;
@@ -181,6 +188,47 @@ if [ $tuneaug = 1 ]; then
     done
     printf '%-22s %6d%s %14.2f\n' "${f:-none}" $((tot / 2)) "$line" "$(echo "$sum $cnt" | awk '{ print $1 / $2 }')"
   done
+  exit 0
+fi
+
+if [ $nested = 1 ]; then
+  echo "nested leave one style out, arms hidden, match --ground: factors chosen on the three other styles"
+  grid='none|0.8|1.2|0.8 1.2|1.2 1.4|0.7 1.3'
+  tot=0; totn=0; base=0
+  for s in normal active feminine youthful; do
+    best=""; beste=999
+    IFS='|'; set -- $grid; unset IFS
+    for f in "$@"; do
+      [ "$f" = none ] && f=""
+      es=0; n=0
+      for i in normal active feminine youthful; do
+        [ $i = $s ] && continue
+        for a in walk run walk-turn-left walk-turn-right; do
+          DB=$(augment "$f" $(for o in normal active feminine youthful; do [ $o = $s ] || [ $o = $i ] || takes $a $o; done)) || exit 1
+          for t in $(takes $a $i); do
+            r=$(score "$t" $ARMS --method match --ground)
+            es=$(echo "$es $r" | awk '{ print $1 + $2 }'); n=$((n + 1))
+          done
+        done
+      done
+      e=$(echo "$es $n" | awk '{ printf "%.3f", $1 / $2 }')
+      echo "  $s held out: inner factors '${f:-none}': $e% over $n takes"
+      if echo "$e $beste" | awk '{ exit !($1 < $2) }'; then beste=$e; best=$f; fi
+    done
+    es=0; es0=0; n=0
+    for a in walk run walk-turn-left walk-turn-right; do
+      for t in $(takes $a $s); do
+        DB=$(others $a $s)
+        r0=$(score "$t" $ARMS --method match --ground)
+        DB=$(augment "$best" $DB) || exit 1
+        r=$(score "$t" $ARMS --method match --ground)
+        es=$(echo "$es $r" | awk '{ print $1 + $2 }'); es0=$(echo "$es0 $r0" | awk '{ print $1 + $2 }'); n=$((n + 1))
+      done
+    done
+    echo "$s held out: chosen '${best:-none}': arms $(echo "$es0 $n" | awk '{ printf "%.2f", $1 / $2 }')% without, $(echo "$es $n" | awk '{ printf "%.2f", $1 / $2 }')% augmented ($n takes)"
+    tot=$(echo "$tot $es" | awk '{ print $1 + $2 }'); base=$(echo "$base $es0" | awk '{ print $1 + $2 }'); totn=$((totn + n))
+  done
+  echo "arms, walks and runs, nested: $(echo "$base $totn" | awk '{ printf "%.2f", $1 / $2 }')% without, $(echo "$tot $totn" | awk '{ printf "%.2f", $1 / $2 }')% augmented ($totn takes)"
   exit 0
 fi
 
