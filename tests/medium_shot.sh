@@ -54,14 +54,20 @@
 # orientation (eval_recover's turn).  --small (make test): one held clip (youthful_002: legs by match
 # 5.82%, the mean pose 10.12%, visible parts 2.86%); exits 1 when a step
 # fails, a knee or foot is in the image, the legs recovered by match are
-# off by more than IA_MEDIUM_LIMIT % of height (default 8) or not below
-# the mean pose's, or the visible parts by more than IA_MEDIUM_VIS_LIMIT
+# off by more than IA_MEDIUM_LIMIT % of height (default 5; the clip gives
+# 3.2% with the defaults, 5.9% without --ground and --no-key-check) or
+# not at most half the mean pose's, or the visible parts by more than IA_MEDIUM_VIS_LIMIT
 # (default 4).  Skipped (exit 0) without the Bandai data
 # (IA_DATA, default ../shared/data).  Work files: BUILD/medium_shot.
 # IA_MEDIUM_CLIPS: STYLE:TAKE ... instead (e.g. normal:001); IA_MEDIUM_SIDE,
 # IA_MEDIUM_LENS, IA_MEDIUM_SIZE, IA_MEDIUM_START, IA_MEDIUM_FRAMES: the
-# camera and the cut; IA_MEDIUM_TRACK_OPTS: more options for invanim track
-# (e.g. --no-key-check); IA_MEDIUM_SWEEPS=1, IA_MEDIUM_STARTS=1: one
+# camera and the cut; IA_MEDIUM_TRACK_OPTS: the options for invanim track
+# (default --no-key-check; empty: the keyframe check on);
+# IA_MEDIUM_RECOVER_OPTS: the options for invanim recover by match and
+# eigen (default --ground; empty: without it; the mean pose is always
+# recovered without); both defaults chosen on the tune clips
+# (normal_001, normal_002: legs by match 5.90% with neither, 4.87% with
+# --ground, 5.00% with --no-key-check, 4.12% with both); IA_MEDIUM_SWEEPS=1, IA_MEDIUM_STARTS=1: one
 # forward sweep, the first keyframe from the rest pose alone.
 # IA_MEDIUM_FIT_PRIOR=1: every keyframe's `invanim fit` (not the first
 # one's placement from the rest pose, whose rotations are dropped) with
@@ -103,12 +109,13 @@ EVERY=12
 SIDE=${IA_MEDIUM_SIDE:-60}
 LENS=${IA_MEDIUM_LENS:-200}
 SIZE=${IA_MEDIUM_SIZE:-480x200}
-LIMIT=${IA_MEDIUM_LIMIT:-8}
+LIMIT=${IA_MEDIUM_LIMIT:-5}
 VIS_LIMIT=${IA_MEDIUM_VIS_LIMIT:-4}
 FIT_OPTS=${IA_MEDIUM_FIT_OPTS:-}
 SWEEPS=${IA_MEDIUM_SWEEPS:-2}
 STARTS=${IA_MEDIUM_STARTS:-4}
-TRACK_OPTS=${IA_MEDIUM_TRACK_OPTS:-}
+TRACK_OPTS=${IA_MEDIUM_TRACK_OPTS---no-key-check}
+RECOVER_OPTS=${IA_MEDIUM_RECOVER_OPTS---ground}
 FIT_PRIOR=${IA_MEDIUM_FIT_PRIOR:-0}
 FIT_PRIOR_OPTS=${IA_MEDIUM_FIT_PRIOR_OPTS:-}
 TRACK_PRIOR=${IA_MEDIUM_TRACK_PRIOR:-0}
@@ -300,9 +307,10 @@ for c in $clips; do
   hidden=$(awk '/ frames, / { for (i = 1; i <= NF; i++) if ($i == "hidden") { v = $(i + 1); sub(/,/, "", v); print v } }' "$d/track.txt")
   "$inv" keyframes "$d/keys.kf" --skeleton "$d/skel.bvh" -o "$d/keys.bvh" 2>>"$w/log.txt" || { fail "keyframes"; continue; }
   for m in match eigen mean; do
-    "$inv" recover "$d/tracked.bvh" --database $DB --hidden $LEGS --method $m -o "$d/rec_$m.bvh" 2>>"$w/log.txt" || fail "recover $m"
+    "$inv" recover "$d/tracked.bvh" --database $DB --hidden $LEGS --method $m \
+      $( [ $m = mean ] || echo $RECOVER_OPTS ) -o "$d/rec_$m.bvh" 2>>"$w/log.txt" || fail "recover $m"
   done
-  "$inv" recover "$d/truth.bvh" --database $DB --hidden $LEGS --method match -o "$d/oracle.bvh" 2>>"$w/log.txt" || fail "recover from the truth"
+  "$inv" recover "$d/truth.bvh" --database $DB --hidden $LEGS --method match $RECOVER_OPTS -o "$d/oracle.bvh" 2>>"$w/log.txt" || fail "recover from the truth"
   vt=$(err "$d/truth.bvh" "$d/tracked.bvh" Spine --origin Hips)
   vk=$(err "$d/truth.bvh" "$d/keys.bvh" Spine --origin Hips)
   lm=$(err "$d/truth.bvh" "$d/rec_match.bvh" $LEGS --origin Hips)
@@ -314,15 +322,15 @@ for c in $clips; do
   echo "$name $set $legs_seen $hidden $vt $vk $lm $le $l0 $lt $lo $pt" >> "$rows"
   echo "$tag: $name ($set): visible tracked $vt% keyframes $vk%; legs match $lm% eigen $le% mean pose $l0% as tracked $lt% from the truth $lo%"
   if [ $small = 1 ]; then
-    awk -v e="$lm" -v z="$l0" -v lim="$LIMIT" 'BEGIN { exit !(e != "fail" && e + 0 <= lim && e + 0 < z + 0) }' ||
-      fail "legs by match $lm% of height: over $LIMIT% or not below the mean pose's $l0%"
+    awk -v e="$lm" -v z="$l0" -v lim="$LIMIT" 'BEGIN { exit !(e != "fail" && e + 0 <= lim && e + 0 <= z / 2) }' ||
+      fail "legs by match $lm% of height: over $LIMIT% or over half the mean pose's $l0%"
     awk -v e="$vt" -v lim="$VIS_LIMIT" 'BEGIN { exit !(e != "fail" && e + 0 <= lim) }' ||
       fail "visible parts tracked $vt% of height: over $VIS_LIMIT%"
   fi
 done
 
 echo
-echo "$tag: the medium shot, legs hidden (% of body height, relative to the pelvis; camera: --shot medium --side $SIDE --lens $LENS --size $SIZE, frames $START..$((START + FRAMES - 1)), keyframes every $EVERY${TRACK_OPTS:+, track $TRACK_OPTS}$( [ "$FIT_PRIOR" = 1 ] && echo ", fit --prior${FIT_PRIOR_OPTS:+ $FIT_PRIOR_OPTS}" )$( [ "$TRACK_PRIOR" = 1 ] && echo ", track --prior${TRACK_PRIOR_OPTS:+ $TRACK_PRIOR_OPTS}" ))"
+echo "$tag: the medium shot, legs hidden (% of body height, relative to the pelvis; camera: --shot medium --side $SIDE --lens $LENS --size $SIZE, frames $START..$((START + FRAMES - 1)), keyframes every $EVERY${TRACK_OPTS:+, track $TRACK_OPTS}${RECOVER_OPTS:+, recover $RECOVER_OPTS}$( [ "$FIT_PRIOR" = 1 ] && echo ", fit --prior${FIT_PRIOR_OPTS:+ $FIT_PRIOR_OPTS}" )$( [ "$TRACK_PRIOR" = 1 ] && echo ", track --prior${TRACK_PRIOR_OPTS:+ $TRACK_PRIOR_OPTS}" ))"
 awk 'BEGIN { printf "%-20s %-5s %5s %7s | %8s %8s | %8s %8s %8s %8s %8s | %6s\n", "clip", "set", "legs", "hidden", "vis.trk", "vis.keys", "match", "eigen", "mean", "tracked", "truth>m", "pelvis" }
   { printf "%-20s %-5s %5s %7s | %8s %8s | %8s %8s %8s %8s %8s | %6s\n", $1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12
     if ($2 == "held") { n++; for (i = 5; i <= 12; i++) s[i] += $i } }
