@@ -53,6 +53,8 @@
  *  23. feet on the ground: contacts, planted feet, leg IK [chapter 5.1's
  *      scene constraint on recovered legs]
  *  24. heading restarts for the keyframe fit [chapter 3's keyframes]
+ *  25. size tolerance for flow models: shape scored, size judged as a
+ *      ratio [chapter 4.1 on performers of other sizes of motion]
  */
 #include "invanim.h"
 
@@ -10554,9 +10556,10 @@ ia_status ia_rec_classify(const ia_rec_model *m, const ia_rec_traj *t, ia_rec_re
     for (i = 0; i < m->ntempl; i++) {
         const ia_fix *tp = m->tval + (size_t)i * sz;
         ia_fix s = ia__rec_dp(&t->p[0][0], &t->d[0][0], INVANIM_TRAJ_MAX_DIM, t->n, tp, tp + sz / 2, m->dim,
-                              m->match.points, m->dim, &m->match);
+                              m->match.points, ia_rec_score_dim(m), &m->match);
         if (s < best[m->tclass[i]]) best[m->tclass[i]] = s;
     }
+    ia_rec_size_filter(m, t, best);
     for (c = 0; c < INVANIM_REC_MAX_CLASSES; c++) r->best[c] = c < m->nclass ? best[c] : IA_FIX_MAX;
     ia__rec_finish(m, r, NULL);
     return IA_OK;
@@ -10587,7 +10590,7 @@ static void ia__rec_nearest_means(ia_rec_model *m, int other)
                 ia_fix s;
                 if (other ? m->tclass[j] == c : (j == i || m->tclass[j] != c)) continue;
                 s = ia__rec_dp(tp, tp + sz / 2, m->dim, m->match.points, tq, tq + sz / 2, m->dim, m->match.points,
-                               m->dim, &m->match);
+                               ia_rec_score_dim(m), &m->match);
                 if (s < best) best = s;
             }
             if (best < IA_FIX_MAX) { sum += best; cnt++; }
@@ -10825,6 +10828,15 @@ size_t ia_rec_model_write(const ia_rec_model *m, char *buf, size_t cap)
     if (m->gate > 0) {
         ia__sb_puts(&b, "gate ");
         ia__sb_fix(&b, m->gate);
+        ia__sb_putc(&b, '\n');
+    }
+    if (m->size_band > 0) {
+        ia__sb_puts(&b, "size ");
+        ia__sb_fix(&b, m->size_band);
+        for (i = 0; i < m->nclass; i++) {
+            ia__sb_putc(&b, ' '); ia__sb_fix(&b, m->min_size[i]);
+            ia__sb_putc(&b, ' '); ia__sb_fix(&b, m->max_size[i]);
+        }
         ia__sb_putc(&b, '\n');
     }
     for (j = 0; j < m->ntempl; j++) {
@@ -11070,6 +11082,12 @@ ia_status ia_rec_model_parse_ex(const char *text, size_t len, ia_rec_model *m, i
             }
         } else if (ia__eqi(w[0], wl[0], "gate") && nw == 2 && !m->ntempl) {
             IA__MFIX("gate", 1, 0, IA_FIX(1024.0), m->gate);
+        } else if (ia__eqi(w[0], wl[0], "size") && kind == IA_REC_FLOW && nw == 2 + 2 * m->nclass && !m->ntempl) {
+            IA__MFIX("size band", 1, 1, 1024, m->size_band);
+            for (i = 0; i < m->nclass; i++) { /* each class's template sizes */
+                IA__MFIX("class size", 2 + 2 * i, 0, 32767, m->min_size[i]);
+                IA__MFIX("class size", 3 + 2 * i, 0, 32767, m->max_size[i]);
+            }
         } else if (ia__eqi(w[0], wl[0], "reference") && kind == IA_REC_POSES && m->njoints && nw == 1 + 3 * m->njoints) {
             for (i = 0; i < m->njoints; i++) {
                 IA__MFIX("reference rotation", 1 + 3 * i, -IA_REC_MAX_ROTVEC, IA_REC_MAX_ROTVEC, m->ref[i].x);
@@ -14906,4 +14924,86 @@ ia_status ia_fit_pose_turns(const ia_skeleton *s, const ia_camera *c, const ia_f
     }
     if (rep) *rep = best_rep;
     return best_st;
+}
+
+/* ========================================================================
+ * 25. Size tolerance for flow models
+ *
+ * Chapter 4.1's recognition on a camera, for performers who move more or
+ * less than the ones learned: a flow trajectory with magnitude channels
+ * (ia_flow_params.magnitude) carries its shape in the first k dims (the
+ * KL axes, centred and scaled by ia_rec_prepare) and its size in the
+ * next k (the same axes unscaled).  Scored together, a vigorous
+ * performer's wave lies as far from the learned waves as another action
+ * does.  With a size band the shape alone is scored, and the size, the
+ * RMS of the magnitude channels about their mean, is judged as a ratio
+ * to the class's training sizes: a class is a candidate when the size
+ * lies within its range widened size_band times each way.
+ * ====================================================================== */
+int ia_rec_score_dim(const ia_rec_model *m)
+{
+    if (m->size_band > 0 && m->match.shape > 0 && m->match.shape < m->dim) return m->match.shape;
+    return m->dim;
+}
+
+ia_fix ia_rec_size(const ia_fix *p, int n, int dim, int stride, int from)
+{
+    int i, d;
+    if (!p || n < 1 || from < 0 || from >= dim) return 0;
+#ifdef INVANIM_FLOAT
+    {
+        double s = 0;
+        for (d = from; d < dim; d++) {
+            double mean = 0;
+            for (i = 0; i < n; i++) mean += p[i * stride + d];
+            mean /= n;
+            for (i = 0; i < n; i++) s += (p[i * stride + d] - mean) * (p[i * stride + d] - mean);
+        }
+        return (ia_fix)sqrt(s / n);
+    }
+#else
+    {
+        uint64_t s = 0;
+        for (d = from; d < dim; d++) {
+            int64_t mean = 0;
+            for (i = 0; i < n; i++) mean += p[i * stride + d];
+            mean /= n;
+            for (i = 0; i < n; i++) {
+                int64_t e = (int64_t)p[i * stride + d] - mean;
+                if (e > ((int64_t)1 << 29)) e = (int64_t)1 << 29;
+                if (e < -((int64_t)1 << 29)) e = -((int64_t)1 << 29);
+                s += (uint64_t)(e * e) >> 8; /* < 2^50 each, at most 2^12 of them */
+            }
+        }
+        /* Q24 mean square -> Q12 root -> Q16 */
+        return (ia_fix)ia__sat32((int64_t)ia__isqrt64(s / (uint64_t)n) << 4);
+    }
+#endif
+}
+
+void ia_rec_compute_sizes(ia_rec_model *m)
+{
+    size_t sz;
+    int c, i;
+    if (!m || m->match.shape <= 0 || m->match.shape >= m->dim) return;
+    sz = ia__rec_tsize(m);
+    for (c = 0; c < m->nclass; c++) m->min_size[c] = m->max_size[c] = 0;
+    for (i = 0; i < m->ntempl; i++) {
+        int c2 = m->tclass[i];
+        ia_fix s = ia_rec_size(m->tval + (size_t)i * sz, m->match.points, m->dim, m->dim, m->match.shape);
+        if (s <= 0) s = IA_FIX_EPS;
+        if (!m->min_size[c2] || s < m->min_size[c2]) m->min_size[c2] = s;
+        if (s > m->max_size[c2]) m->max_size[c2] = s;
+    }
+}
+
+void ia_rec_size_filter(const ia_rec_model *m, const ia_rec_traj *t, ia_fix *best)
+{
+    int c, none;
+    ia_fix s;
+    if (!m || !t || !best || m->size_band <= 0 || m->match.shape <= 0 || m->match.shape >= m->dim) return;
+    s = ia_rec_size(&t->p[0][0], t->n, t->dim, INVANIM_TRAJ_MAX_DIM, m->match.shape);
+    none = ia_rec_find_class(m, IA_REC_NONE);
+    for (c = 0; c < m->nclass; c++)
+        if (c != none && !ia__in_range(s, m->min_size[c], m->max_size[c], m->size_band)) best[c] = IA_FIX_MAX;
 }

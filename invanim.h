@@ -1815,6 +1815,14 @@ typedef struct ia_rec_model {
     ia_fix min_height[INVANIM_REC_MAX_CLASSES], max_height[INVANIM_REC_MAX_CLASSES]; /* the box's
                                height over the region's */
     ia_fix gate;
+    /* Size tolerance (flow models with magnitude channels; core section
+     * 25): size_band > 0 scores the shape alone (the first match.shape
+     * dims) and judges the size, the magnitude channels' RMS about their
+     * mean, on its own: a class is a candidate only when the size lies
+     * within [min_size / size_band, max_size * size_band] of its training
+     * templates' (0: off, the scores as before) */
+    ia_fix size_band;
+    ia_fix min_size[INVANIM_REC_MAX_CLASSES], max_size[INVANIM_REC_MAX_CLASSES];
 } ia_rec_model;
 
 /* Start an empty model. */
@@ -1895,6 +1903,8 @@ void ia_rec_motion_channels(const ia_rec_model *m, const ia_fix *heading, const 
  *   aspect MIN MAX ...        (optional, two per class: min_aspect, max_aspect)
  *   height MIN MAX ...        (optional, two per class: min_height, max_height)
  *   gate G                    (optional: gate)
+ *   size BAND MIN MAX ...     (optional: size_band, then two per class:
+ *                             min_size, max_size; section 25)
  *   template CLASS_INDEX      then POINTS lines of D point values and D
  *                             direction values
  * Numbers have 6 decimals.  ia_rec_model_write returns the bytes wanted
@@ -2842,6 +2852,32 @@ ia_status ia_fit_pose_turns(const ia_skeleton *s, const ia_camera *c, const ia_f
                             const ia_pose *init, const ia_fit_params *p, const ia_pose_prior *pr, int turns,
                             void *work, size_t work_bytes, ia_pose *out, ia_fit_report *rep, int *chosen,
                             ia_fit_report *each);
+
+/* ------------------------------------------------------------------------
+ * Size tolerance for flow models (core section 25).  With magnitude
+ * channels a flow trajectory's score mixes its shape (the KL axes,
+ * centred and scaled) with its size (the same axes unscaled), and a
+ * performer who moves twice as far scores as far out as a different
+ * action.  With size_band > 0 (invanim learn --size-band B) the match
+ * scores the shape alone, and the size is judged on its own as a ratio:
+ * a class whose training sizes, widened B times each way, do not hold the
+ * clip's size is no candidate (its distance IA_FIX_MAX), so a clip is
+ * named by shape among the classes of its size, and rejected when none
+ * is.  Models without it read and score as before.
+ * ---------------------------------------------------------------------- */
+/* The dims a model's match scores: match.shape with a size band, else dim. */
+int ia_rec_score_dim(const ia_rec_model *m);
+/* The size of n points of dim values (row stride `stride`): the RMS over
+ * the points of the distance of dims from..dim-1 to their mean (0 when
+ * from >= dim or n < 1). */
+ia_fix ia_rec_size(const ia_fix *p, int n, int dim, int stride, int from);
+/* Each class's smallest and largest template size into min_size, max_size
+ * (the negative class's too; it is never gated). */
+void ia_rec_compute_sizes(ia_rec_model *m);
+/* best[] (one per class) set to IA_FIX_MAX for each class whose size band
+ * does not hold t's size (the negative class kept); nothing without a
+ * size band. */
+void ia_rec_size_filter(const ia_rec_model *m, const ia_rec_traj *t, ia_fix *best);
 
 #ifdef __cplusplus
 }

@@ -95,6 +95,25 @@ check "no alarm on the negative footage itself" "! grep -q '^alarm' $tmp/on.out"
 "$inv" classify "$tmp/mn.model" "$tmp/other.y4m" --detail > "$tmp/cn.out"
 check "classify: negative footage is none, nearest none" "grep -q ' none [0-9.]* nearest=none ' $tmp/cn.out"
 
+# --size-band: the shape scored alone, the size (magnitude channels' RMS)
+# judged as a ratio to each class's training sizes
+"$inv" learn -o "$tmp/ms.model" --box --size-band 1.5 "$@" 2>/dev/null
+check "learn --size-band: a size line, band and two sizes a class" "awk '\$1 == \"size\" && \$2 == \"1.500000\" && NF == 8 { ok = 1 } END { exit !ok }' $tmp/ms.model && ! grep -q '^size ' $tmp/mb.model"
+"$inv" watch --source "file:$tmp/sequence.y4m" --model "$tmp/ms.model" --quiet >"$tmp/ws.out" 2>&1
+gs=$(sed -n 's/^alarm .* action=\([^ ]*\) .*/\1/p' "$tmp/ws.out" | tr '\n' ' ')
+check "watch, size band: every action in order ($gs / $want)" "[ \"$gs\" = \"$want\" ]"
+"$inv" learn -o "$tmp/ms0.model" --box --magnitude 0 "$@" 2>/dev/null
+"$inv" classify "$tmp/ms.model" "$tmp"/train_*.y4m --detail | awk '{ print $1, $2, $3 }' > "$tmp/cs.out"
+"$inv" classify "$tmp/ms0.model" "$tmp"/train_*.y4m --detail | awk '{ print $1, $2, $3 }' > "$tmp/cs0.out"
+check "size band: the shape's scores are those of --magnitude 0" "[ -s $tmp/cs.out ] && cmp -s $tmp/cs.out $tmp/cs0.out"
+awk '$1 == "size" { printf "size 1.000000"; for (i = 3; i <= NF; i++) printf " %s", (i % 2 ? "0.001000" : "0.002000"); print ""; next } { print }' "$tmp/ms.model" > "$tmp/msx.model"
+"$inv" classify "$tmp/msx.model" "$tmp"/train_*.y4m > "$tmp/csx.out"
+check "size band: a clip of no class's size is rejected ($(awk '$2 != "none"' "$tmp/csx.out" | wc -l) of 18 named)" "[ -s $tmp/csx.out ] && [ \$(awk '\$2 != \"none\"' $tmp/csx.out | wc -l) -eq 0 ]"
+"$inv" learn -o "$tmp/msb.model" --box --size-band 0.5 "$@" 2>"$tmp/msb.err"
+check "learn --size-band 0.5: usage error, no model" "[ \$? -eq 2 ] && grep -q 'size-band 0.5' $tmp/msb.err && [ ! -f $tmp/msb.model ]"
+"$inv" learn -o "$tmp/msb.model" --box --magnitude 0 --size-band 2 "$@" 2>"$tmp/msb.err"
+check "learn --size-band without magnitude channels: usage error, no model" "[ \$? -eq 2 ] && grep -q 'needs videos and magnitude' $tmp/msb.err && [ ! -f $tmp/msb.model ]"
+
 # other motion: nothing
 "$inv" watch --source "file:$tmp/other.y4m" --model "$tmp/m.model" --quiet >"$tmp/o.out"
 check "no alarm on other motion" "[ \$? -eq 0 ] && ! grep -q '^alarm' $tmp/o.out && ! grep -q '^watch' $tmp/o.out"

@@ -49,7 +49,7 @@ static const char learn_help[] =
     "                     [--dir-weight W] [--no-motion] [--reject T|rel:T|auto[:F]|loo[:F]|margin[:F]|none]\n"
     "                     [--roi x,y,w,h] [--grid NxM] [--cells NxM] [--magnitude W]\n"
     "                     [--encoding positions|rotations] [--time-weight W]\n"
-    "                     [--box] [--gate G] [--smooth N]\n"
+    "                     [--box] [--gate G] [--smooth N] [--size-band B]\n"
     "\n"
     "Learn a trajectory recogniser.  FILE is a .bvh pose clip (then the KL axes\n"
     "of every clip's pose vectors are learned too, and each clip becomes its\n"
@@ -77,6 +77,10 @@ static const char learn_help[] =
     "                  first axis's spread made W times a shape's (default 1; 0:\n"
     "                  none), so that a small motion does not pass for a larger\n"
     "                  one of the same shape\n"
+    "  --size-band B   videos with magnitude channels: score the shape alone and\n"
+    "                  take a class only when the clip's size (the magnitude\n"
+    "                  channels' RMS) lies within its templates' sizes widened B\n"
+    "                  times each way (B >= 1; default 0: off)\n"
     ;
 /* (C99 caps a string literal at 4095 bytes: the help comes in two) */
 static const char learn_help2[] =
@@ -467,7 +471,7 @@ int ia_cmd_learn(int argc, char **argv)
     static ia_rec_traj tr;
     double rej = -1;
     int flow_roi[4] = {0, 0, 0, 0}, grid[2] = {0, 0}, cells[2] = {0, 0};
-    double magnitude = 1.0, auto_factor = 0;
+    double magnitude = 1.0, auto_factor = 0, size_band = 0;
     if (cli_wants_help(argc, argv)) { fputs(learn_help, stdout); fputs(learn_help2, stdout); return 0; }
     ia_match_default_params(&mp);
     file = (char **)calloc((size_t)argc, sizeof *file);
@@ -522,6 +526,13 @@ int ia_cmd_learn(int argc, char **argv)
             }
         } else if (!strcmp(a, "--time-weight")) {
             if (!(v = cli_value("learn", argc, argv, &i)) || !cli_double("learn", a, v, 0, 1, &time_weight)) { rc = 2; goto out; }
+        } else if (!strcmp(a, "--size-band")) {
+            if (!(v = cli_value("learn", argc, argv, &i)) || !cli_double("learn", a, v, 0, 1000, &size_band)) { rc = 2; goto out; }
+            if (size_band > 0 && size_band < 1) {
+                fprintf(stderr, "invanim learn: --size-band %s: expected 0 (off) or a ratio of at least 1\n", v);
+                rc = 2;
+                goto out;
+            }
         } else if (!strcmp(a, "--magnitude")) {
             if (!(v = cli_value("learn", argc, argv, &i)) || !cli_double("learn", a, v, 0, 100, &magnitude)) { rc = 2; goto out; }
         } else if (!strcmp(a, "--roi")) {
@@ -574,6 +585,14 @@ int ia_cmd_learn(int argc, char **argv)
                       kind == IA_REC_STROKES ? 2 : kind == IA_REC_FLOW ? axes * (magnitude > 0 ? 2 : 1) : axes + 2 * motion,
                       &mp);
     model.motion = kind == IA_REC_POSES && motion;
+    if (size_band > 0) {
+        if (kind != IA_REC_FLOW || magnitude <= 0) {
+            fprintf(stderr, "invanim learn: --size-band needs videos and magnitude channels (--magnitude W > 0)\n");
+            rc = 2;
+            goto out;
+        }
+        model.size_band = ia_fix_from_double(size_band); /* spreads and scores of the shape alone */
+    }
     if (kind == IA_REC_POSES) model.encoding = encoding;
     if (kind == IA_REC_STROKES) {
         for (i = 0; i < n; i++) {
@@ -761,6 +780,7 @@ int ia_cmd_learn(int argc, char **argv)
             goto out;
         }
     }
+    if (model.size_band > 0) ia_rec_compute_sizes(&model); /* each class's range of sizes */
     if (margin) {
         /* relative to each class's margin: its templates' mean distance to
          * the nearest template of another class */
