@@ -14929,8 +14929,9 @@ ia_status ia_fit_pose_turns(const ia_skeleton *s, const ia_camera *c, const ia_f
 /* ========================================================================
  * 25. Size tolerance for flow models
  *
- * Chapter 4.1's recognition on a camera, for performers who move more or
- * less than the ones learned: a flow trajectory with magnitude channels
+ * Support for chapter 4.1's recognition on a camera, for performers who
+ * move more or less than the ones learned: a flow trajectory with
+ * magnitude channels
  * (ia_flow_params.magnitude) carries its shape in the first k dims (the
  * KL axes, centred and scaled by ia_rec_prepare) and its size in the
  * next k (the same axes unscaled).  Scored together, a vigorous

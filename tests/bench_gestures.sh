@@ -65,6 +65,9 @@ OPTS_NEW="--box"
 OPTS_OLD=""
 OPTS_MARGIN="--box --reject margin"
 OPTS_CHECK="--box --axes 8 --magnitude 0"
+# the size band (learn --size-band), B = 3 the best over the renders of the
+# three other styles (tests/bench_renders.sh): chosen without this footage
+OPTS_SIZE="--box --size-band 3"
 # shellcheck source=tests/choose_check.sh
 . "$(dirname "$0")/choose_check.sh"
 # the renders' choice, once (needs the Bandai clips; the rows say so if absent)
@@ -97,7 +100,7 @@ if [ "$mode" = classify ]; then
   # the last row: --box names, a check model rejects (the same clips learned
   # with $OPTS_CHECK; the label kept when the clip's score for that class
   # over the class's margin is at most 1)
-  for opts in "$OPTS_NEW" "$OPTS_MARGIN" "$OPTS_OLD" "--box, --check" "--box, --check (person A)" "--box, --check (renders)"; do
+  for opts in "$OPTS_NEW" "$OPTS_MARGIN" "$OPTS_OLD" "--box, --check" "--box, --check (person A)" "--box, --check (renders)" "$OPTS_SIZE" "$OPTS_SIZE, --check (renders)"; do
     tr=0; tw=0; tj=0
     for p in 1 2; do
       q=$((3 - p))
@@ -105,9 +108,9 @@ if [ "$mode" = classify ]; then
       if [ "$opts" = "--box, --check" ]; then
         learnp "$p" "c$p" $OPTS_NEW && learnp "$p" "k$p" $OPTS_CHECK --reject margin:1 || { echo "bench_gestures: learn failed"; exit 1; }
         chk="--check $tmp/k$p.model"
-      elif [ "${opts#--box, --check (}" != "$opts" ]; then
-        kind=person; [ "$opts" = "--box, --check (renders)" ] && kind=renders
-        learnp "$p" "c$p" $OPTS_NEW || { echo "bench_gestures: learn failed"; exit 1; }
+      elif [ "${opts#*, --check (}" != "$opts" ]; then
+        kind=person; [ "${opts#*, --check (renders)}" != "$opts" ] && kind=renders
+        learnp "$p" "c$p" ${opts%%, --check*} || { echo "bench_gestures: learn failed"; exit 1; }
         mkcheck "$p" "$kind" verbose || continue 2
         chk="--check $tmp/k$p.model"
       else
@@ -135,7 +138,7 @@ ffmpeg -loglevel error -y -i "$data/video/vtest/vtest.avi" -vf scale=320:240 -pi
 "$Y" -o "$tmp/still.y4m" --frames 1800 --noise 2 --seed 3 "$tmp/PS7A1P1T1.y4m" || exit 1
 echo "== real footage, streams: invanim watch on the other person's 9 clips in a random order, 15-40 still frames after each"
 printf '   %-26s %-22s %-5s %6s %6s %7s %6s %10s %9s\n' "learn" "model -> stream" seed right wrong missed extra latest "vtest+still"
-for opts in "$OPTS_NEW" "$OPTS_MARGIN" "$OPTS_OLD" "--box, --check" "--box, --check (person A)" "--box, --check (renders)"; do
+for opts in "$OPTS_NEW" "$OPTS_MARGIN" "$OPTS_OLD" "--box, --check" "--box, --check (person A)" "--box, --check (renders)" "$OPTS_SIZE" "$OPTS_SIZE, --check (renders)"; do
   sr=0; sw=0; sm=0; se=0; fa=0
   for p in 1 2; do
     q=$((3 - p))
@@ -143,9 +146,9 @@ for opts in "$OPTS_NEW" "$OPTS_MARGIN" "$OPTS_OLD" "--box, --check" "--box, --ch
     if [ "$opts" = "--box, --check" ]; then
       learnp "$p" "w$p" $OPTS_NEW && learnp "$p" "k$p" $OPTS_CHECK --reject margin:1 || { echo "bench_gestures: learn failed"; exit 1; }
       set -- --check "$tmp/k$p.model"
-    elif [ "${opts#--box, --check (}" != "$opts" ]; then
-      kind=person; [ "$opts" = "--box, --check (renders)" ] && kind=renders
-      learnp "$p" "w$p" $OPTS_NEW || { echo "bench_gestures: learn failed"; exit 1; }
+    elif [ "${opts#*, --check (}" != "$opts" ]; then
+      kind=person; [ "${opts#*, --check (renders)}" != "$opts" ] && kind=renders
+      learnp "$p" "w$p" ${opts%%, --check*} || { echo "bench_gestures: learn failed"; exit 1; }
       mkcheck "$p" "$kind" || continue 2
       set -- --check "$tmp/k$p.model"
     else

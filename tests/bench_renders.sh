@@ -75,6 +75,8 @@ watch_style() {
   done
   echo "$ws_r $ws_w $ws_j"
 }
+# IA_RENDERS_PART=size: the size band's tables alone
+if [ "${IA_RENDERS_PART:-all}" != size ]; then
 for opts in "--box" "--box --reject margin" "--box --negatives" "" "--box --check"; do
   neg=""; chk=""
   case $opts in *--negatives*) neg=$(for f in "$tmp"/w/*.y4m; do echo "$f:none"; done); opts=--box;; esac
@@ -152,3 +154,60 @@ for row in plain warped warped-mag0 namer-warped; do
   printf '   %-44s %-22s %5d/54 %6d %9d %12s\n' "$name" "all three" $tr $tw $tj "$tn alarms/$( [ -n "$chk" ] && echo 21 || echo 7 )"
 done
 echo "   (negatives: alarms on dataset-1's 7 other actions, watched with each fold's check; they took part in choosing it)"
+fi
+
+# The size band (learn --size-band B, core section 25): the namer scores
+# the shape alone and takes a class only when the clip's size (its
+# magnitude channels' RMS) lies within that class's training sizes widened
+# B times each way.  Each B of the grid (IA_BANDS, fixed beforehand) is
+# measured on every style; then, nested, each tested style gets the B that
+# does best on the other two styles (most right, then fewest wrong, then
+# the smallest B), so the tested style never informs its own B.  Without a
+# check, and with the check chosen on the real footage ($CHECK).
+BANDS=${IA_BANDS:-"1.5 2 3"}
+NORMAL=$(for f in "$tmp"/v/*_normal_*.y4m; do echo "$f:$(label "$f")"; done)
+mkdir -p "$tmp/sb"
+"$inv" learn -o "$tmp/k.model" $CHECK $NORMAL 2>/dev/null || { echo "bench_renders: learn failed"; exit 1; }
+echo "== renders, size band: learn --box --size-band B (the shape scored, the size judged as a ratio)"
+printf '   %-44s %-22s %7s %6s %9s %12s\n' "learn, check" "tested on" right wrong rejected "negatives"
+for ck in none footage; do
+  chk=""; [ $ck = footage ] && chk="--check $tmp/k.model"
+  for B in $BANDS; do
+    # shellcheck disable=SC2086
+    "$inv" learn -o "$tmp/m.model" --box --size-band "$B" $NORMAL 2>/dev/null || { echo "bench_renders: learn failed"; exit 1; }
+    na=0
+    # shellcheck disable=SC2086
+    for f in "$tmp"/n/*.y4m; do na=$((na + $("$inv" watch --source "file:$f" --model "$tmp/m.model" $chk --quiet | grep -c '^alarm'))); done
+    echo "$na" > "$tmp/sb/$ck.$B.neg"
+    for s in active feminine youthful; do watch_style "$s" > "$tmp/sb/$ck.$B.$s"; done
+    name="--box --size-band $B${chk:+, check (footage)}"
+    tr=0; tw=0; tj=0
+    for s in active feminine youthful; do
+      # shellcheck disable=SC2046
+      set -- $(cat "$tmp/sb/$ck.$B.$s")
+      printf '   %-44s %-22s %5d/18 %6d %9d %12s\n' "$name" "normal -> $s" "$1" "$2" "$3" "$( [ $s = active ] && echo "$na alarms/7" )"
+      tr=$((tr + $1)); tw=$((tw + $2)); tj=$((tj + $3))
+    done
+    printf '   %-44s %-22s %5d/54 %6d %9d\n' "$name" "all three" $tr $tw $tj
+  done
+  tr=0; tw=0; tj=0; tn=0
+  for s in active feminine youthful; do
+    best=""; br=-1; bw=0
+    for B in $BANDS; do
+      r=0; w=0
+      for o in active feminine youthful; do
+        [ "$o" = "$s" ] && continue
+        # shellcheck disable=SC2046
+        set -- $(cat "$tmp/sb/$ck.$B.$o"); r=$((r + $1)); w=$((w + $2))
+      done
+      if [ $r -gt $br ] || { [ $r -eq $br ] && [ $w -lt $bw ]; }; then best=$B; br=$r; bw=$w; fi
+    done
+    # shellcheck disable=SC2046
+    set -- $(cat "$tmp/sb/$ck.$best.$s"); na=$(cat "$tmp/sb/$ck.$best.neg")
+    printf '   %-44s %-22s %5d/18 %6d %9d %12s\n' "--box --size-band nested${chk:+, check (footage)}" "normal -> $s" "$1" "$2" "$3" "$na alarms/7"
+    echo "      fold normal -> $s: B = $best, chosen on the other two styles' renders ($br right, $bw wrong of 36)"
+    tr=$((tr + $1)); tw=$((tw + $2)); tj=$((tj + $3)); tn=$((tn + na))
+  done
+  printf '   %-44s %-22s %5d/54 %6d %9d %12s\n' "--box --size-band nested${chk:+, check (footage)}" "all three" $tr $tw $tj "$tn alarms/21"
+done
+echo "   (negatives: alarms on dataset-1's 7 other actions; nested, each fold's B's, summed over the folds)"
