@@ -33,7 +33,9 @@
 #                       the other three and on dataset-1's seven other
 #                       actions): F keeps 95% of the other styles' renders,
 #                       the descriptor accepting fewest other actions.
-# Each fold prints the check it used and the data that chose it.
+# Each fold prints the check it used and the data that chose it.  Then
+# `learn --box --size-band 3` (the size band, B = 3 chosen on the renders,
+# tests/bench_renders.sh), alone and with the renders' check.
 # Skips (exit 0) without the clips or without ffmpeg.
 b=${1:-build}
 mode=${2:-classify}
