@@ -10,7 +10,9 @@
  * hold frames after they end, reject a path of another shape and of the
  * same shape but a third the size (the magnitude channels), and keep
  * constant memory over a long quiet stream.  The float build is the oracle
- * of the fixed one.  Flow models round-trip through their text.
+ * of the fixed one.  Flow models round-trip through their text.  Section
+ * 25, the size band: sizes, shape-only scores and the band against
+ * classes built to differ in size alone.
  */
 #include "test.h"
 
@@ -515,6 +517,69 @@ static void test_box(void)
     }
 }
 
+/* Core section 25: the size band.  Truth by construction: a size is the
+ * RMS of the channels past the shape about their mean; two classes share
+ * one shape (a ramp) and differ only in the size of a second channel, so
+ * shape-only scores tie and the band alone decides. */
+static void test_size_band(void)
+{
+    static ia_rec_model sm, back;
+    static char buf[1 << 18];
+    static ia_rec_traj tr;
+    ia_match_params mp;
+    ia_rec_result r;
+    ia_fix p[8];
+    double amp[4] = {1.0, 1.2, 3.0, 3.3};
+    int i, k, line;
+    size_t n;
+    /* dim 1 alternating 3, 5: mean 4, RMS 1; dim 0 ignored */
+    for (i = 0; i < 4; i++) { p[2 * i] = ia_fix_from_double(100.0 * i); p[2 * i + 1] = ia_fix_from_double(i & 1 ? 5.0 : 3.0); }
+    CHECK_NEAR(ia_fix_to_double(ia_rec_size(p, 4, 2, 2, 1)), 1.0, 1e-3);
+    CHECK_EQ_INT(ia_rec_size(p, 4, 2, 2, 2), 0);
+    ia_match_default_params(&mp);
+    mp.shape = 1;
+    ia_rec_model_init(&sm, IA_REC_STROKES, 2, &mp);
+    ia_rec_class(&sm, "small");
+    ia_rec_class(&sm, "large");
+    for (k = 0; k < 4; k++) {
+        static ia_fix pts[2 * 64];
+        for (i = 0; i < 64; i++) { pts[2 * i] = ia_fix_from_int(i); pts[2 * i + 1] = ia_fix_from_double(i & 1 ? amp[k] : -amp[k]); }
+        CHECK_EQ_INT(ia_rec_prepare(pts, 64, 2, &mp, &tr), IA_OK);
+        CHECK_EQ_INT(ia_rec_add_template(&sm, k / 2, &tr), IA_OK);
+    }
+    sm.size_band = ia_fix_from_double(1.5);
+    CHECK_EQ_INT(ia_rec_score_dim(&sm), 1);
+    ia_rec_compute_sizes(&sm);
+    CHECK(sm.min_size[0] > 0 && sm.max_size[0] > sm.min_size[0] && sm.min_size[1] > sm.max_size[0]);
+    CHECK_NEAR(ia_fix_to_double(sm.max_size[1]) / ia_fix_to_double(sm.min_size[1]), 1.1, 0.02);
+    for (k = 0; k < 3; k++) {
+        static ia_fix pts[2 * 64];
+        double a = k == 0 ? 1.1 : k == 1 ? 2.9 : 10.0; /* small's band 0.67..1.8, large's 2..4.95 */
+        for (i = 0; i < 64; i++) { pts[2 * i] = ia_fix_from_int(i); pts[2 * i + 1] = ia_fix_from_double(i & 1 ? a : -a); }
+        CHECK_EQ_INT(ia_rec_prepare(pts, 64, 2, &mp, &tr), IA_OK);
+        CHECK_EQ_INT(ia_rec_classify(&sm, &tr, &r), IA_OK);
+        CHECK_EQ_INT(r.cls, k == 0 ? 0 : k == 1 ? 1 : -1);
+        if (k < 2) CHECK(r.score < ia_fix_from_double(0.01)); /* the shape alone: the ramps match */
+    }
+    /* the band off: both channels scored, nothing filtered */
+    sm.size_band = 0;
+    CHECK_EQ_INT(ia_rec_score_dim(&sm), 2);
+    CHECK_EQ_INT(ia_rec_classify(&sm, &tr, &r), IA_OK);
+    CHECK(r.cls == 1 && r.score > ia_fix_from_double(1.0));
+    /* a flow model's size line round-trips; without a band none is written */
+    n = ia_rec_model_write(&model, buf, sizeof buf);
+    CHECK(n > 0 && n < sizeof buf && !strstr(buf, "\nsize "));
+    model.size_band = ia_fix_from_double(2.0);
+    for (i = 0; i < model.nclass; i++) { model.min_size[i] = ia_fix_from_double(0.5 + i); model.max_size[i] = ia_fix_from_double(0.75 + i); }
+    n = ia_rec_model_write(&model, buf, sizeof buf);
+    CHECK(n > 0 && n < sizeof buf && strstr(buf, "\nsize 2.000000 0.500000 0.750000 ") != NULL);
+    CHECK_EQ_INT(ia_rec_model_parse(buf, n, &back, &line), IA_OK);
+    CHECK_NEAR(ia_fix_to_double(back.size_band), 2.0, 1e-5);
+    CHECK_NEAR(ia_fix_to_double(back.max_size[model.nclass - 1]), 0.75 + model.nclass - 1, 1e-5);
+    model.size_band = 0;
+    for (i = 0; i < model.nclass; i++) model.min_size[i] = model.max_size[i] = 0;
+}
+
 int main(void)
 {
     TEST_BEGIN("test_watch");
@@ -522,5 +587,6 @@ int main(void)
     test_spotting();
     test_model_text();
     test_box();
+    test_size_band();
     return TEST_END();
 }
