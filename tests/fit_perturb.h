@@ -2,11 +2,13 @@
  * test_fit.c and test_fit_prior.c: a deterministic generator (the same
  * sequence in the fixed and float builds) and the initial pose's
  * perturbation (every rotation 10-15 degrees off about a random axis, the
- * root moved by 5% of the body's height). */
+ * root moved by 5% of the body's height), and the work area the fits
+ * share (need_work grows it), for test_fit_turns.c too. */
 #ifndef IA_TESTS_FIT_PERTURB_H
 #define IA_TESTS_FIT_PERTURB_H
 #include <math.h>
 #include <stdint.h>
+#include <stdlib.h>
 #include "invanim.h"
 
 static uint64_t lcg_s = 0x9E3779B97F4A7C15ull;
@@ -43,4 +45,16 @@ static void perturb_init(ia_pose *init, const ia_skeleton *s, double height)
         ia_pose_apply_increment(init, j, w, dt);
     }
 }
+
+static unsigned char *work;
+static size_t work_cap;
+static void need_work(size_t n)
+{
+    if (n > work_cap) {
+        free(work);
+        work = (unsigned char *)malloc(n);
+        work_cap = n;
+    }
+}
+
 #endif

@@ -49,17 +49,6 @@ static double F(ia_fix x) { return ia_fix_to_double(x); }
 static ia_fix X(double d) { return ia_fix_from_double(d); }
 static ia_vec3 V(double x, double y, double z) { return ia_vec3_make(X(x), X(y), X(z)); }
 
-static unsigned char *work;
-static size_t work_cap;
-static void need_work(size_t n)
-{
-    if (n > work_cap) {
-        free(work);
-        work = (unsigned char *)malloc(n);
-        work_cap = n;
-    }
-}
-
 static int parse(const char *text, ia_skeleton *s)
 {
     size_t at;

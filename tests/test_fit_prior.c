@@ -52,17 +52,6 @@ static double dist3(ia_vec3 a, ia_vec3 b)
     return sqrt(dx * dx + dy * dy + dz * dz);
 }
 
-static unsigned char *work;
-static size_t work_cap;
-static void need_work(size_t n)
-{
-    if (n > work_cap) {
-        free(work);
-        work = (unsigned char *)malloc(n);
-        work_cap = n;
-    }
-}
-
 /* ---- a database from BVH clips (every frame) ---- */
 static ia_db db;
 static void *db_mem;

@@ -28,17 +28,6 @@ static double F(ia_fix x) { return ia_fix_to_double(x); }
 static double U(ia_unit x) { return ia_unit_to_double(x); }
 static ia_fix X(double d) { return ia_fix_from_double(d); }
 
-static unsigned char *work;
-static size_t work_cap;
-static void need_work(size_t n)
-{
-    if (n > work_cap) {
-        free(work);
-        work = (unsigned char *)malloc(n);
-        work_cap = n;
-    }
-}
-
 /* the angle of R1^T R2, degrees */
 static double rot_angle(const ia_rot3 *a, const ia_rot3 *b)
 {
