@@ -23,8 +23,8 @@
 # normal renders, F the smallest keeping 95% of the two other styles'
 # renders, the descriptor accepting fewest of the 7 other actions), each
 # fold printing what it chose; with `warped`, the check also learns from
-# the normal takes warped by tests/bvh_warp.py (amplitude x1.33, then speed
-# x1.33: factors fixed beforehand, not tuned); `--magnitude 0` (the
+# the normal takes warped by `invanim warp` (--amplitude 1.33, then
+# --speed 1.33: factors fixed beforehand, not tuned); `--magnitude 0` (the
 # namer's shape alone, no size channel) was picked looking at all three
 # styles, so that row is a training figure.  And the namer learned from
 # the warped takes too.
@@ -109,8 +109,8 @@ echo "   (watch --check: a model of the same renders learned $CHECK)"
 mkdir -p "$tmp/x"
 for f in $(rs_files normal | grep -E 'raise-up|wave'); do
   o="$tmp/x/$(basename "$f" .bvh)"
-  /usr/bin/python3 "$(dirname "$0")/bvh_warp.py" "$f" "${o}_a.bvh" --amp 1.33 && rs_render "${o}_a.bvh" "${o}_a.y4m" &&
-    /usr/bin/python3 "$(dirname "$0")/bvh_warp.py" "$f" "${o}_s.bvh" --speed 1.33 && rs_render "${o}_s.bvh" "${o}_s.y4m" ||
+  "$inv" warp "$f" -o "${o}_a.bvh" --amplitude 1.33 && rs_render "${o}_a.bvh" "${o}_a.y4m" &&
+    "$inv" warp "$f" -o "${o}_s.bvh" --speed 1.33 && rs_render "${o}_s.bvh" "${o}_s.y4m" ||
     { echo "bench_renders: warping $f failed"; exit 1; }
 done
 WARPED=$(for f in "$tmp"/x/*.y4m; do echo "$f:$(basename "$f" | sed 's/dataset-2_//; s/_normal_.*$//')"; done)
