@@ -14900,8 +14900,8 @@ ia_status ia_fit_pose_turns(const ia_skeleton *s, const ia_camera *c, const ia_f
 #else
         ia_fix a = (ia_fix)((2 * (int64_t)IA_FIX_PI * k + turns / 2) / turns);
 #endif
-        ia_pose_turn(s, init, pelvis, k ? a : 0, &cand);
-        if (k == 0) memcpy(&cand, init, sizeof cand); /* exactly the init */
+        if (k) ia_pose_turn(s, init, pelvis, a, &cand);
+        else memcpy(&cand, init, sizeof cand); /* exactly the init */
         memset(&r, 0, sizeof r);
         st = ia_fit_pose_prior(s, c, obs, nobs, &cand, p, pr, work, work_bytes, &cand, &r);
         if (each) {
